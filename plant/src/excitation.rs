@@ -1,0 +1,216 @@
+//! The test machine's imposed displacement x(t) (the Instron's position control).
+
+use std::f64::consts::TAU;
+
+use serde::{Deserialize, Serialize};
+
+/// One sinusoidal component of a multi-sine.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Tone {
+    /// Amplitude, m.
+    pub amplitude_m: f64,
+    /// Frequency, Hz.
+    pub freq_hz: f64,
+    /// Phase, rad: the component is amplitude·sin(2π·f·t + phase).
+    pub phase_rad: f64,
+}
+
+/// The displacement the test machine imposes on the rig.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Excitation {
+    /// x = 0.
+    Still,
+    /// x = X·sin(2π·f·t), the paper's excitation.
+    Sine {
+        /// X, m.
+        amplitude_m: f64,
+        /// f, Hz.
+        freq_hz: f64,
+    },
+    /// A sum of sines (the tones are fixed when the excitation is built).
+    MultiSine {
+        /// The components.
+        tones: Vec<Tone>,
+    },
+    /// A linear chirp from `start_hz` to `end_hz` over `duration_s`, then a sine at `end_hz`
+    /// with continuous phase.
+    Chirp {
+        /// Amplitude, m.
+        amplitude_m: f64,
+        /// Frequency at t = 0, Hz.
+        start_hz: f64,
+        /// Frequency at t = duration, Hz.
+        end_hz: f64,
+        /// Sweep time, s.
+        duration_s: f64,
+    },
+    /// A sine whose frequency steps from `freq_hz` to `then_hz` at `at_s`, with continuous
+    /// phase (a change of rotor speed).
+    SineStep {
+        /// Amplitude, m.
+        amplitude_m: f64,
+        /// Frequency before the step, Hz.
+        freq_hz: f64,
+        /// Frequency after the step, Hz.
+        then_hz: f64,
+        /// Time of the step, s.
+        at_s: f64,
+    },
+}
+
+/// Why an excitation cannot be used.
+#[derive(Debug, thiserror::Error)]
+#[error("excitation: `{field}` must be {rule}, got {value}")]
+pub struct ExcitationError {
+    field: &'static str,
+    rule: &'static str,
+    value: f64,
+}
+
+impl Excitation {
+    /// Checks the amplitudes, frequencies and times.
+    pub fn validate(&self) -> Result<(), ExcitationError> {
+        let check = |field, value: f64, positive: bool| {
+            let ok = value.is_finite() && if positive { value > 0.0 } else { value >= 0.0 };
+            if ok {
+                Ok(())
+            } else {
+                let rule = if positive { "positive and finite" } else { "zero or positive and finite" };
+                Err(ExcitationError { field, rule, value })
+            }
+        };
+        match self {
+            Excitation::Still => Ok(()),
+            Excitation::Sine { amplitude_m, freq_hz } => {
+                check("amplitude_m", *amplitude_m, false)?;
+                check("freq_hz", *freq_hz, true)
+            }
+            Excitation::MultiSine { tones } => tones.iter().try_for_each(|t| {
+                check("amplitude_m", t.amplitude_m, false)?;
+                check("freq_hz", t.freq_hz, true)?;
+                if t.phase_rad.is_finite() {
+                    Ok(())
+                } else {
+                    Err(ExcitationError { field: "phase_rad", rule: "finite", value: t.phase_rad })
+                }
+            }),
+            Excitation::Chirp { amplitude_m, start_hz, end_hz, duration_s } => {
+                check("amplitude_m", *amplitude_m, false)?;
+                check("start_hz", *start_hz, true)?;
+                check("end_hz", *end_hz, true)?;
+                check("duration_s", *duration_s, true)
+            }
+            Excitation::SineStep { amplitude_m, freq_hz, then_hz, at_s } => {
+                check("amplitude_m", *amplitude_m, false)?;
+                check("freq_hz", *freq_hz, true)?;
+                check("then_hz", *then_hz, true)?;
+                check("at_s", *at_s, false)
+            }
+        }
+    }
+
+    /// Displacement x (m) and velocity ẋ (m/s) at time `t` (s).
+    #[inline]
+    pub fn eval(&self, t: f64) -> (f64, f64) {
+        match self {
+            Excitation::Still => (0.0, 0.0),
+            Excitation::Sine { amplitude_m, freq_hz } => {
+                let w = TAU * freq_hz;
+                let (s, c) = (w * t).sin_cos();
+                (amplitude_m * s, amplitude_m * w * c)
+            }
+            Excitation::MultiSine { tones } => tones.iter().fold((0.0, 0.0), |(x, v), tone| {
+                let w = TAU * tone.freq_hz;
+                let (s, c) = (w * t + tone.phase_rad).sin_cos();
+                (x + tone.amplitude_m * s, v + tone.amplitude_m * w * c)
+            }),
+            Excitation::Chirp { amplitude_m, start_hz, end_hz, duration_s } => {
+                // Phase 2π(f0·t + (f1 - f0)·t²/(2T)) while sweeping, then continuous at f1.
+                let rate = (end_hz - start_hz) / duration_s;
+                let (phase, freq) = if t < *duration_s {
+                    (TAU * (start_hz * t + 0.5 * rate * t * t), start_hz + rate * t)
+                } else {
+                    let p_end = TAU * (start_hz * duration_s + 0.5 * rate * duration_s * duration_s);
+                    (p_end + TAU * end_hz * (t - duration_s), *end_hz)
+                };
+                let (s, c) = phase.sin_cos();
+                (amplitude_m * s, amplitude_m * TAU * freq * c)
+            }
+            Excitation::SineStep { amplitude_m, freq_hz, then_hz, at_s } => {
+                let (phase, freq) = if t < *at_s {
+                    (TAU * freq_hz * t, *freq_hz)
+                } else {
+                    (TAU * (freq_hz * at_s + then_hz * (t - at_s)), *then_hz)
+                };
+                let (s, c) = phase.sin_cos();
+                (amplitude_m * s, amplitude_m * TAU * freq * c)
+            }
+        }
+    }
+
+    /// The excitation frequency at time `t`, Hz (the lowest tone of a multi-sine; 0 when still).
+    pub fn frequency_hz(&self, t: f64) -> f64 {
+        match self {
+            Excitation::Still => 0.0,
+            Excitation::Sine { freq_hz, .. } => *freq_hz,
+            Excitation::MultiSine { tones } => tones.iter().map(|t| t.freq_hz).fold(f64::INFINITY, f64::min),
+            Excitation::Chirp { start_hz, end_hz, duration_s, .. } => {
+                start_hz + (end_hz - start_hz) * (t / duration_s).min(1.0)
+            }
+            Excitation::SineStep { freq_hz, then_hz, at_s, .. } => {
+                if t < *at_s {
+                    *freq_hz
+                } else {
+                    *then_hz
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn velocity_is_the_derivative_of_position() {
+        let cases = [
+            Excitation::Sine { amplitude_m: 0.18e-3, freq_hz: 20.0 },
+            Excitation::MultiSine {
+                tones: vec![
+                    Tone { amplitude_m: 1e-4, freq_hz: 20.0, phase_rad: 0.3 },
+                    Tone { amplitude_m: 2e-5, freq_hz: 40.0, phase_rad: -1.0 },
+                ],
+            },
+            Excitation::Chirp { amplitude_m: 1e-4, start_hz: 5.0, end_hz: 30.0, duration_s: 2.0 },
+            Excitation::SineStep { amplitude_m: 1e-4, freq_hz: 20.0, then_hz: 18.0, at_s: 1.0 },
+        ];
+        for e in &cases {
+            for t in [0.013, 0.77, 1.5, 2.6] {
+                let h = 1e-7;
+                let numeric = (e.eval(t + h).0 - e.eval(t - h).0) / (2.0 * h);
+                let (_, v) = e.eval(t);
+                assert!((numeric - v).abs() <= 1e-6 * v.abs().max(1e-3), "{e:?} at {t}: {numeric} vs {v}");
+            }
+        }
+    }
+
+    #[test]
+    fn chirp_and_step_are_phase_continuous() {
+        let c = Excitation::Chirp { amplitude_m: 1.0, start_hz: 5.0, end_hz: 30.0, duration_s: 2.0 };
+        let s = Excitation::SineStep { amplitude_m: 1.0, freq_hz: 20.0, then_hz: 18.0, at_s: 1.01 };
+        for (e, at) in [(&c, 2.0), (&s, 1.01)] {
+            let before = e.eval(at - 1e-9).0;
+            let after = e.eval(at + 1e-9).0;
+            assert!((before - after).abs() < 1e-6, "{e:?}");
+        }
+    }
+
+    #[test]
+    fn bad_excitations_are_rejected() {
+        assert!(Excitation::Sine { amplitude_m: 1e-4, freq_hz: 0.0 }.validate().is_err());
+        assert!(Excitation::Sine { amplitude_m: f64::NAN, freq_hz: 20.0 }.validate().is_err());
+        assert!(Excitation::Sine { amplitude_m: 1e-4, freq_hz: 20.0 }.validate().is_ok());
+    }
+}

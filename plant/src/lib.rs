@@ -1,0 +1,25 @@
+//! The Resonant EHA rig of the paper (`shared/paper/resonant-eha.md`) as a model that a
+//! real-time process ticks: a brushless motor driving a gear pump into a double-ended cylinder in
+//! parallel with a flex plate, shaken by a test machine, with a load cell measuring the
+//! transmitted force.
+//!
+//! - [`params`]: the parameters (Table 3 as default), loaded from TOML and validated.
+//! - [`linear`]: the linear analysis of Section 2 (eqs 1-14).
+//! - [`model`]: the nonlinear model of Section 4 (eqs 15-27), integrated at a fixed step.
+//! - [`excitation`]: the test machine's displacement.
+//! - [`drive`]: the servo drive's torque limits.
+//! - [`measure`], [`sim`]: the paper's measures of transmitted force, one operating point in
+//!   process, and the search for the cancelling torque.
+#![doc = include_str!("../MODEL.md")]
+
+pub mod drive;
+pub mod excitation;
+pub mod linear;
+pub mod measure;
+pub mod model;
+pub mod params;
+pub mod sim;
+
+pub use excitation::Excitation;
+pub use model::{Output, Plant};
+pub use params::{ParamError, Params};

@@ -1,0 +1,236 @@
+//! In-process simulation of one operating point (`plant simulate`) and the paper's search for the
+//! sinusoidal torque that minimises the net force (Section 5).
+
+use std::f64::consts::{SQRT_2, TAU};
+
+use nalgebra::Complex;
+use serde::Serialize;
+
+use crate::excitation::Excitation;
+use crate::measure::{self, Harmonic};
+use crate::model::{Output, Plant};
+use crate::params::Params;
+use bridge::sensor_flags;
+
+/// One operating point: x = X·sin(2π·f·t), T = T0 + Ta·sin(2π·f·t + φ).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimSpec {
+    /// Excitation frequency f, Hz.
+    pub freq_hz: f64,
+    /// Displacement amplitude X, m.
+    pub amplitude_m: f64,
+    /// Mean (preload) torque T0, N·m.
+    pub mean_torque_nm: f64,
+    /// Dynamic torque amplitude Ta, N·m.
+    pub torque_amplitude_nm: f64,
+    /// Torque phase φ relative to the displacement, degrees.
+    pub torque_phase_deg: f64,
+    /// Time left to settle before measuring, s.
+    pub settle_s: f64,
+    /// Measuring time, s (rounded down to whole periods, at least one).
+    pub measure_s: f64,
+    /// Plant tick rate, Hz (the torque is held over each tick).
+    pub rate_hz: f64,
+}
+
+impl SimSpec {
+    /// The paper's conditions: 0.18 mm, motor open circuit, 10 kHz ticks.
+    pub fn paper(freq_hz: f64) -> Self {
+        Self {
+            freq_hz,
+            amplitude_m: 0.18e-3,
+            mean_torque_nm: 0.0,
+            torque_amplitude_nm: 0.0,
+            torque_phase_deg: 0.0,
+            settle_s: 1.5,
+            measure_s: 1.0,
+            rate_hz: 10_000.0,
+        }
+    }
+
+    /// Checks the numbers a user gives.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = [
+            ("freq-hz", self.freq_hz),
+            ("amplitude-mm", self.amplitude_m),
+            ("measure-s", self.measure_s),
+            ("rate-hz", self.rate_hz),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("--{name} must be positive and finite, got {v}"));
+            }
+        }
+        for (name, v) in [
+            ("mean-torque-nm", self.mean_torque_nm),
+            ("torque-amplitude-nm", self.torque_amplitude_nm),
+            ("torque-phase-deg", self.torque_phase_deg),
+            ("settle-s", self.settle_s),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("--{name} must be finite, got {v}"));
+            }
+        }
+        if self.settle_s < 0.0 {
+            return Err(format!("--settle-s must not be negative, got {}", self.settle_s));
+        }
+        if self.freq_hz * 2.0 >= self.rate_hz {
+            return Err(format!("--freq-hz {} must be below half of --rate-hz {}", self.freq_hz, self.rate_hz));
+        }
+        Ok(())
+    }
+
+    /// The torque demand at time `t`, N·m.
+    pub fn torque_demand_nm(&self, t: f64) -> f64 {
+        self.mean_torque_nm
+            + self.torque_amplitude_nm * (TAU * self.freq_hz * t + self.torque_phase_deg.to_radians()).sin()
+    }
+}
+
+/// The figures of one operating point, over whole periods after settling.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimReport {
+    /// Excitation frequency, Hz.
+    pub freq_hz: f64,
+    /// Displacement amplitude, mm.
+    pub amplitude_mm: f64,
+    /// √2·RMS(F_Ne - mean)/X, kN/mm.
+    pub apparent_stiffness_rms_kn_per_mm: f64,
+    /// |F_Ne at f|/X, kN/mm.
+    pub apparent_stiffness_fundamental_kn_per_mm: f64,
+    /// The flex plate alone, k, kN/mm.
+    pub spring_stiffness_kn_per_mm: f64,
+    /// RMS of F_Ne about its mean, N.
+    pub net_force_rms_n: f64,
+    /// Mean of F_Ne, N.
+    pub net_force_mean_n: f64,
+    /// Amplitude of the fundamental of F_Ne, N.
+    pub net_force_fundamental_n: f64,
+    /// Phase of the fundamental of F_Ne relative to x, degrees.
+    pub fundamental_phase_deg: f64,
+    /// Spring alone RMS / net force RMS.
+    pub rms_reduction: f64,
+    /// Spring alone fundamental / net force fundamental.
+    pub fundamental_reduction: f64,
+    /// Least P1 while measuring, bar.
+    pub p1_bar_min: f64,
+    /// Greatest P1 while measuring, bar.
+    pub p1_bar_max: f64,
+    /// Least P2 while measuring, bar.
+    pub p2_bar_min: f64,
+    /// Greatest P2 while measuring, bar.
+    pub p2_bar_max: f64,
+    /// Largest |applied torque| while measuring, N·m.
+    pub torque_peak_nm: f64,
+    /// Whether the drive limited the torque at any time.
+    pub saturated: bool,
+    /// Whether a relief valve opened at any time.
+    pub relief_opened: bool,
+    /// Whether a line pressure sat on its floor at any time.
+    pub pressure_floor_hit: bool,
+    /// Ticks measured.
+    pub samples: u64,
+    /// Internal integration step, s.
+    pub substep_s: f64,
+}
+
+/// Runs one operating point; `observe` sees the demand and the output of every tick.
+pub fn simulate(params: &Params, spec: &SimSpec, mut observe: impl FnMut(f64, &Output)) -> SimReport {
+    let excitation = Excitation::Sine { amplitude_m: spec.amplitude_m, freq_hz: spec.freq_hz };
+    let mut plant = Plant::new(params, excitation);
+    let dt = 1.0 / spec.rate_hz;
+    let settle_ticks = (spec.settle_s * spec.rate_hz).round() as u64;
+    let measure_ticks = measure::whole_period_samples(spec.freq_hz, spec.rate_hz, spec.measure_s);
+    let mut force = Harmonic::new(spec.freq_hz);
+    let (mut p1, mut p2) = ((f64::INFINITY, f64::NEG_INFINITY), (f64::INFINITY, f64::NEG_INFINITY));
+    let mut torque_peak: f64 = 0.0;
+    let mut all_flags = 0u32;
+    for tick in 0..settle_ticks + measure_ticks {
+        let demand = spec.torque_demand_nm(plant.time_s());
+        let out = plant.step(demand, dt);
+        all_flags |= out.flags;
+        observe(demand, &out);
+        if tick >= settle_ticks {
+            let ch = &out.channels;
+            force.push(out.sim_time_s, ch.load_cell_force_n);
+            p1 = (p1.0.min(ch.p1_pa), p1.1.max(ch.p1_pa));
+            p2 = (p2.0.min(ch.p2_pa), p2.1.max(ch.p2_pa));
+            torque_peak = torque_peak.max(out.applied_torque_nm.abs());
+        }
+    }
+    let s = force.summary();
+    let k = params.flex_plate.stiffness_n_per_m;
+    let spring_amplitude = k * spec.amplitude_m;
+    SimReport {
+        freq_hz: spec.freq_hz,
+        amplitude_mm: spec.amplitude_m * 1e3,
+        apparent_stiffness_rms_kn_per_mm: measure::apparent_stiffness_rms_kn_per_mm(&s, spec.amplitude_m),
+        apparent_stiffness_fundamental_kn_per_mm: measure::apparent_stiffness_fundamental_kn_per_mm(
+            &s,
+            spec.amplitude_m,
+        ),
+        spring_stiffness_kn_per_mm: k * 1e-6,
+        net_force_rms_n: s.rms,
+        net_force_mean_n: s.mean,
+        net_force_fundamental_n: s.fundamental_amplitude,
+        fundamental_phase_deg: s.fundamental_phase_rad.to_degrees(),
+        rms_reduction: spring_amplitude / SQRT_2 / s.rms,
+        fundamental_reduction: spring_amplitude / s.fundamental_amplitude,
+        p1_bar_min: p1.0 * 1e-5,
+        p1_bar_max: p1.1 * 1e-5,
+        p2_bar_min: p2.0 * 1e-5,
+        p2_bar_max: p2.1 * 1e-5,
+        torque_peak_nm: torque_peak,
+        saturated: all_flags & (sensor_flags::PEAK_LIMIT | sensor_flags::CONTINUOUS_LIMIT) != 0,
+        relief_opened: all_flags & sensor_flags::RELIEF_OPEN != 0,
+        pressure_floor_hit: all_flags & sensor_flags::PRESSURE_FLOOR != 0,
+        samples: s.samples,
+        substep_s: plant.max_substep_s(),
+    }
+}
+
+/// The result of [`search_cancelling_torque`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SearchResult {
+    /// The torque amplitude found, N·m.
+    pub torque_amplitude_nm: f64,
+    /// Its phase relative to x, degrees, in (-180, 180].
+    pub torque_phase_deg: f64,
+    /// Simulations run.
+    pub evaluations: u32,
+    /// The operating point at the torque found.
+    pub report: SimReport,
+}
+
+/// The paper's procedure, automated: the amplitude and phase of the sinusoidal torque demand at
+/// the excitation frequency that null the fundamental of the net force. The fundamental is close
+/// to affine in the complex torque τ = Ta·e^{jφ}, so a complex secant iteration finds the null
+/// in a few simulations; it stops when the fundamental is below `tolerance` of k·X.
+pub fn search_cancelling_torque(params: &Params, base: &SimSpec, tolerance: f64) -> SearchResult {
+    let spring = params.flex_plate.stiffness_n_per_m * base.amplitude_m;
+    let run = |tau: Complex<f64>| {
+        let spec =
+            SimSpec { torque_amplitude_nm: tau.norm(), torque_phase_deg: tau.arg().to_degrees(), ..base.clone() };
+        let r = simulate(params, &spec, |_, _| {});
+        let phasor = Complex::from_polar(r.net_force_fundamental_n, r.fundamental_phase_deg.to_radians());
+        (phasor, r)
+    };
+    let mut tau_prev = Complex::new(0.0, 0.0);
+    let (mut f_prev, _) = run(tau_prev);
+    let mut tau = Complex::new(0.5, 0.0);
+    let (mut f, mut report) = run(tau);
+    let mut evaluations = 2;
+    while f.norm() > tolerance * spring && evaluations < 20 {
+        let slope = (f - f_prev) / (tau - tau_prev);
+        if !slope.norm().is_normal() {
+            break;
+        }
+        let next = tau - f / slope;
+        tau_prev = tau;
+        f_prev = f;
+        tau = next;
+        (f, report) = run(tau);
+        evaluations += 1;
+    }
+    SearchResult { torque_amplitude_nm: tau.norm(), torque_phase_deg: tau.arg().to_degrees(), evaluations, report }
+}

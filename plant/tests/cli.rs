@@ -1,0 +1,139 @@
+//! The `plant` binary: bad input gives a one-line error and exit status 2, never a panic.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed set-up is a failed test
+
+use std::process::Command;
+
+fn plant(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_plant")).args(args).output().expect("run plant");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn with_config(text: &str, args: &[&str]) -> (i32, String, String) {
+    let dir = std::env::temp_dir().join(format!("plant-cli-{}-{}", std::process::id(), text.len()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("p{}.toml", text.as_ptr() as usize));
+    std::fs::write(&path, text).unwrap();
+    let mut all: Vec<&str> = args.to_vec();
+    let p = path.to_str().unwrap().to_string();
+    all.extend(["--config", &p]);
+    let r = plant(&all);
+    let _ = std::fs::remove_file(&path);
+    r
+}
+
+#[test]
+fn bad_parameter_files_give_one_line_and_status_2() {
+    let cases = [
+        ("[motor]\ninertia_kg_m2 = -1.0\n", "motor.inertia_kg_m2"),
+        ("[motor]\ninertia_kg_m2 = nan\n", "motor.inertia_kg_m2"),
+        ("[fluid]\nbulk_modulus_pa = 0.0\n", "fluid.bulk_modulus_pa"),
+        ("[cylinder]\nleakage_m3_per_s_pa = -1e-13\n", "cylinder.leakage_m3_per_s_pa"),
+        ("[motor]\ninertia = 1.0\n", "unknown field `inertia`"),
+        ("[nonsense]\n", "unknown field `nonsense`"),
+        ("[motor]\ninertia_kg_m2 = \"heavy\"\n", ":2:"),
+        ("this is not toml", ":1:"),
+    ];
+    for (text, needle) in cases {
+        for sub in [&["params", "--print"][..], &["simulate", "--settle-s", "0", "--measure-s", "0.1"][..]] {
+            let (code, stdout, stderr) = with_config(text, sub);
+            assert_eq!(code, 2, "{text:?}: {stderr}");
+            assert_eq!(stderr.trim_end().lines().count(), 1, "{text:?}: {stderr}");
+            assert!(stderr.contains(needle), "{text:?}: {stderr}");
+            assert!(!stderr.contains("panicked"), "{stderr}");
+            assert!(stdout.is_empty(), "{stdout}");
+        }
+    }
+    let (code, _, stderr) = plant(&["params", "--config", "/nonexistent/p.toml"]);
+    assert_eq!(code, 2, "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1);
+}
+
+#[test]
+fn bad_flags_give_status_2() {
+    for args in [
+        &["simulate", "--freq-hz", "nan"][..],
+        &["simulate", "--freq-hz", "-3"][..],
+        &["simulate", "--rate-hz", "0"][..],
+        &["simulate", "--freq-hz", "6000"][..],
+        &["simulate", "--frobnicate"][..],
+        &["linear", "--table", "2"][..],
+    ] {
+        let (code, _, stderr) = plant(args);
+        assert_eq!(code, 2, "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}
+
+#[test]
+fn params_print_round_trips_through_the_loader() {
+    let (code, defaults, _) = plant(&["params", "--print"]);
+    assert_eq!(code, 0);
+    assert!(defaults.contains("stiffness_n_per_m = 14600000.0"), "{defaults}");
+    let (code, again, stderr) = with_config(&defaults, &["params", "--print"]);
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(again, defaults);
+}
+
+#[test]
+fn simulate_writes_json_and_csv() {
+    let dir = std::env::temp_dir().join(format!("plant-sim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (json, csv) = (dir.join("r.json"), dir.join("r.csv"));
+    let (code, stdout, stderr) = plant(&[
+        "simulate",
+        "--freq-hz",
+        "20",
+        "--mean-torque-nm",
+        "1",
+        "--torque-amplitude-nm",
+        "0.58",
+        "--torque-phase-deg",
+        "95",
+        "--settle-s",
+        "0.5",
+        "--json",
+        json.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("apparent stiffness"));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    for key in [
+        "freq_hz",
+        "apparent_stiffness_rms_kn_per_mm",
+        "apparent_stiffness_fundamental_kn_per_mm",
+        "net_force_rms_n",
+        "fundamental_phase_deg",
+        "p1_bar_min",
+        "p1_bar_max",
+        "p2_bar_min",
+        "p2_bar_max",
+        "torque_peak_nm",
+        "saturated",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}: {v}");
+    }
+    assert!(v["apparent_stiffness_rms_kn_per_mm"].as_f64().unwrap() < 4.0, "{v}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with("time_s,torque_demand_nm,applied_torque_nm,load_cell_force_n,p1_pa"));
+    assert_eq!(lines.count(), 15_000, "0.5 s settle + 1 s measure at 10 kHz");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn linear_reports_both_tables() {
+    let (code, out, _) = plant(&["linear", "--table", "1"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("26.11 Hz"), "{out}");
+    let (code, out, _) = plant(&["linear"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("2273.5 rad/m"), "{out}");
+}
