@@ -46,8 +46,14 @@ pub mod sensor_flags {
     pub const RELIEF_OPEN: u32 = 1 << 5;
     /// A line pressure sat on its floor (cavitation) during this tick.
     pub const PRESSURE_FLOOR: u32 = 1 << 6;
-    /// A command was rejected (non-finite or out of range) and not applied.
+    /// A command was rejected (non-finite, out of range, or answering a sample never sent)
+    /// and not applied.
     pub const COMMAND_REJECTED: u32 = 1 << 7;
+    /// The plant has ended its run: this sample carries no measurement and wants no answer.
+    pub const END_OF_RUN: u32 = 1 << 8;
+    /// The plant waits for a controller before starting its clock: answer with a command that
+    /// carries [`super::command_flags::HANDSHAKE`]. Not a measurement.
+    pub const HANDSHAKE: u32 = 1 << 9;
 }
 
 /// Status flags carried by [`Command::flags`].
@@ -56,6 +62,8 @@ pub mod command_flags {
     pub const INPUT_REJECTED: u32 = 1 << 0;
     /// The controller limited its output (drive limits or slew).
     pub const OUTPUT_LIMITED: u32 = 1 << 1;
+    /// The answer to a handshake sample: no torque, no place in the command sequence.
+    pub const HANDSHAKE: u32 = 1 << 2;
 }
 
 /// One plant tick, plant -> controller.
@@ -88,6 +96,8 @@ pub struct SensorSample {
 pub struct Command {
     /// The [`SensorSample::seq`] this command answers.
     pub answers_seq: u64,
+    /// Command number, from 0, without gaps on the sender's side (so the plant can count losses).
+    pub seq: u64,
     /// Torque demand to the drive, N·m.
     pub torque_demand_nm: f64,
     /// When the controller received the sensor sample, CLOCK_MONOTONIC ns.
@@ -98,4 +108,53 @@ pub struct Command {
     pub flags: u32,
     /// Explicit padding, always zero.
     pub reserved: u32,
+}
+
+#[cfg(test)]
+mod tests {
+    use std::mem::{align_of, offset_of, size_of};
+
+    use super::*;
+
+    /// The byte layout documented in the README for C, C++ and Python clients.
+    #[test]
+    fn layout_is_the_documented_one() {
+        assert_eq!((size_of::<SensorSample>(), align_of::<SensorSample>()), (112, 8));
+        assert_eq!(offset_of!(SensorSample, seq), 0);
+        assert_eq!(offset_of!(SensorSample, tick_time_ns), 8);
+        assert_eq!(offset_of!(SensorSample, send_time_ns), 16);
+        assert_eq!(offset_of!(SensorSample, sim_time_s), 24);
+        assert_eq!(offset_of!(SensorSample, channels), 32);
+        assert_eq!(offset_of!(SensorSample, applied_torque_nm), 96);
+        assert_eq!(offset_of!(SensorSample, flags), 104);
+        assert_eq!(offset_of!(SensorSample, reserved), 108);
+        assert_eq!(size_of::<Channels>(), 64);
+        let ch = [
+            offset_of!(Channels, load_cell_force_n),
+            offset_of!(Channels, p1_pa),
+            offset_of!(Channels, p2_pa),
+            offset_of!(Channels, resolver_angle_rad),
+            offset_of!(Channels, test_machine_position_m),
+            offset_of!(Channels, cylinder_extension_m),
+            offset_of!(Channels, motor_speed_rad_per_s),
+            offset_of!(Channels, motor_current_a),
+        ];
+        assert_eq!(ch, [0, 8, 16, 24, 32, 40, 48, 56]);
+        assert_eq!((size_of::<Command>(), align_of::<Command>()), (48, 8));
+        assert_eq!(offset_of!(Command, answers_seq), 0);
+        assert_eq!(offset_of!(Command, seq), 8);
+        assert_eq!(offset_of!(Command, torque_demand_nm), 16);
+        assert_eq!(offset_of!(Command, receive_time_ns), 24);
+        assert_eq!(offset_of!(Command, send_time_ns), 32);
+        assert_eq!(offset_of!(Command, flags), 40);
+        assert_eq!(offset_of!(Command, reserved), 44);
+    }
+
+    #[test]
+    fn type_names_carry_the_layout_version() {
+        use iceoryx2::prelude::ZeroCopySend;
+        // SAFETY: type_name only returns the static name given in #[type_name].
+        assert_eq!(unsafe { SensorSample::type_name() }, "resonant_eha::SensorSample::v1");
+        assert_eq!(unsafe { Command::type_name() }, "resonant_eha::Command::v1");
+    }
 }

@@ -1,2 +1,183 @@
-//! The controller under test. Its modes (passive, open-loop sine, adaptive cancellation) arrive
-//! with the controller issue; until then this crate holds nothing.
+//! The controller under test: what a user of the HIL bridge brings to be tested against the rig.
+//!
+//! [`Controller::step`] is pure: sample in, command out, no clock and no I/O, so the same code
+//! runs in process (tests, lock-step references) and behind the bridge (`controller run`).
+//!
+//! Modes:
+//! - `passive`: a constant torque (0 = motor open circuit; 1 N·m = the paper's preload).
+//! - `sine`: T0 + Ta·sin(2π·f·t + φ), t the simulated time the plant stamps on each sample, so
+//!   the phase is relative to the test machine's displacement x = X·sin(2π·f·t) (the paper's
+//!   common waveform clock).
+//!
+//! Every mode refuses a sample with a non-finite channel: it holds its last output, flags the
+//! command ([`bridge::command_flags::INPUT_REJECTED`]) and counts it. It never sends a
+//! non-finite torque.
+
+pub mod run;
+
+use std::f64::consts::TAU;
+
+use bridge::{Command, SensorSample, command_flags};
+
+/// What the controller does.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Mode {
+    /// Constant torque, N·m.
+    Passive {
+        /// The torque, N·m.
+        torque_nm: f64,
+    },
+    /// Open-loop sinusoidal torque at the excitation frequency.
+    Sine {
+        /// Mean torque T0, N·m.
+        mean_nm: f64,
+        /// Amplitude Ta, N·m.
+        amplitude_nm: f64,
+        /// Frequency f, Hz.
+        freq_hz: f64,
+        /// Phase φ relative to the displacement, degrees.
+        phase_deg: f64,
+    },
+}
+
+impl Mode {
+    /// The mode's name, as the command line spells it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Mode::Passive { .. } => "passive",
+            Mode::Sine { .. } => "sine",
+        }
+    }
+
+    /// Checks the numbers.
+    pub fn validate(&self) -> Result<(), String> {
+        let finite =
+            |name: &str, v: f64| if v.is_finite() { Ok(()) } else { Err(format!("{name} must be finite, got {v}")) };
+        match self {
+            Mode::Passive { torque_nm } => finite("--torque-nm", *torque_nm),
+            Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg } => {
+                finite("--mean-torque-nm", *mean_nm)?;
+                finite("--torque-amplitude-nm", *amplitude_nm)?;
+                finite("--torque-phase-deg", *phase_deg)?;
+                if freq_hz.is_finite() && *freq_hz > 0.0 {
+                    Ok(())
+                } else {
+                    Err(format!("--freq-hz must be positive and finite, got {freq_hz}"))
+                }
+            }
+        }
+    }
+}
+
+/// The controller: a mode and the little state every mode needs.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    mode: Mode,
+    last_torque_nm: f64,
+    inputs_rejected: u64,
+}
+
+fn sample_is_finite(s: &SensorSample) -> bool {
+    let c = &s.channels;
+    [
+        s.sim_time_s,
+        c.load_cell_force_n,
+        c.p1_pa,
+        c.p2_pa,
+        c.resolver_angle_rad,
+        c.test_machine_position_m,
+        c.cylinder_extension_m,
+        c.motor_speed_rad_per_s,
+        c.motor_current_a,
+    ]
+    .iter()
+    .all(|v| v.is_finite())
+}
+
+impl Controller {
+    /// A controller in `mode` whose output before the first sample is 0 N·m.
+    pub fn new(mode: Mode) -> Self {
+        Self { mode, last_torque_nm: 0.0, inputs_rejected: 0 }
+    }
+
+    /// The mode.
+    pub fn mode(&self) -> &Mode {
+        &self.mode
+    }
+
+    /// Samples refused so far.
+    pub fn inputs_rejected(&self) -> u64 {
+        self.inputs_rejected
+    }
+
+    /// Answers one sample. The command's `seq` and time stamps are the transport's to fill.
+    pub fn step(&mut self, sample: &SensorSample) -> Command {
+        let mut flags = 0;
+        let torque = if sample_is_finite(sample) {
+            let t = sample.sim_time_s;
+            let demand = match &self.mode {
+                Mode::Passive { torque_nm } => *torque_nm,
+                Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg } => {
+                    mean_nm + amplitude_nm * (TAU * freq_hz * t + phase_deg.to_radians()).sin()
+                }
+            };
+            if demand.is_finite() {
+                demand
+            } else {
+                flags |= command_flags::OUTPUT_LIMITED;
+                self.last_torque_nm
+            }
+        } else {
+            self.inputs_rejected += 1;
+            flags |= command_flags::INPUT_REJECTED;
+            self.last_torque_nm
+        };
+        self.last_torque_nm = torque;
+        Command { answers_seq: sample.seq, torque_demand_nm: torque, flags, ..Command::default() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(seq: u64, t: f64) -> SensorSample {
+        SensorSample { seq, sim_time_s: t, ..SensorSample::default() }
+    }
+
+    #[test]
+    fn passive_holds_its_torque() {
+        let mut c = Controller::new(Mode::Passive { torque_nm: 1.0 });
+        for k in 0..10 {
+            let cmd = c.step(&sample(k, k as f64 * 1e-4));
+            assert_eq!(cmd.torque_demand_nm, 1.0);
+            assert_eq!(cmd.answers_seq, k);
+            assert_eq!(cmd.flags, 0);
+        }
+    }
+
+    #[test]
+    fn sine_follows_the_shared_clock() {
+        let mut c = Controller::new(Mode::Sine { mean_nm: 1.0, amplitude_nm: 0.5, freq_hz: 20.0, phase_deg: 90.0 });
+        assert!((c.step(&sample(0, 0.0)).torque_demand_nm - 1.5).abs() < 1e-12);
+        assert!((c.step(&sample(1, 0.025)).torque_demand_nm - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn non_finite_samples_are_refused_and_the_last_output_held() {
+        let mut c = Controller::new(Mode::Sine { mean_nm: 1.0, amplitude_nm: 0.5, freq_hz: 20.0, phase_deg: 0.0 });
+        let good = c.step(&sample(0, 0.01)).torque_demand_nm;
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut s = sample(1, 0.02);
+            s.channels.p1_pa = bad;
+            let cmd = c.step(&s);
+            assert_eq!(cmd.torque_demand_nm, good);
+            assert_eq!(cmd.flags, command_flags::INPUT_REJECTED);
+            let mut s = sample(2, bad);
+            s.sim_time_s = bad;
+            assert!(c.step(&s).torque_demand_nm.is_finite());
+        }
+        assert_eq!(c.inputs_rejected(), 6);
+        assert!(Mode::Sine { mean_nm: 1.0, amplitude_nm: f64::NAN, freq_hz: 20.0, phase_deg: 0.0 }.validate().is_err());
+    }
+}

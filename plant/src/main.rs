@@ -7,8 +7,10 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 
+use bridge::pacing::WaitMode;
 use plant::Params;
 use plant::linear::LinearParams;
+use plant::run::RunConfig;
 use plant::sim::{self, SimSpec};
 
 #[derive(Parser)]
@@ -20,6 +22,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run the rig in real time behind the bridge: it owns the clock and waits for a controller.
+    Run(Box<RunArgs>),
     /// Show or check a parameter set.
     Params {
         /// Print the parameter set as TOML (the defaults, or --config after loading).
@@ -89,6 +93,65 @@ enum Command {
     },
 }
 
+/// Shared by the real-time processes.
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Namespace of the services (runs with different namespaces coexist).
+    #[arg(long, env = bridge::service::NAMESPACE_ENV, default_value = bridge::service::DEFAULT_NAMESPACE)]
+    namespace: String,
+    /// Tick rate, Hz (1000 to 100000).
+    #[arg(long, default_value_t = 10_000.0)]
+    rate_hz: f64,
+    /// Run time, s (0: until SIGINT or SIGTERM).
+    #[arg(long, default_value_t = 0.0)]
+    duration_s: f64,
+    /// How to wait between ticks: spin (busy-poll), block (events and sleeps), hybrid (sleep, then spin).
+    #[arg(long, default_value = "spin")]
+    wait: WaitMode,
+    /// hybrid: stop sleeping this long before the deadline, µs.
+    #[arg(long, default_value_t = 20.0)]
+    spin_margin_us: f64,
+    /// Pin the process to this CPU.
+    #[arg(long)]
+    cpu: Option<usize>,
+    /// Run under SCHED_FIFO at this priority (1-99), if permitted.
+    #[arg(long)]
+    rt_priority: Option<i32>,
+    /// Lock the process's memory (mlockall), if permitted.
+    #[arg(long)]
+    mlock: bool,
+    /// Excitation frequency, Hz (x = X·sin(2πft)).
+    #[arg(long, default_value_t = 20.0)]
+    freq_hz: f64,
+    /// Excitation amplitude X, mm.
+    #[arg(long, default_value_t = 0.18)]
+    amplitude_mm: f64,
+    /// Torque held when the controller is absent or silent, N·m.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    safe_torque_nm: f64,
+    /// Misses in a row after which the safe torque is held.
+    #[arg(long, default_value_t = 10)]
+    safe_after_misses: u64,
+    /// Commands beyond ±this are refused as out of range, N·m (the drive clips at its peak).
+    #[arg(long, default_value_t = 18.0)]
+    command_limit_nm: f64,
+    /// Settling time before the transmitted force is measured, s.
+    #[arg(long, default_value_t = 1.0)]
+    settle_s: f64,
+    /// Give up if no controller connects within this time, s (0: wait forever).
+    #[arg(long, default_value_t = 0.0)]
+    start_timeout_s: f64,
+    /// A TOML parameter file.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Write the run summary as JSON to this file.
+    #[arg(long)]
+    summary: Option<PathBuf>,
+    /// Write the latency histograms (.hgrm) into this folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum Table {
     #[value(name = "1")]
@@ -149,6 +212,7 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
 
 fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
+        Command::Run(args) => run_realtime(&args)?,
         Command::Params { print, config } => {
             let params = load(config.as_deref())?;
             if print {
@@ -320,4 +384,104 @@ fn print_report(r: &sim::SimReport) {
         r.torque_peak_nm,
         if r.saturated { ", SATURATED" } else { "" }
     );
+}
+
+fn run_realtime(a: &RunArgs) -> Result<(), Failure> {
+    let params = load(a.config.as_deref())?;
+    let namespace = bridge::Namespace::new(&a.namespace).map_err(bad_input)?;
+    let bad = |m: String| bad_input(anyhow::anyhow!(m));
+    if !(a.rate_hz.is_finite() && (1_000.0..=100_000.0).contains(&a.rate_hz)) {
+        return Err(bad(format!("--rate-hz must be within 1000..=100000, got {}", a.rate_hz)));
+    }
+    for (name, v) in [
+        ("duration-s", a.duration_s),
+        ("settle-s", a.settle_s),
+        ("start-timeout-s", a.start_timeout_s),
+        ("spin-margin-us", a.spin_margin_us),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(bad(format!("--{name} must be zero or positive and finite, got {v}")));
+        }
+    }
+    if !(a.command_limit_nm.is_finite() && a.command_limit_nm > 0.0 && a.safe_torque_nm.is_finite()) {
+        return Err(bad("--command-limit-nm must be positive and --safe-torque-nm finite".into()));
+    }
+    if a.safe_torque_nm.abs() > a.command_limit_nm {
+        return Err(bad(format!("--safe-torque-nm {} is beyond --command-limit-nm", a.safe_torque_nm)));
+    }
+    let excitation = plant::Excitation::Sine { amplitude_m: a.amplitude_mm * 1e-3, freq_hz: a.freq_hz };
+    excitation.validate().map_err(bad_input)?;
+    if a.freq_hz * 2.0 >= a.rate_hz {
+        return Err(bad(format!("--freq-hz {} must be below half of --rate-hz", a.freq_hz)));
+    }
+    for path in [&a.summary].into_iter().flatten() {
+        ensure_parent(path)?;
+    }
+    if let Some(dir) = &a.out {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let cfg = RunConfig {
+        namespace,
+        rate_hz: a.rate_hz,
+        ticks: (a.duration_s > 0.0).then(|| (a.duration_s * a.rate_hz).round() as u64),
+        wait: a.wait,
+        spin_margin_ns: (a.spin_margin_us * 1e3) as u64,
+        safe_torque_nm: a.safe_torque_nm,
+        safe_after_misses: a.safe_after_misses.max(1),
+        command_limit_nm: a.command_limit_nm,
+        settle_s: a.settle_s,
+        start_timeout_s: (a.start_timeout_s > 0.0).then_some(a.start_timeout_s),
+        drain_ns: 1_000_000_000,
+        out_dir: a.out.clone(),
+    };
+    bridge::service::init_logging();
+    bridge::signal::install_termination_handler();
+    let notes =
+        bridge::rt::apply(&bridge::rt::RtOptions { cpu: a.cpu, rt_priority: a.rt_priority, lock_memory: a.mlock });
+    for n in &notes {
+        println!("plant: {n}");
+    }
+    let summary = plant::run::run(&params, excitation, &cfg, notes).map_err(anyhow::Error::from)?;
+    print_run_summary(&summary);
+    if let Some(path) = &a.summary {
+        write_json(path, &summary)?;
+    }
+    Ok(())
+}
+
+fn print_run_summary(s: &bridge::summary::PlantSummary) {
+    let rt = &s.latency_ns.round_trip;
+    println!(
+        "plant: {} ticks at {} Hz ({}) in {:.2} s: {} on time, {} missed, {} late, {} rejected, {} lost, {} in safe state",
+        s.cycles,
+        s.rate_hz,
+        s.wait,
+        s.duration_s,
+        s.on_time_commands,
+        s.deadline_misses,
+        s.late_commands,
+        s.rejected_commands,
+        s.lost_commands,
+        s.safe_state_ticks
+    );
+    println!(
+        "plant: round trip p50 {:.2} µs, p99 {:.2} µs, p99.9 {:.2} µs, p99.99 {:.2} µs, max {:.2} µs ({} answers)",
+        rt.p50 as f64 * 1e-3,
+        rt.p99 as f64 * 1e-3,
+        rt.p999 as f64 * 1e-3,
+        rt.p9999 as f64 * 1e-3,
+        rt.max as f64 * 1e-3,
+        rt.count
+    );
+    if let Some(f) = &s.force {
+        println!(
+            "plant: net force over {:.1} s: {:.2} kN/mm RMS, {:.3} kN/mm fundamental (spring alone {:.1}): reduction x{:.2} RMS, x{:.1} fundamental",
+            f.measured_s,
+            f.apparent_stiffness_rms_kn_per_mm,
+            f.apparent_stiffness_fundamental_kn_per_mm,
+            f.spring_stiffness_kn_per_mm,
+            f.rms_reduction,
+            f.fundamental_reduction
+        );
+    }
 }

@@ -1,6 +1,6 @@
 //! The `plant` binary: bad input gives a one-line error and exit status 2, never a panic.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed set-up is a failed test
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code: a failed set-up is a failed test
 
 use std::process::Command;
 

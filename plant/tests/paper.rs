@@ -1,6 +1,6 @@
 //! The nonlinear model against the paper (Sections 4 and 5) and against its own invariants.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test code: a failed set-up is a failed test
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code: a failed set-up is a failed test
 
 use std::f64::consts::TAU;
 

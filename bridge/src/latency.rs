@@ -1,0 +1,141 @@
+//! Latency recording: preallocated HdrHistograms (recording neither allocates nor locks), their
+//! percentiles for summaries, and HdrHistogram's percentile-distribution text format (`.hgrm`).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use hdrhistogram::Histogram;
+use serde::{Deserialize, Serialize};
+
+/// Largest value a histogram tracks exactly, ns (60 s); larger ones are recorded as this.
+const HIGHEST_NS: u64 = 60_000_000_000;
+
+/// A histogram of durations in nanoseconds, 3 significant digits, 1 ns to 60 s.
+#[derive(Debug, Clone)]
+pub struct LatencyHistogram {
+    histogram: Histogram<u64>,
+}
+
+/// Percentiles of a histogram, ns.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)] // the names are the percentiles
+pub struct Percentiles {
+    pub count: u64,
+    pub min: u64,
+    pub p50: u64,
+    pub p90: u64,
+    pub p99: u64,
+    pub p999: u64,
+    pub p9999: u64,
+    pub max: u64,
+    pub mean: f64,
+}
+
+impl Default for LatencyHistogram {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl LatencyHistogram {
+    /// An empty histogram with all its buckets allocated.
+    pub fn new() -> Self {
+        // Constant bounds that hdrhistogram accepts (low >= 1, high >= 2·low, sigfig <= 5): no
+        // input of a user or a peer reaches this.
+        #[allow(clippy::expect_used)]
+        let histogram = Histogram::new_with_bounds(1, HIGHEST_NS, 3).expect("valid constant histogram bounds");
+        Self { histogram }
+    }
+
+    /// Records one duration, ns (0 is recorded as 1 ns, beyond 60 s as 60 s). No allocation.
+    #[inline]
+    pub fn record(&mut self, ns: u64) {
+        self.histogram.saturating_record(ns.clamp(1, HIGHEST_NS));
+    }
+
+    /// Number of values recorded.
+    pub fn count(&self) -> u64 {
+        self.histogram.len()
+    }
+
+    /// Forgets every value (keeps the buckets).
+    pub fn reset(&mut self) {
+        self.histogram.reset();
+    }
+
+    /// The summary percentiles.
+    pub fn percentiles(&self) -> Percentiles {
+        let h = &self.histogram;
+        if h.is_empty() {
+            return Percentiles::default();
+        }
+        Percentiles {
+            count: h.len(),
+            min: h.min(),
+            p50: h.value_at_quantile(0.5),
+            p90: h.value_at_quantile(0.9),
+            p99: h.value_at_quantile(0.99),
+            p999: h.value_at_quantile(0.999),
+            p9999: h.value_at_quantile(0.9999),
+            max: h.max(),
+            mean: h.mean(),
+        }
+    }
+
+    /// The percentile distribution in HdrHistogram's standard text format (as Java's
+    /// `outputPercentileDistribution` prints it), values in microseconds.
+    pub fn to_hgrm(&self) -> String {
+        let h = &self.histogram;
+        let scale = 1000.0;
+        let mut out = String::new();
+        let _ = writeln!(out, "{:>12} {:>14} {:>10} {:>14}\n", "Value", "Percentile", "TotalCount", "1/(1-Percentile)");
+        let mut total = 0u64;
+        if !h.is_empty() {
+            for v in h.iter_quantiles(5) {
+                total += v.count_since_last_iteration();
+                let q = v.quantile_iterated_to();
+                let value = v.value_iterated_to() as f64 / scale;
+                if q < 1.0 {
+                    let _ = writeln!(out, "{value:12.3} {q:2.12} {total:10} {:14.2}", 1.0 / (1.0 - q));
+                } else {
+                    let _ = writeln!(out, "{value:12.3} {q:2.12} {total:10}");
+                }
+            }
+        }
+        let _ = writeln!(out, "#[Mean    = {:12.3}, StdDeviation   = {:12.3}]", h.mean() / scale, h.stdev() / scale);
+        let _ = writeln!(out, "#[Max     = {:12.3}, Total count    = {:12}]", h.max() as f64 / scale, h.len());
+        let _ = writeln!(out, "#[Buckets = {:12}, SubBuckets     = {:12}]", h.buckets(), h.distinct_values());
+        out
+    }
+
+    /// Writes [`Self::to_hgrm`] to a file.
+    pub fn write_hgrm(&self, path: &Path) -> std::io::Result<()> {
+        std::fs::write(path, self.to_hgrm())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_and_hgrm() {
+        let mut h = LatencyHistogram::new();
+        for v in 1..=10_000u64 {
+            h.record(v * 100);
+        }
+        h.record(0);
+        h.record(u64::MAX);
+        let p = h.percentiles();
+        assert_eq!(p.count, 10_002);
+        assert_eq!(p.min, 1);
+        assert!((499_000..=501_000).contains(&p.p50), "{p:?}");
+        assert!(p.max >= 59_000_000_000);
+        let text = h.to_hgrm();
+        assert!(text.starts_with("       Value     Percentile TotalCount 1/(1-Percentile)\n\n"), "{text}");
+        assert!(text.contains("#[Max     ="));
+        let last = text.lines().rev().find(|l| !l.starts_with('#') && !l.is_empty()).unwrap();
+        assert!(last.contains("1.000000000000"), "{last}");
+        assert!(last.trim_end().ends_with("10002"), "{last}");
+    }
+}

@@ -1,0 +1,74 @@
+//! How a loop waits for its next event: spinning, blocking, or sleeping then spinning.
+//!
+//! On this kind of machine (2 vCPUs) a blocking wake-up across cores costs 65-80 µs, which is most
+//! of a 10 kHz period; busy-polling costs a core but answers in about a microsecond. `hybrid`
+//! sleeps (with a 1 ns timer slack) until `margin` before the deadline and spins from there.
+
+use std::fmt;
+use std::str::FromStr;
+
+use crate::clock;
+
+/// The wait strategy of a loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WaitMode {
+    /// Busy-poll: lowest latency, one core per process.
+    #[default]
+    Spin,
+    /// Block on iceoryx2 events and absolute sleeps: no CPU, wake-up latency of the OS.
+    Block,
+    /// Sleep until shortly before the deadline, then spin.
+    Hybrid,
+}
+
+impl FromStr for WaitMode {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "spin" => Ok(Self::Spin),
+            "block" => Ok(Self::Block),
+            "hybrid" => Ok(Self::Hybrid),
+            other => Err(format!("unknown wait mode `{other}` (spin, block or hybrid)")),
+        }
+    }
+}
+
+impl fmt::Display for WaitMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Spin => "spin",
+            Self::Block => "block",
+            Self::Hybrid => "hybrid",
+        })
+    }
+}
+
+/// Default spin margin of `hybrid`, ns: the sleep ends this long before the deadline.
+pub const DEFAULT_SPIN_MARGIN_NS: u64 = 20_000;
+
+/// Waits that need no transport: idle until a deadline in the chosen mode.
+#[derive(Debug, Clone, Copy)]
+pub struct Pacer {
+    /// The mode.
+    pub mode: WaitMode,
+    /// `hybrid`'s margin, ns.
+    pub margin_ns: u64,
+}
+
+impl Pacer {
+    /// Idles towards `deadline_ns` without passing it: `spin` returns at once (the caller
+    /// polls), `hybrid` sleeps until `margin` before it, `block` sleeps until it.
+    #[inline]
+    pub fn idle_towards(&self, deadline_ns: u64, now_ns: u64) {
+        match self.mode {
+            WaitMode::Spin => {}
+            WaitMode::Hybrid => {
+                if deadline_ns > now_ns + self.margin_ns {
+                    clock::sleep_until_ns(deadline_ns - self.margin_ns);
+                }
+            }
+            WaitMode::Block => clock::sleep_until_ns(deadline_ns),
+        }
+    }
+}

@@ -1,0 +1,58 @@
+//! Real-time set-up of a loop process: timer slack, CPU pinning, SCHED_FIFO, memory locking.
+//! Each step falls back gracefully: it returns a note to print instead of failing the run.
+
+/// What the user asked for.
+#[derive(Debug, Clone, Default)]
+pub struct RtOptions {
+    /// Pin the process to this CPU.
+    pub cpu: Option<usize>,
+    /// Run under SCHED_FIFO at this priority (1-99).
+    pub rt_priority: Option<i32>,
+    /// Lock all current and future memory (no page faults in the loop).
+    pub lock_memory: bool,
+}
+
+/// Applies the options, always with a timer slack of 1 ns (so sleeps end on time). Returns one
+/// note per step that could not be applied, or that was applied, for the run's log.
+pub fn apply(options: &RtOptions) -> Vec<String> {
+    let mut notes = Vec::new();
+    // SAFETY: prctl(PR_SET_TIMERSLACK) takes an integer argument and touches no memory.
+    if unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) } != 0 {
+        notes.push(format!("timer slack not set: {}", std::io::Error::last_os_error()));
+    }
+    if let Some(cpu) = options.cpu {
+        // SAFETY: `set` is a zeroed cpu_set_t; CPU_SET bounds-checks nothing, so check first.
+        let result = unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            if cpu >= 8 * std::mem::size_of::<libc::cpu_set_t>() {
+                -1
+            } else {
+                libc::CPU_SET(cpu, &mut set);
+                libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
+            }
+        };
+        if result == 0 {
+            notes.push(format!("pinned to CPU {cpu}"));
+        } else {
+            notes.push(format!("not pinned to CPU {cpu}: {}", std::io::Error::last_os_error()));
+        }
+    }
+    if let Some(priority) = options.rt_priority {
+        let param = libc::sched_param { sched_priority: priority };
+        // SAFETY: `param` is a valid sched_param for the calling process (pid 0).
+        if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } == 0 {
+            notes.push(format!("SCHED_FIFO priority {priority}"));
+        } else {
+            notes.push(format!("SCHED_FIFO {priority} not permitted: {}", std::io::Error::last_os_error()));
+        }
+    }
+    if options.lock_memory {
+        // SAFETY: mlockall takes flags only.
+        if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
+            notes.push("memory locked".to_string());
+        } else {
+            notes.push(format!("memory not locked: {}", std::io::Error::last_os_error()));
+        }
+    }
+    notes
+}

@@ -1,0 +1,226 @@
+//! `hil`: the launcher of the HIL test bench. It starts the plant and the controller as separate
+//! processes, collects their summaries, and lists what runs on the bridge.
+
+mod launch;
+mod run;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+
+#[derive(Parser)]
+#[command(name = "hil", version, about = "HIL test bench for the Resonant EHA: run, measure, list")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plant and controller as separate processes: the paper's 20 Hz, 0.18 mm experiment with
+    /// 1 N·m preload at 10 kHz by default, with its summary, histograms and logs in a run folder.
+    Run(Box<RunArgs>),
+    /// List the live services and nodes of a namespace.
+    Services {
+        /// Namespace to list.
+        #[arg(long, env = bridge::service::NAMESPACE_ENV, default_value = bridge::service::DEFAULT_NAMESPACE)]
+        namespace: String,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Mode {
+    /// Constant torque (--mean-torque-nm).
+    Passive,
+    /// The sinusoidal torque that cancels the force (found in process unless given).
+    Sine,
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Plant run time, s.
+    #[arg(long, default_value_t = 3.0)]
+    duration_s: f64,
+    /// Tick rate, Hz.
+    #[arg(long, default_value_t = 10_000.0)]
+    rate_hz: f64,
+    /// Wait mode of both processes: spin, block or hybrid.
+    #[arg(long, default_value = "spin")]
+    wait: String,
+    /// Run folder (default runs/<UTC time>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Also write the summary JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Namespace of the run's services (default: hil-<pid>, unique to this run).
+    #[arg(long)]
+    namespace: Option<String>,
+    /// Controller mode.
+    #[arg(long, default_value = "sine")]
+    mode: Mode,
+    /// Excitation frequency, Hz.
+    #[arg(long, default_value_t = 20.0)]
+    freq_hz: f64,
+    /// Excitation amplitude, mm.
+    #[arg(long, default_value_t = 0.18)]
+    amplitude_mm: f64,
+    /// Mean (preload) torque, N·m.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    mean_torque_nm: f64,
+    /// sine: torque amplitude, N·m (default: the paper's procedure, searched in process).
+    #[arg(long)]
+    torque_amplitude_nm: Option<f64>,
+    /// sine: torque phase, degrees (default: searched with the amplitude).
+    #[arg(long, allow_negative_numbers = true)]
+    torque_phase_deg: Option<f64>,
+    /// Settling time before the net force is measured, s.
+    #[arg(long, default_value_t = 1.0)]
+    settle_s: f64,
+    /// A TOML parameter file for the plant.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Pin the plant to this CPU.
+    #[arg(long)]
+    plant_cpu: Option<usize>,
+    /// Pin the controller to this CPU.
+    #[arg(long)]
+    controller_cpu: Option<usize>,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(args) => run(&args),
+        Command::Services { namespace, json } => services(&namespace, json),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("hil: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn services(namespace: &str, json: bool) -> Result<ExitCode> {
+    bridge::service::init_logging();
+    let ns = bridge::Namespace::new(namespace)?;
+    let services = bridge::service::list_services(&ns)?;
+    let nodes = bridge::service::list_nodes(&ns)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "services": services, "nodes": nodes }))?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("namespace {ns}: {} services, {} nodes", services.len(), nodes.len());
+    for s in &services {
+        println!(
+            "  service {:<40} {:<18} {:<32} {} nodes",
+            s.name,
+            s.pattern,
+            s.payload.as_deref().unwrap_or("-"),
+            s.nodes
+        );
+    }
+    for n in &nodes {
+        println!("  node    {:<40} pid {:<8} {}", n.name, n.pid, n.state);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run(a: &RunArgs) -> Result<ExitCode> {
+    let params = match &a.config {
+        Some(p) => plant::Params::load(p)?,
+        None => plant::Params::table3(),
+    };
+    if !(a.duration_s.is_finite() && a.duration_s > 0.0) {
+        bail!("--duration-s must be positive, got {}", a.duration_s);
+    }
+    let wait: bridge::pacing::WaitMode = a.wait.parse().map_err(anyhow::Error::msg)?;
+    let namespace = a.namespace.clone().unwrap_or_else(|| format!("hil-{}", std::process::id()));
+    bridge::Namespace::new(&namespace)?;
+    let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(launch::utc_stamp()));
+    let mut controller_args: Vec<String> = Vec::new();
+    match a.mode {
+        Mode::Passive => controller_args.extend([
+            "--mode".into(),
+            "passive".into(),
+            "--torque-nm".into(),
+            a.mean_torque_nm.to_string(),
+        ]),
+        Mode::Sine => {
+            let (amplitude, phase) = match (a.torque_amplitude_nm, a.torque_phase_deg) {
+                (Some(t), Some(p)) => (t, p),
+                (None, None) => {
+                    let spec = plant::sim::SimSpec {
+                        freq_hz: a.freq_hz,
+                        amplitude_m: a.amplitude_mm * 1e-3,
+                        mean_torque_nm: a.mean_torque_nm,
+                        rate_hz: a.rate_hz,
+                        ..plant::sim::SimSpec::paper(a.freq_hz)
+                    };
+                    spec.validate().map_err(anyhow::Error::msg)?;
+                    let found = plant::sim::search_cancelling_torque(&params, &spec, 1e-4);
+                    println!(
+                        "torque for minimum force at {} Hz (in-process search, the paper's procedure): {:.4} N·m at {:.2}°",
+                        a.freq_hz, found.torque_amplitude_nm, found.torque_phase_deg
+                    );
+                    (found.torque_amplitude_nm, found.torque_phase_deg)
+                }
+                _ => bail!("give both --torque-amplitude-nm and --torque-phase-deg, or neither"),
+            };
+            controller_args.extend(
+                [
+                    "--mode",
+                    "sine",
+                    "--mean-torque-nm",
+                    &a.mean_torque_nm.to_string(),
+                    "--torque-amplitude-nm",
+                    &amplitude.to_string(),
+                    "--torque-phase-deg",
+                    &phase.to_string(),
+                    "--freq-hz",
+                    &a.freq_hz.to_string(),
+                ]
+                .iter()
+                .map(|s| s.to_string()),
+            );
+        }
+    }
+    if let Some(cpu) = a.controller_cpu {
+        controller_args.extend(["--cpu".into(), cpu.to_string()]);
+    }
+    let mut plant_args = vec!["--settle-s".to_string(), a.settle_s.to_string()];
+    if let Some(cpu) = a.plant_cpu {
+        plant_args.extend(["--cpu".into(), cpu.to_string()]);
+    }
+    if let Some(c) = &a.config {
+        plant_args.extend(["--config".into(), c.display().to_string()]);
+    }
+    let spec = run::RunSpec {
+        namespace,
+        dir: dir.clone(),
+        rate_hz: a.rate_hz,
+        duration_s: a.duration_s,
+        wait: wait.to_string(),
+        freq_hz: a.freq_hz,
+        amplitude_mm: a.amplitude_mm,
+        controller_args,
+        plant_args,
+    };
+    let summary = run::run(&spec)?;
+    run::print(&summary);
+    let text = serde_json::to_string_pretty(&summary)? + "\n";
+    let path = dir.join("summary.json");
+    std::fs::write(&path, &text).with_context(|| format!("writing {}", path.display()))?;
+    if let Some(p) = &a.json {
+        std::fs::write(p, &text).with_context(|| format!("writing {}", p.display()))?;
+    }
+    println!("  summary: {}", path.display());
+    Ok(if summary.accounting.accounted { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}

@@ -1,0 +1,273 @@
+//! `hil run`: plant and controller as separate OS processes, their summaries collected into one.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use bridge::latency::Percentiles;
+use bridge::summary::{ControllerSummary, ForceSummary, PlantLatency, PlantSummary};
+use serde::Serialize;
+
+use crate::launch::{self, Proc};
+
+/// What `hil run` runs.
+#[derive(Debug, Clone)]
+pub struct RunSpec {
+    /// Namespace of the run's services.
+    pub namespace: String,
+    /// Run folder.
+    pub dir: PathBuf,
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// Plant run time, s.
+    pub duration_s: f64,
+    /// Wait mode of both processes.
+    pub wait: String,
+    /// Excitation frequency, Hz.
+    pub freq_hz: f64,
+    /// Excitation amplitude, mm.
+    pub amplitude_mm: f64,
+    /// The controller's arguments after `controller run` (mode and its numbers).
+    pub controller_args: Vec<String>,
+    /// Extra arguments of `plant run`.
+    pub plant_args: Vec<String>,
+}
+
+/// How the two sides' counts add up: every sample and every command is accounted for.
+#[derive(Debug, Clone, Serialize)]
+pub struct Accounting {
+    /// Samples the plant sent.
+    pub samples_sent: u64,
+    /// Samples the controller received.
+    pub samples_received: u64,
+    /// Samples lost on the way (gaps).
+    pub samples_lost: u64,
+    /// Samples sent before the controller joined.
+    pub samples_before_join: u64,
+    /// Commands the controller sent.
+    pub commands_sent: u64,
+    /// Commands the plant received.
+    pub commands_received: u64,
+    /// Commands lost on the way (gaps).
+    pub commands_lost: u64,
+    /// sent = received + lost (+ before join) both ways, and every tick is on time or missed.
+    pub accounted: bool,
+}
+
+/// The run's summary (`summary.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    /// Run folder.
+    pub dir: String,
+    /// Namespace.
+    pub namespace: String,
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// Lock-step (waits for every command) or real time.
+    pub lockstep: bool,
+    /// Wait mode.
+    pub wait: String,
+    /// Wall time of the plant's loop, s.
+    pub duration_s: f64,
+    /// Ticks.
+    pub cycles: u64,
+    /// Ticks whose command was not there in time.
+    pub deadline_misses: u64,
+    /// deadline_misses / cycles.
+    pub miss_rate: f64,
+    /// Commands that came after their deadline.
+    pub late_commands: u64,
+    /// Samples and commands lost in transport.
+    pub lost_samples: u64,
+    /// Commands the plant refused.
+    pub rejected_commands: u64,
+    /// Ticks in safe state.
+    pub safe_state_ticks: u64,
+    /// Plant process id.
+    pub plant_pid: u32,
+    /// Controller process id.
+    pub controller_pid: u32,
+    /// The counts of both sides.
+    pub accounting: Accounting,
+    /// Latency percentiles, ns.
+    pub latency_ns: PlantLatency,
+    /// Controller compute time as the controller measured it, ns.
+    pub controller_compute_ns: Percentiles,
+    /// The transmitted force.
+    pub force: Option<ForceSummary>,
+    /// The plant's whole summary.
+    pub plant: PlantSummary,
+    /// The controller's whole summary.
+    pub controller: ControllerSummary,
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
+/// Starts both processes, waits for the run, collects and joins their summaries.
+pub fn run(spec: &RunSpec) -> Result<RunSummary> {
+    std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
+    let dir = spec.dir.display().to_string();
+    let plant_json = spec.dir.join("plant.json");
+    let controller_json = spec.dir.join("controller.json");
+    let mut controller_args: Vec<String> =
+        ["run", "--namespace", &spec.namespace, "--wait", &spec.wait].iter().map(|s| s.to_string()).collect();
+    controller_args.extend(spec.controller_args.iter().cloned());
+    controller_args.extend(
+        ["--on-plant-end", "exit", "--summary", &controller_json.display().to_string(), "--out", &dir]
+            .iter()
+            .map(|s| s.to_string()),
+    );
+    let mut plant_args: Vec<String> = vec![
+        "run".into(),
+        "--namespace".into(),
+        spec.namespace.clone(),
+        "--wait".into(),
+        spec.wait.clone(),
+        "--rate-hz".into(),
+        spec.rate_hz.to_string(),
+        "--duration-s".into(),
+        spec.duration_s.to_string(),
+        "--freq-hz".into(),
+        spec.freq_hz.to_string(),
+        "--amplitude-mm".into(),
+        spec.amplitude_mm.to_string(),
+        "--start-timeout-s".into(),
+        "30".into(),
+        "--summary".into(),
+        plant_json.display().to_string(),
+        "--out".into(),
+        dir.clone(),
+    ];
+    plant_args.extend(spec.plant_args.iter().cloned());
+
+    let mut controller =
+        Proc::spawn("controller", &launch::binary("controller")?, &controller_args, &spec.dir.join("controller.log"))?;
+    let mut plant = Proc::spawn("plant", &launch::binary("plant")?, &plant_args, &spec.dir.join("plant.log"))?;
+    let (plant_pid, controller_pid) = (plant.pid(), controller.pid());
+
+    let budget = Duration::from_secs_f64(spec.duration_s + 40.0);
+    let plant_status = match plant.wait_timeout(budget)? {
+        Some(s) => s,
+        None => plant.stop(Duration::from_secs(2))?,
+    };
+    let controller_status = match controller.wait_timeout(Duration::from_secs(5))? {
+        Some(s) => s,
+        None => controller.stop(Duration::from_secs(2))?,
+    };
+    if !plant_status.success() {
+        bail!("the plant failed ({plant_status}); see {}", spec.dir.join("plant.log").display());
+    }
+    if !controller_status.success() {
+        bail!("the controller failed ({controller_status}); see {}", spec.dir.join("controller.log").display());
+    }
+    let p: PlantSummary = read_json(&plant_json)?;
+    let c: ControllerSummary = read_json(&controller_json)?;
+    let accounting = Accounting {
+        samples_sent: p.samples_sent,
+        samples_received: c.samples_received,
+        samples_lost: c.samples_lost,
+        samples_before_join: c.samples_before_join,
+        commands_sent: c.commands_sent,
+        commands_received: p.commands_received,
+        commands_lost: p.lost_commands,
+        accounted: p.accounted()
+            && p.samples_sent == c.samples_received + c.samples_lost + c.samples_before_join
+            && c.commands_sent == p.commands_received + p.lost_commands,
+    };
+    Ok(RunSummary {
+        dir,
+        namespace: spec.namespace.clone(),
+        rate_hz: p.rate_hz,
+        lockstep: p.lockstep,
+        wait: p.wait.clone(),
+        duration_s: p.duration_s,
+        cycles: p.cycles,
+        deadline_misses: p.deadline_misses,
+        miss_rate: if p.cycles > 0 { p.deadline_misses as f64 / p.cycles as f64 } else { 0.0 },
+        late_commands: p.late_commands,
+        lost_samples: c.samples_lost + p.lost_commands,
+        rejected_commands: p.rejected_commands,
+        safe_state_ticks: p.safe_state_ticks,
+        plant_pid,
+        controller_pid,
+        accounting,
+        latency_ns: p.latency_ns.clone(),
+        controller_compute_ns: c.latency_ns.compute,
+        force: p.force.clone(),
+        plant: p,
+        controller: c,
+    })
+}
+
+fn us(ns: u64) -> f64 {
+    ns as f64 * 1e-3
+}
+
+/// The short table `hil run` prints.
+pub fn print(s: &RunSummary) {
+    println!(
+        "run {} (namespace {}, plant pid {}, controller pid {})",
+        s.dir, s.namespace, s.plant_pid, s.controller_pid
+    );
+    println!(
+        "  {} Hz, {}{}, {:.2} s: {} cycles, {} deadline misses ({:.3} %), {} late, {} lost, {} rejected, {} in safe state",
+        s.rate_hz,
+        s.wait,
+        if s.lockstep { ", lock-step" } else { "" },
+        s.duration_s,
+        s.cycles,
+        s.deadline_misses,
+        100.0 * s.miss_rate,
+        s.late_commands,
+        s.lost_samples,
+        s.rejected_commands,
+        s.safe_state_ticks
+    );
+    let a = &s.accounting;
+    println!(
+        "  accounting: samples {} sent = {} received + {} lost + {} before join; commands {} sent = {} received + {} lost: {}",
+        a.samples_sent,
+        a.samples_received,
+        a.samples_lost,
+        a.samples_before_join,
+        a.commands_sent,
+        a.commands_received,
+        a.commands_lost,
+        if a.accounted { "all accounted" } else { "NOT ACCOUNTED" }
+    );
+    println!("  latency, µs         p50      p99    p99.9   p99.99      max    count");
+    let l = &s.latency_ns;
+    for (name, p) in [
+        ("round trip", &l.round_trip),
+        ("sensor leg", &l.sensor_leg),
+        ("command leg", &l.command_leg),
+        ("controller", &l.controller_compute),
+        ("plant step", &l.step),
+        ("wake lateness", &l.wake_lateness),
+    ] {
+        println!(
+            "  {name:<15} {:8.2} {:8.2} {:8.2} {:8.2} {:8.2} {:8}",
+            us(p.p50),
+            us(p.p99),
+            us(p.p999),
+            us(p.p9999),
+            us(p.max),
+            p.count
+        );
+    }
+    if let Some(f) = &s.force {
+        println!(
+            "  net force over {:.1} s at {} Hz: {:.2} kN/mm RMS, {:.3} kN/mm fundamental; spring alone {:.1} kN/mm: reduction x{:.2} RMS, x{:.0} fundamental",
+            f.measured_s,
+            f.freq_hz,
+            f.apparent_stiffness_rms_kn_per_mm,
+            f.apparent_stiffness_fundamental_kn_per_mm,
+            f.spring_stiffness_kn_per_mm,
+            f.rms_reduction,
+            f.fundamental_reduction
+        );
+    }
+}
