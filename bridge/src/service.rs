@@ -64,9 +64,10 @@ pub enum BridgeError {
     },
 }
 
-fn transport<E: Debug>(what: impl Into<String>) -> impl FnOnce(E) -> BridgeError {
-    let what = what.into();
-    move |e| BridgeError::Transport { what, detail: format!("{e:?}") }
+/// Maps an iceoryx2 error to ours. The text is converted only when there is an error: on the hot
+/// path (`&'static str`) nothing is allocated.
+fn transport<E: Debug, W: Into<String>>(what: W) -> impl FnOnce(E) -> BridgeError {
+    move |e| BridgeError::Transport { what: what.into(), detail: format!("{e:?}") }
 }
 
 /// A validated namespace: letters, digits, `-` and `_`, at most 64 characters.
