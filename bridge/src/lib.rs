@@ -15,5 +15,5 @@ pub mod service;
 pub mod signal;
 pub mod summary;
 
-pub use sample::{Channels, Command, SensorSample, command_flags, sensor_flags};
+pub use sample::{ChannelDigest, Channels, Command, SensorSample, command_flags, sensor_flags};
 pub use service::{BridgeError, ControllerEnd, Namespace, Observer, PlantEnd};

@@ -110,6 +110,41 @@ pub struct Command {
     pub reserved: u32,
 }
 
+/// A running digest of the recorded channels of a sequence of samples (their bit patterns, with
+/// the simulated time and the applied torque; not the status flags): two runs are bit-identical
+/// when their digests are equal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ChannelDigest(pub u64);
+
+impl Default for ChannelDigest {
+    fn default() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl ChannelDigest {
+    /// Folds one sample in.
+    #[inline]
+    pub fn add(&mut self, s: &SensorSample) {
+        let c = &s.channels;
+        for word in [
+            s.seq,
+            s.sim_time_s.to_bits(),
+            c.load_cell_force_n.to_bits(),
+            c.p1_pa.to_bits(),
+            c.p2_pa.to_bits(),
+            c.resolver_angle_rad.to_bits(),
+            c.test_machine_position_m.to_bits(),
+            c.cylinder_extension_m.to_bits(),
+            c.motor_speed_rad_per_s.to_bits(),
+            c.motor_current_a.to_bits(),
+            s.applied_torque_nm.to_bits(),
+        ] {
+            self.0 = (self.0 ^ word).wrapping_mul(0x0000_0100_0000_01b3).rotate_left(29);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use std::mem::{align_of, offset_of, size_of};
@@ -148,6 +183,20 @@ mod tests {
         assert_eq!(offset_of!(Command, send_time_ns), 32);
         assert_eq!(offset_of!(Command, flags), 40);
         assert_eq!(offset_of!(Command, reserved), 44);
+    }
+
+    #[test]
+    fn digest_sees_every_bit() {
+        let a = SensorSample::default();
+        let mut b = a;
+        b.channels.p1_pa = f64::from_bits(1);
+        let (mut da, mut db) = (ChannelDigest::default(), ChannelDigest::default());
+        da.add(&a);
+        db.add(&b);
+        assert_ne!(da, db);
+        let mut dc = ChannelDigest::default();
+        dc.add(&SensorSample { flags: 7, ..a });
+        assert_eq!(da, dc, "flags are status, not channels");
     }
 
     #[test]

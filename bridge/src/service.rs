@@ -164,13 +164,47 @@ fn event_service(
         .map_err(transport(format!("opening service {}", ns.name(leaf))))
 }
 
+/// Wakes blocked listeners of an event service. Notifying costs ~100 ns even with nobody
+/// listening, and so does counting the listeners, so the count is refreshed every
+/// [`Waker::REFRESH`] calls: a peer that starts blocking is woken within that many messages
+/// (it waits with a timeout meanwhile).
+struct Waker {
+    service: event::PortFactory<ipc::Service>,
+    notifier: Notifier<ipc::Service>,
+    calls: std::cell::Cell<u32>,
+    listeners: std::cell::Cell<bool>,
+}
+
+impl Waker {
+    const REFRESH: u32 = 1024;
+
+    fn new(service: event::PortFactory<ipc::Service>, what: &'static str) -> Result<Self, BridgeError> {
+        let notifier = service.notifier_builder().create().map_err(transport(what))?;
+        let listeners = service.dynamic_config().number_of_listeners() > 0;
+        Ok(Self { service, notifier, calls: 0.into(), listeners: listeners.into() })
+    }
+
+    #[inline]
+    fn wake(&self) -> Result<(), BridgeError> {
+        let calls = self.calls.get().wrapping_add(1);
+        self.calls.set(calls);
+        if calls % Self::REFRESH == 0 {
+            self.listeners.set(self.service.dynamic_config().number_of_listeners() > 0);
+        }
+        if self.listeners.get() {
+            self.notifier.notify().map_err(transport("notifying a listener"))?;
+        }
+        Ok(())
+    }
+}
+
 /// The plant's end: publishes sensor samples, receives commands.
 pub struct PlantEnd {
     _node: Node<ipc::Service>,
     command_service: CommandService,
     publisher: Publisher<ipc::Service, SensorSample, ()>,
     subscriber: Subscriber<ipc::Service, Command, ()>,
-    notifier: Notifier<ipc::Service>,
+    waker: Waker,
     listener: Option<Listener<ipc::Service>>,
 }
 
@@ -190,10 +224,7 @@ impl PlantEnd {
             .buffer_size(COMMAND_BUFFER)
             .create()
             .map_err(transport("subscribing to commands"))?;
-        let notifier = event_service(&node, ns, "sensor_ready")?
-            .notifier_builder()
-            .create()
-            .map_err(transport("creating the sensor-ready notifier"))?;
+        let waker = Waker::new(event_service(&node, ns, "sensor_ready")?, "creating the sensor-ready notifier")?;
         let listener = if wakeups {
             Some(
                 event_service(&node, ns, "command_ready")?
@@ -204,7 +235,7 @@ impl PlantEnd {
         } else {
             None
         };
-        Ok(Self { _node: node, command_service, publisher, subscriber, notifier, listener })
+        Ok(Self { _node: node, command_service, publisher, subscriber, waker, listener })
     }
 
     /// Whether a controller is connected (it publishes commands).
@@ -223,7 +254,7 @@ impl PlantEnd {
             .write_payload(*sample)
             .send()
             .map_err(transport("sending a sensor sample"))?;
-        self.notifier.notify().map_err(transport("notifying sensor-ready"))?;
+        self.waker.wake()?;
         Ok(sent)
     }
 
@@ -248,7 +279,7 @@ pub struct ControllerEnd {
     sensor_service: SensorService,
     subscriber: Subscriber<ipc::Service, SensorSample, ()>,
     publisher: Publisher<ipc::Service, Command, ()>,
-    notifier: Notifier<ipc::Service>,
+    waker: Waker,
     listener: Option<Listener<ipc::Service>>,
 }
 
@@ -274,15 +305,12 @@ impl ControllerEnd {
         } else {
             None
         };
-        let notifier = event_service(&node, ns, "command_ready")?
-            .notifier_builder()
-            .create()
-            .map_err(transport("creating the command-ready notifier"))?;
+        let waker = Waker::new(event_service(&node, ns, "command_ready")?, "creating the command-ready notifier")?;
         let publisher = command.publisher_builder().create().map_err(transport(format!(
             "publishing on {} (is another controller running in namespace {ns}?)",
             ns.name("command")
         )))?;
-        Ok(Self { _node: node, sensor_service, subscriber, publisher, notifier, listener })
+        Ok(Self { _node: node, sensor_service, subscriber, publisher, waker, listener })
     }
 
     /// Whether a plant is connected (it publishes samples).
@@ -306,7 +334,7 @@ impl ControllerEnd {
             .write_payload(*command)
             .send()
             .map_err(transport("sending a command"))?;
-        self.notifier.notify().map_err(transport("notifying command-ready"))?;
+        self.waker.wake()?;
         Ok(sent)
     }
 
@@ -430,4 +458,51 @@ pub fn list_nodes(ns: &Namespace) -> Result<Vec<NodeInfo>, BridgeError> {
     .map_err(transport("listing nodes"))?;
     out.sort_by(|a, b| a.name.cmp(&b.name));
     Ok(out)
+}
+
+/// What the node registry says of a peer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PeerState {
+    /// Its node is alive.
+    Alive,
+    /// Its node is registered but its process is gone (killed, crashed).
+    Dead,
+    /// No node of that name.
+    Absent,
+}
+
+/// The state of the node `<ns>/<role>` (an alive one wins over dead leftovers).
+pub fn peer_state(ns: &Namespace, role: &str) -> Result<PeerState, BridgeError> {
+    let name = ns.name(role);
+    let mut state = PeerState::Absent;
+    for n in list_nodes(ns)? {
+        if n.name == name {
+            match n.state.as_str() {
+                "alive" => return Ok(PeerState::Alive),
+                "dead" => state = PeerState::Dead,
+                _ => {}
+            }
+        }
+    }
+    Ok(state)
+}
+
+/// Removes what dead nodes of the namespace left behind (their ports and shared memory), as a new
+/// node would at its creation. Returns the names and pids of the nodes removed.
+pub fn remove_dead_nodes(ns: &Namespace) -> Result<Vec<NodeInfo>, BridgeError> {
+    let prefix = ns.name("");
+    let mut removed = Vec::new();
+    Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(view) = state
+            && let Some(d) = view.details().clone()
+        {
+            let name = d.name().as_str().to_string();
+            if name.starts_with(&prefix) && view.try_remove_stale_resources().is_ok() {
+                removed.push(NodeInfo { name, pid: d.process_id().value(), state: "removed".into() });
+            }
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(transport("listing nodes"))?;
+    Ok(removed)
 }

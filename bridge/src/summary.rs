@@ -73,8 +73,23 @@ pub struct PlantSummary {
     pub rejected_commands: u64,
     /// Commands lost in transport (gaps in the command sequence).
     pub lost_commands: u64,
-    /// Ticks run in safe state (controller absent or silent).
+    /// Ticks run in safe state (controller absent or silent, and the first tick, which nothing
+    /// answers yet).
     pub safe_state_ticks: u64,
+    /// Times the loop was broken: the controller missed enough deadlines in a row for the plant
+    /// to go to its safe torque.
+    pub outages: u64,
+    /// Total time the loop was broken, s (from the first missed deadline to the first answer on
+    /// time again).
+    pub broken_s: f64,
+    /// The longest outage, s.
+    pub longest_outage_s: f64,
+    /// Controller processes found dead (killed or crashed) in the node registry.
+    pub controller_deaths: u64,
+    /// Lock-step only: steps per second across the processes.
+    pub lockstep_steps_per_s: Option<f64>,
+    /// Digest of every published sample's channels ([`crate::ChannelDigest`]), hex.
+    pub channels_digest: String,
     /// Ticks in which the drive limited the torque.
     pub saturated_ticks: u64,
     /// Latency histograms' percentiles, ns.
@@ -131,6 +146,8 @@ pub struct ControllerSummary {
     pub plant_runs: u64,
     /// End-of-run markers received.
     pub end_markers: u64,
+    /// Plants that went silent and were found dead or gone (no end-of-run marker).
+    pub plant_losses: u64,
     /// Latency percentiles, ns.
     pub latency_ns: ControllerLatency,
     /// Notes on the set-up.

@@ -70,6 +70,9 @@ struct RunArgs {
     /// What to do when the plant ends its run.
     #[arg(long, default_value = "wait")]
     on_plant_end: PlantEnd,
+    /// After this long without a sample, check whether the plant is still there, s.
+    #[arg(long, default_value_t = 0.5)]
+    plant_timeout_s: f64,
     /// Pin the process to this CPU.
     #[arg(long)]
     cpu: Option<usize>,
@@ -125,6 +128,9 @@ fn run(a: &RunArgs) -> Result<(), (u8, anyhow::Error)> {
     if !(a.spin_margin_us.is_finite() && a.spin_margin_us >= 0.0) {
         return Err(bad(anyhow::anyhow!("--spin-margin-us must be zero or positive")));
     }
+    if !(a.plant_timeout_s.is_finite() && a.plant_timeout_s > 0.0) {
+        return Err(bad(anyhow::anyhow!("--plant-timeout-s must be positive")));
+    }
     if let Some(p) = &a.summary {
         ensure_parent(p).map_err(failed)?;
     }
@@ -140,6 +146,7 @@ fn run(a: &RunArgs) -> Result<(), (u8, anyhow::Error)> {
             PlantEnd::Exit => OnPlantEnd::Exit,
         },
         out_dir: a.out.clone(),
+        plant_timeout_ns: (a.plant_timeout_s * 1e9) as u64,
     };
     bridge::service::init_logging();
     bridge::signal::install_termination_handler();

@@ -9,6 +9,7 @@ use bridge::latency::LatencyHistogram;
 use bridge::pacing::{Pacer, WaitMode};
 use bridge::sample::{Command, SensorSample, command_flags, sensor_flags};
 use bridge::summary::{ControllerLatency, ControllerSummary};
+use bridge::service::PeerState;
 use bridge::{BridgeError, ControllerEnd, Namespace};
 
 use crate::Controller;
@@ -35,6 +36,9 @@ pub struct RunConfig {
     pub on_plant_end: OnPlantEnd,
     /// Folder for the `.hgrm` files.
     pub out_dir: Option<PathBuf>,
+    /// After this long without a sample the controller asks the node registry whether the
+    /// plant is still there, ns.
+    pub plant_timeout_ns: u64,
 }
 
 /// Why a run failed.
@@ -62,6 +66,7 @@ struct Books {
     limited: u64,
     plant_runs: u64,
     end_markers: u64,
+    plant_losses: u64,
     last_seq: Option<u64>,
     /// This controller answered the plant's handshake, so it was there from sample 0 on.
     handshaken: bool,
@@ -107,6 +112,7 @@ pub fn run(mut controller: Controller, cfg: &RunConfig, notes: Vec<String>) -> R
         limited: 0,
         plant_runs: 0,
         end_markers: 0,
+        plant_losses: 0,
         last_seq: None,
         handshaken: false,
         compute: LatencyHistogram::new(),
@@ -122,6 +128,8 @@ pub fn run(mut controller: Controller, cfg: &RunConfig, notes: Vec<String>) -> R
     let mut previous: Option<SensorSample> = None;
     let mut period_ns: u64 = 0;
     let mut least_offset_ns: i64 = i64::MAX;
+    let mut last_arrival = clock::now_ns();
+    let mut silence_reported = false;
     'run: while !bridge::signal::termination_requested() {
         match cfg.wait {
             WaitMode::Spin => std::hint::spin_loop(),
@@ -167,7 +175,34 @@ pub fn run(mut controller: Controller, cfg: &RunConfig, notes: Vec<String>) -> R
                 books.skipped += 1;
             }
         }
+        if newest.is_none() && books.last_seq.is_some() {
+            // Silence in the middle of a run: is the plant still there? (No sample is due, so
+            // this I/O delays nothing.)
+            let now = clock::now_ns();
+            if now - last_arrival > cfg.plant_timeout_ns && !silence_reported {
+                silence_reported = true;
+                let state = bridge::service::peer_state(&cfg.namespace, "plant")?;
+                let seq = books.last_seq.unwrap_or(0);
+                match state {
+                    PeerState::Alive => println!("controller: plant silent after sample {seq}"),
+                    PeerState::Dead | PeerState::Absent => {
+                        let how = if state == PeerState::Dead { "died" } else { "is gone" };
+                        println!("controller: the plant {how} after sample {seq} (no end of run)");
+                        books.plant_losses += 1;
+                        books.last_seq = None;
+                        next_expected = None;
+                        previous = None;
+                        if cfg.on_plant_end == OnPlantEnd::Exit {
+                            break 'run;
+                        }
+                        println!("controller: waiting for a plant in namespace {}", cfg.namespace);
+                    }
+                }
+            }
+        }
         if let Some((s, rx)) = newest {
+            last_arrival = rx;
+            silence_reported = false;
             answer(&end, &mut controller, &mut books, &s, rx)?;
             if let Some(p) = previous
                 && s.seq > p.seq
@@ -202,6 +237,7 @@ pub fn run(mut controller: Controller, cfg: &RunConfig, notes: Vec<String>) -> R
         outputs_limited: books.limited,
         plant_runs: books.plant_runs,
         end_markers: books.end_markers,
+        plant_losses: books.plant_losses,
         latency_ns: ControllerLatency {
             compute: books.compute.percentiles(),
             sensor_leg: books.sensor_leg.percentiles(),

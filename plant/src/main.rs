@@ -126,9 +126,17 @@ struct RunArgs {
     /// Excitation amplitude X, mm.
     #[arg(long, default_value_t = 0.18)]
     amplitude_mm: f64,
-    /// Torque held when the controller is absent or silent, N·m.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    safe_torque_nm: f64,
+    /// Wait for every command instead of keeping time: as fast as both processes go, and
+    /// bit-identical to running plant and controller in one process.
+    #[arg(long)]
+    lockstep: bool,
+    /// Lock-step: give up when one answer takes longer than this, s.
+    #[arg(long, default_value_t = 2.0)]
+    lockstep_timeout_s: f64,
+    /// Torque held when the controller is absent or silent, N·m (default: the mean of the recent
+    /// commands, i.e. zero dynamic torque with the preload kept).
+    #[arg(long, allow_negative_numbers = true)]
+    safe_torque_nm: Option<f64>,
     /// Misses in a row after which the safe torque is held.
     #[arg(long, default_value_t = 10)]
     safe_after_misses: u64,
@@ -403,12 +411,16 @@ fn run_realtime(a: &RunArgs) -> Result<(), Failure> {
             return Err(bad(format!("--{name} must be zero or positive and finite, got {v}")));
         }
     }
-    if !(a.command_limit_nm.is_finite() && a.command_limit_nm > 0.0 && a.safe_torque_nm.is_finite()) {
-        return Err(bad("--command-limit-nm must be positive and --safe-torque-nm finite".into()));
+    if !(a.command_limit_nm.is_finite() && a.command_limit_nm > 0.0) {
+        return Err(bad(format!("--command-limit-nm must be positive, got {}", a.command_limit_nm)));
     }
-    if a.safe_torque_nm.abs() > a.command_limit_nm {
-        return Err(bad(format!("--safe-torque-nm {} is beyond --command-limit-nm", a.safe_torque_nm)));
-    }
+    let safe_torque = match a.safe_torque_nm {
+        Some(t) if !(t.is_finite() && t.abs() <= a.command_limit_nm) => {
+            return Err(bad(format!("--safe-torque-nm must be finite and within --command-limit-nm, got {t}")));
+        }
+        Some(t) => plant::run::SafeTorque::Fixed(t),
+        None => plant::run::SafeTorque::HoldMean,
+    };
     let excitation = plant::Excitation::Sine { amplitude_m: a.amplitude_mm * 1e-3, freq_hz: a.freq_hz };
     excitation.validate().map_err(bad_input)?;
     if a.freq_hz * 2.0 >= a.rate_hz {
@@ -424,14 +436,16 @@ fn run_realtime(a: &RunArgs) -> Result<(), Failure> {
         namespace,
         rate_hz: a.rate_hz,
         ticks: (a.duration_s > 0.0).then(|| (a.duration_s * a.rate_hz).round() as u64),
+        lockstep: a.lockstep,
         wait: a.wait,
         spin_margin_ns: (a.spin_margin_us * 1e3) as u64,
-        safe_torque_nm: a.safe_torque_nm,
+        safe_torque,
         safe_after_misses: a.safe_after_misses.max(1),
         command_limit_nm: a.command_limit_nm,
         settle_s: a.settle_s,
         start_timeout_s: (a.start_timeout_s > 0.0).then_some(a.start_timeout_s),
         drain_ns: 1_000_000_000,
+        lockstep_timeout_ns: (a.lockstep_timeout_s * 1e9) as u64,
         out_dir: a.out.clone(),
     };
     bridge::service::init_logging();
@@ -473,6 +487,15 @@ fn print_run_summary(s: &bridge::summary::PlantSummary) {
         rt.max as f64 * 1e-3,
         rt.count
     );
+    if s.outages > 0 {
+        println!(
+            "plant: loop broken {} times for {:.3} s in all (longest {:.3} s); {} dead controller(s) found",
+            s.outages, s.broken_s, s.longest_outage_s, s.controller_deaths
+        );
+    }
+    if let Some(r) = s.lockstep_steps_per_s {
+        println!("plant: lock-step {:.0} steps/s; channels digest {}", r, s.channels_digest);
+    }
     if let Some(f) = &s.force {
         println!(
             "plant: net force over {:.1} s: {:.2} kN/mm RMS, {:.3} kN/mm fundamental (spring alone {:.1}): reduction x{:.2} RMS, x{:.1} fundamental",

@@ -1,45 +1,62 @@
 //! `plant run`: the rig as a real-time process behind the bridge. It owns the clock.
 //!
-//! Each tick k, at its scheduled time t_k = t_0 + k·T:
-//! 1. the command answering sample k-1 must have arrived (it was due at t_k); it is applied
-//!    (zero-order hold over the tick, a one-sample delay like a digital drive). If it has not
-//!    arrived, that is a deadline miss: counted, flagged in sample k, the last command held;
-//!    after `safe_after_misses` misses in a row the plant holds its safe torque instead;
-//! 2. the model advances one period;
-//! 3. sample k is published stamped with t_k (its *scheduled* time, so lateness shows up in the
-//!    round trip instead of being hidden).
+//! Each tick k has a scheduled time t_k = t_0 + k·T:
+//! 1. the command answering sample k-1 is due at t_k; it is applied (zero-order hold over the
+//!    tick: a one-sample delay, like a digital drive). If it has not arrived by t_k, that is a
+//!    deadline miss: counted, flagged in sample k, the last command held; after
+//!    `safe_after_misses` misses in a row the plant holds its safe torque until the controller
+//!    answers on time again (an *outage*);
+//! 2. the model advances one period: as soon as the answer is there, ahead of t_k, so that
+//! 3. sample k is released at t_k exactly, stamped with t_k (its *scheduled* time: lateness shows
+//!    up in the round trip instead of being hidden).
 //!
-//! Between ticks the plant polls the command subscriber, stamping each arrival; a command that
-//! arrives after its deadline is counted late and never applied out of order. Everything in the
-//! loop is preallocated: no allocation, no locking, no I/O until the run ends.
+//! Between ticks the plant polls the command subscriber and stamps each arrival; a command that
+//! arrives after its deadline is counted late and never applied out of order. In lock-step the
+//! plant instead waits for each answer and goes on at once, as fast as the two processes allow.
+//! The loop allocates nothing of its own, takes no lock and does no I/O: a watchdog thread
+//! reports outages and dead controllers from atomics, and files are written after the loop.
 
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use bridge::clock;
 use bridge::latency::LatencyHistogram;
 use bridge::pacing::{Pacer, WaitMode};
-use bridge::sample::{Command, SensorSample, command_flags, sensor_flags};
+use bridge::sample::{ChannelDigest, Command, SensorSample, command_flags, sensor_flags};
+use bridge::service::PeerState;
 use bridge::summary::{ForceSummary, PlantLatency, PlantSummary};
 use bridge::{BridgeError, Namespace, PlantEnd};
 
 use crate::measure::{self, Harmonic};
 use crate::{Excitation, Params, Plant};
 
+/// The torque the plant holds while the controller is absent or silent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SafeTorque {
+    /// This torque, N·m.
+    Fixed(f64),
+    /// The mean of the recent commands (zero dynamic torque: a preload stays, its sine stops).
+    HoldMean,
+}
+
 /// How the plant runs.
 #[derive(Debug, Clone)]
 pub struct RunConfig {
     /// Services' namespace.
     pub namespace: Namespace,
-    /// Tick rate, Hz.
+    /// Tick rate, Hz (sets the model's step also in lock-step).
     pub rate_hz: f64,
     /// Ticks to run (`None`: until SIGINT/SIGTERM).
     pub ticks: Option<u64>,
+    /// Wait for every command instead of keeping time.
+    pub lockstep: bool,
     /// Wait mode between ticks.
     pub wait: WaitMode,
     /// `hybrid`'s spin margin, ns.
     pub spin_margin_ns: u64,
-    /// Torque held when no controller answers, N·m.
-    pub safe_torque_nm: f64,
+    /// Torque held when no controller answers.
+    pub safe_torque: SafeTorque,
     /// Misses in a row after which the safe torque is held.
     pub safe_after_misses: u64,
     /// Commands beyond ±this are refused as out of range, N·m.
@@ -50,6 +67,8 @@ pub struct RunConfig {
     pub start_timeout_s: Option<f64>,
     /// How long to wait for late answers after the last tick, ns.
     pub drain_ns: u64,
+    /// Lock-step: how long to wait for one answer before giving up, ns.
+    pub lockstep_timeout_ns: u64,
     /// Folder for the `.hgrm` histogram files (written after the loop).
     pub out_dir: Option<PathBuf>,
 }
@@ -76,10 +95,18 @@ pub enum RunError {
         /// The time waited.
         seconds: f64,
     },
+    /// In lock-step the controller stopped answering.
+    #[error("lock-step: no answer to sample {seq} within {seconds} s (controller gone?)")]
+    LockstepSilence {
+        /// The sample unanswered.
+        seq: u64,
+        /// The time waited.
+        seconds: f64,
+    },
 }
 
-/// Sample send times by sequence number, for the sensor leg of late answers.
-const SEND_TIME_RING: usize = 4096;
+/// Per-sample times kept for the answers, by sequence number modulo this.
+const RING: usize = 4096;
 
 /// The loop's accounting, all preallocated.
 struct Books {
@@ -92,10 +119,14 @@ struct Books {
     undelivered: u64,
     safe_ticks: u64,
     saturated_ticks: u64,
+    outages: u64,
+    broken_ticks: u64,
+    longest_outage_ticks: u64,
     last_command_seq: Option<u64>,
     /// Flags to raise on the next sample (late or rejected commands seen since the last one).
     carry_flags: u32,
-    send_times: Box<[u64; SEND_TIME_RING]>,
+    tick_times: Box<[u64; RING]>,
+    send_times: Box<[u64; RING]>,
     round_trip: LatencyHistogram,
     wake_lateness: LatencyHistogram,
     step: LatencyHistogram,
@@ -116,9 +147,13 @@ impl Books {
             undelivered: 0,
             safe_ticks: 0,
             saturated_ticks: 0,
+            outages: 0,
+            broken_ticks: 0,
+            longest_outage_ticks: 0,
             last_command_seq: None,
             carry_flags: 0,
-            send_times: Box::new([0; SEND_TIME_RING]),
+            tick_times: Box::new([0; RING]),
+            send_times: Box::new([0; RING]),
             round_trip: LatencyHistogram::new(),
             wake_lateness: LatencyHistogram::new(),
             step: LatencyHistogram::new(),
@@ -141,6 +176,15 @@ impl Schedule {
     fn tick(&self, k: u64) -> u64 {
         self.t0 + k * self.period
     }
+}
+
+/// What the loop tells the watchdog thread, lock-free.
+#[derive(Default)]
+struct Status {
+    tick: AtomicU64,
+    in_outage: AtomicBool,
+    outage_started_tick: AtomicU64,
+    done: AtomicBool,
 }
 
 /// The loop's transport side: the bridge end, the books and the command awaited.
@@ -180,15 +224,13 @@ impl Link<'_> {
                 continue;
             }
             let j = c.answers_seq;
-            books.round_trip.record(now.saturating_sub(self.schedule.tick(j)));
+            let recent = sent - j <= RING as u64;
+            let tick_time = if recent { books.tick_times[(j as usize) % RING] } else { self.schedule.tick(j) };
+            books.round_trip.record(now.saturating_sub(tick_time));
             // The legs need the controller's stamps on this machine's clock: a client that does
             // not stamp (zeros), or stamps on another clock, leaves them out.
-            let sent_at = books.send_times[(j as usize) % SEND_TIME_RING];
-            if sent - j <= SEND_TIME_RING as u64
-                && sent_at <= c.receive_time_ns
-                && c.receive_time_ns <= c.send_time_ns
-                && c.send_time_ns <= now
-            {
+            let sent_at = books.send_times[(j as usize) % RING];
+            if recent && sent_at <= c.receive_time_ns && c.receive_time_ns <= c.send_time_ns && c.send_time_ns <= now {
                 books.sensor_leg.record(c.receive_time_ns - sent_at);
                 books.controller_compute.record(c.send_time_ns - c.receive_time_ns);
                 books.command_leg.record(now - c.send_time_ns);
@@ -203,17 +245,17 @@ impl Link<'_> {
         Ok(())
     }
 
-    /// Waits in the pacer's mode until `deadline`, polling for the answer to `awaited`; returns
-    /// the wake-up time.
+    /// Waits in the pacer's mode until `deadline`, polling for the answer to `awaited`; with
+    /// `until_answer`, returns as soon as that answer is there. Returns the time it returned.
     #[inline]
-    fn wait_until(&mut self, awaited: Option<u64>, deadline: u64, sent: u64) -> Result<u64, BridgeError> {
+    fn wait(&mut self, awaited: Option<u64>, deadline: u64, sent: u64, until_answer: bool) -> Result<u64, BridgeError> {
         loop {
             let now = clock::now_ns();
             self.poll(awaited, deadline, sent)?;
-            if now >= deadline {
+            let answered = awaited.is_none() || self.pending.is_some();
+            if now >= deadline || (until_answer && answered) {
                 return Ok(now);
             }
-            let answered = awaited.is_none() || self.pending.is_some();
             match self.pacer.mode {
                 WaitMode::Spin => std::hint::spin_loop(),
                 WaitMode::Hybrid | WaitMode::Block if answered => self.pacer.idle_towards(deadline, now),
@@ -244,7 +286,7 @@ pub fn run(
     let hello = SensorSample { flags: sensor_flags::HANDSHAKE, ..SensorSample::default() };
     'handshake: loop {
         if bridge::signal::termination_requested() {
-            return Ok(summary(cfg, &plant, &books, 0, 0.0, None, notes));
+            return Ok(summary(cfg, &plant, &books, 0, 0.0, None, ChannelDigest::default(), 0, notes));
         }
         if let Some(limit) = cfg.start_timeout_s
             && (clock::now_ns() - waiting_since) as f64 * 1e-9 > limit
@@ -267,11 +309,15 @@ pub fn run(
         }
     }
 
+    let status = Arc::new(Status::default());
+    let watchdog = spawn_watchdog(cfg.namespace.clone(), Arc::clone(&status), period, cfg.lockstep);
+
     // Force measurement over whole periods after settling: a snapshot at each period boundary.
     let freq = excitation.frequency_hz(0.0);
     let mut force = Harmonic::new(freq.max(1e-9));
     let mut force_at_boundary: Option<(Harmonic, f64)> = None;
     let mut periods_seen = 0u64;
+    let mut digest = ChannelDigest::default();
 
     let schedule = Schedule { t0: clock::now_ns() + 1_000_000, period };
     let mut link = Link {
@@ -282,50 +328,94 @@ pub fn run(
         limit_nm: cfg.command_limit_nm,
         pending: None,
     };
-    let mut torque = cfg.safe_torque_nm;
+    // The mean of the commands (for the hold-mean safe torque), over about 0.25 s.
+    let mean_alpha = (dt / 0.25).min(1.0);
+    let mut command_mean = 0.0;
+    let mut torque = 0.0;
     let mut misses_in_row = 0u64;
+    let mut outage_start: Option<u64> = None;
     let mut k = 0u64;
-    let loop_start = schedule.t0;
+    let loop_start = clock::now_ns();
+    let mut failure = None;
     while cfg.ticks.is_none_or(|n| k < n) && !bridge::signal::termination_requested() {
-        let t_k = schedule.tick(k);
+        let t_k = if cfg.lockstep { 0 } else { schedule.tick(k) };
         let awaited = k.checked_sub(1);
-        let wake = link.wait_until(awaited, t_k, k)?;
+        // 1. The answer to sample k-1, due at t_k (lock-step: whenever it comes).
+        let mut wake = if cfg.lockstep {
+            let since = clock::now_ns();
+            let t = link.wait(awaited, since + cfg.lockstep_timeout_ns, k, true)?;
+            if awaited.is_some() && link.pending.is_none() {
+                failure =
+                    Some(RunError::LockstepSilence { seq: k - 1, seconds: cfg.lockstep_timeout_ns as f64 * 1e-9 });
+                break;
+            }
+            t
+        } else {
+            link.wait(awaited, t_k, k, true)?
+        };
+        let safe_torque = match cfg.safe_torque {
+            SafeTorque::Fixed(t) => t,
+            SafeTorque::HoldMean => command_mean,
+        };
         let books = &mut link.books;
-        books.wake_lateness.record(wake - t_k);
-        let mut flags = std::mem::take(&mut books.carry_flags);
+        let mut flags = 0;
         if awaited.is_some() {
             match link.pending.take() {
                 Some(c) => {
                     books.on_time += 1;
                     torque = c.torque_demand_nm;
+                    command_mean += mean_alpha * (torque - command_mean);
                     misses_in_row = 0;
+                    if let Some(start) = outage_start.take() {
+                        let ticks = k - start;
+                        books.broken_ticks += ticks;
+                        books.longest_outage_ticks = books.longest_outage_ticks.max(ticks);
+                        status.in_outage.store(false, Ordering::Relaxed);
+                    }
                 }
                 None => {
                     books.misses += 1;
                     misses_in_row += 1;
                     flags |= sensor_flags::COMMAND_MISSING;
+                    if misses_in_row == cfg.safe_after_misses {
+                        books.outages += 1;
+                        let start = k + 1 - misses_in_row;
+                        outage_start = Some(start);
+                        status.outage_started_tick.store(start, Ordering::Relaxed);
+                        status.in_outage.store(true, Ordering::Relaxed);
+                    }
                 }
             }
         }
-        let applied_demand = if misses_in_row >= cfg.safe_after_misses || awaited.is_none() {
+        let demand = if misses_in_row >= cfg.safe_after_misses || awaited.is_none() {
             flags |= sensor_flags::SAFE_STATE;
             books.safe_ticks += 1;
-            cfg.safe_torque_nm
+            safe_torque
         } else {
             torque
         };
+        // 2. Advance the model, ahead of t_k when the answer came early.
         let step_start = clock::now_ns();
-        let out = plant.step(applied_demand, dt);
+        let out = plant.step(demand, dt);
         books.step.record(clock::now_ns() - step_start);
         flags |= out.flags;
         if out.flags & (sensor_flags::PEAK_LIMIT | sensor_flags::CONTINUOUS_LIMIT) != 0 {
             books.saturated_ticks += 1;
         }
+        // 3. Release sample k at t_k.
+        if !cfg.lockstep && wake < t_k {
+            wake = link.wait(None, t_k, k, false)?;
+        }
+        let books = &mut link.books;
+        let tick_time = if cfg.lockstep { clock::now_ns() } else { t_k };
+        books.wake_lateness.record(wake.saturating_sub(tick_time));
+        flags |= std::mem::take(&mut books.carry_flags);
         let send_time = clock::now_ns();
-        books.send_times[(k as usize) % SEND_TIME_RING] = send_time;
+        books.tick_times[(k as usize) % RING] = tick_time;
+        books.send_times[(k as usize) % RING] = send_time;
         let sample = SensorSample {
             seq: k,
-            tick_time_ns: t_k,
+            tick_time_ns: tick_time,
             send_time_ns: send_time,
             sim_time_s: out.sim_time_s,
             channels: out.channels,
@@ -336,6 +426,7 @@ pub fn run(
         if end.publish(&sample)? == 0 {
             books.undelivered += 1;
         }
+        digest.add(&sample);
         if out.sim_time_s > cfg.settle_s {
             force.push(out.sim_time_s, out.channels.load_cell_force_n);
             let periods = ((out.sim_time_s - cfg.settle_s) * freq).floor() as u64;
@@ -345,13 +436,14 @@ pub fn run(
             }
         }
         k += 1;
+        status.tick.store(k, Ordering::Relaxed);
     }
     let loop_end = clock::now_ns();
 
     // The answer to the last sample is due at t_k too; then late answers get a grace period.
-    if k > 0 {
-        let t_k = schedule.tick(k);
-        link.wait_until(Some(k - 1), t_k, k)?;
+    if k > 0 && failure.is_none() {
+        let deadline = if cfg.lockstep { clock::now_ns() + cfg.lockstep_timeout_ns } else { schedule.tick(k) };
+        link.wait(Some(k - 1), deadline, k, true)?;
         if link.pending.take().is_some() {
             link.books.on_time += 1;
         } else {
@@ -363,15 +455,26 @@ pub fn run(
                 std::hint::spin_loop();
             }
         }
+    }
+    if let Some(start) = outage_start {
+        link.books.broken_ticks += k - start;
+        link.books.longest_outage_ticks = link.books.longest_outage_ticks.max(k - start);
+    }
+    if k > 0 {
         let marker = SensorSample {
             seq: k,
-            tick_time_ns: t_k,
+            tick_time_ns: clock::now_ns(),
             send_time_ns: clock::now_ns(),
             sim_time_s: plant.time_s(),
             flags: sensor_flags::END_OF_RUN,
             ..SensorSample::default()
         };
         end.publish(&marker)?;
+    }
+    status.done.store(true, Ordering::Relaxed);
+    let controller_deaths = watchdog.join().unwrap_or(0);
+    if let Some(e) = failure {
+        return Err(e);
     }
 
     let books = link.books;
@@ -410,9 +513,46 @@ pub fn run(
             h.write_hgrm(&path).map_err(|source| RunError::Io { path: path.display().to_string(), source })?;
         }
     }
-    Ok(summary(cfg, &plant, &books, k, duration_s, force, notes))
+    Ok(summary(cfg, &plant, &books, k, duration_s, force, digest, controller_deaths, notes))
 }
 
+/// Reports outages and dead controllers while the loop runs, from the loop's atomics and the
+/// node registry: printing and listing nodes are I/O, kept off the loop's thread. Returns the
+/// number of dead controller processes it found.
+fn spawn_watchdog(ns: Namespace, status: Arc<Status>, period_ns: u64, lockstep: bool) -> std::thread::JoinHandle<u64> {
+    std::thread::spawn(move || {
+        let mut deaths = 0;
+        let mut reported_outage = false;
+        while !status.done.load(Ordering::Relaxed) {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+            let in_outage = status.in_outage.load(Ordering::Relaxed);
+            let tick = status.tick.load(Ordering::Relaxed);
+            let at = |t: u64| if lockstep { format!("tick {t}") } else { format!("tick {t} ({:.3} s)", t as f64 * period_ns as f64 * 1e-9) };
+            if in_outage && !reported_outage {
+                let start = status.outage_started_tick.load(Ordering::Relaxed);
+                println!("plant: controller silent since {}: holding the safe torque", at(start));
+                if let Ok(PeerState::Dead) = bridge::service::peer_state(&ns, "controller") {
+                    deaths += 1;
+                    match bridge::service::remove_dead_nodes(&ns) {
+                        Ok(removed) => {
+                            for n in removed {
+                                println!("plant: {} (pid {}) is dead; its resources are removed", n.name, n.pid);
+                            }
+                        }
+                        Err(e) => println!("plant: the controller is dead; its resources stay: {e}"),
+                    }
+                }
+                reported_outage = true;
+            } else if !in_outage && reported_outage {
+                println!("plant: controller answering again at {}", at(tick));
+                reported_outage = false;
+            }
+        }
+        deaths
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
 fn summary(
     cfg: &RunConfig,
     plant: &Plant,
@@ -420,13 +560,16 @@ fn summary(
     cycles: u64,
     duration_s: f64,
     force: Option<ForceSummary>,
+    digest: ChannelDigest,
+    controller_deaths: u64,
     notes: Vec<String>,
 ) -> PlantSummary {
+    let tick_s = 1.0 / cfg.rate_hz;
     PlantSummary {
         namespace: cfg.namespace.to_string(),
         pid: std::process::id(),
         rate_hz: cfg.rate_hz,
-        lockstep: false,
+        lockstep: cfg.lockstep,
         wait: cfg.wait.to_string(),
         duration_s,
         sim_time_s: plant.time_s(),
@@ -440,6 +583,12 @@ fn summary(
         rejected_commands: books.rejected,
         lost_commands: books.lost,
         safe_state_ticks: books.safe_ticks,
+        outages: books.outages,
+        broken_s: books.broken_ticks as f64 * tick_s,
+        longest_outage_s: books.longest_outage_ticks as f64 * tick_s,
+        controller_deaths,
+        lockstep_steps_per_s: (cfg.lockstep && duration_s > 0.0).then(|| cycles as f64 / duration_s),
+        channels_digest: format!("{:016x}", digest.0),
         saturated_ticks: books.saturated_ticks,
         latency_ns: PlantLatency {
             round_trip: books.round_trip.percentiles(),

@@ -1,8 +1,7 @@
 //! `hil`: the launcher of the HIL test bench. It starts the plant and the controller as separate
 //! processes, collects their summaries, and lists what runs on the bridge.
 
-mod launch;
-mod run;
+use hil::{launch, reference, run};
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -79,6 +78,10 @@ struct RunArgs {
     /// sine: torque phase, degrees (default: searched with the amplitude).
     #[arg(long, allow_negative_numbers = true)]
     torque_phase_deg: Option<f64>,
+    /// Lock-step: the plant waits for every command and runs as fast as both processes go; the
+    /// result is checked bit for bit against the same code in one process.
+    #[arg(long)]
+    lockstep: bool,
     /// Settling time before the net force is measured, s.
     #[arg(long, default_value_t = 1.0)]
     settle_s: f64,
@@ -145,16 +148,10 @@ fn run(a: &RunArgs) -> Result<ExitCode> {
     let namespace = a.namespace.clone().unwrap_or_else(|| format!("hil-{}", std::process::id()));
     bridge::Namespace::new(&namespace)?;
     let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(launch::utc_stamp()));
-    let mut controller_args: Vec<String> = Vec::new();
-    match a.mode {
-        Mode::Passive => controller_args.extend([
-            "--mode".into(),
-            "passive".into(),
-            "--torque-nm".into(),
-            a.mean_torque_nm.to_string(),
-        ]),
+    let mode = match a.mode {
+        Mode::Passive => controller::Mode::Passive { torque_nm: a.mean_torque_nm },
         Mode::Sine => {
-            let (amplitude, phase) = match (a.torque_amplitude_nm, a.torque_phase_deg) {
+            let (amplitude_nm, phase_deg) = match (a.torque_amplitude_nm, a.torque_phase_deg) {
                 (Some(t), Some(p)) => (t, p),
                 (None, None) => {
                     let spec = plant::sim::SimSpec {
@@ -174,28 +171,33 @@ fn run(a: &RunArgs) -> Result<ExitCode> {
                 }
                 _ => bail!("give both --torque-amplitude-nm and --torque-phase-deg, or neither"),
             };
-            controller_args.extend(
-                [
-                    "--mode",
-                    "sine",
-                    "--mean-torque-nm",
-                    &a.mean_torque_nm.to_string(),
-                    "--torque-amplitude-nm",
-                    &amplitude.to_string(),
-                    "--torque-phase-deg",
-                    &phase.to_string(),
-                    "--freq-hz",
-                    &a.freq_hz.to_string(),
-                ]
-                .iter()
-                .map(|s| s.to_string()),
-            );
+            controller::Mode::Sine { mean_nm: a.mean_torque_nm, amplitude_nm, freq_hz: a.freq_hz, phase_deg }
         }
-    }
+    };
+    mode.validate().map_err(anyhow::Error::msg)?;
+    let mut controller_args: Vec<String> = match &mode {
+        controller::Mode::Passive { torque_nm } => vec!["--mode".into(), "passive".into(), "--torque-nm".into(), torque_nm.to_string()],
+        controller::Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg } => [
+            "--mode".to_string(),
+            "sine".into(),
+            "--mean-torque-nm".into(),
+            mean_nm.to_string(),
+            "--torque-amplitude-nm".into(),
+            amplitude_nm.to_string(),
+            "--torque-phase-deg".into(),
+            phase_deg.to_string(),
+            "--freq-hz".into(),
+            freq_hz.to_string(),
+        ]
+        .into(),
+    };
     if let Some(cpu) = a.controller_cpu {
         controller_args.extend(["--cpu".into(), cpu.to_string()]);
     }
     let mut plant_args = vec!["--settle-s".to_string(), a.settle_s.to_string()];
+    if a.lockstep {
+        plant_args.push("--lockstep".into());
+    }
     if let Some(cpu) = a.plant_cpu {
         plant_args.extend(["--cpu".into(), cpu.to_string()]);
     }
@@ -213,7 +215,13 @@ fn run(a: &RunArgs) -> Result<ExitCode> {
         controller_args,
         plant_args,
     };
-    let summary = run::run(&spec)?;
+    let mut summary = run::run(&spec)?;
+    if a.lockstep {
+        // The same plant and controller code in one process must give the same bits.
+        let excitation = plant::Excitation::Sine { amplitude_m: a.amplitude_mm * 1e-3, freq_hz: a.freq_hz };
+        let (digest, _) = reference::lockstep_digest(&params, excitation, mode, a.rate_hz, summary.cycles, 0.0);
+        summary.lockstep_identical = Some(format!("{:016x}", digest.0) == summary.plant.channels_digest);
+    }
     run::print(&summary);
     let text = serde_json::to_string_pretty(&summary)? + "\n";
     let path = dir.join("summary.json");
@@ -222,5 +230,6 @@ fn run(a: &RunArgs) -> Result<ExitCode> {
         std::fs::write(p, &text).with_context(|| format!("writing {}", p.display()))?;
     }
     println!("  summary: {}", path.display());
-    Ok(if summary.accounting.accounted { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    let ok = summary.accounting.accounted && summary.lockstep_identical != Some(false);
+    Ok(if ok { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }

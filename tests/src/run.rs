@@ -83,6 +83,14 @@ pub struct RunSummary {
     pub rejected_commands: u64,
     /// Ticks in safe state.
     pub safe_state_ticks: u64,
+    /// Times the loop was broken (controller silent long enough for the safe torque).
+    pub outages: u64,
+    /// Time the loop was broken in all, s.
+    pub broken_s: f64,
+    /// Lock-step: steps per second across the processes.
+    pub lockstep_steps_per_s: Option<f64>,
+    /// Lock-step: whether the channels are bit-identical to the same code in one process.
+    pub lockstep_identical: Option<bool>,
     /// Plant process id.
     pub plant_pid: u32,
     /// Controller process id.
@@ -191,6 +199,10 @@ pub fn run(spec: &RunSpec) -> Result<RunSummary> {
         lost_samples: c.samples_lost + p.lost_commands,
         rejected_commands: p.rejected_commands,
         safe_state_ticks: p.safe_state_ticks,
+        outages: p.outages,
+        broken_s: p.broken_s,
+        lockstep_steps_per_s: p.lockstep_steps_per_s,
+        lockstep_identical: None,
         plant_pid,
         controller_pid,
         accounting,
@@ -257,6 +269,17 @@ pub fn print(s: &RunSummary) {
             us(p.max),
             p.count
         );
+    }
+    if let Some(r) = s.lockstep_steps_per_s {
+        let same = match s.lockstep_identical {
+            Some(true) => "bit-identical to the same code in one process",
+            Some(false) => "NOT bit-identical to the same code in one process",
+            None => "not compared",
+        };
+        println!("  lock-step: {r:.0} steps/s across the processes; channels {same}");
+    }
+    if s.outages > 0 {
+        println!("  loop broken {} times, {:.3} s in all", s.outages, s.broken_s);
     }
     if let Some(f) = &s.force {
         println!(

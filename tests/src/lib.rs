@@ -1,0 +1,9 @@
+//! The HIL test bench: what the `hil` launcher does, as a library its integration tests share.
+//!
+//! - [`launch`]: the workspace's binaries as child processes.
+//! - [`run`]: `hil run`, plant and controller as separate processes, their summaries joined.
+//! - [`reference`]: the same plant and controller code in one process, for the lock-step check.
+
+pub mod launch;
+pub mod reference;
+pub mod run;
