@@ -188,7 +188,7 @@ impl Waker {
     fn wake(&self) -> Result<(), BridgeError> {
         let calls = self.calls.get().wrapping_add(1);
         self.calls.set(calls);
-        if calls % Self::REFRESH == 0 {
+        if calls.is_multiple_of(Self::REFRESH) {
             self.listeners.set(self.service.dynamic_config().number_of_listeners() > 0);
         }
         if self.listeners.get() {

@@ -84,7 +84,8 @@ pub struct PlantSummary {
     pub broken_s: f64,
     /// The longest outage, s.
     pub longest_outage_s: f64,
-    /// Controller processes found dead (killed or crashed) in the node registry.
+    /// Outages in which the controller's process was found dead (killed, crashed) or gone in
+    /// the node registry.
     pub controller_deaths: u64,
     /// Lock-step only: steps per second across the processes.
     pub lockstep_steps_per_s: Option<f64>,

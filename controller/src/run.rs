@@ -8,8 +8,8 @@ use bridge::clock;
 use bridge::latency::LatencyHistogram;
 use bridge::pacing::{Pacer, WaitMode};
 use bridge::sample::{Command, SensorSample, command_flags, sensor_flags};
-use bridge::summary::{ControllerLatency, ControllerSummary};
 use bridge::service::PeerState;
+use bridge::summary::{ControllerLatency, ControllerSummary};
 use bridge::{BridgeError, ControllerEnd, Namespace};
 
 use crate::Controller;

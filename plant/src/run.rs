@@ -123,6 +123,9 @@ struct Books {
     broken_ticks: u64,
     longest_outage_ticks: u64,
     last_command_seq: Option<u64>,
+    /// The highest `answers_seq` of a sample sent (even if the command was refused): the drain
+    /// waits for the last sample's.
+    highest_answer: Option<u64>,
     /// Flags to raise on the next sample (late or rejected commands seen since the last one).
     carry_flags: u32,
     tick_times: Box<[u64; RING]>,
@@ -151,6 +154,7 @@ impl Books {
             broken_ticks: 0,
             longest_outage_ticks: 0,
             last_command_seq: None,
+            highest_answer: None,
             carry_flags: 0,
             tick_times: Box::new([0; RING]),
             send_times: Box::new([0; RING]),
@@ -216,6 +220,9 @@ impl Link<'_> {
                 _ => {} // in order, or a restarted controller counting from 0 again
             }
             books.last_command_seq = Some(c.seq);
+            if c.answers_seq < sent {
+                books.highest_answer = books.highest_answer.max(Some(c.answers_seq));
+            }
             let valid =
                 c.torque_demand_nm.is_finite() && c.torque_demand_nm.abs() <= self.limit_nm && c.answers_seq < sent;
             if !valid {
@@ -448,9 +455,10 @@ pub fn run(
             link.books.on_time += 1;
         } else {
             link.books.misses += 1;
+            // Wait for the controller's answer to the last sample (it will be late), so that
+            // every command it sends is received and accounted.
             let grace = clock::now_ns() + cfg.drain_ns;
-            let late_before = link.books.late;
-            while clock::now_ns() < grace && link.books.late == late_before && end.controller_present() {
+            while clock::now_ns() < grace && link.books.highest_answer < Some(k - 1) && end.controller_present() {
                 link.poll(None, 0, k)?;
                 std::hint::spin_loop();
             }
@@ -523,29 +531,55 @@ fn spawn_watchdog(ns: Namespace, status: Arc<Status>, period_ns: u64, lockstep: 
     std::thread::spawn(move || {
         let mut deaths = 0;
         let mut reported_outage = false;
+        let mut reported_gone = false;
+        let mut last_check = std::time::Instant::now();
         while !status.done.load(Ordering::Relaxed) {
             std::thread::sleep(std::time::Duration::from_millis(20));
             let in_outage = status.in_outage.load(Ordering::Relaxed);
             let tick = status.tick.load(Ordering::Relaxed);
-            let at = |t: u64| if lockstep { format!("tick {t}") } else { format!("tick {t} ({:.3} s)", t as f64 * period_ns as f64 * 1e-9) };
+            let at = |t: u64| {
+                if lockstep {
+                    format!("tick {t}")
+                } else {
+                    format!("tick {t} ({:.3} s)", t as f64 * period_ns as f64 * 1e-9)
+                }
+            };
             if in_outage && !reported_outage {
                 let start = status.outage_started_tick.load(Ordering::Relaxed);
                 println!("plant: controller silent since {}: holding the safe torque", at(start));
-                if let Ok(PeerState::Dead) = bridge::service::peer_state(&ns, "controller") {
-                    deaths += 1;
-                    match bridge::service::remove_dead_nodes(&ns) {
-                        Ok(removed) => {
-                            for n in removed {
-                                println!("plant: {} (pid {}) is dead; its resources are removed", n.name, n.pid);
-                            }
-                        }
-                        Err(e) => println!("plant: the controller is dead; its resources stay: {e}"),
-                    }
-                }
                 reported_outage = true;
             } else if !in_outage && reported_outage {
                 println!("plant: controller answering again at {}", at(tick));
                 reported_outage = false;
+            }
+            // While the controller is silent, ask the node registry (every 200 ms) whether its
+            // process is gone: dead (registered, process gone) or already cleaned away by a node
+            // created since (iceoryx2 removes dead nodes then).
+            if in_outage && !reported_gone && last_check.elapsed() >= std::time::Duration::from_millis(200) {
+                last_check = std::time::Instant::now();
+                match bridge::service::peer_state(&ns, "controller") {
+                    Ok(PeerState::Dead) => {
+                        deaths += 1;
+                        reported_gone = true;
+                        match bridge::service::remove_dead_nodes(&ns) {
+                            Ok(removed) => {
+                                for n in removed {
+                                    println!("plant: {} (pid {}) is dead; its resources are removed", n.name, n.pid);
+                                }
+                            }
+                            Err(e) => println!("plant: the controller is dead; its resources stay: {e}"),
+                        }
+                    }
+                    Ok(PeerState::Absent) => {
+                        deaths += 1;
+                        reported_gone = true;
+                        println!("plant: the controller is gone (no controller node registered)");
+                    }
+                    Ok(PeerState::Alive) | Err(_) => {}
+                }
+            }
+            if !in_outage {
+                reported_gone = false;
             }
         }
         deaths

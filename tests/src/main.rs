@@ -176,7 +176,9 @@ fn run(a: &RunArgs) -> Result<ExitCode> {
     };
     mode.validate().map_err(anyhow::Error::msg)?;
     let mut controller_args: Vec<String> = match &mode {
-        controller::Mode::Passive { torque_nm } => vec!["--mode".into(), "passive".into(), "--torque-nm".into(), torque_nm.to_string()],
+        controller::Mode::Passive { torque_nm } => {
+            vec!["--mode".into(), "passive".into(), "--torque-nm".into(), torque_nm.to_string()]
+        }
         controller::Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg } => [
             "--mode".to_string(),
             "sine".into(),

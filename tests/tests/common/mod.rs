@@ -29,11 +29,36 @@ pub fn scratch(test: &str) -> PathBuf {
     dir
 }
 
+/// A child process that is killed if the test ends first (a failed test leaves nothing spinning).
+pub struct Proc(pub Child);
+
+impl std::ops::Deref for Proc {
+    type Target = Child;
+    fn deref(&self) -> &Child {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for Proc {
+    fn deref_mut(&mut self) -> &mut Child {
+        &mut self.0
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if let Ok(None) = self.0.try_wait() {
+            self.0.kill().ok();
+            self.0.wait().ok();
+        }
+    }
+}
+
 /// Starts a binary with its output into `log`.
-pub fn spawn(name: &str, args: &[&str], log: &Path) -> Child {
+pub fn spawn(name: &str, args: &[&str], log: &Path) -> Proc {
     let out = std::fs::File::create(log).unwrap();
     let err = out.try_clone().unwrap();
-    Command::new(bin(name)).args(args).stdin(Stdio::null()).stdout(out).stderr(err).spawn().unwrap()
+    Proc(Command::new(bin(name)).args(args).stdin(Stdio::null()).stdout(out).stderr(err).spawn().unwrap())
 }
 
 /// Waits for a child to exit, at most `timeout`; kills it after that and fails.
