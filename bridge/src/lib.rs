@@ -4,7 +4,8 @@
 //! sample types and their flags ([`sample`]), the services and the ends that hold them
 //! ([`service`]), and the shared machinery of a real-time loop: the clock ([`clock`]), real-time
 //! set-up ([`rt`]), wait modes ([`pacing`]), signal handling ([`signal`]), latency histograms
-//! ([`latency`]) and the run summaries the processes write ([`summary`]).
+//! ([`latency`]) and the run summaries the processes write ([`summary`]); and the baselines that
+//! stress it is measured against ([`stress`]).
 
 pub mod clock;
 pub mod latency;
@@ -13,6 +14,7 @@ pub mod rt;
 pub mod sample;
 pub mod service;
 pub mod signal;
+pub mod stress;
 pub mod summary;
 
 pub use sample::{ChannelDigest, Channels, Command, SensorSample, command_flags, sensor_flags};

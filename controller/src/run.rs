@@ -99,6 +99,49 @@ impl Books {
     }
 }
 
+/// When samples come: the plant's period and the least transport delay seen, on this clock.
+#[derive(Default)]
+struct Timing {
+    previous: Option<SensorSample>,
+    period_ns: u64,
+    least_offset_ns: Option<i64>,
+}
+
+impl Timing {
+    /// Learns from a sample received at `rx`.
+    fn observe(&mut self, s: &SensorSample, rx: u64) {
+        if let Some(p) = self.previous
+            && s.seq > p.seq
+        {
+            self.period_ns = s.tick_time_ns.saturating_sub(p.tick_time_ns) / (s.seq - p.seq);
+        }
+        self.previous = Some(*s);
+        let offset = rx as i64 - s.tick_time_ns as i64;
+        self.least_offset_ns = Some(self.least_offset_ns.map_or(offset, |o| o.min(offset)));
+    }
+
+    /// When the next sample is due here: the plant's schedule (tick time + period) moved onto
+    /// this clock by the least delay seen, so a late wake-up does not push the next one later
+    /// (and no shared clock is assumed).
+    fn next_expected(&self) -> Option<u64> {
+        match (self.previous, self.least_offset_ns) {
+            (Some(p), Some(o)) if self.period_ns > 0 => {
+                Some((p.tick_time_ns as i64 + self.period_ns as i64 + o).max(0) as u64)
+            }
+            _ => None,
+        }
+    }
+
+    /// Whether a sample received at `rx` came on schedule (within half a period), so no older
+    /// one can be waiting behind it: it is answered at once, without draining the buffer first.
+    fn fresh(&self, s: &SensorSample, rx: u64) -> bool {
+        match self.least_offset_ns {
+            Some(o) if self.period_ns > 0 => rx as i64 - s.tick_time_ns as i64 - o < (self.period_ns / 2) as i64,
+            _ => false,
+        }
+    }
+}
+
 /// Runs the controller until a signal (or the plant's end of run, with [`OnPlantEnd::Exit`]).
 pub fn run(mut controller: Controller, cfg: &RunConfig, notes: Vec<String>) -> Result<ControllerSummary, RunError> {
     let end = ControllerEnd::open(&cfg.namespace, cfg.wait == WaitMode::Block)?;
@@ -121,20 +164,14 @@ pub fn run(mut controller: Controller, cfg: &RunConfig, notes: Vec<String>) -> R
     if !end.plant_present() {
         println!("controller: waiting for a plant in namespace {}", cfg.namespace);
     }
-    // When the next sample is expected (hybrid): the plant's schedule (tick time + period) moved
-    // onto this clock by the least transport delay seen, so a late wake-up does not push the
-    // next one later (and no shared clock is assumed).
-    let mut next_expected: Option<u64> = None;
-    let mut previous: Option<SensorSample> = None;
-    let mut period_ns: u64 = 0;
-    let mut least_offset_ns: i64 = i64::MAX;
+    let mut timing = Timing::default();
     let mut last_arrival = clock::now_ns();
     let mut silence_reported = false;
     'run: while !bridge::signal::termination_requested() {
         match cfg.wait {
             WaitMode::Spin => std::hint::spin_loop(),
             WaitMode::Hybrid => {
-                if let Some(next) = next_expected {
+                if let Some(next) = timing.next_expected() {
                     pacer.idle_towards(next, clock::now_ns());
                 }
             }
@@ -152,8 +189,7 @@ pub fn run(mut controller: Controller, cfg: &RunConfig, notes: Vec<String>) -> R
                 }
                 books.last_seq = None;
                 books.end_markers += 1;
-                next_expected = None;
-                previous = None;
+                timing = Timing::default();
                 if let Some((old, old_rx)) = newest.take() {
                     answer(&end, &mut controller, &mut books, &old, old_rx)?;
                 }
@@ -171,6 +207,13 @@ pub fn run(mut controller: Controller, cfg: &RunConfig, notes: Vec<String>) -> R
             }
             books.received += 1;
             books.sequence(s.seq);
+            if newest.is_none() && timing.fresh(&s, rx) {
+                answer(&end, &mut controller, &mut books, &s, rx)?;
+                timing.observe(&s, rx);
+                last_arrival = rx;
+                silence_reported = false;
+                continue;
+            }
             if newest.replace((s, rx)).is_some() {
                 books.skipped += 1;
             }
@@ -190,8 +233,7 @@ pub fn run(mut controller: Controller, cfg: &RunConfig, notes: Vec<String>) -> R
                         println!("controller: the plant {how} after sample {seq} (no end of run)");
                         books.plant_losses += 1;
                         books.last_seq = None;
-                        next_expected = None;
-                        previous = None;
+                        timing = Timing::default();
                         if cfg.on_plant_end == OnPlantEnd::Exit {
                             break 'run;
                         }
@@ -204,15 +246,7 @@ pub fn run(mut controller: Controller, cfg: &RunConfig, notes: Vec<String>) -> R
             last_arrival = rx;
             silence_reported = false;
             answer(&end, &mut controller, &mut books, &s, rx)?;
-            if let Some(p) = previous
-                && s.seq > p.seq
-            {
-                period_ns = (s.tick_time_ns.saturating_sub(p.tick_time_ns)) / (s.seq - p.seq);
-            }
-            previous = Some(s);
-            least_offset_ns = least_offset_ns.min(rx as i64 - s.tick_time_ns as i64);
-            next_expected =
-                (period_ns > 0).then(|| (s.tick_time_ns as i64 + period_ns as i64 + least_offset_ns).max(0) as u64);
+            timing.observe(&s, rx);
         }
     }
     if let Some(dir) = &cfg.out_dir {

@@ -1,7 +1,7 @@
 //! `hil`: the launcher of the HIL test bench. It starts the plant and the controller as separate
 //! processes, collects their summaries, and lists what runs on the bridge.
 
-use hil::{launch, reference, run};
+use hil::{launch, reference, run, stress};
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -21,6 +21,47 @@ enum Command {
     /// Plant and controller as separate processes: the paper's 20 Hz, 0.18 mm experiment with
     /// 1 N·m preload at 10 kHz by default, with its summary, histograms and logs in a run folder.
     Run(Box<RunArgs>),
+    /// The closed loop at several rates, with same-run baselines and an optional CPU load.
+    Stress {
+        /// Tick rates, Hz, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "1000,10000,50000,100000")]
+        rates: Vec<f64>,
+        /// Time per measurement, s.
+        #[arg(long, default_value_t = 3.0)]
+        duration_s: f64,
+        /// Wait mode of the bridge's processes: spin, block or hybrid.
+        #[arg(long, default_value = "spin")]
+        wait: String,
+        /// Also measure a bare iceoryx2 and a raw shared-memory ping-pong on the same schedule.
+        #[arg(long)]
+        baseline: bool,
+        /// Competing load: none, or cpu (one busy process per CPU).
+        #[arg(long, default_value = "none")]
+        load: String,
+        /// Folder for the runs (default runs/stress-<UTC time>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Also write the report as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+    /// (internal) The ponger of a stress baseline.
+    #[command(hide = true)]
+    Pong {
+        /// iceoryx2 or raw.
+        #[arg(long)]
+        transport: String,
+        /// Namespace of the baseline.
+        #[arg(long)]
+        namespace: String,
+    },
+    /// (internal) Burn one CPU for a while.
+    #[command(hide = true)]
+    Burn {
+        /// How long, s.
+        #[arg(long)]
+        seconds: f64,
+    },
     /// List the live services and nodes of a namespace.
     Services {
         /// Namespace to list.
@@ -101,6 +142,17 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run(&args),
         Command::Services { namespace, json } => services(&namespace, json),
+        Command::Stress { rates, duration_s, wait, baseline, load, out, json } => {
+            stress_cmd(rates, duration_s, wait, baseline, &load, out, json)
+        }
+        Command::Pong { transport, namespace } => {
+            bridge::service::init_logging();
+            stress::pong(&transport, &namespace).map(|_| ExitCode::SUCCESS)
+        }
+        Command::Burn { seconds } => {
+            bridge::stress::burn(if seconds.is_finite() { seconds.clamp(0.0, 3600.0) } else { 0.0 });
+            Ok(ExitCode::SUCCESS)
+        }
     };
     match result {
         Ok(code) => code,
@@ -109,6 +161,48 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+fn stress_cmd(
+    rates: Vec<f64>,
+    duration_s: f64,
+    wait: String,
+    baseline: bool,
+    load: &str,
+    out: Option<PathBuf>,
+    json: Option<PathBuf>,
+) -> Result<ExitCode> {
+    bridge::service::init_logging();
+    let wait_mode: bridge::pacing::WaitMode = wait.parse().map_err(anyhow::Error::msg)?;
+    if rates.is_empty() || rates.iter().any(|r| !(r.is_finite() && (1_000.0..=100_000.0).contains(r))) {
+        bail!("--rates must be within 1000..=100000 Hz, got {rates:?}");
+    }
+    if !(duration_s.is_finite() && duration_s > 0.0) {
+        bail!("--duration-s must be positive, got {duration_s}");
+    }
+    let load_cpu = match load {
+        "none" => false,
+        "cpu" => true,
+        other => bail!("unknown --load `{other}` (none or cpu)"),
+    };
+    let spec = stress::StressSpec {
+        rates,
+        duration_s,
+        wait: wait_mode.to_string(),
+        baseline,
+        load_cpu,
+        dir: out.unwrap_or_else(stress::default_dir),
+    };
+    let report = stress::stress(&spec)?;
+    stress::print(&report);
+    let text = serde_json::to_string_pretty(&report)? + "\n";
+    let path = spec.dir.join("stress.json");
+    std::fs::write(&path, &text).with_context(|| format!("writing {}", path.display()))?;
+    if let Some(p) = json {
+        std::fs::write(&p, &text).with_context(|| format!("writing {}", p.display()))?;
+    }
+    println!("report: {}", path.display());
+    Ok(ExitCode::SUCCESS)
 }
 
 fn services(namespace: &str, json: bool) -> Result<ExitCode> {
