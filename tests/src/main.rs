@@ -38,6 +38,9 @@ enum Command {
         /// Competing load: none, or cpu (one busy process per CPU).
         #[arg(long, default_value = "none")]
         load: String,
+        /// Trials per measurement, interleaved; the table shows their medians.
+        #[arg(long, default_value_t = 1)]
+        repeat: usize,
         /// Folder for the runs (default runs/stress-<UTC time>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -142,9 +145,19 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run(&args),
         Command::Services { namespace, json } => services(&namespace, json),
-        Command::Stress { rates, duration_s, wait, baseline, load, out, json } => {
-            stress_cmd(rates, duration_s, wait, baseline, &load, out, json)
-        }
+        Command::Stress { rates, duration_s, wait, baseline, load, repeat, out, json } => stress_cmd(
+            stress::StressSpec {
+                rates,
+                duration_s,
+                wait,
+                baseline,
+                load_cpu: load == "cpu",
+                repeat,
+                dir: out.unwrap_or_else(stress::default_dir),
+            },
+            &load,
+            json,
+        ),
         Command::Pong { transport, namespace } => {
             bridge::service::init_logging();
             stress::pong(&transport, &namespace).map(|_| ExitCode::SUCCESS)
@@ -163,36 +176,22 @@ fn main() -> ExitCode {
     }
 }
 
-fn stress_cmd(
-    rates: Vec<f64>,
-    duration_s: f64,
-    wait: String,
-    baseline: bool,
-    load: &str,
-    out: Option<PathBuf>,
-    json: Option<PathBuf>,
-) -> Result<ExitCode> {
+fn stress_cmd(mut spec: stress::StressSpec, load: &str, json: Option<PathBuf>) -> Result<ExitCode> {
     bridge::service::init_logging();
-    let wait_mode: bridge::pacing::WaitMode = wait.parse().map_err(anyhow::Error::msg)?;
-    if rates.is_empty() || rates.iter().any(|r| !(r.is_finite() && (1_000.0..=100_000.0).contains(r))) {
-        bail!("--rates must be within 1000..=100000 Hz, got {rates:?}");
+    let wait_mode: bridge::pacing::WaitMode = spec.wait.parse().map_err(anyhow::Error::msg)?;
+    spec.wait = wait_mode.to_string();
+    if spec.rates.is_empty() || spec.rates.iter().any(|r| !(r.is_finite() && (1_000.0..=100_000.0).contains(r))) {
+        bail!("--rates must be within 1000..=100000 Hz, got {:?}", spec.rates);
     }
-    if !(duration_s.is_finite() && duration_s > 0.0) {
-        bail!("--duration-s must be positive, got {duration_s}");
+    if !(spec.duration_s.is_finite() && spec.duration_s > 0.0) {
+        bail!("--duration-s must be positive, got {}", spec.duration_s);
     }
-    let load_cpu = match load {
-        "none" => false,
-        "cpu" => true,
-        other => bail!("unknown --load `{other}` (none or cpu)"),
-    };
-    let spec = stress::StressSpec {
-        rates,
-        duration_s,
-        wait: wait_mode.to_string(),
-        baseline,
-        load_cpu,
-        dir: out.unwrap_or_else(stress::default_dir),
-    };
+    if !(1..=100).contains(&spec.repeat) {
+        bail!("--repeat must be within 1..=100, got {}", spec.repeat);
+    }
+    if load != "none" && load != "cpu" {
+        bail!("unknown --load `{load}` (none or cpu)");
+    }
     let report = stress::stress(&spec)?;
     stress::print(&report);
     let text = serde_json::to_string_pretty(&report)? + "\n";

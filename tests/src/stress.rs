@@ -27,6 +27,9 @@ pub struct StressSpec {
     pub baseline: bool,
     /// Add a competing CPU load (one busy process per CPU).
     pub load_cpu: bool,
+    /// Trials per measurement, interleaved (bridge, iceoryx2, raw, bridge, ...); each row is
+    /// the element-wise median of its trials, so one host stall does not decide a ratio.
+    pub repeat: usize,
     /// Folder for the runs' files.
     pub dir: PathBuf,
 }
@@ -38,7 +41,9 @@ pub struct StressRow {
     pub rate_hz: f64,
     /// `bridge`, `iceoryx2` or `raw`.
     pub transport: String,
-    /// Ticks.
+    /// Trials this row is the median of.
+    pub trials: usize,
+    /// Ticks per trial.
     pub cycles: u64,
     /// Deadline misses.
     pub misses: u64,
@@ -162,6 +167,7 @@ fn baseline(transport: &str, rate_hz: f64, spec: &StressSpec, tag: &str) -> Resu
     Ok(StressRow {
         rate_hz,
         transport: transport.into(),
+        trials: 1,
         cycles: report.cycles,
         misses: report.misses,
         miss_rate: report.misses as f64 / report.cycles.max(1) as f64,
@@ -170,8 +176,8 @@ fn baseline(transport: &str, rate_hz: f64, spec: &StressSpec, tag: &str) -> Resu
     })
 }
 
-fn bridge_run(rate_hz: f64, spec: &StressSpec, lockstep: bool) -> Result<run::RunSummary> {
-    let tag = if lockstep { "lockstep".to_string() } else { format!("{rate_hz}") };
+fn bridge_run(rate_hz: f64, spec: &StressSpec, lockstep: bool, trial: usize) -> Result<run::RunSummary> {
+    let tag = if lockstep { "lockstep".to_string() } else { format!("{rate_hz}-{trial}") };
     let run = RunSpec {
         namespace: format!("stress-{}-{}", std::process::id(), tag.replace('.', "_")),
         dir: spec.dir.join(format!("bridge-{tag}")),
@@ -186,6 +192,37 @@ fn bridge_run(rate_hz: f64, spec: &StressSpec, lockstep: bool) -> Result<run::Ru
     run::run(&run)
 }
 
+/// The element-wise median of trials of one measurement.
+fn median(trials: &[StressRow]) -> StressRow {
+    fn mid<T: Copy + PartialOrd>(mut v: Vec<T>) -> T {
+        v.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+        v[v.len() / 2]
+    }
+    let first = &trials[0];
+    let pick = |f: fn(&StressRow) -> u64| mid(trials.iter().map(f).collect());
+    let p = |f: fn(&Percentiles) -> u64| mid(trials.iter().map(|t| f(&t.round_trip)).collect());
+    StressRow {
+        rate_hz: first.rate_hz,
+        transport: first.transport.clone(),
+        trials: trials.len(),
+        cycles: first.cycles,
+        misses: pick(|t| t.misses),
+        miss_rate: mid(trials.iter().map(|t| t.miss_rate).collect()),
+        late: pick(|t| t.late),
+        round_trip: Percentiles {
+            count: p(|q| q.count),
+            min: p(|q| q.min),
+            p50: p(|q| q.p50),
+            p90: p(|q| q.p90),
+            p99: p(|q| q.p99),
+            p999: p(|q| q.p999),
+            p9999: p(|q| q.p9999),
+            max: p(|q| q.max),
+            mean: mid(trials.iter().map(|t| t.round_trip.mean).collect()),
+        },
+    }
+}
+
 /// Runs every measurement.
 pub fn stress(spec: &StressSpec) -> Result<StressReport> {
     std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
@@ -193,23 +230,35 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
     let mut ratios = Vec::new();
     for &rate in &spec.rates {
         let tag = format!("{rate}").replace('.', "_");
-        let _load = if spec.load_cpu { Some(Load::start(spec.duration_s * 3.0 + 10.0, &spec.dir)?) } else { None };
-        let b = bridge_run(rate, spec, false)?;
-        if !b.accounting.accounted {
-            anyhow::bail!("the bridge run at {rate} Hz does not account for every sample; see {}", b.dir);
-        }
-        let bridge = StressRow {
-            rate_hz: rate,
-            transport: "bridge".into(),
-            cycles: b.cycles,
-            misses: b.deadline_misses,
-            miss_rate: b.miss_rate,
-            late: b.late_commands,
-            round_trip: b.latency_ns.round_trip,
+        let _load = if spec.load_cpu {
+            Some(Load::start((spec.duration_s * 3.0 + 10.0) * spec.repeat as f64, &spec.dir)?)
+        } else {
+            None
         };
+        let (mut bridges, mut ioxs, mut raws) = (Vec::new(), Vec::new(), Vec::new());
+        for trial in 0..spec.repeat.max(1) {
+            let b = bridge_run(rate, spec, false, trial)?;
+            if !b.accounting.accounted {
+                anyhow::bail!("the bridge run at {rate} Hz does not account for every sample; see {}", b.dir);
+            }
+            bridges.push(StressRow {
+                rate_hz: rate,
+                transport: "bridge".into(),
+                trials: 1,
+                cycles: b.cycles,
+                misses: b.deadline_misses,
+                miss_rate: b.miss_rate,
+                late: b.late_commands,
+                round_trip: b.latency_ns.round_trip,
+            });
+            if spec.baseline {
+                ioxs.push(baseline("iceoryx2", rate, spec, &format!("{tag}-{trial}"))?);
+                raws.push(baseline("raw", rate, spec, &format!("{tag}-{trial}"))?);
+            }
+        }
+        let bridge = median(&bridges);
         if spec.baseline {
-            let iox = baseline("iceoryx2", rate, spec, &tag)?;
-            let raw = baseline("raw", rate, spec, &tag)?;
+            let (iox, raw) = (median(&ioxs), median(&raws));
             let r = |a: u64, b: u64| if b > 0 { a as f64 / b as f64 } else { f64::NAN };
             ratios.push(Ratios {
                 rate_hz: rate,
@@ -218,16 +267,14 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
                 p99_bridge_over_iceoryx2: r(bridge.round_trip.p99, iox.round_trip.p99),
                 miss_rate_bridge_minus_raw: bridge.miss_rate - raw.miss_rate,
             });
-            rows.push(bridge);
-            rows.push(iox);
-            rows.push(raw);
+            rows.extend([bridge, iox, raw]);
         } else {
             rows.push(bridge);
         }
     }
     let lockstep = {
         let _load = if spec.load_cpu { Some(Load::start(spec.duration_s + 10.0, &spec.dir)?) } else { None };
-        bridge_run(10_000.0, spec, true)?.lockstep_steps_per_s
+        bridge_run(10_000.0, spec, true, 0)?.lockstep_steps_per_s
     };
     Ok(StressReport {
         machine: machine(),
@@ -244,8 +291,14 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
 pub fn print(r: &StressReport) {
     let m = &r.machine;
     println!(
-        "machine: {} CPUs, {}, kernel {}; wait {}, load {}, {} s per measurement",
-        m.cpus, m.cpu_model, m.kernel, r.wait, r.load, r.duration_s
+        "machine: {} CPUs, {}, kernel {}; wait {}, load {}, {} s per trial, median of {} trial(s)",
+        m.cpus,
+        m.cpu_model,
+        m.kernel,
+        r.wait,
+        r.load,
+        r.duration_s,
+        r.rows.first().map_or(0, |row| row.trials)
     );
     println!(
         "{:>8} {:<9} {:>9} {:>7} {:>9} {:>8} {:>8} {:>9} {:>9} {:>9}",
