@@ -8,16 +8,22 @@
 //! - `sine`: T0 + Ta·sin(2π·f·t + φ), t the simulated time the plant stamps on each sample, so
 //!   the phase is relative to the test machine's displacement x = X·sin(2π·f·t) (the paper's
 //!   common waveform clock).
+//! - `adaptive`: online cancellation of the load-cell force at the excitation frequency
+//!   ([`adaptive`]: harmonic control with an identified secondary path, within the drive's
+//!   peak, continuous and slew limits).
 //!
 //! Every mode refuses a sample with a non-finite channel: it holds its last output, flags the
 //! command ([`bridge::command_flags::INPUT_REJECTED`]) and counts it. It never sends a
 //! non-finite torque.
 
+pub mod adaptive;
 pub mod run;
 
 use std::f64::consts::TAU;
 
 use bridge::{Command, SensorSample, command_flags};
+
+pub use adaptive::{Adaptive, AdaptiveConfig, AdaptiveState, SecondaryPath};
 
 /// What the controller does.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,6 +44,8 @@ pub enum Mode {
         /// Phase φ relative to the displacement, degrees.
         phase_deg: f64,
     },
+    /// Adaptive cancellation of the force at the excitation frequency.
+    Adaptive(AdaptiveConfig),
 }
 
 impl Mode {
@@ -46,6 +54,7 @@ impl Mode {
         match self {
             Mode::Passive { .. } => "passive",
             Mode::Sine { .. } => "sine",
+            Mode::Adaptive(_) => "adaptive",
         }
     }
 
@@ -65,6 +74,7 @@ impl Mode {
                     Err(format!("--freq-hz must be positive and finite, got {freq_hz}"))
                 }
             }
+            Mode::Adaptive(cfg) => cfg.validate(),
         }
     }
 }
@@ -73,6 +83,7 @@ impl Mode {
 #[derive(Debug, Clone)]
 pub struct Controller {
     mode: Mode,
+    adaptive: Option<Adaptive>,
     last_torque_nm: f64,
     inputs_rejected: u64,
 }
@@ -97,7 +108,16 @@ fn sample_is_finite(s: &SensorSample) -> bool {
 impl Controller {
     /// A controller in `mode` whose output before the first sample is 0 N·m.
     pub fn new(mode: Mode) -> Self {
-        Self { mode, last_torque_nm: 0.0, inputs_rejected: 0 }
+        let adaptive = match &mode {
+            Mode::Adaptive(cfg) => Some(Adaptive::new(cfg.clone())),
+            _ => None,
+        };
+        Self { mode, adaptive, last_torque_nm: 0.0, inputs_rejected: 0 }
+    }
+
+    /// The adaptive controller's state, in adaptive mode.
+    pub fn adaptive_state(&self) -> Option<AdaptiveState> {
+        self.adaptive.as_ref().map(Adaptive::state)
     }
 
     /// The mode.
@@ -115,11 +135,19 @@ impl Controller {
         let mut flags = 0;
         let torque = if sample_is_finite(sample) {
             let t = sample.sim_time_s;
-            let demand = match &self.mode {
-                Mode::Passive { torque_nm } => *torque_nm,
-                Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg } => {
+            let demand = match (&self.mode, &mut self.adaptive) {
+                (Mode::Passive { torque_nm }, _) => *torque_nm,
+                (Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg }, _) => {
                     mean_nm + amplitude_nm * (TAU * freq_hz * t + phase_deg.to_radians()).sin()
                 }
+                (Mode::Adaptive(_), Some(a)) => {
+                    let (demand, limited) = a.step(sample);
+                    if limited {
+                        flags |= command_flags::OUTPUT_LIMITED;
+                    }
+                    demand
+                }
+                (Mode::Adaptive(_), None) => self.last_torque_nm,
             };
             if demand.is_finite() {
                 demand

@@ -28,6 +28,9 @@ enum ModeName {
     Passive,
     /// T0 + Ta·sin(2πft + φ) on the plant's simulated clock.
     Sine,
+    /// Adaptive cancellation of the force at the excitation frequency (estimated from the
+    /// test-machine LVDT unless --freq-hz is given).
+    Adaptive,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -49,7 +52,7 @@ struct RunArgs {
     /// passive: the constant torque, N·m (0 = motor open circuit, 1 = the paper's preload).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     torque_nm: f64,
-    /// sine: mean torque T0, N·m.
+    /// sine, adaptive: mean torque T0 (preload), N·m.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     mean_torque_nm: f64,
     /// sine: torque amplitude Ta, N·m.
@@ -58,9 +61,28 @@ struct RunArgs {
     /// sine: phase φ relative to the displacement, degrees.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     torque_phase_deg: f64,
-    /// sine: frequency, Hz.
-    #[arg(long, default_value_t = 20.0)]
-    freq_hz: f64,
+    /// sine: frequency, Hz (default 20); adaptive: the excitation frequency if known (default:
+    /// estimated from the test-machine LVDT).
+    #[arg(long)]
+    freq_hz: Option<f64>,
+    /// adaptive: Newton step μ of each update, in (0, 1].
+    #[arg(long, default_value_t = 0.7)]
+    gain: f64,
+    /// adaptive: weight of each secant measurement of the secondary path, in (0, 1].
+    #[arg(long, default_value_t = 0.5)]
+    identification: f64,
+    /// adaptive: the drive's peak torque, N·m.
+    #[arg(long, default_value_t = 6.0)]
+    peak_torque_nm: f64,
+    /// adaptive: the drive's continuous (RMS) torque, N·m.
+    #[arg(long, default_value_t = 2.1)]
+    continuous_torque_nm: f64,
+    /// adaptive: the largest rate of change of the torque demand, N·m/s.
+    #[arg(long, default_value_t = 2000.0)]
+    slew_nm_per_s: f64,
+    /// adaptive: ramp time of the preload at start, s.
+    #[arg(long, default_value_t = 0.1)]
+    preload_ramp_s: f64,
     /// How to wait for samples: spin, block or hybrid.
     #[arg(long, default_value = "spin")]
     wait: WaitMode,
@@ -120,9 +142,20 @@ fn run(a: &RunArgs) -> Result<(), (u8, anyhow::Error)> {
         ModeName::Sine => Mode::Sine {
             mean_nm: a.mean_torque_nm,
             amplitude_nm: a.torque_amplitude_nm,
-            freq_hz: a.freq_hz,
+            freq_hz: a.freq_hz.unwrap_or(20.0),
             phase_deg: a.torque_phase_deg,
         },
+        ModeName::Adaptive => Mode::Adaptive(controller::AdaptiveConfig {
+            mean_nm: a.mean_torque_nm,
+            freq_hz: a.freq_hz,
+            gain: a.gain,
+            identification: a.identification,
+            preload_ramp_s: a.preload_ramp_s,
+            peak_nm: a.peak_torque_nm,
+            continuous_nm: a.continuous_torque_nm,
+            slew_nm_per_s: a.slew_nm_per_s,
+            path: controller::SecondaryPath::default(),
+        }),
     };
     mode.validate().map_err(|e| bad(anyhow::anyhow!(e)))?;
     if !(a.spin_margin_us.is_finite() && a.spin_margin_us >= 0.0) {

@@ -82,6 +82,8 @@ enum Mode {
     Passive,
     /// The sinusoidal torque that cancels the force (found in process unless given).
     Sine,
+    /// The adaptive controller (preload --mean-torque-nm, frequency from the LVDT).
+    Adaptive,
 }
 
 #[derive(clap::Args)]
@@ -243,6 +245,9 @@ fn run(a: &RunArgs) -> Result<ExitCode> {
     let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(launch::utc_stamp()));
     let mode = match a.mode {
         Mode::Passive => controller::Mode::Passive { torque_nm: a.mean_torque_nm },
+        Mode::Adaptive => {
+            controller::Mode::Adaptive(controller::AdaptiveConfig { mean_nm: a.mean_torque_nm, ..Default::default() })
+        }
         Mode::Sine => {
             let (amplitude_nm, phase_deg) = match (a.torque_amplitude_nm, a.torque_phase_deg) {
                 (Some(t), Some(p)) => (t, p),
@@ -268,24 +273,7 @@ fn run(a: &RunArgs) -> Result<ExitCode> {
         }
     };
     mode.validate().map_err(anyhow::Error::msg)?;
-    let mut controller_args: Vec<String> = match &mode {
-        controller::Mode::Passive { torque_nm } => {
-            vec!["--mode".into(), "passive".into(), "--torque-nm".into(), torque_nm.to_string()]
-        }
-        controller::Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg } => [
-            "--mode".to_string(),
-            "sine".into(),
-            "--mean-torque-nm".into(),
-            mean_nm.to_string(),
-            "--torque-amplitude-nm".into(),
-            amplitude_nm.to_string(),
-            "--torque-phase-deg".into(),
-            phase_deg.to_string(),
-            "--freq-hz".into(),
-            freq_hz.to_string(),
-        ]
-        .into(),
-    };
+    let mut controller_args = run::controller_args(&mode);
     if let Some(cpu) = a.controller_cpu {
         controller_args.extend(["--cpu".into(), cpu.to_string()]);
     }

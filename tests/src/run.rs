@@ -109,6 +109,42 @@ pub struct RunSummary {
     pub controller: ControllerSummary,
 }
 
+/// The `controller run` arguments that select `mode`.
+pub fn controller_args(mode: &controller::Mode) -> Vec<String> {
+    let mut v: Vec<String> = Vec::new();
+    let mut put = |k: &str, x: String| {
+        v.push(k.to_string());
+        v.push(x);
+    };
+    match mode {
+        controller::Mode::Passive { torque_nm } => {
+            put("--mode", "passive".into());
+            put("--torque-nm", torque_nm.to_string());
+        }
+        controller::Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg } => {
+            put("--mode", "sine".into());
+            put("--mean-torque-nm", mean_nm.to_string());
+            put("--torque-amplitude-nm", amplitude_nm.to_string());
+            put("--torque-phase-deg", phase_deg.to_string());
+            put("--freq-hz", freq_hz.to_string());
+        }
+        controller::Mode::Adaptive(c) => {
+            put("--mode", "adaptive".into());
+            put("--mean-torque-nm", c.mean_nm.to_string());
+            if let Some(f) = c.freq_hz {
+                put("--freq-hz", f.to_string());
+            }
+            put("--gain", c.gain.to_string());
+            put("--identification", c.identification.to_string());
+            put("--preload-ramp-s", c.preload_ramp_s.to_string());
+            put("--peak-torque-nm", c.peak_nm.to_string());
+            put("--continuous-torque-nm", c.continuous_nm.to_string());
+            put("--slew-nm-per-s", c.slew_nm_per_s.to_string());
+        }
+    }
+    v
+}
+
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
