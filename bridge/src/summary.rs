@@ -34,8 +34,18 @@ pub struct ForceSummary {
     pub apparent_stiffness_fundamental_kn_per_mm: f64,
     pub spring_stiffness_kn_per_mm: f64,
     pub net_force_rms_n: f64,
+    /// Amplitude of the net force's fundamental, N.
+    pub net_force_fundamental_n: f64,
+    /// Its phase relative to x, degrees.
+    pub fundamental_phase_deg: f64,
     pub rms_reduction: f64,
     pub fundamental_reduction: f64,
+    /// Mean of the torque the drive applied, N·m.
+    pub torque_mean_nm: f64,
+    /// Amplitude of the applied torque's fundamental, N·m.
+    pub torque_amplitude_nm: f64,
+    /// Its phase relative to x = X·sin(2πft), degrees.
+    pub torque_phase_deg: f64,
 }
 
 /// What `plant run` writes.
@@ -97,6 +107,10 @@ pub struct PlantSummary {
     pub latency_ns: PlantLatency,
     /// The transmitted force, when the run was long enough to measure it.
     pub force: Option<ForceSummary>,
+    /// Excitation periods recorded in `periods.csv` (one line per period of x).
+    pub periods_recorded: u64,
+    /// Periods not recorded because the preallocated log was full.
+    pub periods_dropped: u64,
     /// Notes on the set-up (pinning, priorities, fall-backs).
     pub notes: Vec<String>,
 }

@@ -149,6 +149,28 @@ impl Excitation {
         }
     }
 
+    /// The (largest) displacement amplitude, m.
+    pub fn amplitude_m(&self) -> f64 {
+        match self {
+            Excitation::Still => 0.0,
+            Excitation::Sine { amplitude_m, .. }
+            | Excitation::Chirp { amplitude_m, .. }
+            | Excitation::SineStep { amplitude_m, .. } => *amplitude_m,
+            Excitation::MultiSine { tones } => tones.iter().map(|t| t.amplitude_m).fold(0.0, f64::max),
+        }
+    }
+
+    /// The highest frequency it reaches, Hz.
+    pub fn max_frequency_hz(&self) -> f64 {
+        match self {
+            Excitation::Still => 0.0,
+            Excitation::Sine { freq_hz, .. } => *freq_hz,
+            Excitation::MultiSine { tones } => tones.iter().map(|t| t.freq_hz).fold(0.0, f64::max),
+            Excitation::Chirp { start_hz, end_hz, .. } => start_hz.max(*end_hz),
+            Excitation::SineStep { freq_hz, then_hz, .. } => freq_hz.max(*then_hz),
+        }
+    }
+
     /// The excitation frequency at time `t`, Hz (the lowest tone of a multi-sine; 0 when still).
     pub fn frequency_hz(&self, t: f64) -> f64 {
         match self {

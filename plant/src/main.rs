@@ -126,6 +126,12 @@ struct RunArgs {
     /// Excitation amplitude X, mm.
     #[arg(long, default_value_t = 0.18)]
     amplitude_mm: f64,
+    /// Step the excitation frequency to this value (phase-continuous), Hz.
+    #[arg(long, requires = "step_at_s")]
+    step_to_hz: Option<f64>,
+    /// When the frequency steps, s of simulated time.
+    #[arg(long, requires = "step_to_hz")]
+    step_at_s: Option<f64>,
     /// Wait for every command instead of keeping time: as fast as both processes go, and
     /// bit-identical to running plant and controller in one process.
     #[arg(long)]
@@ -421,10 +427,14 @@ fn run_realtime(a: &RunArgs) -> Result<(), Failure> {
         Some(t) => plant::run::SafeTorque::Fixed(t),
         None => plant::run::SafeTorque::HoldMean,
     };
-    let excitation = plant::Excitation::Sine { amplitude_m: a.amplitude_mm * 1e-3, freq_hz: a.freq_hz };
+    let amplitude_m = a.amplitude_mm * 1e-3;
+    let excitation = match (a.step_to_hz, a.step_at_s) {
+        (Some(then_hz), Some(at_s)) => plant::Excitation::SineStep { amplitude_m, freq_hz: a.freq_hz, then_hz, at_s },
+        _ => plant::Excitation::Sine { amplitude_m, freq_hz: a.freq_hz },
+    };
     excitation.validate().map_err(bad_input)?;
-    if a.freq_hz * 2.0 >= a.rate_hz {
-        return Err(bad(format!("--freq-hz {} must be below half of --rate-hz", a.freq_hz)));
+    if excitation.max_frequency_hz() * 2.0 >= a.rate_hz {
+        return Err(bad(format!("the excitation frequency must be below half of --rate-hz {}", a.rate_hz)));
     }
     for path in [&a.summary].into_iter().flatten() {
         ensure_parent(path)?;

@@ -182,6 +182,120 @@ impl Schedule {
     }
 }
 
+/// One period of the excitation (between upward zero crossings of x), for `periods.csv`.
+#[derive(Debug, Clone, Copy)]
+struct PeriodRecord {
+    end_s: f64,
+    freq_hz: f64,
+    force_fundamental_n: f64,
+    force_rms_n: f64,
+    torque_mean_nm: f64,
+    torque_amplitude_nm: f64,
+}
+
+/// Measures the transmitted force and the applied torque: over whole periods after settling
+/// (restarted when the excitation frequency changes), and period by period. Preallocated.
+struct Recorder {
+    settle_s: f64,
+    freq: f64,
+    force: Harmonic,
+    torque: Harmonic,
+    start_s: Option<f64>,
+    whole: Option<(Harmonic, Harmonic, f64)>,
+    periods_done: u64,
+    period_force: Harmonic,
+    period_torque: Harmonic,
+    last_x: f64,
+    last_crossing_s: Option<f64>,
+    log: Vec<PeriodRecord>,
+    dropped: u64,
+}
+
+impl Recorder {
+    fn new(settle_s: f64, freq: f64, capacity: usize) -> Self {
+        let f = freq.max(1e-9);
+        Self {
+            settle_s,
+            freq: f,
+            force: Harmonic::new(f),
+            torque: Harmonic::new(f),
+            start_s: None,
+            whole: None,
+            periods_done: 0,
+            period_force: Harmonic::new(f),
+            period_torque: Harmonic::new(f),
+            last_x: 0.0,
+            last_crossing_s: None,
+            log: Vec::with_capacity(capacity),
+            dropped: 0,
+        }
+    }
+
+    /// `torque` was held over the tick ending at `t`, of length `dt`: it is placed at the tick's
+    /// start, where the controller's demand for it was evaluated, so its phase is the demand's.
+    #[inline]
+    fn push(&mut self, t: f64, dt: f64, x: f64, freq_now: f64, force: f64, torque: f64) {
+        // Period by period, between upward zero crossings of x.
+        if self.last_x < 0.0 && x >= 0.0 {
+            if let Some(last) = self.last_crossing_s {
+                let (f, q) = (self.period_force.summary(), self.period_torque.summary());
+                let record = PeriodRecord {
+                    end_s: t,
+                    freq_hz: 1.0 / (t - last),
+                    force_fundamental_n: f.fundamental_amplitude,
+                    force_rms_n: f.rms,
+                    torque_mean_nm: q.mean,
+                    torque_amplitude_nm: q.fundamental_amplitude,
+                };
+                if self.log.len() < self.log.capacity() {
+                    self.log.push(record);
+                } else {
+                    self.dropped += 1;
+                }
+            }
+            self.last_crossing_s = Some(t);
+            self.period_force = Harmonic::new(freq_now.max(1e-9));
+            self.period_torque = Harmonic::new(freq_now.max(1e-9));
+        }
+        self.last_x = x;
+        self.period_force.push(t, force);
+        self.period_torque.push(t - dt, torque);
+        // Whole periods after settling, at one frequency.
+        if t <= self.settle_s {
+            return;
+        }
+        if freq_now != self.freq || self.start_s.is_none() {
+            self.freq = freq_now.max(1e-9);
+            self.force = Harmonic::new(self.freq);
+            self.torque = Harmonic::new(self.freq);
+            self.start_s = Some(t);
+            self.periods_done = 0;
+            self.whole = None;
+        }
+        self.force.push(t, force);
+        self.torque.push(t - dt, torque);
+        let periods = ((t - self.start_s.unwrap_or(t)) * self.freq + 1e-9).floor() as u64;
+        if periods > self.periods_done {
+            self.periods_done = periods;
+            self.whole = Some((self.force.clone(), self.torque.clone(), periods as f64 / self.freq));
+        }
+    }
+
+    fn write_csv(&self, path: &std::path::Path) -> std::io::Result<()> {
+        use std::io::Write;
+        let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+        writeln!(w, "end_s,freq_hz,force_fundamental_n,force_rms_n,torque_mean_nm,torque_amplitude_nm")?;
+        for r in &self.log {
+            writeln!(
+                w,
+                "{},{},{},{},{},{}",
+                r.end_s, r.freq_hz, r.force_fundamental_n, r.force_rms_n, r.torque_mean_nm, r.torque_amplitude_nm
+            )?;
+        }
+        w.flush()
+    }
+}
+
 /// What the loop tells the watchdog thread, lock-free.
 #[derive(Default)]
 struct Status {
@@ -200,6 +314,9 @@ struct Link<'a> {
     limit_nm: f64,
     /// The on-time answer to the awaited sample, once it has come.
     pending: Option<Command>,
+    /// The awaited sample was answered with a command that was refused (lock-step goes on,
+    /// holding the last command, instead of waiting for an answer that will not come).
+    refused: bool,
 }
 
 impl Link<'_> {
@@ -228,6 +345,7 @@ impl Link<'_> {
             if !valid {
                 books.rejected += 1;
                 books.carry_flags |= sensor_flags::COMMAND_REJECTED;
+                self.refused |= Some(c.answers_seq) == awaited;
                 continue;
             }
             let j = c.answers_seq;
@@ -259,7 +377,7 @@ impl Link<'_> {
         loop {
             let now = clock::now_ns();
             self.poll(awaited, deadline, sent)?;
-            let answered = awaited.is_none() || self.pending.is_some();
+            let answered = awaited.is_none() || self.pending.is_some() || self.refused;
             if now >= deadline || (until_answer && answered) {
                 return Ok(now);
             }
@@ -319,11 +437,13 @@ pub fn run(
     let status = Arc::new(Status::default());
     let watchdog = spawn_watchdog(cfg.namespace.clone(), Arc::clone(&status), period, cfg.lockstep);
 
-    // Force measurement over whole periods after settling: a snapshot at each period boundary.
+    // The force and torque measures, preallocated for the whole run.
     let freq = excitation.frequency_hz(0.0);
-    let mut force = Harmonic::new(freq.max(1e-9));
-    let mut force_at_boundary: Option<(Harmonic, f64)> = None;
-    let mut periods_seen = 0u64;
+    let capacity = match cfg.ticks {
+        Some(n) => (n as f64 / cfg.rate_hz * excitation.max_frequency_hz() * 1.2) as usize + 16,
+        None => 100_000,
+    };
+    let mut recorder = Recorder::new(cfg.settle_s, freq, capacity);
     let mut digest = ChannelDigest::default();
 
     let schedule = Schedule { t0: clock::now_ns() + 1_000_000, period };
@@ -334,6 +454,7 @@ pub fn run(
         schedule,
         limit_nm: cfg.command_limit_nm,
         pending: None,
+        refused: false,
     };
     // The mean of the commands (for the hold-mean safe torque), over about 0.25 s.
     let mean_alpha = (dt / 0.25).min(1.0);
@@ -351,7 +472,7 @@ pub fn run(
         let mut wake = if cfg.lockstep {
             let since = clock::now_ns();
             let t = link.wait(awaited, since + cfg.lockstep_timeout_ns, k, true)?;
-            if awaited.is_some() && link.pending.is_none() {
+            if awaited.is_some() && link.pending.is_none() && !link.refused {
                 failure =
                     Some(RunError::LockstepSilence { seq: k - 1, seconds: cfg.lockstep_timeout_ns as f64 * 1e-9 });
                 break;
@@ -364,6 +485,7 @@ pub fn run(
             SafeTorque::Fixed(t) => t,
             SafeTorque::HoldMean => command_mean,
         };
+        link.refused = false;
         let books = &mut link.books;
         let mut flags = 0;
         if awaited.is_some() {
@@ -434,14 +556,15 @@ pub fn run(
             books.undelivered += 1;
         }
         digest.add(&sample);
-        if out.sim_time_s > cfg.settle_s {
-            force.push(out.sim_time_s, out.channels.load_cell_force_n);
-            let periods = ((out.sim_time_s - cfg.settle_s) * freq).floor() as u64;
-            if periods > periods_seen {
-                periods_seen = periods;
-                force_at_boundary = Some((force.clone(), periods as f64 / freq));
-            }
-        }
+        let t = out.sim_time_s;
+        recorder.push(
+            t,
+            dt,
+            out.channels.test_machine_position_m,
+            excitation.frequency_hz(t),
+            out.channels.load_cell_force_n,
+            out.applied_torque_nm,
+        );
         k += 1;
         status.tick.store(k, Ordering::Relaxed);
     }
@@ -487,23 +610,29 @@ pub fn run(
 
     let books = link.books;
     let duration_s = loop_end.saturating_sub(loop_start) as f64 * 1e-9;
-    let force = match (&excitation, force_at_boundary) {
-        (Excitation::Sine { amplitude_m, .. }, Some((h, measured_s))) => {
-            let s = h.summary();
+    let amplitude_m = excitation.amplitude_m();
+    let force = match &recorder.whole {
+        Some((f, q, measured_s)) if amplitude_m > 0.0 => {
+            let (s, q) = (f.summary(), q.summary());
             let k_spring = params.flex_plate.stiffness_n_per_m;
             Some(ForceSummary {
-                freq_hz: freq,
+                freq_hz: recorder.freq,
                 amplitude_mm: amplitude_m * 1e3,
-                measured_s,
-                apparent_stiffness_rms_kn_per_mm: measure::apparent_stiffness_rms_kn_per_mm(&s, *amplitude_m),
+                measured_s: *measured_s,
+                apparent_stiffness_rms_kn_per_mm: measure::apparent_stiffness_rms_kn_per_mm(&s, amplitude_m),
                 apparent_stiffness_fundamental_kn_per_mm: measure::apparent_stiffness_fundamental_kn_per_mm(
                     &s,
-                    *amplitude_m,
+                    amplitude_m,
                 ),
                 spring_stiffness_kn_per_mm: k_spring * 1e-6,
                 net_force_rms_n: s.rms,
+                net_force_fundamental_n: s.fundamental_amplitude,
+                fundamental_phase_deg: s.fundamental_phase_rad.to_degrees(),
                 rms_reduction: k_spring * amplitude_m / std::f64::consts::SQRT_2 / s.rms,
                 fundamental_reduction: k_spring * amplitude_m / s.fundamental_amplitude,
+                torque_mean_nm: q.mean,
+                torque_amplitude_nm: q.fundamental_amplitude,
+                torque_phase_deg: q.fundamental_phase_rad.to_degrees(),
             })
         }
         _ => None,
@@ -520,8 +649,13 @@ pub fn run(
             let path = dir.join(name);
             h.write_hgrm(&path).map_err(|source| RunError::Io { path: path.display().to_string(), source })?;
         }
+        let path = dir.join("periods.csv");
+        recorder.write_csv(&path).map_err(|source| RunError::Io { path: path.display().to_string(), source })?;
     }
-    Ok(summary(cfg, &plant, &books, k, duration_s, force, digest, controller_deaths, notes))
+    let mut summary = summary(cfg, &plant, &books, k, duration_s, force, digest, controller_deaths, notes);
+    summary.periods_recorded = recorder.log.len() as u64;
+    summary.periods_dropped = recorder.dropped;
+    Ok(summary)
 }
 
 /// Reports outages and dead controllers while the loop runs, from the loop's atomics and the
@@ -633,6 +767,8 @@ fn summary(
             controller_compute: books.controller_compute.percentiles(),
         },
         force,
+        periods_recorded: 0,
+        periods_dropped: 0,
         notes,
     }
 }

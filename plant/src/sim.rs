@@ -202,6 +202,53 @@ pub struct SearchResult {
     pub report: SimReport,
 }
 
+/// The complex secant (Broyden) iteration behind the paper's procedure: finds the torque phasor
+/// τ = Ta·e^{jφ} whose force fundamental `eval(τ)` (a phasor, N) is below `tolerance`, starting
+/// from τ = 0 and a probe of 0.5 N·m, within `max_evals` evaluations and `|τ| <= max_norm` (the
+/// drive's capacity). Each step is the secant's Newton step, at most 1 N·m long; a step that does
+/// not lower |eval| is not taken but still improves the slope (so the search survives the
+/// strongly nonlinear points, e.g. cavitation near the hydraulic resonance). `eval` may fail (a
+/// run through the bridge, say). Returns the best τ, its |eval| and the evaluations used.
+pub fn secant_null<E>(
+    tolerance: f64,
+    max_evals: u32,
+    max_norm: f64,
+    mut eval: impl FnMut(Complex<f64>) -> Result<Complex<f64>, E>,
+) -> Result<(Complex<f64>, f64, u32), E> {
+    let project = |t: Complex<f64>| if t.norm() > max_norm { t * (max_norm / t.norm()) } else { t };
+    let mut best = Complex::new(0.0, 0.0);
+    let mut f_best = eval(best)?;
+    let probe = project(Complex::new(0.5, 0.0));
+    let f_probe = eval(probe)?;
+    let mut slope = (f_probe - f_best) / probe;
+    if f_probe.norm() < f_best.norm() {
+        (best, f_best) = (probe, f_probe);
+    }
+    let mut evaluations = 2;
+    while f_best.norm() > tolerance && evaluations < max_evals && slope.norm().is_normal() {
+        let mut step = -f_best / slope;
+        if step.norm() > 1.0 {
+            step /= step.norm();
+        }
+        let candidate = project(best + step);
+        if (candidate - best).norm() < 1e-9 {
+            break; // on the drive's limit and pushing outwards: the best there is
+        }
+        let f = eval(candidate)?;
+        evaluations += 1;
+        slope = (f - f_best) / (candidate - best);
+        if f.norm() < f_best.norm() {
+            (best, f_best) = (candidate, f);
+        }
+    }
+    Ok((best, f_best.norm(), evaluations))
+}
+
+/// The phasor of a report's force fundamental, N.
+pub fn fundamental_phasor(r: &SimReport) -> Complex<f64> {
+    Complex::from_polar(r.net_force_fundamental_n, r.fundamental_phase_deg.to_radians())
+}
+
 /// The paper's procedure, automated: the amplitude and phase of the sinusoidal torque demand at
 /// the excitation frequency that null the fundamental of the net force. The fundamental is close
 /// to affine in the complex torque τ = Ta·e^{jφ}, so a complex secant iteration finds the null
@@ -211,26 +258,29 @@ pub fn search_cancelling_torque(params: &Params, base: &SimSpec, tolerance: f64)
     let run = |tau: Complex<f64>| {
         let spec =
             SimSpec { torque_amplitude_nm: tau.norm(), torque_phase_deg: tau.arg().to_degrees(), ..base.clone() };
-        let r = simulate(params, &spec, |_, _| {});
-        let phasor = Complex::from_polar(r.net_force_fundamental_n, r.fundamental_phase_deg.to_radians());
-        (phasor, r)
+        simulate(params, &spec, |_, _| {})
     };
-    let mut tau_prev = Complex::new(0.0, 0.0);
-    let (mut f_prev, _) = run(tau_prev);
-    let mut tau = Complex::new(0.5, 0.0);
-    let (mut f, mut report) = run(tau);
-    let mut evaluations = 2;
-    while f.norm() > tolerance * spring && evaluations < 20 {
-        let slope = (f - f_prev) / (tau - tau_prev);
-        if !slope.norm().is_normal() {
-            break;
-        }
-        let next = tau - f / slope;
-        tau_prev = tau;
-        f_prev = f;
-        tau = next;
-        (f, report) = run(tau);
-        evaluations += 1;
+    let max_norm = dynamic_torque_capacity_nm(params, base.mean_torque_nm);
+    let result: Result<_, std::convert::Infallible> =
+        secant_null(tolerance * spring, 20, max_norm, |tau| Ok(fundamental_phasor(&run(tau))));
+    let (tau, _, evaluations) = match result {
+        Ok(v) => v,
+        Err(never) => match never {},
+    };
+    SearchResult {
+        torque_amplitude_nm: tau.norm(),
+        torque_phase_deg: tau.arg().to_degrees(),
+        evaluations,
+        report: run(tau),
     }
-    SearchResult { torque_amplitude_nm: tau.norm(), torque_phase_deg: tau.arg().to_degrees(), evaluations, report }
+}
+
+/// The largest dynamic torque amplitude the drive sustains on top of the preload `mean_nm`:
+/// its peak (T0 + Ta <= peak) and its continuous rating (sqrt(T0² + Ta²/2) <= continuous), with
+/// 5 % margin, N·m.
+pub fn dynamic_torque_capacity_nm(params: &Params, mean_nm: f64) -> f64 {
+    let t0 = mean_nm.abs();
+    let peak = params.drive.peak_torque_nm - t0;
+    let rms = (2.0 * (params.drive.continuous_torque_nm.powi(2) - t0 * t0)).max(0.0).sqrt();
+    0.95 * peak.min(rms).max(0.0)
 }

@@ -1,7 +1,7 @@
 //! `hil`: the launcher of the HIL test bench. It starts the plant and the controller as separate
 //! processes, collects their summaries, and lists what runs on the bridge.
 
-use hil::{launch, reference, run, stress};
+use hil::{experiment, launch, reference, run, stress};
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -19,7 +19,8 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Plant and controller as separate processes: the paper's 20 Hz, 0.18 mm experiment with
-    /// 1 N·m preload at 10 kHz by default, with its summary, histograms and logs in a run folder.
+    /// 1 N·m preload at 10 kHz by default, the adaptive controller cancelling the force, with its
+    /// summary, histograms and logs in a run folder.
     Run(Box<RunArgs>),
     /// The closed loop at several rates, with same-run baselines and an optional CPU load.
     Stress {
@@ -48,6 +49,8 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// The paper's experiments through the bridge (lock-step unless --realtime).
+    Experiment(Box<ExperimentArgs>),
     /// (internal) The ponger of a stress baseline.
     #[command(hide = true)]
     Pong {
@@ -107,7 +110,7 @@ struct RunArgs {
     #[arg(long)]
     namespace: Option<String>,
     /// Controller mode.
-    #[arg(long, default_value = "sine")]
+    #[arg(long, default_value = "adaptive")]
     mode: Mode,
     /// Excitation frequency, Hz.
     #[arg(long, default_value_t = 20.0)]
@@ -142,6 +145,92 @@ struct RunArgs {
     controller_cpu: Option<usize>,
 }
 
+#[derive(clap::Args)]
+struct ExperimentArgs {
+    #[command(subcommand)]
+    which: Which,
+    /// Excitation amplitude X, mm.
+    #[arg(long, global = true, default_value_t = 0.18)]
+    amplitude_mm: f64,
+    /// Preload of the active experiments, N·m.
+    #[arg(long, global = true, default_value_t = 1.0, allow_negative_numbers = true)]
+    mean_torque_nm: f64,
+    /// Run at the tick rate instead of in lock-step.
+    #[arg(long, global = true)]
+    realtime: bool,
+    /// Tick rate (the model's step in lock-step), Hz.
+    #[arg(long, global = true, default_value_t = 10_000.0)]
+    rate_hz: f64,
+    /// Settling time of the passive and searched points, s.
+    #[arg(long, global = true, default_value_t = 1.5)]
+    settle_s: f64,
+    /// Convergence time given to the adaptive controller, s.
+    #[arg(long, global = true, default_value_t = 3.0)]
+    adaptive_settle_s: f64,
+    /// Measuring time, s.
+    #[arg(long, global = true, default_value_t = 1.0)]
+    measure_s: f64,
+    /// Wait mode of the processes (real time).
+    #[arg(long, global = true, default_value = "spin")]
+    wait: String,
+    /// A TOML parameter file for the plant.
+    #[arg(long, global = true)]
+    config: Option<PathBuf>,
+    /// Run folder (default runs/<experiment>-<UTC time>).
+    #[arg(long, global = true)]
+    out: Option<PathBuf>,
+    /// Also write the results as JSON here.
+    #[arg(long, global = true)]
+    json: Option<PathBuf>,
+    /// Also write the records as CSV here.
+    #[arg(long, global = true)]
+    csv: Option<PathBuf>,
+}
+
+#[derive(Subcommand)]
+enum Which {
+    /// Apparent stiffness per frequency with the motor open circuit (Figure 20).
+    Passive {
+        /// Excitation frequencies, Hz.
+        #[arg(long, value_delimiter = ',', default_value = "5,7.5,10,12.5,15,17.5,20,22.5,25,27.5,30")]
+        freqs: Vec<f64>,
+    },
+    /// The torque that minimises the net force per frequency (Figure 21, Table 4).
+    Active {
+        /// Excitation frequencies, Hz.
+        #[arg(long, value_delimiter = ',', default_value = "5,7.5,10,12.5,15,17.5,20,22.5,25,27.5,30")]
+        freqs: Vec<f64>,
+        /// search (the paper's procedure), adaptive (the controller), or both.
+        #[arg(long, default_value = "both")]
+        method: Method,
+    },
+    /// A step of the excitation frequency mid-run, with the adaptive controller.
+    Track {
+        /// Frequency before the step, Hz.
+        #[arg(long, default_value_t = 20.0)]
+        from_hz: f64,
+        /// Frequency after the step, Hz.
+        #[arg(long, default_value_t = 18.0)]
+        to_hz: f64,
+        /// When the step comes, s (the controller starts cold at 0).
+        #[arg(long, default_value_t = 4.0)]
+        step_at_s: f64,
+        /// How long to run after the step, s.
+        #[arg(long, default_value_t = 4.0)]
+        after_s: f64,
+        /// The fundamental's reduction that counts as converged, dB.
+        #[arg(long, default_value_t = 20.0)]
+        threshold_db: f64,
+    },
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Method {
+    Search,
+    Adaptive,
+    Both,
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -160,6 +249,7 @@ fn main() -> ExitCode {
             &load,
             json,
         ),
+        Command::Experiment(args) => experiment_cmd(&args),
         Command::Pong { transport, namespace } => {
             bridge::service::init_logging();
             stress::pong(&transport, &namespace).map(|_| ExitCode::SUCCESS)
@@ -315,4 +405,179 @@ fn run(a: &RunArgs) -> Result<ExitCode> {
     println!("  summary: {}", path.display());
     let ok = summary.accounting.accounted && summary.lockstep_identical != Some(false);
     Ok(if ok { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+fn experiment_cmd(a: &ExperimentArgs) -> Result<ExitCode> {
+    bridge::service::init_logging();
+    let wait: bridge::pacing::WaitMode = a.wait.parse().map_err(anyhow::Error::msg)?;
+    for (name, v) in [
+        ("amplitude-mm", a.amplitude_mm),
+        ("settle-s", a.settle_s),
+        ("adaptive-settle-s", a.adaptive_settle_s),
+        ("measure-s", a.measure_s),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            bail!("--{name} must be positive, got {v}");
+        }
+    }
+    if !(a.mean_torque_nm.is_finite()) {
+        bail!("--mean-torque-nm must be finite");
+    }
+    let name = match &a.which {
+        Which::Passive { .. } => "passive",
+        Which::Active { .. } => "active",
+        Which::Track { .. } => "track",
+    };
+    let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{name}-{}", launch::utc_stamp())));
+    let spec = experiment::ExperimentSpec {
+        amplitude_mm: a.amplitude_mm,
+        mean_torque_nm: a.mean_torque_nm,
+        realtime: a.realtime,
+        rate_hz: a.rate_hz,
+        settle_s: a.settle_s,
+        adaptive_settle_s: a.adaptive_settle_s,
+        measure_s: a.measure_s,
+        wait: wait.to_string(),
+        dir: dir.clone(),
+        config: a.config.clone(),
+    };
+    let check_freqs = |freqs: &[f64]| -> Result<()> {
+        if freqs.is_empty() || freqs.iter().any(|f| !(f.is_finite() && *f > 0.0 && f * 2.0 < a.rate_hz)) {
+            bail!("--freqs must be positive and below half of --rate-hz, got {freqs:?}");
+        }
+        Ok(())
+    };
+    let mode = if a.realtime { format!("real time, {wait}") } else { "lock-step".to_string() };
+    let json = match &a.which {
+        Which::Passive { freqs } => {
+            check_freqs(freqs)?;
+            let records = experiment::passive(&spec, freqs)?;
+            println!(
+                "passive sweep, motor open circuit, X = {} mm ({mode}): apparent stiffness (Figure 20)",
+                a.amplitude_mm
+            );
+            println!("{:>8} {:>12} {:>16} {:>12}", "freq_hz", "rms_kn_mm", "fundamental_kn_mm", "rms_force_n");
+            for r in &records {
+                println!(
+                    "{:>8} {:>12.3} {:>16.3} {:>12.1}",
+                    r.freq_hz,
+                    r.apparent_stiffness_rms_kn_per_mm,
+                    r.apparent_stiffness_fundamental_kn_per_mm,
+                    r.net_force_rms_n
+                );
+            }
+            let at = |f: f64| records.iter().find(|r| r.freq_hz == f).map(|r| r.apparent_stiffness_rms_kn_per_mm);
+            if let (Some(s5), Some(s20)) = (at(5.0), at(20.0)) {
+                println!(
+                    "fall of the RMS apparent stiffness from 5 to 20 Hz: {:.1} % (the paper: 40 %)",
+                    100.0 * (1.0 - s20 / s5)
+                );
+            }
+            if let Some(p) = &a.csv {
+                experiment::write_csv(p, &records)?;
+            }
+            serde_json::to_value(&records)?
+        }
+        Which::Active { freqs, method } => {
+            check_freqs(freqs)?;
+            let per_point = match method {
+                Method::Both => 2,
+                _ => 1,
+            };
+            let bar = experiment::progress((freqs.len() * per_point) as u64, "active");
+            let mut records = Vec::new();
+            for &f in freqs {
+                if *method != Method::Adaptive {
+                    records.push(experiment::active_search(&spec, f, &bar)?);
+                    bar.inc(1);
+                }
+                if *method != Method::Search {
+                    records.push(experiment::active_adaptive(&spec, f, &bar)?);
+                    bar.inc(1);
+                }
+            }
+            bar.finish_and_clear();
+            println!(
+                "active, T0 = {} N·m, X = {} mm ({mode}): torque for minimum net force (Figure 21, Table 4)",
+                a.mean_torque_nm, a.amplitude_mm
+            );
+            println!(
+                "{:>8} {:<9} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8} {:>10}",
+                "freq_hz",
+                "method",
+                "torque_nm",
+                "phase_deg",
+                "rms_kn_mm",
+                "fund_kn_mm",
+                "rms_red",
+                "fund_dB",
+                "T/T_lossfree"
+            );
+            for r in &records {
+                println!(
+                    "{:>8} {:<9} {:>9.4} {:>9.2} {:>10.3} {:>10.4} {:>8.2} {:>8.1} {:>10.3}",
+                    r.freq_hz,
+                    r.method,
+                    r.torque_amplitude_nm,
+                    r.torque_phase_deg,
+                    r.apparent_stiffness_rms_kn_per_mm,
+                    r.apparent_stiffness_fundamental_kn_per_mm,
+                    r.rms_reduction,
+                    r.fundamental_reduction_db,
+                    r.torque_over_loss_free
+                );
+            }
+            let agreement = experiment::agreement(&records);
+            for g in &agreement {
+                println!(
+                    "{:>8} Hz: adaptive vs search: amplitude {:+.2} %, phase {:+.2}°",
+                    g.freq_hz, g.amplitude_difference_percent, g.phase_difference_deg
+                );
+            }
+            if let Some(r) = records.iter().find(|r| r.freq_hz == 20.0) {
+                println!(
+                    "20 Hz: dynamic torque {:.3} N·m = {:.2} of the loss-free active torque {:.3} N·m (the paper: 0.57 of 1.15)",
+                    r.torque_amplitude_nm, r.torque_over_loss_free, r.loss_free_torque_nm
+                );
+            }
+            if let Some(p) = &a.csv {
+                experiment::write_csv(p, &records)?;
+            }
+            serde_json::json!({ "records": records, "agreement": agreement })
+        }
+        Which::Track { from_hz, to_hz, step_at_s, after_s, threshold_db } => {
+            check_freqs(&[*from_hz, *to_hz])?;
+            if !(step_at_s.is_finite() && *step_at_s > 0.0 && after_s.is_finite() && *after_s > 1.0) {
+                bail!("--step-at-s must be positive and --after-s above 1");
+            }
+            let r = experiment::track(&spec, *from_hz, *to_hz, *step_at_s, *after_s, *threshold_db)?;
+            println!(
+                "tracking a step from {} to {} Hz at {} s, adaptive controller ({mode})",
+                r.from_hz, r.to_hz, r.step_at_s
+            );
+            println!("  fundamental before the step: {:.1} dB below the spring alone", r.reduction_before_db);
+            println!("  worst period after the step: {:.1} dB", r.worst_after_db);
+            match r.reconvergence_s {
+                Some(t) => println!("  back to {} dB and stays there {:.3} s after the step", r.threshold_db, t),
+                None => println!("  NOT back to {} dB by the end of the run", r.threshold_db),
+            }
+            println!(
+                "  at the end: {:.1} dB, RMS reduction x{:.2}; every period in {}/periods.csv",
+                r.reduction_after_db, r.rms_reduction_after, r.dir
+            );
+            if let Some(p) = &a.csv {
+                experiment::write_csv(p, std::slice::from_ref(&r))?;
+            }
+            serde_json::to_value(&r)?
+        }
+    };
+    let text = serde_json::to_string_pretty(&json)? + "\n";
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let path = dir.join(format!("{name}.json"));
+    std::fs::write(&path, &text).with_context(|| format!("writing {}", path.display()))?;
+    if let Some(p) = &a.json {
+        std::fs::write(p, &text).with_context(|| format!("writing {}", p.display()))?;
+    }
+    println!("results: {}", path.display());
+    Ok(ExitCode::SUCCESS)
 }

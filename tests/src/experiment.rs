@@ -1,0 +1,387 @@
+//! `hil experiment`: the paper's experiments (Section 5, Figures 20 and 21, Table 4) through the
+//! bridge, plant and controller as separate processes: lock-step by default (reproducible), or
+//! in real time.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use controller::{AdaptiveConfig, Mode};
+use indicatif::{ProgressBar, ProgressStyle};
+use nalgebra::Complex;
+use serde::Serialize;
+
+use crate::run::{self, RunSpec, RunSummary};
+
+/// What every experiment shares.
+#[derive(Debug, Clone)]
+pub struct ExperimentSpec {
+    /// Excitation amplitude X, mm.
+    pub amplitude_mm: f64,
+    /// Preload T0 of the active experiments, N·m.
+    pub mean_torque_nm: f64,
+    /// Run at the tick rate instead of in lock-step.
+    pub realtime: bool,
+    /// Tick rate (the model's step in lock-step), Hz.
+    pub rate_hz: f64,
+    /// Settling time of the passive and searched points, s.
+    pub settle_s: f64,
+    /// Settling (convergence) time of the adaptive points, s.
+    pub adaptive_settle_s: f64,
+    /// Measuring time, s.
+    pub measure_s: f64,
+    /// Wait mode of the processes.
+    pub wait: String,
+    /// Run folder.
+    pub dir: PathBuf,
+    /// Plant parameter file.
+    pub config: Option<PathBuf>,
+}
+
+/// One point of the passive sweep (Figure 20).
+#[derive(Debug, Clone, Serialize)]
+pub struct PassiveRecord {
+    /// Excitation frequency, Hz.
+    pub freq_hz: f64,
+    /// √2·RMS(F_Ne − mean)/X, kN/mm.
+    pub apparent_stiffness_rms_kn_per_mm: f64,
+    /// |F_Ne at f|/X, kN/mm.
+    pub apparent_stiffness_fundamental_kn_per_mm: f64,
+    /// RMS of the net force, N.
+    pub net_force_rms_n: f64,
+    /// Deadline misses of the run (0 in lock-step).
+    pub deadline_misses: u64,
+}
+
+/// One point of the active experiment (Figure 21, Table 4).
+#[derive(Debug, Clone, Serialize)]
+pub struct ActiveRecord {
+    /// Excitation frequency, Hz.
+    pub freq_hz: f64,
+    /// `search` (the paper's procedure) or `adaptive` (the controller's converged torque).
+    pub method: String,
+    /// Dynamic torque amplitude, N·m.
+    pub torque_amplitude_nm: f64,
+    /// Its phase relative to x, degrees.
+    pub torque_phase_deg: f64,
+    /// √2·RMS(F_Ne − mean)/X, kN/mm.
+    pub apparent_stiffness_rms_kn_per_mm: f64,
+    /// |F_Ne at f|/X, kN/mm.
+    pub apparent_stiffness_fundamental_kn_per_mm: f64,
+    /// Spring alone RMS / net force RMS.
+    pub rms_reduction: f64,
+    /// Spring alone fundamental / net force fundamental.
+    pub fundamental_reduction: f64,
+    /// The same, dB.
+    pub fundamental_reduction_db: f64,
+    /// (D/A)·k·X: the torque of a loss-free purely active system, N·m.
+    pub loss_free_torque_nm: f64,
+    /// torque_amplitude_nm / loss_free_torque_nm.
+    pub torque_over_loss_free: f64,
+    /// Runs (processes pairs) this point took.
+    pub runs: u32,
+}
+
+/// Search against adaptive at one frequency.
+#[derive(Debug, Clone, Serialize)]
+pub struct Agreement {
+    /// Excitation frequency, Hz.
+    pub freq_hz: f64,
+    /// (adaptive − search) / search amplitude, %.
+    pub amplitude_difference_percent: f64,
+    /// adaptive − search phase, degrees.
+    pub phase_difference_deg: f64,
+}
+
+/// The tracking experiment's result.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrackReport {
+    /// Frequency before the step, Hz.
+    pub from_hz: f64,
+    /// Frequency after the step, Hz.
+    pub to_hz: f64,
+    /// Time of the step, s.
+    pub step_at_s: f64,
+    /// Fundamental reduction before the step (its last second), dB.
+    pub reduction_before_db: f64,
+    /// Worst fundamental reduction of a period after the step, dB.
+    pub worst_after_db: f64,
+    /// From the step until every later period is at least `threshold_db` below the spring, s.
+    pub reconvergence_s: Option<f64>,
+    /// The threshold, dB.
+    pub threshold_db: f64,
+    /// Fundamental reduction over the last second, dB.
+    pub reduction_after_db: f64,
+    /// Net force RMS reduction at the end of the run.
+    pub rms_reduction_after: f64,
+    /// The run's folder (periods.csv has every period).
+    pub dir: String,
+}
+
+/// The experiments' progress on a terminal, nothing otherwise.
+pub fn progress(len: u64, what: &str) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(len);
+    if let Ok(style) = ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {msg}") {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_prefix(what.to_string());
+    bar
+}
+
+fn point(
+    spec: &ExperimentSpec,
+    tag: &str,
+    freq_hz: f64,
+    mode: &Mode,
+    duration_s: f64,
+    settle_s: f64,
+    extra: &[String],
+) -> Result<RunSummary> {
+    let mut plant_args = vec!["--settle-s".to_string(), settle_s.to_string()];
+    if !spec.realtime {
+        plant_args.push("--lockstep".into());
+    }
+    if let Some(c) = &spec.config {
+        plant_args.extend(["--config".into(), c.display().to_string()]);
+    }
+    plant_args.extend(extra.iter().cloned());
+    let safe_tag = tag.replace('.', "_");
+    let run = RunSpec {
+        namespace: format!("exp-{}-{safe_tag}", std::process::id()),
+        dir: spec.dir.join(tag),
+        rate_hz: spec.rate_hz,
+        duration_s,
+        wait: spec.wait.clone(),
+        freq_hz,
+        amplitude_mm: spec.amplitude_mm,
+        controller_args: run::controller_args(mode),
+        plant_args,
+    };
+    let s = run::run(&run)?;
+    if !s.accounting.accounted {
+        bail!("run {} does not account for every sample", s.dir);
+    }
+    if s.force.is_none() {
+        bail!("run {} measured no force (too short?)", s.dir);
+    }
+    Ok(s)
+}
+
+fn force(s: &RunSummary) -> Result<&bridge::summary::ForceSummary> {
+    s.force.as_ref().with_context(|| format!("run {} measured no force", s.dir))
+}
+
+fn params(spec: &ExperimentSpec) -> Result<plant::Params> {
+    Ok(match &spec.config {
+        Some(p) => plant::Params::load(p)?,
+        None => plant::Params::table3(),
+    })
+}
+
+/// The passive sweep: the motor open circuit (zero torque).
+pub fn passive(spec: &ExperimentSpec, freqs: &[f64]) -> Result<Vec<PassiveRecord>> {
+    let bar = progress(freqs.len() as u64, "passive");
+    let mut out = Vec::new();
+    for &f in freqs {
+        bar.set_message(format!("{f} Hz"));
+        let s = point(
+            spec,
+            &format!("passive-{f}"),
+            f,
+            &Mode::Passive { torque_nm: 0.0 },
+            spec.settle_s + spec.measure_s,
+            spec.settle_s,
+            &[],
+        )?;
+        let fs = force(&s)?;
+        out.push(PassiveRecord {
+            freq_hz: f,
+            apparent_stiffness_rms_kn_per_mm: fs.apparent_stiffness_rms_kn_per_mm,
+            apparent_stiffness_fundamental_kn_per_mm: fs.apparent_stiffness_fundamental_kn_per_mm,
+            net_force_rms_n: fs.net_force_rms_n,
+            deadline_misses: s.deadline_misses,
+        });
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(out)
+}
+
+fn active_record(
+    spec: &ExperimentSpec,
+    f: f64,
+    method: &str,
+    s: &RunSummary,
+    torque: Complex<f64>,
+    runs: u32,
+) -> Result<ActiveRecord> {
+    let p = params(spec)?;
+    let loss_free = plant::linear::LinearParams::from_params(&p, "").loss_free_torque_nm(spec.amplitude_mm * 1e-3);
+    let fs = force(s)?;
+    Ok(ActiveRecord {
+        freq_hz: f,
+        method: method.into(),
+        torque_amplitude_nm: torque.norm(),
+        torque_phase_deg: torque.arg().to_degrees(),
+        apparent_stiffness_rms_kn_per_mm: fs.apparent_stiffness_rms_kn_per_mm,
+        apparent_stiffness_fundamental_kn_per_mm: fs.apparent_stiffness_fundamental_kn_per_mm,
+        rms_reduction: fs.rms_reduction,
+        fundamental_reduction: fs.fundamental_reduction,
+        fundamental_reduction_db: 20.0 * fs.fundamental_reduction.log10(),
+        loss_free_torque_nm: loss_free,
+        torque_over_loss_free: torque.norm() / loss_free,
+        runs,
+    })
+}
+
+/// The active experiment by the paper's procedure: the amplitude and phase of the sinusoidal
+/// demand that null the force's fundamental, each trial a run through the bridge.
+pub fn active_search(spec: &ExperimentSpec, f: f64, bar: &ProgressBar) -> Result<ActiveRecord> {
+    let p = params(spec)?;
+    let spring = p.flex_plate.stiffness_n_per_m * spec.amplitude_mm * 1e-3;
+    let capacity = plant::sim::dynamic_torque_capacity_nm(&p, spec.mean_torque_nm);
+    let mut n = 0;
+    let mut runs = Vec::new();
+    let (tau, _, _) =
+        plant::sim::secant_null(1e-4 * spring, 16, capacity, |tau: Complex<f64>| -> Result<Complex<f64>> {
+            n += 1;
+            bar.set_message(format!("{f} Hz search, run {n}"));
+            let mode = Mode::Sine {
+                mean_nm: spec.mean_torque_nm,
+                amplitude_nm: tau.norm(),
+                freq_hz: f,
+                phase_deg: tau.arg().to_degrees(),
+            };
+            let s =
+                point(spec, &format!("search-{f}-{n}"), f, &mode, spec.settle_s + spec.measure_s, spec.settle_s, &[])?;
+            let fs = force(&s)?;
+            let phasor = Complex::from_polar(fs.net_force_fundamental_n, fs.fundamental_phase_deg.to_radians());
+            runs.push((tau, s));
+            Ok(phasor)
+        })?;
+    let Some((_, s)) = runs.into_iter().find(|(t, _)| *t == tau) else {
+        bail!("the search ended on an untried torque")
+    };
+    active_record(spec, f, "search", &s, tau, n)
+}
+
+/// The active experiment by the adaptive controller: its converged torque, as the plant's drive
+/// applied it.
+pub fn active_adaptive(spec: &ExperimentSpec, f: f64, bar: &ProgressBar) -> Result<ActiveRecord> {
+    bar.set_message(format!("{f} Hz adaptive"));
+    let mode = Mode::Adaptive(AdaptiveConfig { mean_nm: spec.mean_torque_nm, ..AdaptiveConfig::default() });
+    let s = point(
+        spec,
+        &format!("adaptive-{f}"),
+        f,
+        &mode,
+        spec.adaptive_settle_s + spec.measure_s,
+        spec.adaptive_settle_s,
+        &[],
+    )?;
+    let fs = force(&s)?;
+    let torque = Complex::from_polar(fs.torque_amplitude_nm, fs.torque_phase_deg.to_radians());
+    active_record(spec, f, "adaptive", &s, torque, 1)
+}
+
+/// Search and adaptive compared at each frequency both were run at.
+pub fn agreement(records: &[ActiveRecord]) -> Vec<Agreement> {
+    let mut out = Vec::new();
+    for s in records.iter().filter(|r| r.method == "search") {
+        if let Some(a) = records.iter().find(|r| r.method == "adaptive" && r.freq_hz == s.freq_hz) {
+            let mut dphi = a.torque_phase_deg - s.torque_phase_deg;
+            dphi -= 360.0 * (dphi / 360.0).round();
+            out.push(Agreement {
+                freq_hz: s.freq_hz,
+                amplitude_difference_percent: 100.0 * (a.torque_amplitude_nm - s.torque_amplitude_nm)
+                    / s.torque_amplitude_nm,
+                phase_difference_deg: dphi,
+            });
+        }
+    }
+    out
+}
+
+/// One reading of `periods.csv`.
+struct Period {
+    end_s: f64,
+    fundamental_n: f64,
+}
+
+fn read_periods(path: &Path) -> Result<Vec<Period>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut out = Vec::new();
+    for line in text.lines().skip(1) {
+        let cols: Vec<f64> = line.split(',').map(|c| c.parse().unwrap_or(f64::NAN)).collect();
+        if cols.len() >= 3 && cols[0].is_finite() && cols[2].is_finite() {
+            out.push(Period { end_s: cols[0], fundamental_n: cols[2] });
+        }
+    }
+    Ok(out)
+}
+
+/// A step of the excitation frequency mid-run with the adaptive controller.
+pub fn track(
+    spec: &ExperimentSpec,
+    from_hz: f64,
+    to_hz: f64,
+    step_at_s: f64,
+    after_s: f64,
+    threshold_db: f64,
+) -> Result<TrackReport> {
+    let bar = progress(1, "track");
+    bar.set_message(format!("{from_hz} -> {to_hz} Hz"));
+    let mode = Mode::Adaptive(AdaptiveConfig { mean_nm: spec.mean_torque_nm, ..AdaptiveConfig::default() });
+    let extra = ["--step-to-hz".to_string(), to_hz.to_string(), "--step-at-s".into(), step_at_s.to_string()];
+    let s = point(spec, &format!("track-{from_hz}-{to_hz}"), from_hz, &mode, step_at_s + after_s, step_at_s, &extra)?;
+    bar.finish_and_clear();
+    let spring = params(spec)?.flex_plate.stiffness_n_per_m * spec.amplitude_mm * 1e-3;
+    let periods = read_periods(&Path::new(&s.dir).join("periods.csv"))?;
+    let db = |p: &Period| 20.0 * (spring / p.fundamental_n).log10();
+    let mean_db = |from: f64, to: f64| {
+        let v: Vec<f64> = periods.iter().filter(|p| p.end_s > from && p.end_s <= to).map(|p| p.fundamental_n).collect();
+        let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
+        20.0 * (spring / mean).log10()
+    };
+    let after: Vec<&Period> = periods.iter().filter(|p| p.end_s > step_at_s).collect();
+    let worst_after_db = after.iter().map(|p| db(p)).fold(f64::INFINITY, f64::min);
+    // The last period below the threshold; reconverged from the end of the next one on.
+    let reconvergence_s = match after.iter().rposition(|p| db(p) < threshold_db) {
+        None => Some(0.0),
+        Some(i) if i + 1 < after.len() => Some(after[i].end_s - step_at_s),
+        Some(_) => None,
+    };
+    let end = step_at_s + after_s;
+    Ok(TrackReport {
+        from_hz,
+        to_hz,
+        step_at_s,
+        reduction_before_db: mean_db(step_at_s - 1.0, step_at_s),
+        worst_after_db,
+        reconvergence_s,
+        threshold_db,
+        reduction_after_db: mean_db(end - 1.0, end),
+        rms_reduction_after: force(&s)?.rms_reduction,
+        dir: s.dir.clone(),
+    })
+}
+
+/// Writes records as CSV with a header of their field names.
+pub fn write_csv<T: Serialize>(path: &Path, records: &[T]) -> Result<()> {
+    let mut text = String::new();
+    for (i, r) in records.iter().enumerate() {
+        let v = serde_json::to_value(r)?;
+        let Some(map) = v.as_object() else { bail!("a record is not a table") };
+        if i == 0 {
+            text += &map.keys().cloned().collect::<Vec<_>>().join(",");
+            text += "\n";
+        }
+        let row: Vec<String> = map.values().map(|x| x.as_str().map_or_else(|| x.to_string(), str::to_string)).collect();
+        text += &row.join(",");
+        text += "\n";
+    }
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+}
