@@ -56,3 +56,26 @@ pub fn apply(options: &RtOptions) -> Vec<String> {
     }
     notes
 }
+
+/// Moves the process to SCHED_IDLE (it runs when a CPU has nothing else to do, and never preempts
+/// the loop's processes); threads created afterwards inherit it. For observers such as viz.
+pub fn run_as_idle() -> Result<(), String> {
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: a valid sched_param for the calling thread (pid 0); SCHED_IDLE needs no privilege.
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) } == 0 {
+        Ok(())
+    } else {
+        Err(format!("SCHED_IDLE not set: {}", std::io::Error::last_os_error()))
+    }
+}
+
+/// Lowers the process's priority to nice 19 (the least CPU share of normal scheduling; threads
+/// created afterwards inherit it). For observers such as viz.
+pub fn run_as_nice() -> Result<(), String> {
+    // SAFETY: setpriority on the calling process with a valid niceness.
+    if unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, 19) } == 0 {
+        Ok(())
+    } else {
+        Err(format!("nice 19 not set: {}", std::io::Error::last_os_error()))
+    }
+}

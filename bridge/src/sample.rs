@@ -85,8 +85,10 @@ pub struct SensorSample {
     pub applied_torque_nm: f64,
     /// [`sensor_flags`] bits.
     pub flags: u32,
-    /// Explicit padding, always zero.
-    pub reserved: u32,
+    /// Round trip of the command applied in this tick (from the scheduled time of the sample it
+    /// answered to its arrival), ns, saturating; 0 when no command was applied (miss, safe
+    /// state). Lets observers plot the loop's latency without a clock of their own.
+    pub round_trip_ns: u32,
 }
 
 /// The controller's answer to one sensor sample, controller -> plant.
@@ -162,7 +164,7 @@ mod tests {
         assert_eq!(offset_of!(SensorSample, channels), 32);
         assert_eq!(offset_of!(SensorSample, applied_torque_nm), 96);
         assert_eq!(offset_of!(SensorSample, flags), 104);
-        assert_eq!(offset_of!(SensorSample, reserved), 108);
+        assert_eq!(offset_of!(SensorSample, round_trip_ns), 108);
         assert_eq!(size_of::<Channels>(), 64);
         let ch = [
             offset_of!(Channels, load_cell_force_n),

@@ -3,7 +3,7 @@
 //! | service | pattern | payload | publishers | subscribers | buffer | overflow |
 //! |---|---|---|---|---|---|---|
 //! | `<ns>/sensor` | publish-subscribe | [`SensorSample`] | 1 (the plant) | 8 | up to 4096 per subscriber | safe overflow: the oldest is overwritten (subscribers count the gaps in `seq`) |
-//! | `<ns>/command` | publish-subscribe | [`Command`] | 1 (the controller) | 4 | up to 64 | safe overflow (the plant counts the gaps in `seq`) |
+//! | `<ns>/command` | publish-subscribe | [`Command`] | 1 (the controller) | 4 | up to 4096 (the plant's: 64) | safe overflow (the plant counts the gaps in `seq`) |
 //! | `<ns>/sensor_ready` | event | | the plant notifies after each sample | 4 listeners | | |
 //! | `<ns>/command_ready` | event | | the controller notifies after each command | 4 listeners | | |
 //!
@@ -43,8 +43,10 @@ pub const SENSOR_MAX_BUFFER: usize = 4096;
 pub const CONTROLLER_SENSOR_BUFFER: usize = 64;
 /// Most subscribers of the command service (plant, viz, recorders).
 pub const COMMAND_MAX_SUBSCRIBERS: usize = 4;
-/// Subscriber buffer of the command service, commands.
+/// The plant's command buffer, commands.
 pub const COMMAND_BUFFER: usize = 64;
+/// Largest subscriber buffer of the command service, commands (observers drain rarely).
+pub const COMMAND_MAX_BUFFER: usize = 4096;
 /// Most listeners and notifiers of each event service.
 pub const EVENT_MAX_PORTS: usize = 4;
 
@@ -145,7 +147,7 @@ fn command_service(node: &Node<ipc::Service>, ns: &Namespace) -> Result<CommandS
         .max_publishers(1)
         .max_subscribers(COMMAND_MAX_SUBSCRIBERS)
         .history_size(0)
-        .subscriber_max_buffer_size(COMMAND_BUFFER)
+        .subscriber_max_buffer_size(COMMAND_MAX_BUFFER)
         .enable_safe_overflow(true)
         .open_or_create()
         .map_err(transport(format!("opening service {}", ns.name("command"))))
@@ -366,7 +368,7 @@ impl Observer {
             .map_err(transport("subscribing to sensor samples"))?;
         let commands = command_service(&node, ns)?
             .subscriber_builder()
-            .buffer_size(COMMAND_BUFFER)
+            .buffer_size(buffer.clamp(1, COMMAND_MAX_BUFFER))
             .create()
             .map_err(transport("subscribing to commands"))?;
         Ok(Self { _node: node, sensors, commands })

@@ -128,6 +128,8 @@ struct Books {
     highest_answer: Option<u64>,
     /// Flags to raise on the next sample (late or rejected commands seen since the last one).
     carry_flags: u32,
+    /// Round trip of the last on-time answer, ns (carried in the sample that applies it).
+    last_on_time_round_trip_ns: u64,
     tick_times: Box<[u64; RING]>,
     send_times: Box<[u64; RING]>,
     round_trip: LatencyHistogram,
@@ -156,6 +158,7 @@ impl Books {
             last_command_seq: None,
             highest_answer: None,
             carry_flags: 0,
+            last_on_time_round_trip_ns: 0,
             tick_times: Box::new([0; RING]),
             send_times: Box::new([0; RING]),
             round_trip: LatencyHistogram::new(),
@@ -361,6 +364,7 @@ impl Link<'_> {
                 books.command_leg.record(now - c.send_time_ns);
             }
             if Some(j) == awaited && now <= deadline && self.pending.is_none() {
+                books.last_on_time_round_trip_ns = now.saturating_sub(tick_time);
                 self.pending = Some(c);
             } else {
                 books.late += 1;
@@ -488,10 +492,12 @@ pub fn run(
         link.refused = false;
         let books = &mut link.books;
         let mut flags = 0;
+        let mut applied_round_trip_ns = 0u32;
         if awaited.is_some() {
             match link.pending.take() {
                 Some(c) => {
                     books.on_time += 1;
+                    applied_round_trip_ns = u32::try_from(books.last_on_time_round_trip_ns).unwrap_or(u32::MAX);
                     torque = c.torque_demand_nm;
                     command_mean += mean_alpha * (torque - command_mean);
                     misses_in_row = 0;
@@ -550,7 +556,7 @@ pub fn run(
             channels: out.channels,
             applied_torque_nm: out.applied_torque_nm,
             flags,
-            reserved: 0,
+            round_trip_ns: applied_round_trip_ns,
         };
         if end.publish(&sample)? == 0 {
             books.undelivered += 1;

@@ -159,6 +159,7 @@ fn point(
         amplitude_mm: spec.amplitude_mm,
         controller_args: run::controller_args(mode),
         plant_args,
+        viz_args: None,
     };
     let s = run::run(&run)?;
     if !s.accounting.accounted {

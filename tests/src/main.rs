@@ -42,6 +42,9 @@ enum Command {
         /// Trials per measurement, interleaved; the table shows their medians.
         #[arg(long, default_value_t = 1)]
         repeat: usize,
+        /// Also run the bridge with viz attached (recording), to show what watching costs.
+        #[arg(long)]
+        viz: bool,
         /// Folder for the runs (default runs/stress-<UTC time>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -77,6 +80,20 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum VizSink {
+    /// recording.rrd in the run folder.
+    Save,
+    /// A local rerun viewer.
+    Spawn,
+    /// A running viewer at --viz-url.
+    Connect,
+    /// The web viewer on localhost:9090.
+    Web,
+    /// No viz.
+    None,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -137,6 +154,16 @@ struct RunArgs {
     /// A TOML parameter file for the plant.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Watch or record with viz as a third process: save (recording.rrd in the run folder),
+    /// spawn, connect (--viz-url), web, or none.
+    #[arg(long, default_value = "save")]
+    viz: VizSink,
+    /// --viz connect: the viewer's gRPC URL.
+    #[arg(long, default_value = "rerun+http://127.0.0.1:9876/proxy")]
+    viz_url: String,
+    /// Record every sample instead of the decimated view.
+    #[arg(long)]
+    viz_full_rate: bool,
     /// Pin the plant to this CPU.
     #[arg(long)]
     plant_cpu: Option<usize>,
@@ -236,13 +263,14 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run(&args),
         Command::Services { namespace, json } => services(&namespace, json),
-        Command::Stress { rates, duration_s, wait, baseline, load, repeat, out, json } => stress_cmd(
+        Command::Stress { rates, duration_s, wait, baseline, load, repeat, viz, out, json } => stress_cmd(
             stress::StressSpec {
                 rates,
                 duration_s,
                 wait,
                 baseline,
                 load_cpu: load == "cpu",
+                with_viz: viz,
                 repeat,
                 dir: out.unwrap_or_else(stress::default_dir),
             },
@@ -377,6 +405,18 @@ fn run(a: &RunArgs) -> Result<ExitCode> {
     if let Some(c) = &a.config {
         plant_args.extend(["--config".into(), c.display().to_string()]);
     }
+    let mut viz_args = match a.viz {
+        VizSink::Save => Some(vec!["--save".to_string(), dir.join("recording.rrd").display().to_string()]),
+        VizSink::Spawn => Some(vec!["--spawn".to_string()]),
+        VizSink::Connect => Some(vec!["--connect".to_string(), a.viz_url.clone()]),
+        VizSink::Web => Some(vec!["--serve-web".to_string()]),
+        VizSink::None => None,
+    };
+    if a.viz_full_rate
+        && let Some(v) = &mut viz_args
+    {
+        v.push("--full-rate".into());
+    }
     let spec = run::RunSpec {
         namespace,
         dir: dir.clone(),
@@ -387,6 +427,7 @@ fn run(a: &RunArgs) -> Result<ExitCode> {
         amplitude_mm: a.amplitude_mm,
         controller_args,
         plant_args,
+        viz_args,
     };
     let mut summary = run::run(&spec)?;
     if a.lockstep {

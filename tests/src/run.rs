@@ -31,6 +31,9 @@ pub struct RunSpec {
     pub controller_args: Vec<String>,
     /// Extra arguments of `plant run`.
     pub plant_args: Vec<String>,
+    /// Start `viz` as a third process with these sink arguments (it subscribes before the
+    /// plant starts and exits at the end of the run).
+    pub viz_args: Option<Vec<String>>,
 }
 
 /// How the two sides' counts add up: every sample and every command is accounted for.
@@ -103,6 +106,8 @@ pub struct RunSummary {
     pub controller_compute_ns: Percentiles,
     /// The transmitted force.
     pub force: Option<ForceSummary>,
+    /// What viz received, when it ran.
+    pub viz: Option<serde_json::Value>,
     /// The plant's whole summary.
     pub plant: PlantSummary,
     /// The controller's whole summary.
@@ -187,6 +192,29 @@ pub fn run(spec: &RunSpec) -> Result<RunSummary> {
     ];
     plant_args.extend(spec.plant_args.iter().cloned());
 
+    // viz first, so that it sees the run from its first sample; nobody waits for it after that.
+    let viz_json = spec.dir.join("viz.json");
+    let mut viz = match &spec.viz_args {
+        Some(sink) => {
+            let mut args: Vec<String> =
+                ["--namespace", &spec.namespace, "--exit-on-end", "--summary", &viz_json.display().to_string()]
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect();
+            args.extend(sink.iter().cloned());
+            let p = Proc::spawn("viz", &launch::binary("viz")?, &args, &spec.dir.join("viz.log"))?;
+            let ns = bridge::Namespace::new(&spec.namespace)?;
+            let since = std::time::Instant::now();
+            while !bridge::service::list_nodes(&ns)?.iter().any(|n| n.name == ns.name("viz") && n.state == "alive") {
+                if since.elapsed() > Duration::from_secs(20) {
+                    bail!("viz did not start; see {}", spec.dir.join("viz.log").display());
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            Some(p)
+        }
+        None => None,
+    };
     let mut controller =
         Proc::spawn("controller", &launch::binary("controller")?, &controller_args, &spec.dir.join("controller.log"))?;
     let mut plant = Proc::spawn("plant", &launch::binary("plant")?, &plant_args, &spec.dir.join("plant.log"))?;
@@ -201,6 +229,18 @@ pub fn run(spec: &RunSpec) -> Result<RunSummary> {
         Some(s) => s,
         None => controller.stop(Duration::from_secs(2))?,
     };
+    let viz_status = match &mut viz {
+        Some(v) => Some(match v.wait_timeout(Duration::from_secs(30))? {
+            Some(s) => s,
+            None => v.stop(Duration::from_secs(10))?,
+        }),
+        None => None,
+    };
+    if let Some(s) = viz_status
+        && !s.success()
+    {
+        bail!("viz failed ({s}); see {}", spec.dir.join("viz.log").display());
+    }
     if !plant_status.success() {
         bail!("the plant failed ({plant_status}); see {}", spec.dir.join("plant.log").display());
     }
@@ -245,6 +285,7 @@ pub fn run(spec: &RunSpec) -> Result<RunSummary> {
         latency_ns: p.latency_ns.clone(),
         controller_compute_ns: c.latency_ns.compute,
         force: p.force.clone(),
+        viz: if spec.viz_args.is_some() { Some(read_json(&viz_json)?) } else { None },
         plant: p,
         controller: c,
     })
@@ -304,6 +345,17 @@ pub fn print(s: &RunSummary) {
             us(p.p9999),
             us(p.max),
             p.count
+        );
+    }
+    if let Some(v) = &s.viz {
+        let n = |k: &str| v.get(k).and_then(serde_json::Value::as_u64).unwrap_or(0);
+        println!(
+            "  viz: {} samples received, {} lost, {} before joining, {} folded into {} display rows",
+            n("samples_received"),
+            n("samples_lost"),
+            n("samples_before_join"),
+            n("samples_decimated"),
+            n("rows_logged")
         );
     }
     if let Some(r) = s.lockstep_steps_per_s {

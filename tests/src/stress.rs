@@ -27,6 +27,8 @@ pub struct StressSpec {
     pub baseline: bool,
     /// Add a competing CPU load (one busy process per CPU).
     pub load_cpu: bool,
+    /// Also run the bridge with viz attached (recording to a file) in every trial.
+    pub with_viz: bool,
     /// Trials per measurement, interleaved (bridge, iceoryx2, raw, bridge, ...); each row is
     /// the element-wise median of its trials, so one host stall does not decide a ratio.
     pub repeat: usize,
@@ -70,6 +72,17 @@ pub struct Ratios {
     pub miss_rate_bridge_minus_raw: f64,
 }
 
+/// The bridge with viz attached against without, at one rate.
+#[derive(Debug, Clone, Serialize)]
+pub struct VizEffect {
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// Miss rate with viz / without.
+    pub miss_rate_ratio: f64,
+    /// Round-trip p99 with viz / without.
+    pub p99_ratio: f64,
+}
+
 /// The machine the figures were measured on.
 #[derive(Debug, Clone, Serialize)]
 pub struct Machine {
@@ -96,6 +109,8 @@ pub struct StressReport {
     pub rows: Vec<StressRow>,
     /// The ratios, where baselines were measured.
     pub ratios: Vec<Ratios>,
+    /// viz attached against detached, where measured.
+    pub viz_effect: Vec<VizEffect>,
     /// Lock-step across the processes (10 kHz model step), steps/s.
     pub lockstep_steps_per_s: Option<f64>,
 }
@@ -176,8 +191,9 @@ fn baseline(transport: &str, rate_hz: f64, spec: &StressSpec, tag: &str) -> Resu
     })
 }
 
-fn bridge_run(rate_hz: f64, spec: &StressSpec, lockstep: bool, trial: usize) -> Result<run::RunSummary> {
-    let tag = if lockstep { "lockstep".to_string() } else { format!("{rate_hz}-{trial}") };
+fn bridge_run(rate_hz: f64, spec: &StressSpec, lockstep: bool, trial: usize, viz: bool) -> Result<run::RunSummary> {
+    let tag =
+        if lockstep { "lockstep".to_string() } else { format!("{rate_hz}-{trial}{}", if viz { "-viz" } else { "" }) };
     let run = RunSpec {
         namespace: format!("stress-{}-{}", std::process::id(), tag.replace('.', "_")),
         dir: spec.dir.join(format!("bridge-{tag}")),
@@ -188,6 +204,8 @@ fn bridge_run(rate_hz: f64, spec: &StressSpec, lockstep: bool, trial: usize) -> 
         amplitude_mm: 0.18,
         controller_args: ["--mode", "passive", "--torque-nm", "1"].iter().map(|s| s.to_string()).collect(),
         plant_args: if lockstep { vec!["--lockstep".into()] } else { vec![] },
+        viz_args: viz
+            .then(|| vec!["--save".to_string(), spec.dir.join(format!("viz-{tag}.rrd")).display().to_string()]),
     };
     run::run(&run)
 }
@@ -228,6 +246,7 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
     std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
     let mut rows = Vec::new();
     let mut ratios = Vec::new();
+    let mut viz_effect = Vec::new();
     for &rate in &spec.rates {
         let tag = format!("{rate}").replace('.', "_");
         let _load = if spec.load_cpu {
@@ -235,28 +254,49 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
         } else {
             None
         };
-        let (mut bridges, mut ioxs, mut raws) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut bridges, mut ioxs, mut raws, mut vizs) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let row = |b: &run::RunSummary, transport: &str| StressRow {
+            rate_hz: rate,
+            transport: transport.into(),
+            trials: 1,
+            cycles: b.cycles,
+            misses: b.deadline_misses,
+            miss_rate: b.miss_rate,
+            late: b.late_commands,
+            round_trip: b.latency_ns.round_trip,
+        };
         for trial in 0..spec.repeat.max(1) {
-            let b = bridge_run(rate, spec, false, trial)?;
+            let b = bridge_run(rate, spec, false, trial, false)?;
             if !b.accounting.accounted {
                 anyhow::bail!("the bridge run at {rate} Hz does not account for every sample; see {}", b.dir);
             }
-            bridges.push(StressRow {
-                rate_hz: rate,
-                transport: "bridge".into(),
-                trials: 1,
-                cycles: b.cycles,
-                misses: b.deadline_misses,
-                miss_rate: b.miss_rate,
-                late: b.late_commands,
-                round_trip: b.latency_ns.round_trip,
-            });
+            bridges.push(row(&b, "bridge"));
+            if spec.with_viz {
+                let v = bridge_run(rate, spec, false, trial, true)?;
+                if !v.accounting.accounted {
+                    anyhow::bail!(
+                        "the bridge run with viz at {rate} Hz does not account for every sample; see {}",
+                        v.dir
+                    );
+                }
+                vizs.push(row(&v, "bridge+viz"));
+            }
             if spec.baseline {
                 ioxs.push(baseline("iceoryx2", rate, spec, &format!("{tag}-{trial}"))?);
                 raws.push(baseline("raw", rate, spec, &format!("{tag}-{trial}"))?);
             }
         }
         let bridge = median(&bridges);
+        if spec.with_viz {
+            let v = median(&vizs);
+            let r = |a: f64, b: f64| if b > 0.0 { a / b } else { f64::NAN };
+            viz_effect.push(VizEffect {
+                rate_hz: rate,
+                miss_rate_ratio: r(v.miss_rate, bridge.miss_rate),
+                p99_ratio: r(v.round_trip.p99 as f64, bridge.round_trip.p99 as f64),
+            });
+            rows.push(v);
+        }
         if spec.baseline {
             let (iox, raw) = (median(&ioxs), median(&raws));
             let r = |a: u64, b: u64| if b > 0 { a as f64 / b as f64 } else { f64::NAN };
@@ -274,7 +314,7 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
     }
     let lockstep = {
         let _load = if spec.load_cpu { Some(Load::start(spec.duration_s + 10.0, &spec.dir)?) } else { None };
-        bridge_run(10_000.0, spec, true, 0)?.lockstep_steps_per_s
+        bridge_run(10_000.0, spec, true, 0, false)?.lockstep_steps_per_s
     };
     Ok(StressReport {
         machine: machine(),
@@ -283,6 +323,7 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
         duration_s: spec.duration_s,
         rows,
         ratios,
+        viz_effect,
         lockstep_steps_per_s: lockstep,
     })
 }
@@ -329,6 +370,12 @@ pub fn print(r: &StressReport) {
             q.p99_bridge_over_iceoryx2,
             q.p50_bridge_over_raw,
             q.miss_rate_bridge_minus_raw
+        );
+    }
+    for v in &r.viz_effect {
+        println!(
+            "{:>8} Hz: with viz attached / without: miss rate x{:.2}, round-trip p99 x{:.2}",
+            v.rate_hz, v.miss_rate_ratio, v.p99_ratio
         );
     }
     if let Some(s) = r.lockstep_steps_per_s {

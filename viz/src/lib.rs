@@ -1,2 +1,14 @@
-//! Live viewing of the rig in Rerun, as an extra subscriber that nobody waits for. It arrives with
-//! the viz issue; until then this crate holds nothing.
+//! Live viewing of the rig in Rerun, as an extra subscriber of the bridge that nobody waits for,
+//! and recordings of runs and experiments.
+//!
+//! - [`live`]: the live view (decimated, or every sample), its counts.
+//! - [`layout`]: entity paths and blueprints.
+//! - [`sink`]: spawn, connect, serve the web viewer, or save `.rrd`.
+//! - [`experiment`]: the experiments' sweeps and the Bode plots as a recording.
+//!
+//! Only this crate depends on rerun.
+
+pub mod experiment;
+pub mod layout;
+pub mod live;
+pub mod sink;

@@ -1,0 +1,202 @@
+//! viz as an extra subscriber of real runs: recordings Rerun accepts, live streaming to a
+//! viewer, and attaching and detaching mid-run without disturbing the accounting.
+//! Needs the Rerun viewer CLI of the SDK's version (`pip install rerun-sdk==0.36.3`; `.ci/run`
+//! installs it).
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+use common::*;
+
+/// The native `rerun` binary of the pip package.
+fn rerun() -> PathBuf {
+    let out = Command::new("python3")
+        .args(["-c", "import os, rerun_cli; print(os.path.dirname(rerun_cli.__file__))"])
+        .output()
+        .expect("python3");
+    let dir = String::from_utf8_lossy(&out.stdout).trim().to_string();
+    let path = Path::new(&dir).join("rerun");
+    assert!(path.is_file(), "the Rerun viewer is not installed: pip install rerun-sdk==0.36.3 (.ci/run does)");
+    path
+}
+
+fn verify(rrd: &Path) {
+    let out = Command::new(rerun()).args(["rrd", "verify", rrd.to_str().unwrap()]).output().unwrap();
+    assert!(
+        out.status.success(),
+        "rerun rrd verify {}: {}{}",
+        rrd.display(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn entities(rrd: &Path) -> String {
+    let out = Command::new(rerun()).args(["rrd", "print", "-v", rrd.to_str().unwrap()]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn hil_run_records_every_channel_in_an_rrd_rerun_accepts() {
+    let dir = scratch("viz-run");
+    let ns = namespace("viz-run");
+    let out = Command::new(bin("hil"))
+        .args(["run", "--duration-s", "1", "--settle-s", "0.5", "--namespace", &ns, "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let rrd = dir.join("recording.rrd");
+    verify(&rrd);
+    let printed = entities(&rrd);
+    for path in [
+        "rig/force/load_cell_N",
+        "rig/force/spring_kx_N",
+        "rig/pressure/p1_bar",
+        "rig/pressure/p2_bar",
+        "rig/resolver_angle_rad",
+        "rig/displacement/test_machine_lvdt_mm",
+        "rig/displacement/cylinder_lvdt_mm",
+        "motor/speed_rad_per_s",
+        "motor/current_A",
+        "motor/torque/demand_Nm",
+        "loop/round_trip_us",
+        "loop/round_trip_histogram",
+    ] {
+        assert!(printed.contains(path), "{path} not in the recording");
+    }
+    // Every sample the plant sent reached viz or is counted.
+    let s = json(&dir.join("summary.json"));
+    let v = &s["viz"];
+    let n = |k: &str| v[k].as_u64().unwrap();
+    assert_eq!(
+        s["plant"]["samples_sent"].as_u64().unwrap(),
+        n("samples_received") + n("samples_lost") + n("samples_before_join"),
+        "{v}"
+    );
+    assert_eq!(
+        n("samples_decimated"),
+        n("samples_received"),
+        "decimated by default: every sample folded into a bucket"
+    );
+}
+
+#[test]
+fn viz_connect_delivers_data_to_a_viewer() {
+    let dir = scratch("viz-connect");
+    let ns = namespace("viz-connect");
+    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let log = dir.join("receiver.log");
+    let out = std::fs::File::create(&log).unwrap();
+    let mut receiver = Proc(
+        Command::new(rerun())
+            .args(["--test-receive", "--port", &port.to_string()])
+            .stdout(out.try_clone().unwrap())
+            .stderr(out)
+            .spawn()
+            .unwrap(),
+    );
+    std::thread::sleep(Duration::from_millis(1500));
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let run = Command::new(bin("hil"))
+        .args([
+            "run",
+            "--duration-s",
+            "1",
+            "--namespace",
+            &ns,
+            "--out",
+            dir.to_str().unwrap(),
+            "--viz",
+            "connect",
+            "--viz-url",
+            &url,
+        ])
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}{}", String::from_utf8_lossy(&run.stdout), String::from_utf8_lossy(&run.stderr));
+    // The receiver exits 0 once data came (some seconds after the stream ends), 1 if none did.
+    assert_eq!(
+        wait(&mut receiver, Duration::from_secs(90), &log),
+        0,
+        "{}",
+        std::fs::read_to_string(&log).unwrap_or_default()
+    );
+}
+
+#[test]
+fn viz_attached_and_detached_mid_run_leaves_the_loop_accounted() {
+    let dir = scratch("viz-attach");
+    let ns = namespace("viz-attach");
+    let (pj, cj, vj) = (dir.join("plant.json"), dir.join("controller.json"), dir.join("viz.json"));
+    let rrd = dir.join("attach.rrd");
+    let mut controller = spawn(
+        "controller",
+        &["run", "--namespace", &ns, "--on-plant-end", "exit", "--summary", cj.to_str().unwrap()],
+        &dir.join("c.log"),
+    );
+    let mut plant = spawn(
+        "plant",
+        &["run", "--namespace", &ns, "--duration-s", "3", "--summary", pj.to_str().unwrap()],
+        &dir.join("p.log"),
+    );
+    std::thread::sleep(Duration::from_millis(800));
+    let mut viz = spawn(
+        "viz",
+        &["--namespace", &ns, "--save", rrd.to_str().unwrap(), "--summary", vj.to_str().unwrap()],
+        &dir.join("v.log"),
+    );
+    // Detach once it has drawn something (or give up after 20 s).
+    let since = std::time::Instant::now();
+    while !std::fs::metadata(&rrd).is_ok_and(|m| m.len() > 50_000) && since.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    signal(&viz, libc::SIGTERM);
+    assert_eq!(wait(&mut viz, Duration::from_secs(30), &dir.join("v.log")), 0);
+    assert_eq!(wait(&mut plant, Duration::from_secs(30), &dir.join("p.log")), 0);
+    assert_eq!(wait(&mut controller, Duration::from_secs(30), &dir.join("c.log")), 0);
+    assert_accounted(&json(&pj), &json(&cj));
+    let v = json(&vj);
+    assert!(v["samples_before_join"].as_u64().unwrap() > 0, "it joined mid-run: {v}");
+    assert!(v["samples_received"].as_u64().unwrap() > 0, "{v}");
+    verify(&rrd);
+}
+
+#[test]
+fn viz_experiment_records_the_sweeps_and_the_bode_plots() {
+    let dir = scratch("viz-experiment");
+    let passive = dir.join("passive.json");
+    let linear = dir.join("linear.json");
+    let out = Command::new(bin("hil"))
+        .args([
+            "experiment",
+            "passive",
+            "--freqs",
+            "5,20",
+            "--out",
+            dir.join("p").to_str().unwrap(),
+            "--json",
+            passive.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::new(bin("plant")).args(["linear", "--json", linear.to_str().unwrap()]).output().unwrap();
+    assert!(out.status.success());
+    let rrd = dir.join("experiments.rrd");
+    let out = Command::new(bin("viz"))
+        .args(["experiment", passive.to_str().unwrap(), linear.to_str().unwrap(), "--save", rrd.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    verify(&rrd);
+    let printed = entities(&rrd);
+    for path in ["passive/rms_kN_per_mm", "bode/torque/eq6_compliant_Nm_per_m", "bode/force/eq7_compliant_N_per_m"] {
+        assert!(printed.contains(path), "{path} not in the recording");
+    }
+}

@@ -1,0 +1,105 @@
+//! `viz experiment`: the experiments' sweeps (`hil experiment ... --json`) and the linear
+//! analysis' Bode data (`plant linear --json`) as a recording, on a frequency timeline.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use rerun::{RecordingStream, TimeColumn};
+use serde_json::Value;
+
+/// The frequency timeline, in mHz (a sequence: Rerun's timelines are time or sequence).
+const TIMELINE: &str = "frequency_mHz";
+
+fn series(rec: &RecordingStream, path: &str, points: &[(f64, f64)]) -> Result<()> {
+    if points.is_empty() {
+        return Ok(());
+    }
+    let freqs = points.iter().map(|p| (p.0 * 1e3).round() as i64);
+    rec.send_columns(
+        path,
+        [TimeColumn::new_sequence(TIMELINE, freqs)],
+        rerun::Scalars::new(points.iter().map(|p| p.1)).columns_of_unit_batches()?,
+    )?;
+    Ok(())
+}
+
+fn num(v: &Value, key: &str) -> Option<f64> {
+    v.get(key).and_then(Value::as_f64)
+}
+
+fn column(records: &[Value], x: &str, y: &str) -> Vec<(f64, f64)> {
+    records.iter().filter_map(|r| Some((num(r, x)?, num(r, y)?))).collect()
+}
+
+/// Logs one results file; returns what it was.
+pub fn log_file(rec: &RecordingStream, path: &Path) -> Result<&'static str> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let v: Value = serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
+    if let Some(records) = v.as_array() {
+        // `hil experiment passive`
+        series(rec, "passive/rms_kN_per_mm", &column(records, "freq_hz", "apparent_stiffness_rms_kn_per_mm"))?;
+        series(
+            rec,
+            "passive/fundamental_kN_per_mm",
+            &column(records, "freq_hz", "apparent_stiffness_fundamental_kn_per_mm"),
+        )?;
+        return Ok("passive sweep");
+    }
+    if let Some(records) = v.get("records").and_then(Value::as_array) {
+        // `hil experiment active`
+        for method in ["search", "adaptive"] {
+            let r: Vec<Value> =
+                records.iter().filter(|r| r.get("method").and_then(Value::as_str) == Some(method)).cloned().collect();
+            series(
+                rec,
+                &format!("active/stiffness/{method}/rms_kN_per_mm"),
+                &column(&r, "freq_hz", "apparent_stiffness_rms_kn_per_mm"),
+            )?;
+            series(
+                rec,
+                &format!("active/stiffness/{method}/fundamental_kN_per_mm"),
+                &column(&r, "freq_hz", "apparent_stiffness_fundamental_kn_per_mm"),
+            )?;
+            series(rec, &format!("active/torque/{method}_Nm"), &column(&r, "freq_hz", "torque_amplitude_nm"))?;
+        }
+        series(rec, "active/torque/loss_free_Nm", &column(records, "freq_hz", "loss_free_torque_nm"))?;
+        series(
+            rec,
+            "active/stiffness/spring_alone_kN_per_mm",
+            &records
+                .iter()
+                .filter_map(|r| {
+                    Some((num(r, "freq_hz")?, num(r, "apparent_stiffness_rms_kn_per_mm")? * num(r, "rms_reduction")?))
+                })
+                .collect::<Vec<_>>(),
+        )?;
+        return Ok("active sweep");
+    }
+    if let Some(bode) = v.get("bode").and_then(Value::as_array) {
+        // `plant linear --json`
+        series(
+            rec,
+            "bode/torque/eq6_compliant_Nm_per_m",
+            &column(bode, "freq_hz", "torque_per_displacement_nm_per_m"),
+        )?;
+        series(
+            rec,
+            "bode/torque/eq10_rigid_Nm_per_m",
+            &column(bode, "freq_hz", "torque_per_displacement_rigid_nm_per_m"),
+        )?;
+        series(
+            rec,
+            "bode/force/eq7_compliant_N_per_m",
+            &column(bode, "freq_hz", "passive_force_per_displacement_n_per_m"),
+        )?;
+        series(
+            rec,
+            "bode/force/eq11_rigid_N_per_m",
+            &column(bode, "freq_hz", "passive_force_per_displacement_rigid_n_per_m"),
+        )?;
+        series(rec, "bode/phase/eq6_deg", &column(bode, "freq_hz", "torque_phase_deg"))?;
+        series(rec, "bode/phase/eq7_deg", &column(bode, "freq_hz", "passive_force_phase_deg"))?;
+        return Ok("linear analysis (Bode data of eqs 6, 7, 10, 11)");
+    }
+    bail!("{}: neither `hil experiment` nor `plant linear` results", path.display())
+}

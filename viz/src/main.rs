@@ -1,0 +1,189 @@
+//! `viz`: watch the rig live in Rerun, or record it, without ever slowing the loop.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use viz::sink::{self, Sink};
+
+#[derive(Parser)]
+#[command(name = "viz", version, about = "Live Rerun view of the Resonant EHA HIL bridge, and recordings")]
+#[command(args_conflicts_with_subcommands = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    live: LiveArgs,
+}
+
+#[derive(clap::Args)]
+struct SinkArgs {
+    /// Start a local `rerun` viewer (pip install rerun-sdk==0.36.3) and stream to it.
+    #[arg(long, group = "sink")]
+    spawn: bool,
+    /// Stream to a running viewer over gRPC.
+    #[arg(long, group = "sink", num_args = 0..=1, default_missing_value = sink::DEFAULT_URL, value_name = "URL")]
+    connect: Option<String>,
+    /// Serve the web viewer on localhost (HTTP --web-port, gRPC --grpc-port).
+    #[arg(long, group = "sink")]
+    serve_web: bool,
+    /// Write an .rrd recording.
+    #[arg(long, group = "sink", value_name = "FILE.rrd")]
+    save: Option<PathBuf>,
+    /// --serve-web: gRPC port.
+    #[arg(long, default_value_t = 9876)]
+    grpc_port: u16,
+    /// --serve-web: web viewer port.
+    #[arg(long, default_value_t = 9090)]
+    web_port: u16,
+}
+
+impl SinkArgs {
+    fn sink(&self) -> Sink {
+        if let Some(path) = &self.save {
+            Sink::Save(path.clone())
+        } else if let Some(url) = &self.connect {
+            Sink::Connect(url.clone())
+        } else if self.serve_web {
+            Sink::ServeWeb { grpc_port: self.grpc_port, web_port: self.web_port }
+        } else {
+            Sink::Spawn
+        }
+    }
+}
+
+#[derive(clap::Args)]
+struct LiveArgs {
+    /// Namespace of the bridge to watch.
+    #[arg(long, env = bridge::service::NAMESPACE_ENV, default_value = bridge::service::DEFAULT_NAMESPACE)]
+    namespace: String,
+    #[command(flatten)]
+    sink: SinkArgs,
+    /// Display buckets per second of simulated time (each keeps the min and max of its samples).
+    #[arg(long, default_value_t = 200.0)]
+    display_hz: f64,
+    /// Log every sample instead of decimating (for --save).
+    #[arg(long)]
+    full_rate: bool,
+    /// Exit when the plant ends its run.
+    #[arg(long)]
+    exit_on_end: bool,
+    /// Exit after this long, s.
+    #[arg(long)]
+    duration_s: Option<f64>,
+    /// Flex plate stiffness for the spring-alone force k·x, N/m (Table 3).
+    #[arg(long, default_value_t = 14.6e6)]
+    spring_stiffness_n_per_m: f64,
+    /// Drain the buffers every this many ms (the buffers hold 4096 samples: 0.4 s at 10 kHz).
+    #[arg(long, default_value_t = 20)]
+    poll_ms: u64,
+    /// CPU priority: nice (nice 19), idle (SCHED_IDLE: only CPU time nobody else wants; on a
+    /// machine whose cores the loop keeps busy it may get none), or normal.
+    #[arg(long, default_value = "nice")]
+    priority: Priority,
+    /// Write what the view received as JSON here.
+    #[arg(long)]
+    summary: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Priority {
+    Nice,
+    Idle,
+    Normal,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The experiments' sweeps (hil experiment --json) and Bode plots (plant linear --json) as a
+    /// recording.
+    Experiment {
+        /// Result files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        #[command(flatten)]
+        sink: SinkArgs,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    bridge::service::init_logging();
+    let result = match &cli.command {
+        Some(Command::Experiment { files, sink }) => experiment(files, &sink.sink()),
+        None => live(&cli.live),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("viz: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn live(a: &LiveArgs) -> Result<()> {
+    let namespace = bridge::Namespace::new(&a.namespace)?;
+    if !(a.display_hz.is_finite() && a.display_hz > 0.0) {
+        bail!("--display-hz must be positive, got {}", a.display_hz);
+    }
+    if !(a.spring_stiffness_n_per_m.is_finite() && a.spring_stiffness_n_per_m > 0.0) {
+        bail!("--spring-stiffness-n-per-m must be positive");
+    }
+    if let Some(d) = a.duration_s
+        && !(d.is_finite() && d > 0.0)
+    {
+        bail!("--duration-s must be positive, got {d}");
+    }
+    bridge::signal::install_termination_handler();
+    let lowered = match a.priority {
+        Priority::Nice => bridge::rt::run_as_nice(),
+        Priority::Idle => bridge::rt::run_as_idle(),
+        Priority::Normal => Ok(()),
+    };
+    if let Err(note) = lowered {
+        println!("viz: {note}");
+    }
+    let rec = sink::open("resonant_eha_hil", &a.sink.sink(), viz::layout::live_blueprint())?;
+    println!("viz: watching namespace {namespace}; see {}", rec.where_to_look);
+    let cfg = viz::live::LiveConfig {
+        namespace,
+        display_hz: a.display_hz,
+        full_rate: a.full_rate,
+        exit_on_end: a.exit_on_end,
+        duration_s: a.duration_s,
+        spring_stiffness_n_per_m: a.spring_stiffness_n_per_m,
+        summary: a.summary.clone(),
+        poll_ms: a.poll_ms.clamp(1, 200),
+    };
+    let summary = viz::live::run(&cfg, &rec.stream)?;
+    rec.stream.flush_blocking().context("flushing the recording")?;
+    println!(
+        "viz: {} samples received, {} lost, {} before joining, {} decimated into {} rows; {} commands ({} lost); {} deadline misses seen",
+        summary.samples_received,
+        summary.samples_lost,
+        summary.samples_before_join,
+        summary.samples_decimated,
+        summary.rows_logged,
+        summary.commands_received,
+        summary.commands_lost,
+        summary.deadline_misses_seen
+    );
+    if let Some(path) = &cfg.summary {
+        std::fs::write(path, serde_json::to_string_pretty(&summary)? + "\n")
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn experiment(files: &[PathBuf], sink: &Sink) -> Result<()> {
+    let rec = sink::open("resonant_eha_experiments", sink, viz::layout::experiment_blueprint())?;
+    for f in files {
+        let what = viz::experiment::log_file(&rec.stream, f)?;
+        println!("viz: {}: {what}", f.display());
+    }
+    rec.stream.flush_blocking().context("flushing the recording")?;
+    println!("viz: see {}", rec.where_to_look);
+    Ok(())
+}
