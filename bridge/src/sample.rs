@@ -30,6 +30,35 @@ pub struct Channels {
     pub motor_current_a: f64,
 }
 
+impl Channels {
+    /// The channels' names with their units, in field order.
+    pub const NAMES: [&'static str; 8] = [
+        "load_cell_force_n",
+        "p1_pa",
+        "p2_pa",
+        "resolver_angle_rad",
+        "test_machine_position_m",
+        "cylinder_extension_m",
+        "motor_speed_rad_per_s",
+        "motor_current_a",
+    ];
+
+    /// The channels in field order (as [`Self::NAMES`]).
+    #[inline]
+    pub fn as_array(&self) -> [f64; 8] {
+        [
+            self.load_cell_force_n,
+            self.p1_pa,
+            self.p2_pa,
+            self.resolver_angle_rad,
+            self.test_machine_position_m,
+            self.cylinder_extension_m,
+            self.motor_speed_rad_per_s,
+            self.motor_current_a,
+        ]
+    }
+}
+
 /// Status flags carried by [`SensorSample::flags`].
 pub mod sensor_flags {
     /// The command for this tick had not arrived in time: the last command was held.
@@ -128,20 +157,8 @@ impl ChannelDigest {
     /// Folds one sample in.
     #[inline]
     pub fn add(&mut self, s: &SensorSample) {
-        let c = &s.channels;
-        for word in [
-            s.seq,
-            s.sim_time_s.to_bits(),
-            c.load_cell_force_n.to_bits(),
-            c.p1_pa.to_bits(),
-            c.p2_pa.to_bits(),
-            c.resolver_angle_rad.to_bits(),
-            c.test_machine_position_m.to_bits(),
-            c.cylinder_extension_m.to_bits(),
-            c.motor_speed_rad_per_s.to_bits(),
-            c.motor_current_a.to_bits(),
-            s.applied_torque_nm.to_bits(),
-        ] {
+        let words = [s.seq, s.sim_time_s.to_bits(), s.applied_torque_nm.to_bits()];
+        for word in words.into_iter().chain(s.channels.as_array().map(f64::to_bits)) {
             self.0 = (self.0 ^ word).wrapping_mul(0x0000_0100_0000_01b3).rotate_left(29);
         }
     }

@@ -89,20 +89,7 @@ pub struct Controller {
 }
 
 fn sample_is_finite(s: &SensorSample) -> bool {
-    let c = &s.channels;
-    [
-        s.sim_time_s,
-        c.load_cell_force_n,
-        c.p1_pa,
-        c.p2_pa,
-        c.resolver_angle_rad,
-        c.test_machine_position_m,
-        c.cylinder_extension_m,
-        c.motor_speed_rad_per_s,
-        c.motor_current_a,
-    ]
-    .iter()
-    .all(|v| v.is_finite())
+    s.sim_time_s.is_finite() && s.channels.as_array().iter().all(|v| v.is_finite())
 }
 
 impl Controller {

@@ -333,32 +333,18 @@ fn simulate_to_csv(params: &Params, spec: &SimSpec, path: &Path) -> Result<sim::
     ensure_parent(path)?;
     let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
     let mut w = std::io::BufWriter::new(file);
-    writeln!(
-        w,
-        "time_s,torque_demand_nm,applied_torque_nm,load_cell_force_n,p1_pa,p2_pa,resolver_angle_rad,\
-         test_machine_position_m,cylinder_extension_m,motor_speed_rad_per_s,motor_current_a,flags"
-    )?;
+    writeln!(w, "time_s,torque_demand_nm,applied_torque_nm,{},flags", bridge::Channels::NAMES.join(","))?;
     let mut failed = None;
     let report = sim::simulate(params, spec, |demand, out| {
-        let c = &out.channels;
-        if failed.is_none()
-            && let Err(e) = writeln!(
-                w,
-                "{},{},{},{},{},{},{},{},{},{},{},{}",
-                out.sim_time_s,
-                demand,
-                out.applied_torque_nm,
-                c.load_cell_force_n,
-                c.p1_pa,
-                c.p2_pa,
-                c.resolver_angle_rad,
-                c.test_machine_position_m,
-                c.cylinder_extension_m,
-                c.motor_speed_rad_per_s,
-                c.motor_current_a,
-                out.flags
-            )
-        {
+        if failed.is_some() {
+            return;
+        }
+        let mut line = format!("{},{},{}", out.sim_time_s, demand, out.applied_torque_nm);
+        for v in out.channels.as_array() {
+            line.push(',');
+            line.push_str(&v.to_string());
+        }
+        if let Err(e) = writeln!(w, "{line},{}", out.flags) {
             failed = Some(e);
         }
     });

@@ -164,6 +164,10 @@ struct RunArgs {
     /// Record every sample instead of the decimated view.
     #[arg(long)]
     viz_full_rate: bool,
+    /// viz's CPU priority: idle (SCHED_IDLE: it never takes time the loop wants, and may fall
+    /// behind, counted), nice, or normal.
+    #[arg(long, default_value = "idle")]
+    viz_priority: String,
     /// Pin the plant to this CPU.
     #[arg(long)]
     plant_cpu: Option<usize>,
@@ -260,6 +264,7 @@ enum Method {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    bridge::service::init_logging();
     let result = match cli.command {
         Command::Run(args) => run(&args),
         Command::Services { namespace, json } => services(&namespace, json),
@@ -412,10 +417,14 @@ fn run(a: &RunArgs) -> Result<ExitCode> {
         VizSink::Web => Some(vec!["--serve-web".to_string()]),
         VizSink::None => None,
     };
-    if a.viz_full_rate
-        && let Some(v) = &mut viz_args
-    {
-        v.push("--full-rate".into());
+    if !matches!(a.viz_priority.as_str(), "idle" | "nice" | "normal") {
+        bail!("--viz-priority must be idle, nice or normal, got {}", a.viz_priority);
+    }
+    if let Some(v) = &mut viz_args {
+        v.extend(["--priority".to_string(), a.viz_priority.clone()]);
+        if a.viz_full_rate {
+            v.push("--full-rate".into());
+        }
     }
     let spec = run::RunSpec {
         namespace,

@@ -47,7 +47,21 @@ fn hil_run_records_every_channel_in_an_rrd_rerun_accepts() {
     let dir = scratch("viz-run");
     let ns = namespace("viz-run");
     let out = Command::new(bin("hil"))
-        .args(["run", "--duration-s", "1", "--settle-s", "0.5", "--namespace", &ns, "--out", dir.to_str().unwrap()])
+        // normal priority: under the test suite's load (several spinning loops on 2 CPUs) a
+        // lowered viz can be starved for longer than a test lasts.
+        .args([
+            "run",
+            "--duration-s",
+            "1",
+            "--settle-s",
+            "0.5",
+            "--namespace",
+            &ns,
+            "--out",
+            dir.to_str().unwrap(),
+            "--viz-priority",
+            "nice",
+        ])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
@@ -140,24 +154,37 @@ fn viz_attached_and_detached_mid_run_leaves_the_loop_accounted() {
         &["run", "--namespace", &ns, "--on-plant-end", "exit", "--summary", cj.to_str().unwrap()],
         &dir.join("c.log"),
     );
-    let mut plant = spawn(
-        "plant",
-        &["run", "--namespace", &ns, "--duration-s", "3", "--summary", pj.to_str().unwrap()],
-        &dir.join("p.log"),
-    );
+    // The plant runs until it is told to stop: viz may take a while to come up under load.
+    let mut plant = spawn("plant", &["run", "--namespace", &ns, "--summary", pj.to_str().unwrap()], &dir.join("p.log"));
     std::thread::sleep(Duration::from_millis(800));
+    // Normal priority: under the test suite's load (several spinning loops on 2 CPUs) a lowered
+    // viz can be starved for longer than a test lasts.
     let mut viz = spawn(
         "viz",
-        &["--namespace", &ns, "--save", rrd.to_str().unwrap(), "--summary", vj.to_str().unwrap()],
+        &[
+            "--namespace",
+            &ns,
+            "--save",
+            rrd.to_str().unwrap(),
+            "--summary",
+            vj.to_str().unwrap(),
+            "--priority",
+            "normal",
+        ],
         &dir.join("v.log"),
     );
-    // Detach once it has drawn something (or give up after 20 s).
+    // Detach once it is receiving.
     let since = std::time::Instant::now();
-    while !std::fs::metadata(&rrd).is_ok_and(|m| m.len() > 50_000) && since.elapsed() < Duration::from_secs(20) {
-        std::thread::sleep(Duration::from_millis(50));
+    while !std::fs::read_to_string(dir.join("v.log")).unwrap_or_default().contains("receiving samples") {
+        assert!(since.elapsed() < Duration::from_secs(30), "viz never received a sample");
+        std::thread::sleep(Duration::from_millis(20));
     }
+    std::thread::sleep(Duration::from_millis(300));
     signal(&viz, libc::SIGTERM);
     assert_eq!(wait(&mut viz, Duration::from_secs(30), &dir.join("v.log")), 0);
+    // The loop goes on without it; stop it.
+    std::thread::sleep(Duration::from_millis(300));
+    signal(&plant, libc::SIGTERM);
     assert_eq!(wait(&mut plant, Duration::from_secs(30), &dir.join("p.log")), 0);
     assert_eq!(wait(&mut controller, Duration::from_secs(30), &dir.join("c.log")), 0);
     assert_accounted(&json(&pj), &json(&cj));

@@ -5,8 +5,9 @@
 //! Samples are
 //! batched into columns (`send_columns`); the live view is decimated to a display rate, each
 //! display bucket keeping the min and max of every channel, while `--full-rate` keeps every
-//! sample (for `--save`). Nothing is dropped without being counted. It runs at nice 19 by
-//! default and drains its buffers only every `poll_ms`, so that it wakes up rarely.
+//! sample (for `--save`). Nothing is dropped without being counted. It runs under SCHED_IDLE by
+//! default and drains its buffers as rarely as they allow, so that it takes the CPU from the
+//! loop's processes as seldom as possible.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -35,7 +36,9 @@ pub struct LiveConfig {
     pub spring_stiffness_n_per_m: f64,
     /// Where the summary goes.
     pub summary: Option<PathBuf>,
-    /// How often the buffers are drained, ms (fewer wake-ups, less disturbance of the loop).
+    /// The longest time between two drains of the buffers, ms: viz wakes as rarely as its
+    /// buffer allows (a quarter of the time the buffer holds at the rate samples come), so that
+    /// it takes the CPU from the loop's processes as seldom as possible.
     pub poll_ms: u64,
 }
 
@@ -64,6 +67,23 @@ pub struct VizSummary {
     pub full_rate: bool,
     /// Display rate of the decimated view, Hz of simulated time.
     pub display_hz: f64,
+}
+
+impl VizSummary {
+    /// The counts in one line.
+    pub fn line(&self) -> String {
+        format!(
+            "viz: {} samples received, {} lost, {} before joining, {} decimated into {} rows; {} commands received, {} lost; {} deadline misses seen",
+            self.samples_received,
+            self.samples_lost,
+            self.samples_before_join,
+            self.samples_decimated,
+            self.rows_logged,
+            self.commands_received,
+            self.commands_lost,
+            self.deadline_misses_seen
+        )
+    }
 }
 
 /// The channels of one row (a sample, or a display bucket's min or max).
@@ -195,12 +215,13 @@ pub fn run(cfg: &LiveConfig, rec: &RecordingStream) -> Result<VizSummary> {
     let mut last_flush = Instant::now();
     let mut last_histogram = Instant::now();
     let mut in_outage = false;
+    let mut last_wake = Instant::now();
+    let mut drained = 0u64;
+    let mut announced = false;
     loop {
-        if bridge::signal::termination_requested()
-            || cfg.duration_s.is_some_and(|d| started.elapsed().as_secs_f64() > d)
-        {
-            break;
-        }
+        // Asked to stop: one last drain of what is already buffered, then out.
+        let stop = bridge::signal::termination_requested()
+            || cfg.duration_s.is_some_and(|d| started.elapsed().as_secs_f64() > d);
         while let Some(c) = observer.receive_command()? {
             if c.flags & bridge::command_flags::HANDSHAKE != 0 {
                 continue;
@@ -235,6 +256,7 @@ pub fn run(cfg: &LiveConfig, rec: &RecordingStream) -> Result<VizSummary> {
                 continue;
             }
             summary.samples_received += 1;
+            drained += 1;
             match last_seq {
                 None => {
                     summary.plant_runs += 1;
@@ -335,29 +357,27 @@ pub fn run(cfg: &LiveConfig, rec: &RecordingStream) -> Result<VizSummary> {
             log_histogram(rec, &histogram, last_seq)?;
             last_histogram = Instant::now();
         }
-        if ended && cfg.exit_on_end {
+        if !announced && let Some(seq) = last_seq {
+            println!("viz: receiving samples (tick {seq})");
+            announced = true;
+        }
+        if stop || (ended && cfg.exit_on_end) {
             break;
         }
-        std::thread::sleep(Duration::from_millis(cfg.poll_ms));
+        // A quarter of what the buffer holds at the current sample rate, at most poll_ms.
+        let rate = drained as f64 / last_wake.elapsed().as_secs_f64().max(1e-3);
+        last_wake = Instant::now();
+        drained = 0;
+        let holds_ms = bridge::service::SENSOR_MAX_BUFFER as f64 / rate.max(1.0) * 1e3;
+        let sleep_ms = (holds_ms / 4.0).clamp(1.0, cfg.poll_ms as f64);
+        std::thread::sleep(Duration::from_secs_f64(sleep_ms * 1e-3));
     }
     if let Some(b) = bucket.take() {
         close_bucket(&mut columns, &b, &mut summary);
     }
     summary.rows_logged += columns.send(rec, &mut misses)?;
     log_histogram(rec, &histogram, last_seq)?;
-    rec.log(
-        entity::EVENTS,
-        &rerun::TextLog::new(format!(
-            "viz: {} samples received, {} lost, {} before joining, {} decimated into {} rows; {} commands received, {} lost",
-            summary.samples_received,
-            summary.samples_lost,
-            summary.samples_before_join,
-            summary.samples_decimated,
-            summary.rows_logged,
-            summary.commands_received,
-            summary.commands_lost
-        )),
-    )?;
+    rec.log(entity::EVENTS, &rerun::TextLog::new(summary.line()))?;
     Ok(summary)
 }
 

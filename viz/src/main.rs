@@ -75,12 +75,13 @@ struct LiveArgs {
     /// Flex plate stiffness for the spring-alone force k·x, N/m (Table 3).
     #[arg(long, default_value_t = 14.6e6)]
     spring_stiffness_n_per_m: f64,
-    /// Drain the buffers every this many ms (the buffers hold 4096 samples: 0.4 s at 10 kHz).
-    #[arg(long, default_value_t = 20)]
+    /// Longest time between two drains of the buffers, ms (viz wakes every quarter of what its
+    /// 4096-sample buffer holds at the current rate, at most this).
+    #[arg(long, default_value_t = 100)]
     poll_ms: u64,
     /// CPU priority: nice (nice 19), idle (SCHED_IDLE: only CPU time nobody else wants; on a
     /// machine whose cores the loop keeps busy it may get none), or normal.
-    #[arg(long, default_value = "nice")]
+    #[arg(long, default_value = "idle")]
     priority: Priority,
     /// Write what the view received as JSON here.
     #[arg(long)]
@@ -155,21 +156,11 @@ fn live(a: &LiveArgs) -> Result<()> {
         duration_s: a.duration_s,
         spring_stiffness_n_per_m: a.spring_stiffness_n_per_m,
         summary: a.summary.clone(),
-        poll_ms: a.poll_ms.clamp(1, 200),
+        poll_ms: a.poll_ms.clamp(1, 1000),
     };
     let summary = viz::live::run(&cfg, &rec.stream)?;
     rec.stream.flush_blocking().context("flushing the recording")?;
-    println!(
-        "viz: {} samples received, {} lost, {} before joining, {} decimated into {} rows; {} commands ({} lost); {} deadline misses seen",
-        summary.samples_received,
-        summary.samples_lost,
-        summary.samples_before_join,
-        summary.samples_decimated,
-        summary.rows_logged,
-        summary.commands_received,
-        summary.commands_lost,
-        summary.deadline_misses_seen
-    );
+    println!("{}", summary.line());
     if let Some(path) = &cfg.summary {
         std::fs::write(path, serde_json::to_string_pretty(&summary)? + "\n")
             .with_context(|| format!("writing {}", path.display()))?;

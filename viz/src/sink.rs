@@ -38,7 +38,12 @@ pub struct Recording {
 
 /// Opens `sink` for application `app` with `blueprint` active.
 pub fn open(app: &'static str, sink: &Sink, blueprint: rerun::blueprint::Blueprint) -> Result<Recording> {
-    let builder = RecordingStreamBuilder::new(app).with_blueprint(blueprint);
+    // Columns go out in batches already: the row batcher needs to wake only rarely.
+    let batching = rerun::log::ChunkBatcherConfig {
+        flush_tick: std::time::Duration::from_millis(500),
+        ..rerun::log::ChunkBatcherConfig::DEFAULT
+    };
+    let builder = RecordingStreamBuilder::new(app).with_blueprint(blueprint).batcher_config(batching);
     let (stream, web_server, where_to_look): (RecordingStream, Option<Box<dyn std::any::Any>>, String) = match sink {
         Sink::Spawn => {
             let stream = builder.spawn().map_err(|e| {
