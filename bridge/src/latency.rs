@@ -109,9 +109,24 @@ impl LatencyHistogram {
     }
 
     /// Writes [`Self::to_hgrm`] to a file.
-    pub fn write_hgrm(&self, path: &Path) -> std::io::Result<()> {
-        std::fs::write(path, self.to_hgrm())
+    pub fn write_hgrm(&self, path: &Path) -> Result<(), FileError> {
+        std::fs::write(path, self.to_hgrm()).map_err(|source| FileError { path: path.display().to_string(), source })
     }
+}
+
+/// A result file that could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("writing {path}: {source}")]
+pub struct FileError {
+    /// The file.
+    pub path: String,
+    /// The cause.
+    pub source: std::io::Error,
+}
+
+/// Writes each named histogram as `<dir>/<name>` in the `.hgrm` format.
+pub fn write_hgrm_files(dir: &Path, histograms: &[(&str, &LatencyHistogram)]) -> Result<(), FileError> {
+    histograms.iter().try_for_each(|(name, h)| h.write_hgrm(&dir.join(name)))
 }
 
 #[cfg(test)]

@@ -48,13 +48,8 @@ pub enum RunError {
     #[error(transparent)]
     Bridge(#[from] BridgeError),
     /// A histogram file could not be written.
-    #[error("writing {path}: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The cause.
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    File(#[from] bridge::latency::FileError),
 }
 
 struct Books {
@@ -250,12 +245,10 @@ pub fn run(mut controller: Controller, cfg: &RunConfig, notes: Vec<String>) -> R
         }
     }
     if let Some(dir) = &cfg.out_dir {
-        for (name, h) in
-            [("controller_compute.hgrm", &books.compute), ("controller_sensor_leg.hgrm", &books.sensor_leg)]
-        {
-            let path = dir.join(name);
-            h.write_hgrm(&path).map_err(|source| RunError::Io { path: path.display().to_string(), source })?;
-        }
+        bridge::latency::write_hgrm_files(
+            dir,
+            &[("controller_compute.hgrm", &books.compute), ("controller_sensor_leg.hgrm", &books.sensor_leg)],
+        )?;
     }
     Ok(ControllerSummary {
         namespace: cfg.namespace.to_string(),

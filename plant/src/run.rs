@@ -79,14 +79,9 @@ pub enum RunError {
     /// The transport failed.
     #[error(transparent)]
     Bridge(#[from] BridgeError),
-    /// A histogram file could not be written.
-    #[error("writing {path}: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The cause.
-        source: std::io::Error,
-    },
+    /// A result file could not be written.
+    #[error(transparent)]
+    File(#[from] bridge::latency::FileError),
     /// No controller came.
     #[error("no controller connected in namespace {namespace} within {seconds} s")]
     NoController {
@@ -644,19 +639,21 @@ pub fn run(
         _ => None,
     };
     if let Some(dir) = &cfg.out_dir {
-        for (name, h) in [
-            ("plant_round_trip.hgrm", &books.round_trip),
-            ("plant_wake_lateness.hgrm", &books.wake_lateness),
-            ("plant_step.hgrm", &books.step),
-            ("plant_sensor_leg.hgrm", &books.sensor_leg),
-            ("plant_command_leg.hgrm", &books.command_leg),
-            ("plant_controller_compute.hgrm", &books.controller_compute),
-        ] {
-            let path = dir.join(name);
-            h.write_hgrm(&path).map_err(|source| RunError::Io { path: path.display().to_string(), source })?;
-        }
+        bridge::latency::write_hgrm_files(
+            dir,
+            &[
+                ("plant_round_trip.hgrm", &books.round_trip),
+                ("plant_wake_lateness.hgrm", &books.wake_lateness),
+                ("plant_step.hgrm", &books.step),
+                ("plant_sensor_leg.hgrm", &books.sensor_leg),
+                ("plant_command_leg.hgrm", &books.command_leg),
+                ("plant_controller_compute.hgrm", &books.controller_compute),
+            ],
+        )?;
         let path = dir.join("periods.csv");
-        recorder.write_csv(&path).map_err(|source| RunError::Io { path: path.display().to_string(), source })?;
+        recorder
+            .write_csv(&path)
+            .map_err(|source| bridge::latency::FileError { path: path.display().to_string(), source })?;
     }
     let mut summary = summary(cfg, &plant, &books, k, duration_s, force, digest, controller_deaths, notes);
     summary.periods_recorded = recorder.log.len() as u64;
