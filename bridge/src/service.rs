@@ -20,7 +20,7 @@ use std::fmt::Debug;
 use std::time::Duration;
 
 use iceoryx2::node::NodeView;
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -28,7 +28,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 use serde::Serialize;
 
-use crate::sample::{Command, SensorSample};
+use crate::sample::{Command, SensorSample, command_flags, sensor_flags};
 
 /// The namespace used when none is given.
 pub const DEFAULT_NAMESPACE: &str = "resonant-eha";
@@ -167,9 +167,9 @@ fn event_service(
 }
 
 /// Wakes blocked listeners of an event service. Notifying costs ~100 ns even with nobody
-/// listening, and so does counting the listeners, so the count is refreshed every
-/// [`Waker::REFRESH`] calls: a peer that starts blocking is woken within that many messages
-/// (it waits with a timeout meanwhile).
+/// listening, and so does counting the listeners, so the count is refreshed at every handshake
+/// message and every [`Waker::REFRESH`] calls: a peer that starts blocking later is woken within
+/// that many messages (it waits with a timeout meanwhile).
 struct Waker {
     service: event::PortFactory<ipc::Service>,
     notifier: Notifier<ipc::Service>,
@@ -178,7 +178,7 @@ struct Waker {
 }
 
 impl Waker {
-    const REFRESH: u32 = 1024;
+    const REFRESH: u32 = 64;
 
     fn new(service: event::PortFactory<ipc::Service>, what: &'static str) -> Result<Self, BridgeError> {
         let notifier = service.notifier_builder().create().map_err(transport(what))?;
@@ -186,11 +186,12 @@ impl Waker {
         Ok(Self { service, notifier, calls: 0.into(), listeners: listeners.into() })
     }
 
+    /// Wakes the listeners; `refresh`: count them first.
     #[inline]
-    fn wake(&self) -> Result<(), BridgeError> {
+    fn wake(&self, refresh: bool) -> Result<(), BridgeError> {
         let calls = self.calls.get().wrapping_add(1);
         self.calls.set(calls);
-        if calls.is_multiple_of(Self::REFRESH) {
+        if refresh || calls.is_multiple_of(Self::REFRESH) {
             self.listeners.set(self.service.dynamic_config().number_of_listeners() > 0);
         }
         if self.listeners.get() {
@@ -198,6 +199,14 @@ impl Waker {
         }
         Ok(())
     }
+}
+
+/// Waits for an event for at most `timeout`. iceoryx2 0.10 hands the timeout to `SO_RCVTIMEO` in
+/// whole microseconds, where 0 means *forever*: a timeout under 1 µs only tries.
+#[inline]
+fn wait_event(listener: &Listener<ipc::Service>, timeout: Duration) -> Result<(), ListenerWaitError> {
+    if timeout < Duration::from_micros(1) { listener.try_wait(|_| {}) } else { listener.timed_wait(|_| {}, timeout) }
+        .map(|_| ())
 }
 
 /// The plant's end: publishes sensor samples, receives commands.
@@ -256,7 +265,7 @@ impl PlantEnd {
             .write_payload(*sample)
             .send()
             .map_err(transport("sending a sensor sample"))?;
-        self.waker.wake()?;
+        self.waker.wake(sample.flags & sensor_flags::HANDSHAKE != 0)?;
         Ok(sent)
     }
 
@@ -268,10 +277,10 @@ impl PlantEnd {
 
     /// Blocks until a command-ready event or `timeout` (returns at once without `wakeups`).
     pub fn wait_for_command(&self, timeout: Duration) -> Result<(), BridgeError> {
-        if let Some(l) = &self.listener {
-            l.timed_wait(|_| {}, timeout).map_err(transport("waiting for a command"))?;
+        match &self.listener {
+            Some(l) => wait_event(l, timeout).map_err(transport("waiting for a command")),
+            None => Ok(()),
         }
-        Ok(())
     }
 }
 
@@ -336,16 +345,16 @@ impl ControllerEnd {
             .write_payload(*command)
             .send()
             .map_err(transport("sending a command"))?;
-        self.waker.wake()?;
+        self.waker.wake(command.flags & command_flags::HANDSHAKE != 0)?;
         Ok(sent)
     }
 
     /// Blocks until a sensor-ready event or `timeout` (returns at once without `wakeups`).
     pub fn wait_for_sample(&self, timeout: Duration) -> Result<(), BridgeError> {
-        if let Some(l) = &self.listener {
-            l.timed_wait(|_| {}, timeout).map_err(transport("waiting for a sensor sample"))?;
+        match &self.listener {
+            Some(l) => wait_event(l, timeout).map_err(transport("waiting for a sensor sample")),
+            None => Ok(()),
         }
-        Ok(())
     }
 }
 

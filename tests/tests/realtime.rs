@@ -211,3 +211,22 @@ fn hil_services_lists_a_live_namespace() {
     let nodes = v["nodes"].as_array().unwrap();
     assert!(nodes.iter().any(|n| n["name"] == format!("{ns}/plant") && n["state"] == "alive"), "{nodes:?}");
 }
+
+#[test]
+fn every_wait_mode_keeps_the_loop_running_and_accounted() {
+    // `block` once hung here: iceoryx2 0.10 waits forever on a timeout under 1 µs.
+    for wait_mode in ["block", "hybrid"] {
+        let dir = scratch(&format!("wait-{wait_mode}"));
+        let ns = namespace(&format!("wait-{wait_mode}"));
+        let log = dir.with_extension("log");
+        let out = dir.to_str().unwrap();
+        let args = ["run", "--duration-s", "1", "--settle-s", "0.5", "--viz", "none", "--wait", wait_mode];
+        let mut hil = spawn("hil", &[&args[..], &["--namespace", &ns, "--out", out]].concat(), &log);
+        assert_eq!(wait(&mut hil.0, Duration::from_secs(60), &log), 0, "hil run --wait {wait_mode}");
+        let s = json(&dir.join("summary.json"));
+        assert_eq!(s["cycles"], 10_000, "{s}");
+        assert_eq!(s["accounting"]["accounted"], true, "{s}");
+        let answered = s["cycles"].as_u64().unwrap() - s["deadline_misses"].as_u64().unwrap();
+        assert!(answered > 0, "--wait {wait_mode}: no command applied: {s}");
+    }
+}
