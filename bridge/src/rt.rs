@@ -79,3 +79,37 @@ pub fn run_as_nice() -> Result<(), String> {
         Err(format!("nice 19 not set: {}", std::io::Error::last_os_error()))
     }
 }
+
+/// The kernel's `struct sched_attr` (SCHED_ATTR_SIZE_VER1), for `sched_setattr(2)`.
+#[repr(C)]
+#[derive(Default)]
+struct SchedAttr {
+    size: u32,
+    sched_policy: u32,
+    sched_flags: u64,
+    sched_nice: i32,
+    sched_priority: u32,
+    sched_runtime: u64,
+    sched_deadline: u64,
+    sched_period: u64,
+    sched_util_min: u32,
+    sched_util_max: u32,
+}
+
+/// Asks the fair scheduler (EEVDF, Linux 6.12 and later) for a time slice of `slice_ns` for the
+/// calling thread (the kernel takes 0.1 to 100 ms; threads created afterwards inherit it). A
+/// task with a slice shorter than the running task's preempts it as soon as it wakes, instead of
+/// waiting for that task's slice to end: an observer's wake-up then lands when it asked for (in
+/// the loop's idle gap) and it yields soon. Older kernels ignore or refuse it: a note says so.
+pub fn request_slice(slice_ns: u64) -> Result<(), String> {
+    let attr = SchedAttr {
+        size: std::mem::size_of::<SchedAttr>() as u32,
+        sched_policy: libc::SCHED_OTHER as u32,
+        sched_runtime: slice_ns,
+        ..SchedAttr::default()
+    };
+    // SAFETY: `attr` is a valid, initialised sched_attr of the size it declares; pid 0 is the
+    // calling thread; flags 0.
+    let rc = unsafe { libc::syscall(libc::SYS_sched_setattr, 0, &attr as *const SchedAttr, 0) };
+    if rc == 0 { Ok(()) } else { Err(format!("time slice not set: {}", std::io::Error::last_os_error())) }
+}

@@ -111,6 +111,13 @@ pub struct PlantSummary {
     pub periods_recorded: u64,
     /// Periods not recorded because the preallocated log was full.
     pub periods_dropped: u64,
+    /// Scheduled time of tick 0, CLOCK_MONOTONIC ns (real time only): tick k is due at
+    /// `first_tick_ns + k·period_ns`.
+    #[serde(default)]
+    pub first_tick_ns: Option<u64>,
+    /// The tick period, ns (real time only).
+    #[serde(default)]
+    pub period_ns: Option<u64>,
     /// Notes on the set-up (pinning, priorities, fall-backs).
     pub notes: Vec<String>,
 }

@@ -161,6 +161,10 @@ struct RunArgs {
     /// Write the run summary as JSON to this file.
     #[arg(long)]
     summary: Option<PathBuf>,
+    /// Also write ticks.u32 into --out: each tick's round trip, ns (u32 LE; 0 none due,
+    /// 4294967295 a deadline miss). Needs --duration-s (its buffer is filled before the loop).
+    #[arg(long)]
+    tick_log: bool,
     /// Write the latency histograms (.hgrm) into this folder.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -443,6 +447,7 @@ fn run_realtime(a: &RunArgs) -> Result<(), Failure> {
         drain_ns: 1_000_000_000,
         lockstep_timeout_ns: (a.lockstep_timeout_s * 1e9) as u64,
         out_dir: a.out.clone(),
+        tick_log: a.tick_log,
     };
     bridge::service::init_logging();
     bridge::signal::install_termination_handler();

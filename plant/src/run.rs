@@ -71,7 +71,18 @@ pub struct RunConfig {
     pub lockstep_timeout_ns: u64,
     /// Folder for the `.hgrm` histogram files (written after the loop).
     pub out_dir: Option<PathBuf>,
+    /// Also write [`TICK_LOG`] into `out_dir`: one word per tick (needs `ticks`).
+    pub tick_log: bool,
 }
+
+/// The per-tick log in the run folder: one little-endian u32 per tick k, the round trip in ns of
+/// the answer applied at tick k (to sample k-1; [`TICK_NONE`] when none was due, [`TICK_MISS`]
+/// for a deadline miss). Written after the loop from a buffer filled before it.
+pub const TICK_LOG: &str = "ticks.u32";
+/// In the tick log: no answer was due (tick 0).
+pub const TICK_NONE: u32 = 0;
+/// In the tick log: the answer missed its deadline.
+pub const TICK_MISS: u32 = u32::MAX;
 
 /// Why a run failed.
 #[derive(Debug, thiserror::Error)]
@@ -443,6 +454,11 @@ pub fn run(
         None => 100_000,
     };
     let mut recorder = Recorder::new(cfg.settle_s, freq, capacity);
+    // Filled (every page written) now, so that the loop only overwrites it.
+    let mut tick_log: Vec<u32> = match (cfg.tick_log, cfg.ticks) {
+        (true, Some(n)) => vec![TICK_NONE; usize::try_from(n).unwrap_or(0)],
+        _ => Vec::new(),
+    };
     let mut digest = ChannelDigest::default();
 
     let schedule = Schedule { t0: clock::now_ns() + 1_000_000, period };
@@ -516,6 +532,15 @@ pub fn run(
                     }
                 }
             }
+        }
+        if let Some(slot) = tick_log.get_mut(k as usize) {
+            *slot = if awaited.is_none() {
+                TICK_NONE
+            } else if flags & sensor_flags::COMMAND_MISSING != 0 {
+                TICK_MISS
+            } else {
+                applied_round_trip_ns.min(TICK_MISS - 1)
+            };
         }
         let demand = if misses_in_row >= cfg.safe_after_misses || awaited.is_none() {
             flags |= sensor_flags::SAFE_STATE;
@@ -654,8 +679,19 @@ pub fn run(
         recorder
             .write_csv(&path)
             .map_err(|source| bridge::latency::FileError { path: path.display().to_string(), source })?;
+        if cfg.tick_log {
+            let path = dir.join(TICK_LOG);
+            let bytes: Vec<u8> =
+                tick_log[..(k as usize).min(tick_log.len())].iter().flat_map(|w| w.to_le_bytes()).collect();
+            std::fs::write(&path, bytes)
+                .map_err(|source| bridge::latency::FileError { path: path.display().to_string(), source })?;
+        }
     }
     let mut summary = summary(cfg, &plant, &books, k, duration_s, force, digest, controller_deaths, notes);
+    if !cfg.lockstep {
+        summary.first_tick_ns = Some(schedule.t0);
+        summary.period_ns = Some(period);
+    }
     summary.periods_recorded = recorder.log.len() as u64;
     summary.periods_dropped = recorder.dropped;
     Ok(summary)
@@ -772,6 +808,8 @@ fn summary(
         force,
         periods_recorded: 0,
         periods_dropped: 0,
+        first_tick_ns: None,
+        period_ns: None,
         notes,
     }
 }

@@ -42,9 +42,19 @@ enum Command {
         /// Trials per measurement, interleaved; the table shows their medians.
         #[arg(long, default_value_t = 1)]
         repeat: usize,
-        /// Also run the bridge with viz attached (recording), to show what watching costs.
+        /// Also show what watching costs: per rate, one run with viz (recording) attached and
+        /// detached in alternating windows, compared window against window.
         #[arg(long)]
         viz: bool,
+        /// --viz: windows of that run (half of them with viz attached).
+        #[arg(long, default_value_t = 12)]
+        viz_windows: usize,
+        /// --viz: length of a window, s.
+        #[arg(long, default_value_t = 5.0)]
+        viz_window_s: f64,
+        /// --viz: viz's priority (normal, nice or idle).
+        #[arg(long, default_value = "normal")]
+        viz_priority: String,
         /// Folder for the runs (default runs/stress-<UTC time>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -164,9 +174,9 @@ struct RunArgs {
     /// Record every sample instead of the decimated view.
     #[arg(long)]
     viz_full_rate: bool,
-    /// viz's CPU priority: idle (SCHED_IDLE: it never takes time the loop wants, and may fall
-    /// behind, counted), nice, or normal.
-    #[arg(long, default_value = "idle")]
+    /// viz's CPU priority: normal (it works in the loop's gap between ticks), nice, or idle
+    /// (SCHED_IDLE: starved where the loop keeps every core busy; it loses samples, counted).
+    #[arg(long, default_value = "normal")]
     viz_priority: String,
     /// Pin the plant to this CPU.
     #[arg(long)]
@@ -268,7 +278,20 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run(&args),
         Command::Services { namespace, json } => services(&namespace, json),
-        Command::Stress { rates, duration_s, wait, baseline, load, repeat, viz, out, json } => stress_cmd(
+        Command::Stress {
+            rates,
+            duration_s,
+            wait,
+            baseline,
+            load,
+            repeat,
+            viz,
+            viz_windows,
+            viz_window_s,
+            viz_priority,
+            out,
+            json,
+        } => stress_cmd(
             stress::StressSpec {
                 rates,
                 duration_s,
@@ -276,6 +299,9 @@ fn main() -> ExitCode {
                 baseline,
                 load_cpu: load == "cpu",
                 with_viz: viz,
+                viz_windows,
+                viz_window_s,
+                viz_priority,
                 repeat,
                 dir: out.unwrap_or_else(stress::default_dir),
             },
@@ -310,6 +336,15 @@ fn stress_cmd(mut spec: stress::StressSpec, load: &str, json: Option<PathBuf>) -
     }
     if !(spec.duration_s.is_finite() && spec.duration_s > 0.0) {
         bail!("--duration-s must be positive, got {}", spec.duration_s);
+    }
+    if !(4..=1000).contains(&spec.viz_windows) {
+        bail!("--viz-windows must be within 4..=1000, got {}", spec.viz_windows);
+    }
+    if !(spec.viz_window_s.is_finite() && spec.viz_window_s >= 2.0 * stress::VIZ_SETTLE_S) {
+        bail!("--viz-window-s must be at least {} s, got {}", 2.0 * stress::VIZ_SETTLE_S, spec.viz_window_s);
+    }
+    if !matches!(spec.viz_priority.as_str(), "normal" | "nice" | "idle") {
+        bail!("--viz-priority must be normal, nice or idle, got {}", spec.viz_priority);
     }
     if !(1..=100).contains(&spec.repeat) {
         bail!("--repeat must be within 1..=100, got {}", spec.repeat);
@@ -417,8 +452,8 @@ fn run(a: &RunArgs) -> Result<ExitCode> {
         VizSink::Web => Some(vec!["--serve-web".to_string()]),
         VizSink::None => None,
     };
-    if !matches!(a.viz_priority.as_str(), "idle" | "nice" | "normal") {
-        bail!("--viz-priority must be idle, nice or normal, got {}", a.viz_priority);
+    if !matches!(a.viz_priority.as_str(), "normal" | "nice" | "idle") {
+        bail!("--viz-priority must be normal, nice or idle, got {}", a.viz_priority);
     }
     if let Some(v) = &mut viz_args {
         v.extend(["--priority".to_string(), a.viz_priority.clone()]);

@@ -157,6 +157,19 @@ fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
 
 /// Starts both processes, waits for the run, collects and joins their summaries.
 pub fn run(spec: &RunSpec) -> Result<RunSummary> {
+    start(spec)?.finish()
+}
+
+/// A run whose processes are going.
+pub struct Running<'a> {
+    spec: &'a RunSpec,
+    viz: Option<Proc>,
+    controller: Proc,
+    plant: Proc,
+}
+
+/// Starts viz (if asked), the controller and the plant; [`Running::finish`] collects them.
+pub fn start(spec: &RunSpec) -> Result<Running<'_>> {
     std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
     let dir = spec.dir.display().to_string();
     let plant_json = spec.dir.join("plant.json");
@@ -194,7 +207,7 @@ pub fn run(spec: &RunSpec) -> Result<RunSummary> {
 
     // viz first, so that it sees the run from its first sample; nobody waits for it after that.
     let viz_json = spec.dir.join("viz.json");
-    let mut viz = match &spec.viz_args {
+    let viz = match &spec.viz_args {
         Some(sink) => {
             let mut args: Vec<String> =
                 ["--namespace", &spec.namespace, "--exit-on-end", "--summary", &viz_json.display().to_string()]
@@ -215,80 +228,97 @@ pub fn run(spec: &RunSpec) -> Result<RunSummary> {
         }
         None => None,
     };
-    let mut controller =
+    let controller =
         Proc::spawn("controller", &launch::binary("controller")?, &controller_args, &spec.dir.join("controller.log"))?;
-    let mut plant = Proc::spawn("plant", &launch::binary("plant")?, &plant_args, &spec.dir.join("plant.log"))?;
-    let (plant_pid, controller_pid) = (plant.pid(), controller.pid());
+    let plant = Proc::spawn("plant", &launch::binary("plant")?, &plant_args, &spec.dir.join("plant.log"))?;
+    Ok(Running { spec, viz, controller, plant })
+}
 
-    let budget = Duration::from_secs_f64(spec.duration_s + 40.0);
-    let plant_status = match plant.wait_timeout(budget)? {
-        Some(s) => s,
-        None => plant.stop(Duration::from_secs(2))?,
-    };
-    let controller_status = match controller.wait_timeout(Duration::from_secs(5))? {
-        Some(s) => s,
-        None => controller.stop(Duration::from_secs(2))?,
-    };
-    let viz_status = match &mut viz {
-        Some(v) => Some(match v.wait_timeout(Duration::from_secs(30))? {
+impl Running<'_> {
+    /// Whether the plant is still running.
+    pub fn plant_running(&mut self) -> bool {
+        matches!(self.plant.child.try_wait(), Ok(None))
+    }
+
+    /// Waits for the run to end, collects and joins the summaries.
+    pub fn finish(self) -> Result<RunSummary> {
+        let Running { spec, mut viz, mut controller, mut plant } = self;
+        let dir = spec.dir.display().to_string();
+        let plant_json = spec.dir.join("plant.json");
+        let controller_json = spec.dir.join("controller.json");
+        let viz_json = spec.dir.join("viz.json");
+        let (plant_pid, controller_pid) = (plant.pid(), controller.pid());
+
+        let budget = Duration::from_secs_f64(spec.duration_s + 40.0);
+        let plant_status = match plant.wait_timeout(budget)? {
             Some(s) => s,
-            None => v.stop(Duration::from_secs(10))?,
-        }),
-        None => None,
-    };
-    if let Some(s) = viz_status
-        && !s.success()
-    {
-        bail!("viz failed ({s}); see {}", spec.dir.join("viz.log").display());
+            None => plant.stop(Duration::from_secs(2))?,
+        };
+        let controller_status = match controller.wait_timeout(Duration::from_secs(5))? {
+            Some(s) => s,
+            None => controller.stop(Duration::from_secs(2))?,
+        };
+        let viz_status = match &mut viz {
+            Some(v) => Some(match v.wait_timeout(Duration::from_secs(30))? {
+                Some(s) => s,
+                None => v.stop(Duration::from_secs(10))?,
+            }),
+            None => None,
+        };
+        if let Some(s) = viz_status
+            && !s.success()
+        {
+            bail!("viz failed ({s}); see {}", spec.dir.join("viz.log").display());
+        }
+        if !plant_status.success() {
+            bail!("the plant failed ({plant_status}); see {}", spec.dir.join("plant.log").display());
+        }
+        if !controller_status.success() {
+            bail!("the controller failed ({controller_status}); see {}", spec.dir.join("controller.log").display());
+        }
+        let p: PlantSummary = read_json(&plant_json)?;
+        let c: ControllerSummary = read_json(&controller_json)?;
+        let accounting = Accounting {
+            samples_sent: p.samples_sent,
+            samples_received: c.samples_received,
+            samples_lost: c.samples_lost,
+            samples_before_join: c.samples_before_join,
+            commands_sent: c.commands_sent,
+            commands_received: p.commands_received,
+            commands_lost: p.lost_commands,
+            accounted: p.accounted()
+                && p.samples_sent == c.samples_received + c.samples_lost + c.samples_before_join
+                && c.commands_sent == p.commands_received + p.lost_commands,
+        };
+        Ok(RunSummary {
+            dir,
+            namespace: spec.namespace.clone(),
+            rate_hz: p.rate_hz,
+            lockstep: p.lockstep,
+            wait: p.wait.clone(),
+            duration_s: p.duration_s,
+            cycles: p.cycles,
+            deadline_misses: p.deadline_misses,
+            miss_rate: if p.cycles > 0 { p.deadline_misses as f64 / p.cycles as f64 } else { 0.0 },
+            late_commands: p.late_commands,
+            lost_samples: c.samples_lost + p.lost_commands,
+            rejected_commands: p.rejected_commands,
+            safe_state_ticks: p.safe_state_ticks,
+            outages: p.outages,
+            broken_s: p.broken_s,
+            lockstep_steps_per_s: p.lockstep_steps_per_s,
+            lockstep_identical: None,
+            plant_pid,
+            controller_pid,
+            accounting,
+            latency_ns: p.latency_ns.clone(),
+            controller_compute_ns: c.latency_ns.compute,
+            force: p.force.clone(),
+            viz: if spec.viz_args.is_some() { Some(read_json(&viz_json)?) } else { None },
+            plant: p,
+            controller: c,
+        })
     }
-    if !plant_status.success() {
-        bail!("the plant failed ({plant_status}); see {}", spec.dir.join("plant.log").display());
-    }
-    if !controller_status.success() {
-        bail!("the controller failed ({controller_status}); see {}", spec.dir.join("controller.log").display());
-    }
-    let p: PlantSummary = read_json(&plant_json)?;
-    let c: ControllerSummary = read_json(&controller_json)?;
-    let accounting = Accounting {
-        samples_sent: p.samples_sent,
-        samples_received: c.samples_received,
-        samples_lost: c.samples_lost,
-        samples_before_join: c.samples_before_join,
-        commands_sent: c.commands_sent,
-        commands_received: p.commands_received,
-        commands_lost: p.lost_commands,
-        accounted: p.accounted()
-            && p.samples_sent == c.samples_received + c.samples_lost + c.samples_before_join
-            && c.commands_sent == p.commands_received + p.lost_commands,
-    };
-    Ok(RunSummary {
-        dir,
-        namespace: spec.namespace.clone(),
-        rate_hz: p.rate_hz,
-        lockstep: p.lockstep,
-        wait: p.wait.clone(),
-        duration_s: p.duration_s,
-        cycles: p.cycles,
-        deadline_misses: p.deadline_misses,
-        miss_rate: if p.cycles > 0 { p.deadline_misses as f64 / p.cycles as f64 } else { 0.0 },
-        late_commands: p.late_commands,
-        lost_samples: c.samples_lost + p.lost_commands,
-        rejected_commands: p.rejected_commands,
-        safe_state_ticks: p.safe_state_ticks,
-        outages: p.outages,
-        broken_s: p.broken_s,
-        lockstep_steps_per_s: p.lockstep_steps_per_s,
-        lockstep_identical: None,
-        plant_pid,
-        controller_pid,
-        accounting,
-        latency_ns: p.latency_ns.clone(),
-        controller_compute_ns: c.latency_ns.compute,
-        force: p.force.clone(),
-        viz: if spec.viz_args.is_some() { Some(read_json(&viz_json)?) } else { None },
-        plant: p,
-        controller: c,
-    })
 }
 
 fn us(ns: u64) -> f64 {

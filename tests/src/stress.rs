@@ -27,8 +27,15 @@ pub struct StressSpec {
     pub baseline: bool,
     /// Add a competing CPU load (one busy process per CPU).
     pub load_cpu: bool,
-    /// Also run the bridge with viz attached (recording to a file) in every trial.
+    /// Also measure what viz costs the loop: one long run per rate with viz attached and
+    /// detached in alternating windows ([`measure_viz_effect`]).
     pub with_viz: bool,
+    /// Windows of that run (half with viz attached).
+    pub viz_windows: usize,
+    /// Length of a window, s.
+    pub viz_window_s: f64,
+    /// viz's `--priority`.
+    pub viz_priority: String,
     /// Trials per measurement, interleaved (bridge, iceoryx2, raw, bridge, ...); each row is
     /// the element-wise median of its trials, so one host stall does not decide a ratio.
     pub repeat: usize,
@@ -72,16 +79,46 @@ pub struct Ratios {
     pub miss_rate_bridge_minus_raw: f64,
 }
 
-/// The bridge with viz attached against without, at one rate.
+/// The loop with viz attached against detached, in one run: the run's windows alternate (off,
+/// on, off, ...), and the ticks of the first [`VIZ_SETTLE_S`] after each attach or detach are
+/// left out of both. The off windows split into two halves (alternate ones) give the same
+/// ratios for two sets of windows that differ in nothing: the noise floor of the measurement.
 #[derive(Debug, Clone, Serialize)]
 pub struct VizEffect {
     /// Tick rate, Hz.
     pub rate_hz: f64,
-    /// Miss rate with viz / without.
+    /// viz's priority.
+    pub viz_priority: String,
+    /// Windows with viz detached and attached.
+    pub windows_off: usize,
+    /// Windows with viz attached.
+    pub windows_on: usize,
+    /// Length of a window, s.
+    pub window_s: f64,
+    /// The ticks counted with viz detached.
+    pub off: StressRow,
+    /// The ticks counted with viz attached.
+    pub on: StressRow,
+    /// Miss rate attached / detached.
     pub miss_rate_ratio: f64,
-    /// Round-trip p99 with viz / without.
+    /// Its 90 % bootstrap interval (windows resampled).
+    pub miss_rate_ratio_ci90: [f64; 2],
+    /// Round-trip p99 attached / detached.
     pub p99_ratio: f64,
+    /// Its 90 % bootstrap interval.
+    pub p99_ratio_ci90: [f64; 2],
+    /// Miss rate of one half of the off windows / the other half (no viz in either).
+    pub noise_floor_miss_rate_ratio: f64,
+    /// Round-trip p99 of one half of the off windows / the other half.
+    pub noise_floor_p99_ratio: f64,
+    /// Samples viz received, over its attached windows.
+    pub viz_samples_received: u64,
+    /// Samples viz lost (fell behind), over its attached windows.
+    pub viz_samples_lost: u64,
 }
+
+/// Ticks within this long after viz is attached or detached are not counted.
+pub const VIZ_SETTLE_S: f64 = 1.0;
 
 /// The machine the figures were measured on.
 #[derive(Debug, Clone, Serialize)]
@@ -191,10 +228,8 @@ fn baseline(transport: &str, rate_hz: f64, spec: &StressSpec, tag: &str) -> Resu
     })
 }
 
-fn bridge_run(rate_hz: f64, spec: &StressSpec, lockstep: bool, trial: usize, viz: bool) -> Result<run::RunSummary> {
-    let tag =
-        if lockstep { "lockstep".to_string() } else { format!("{rate_hz}-{trial}{}", if viz { "-viz" } else { "" }) };
-    let run = RunSpec {
+fn bridge_spec(rate_hz: f64, spec: &StressSpec, lockstep: bool, tag: &str) -> RunSpec {
+    RunSpec {
         namespace: format!("stress-{}-{}", std::process::id(), tag.replace('.', "_")),
         dir: spec.dir.join(format!("bridge-{tag}")),
         rate_hz,
@@ -204,10 +239,225 @@ fn bridge_run(rate_hz: f64, spec: &StressSpec, lockstep: bool, trial: usize, viz
         amplitude_mm: 0.18,
         controller_args: ["--mode", "passive", "--torque-nm", "1"].iter().map(|s| s.to_string()).collect(),
         plant_args: if lockstep { vec!["--lockstep".into()] } else { vec![] },
-        viz_args: viz
-            .then(|| vec!["--save".to_string(), spec.dir.join(format!("viz-{tag}.rrd")).display().to_string()]),
+        viz_args: None,
+    }
+}
+
+fn bridge_run(rate_hz: f64, spec: &StressSpec, lockstep: bool, trial: usize) -> Result<run::RunSummary> {
+    let tag = if lockstep { "lockstep".to_string() } else { format!("{rate_hz}-{trial}") };
+    run::run(&bridge_spec(rate_hz, spec, lockstep, &tag))
+}
+
+/// One arm's ticks, window by window: (ticks, misses, on-time round trips in ns).
+type Windows = Vec<(u64, u64, Vec<u32>)>;
+
+/// Runs the loop once with viz attached in every other window, and compares the windows.
+pub fn measure_viz_effect(rate_hz: f64, spec: &StressSpec) -> Result<VizEffect> {
+    let windows = spec.viz_windows.max(4);
+    let window_ns = (spec.viz_window_s * 1e9) as u64;
+    let tag = format!("{rate_hz}-viz-windows");
+    let mut run_spec = bridge_spec(rate_hz, spec, false, &tag);
+    run_spec.duration_s = windows as f64 * spec.viz_window_s + 2.0;
+    run_spec.plant_args.push("--tick-log".into());
+    let namespace = bridge::Namespace::new(&run_spec.namespace)?;
+    let mut running = run::start(&run_spec)?;
+    // The windows start once the plant is ticking (it waits for the controller first).
+    let since = std::time::Instant::now();
+    while !bridge::service::list_nodes(&namespace)?.iter().any(|n| n.name == namespace.name("controller")) {
+        if since.elapsed() > Duration::from_secs(20) || !running.plant_running() {
+            anyhow::bail!("the run for viz windows did not start; see {}", run_spec.dir.display());
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    let settle_ns = (VIZ_SETTLE_S * 1e9) as u64;
+    // (attached, first counted ns, end ns) per window, CLOCK_MONOTONIC like the plant's ticks.
+    let mut spans: Vec<(bool, u64, u64)> = Vec::new();
+    let mut viz: Option<Proc> = None;
+    let mut viz_summaries = Vec::new();
+    let start = bridge::clock::now_ns();
+    for w in 0..windows {
+        let begin = start + w as u64 * window_ns;
+        bridge::clock::sleep_until_ns(begin);
+        let attached = w % 2 == 1;
+        if attached {
+            let summary = run_spec.dir.join(format!("viz-{w}.json"));
+            let args: Vec<String> = [
+                "--namespace",
+                namespace.as_str(),
+                "--priority",
+                &spec.viz_priority,
+                "--save",
+                &run_spec.dir.join(format!("viz-{w}.rrd")).display().to_string(),
+                "--summary",
+                &summary.display().to_string(),
+            ]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+            viz = Some(Proc::spawn("viz", &launch::binary("viz")?, &args, &run_spec.dir.join(format!("viz-{w}.log")))?);
+            viz_summaries.push(summary);
+        } else if let Some(mut v) = viz.take() {
+            let status = v.stop(Duration::from_secs(20))?;
+            if !status.success() {
+                anyhow::bail!("viz failed ({status}); see {}", run_spec.dir.display());
+            }
+        }
+        // Counted from the settling time after the switch (or after a slow viz exit).
+        let counted = (bridge::clock::now_ns().max(begin)) + settle_ns;
+        spans.push((attached, counted, begin + window_ns));
+    }
+    bridge::clock::sleep_until_ns(start + windows as u64 * window_ns);
+    if let Some(mut v) = viz.take() {
+        v.stop(Duration::from_secs(20))?;
+    }
+    let summary = running.finish()?;
+    if !summary.accounting.accounted {
+        anyhow::bail!("the run with viz windows does not account for every sample; see {}", summary.dir);
+    }
+    let (Some(first), Some(period)) = (summary.plant.first_tick_ns, summary.plant.period_ns) else {
+        anyhow::bail!("the plant reported no schedule; see {}", summary.dir);
     };
-    run::run(&run)
+    let path = run_spec.dir.join(plant::run::TICK_LOG);
+    let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+    let ticks: Vec<u32> = bytes.chunks_exact(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+    let (off, on) = split_ticks(&ticks, first, period, &spans);
+    let mut viz_received = 0;
+    let mut viz_lost = 0;
+    for path in &viz_summaries {
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap_or_default())
+            .with_context(|| format!("reading {}", path.display()))?;
+        viz_received += v["samples_received"].as_u64().unwrap_or(0);
+        viz_lost += v["samples_lost"].as_u64().unwrap_or(0);
+    }
+    let (miss_rate_ratio, p99_ratio) = ratios(&on, &off);
+    let (miss_ci, p99_ci) = bootstrap(&on, &off, 400);
+    let halves =
+        |parity: usize| off.iter().enumerate().filter(|(i, _)| i % 2 == parity).map(|(_, w)| w.clone()).collect();
+    let (a, b): (Windows, Windows) = (halves(0), halves(1));
+    let (noise_miss, noise_p99) = ratios(&a, &b);
+    Ok(VizEffect {
+        rate_hz,
+        viz_priority: spec.viz_priority.clone(),
+        windows_off: off.len(),
+        windows_on: on.len(),
+        window_s: spec.viz_window_s,
+        off: arm_row(rate_hz, "viz off", &off),
+        on: arm_row(rate_hz, "viz on", &on),
+        miss_rate_ratio,
+        miss_rate_ratio_ci90: miss_ci,
+        p99_ratio,
+        p99_ratio_ci90: p99_ci,
+        noise_floor_miss_rate_ratio: noise_miss,
+        noise_floor_p99_ratio: noise_p99,
+        viz_samples_received: viz_received,
+        viz_samples_lost: viz_lost,
+    })
+}
+
+/// Sorts a tick log into windows: `spans` are (viz attached, first counted ns, end ns) on the
+/// plant's clock, tick k is due at `first + k·period`. Returns (detached, attached) windows.
+fn split_ticks(ticks: &[u32], first: u64, period: u64, spans: &[(bool, u64, u64)]) -> (Windows, Windows) {
+    let (mut off, mut on): (Windows, Windows) = (Vec::new(), Vec::new());
+    for &(attached, from, to) in spans {
+        let k0 = (from.saturating_sub(first).div_ceil(period) as usize).min(ticks.len());
+        let k1 = ((to.saturating_sub(first) / period) as usize).clamp(k0, ticks.len());
+        let counted: Vec<u32> = ticks[k0..k1].iter().copied().filter(|&t| t != plant::run::TICK_NONE).collect();
+        let misses = counted.iter().filter(|&&t| t == plant::run::TICK_MISS).count() as u64;
+        let on_time: Vec<u32> = counted.iter().copied().filter(|&t| t != plant::run::TICK_MISS).collect();
+        let window = (counted.len() as u64, misses, on_time);
+        if attached { on.push(window) } else { off.push(window) }
+    }
+    (off, on)
+}
+
+/// Miss rate and on-time round trips of a set of windows.
+fn pooled(windows: &[&(u64, u64, Vec<u32>)]) -> (f64, Vec<u32>) {
+    let ticks: u64 = windows.iter().map(|w| w.0).sum();
+    let misses: u64 = windows.iter().map(|w| w.1).sum();
+    let trips: Vec<u32> = windows.iter().flat_map(|w| w.2.iter().copied()).collect();
+    (if ticks > 0 { misses as f64 / ticks as f64 } else { f64::NAN }, trips)
+}
+
+/// The `q` quantile of `v` (reorders it), ns.
+fn quantile(v: &mut [u32], q: f64) -> u64 {
+    if v.is_empty() {
+        return 0;
+    }
+    let i = ((v.len() as f64 * q) as usize).min(v.len() - 1);
+    u64::from(*v.select_nth_unstable(i).1)
+}
+
+/// (miss rate a / b, p99 a / b).
+fn ratios(a: &Windows, b: &Windows) -> (f64, f64) {
+    let (ra, mut ta) = pooled(&a.iter().collect::<Vec<_>>());
+    let (rb, mut tb) = pooled(&b.iter().collect::<Vec<_>>());
+    let r = |x: f64, y: f64| if y > 0.0 { x / y } else { f64::NAN };
+    (r(ra, rb), r(quantile(&mut ta, 0.99) as f64, quantile(&mut tb, 0.99) as f64))
+}
+
+/// 90 % intervals of the two ratios, resampling each arm's windows with replacement
+/// (a fixed xorshift seed: the same files give the same interval).
+fn bootstrap(a: &Windows, b: &Windows, iterations: usize) -> ([f64; 2], [f64; 2]) {
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = |n: usize| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state % n.max(1) as u64) as usize
+    };
+    let (mut miss, mut p99) = (Vec::new(), Vec::new());
+    for _ in 0..iterations {
+        let ra: Vec<&(u64, u64, Vec<u32>)> = (0..a.len()).map(|_| &a[next(a.len())]).collect();
+        let rb: Vec<&(u64, u64, Vec<u32>)> = (0..b.len()).map(|_| &b[next(b.len())]).collect();
+        let ((ma, mut ta), (mb, mut tb)) = (pooled(&ra), pooled(&rb));
+        if mb > 0.0 {
+            miss.push(ma / mb);
+        }
+        let (qa, qb) = (quantile(&mut ta, 0.99), quantile(&mut tb, 0.99));
+        if qb > 0 {
+            p99.push(qa as f64 / qb as f64);
+        }
+    }
+    let interval = |mut v: Vec<f64>| {
+        if v.is_empty() {
+            return [f64::NAN, f64::NAN];
+        }
+        v.sort_by(f64::total_cmp);
+        [v[v.len() / 20], v[v.len() - 1 - v.len() / 20]]
+    };
+    (interval(miss), interval(p99))
+}
+
+/// A table row for one arm.
+fn arm_row(rate_hz: f64, what: &str, windows: &Windows) -> StressRow {
+    let (rate, mut trips) = pooled(&windows.iter().collect::<Vec<_>>());
+    let cycles: u64 = windows.iter().map(|w| w.0).sum();
+    let misses: u64 = windows.iter().map(|w| w.1).sum();
+    let mean =
+        if trips.is_empty() { 0.0 } else { trips.iter().map(|&t| f64::from(t)).sum::<f64>() / trips.len() as f64 };
+    let mut q = |x: f64| quantile(&mut trips, x);
+    let round_trip = Percentiles {
+        count: 0,
+        min: q(0.0),
+        p50: q(0.5),
+        p90: q(0.9),
+        p99: q(0.99),
+        p999: q(0.999),
+        p9999: q(0.9999),
+        max: q(1.0),
+        mean,
+    };
+    StressRow {
+        rate_hz,
+        transport: what.into(),
+        trials: 1,
+        cycles,
+        misses,
+        miss_rate: rate,
+        late: 0,
+        round_trip: Percentiles { count: trips.len() as u64, ..round_trip },
+    }
 }
 
 /// The element-wise median of trials of one measurement.
@@ -254,7 +504,7 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
         } else {
             None
         };
-        let (mut bridges, mut ioxs, mut raws, mut vizs) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut bridges, mut ioxs, mut raws) = (Vec::new(), Vec::new(), Vec::new());
         let row = |b: &run::RunSummary, transport: &str| StressRow {
             rate_hz: rate,
             transport: transport.into(),
@@ -266,21 +516,11 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
             round_trip: b.latency_ns.round_trip,
         };
         for trial in 0..spec.repeat.max(1) {
-            let b = bridge_run(rate, spec, false, trial, false)?;
+            let b = bridge_run(rate, spec, false, trial)?;
             if !b.accounting.accounted {
                 anyhow::bail!("the bridge run at {rate} Hz does not account for every sample; see {}", b.dir);
             }
             bridges.push(row(&b, "bridge"));
-            if spec.with_viz {
-                let v = bridge_run(rate, spec, false, trial, true)?;
-                if !v.accounting.accounted {
-                    anyhow::bail!(
-                        "the bridge run with viz at {rate} Hz does not account for every sample; see {}",
-                        v.dir
-                    );
-                }
-                vizs.push(row(&v, "bridge+viz"));
-            }
             if spec.baseline {
                 ioxs.push(baseline("iceoryx2", rate, spec, &format!("{tag}-{trial}"))?);
                 raws.push(baseline("raw", rate, spec, &format!("{tag}-{trial}"))?);
@@ -288,14 +528,7 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
         }
         let bridge = median(&bridges);
         if spec.with_viz {
-            let v = median(&vizs);
-            let r = |a: f64, b: f64| if b > 0.0 { a / b } else { f64::NAN };
-            viz_effect.push(VizEffect {
-                rate_hz: rate,
-                miss_rate_ratio: r(v.miss_rate, bridge.miss_rate),
-                p99_ratio: r(v.round_trip.p99 as f64, bridge.round_trip.p99 as f64),
-            });
-            rows.push(v);
+            viz_effect.push(measure_viz_effect(rate, spec)?);
         }
         if spec.baseline {
             let (iox, raw) = (median(&ioxs), median(&raws));
@@ -314,7 +547,7 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
     }
     let lockstep = {
         let _load = if spec.load_cpu { Some(Load::start(spec.duration_s + 10.0, &spec.dir)?) } else { None };
-        bridge_run(10_000.0, spec, true, 0, false)?.lockstep_steps_per_s
+        bridge_run(10_000.0, spec, true, 0)?.lockstep_steps_per_s
     };
     Ok(StressReport {
         machine: machine(),
@@ -373,9 +606,35 @@ pub fn print(r: &StressReport) {
         );
     }
     for v in &r.viz_effect {
+        let (off, on) = (&v.off, &v.on);
         println!(
-            "{:>8} Hz: with viz attached / without: miss rate x{:.2}, round-trip p99 x{:.2}",
-            v.rate_hz, v.miss_rate_ratio, v.p99_ratio
+            "{:>8} Hz, one run, viz ({}) attached in {} windows of {} s and detached in {} (first {VIZ_SETTLE_S} s after each switch not counted):",
+            v.rate_hz, v.viz_priority, v.windows_on, v.window_s, v.windows_off
+        );
+        for row in [off, on] {
+            println!(
+                "           {:<8} {:>8} ticks {:>6} misses ({:.2e}), round trip p50 {:.2} µs, p99 {:.2} µs, p99.9 {:.2} µs",
+                row.transport,
+                row.cycles,
+                row.misses,
+                row.miss_rate,
+                us(row.round_trip.p50),
+                us(row.round_trip.p99),
+                us(row.round_trip.p999)
+            );
+        }
+        println!(
+            "           attached / detached: miss rate x{:.2} (90 % interval {:.2}-{:.2}), p99 x{:.2} ({:.2}-{:.2}); noise floor (detached / detached): x{:.2}, x{:.2}; viz received {} samples, lost {}",
+            v.miss_rate_ratio,
+            v.miss_rate_ratio_ci90[0],
+            v.miss_rate_ratio_ci90[1],
+            v.p99_ratio,
+            v.p99_ratio_ci90[0],
+            v.p99_ratio_ci90[1],
+            v.noise_floor_miss_rate_ratio,
+            v.noise_floor_p99_ratio,
+            v.viz_samples_received,
+            v.viz_samples_lost
         );
     }
     if let Some(s) = r.lockstep_steps_per_s {
@@ -399,4 +658,41 @@ pub fn pong(transport: &str, namespace: &str) -> Result<u64> {
 /// Where a stress run leaves its files by default.
 pub fn default_dir() -> PathBuf {
     PathBuf::from("runs").join(format!("stress-{}", launch::utc_stamp()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use plant::run::{TICK_MISS, TICK_NONE};
+
+    #[test]
+    fn ticks_go_to_their_windows_and_the_ratios_follow() {
+        // 40 ticks of 10 ns from t = 1000: window 0 (off) ticks 0-19, window 1 (on) 20-39, each
+        // counted from its 5th tick.
+        let mut ticks = vec![100u32; 40];
+        ticks[0] = TICK_NONE;
+        ticks[3] = TICK_MISS; // before the counted part of window 0
+        ticks[30] = TICK_MISS;
+        ticks[31] = TICK_MISS;
+        ticks[32] = 400;
+        let spans = [(false, 1000 + 50, 1000 + 200), (true, 1000 + 250, 1000 + 400)];
+        let (off, on) = split_ticks(&ticks, 1000, 10, &spans);
+        assert_eq!((off.len(), on.len()), (1, 1));
+        assert_eq!((off[0].0, off[0].1), (15, 0)); // ticks 5..20
+        assert_eq!((on[0].0, on[0].1), (15, 2)); // ticks 25..40
+        let (miss_ratio, p99_ratio) = ratios(&on, &off);
+        assert!(miss_ratio.is_nan(), "{miss_ratio}"); // no misses detached: no ratio
+        assert_eq!(p99_ratio, 4.0);
+        let (_, p99_interval) = bootstrap(&on, &off, 50);
+        assert_eq!(p99_interval, [4.0, 4.0]); // one window per arm: every resample is the same
+    }
+
+    #[test]
+    fn quantiles_are_order_statistics() {
+        let mut v: Vec<u32> = (1..=100).rev().collect();
+        assert_eq!(quantile(&mut v, 0.5), 51);
+        assert_eq!(quantile(&mut v, 0.99), 100);
+        assert_eq!(quantile(&mut v, 0.0), 1);
+        assert_eq!(quantile(&mut [], 0.99), 0);
+    }
 }

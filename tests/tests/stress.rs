@@ -42,8 +42,55 @@ fn a_short_stress_run_produces_its_table_with_baselines() {
 }
 
 #[test]
+fn viz_windows_alternate_in_one_run_and_every_tick_lands_in_one_arm() {
+    let dir = scratch("stress-viz");
+    let out = std::process::Command::new(bin("hil"))
+        .args(["stress", "--rates", "1000", "--duration-s", "0.3", "--viz", "--viz-windows", "4"])
+        .args(["--viz-window-s", "2", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("attached / detached") && stdout.contains("noise floor"), "{stdout}");
+    let r = json(&dir.join("stress.json"));
+    let v = &r["viz_effect"][0];
+    assert_eq!(v["rate_hz"], 1000.0, "{v}");
+    assert_eq!((v["windows_off"].as_u64(), v["windows_on"].as_u64()), (Some(2), Some(2)), "{v}");
+    // Each arm: two 2 s windows at 1 kHz, less the settling second after each switch.
+    let (off, on) = (v["off"]["cycles"].as_u64().unwrap(), v["on"]["cycles"].as_u64().unwrap());
+    assert!(off > 0 && off <= 2 * 1000, "{v}");
+    assert!(on > 0 && on <= 2 * 1000, "{v}");
+    assert!(v["on"]["misses"].as_u64().unwrap() <= on);
+    assert!(v["viz_samples_received"].as_u64().unwrap() > 0, "{v}");
+    // The run's per-tick log, and a recording of each attached window.
+    let run = dir.join("bridge-1000-viz-windows");
+    let bytes = std::fs::read(run.join("ticks.u32")).unwrap();
+    assert_eq!(bytes.len() % 4, 0);
+    let ticks: Vec<u32> = bytes.chunks_exact(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+    let plant = json(&run.join("plant.json"));
+    assert_eq!(ticks.len() as u64, plant["cycles"].as_u64().unwrap());
+    // The log agrees with the plant's counts (the answer to the last sample is counted after
+    // the loop, outside the log).
+    let missed = ticks.iter().filter(|&&t| t == u32::MAX).count() as u64;
+    let on_time = ticks.iter().filter(|&&t| t != 0 && t != u32::MAX).count() as u64;
+    let (misses, answered) = (plant["deadline_misses"].as_u64().unwrap(), plant["on_time_commands"].as_u64().unwrap());
+    assert!(missed <= misses && misses <= missed + 1, "{missed} in the log, {misses} counted");
+    assert!(on_time <= answered && answered <= on_time + 1, "{on_time} in the log, {answered} counted");
+    assert_eq!(ticks[0], 0, "no answer is due at tick 0");
+    for w in [1, 3] {
+        assert!(run.join(format!("viz-{w}.rrd")).is_file(), "viz-{w}.rrd");
+    }
+}
+
+#[test]
 fn stress_refuses_bad_flags() {
-    for args in [&["stress", "--rates", "5"][..], &["stress", "--load", "gpu"][..], &["stress", "--wait", "nap"][..]] {
+    for args in [
+        &["stress", "--rates", "5"][..],
+        &["stress", "--load", "gpu"][..],
+        &["stress", "--wait", "nap"][..],
+        &["stress", "--viz", "--viz-windows", "2"][..],
+        &["stress", "--viz", "--viz-priority", "high"][..],
+    ] {
         let out = std::process::Command::new(bin("hil")).args(args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}");
         let stderr = String::from_utf8_lossy(&out.stderr);

@@ -1,19 +1,24 @@
 //! The live view: an extra subscriber of the bridge that nobody waits for.
 //!
-//! It drains its buffers every few milliseconds, never blocks the plant or the controller (their
-//! samples overwrite the oldest in its buffer if it falls behind, and it counts those as lost).
-//! Samples are
-//! batched into columns (`send_columns`); the live view is decimated to a display rate, each
-//! display bucket keeping the min and max of every channel, while `--full-rate` keeps every
-//! sample (for `--save`). Nothing is dropped without being counted. It runs under SCHED_IDLE by
-//! default and drains its buffers as rarely as they allow, so that it takes the CPU from the
-//! loop's processes as seldom as possible.
+//! It never blocks the plant or the controller: their samples overwrite the oldest in its buffer
+//! if it falls behind, and it counts those as lost. Samples are batched into columns
+//! (`send_columns`); the live view is decimated to a display rate, each display bucket keeping
+//! the min and max of every channel, while `--full-rate` keeps every sample (for `--save`).
+//! Nothing is dropped without being counted.
+//!
+//! On a machine whose cores the loop keeps busy, any CPU time viz takes is taken from the loop,
+//! so viz works only in the loop's idle gap: the samples carry the plant's schedule
+//! (t_k = t_0 + k·T), and viz wakes just after a tick has been answered, works until shortly
+//! before the next tick ([`Gap`]), and sends at most one chunk to Rerun per wake, so that the
+//! Rerun SDK's own threads also run in the gap. Where the period leaves no usable gap (above
+//! ~30 kHz, or in lock-step) it drains at `poll_ms` instead.
 
+use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
-use bridge::{Namespace, Observer, SensorSample, sensor_flags};
+use bridge::{Namespace, Observer, SensorSample, clock, sensor_flags};
 use rerun::{RecordingStream, TimeColumn};
 use serde::Serialize;
 
@@ -36,10 +41,10 @@ pub struct LiveConfig {
     pub spring_stiffness_n_per_m: f64,
     /// Where the summary goes.
     pub summary: Option<PathBuf>,
-    /// The longest time between two drains of the buffers, ms: viz wakes as rarely as its
-    /// buffer allows (a quarter of the time the buffer holds at the rate samples come), so that
-    /// it takes the CPU from the loop's processes as seldom as possible.
+    /// Time between two drains of the buffers, ms (each drain lands in the loop's idle gap).
     pub poll_ms: u64,
+    /// Time between two sends of the collected columns to Rerun, ms.
+    pub flush_ms: u64,
 }
 
 /// What the live view saw.
@@ -67,13 +72,23 @@ pub struct VizSummary {
     pub full_rate: bool,
     /// Display rate of the decimated view, Hz of simulated time.
     pub display_hz: f64,
+    /// Wakes that landed in the loop's idle gap.
+    pub gap_wakes: u64,
+    /// Wakes that came too late for their gap and waited for the next one.
+    pub late_wakes: u64,
+    /// Wakes without a usable gap (no schedule known yet, lock-step, or a period too short).
+    pub ungapped_wakes: u64,
+    /// Wakes whose work ran past the end of their gap.
+    pub overran_wakes: u64,
+    /// The longest work of one wake, µs.
+    pub longest_wake_us: f64,
 }
 
 impl VizSummary {
     /// The counts in one line.
     pub fn line(&self) -> String {
         format!(
-            "viz: {} samples received, {} lost, {} before joining, {} decimated into {} rows; {} commands received, {} lost; {} deadline misses seen",
+            "viz: {} samples received, {} lost, {} before joining, {} decimated into {} rows; {} commands received, {} lost; {} deadline misses seen; {} wakes in the loop's gap, {} late, {} without a gap, {} overran (longest {:.0} µs)",
             self.samples_received,
             self.samples_lost,
             self.samples_before_join,
@@ -81,7 +96,12 @@ impl VizSummary {
             self.rows_logged,
             self.commands_received,
             self.commands_lost,
-            self.deadline_misses_seen
+            self.deadline_misses_seen,
+            self.gap_wakes,
+            self.late_wakes,
+            self.ungapped_wakes,
+            self.overran_wakes,
+            self.longest_wake_us
         )
     }
 }
@@ -126,7 +146,7 @@ const PATHS: [&str; CHANNELS] = [
 const BINS_US: [f64; 14] =
     [1.0, 2.0, 3.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0, 5000.0, f64::INFINITY];
 
-/// Columns waiting to be sent.
+/// Columns being collected.
 #[derive(Default)]
 struct Columns {
     ticks: Vec<i64>,
@@ -141,36 +161,100 @@ impl Columns {
         Self { ticks: Vec::new(), times: Vec::new(), values: vec![Vec::new(); CHANNELS], per_row }
     }
 
-    fn send(&mut self, rec: &RecordingStream, misses: &mut Vec<(i64, f64, u64)>) -> Result<u64> {
+    /// Moves the collected rows (and the misses) into one batch per entity; returns the rows.
+    fn take(&mut self, batches: &mut VecDeque<Batch>, misses: &mut Vec<(i64, f64, u64)>) -> u64 {
         let rows = self.ticks.len() as u64;
-        if rows > 0 {
+        // Pieces of at most BATCH_ROWS rows: each is built within one wake's gap.
+        for start in (0..self.ticks.len()).step_by(BATCH_ROWS) {
+            let end = (start + BATCH_ROWS).min(self.ticks.len());
             for (i, path) in PATHS.iter().enumerate() {
-                let values = std::mem::take(&mut self.values[i]);
-                let lengths = std::iter::repeat_n(self.per_row, self.ticks.len());
-                rec.send_columns(
-                    *path,
-                    [
-                        TimeColumn::new_sequence("tick", self.ticks.iter().copied()),
-                        TimeColumn::new_duration_secs("sim_time", self.times.iter().copied()),
-                    ],
-                    rerun::Scalars::new(values).columns(lengths)?,
-                )?;
+                batches.push_back(Batch {
+                    path,
+                    ticks: self.ticks[start..end].to_vec(),
+                    times: self.times[start..end].to_vec(),
+                    values: self.values[i][start * self.per_row..end * self.per_row].to_vec(),
+                    per_row: self.per_row,
+                });
             }
-            self.ticks.clear();
-            self.times.clear();
         }
+        self.ticks.clear();
+        self.times.clear();
+        self.values.iter_mut().for_each(Vec::clear);
         if !misses.is_empty() {
-            let ticks: Vec<i64> = misses.iter().map(|m| m.0).collect();
-            let times: Vec<f64> = misses.iter().map(|m| m.1).collect();
-            let counts: Vec<f64> = misses.iter().map(|m| m.2 as f64).collect();
-            rec.send_columns(
-                entity::MISSES,
-                [TimeColumn::new_sequence("tick", ticks), TimeColumn::new_duration_secs("sim_time", times)],
-                rerun::Scalars::new(counts).columns_of_unit_batches()?,
-            )?;
+            batches.push_back(Batch {
+                path: entity::MISSES,
+                ticks: misses.iter().map(|m| m.0).collect(),
+                times: misses.iter().map(|m| m.1).collect(),
+                values: misses.iter().map(|m| m.2 as f64).collect(),
+                per_row: 1,
+            });
             misses.clear();
         }
-        Ok(rows)
+        rows
+    }
+}
+
+/// Most rows in one chunk.
+const BATCH_ROWS: usize = 1000;
+
+/// One entity's columns, waiting to go to Rerun as one chunk.
+struct Batch {
+    path: &'static str,
+    ticks: Vec<i64>,
+    times: Vec<f64>,
+    values: Vec<f64>,
+    per_row: usize,
+}
+
+impl Batch {
+    fn send(self, rec: &RecordingStream) -> Result<()> {
+        let lengths = std::iter::repeat_n(self.per_row, self.ticks.len());
+        rec.send_columns(
+            self.path,
+            [TimeColumn::new_sequence("tick", self.ticks), TimeColumn::new_duration_secs("sim_time", self.times)],
+            rerun::Scalars::new(self.values).columns(lengths)?,
+        )?;
+        Ok(())
+    }
+}
+
+/// The plant's schedule as its samples tell it (each is stamped with its scheduled time
+/// t_k = t_0 + k·T), and the idle gap of each period: from [`Gap::OFFSET_NS`] after t_k (the
+/// sample has been answered and the model stepped) to [`Gap::GUARD_NS`] before t_(k+1).
+#[derive(Debug, Default, Clone, Copy)]
+struct Gap {
+    /// The newest sample: (seq, tick time, ns).
+    anchor: Option<(u64, u64)>,
+    period_ns: Option<u64>,
+}
+
+impl Gap {
+    /// The gap starts this long after a tick: the round trip and the step take ~2 µs (p50).
+    const OFFSET_NS: u64 = 5_000;
+    /// ... and ends this long before the next one (waking the loop's process back takes a few µs).
+    const GUARD_NS: u64 = 15_000;
+    /// A gap shorter than this is not worth waking for.
+    const MIN_NS: u64 = 10_000;
+
+    fn observe(&mut self, seq: u64, tick_ns: u64) {
+        self.period_ns = match self.anchor {
+            Some((s0, t0)) if seq > s0 && tick_ns > t0 => Some((tick_ns - t0) / (seq - s0)),
+            Some((s0, _)) if seq > s0 => self.period_ns,
+            _ => None, // a new run, or the first sample
+        };
+        self.anchor = Some((seq, tick_ns));
+    }
+
+    /// The first gap that starts at least `after_ns` from `now_ns`: (start, end), ns.
+    fn next(&self, now_ns: u64, after_ns: u64) -> Option<(u64, u64)> {
+        let ((_, t0), period) = (self.anchor?, self.period_ns?);
+        if period < Self::OFFSET_NS + Self::GUARD_NS + Self::MIN_NS {
+            return None; // above ~30 kHz, or lock-step (stamped as fast as it goes)
+        }
+        let target = now_ns + after_ns;
+        let k = target.saturating_sub(t0 + Self::OFFSET_NS).div_ceil(period);
+        let tick = t0 + k * period;
+        Some((tick + Self::OFFSET_NS, tick + period - Self::GUARD_NS))
     }
 }
 
@@ -203,6 +287,7 @@ pub fn run(cfg: &LiveConfig, rec: &RecordingStream) -> Result<VizSummary> {
         }
     }
     let mut columns = Columns::new(if cfg.full_rate { 1 } else { 2 });
+    let mut batches: VecDeque<Batch> = VecDeque::new();
     let mut bucket: Option<Bucket> = None;
     let bucket_s = 1.0 / cfg.display_hz.max(1e-3);
     let mut last_seq: Option<u64> = None;
@@ -215,30 +300,51 @@ pub fn run(cfg: &LiveConfig, rec: &RecordingStream) -> Result<VizSummary> {
     let mut last_flush = Instant::now();
     let mut last_histogram = Instant::now();
     let mut in_outage = false;
-    let mut last_wake = Instant::now();
-    let mut drained = 0u64;
     let mut announced = false;
+    let mut gap = Gap::default();
+    // The end of this wake's gap (None: no gap known, work until drained).
+    let mut work_until: Option<u64> = None;
+    let flush_every = Duration::from_millis(cfg.flush_ms);
+    let mut woke = clock::now_ns();
     loop {
         // Asked to stop: one last drain of what is already buffered, then out.
         let stop = bridge::signal::termination_requested()
             || cfg.duration_s.is_some_and(|d| started.elapsed().as_secs_f64() > d);
-        while let Some(c) = observer.receive_command()? {
-            if c.flags & bridge::command_flags::HANDSHAKE != 0 {
-                continue;
-            }
-            summary.commands_received += 1;
-            if let Some(last) = last_command
-                && c.seq > last + 1
-            {
-                summary.commands_lost += c.seq - last - 1;
-            }
-            last_command = Some(c.seq);
-            if c.torque_demand_nm.is_finite() {
-                last_demand = c.torque_demand_nm;
-            }
+        let in_gap = |until: Option<u64>| until.is_none_or(|u| clock::now_ns() < u);
+        // One chunk per wake, first: Rerun's threads then do their part in the same gap.
+        if in_gap(work_until)
+            && let Some(batch) = batches.pop_front()
+        {
+            batch.send(rec)?;
         }
         let mut ended = false;
-        while let Some(s) = observer.receive_sample()? {
+        let mut behind = false;
+        loop {
+            if !stop && !in_gap(work_until) {
+                behind = true;
+                break;
+            }
+            let command = observer.receive_command()?;
+            if let Some(c) = command
+                && c.flags & bridge::command_flags::HANDSHAKE == 0
+            {
+                summary.commands_received += 1;
+                if let Some(last) = last_command
+                    && c.seq > last + 1
+                {
+                    summary.commands_lost += c.seq - last - 1;
+                }
+                last_command = Some(c.seq);
+                if c.torque_demand_nm.is_finite() {
+                    last_demand = c.torque_demand_nm;
+                }
+            }
+            let Some(s) = observer.receive_sample()? else {
+                if command.is_none() {
+                    break;
+                }
+                continue;
+            };
             if s.flags & sensor_flags::HANDSHAKE != 0 {
                 continue;
             }
@@ -249,6 +355,7 @@ pub fn run(cfg: &LiveConfig, rec: &RecordingStream) -> Result<VizSummary> {
                     summary.samples_lost += s.seq - last - 1;
                 }
                 last_seq = None;
+                gap = Gap::default();
                 ended = true;
                 rec.set_time_sequence("tick", s.seq as i64);
                 rec.set_duration_secs("sim_time", s.sim_time_s);
@@ -256,7 +363,7 @@ pub fn run(cfg: &LiveConfig, rec: &RecordingStream) -> Result<VizSummary> {
                 continue;
             }
             summary.samples_received += 1;
-            drained += 1;
+            gap.observe(s.seq, s.tick_time_ns);
             match last_seq {
                 None => {
                     summary.plant_runs += 1;
@@ -337,8 +444,10 @@ pub fn run(cfg: &LiveConfig, rec: &RecordingStream) -> Result<VizSummary> {
                 }
             }
         }
-        if misses_in_flush > 0 && last_flush.elapsed() >= Duration::from_millis(100) {
-            if let Some(&(tick, time, _)) = misses.last() {
+        if last_flush.elapsed() >= flush_every || ended {
+            if misses_in_flush > 0
+                && let Some(&(tick, time, _)) = misses.last()
+            {
                 rec.set_time_sequence("tick", tick);
                 rec.set_duration_secs("sim_time", time);
                 rec.log(
@@ -346,11 +455,9 @@ pub fn run(cfg: &LiveConfig, rec: &RecordingStream) -> Result<VizSummary> {
                     &rerun::TextLog::new(format!("{misses_in_flush} deadline misses (last at tick {tick})"))
                         .with_level("WARN"),
                 )?;
+                misses_in_flush = 0;
             }
-            misses_in_flush = 0;
-        }
-        if last_flush.elapsed() >= Duration::from_millis(100) || ended {
-            summary.rows_logged += columns.send(rec, &mut misses)?;
+            summary.rows_logged += columns.take(&mut batches, &mut misses);
             last_flush = Instant::now();
         }
         if last_histogram.elapsed() >= Duration::from_secs(1) || ended {
@@ -364,18 +471,39 @@ pub fn run(cfg: &LiveConfig, rec: &RecordingStream) -> Result<VizSummary> {
         if stop || (ended && cfg.exit_on_end) {
             break;
         }
-        // A quarter of what the buffer holds at the current sample rate, at most poll_ms.
-        let rate = drained as f64 / last_wake.elapsed().as_secs_f64().max(1e-3);
-        last_wake = Instant::now();
-        drained = 0;
-        let holds_ms = bridge::service::SENSOR_MAX_BUFFER as f64 / rate.max(1.0) * 1e3;
-        let sleep_ms = (holds_ms / 4.0).clamp(1.0, cfg.poll_ms as f64);
-        std::thread::sleep(Duration::from_secs_f64(sleep_ms * 1e-3));
+        let done = clock::now_ns();
+        summary.longest_wake_us = summary.longest_wake_us.max(done.saturating_sub(woke) as f64 * 1e-3);
+        if work_until.is_some_and(|end| done > end) {
+            summary.overran_wakes += 1;
+        }
+        // Sleep into the next gap: at once if work is left, else after the poll interval.
+        let after_ns = if behind || !batches.is_empty() { 0 } else { cfg.poll_ms * 1_000_000 };
+        match gap.next(clock::now_ns(), after_ns) {
+            Some((start, end)) => {
+                clock::sleep_until_ns(start);
+                woke = clock::now_ns();
+                if woke + Gap::MIN_NS / 2 < end {
+                    summary.gap_wakes += 1;
+                } else {
+                    summary.late_wakes += 1;
+                }
+                work_until = Some(end);
+            }
+            None => {
+                clock::sleep_until_ns(clock::now_ns() + after_ns.max(1_000_000));
+                woke = clock::now_ns();
+                summary.ungapped_wakes += 1;
+                work_until = None;
+            }
+        }
     }
     if let Some(b) = bucket.take() {
         close_bucket(&mut columns, &b, &mut summary);
     }
-    summary.rows_logged += columns.send(rec, &mut misses)?;
+    summary.rows_logged += columns.take(&mut batches, &mut misses);
+    for batch in batches {
+        batch.send(rec)?;
+    }
     log_histogram(rec, &histogram, last_seq)?;
     rec.log(entity::EVENTS, &rerun::TextLog::new(summary.line()))?;
     Ok(summary)
@@ -399,4 +527,40 @@ fn log_histogram(rec: &RecordingStream, histogram: &[u64; BINS_US.len()], at: Op
     let edges: Vec<f64> = BINS_US.iter().map(|e| if e.is_finite() { *e } else { 10_000.0 }).collect();
     rec.log(entity::HISTOGRAM, &rerun::BarChart::new(counts).with_abscissa(edges))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Gap;
+
+    #[test]
+    fn the_gap_follows_the_plants_schedule() {
+        let mut gap = Gap::default();
+        assert_eq!(gap.next(0, 0), None); // nothing seen yet
+        // 10 kHz from t0 = 1 s: samples 5 and 7.
+        gap.observe(5, 1_000_000_000 + 500_000);
+        assert_eq!(gap.next(0, 0), None); // one sample gives no period
+        gap.observe(7, 1_000_000_000 + 700_000);
+        let now = 1_000_000_000 + 731_000; // inside tick 7's period, past its gap's start
+        let (start, end) = gap.next(now, 0).unwrap();
+        assert_eq!(start, 1_000_000_000 + 800_000 + Gap::OFFSET_NS); // tick 8's gap
+        assert_eq!(end, 1_000_000_000 + 900_000 - Gap::GUARD_NS);
+        let (later, _) = gap.next(now, 10_000_000).unwrap(); // 10 ms on: tick 108's gap
+        assert_eq!(later, 1_000_000_000 + 10_800_000 + Gap::OFFSET_NS);
+        // A new run (sequence restarts) forgets the period until it is seen again.
+        gap.observe(0, 5_000_000_000);
+        assert_eq!(gap.next(now, 0), None);
+    }
+
+    #[test]
+    fn no_gap_where_the_period_is_too_short_or_in_lock_step() {
+        let mut gap = Gap::default();
+        gap.observe(0, 1_000_000);
+        gap.observe(1, 1_010_000); // 100 kHz
+        assert_eq!(gap.next(2_000_000, 0), None);
+        let mut lockstep = Gap::default();
+        lockstep.observe(0, 1_000_000);
+        lockstep.observe(1, 1_002_000); // stamped as fast as it runs
+        assert_eq!(lockstep.next(2_000_000, 0), None);
+    }
 }

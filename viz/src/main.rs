@@ -75,13 +75,18 @@ struct LiveArgs {
     /// Flex plate stiffness for the spring-alone force k·x, N/m (Table 3).
     #[arg(long, default_value_t = 14.6e6)]
     spring_stiffness_n_per_m: f64,
-    /// Longest time between two drains of the buffers, ms (viz wakes every quarter of what its
-    /// 4096-sample buffer holds at the current rate, at most this).
-    #[arg(long, default_value_t = 100)]
+    /// Time between two drains of the buffers, ms (each lands in the loop's idle gap, just
+    /// after a tick has been answered; the 4096-sample buffer holds 0.4 s at 10 kHz).
+    #[arg(long, default_value_t = 10)]
     poll_ms: u64,
-    /// CPU priority: nice (nice 19), idle (SCHED_IDLE: only CPU time nobody else wants; on a
-    /// machine whose cores the loop keeps busy it may get none), or normal.
-    #[arg(long, default_value = "idle")]
+    /// Time between two sends of the collected columns to the viewer or file, ms.
+    #[arg(long, default_value_t = 500)]
+    flush_ms: u64,
+    /// CPU priority: normal (with a 0.1 ms time slice, so that its wake-ups preempt the loop's
+    /// busy-polling within 0.1 ms, near the gap it aims at, and yield soon), nice (nice 19), or
+    /// idle (SCHED_IDLE: it runs only when a core has nothing else to do; where the loop keeps
+    /// every core busy it is starved, loses samples (counted) and still runs at random times).
+    #[arg(long, default_value = "normal")]
     priority: Priority,
     /// Write what the view received as JSON here.
     #[arg(long)]
@@ -138,15 +143,21 @@ fn live(a: &LiveArgs) -> Result<()> {
         bail!("--duration-s must be positive, got {d}");
     }
     bridge::signal::install_termination_handler();
+    // A timer slack of 1 ns, so that wake-ups land in the loop's gap.
+    for note in bridge::rt::apply(&bridge::rt::RtOptions::default()) {
+        println!("viz: {note}");
+    }
     let lowered = match a.priority {
         Priority::Nice => bridge::rt::run_as_nice(),
         Priority::Idle => bridge::rt::run_as_idle(),
-        Priority::Normal => Ok(()),
+        // A short slice: a wake-up preempts the loop's busy-polling within 0.1 ms.
+        Priority::Normal => bridge::rt::request_slice(100_000),
     };
     if let Err(note) = lowered {
         println!("viz: {note}");
     }
     let rec = sink::open("resonant_eha_hil", &a.sink.sink(), viz::layout::live_blueprint())?;
+
     println!("viz: watching namespace {namespace}; see {}", rec.where_to_look);
     let cfg = viz::live::LiveConfig {
         namespace,
@@ -157,6 +168,7 @@ fn live(a: &LiveArgs) -> Result<()> {
         spring_stiffness_n_per_m: a.spring_stiffness_n_per_m,
         summary: a.summary.clone(),
         poll_ms: a.poll_ms.clamp(1, 1000),
+        flush_ms: a.flush_ms.clamp(10, 10_000),
     };
     let summary = viz::live::run(&cfg, &rec.stream)?;
     rec.stream.flush_blocking().context("flushing the recording")?;
