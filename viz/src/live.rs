@@ -10,8 +10,10 @@
 //! so viz works only in the loop's idle gap: the samples carry the plant's schedule
 //! (t_k = t_0 + k·T), and viz wakes just after a tick has been answered, works until shortly
 //! before the next tick ([`Gap`]), and sends at most one chunk to Rerun per wake, so that the
-//! Rerun SDK's own threads also run in the gap. Where the period leaves no usable gap (above
-//! ~30 kHz, or in lock-step) it drains at `poll_ms` instead.
+//! Rerun SDK's own threads (batcher, forwarder, file writer) get one chunk's work at a time,
+//! started in the gap (when they run is the scheduler's choice). Where the period leaves no
+//! usable gap (above ~30 kHz, or in lock-step) it drains at `poll_ms` instead. `hil stress
+//! --viz` measures what is left.
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
