@@ -55,6 +55,15 @@ enum Command {
         /// --viz: viz's priority (normal, nice or idle).
         #[arg(long, default_value = "normal")]
         viz_priority: String,
+        /// Pin the bridge's plant to this CPU (the baselines are not pinned).
+        #[arg(long)]
+        plant_cpu: Option<usize>,
+        /// Pin the bridge's controller to this CPU.
+        #[arg(long)]
+        controller_cpu: Option<usize>,
+        /// --viz: pin viz to this CPU.
+        #[arg(long)]
+        viz_cpu: Option<usize>,
         /// Folder for the runs (default runs/stress-<UTC time>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -184,6 +193,9 @@ struct RunArgs {
     /// Pin the controller to this CPU.
     #[arg(long)]
     controller_cpu: Option<usize>,
+    /// Pin viz to this CPU.
+    #[arg(long)]
+    viz_cpu: Option<usize>,
 }
 
 #[derive(clap::Args)]
@@ -289,6 +301,9 @@ fn main() -> ExitCode {
             viz_windows,
             viz_window_s,
             viz_priority,
+            plant_cpu,
+            controller_cpu,
+            viz_cpu,
             out,
             json,
         } => stress_cmd(
@@ -302,6 +317,9 @@ fn main() -> ExitCode {
                 viz_windows,
                 viz_window_s,
                 viz_priority,
+                plant_cpu,
+                controller_cpu,
+                viz_cpu,
                 repeat,
                 dir: out.unwrap_or_else(stress::default_dir),
             },
@@ -457,6 +475,9 @@ fn run(a: &RunArgs) -> Result<ExitCode> {
     }
     if let Some(v) = &mut viz_args {
         v.extend(["--priority".to_string(), a.viz_priority.clone()]);
+        if let Some(cpu) = a.viz_cpu {
+            v.extend(["--cpu".to_string(), cpu.to_string()]);
+        }
         if a.viz_full_rate {
             v.push("--full-rate".into());
         }

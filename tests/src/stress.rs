@@ -36,6 +36,12 @@ pub struct StressSpec {
     pub viz_window_s: f64,
     /// viz's `--priority`.
     pub viz_priority: String,
+    /// Pin the bridge's plant to this CPU.
+    pub plant_cpu: Option<usize>,
+    /// Pin the bridge's controller to this CPU.
+    pub controller_cpu: Option<usize>,
+    /// Pin viz to this CPU.
+    pub viz_cpu: Option<usize>,
     /// Trials per measurement, interleaved (bridge, iceoryx2, raw, bridge, ...); each row is
     /// the element-wise median of its trials, so one host stall does not decide a ratio.
     pub repeat: usize,
@@ -237,8 +243,15 @@ fn bridge_spec(rate_hz: f64, spec: &StressSpec, lockstep: bool, tag: &str) -> Ru
         wait: spec.wait.clone(),
         freq_hz: 20.0,
         amplitude_mm: 0.18,
-        controller_args: ["--mode", "passive", "--torque-nm", "1"].iter().map(|s| s.to_string()).collect(),
-        plant_args: if lockstep { vec!["--lockstep".into()] } else { vec![] },
+        controller_args: ["--mode", "passive", "--torque-nm", "1"]
+            .iter()
+            .map(|s| s.to_string())
+            .chain(spec.controller_cpu.iter().flat_map(|c| ["--cpu".to_string(), c.to_string()]))
+            .collect(),
+        plant_args: if lockstep { vec!["--lockstep".into()] } else { vec![] }
+            .into_iter()
+            .chain(spec.plant_cpu.iter().flat_map(|c| ["--cpu".to_string(), c.to_string()]))
+            .collect(),
         viz_args: None,
     }
 }
@@ -294,6 +307,7 @@ pub fn measure_viz_effect(rate_hz: f64, spec: &StressSpec) -> Result<VizEffect> 
             ]
             .iter()
             .map(|s| s.to_string())
+            .chain(spec.viz_cpu.iter().flat_map(|c| ["--cpu".to_string(), c.to_string()]))
             .collect();
             viz = Some(Proc::spawn("viz", &launch::binary("viz")?, &args, &run_spec.dir.join(format!("viz-{w}.log")))?);
             viz_summaries.push(summary);

@@ -46,7 +46,7 @@ fn viz_windows_alternate_in_one_run_and_every_tick_lands_in_one_arm() {
     let dir = scratch("stress-viz");
     let out = std::process::Command::new(bin("hil"))
         .args(["stress", "--rates", "1000", "--duration-s", "0.3", "--viz", "--viz-windows", "4"])
-        .args(["--viz-window-s", "2", "--out", dir.to_str().unwrap()])
+        .args(["--viz-window-s", "2", "--viz-cpu", "0", "--out", dir.to_str().unwrap()])
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -79,6 +79,8 @@ fn viz_windows_alternate_in_one_run_and_every_tick_lands_in_one_arm() {
     assert_eq!(ticks[0], 0, "no answer is due at tick 0");
     for w in [1, 3] {
         assert!(run.join(format!("viz-{w}.rrd")).is_file(), "viz-{w}.rrd");
+        let log = std::fs::read_to_string(run.join(format!("viz-{w}.log"))).unwrap();
+        assert!(log.contains("pinned to CPU 0"), "{log}");
     }
 }
 

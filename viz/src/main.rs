@@ -88,6 +88,9 @@ struct LiveArgs {
     /// every core busy it is starved, loses samples (counted) and still runs at random times).
     #[arg(long, default_value = "normal")]
     priority: Priority,
+    /// Pin viz to this CPU (one the loop does not use, where there is one).
+    #[arg(long)]
+    cpu: Option<usize>,
     /// Write what the view received as JSON here.
     #[arg(long)]
     summary: Option<PathBuf>,
@@ -143,8 +146,8 @@ fn live(a: &LiveArgs) -> Result<()> {
         bail!("--duration-s must be positive, got {d}");
     }
     bridge::signal::install_termination_handler();
-    // A timer slack of 1 ns, so that wake-ups land in the loop's gap.
-    for note in bridge::rt::apply(&bridge::rt::RtOptions::default()) {
+    // A timer slack of 1 ns, so that wake-ups land in the loop's gap; a CPU of its own if given.
+    for note in bridge::rt::apply(&bridge::rt::RtOptions { cpu: a.cpu, ..bridge::rt::RtOptions::default() }) {
         println!("viz: {note}");
     }
     let lowered = match a.priority {
