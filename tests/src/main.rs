@@ -52,18 +52,9 @@ enum Command {
         /// --viz: length of a window, s.
         #[arg(long, default_value_t = 5.0)]
         viz_window_s: f64,
-        /// --viz: viz's priority (normal, nice or idle).
-        #[arg(long, default_value = "normal")]
-        viz_priority: String,
-        /// Pin the bridge's plant to this CPU (the baselines are not pinned).
-        #[arg(long)]
-        plant_cpu: Option<usize>,
-        /// Pin the bridge's controller to this CPU.
-        #[arg(long)]
-        controller_cpu: Option<usize>,
-        /// --viz: pin viz to this CPU.
-        #[arg(long)]
-        viz_cpu: Option<usize>,
+        /// Where the bridge's processes and viz run (the baselines are not pinned).
+        #[command(flatten)]
+        placement: Placement,
         /// Folder for the runs (default runs/stress-<UTC time>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -183,6 +174,14 @@ struct RunArgs {
     /// Record every sample instead of the decimated view.
     #[arg(long)]
     viz_full_rate: bool,
+    /// Where the processes run.
+    #[command(flatten)]
+    placement: Placement,
+}
+
+/// Where the loop's processes and viz run, for `hil run` and `hil stress`.
+#[derive(clap::Args, Debug, Clone)]
+struct Placement {
     /// viz's CPU priority: normal (it works in the loop's gap between ticks), nice, or idle
     /// (SCHED_IDLE: starved where the loop keeps every core busy; it loses samples, counted).
     #[arg(long, default_value = "normal")]
@@ -196,6 +195,13 @@ struct RunArgs {
     /// Pin viz to this CPU.
     #[arg(long)]
     viz_cpu: Option<usize>,
+}
+
+fn check_viz_priority(priority: &str) -> Result<()> {
+    if !matches!(priority, "normal" | "nice" | "idle") {
+        bail!("--viz-priority must be normal, nice or idle, got {priority}");
+    }
+    Ok(())
 }
 
 #[derive(clap::Args)]
@@ -300,10 +306,7 @@ fn main() -> ExitCode {
             viz,
             viz_windows,
             viz_window_s,
-            viz_priority,
-            plant_cpu,
-            controller_cpu,
-            viz_cpu,
+            placement,
             out,
             json,
         } => stress_cmd(
@@ -316,10 +319,10 @@ fn main() -> ExitCode {
                 with_viz: viz,
                 viz_windows,
                 viz_window_s,
-                viz_priority,
-                plant_cpu,
-                controller_cpu,
-                viz_cpu,
+                viz_priority: placement.viz_priority.clone(),
+                plant_cpu: placement.plant_cpu,
+                controller_cpu: placement.controller_cpu,
+                viz_cpu: placement.viz_cpu,
                 repeat,
                 dir: out.unwrap_or_else(stress::default_dir),
             },
@@ -349,6 +352,7 @@ fn stress_cmd(mut spec: stress::StressSpec, load: &str, json: Option<PathBuf>) -
     bridge::service::init_logging();
     let wait_mode: bridge::pacing::WaitMode = spec.wait.parse().map_err(anyhow::Error::msg)?;
     spec.wait = wait_mode.to_string();
+    check_viz_priority(&spec.viz_priority)?;
     if spec.rates.is_empty() || spec.rates.iter().any(|r| !(r.is_finite() && (1_000.0..=100_000.0).contains(r))) {
         bail!("--rates must be within 1000..=100000 Hz, got {:?}", spec.rates);
     }
@@ -360,9 +364,6 @@ fn stress_cmd(mut spec: stress::StressSpec, load: &str, json: Option<PathBuf>) -
     }
     if !(spec.viz_window_s.is_finite() && spec.viz_window_s >= 2.0 * stress::VIZ_SETTLE_S) {
         bail!("--viz-window-s must be at least {} s, got {}", 2.0 * stress::VIZ_SETTLE_S, spec.viz_window_s);
-    }
-    if !matches!(spec.viz_priority.as_str(), "normal" | "nice" | "idle") {
-        bail!("--viz-priority must be normal, nice or idle, got {}", spec.viz_priority);
     }
     if !(1..=100).contains(&spec.repeat) {
         bail!("--repeat must be within 1..=100, got {}", spec.repeat);
@@ -450,14 +451,14 @@ fn run(a: &RunArgs) -> Result<ExitCode> {
     };
     mode.validate().map_err(anyhow::Error::msg)?;
     let mut controller_args = run::controller_args(&mode);
-    if let Some(cpu) = a.controller_cpu {
+    if let Some(cpu) = a.placement.controller_cpu {
         controller_args.extend(["--cpu".into(), cpu.to_string()]);
     }
     let mut plant_args = vec!["--settle-s".to_string(), a.settle_s.to_string()];
     if a.lockstep {
         plant_args.push("--lockstep".into());
     }
-    if let Some(cpu) = a.plant_cpu {
+    if let Some(cpu) = a.placement.plant_cpu {
         plant_args.extend(["--cpu".into(), cpu.to_string()]);
     }
     if let Some(c) = &a.config {
@@ -470,12 +471,10 @@ fn run(a: &RunArgs) -> Result<ExitCode> {
         VizSink::Web => Some(vec!["--serve-web".to_string()]),
         VizSink::None => None,
     };
-    if !matches!(a.viz_priority.as_str(), "normal" | "nice" | "idle") {
-        bail!("--viz-priority must be normal, nice or idle, got {}", a.viz_priority);
-    }
+    check_viz_priority(&a.placement.viz_priority)?;
     if let Some(v) = &mut viz_args {
-        v.extend(["--priority".to_string(), a.viz_priority.clone()]);
-        if let Some(cpu) = a.viz_cpu {
+        v.extend(["--priority".to_string(), a.placement.viz_priority.clone()]);
+        if let Some(cpu) = a.placement.viz_cpu {
             v.extend(["--cpu".to_string(), cpu.to_string()]);
         }
         if a.viz_full_rate {
