@@ -394,6 +394,30 @@ impl Observer {
     }
 }
 
+/// Watches how many subscribers a namespace's sensor service has (a launcher waits with it for
+/// an observer to be subscribed before it starts the plant, or before it counts its effect).
+pub struct SubscriberProbe {
+    node: Node<ipc::Service>,
+    ns: Namespace,
+}
+
+impl SubscriberProbe {
+    /// A probe of its own node, `<ns>/probe`.
+    pub fn new(ns: &Namespace) -> Result<Self, BridgeError> {
+        Ok(Self { node: node(ns, "probe")?, ns: ns.clone() })
+    }
+
+    /// Subscribers of `<ns>/sensor` now (0 while the service does not exist).
+    pub fn sensor_subscribers(&self) -> Result<usize, BridgeError> {
+        use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError;
+        match self.node.service_builder(&service_name(&self.ns, "sensor")?).publish_subscribe::<SensorSample>().open() {
+            Ok(service) => Ok(service.dynamic_config().number_of_subscribers()),
+            Err(PublishSubscribeOpenError::DoesNotExist) => Ok(0),
+            Err(e) => Err(transport(format!("opening service {}", self.ns.name("sensor")))(e)),
+        }
+    }
+}
+
 /// One service of a namespace, as `hil services` lists it.
 #[derive(Debug, Clone, Serialize)]
 pub struct ServiceInfo {

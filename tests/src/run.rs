@@ -216,11 +216,13 @@ pub fn start(spec: &RunSpec) -> Result<Running<'_>> {
                     .collect();
             args.extend(sink.iter().cloned());
             let p = Proc::spawn("viz", &launch::binary("viz")?, &args, &spec.dir.join("viz.log"))?;
-            let ns = bridge::Namespace::new(&spec.namespace)?;
+            // Subscribed, not only started: a viz starved by a busy machine could otherwise
+            // subscribe after the whole run.
+            let probe = bridge::service::SubscriberProbe::new(&bridge::Namespace::new(&spec.namespace)?)?;
             let since = std::time::Instant::now();
-            while !bridge::service::list_nodes(&ns)?.iter().any(|n| n.name == ns.name("viz") && n.state == "alive") {
-                if since.elapsed() > Duration::from_secs(20) {
-                    bail!("viz did not start; see {}", spec.dir.join("viz.log").display());
+            while probe.sensor_subscribers()? == 0 {
+                if since.elapsed() > Duration::from_secs(30) {
+                    bail!("viz did not subscribe within 30 s; see {}", spec.dir.join("viz.log").display());
                 }
                 std::thread::sleep(Duration::from_millis(20));
             }

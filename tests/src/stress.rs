@@ -284,6 +284,7 @@ pub fn measure_viz_effect(rate_hz: f64, spec: &StressSpec) -> Result<VizEffect> 
     }
     std::thread::sleep(Duration::from_millis(500));
     let settle_ns = (VIZ_SETTLE_S * 1e9) as u64;
+    let probe = bridge::service::SubscriberProbe::new(&namespace)?;
     // (attached, first counted ns, end ns) per window, CLOCK_MONOTONIC like the plant's ticks.
     let mut spans: Vec<(bool, u64, u64)> = Vec::new();
     let mut viz: Option<Proc> = None;
@@ -311,6 +312,10 @@ pub fn measure_viz_effect(rate_hz: f64, spec: &StressSpec) -> Result<VizEffect> 
             .collect();
             viz = Some(Proc::spawn("viz", &launch::binary("viz")?, &args, &run_spec.dir.join(format!("viz-{w}.log")))?);
             viz_summaries.push(summary);
+            // Attached means subscribed (the controller is the other subscriber).
+            while probe.sensor_subscribers()? < 2 && bridge::clock::now_ns() < begin + window_ns {
+                std::thread::sleep(Duration::from_millis(5));
+            }
         } else if let Some(mut v) = viz.take() {
             let status = v.stop(Duration::from_secs(20))?;
             if !status.success() {

@@ -47,8 +47,8 @@ fn hil_run_records_every_channel_in_an_rrd_rerun_accepts() {
     let dir = scratch("viz-run");
     let ns = namespace("viz-run");
     let out = Command::new(bin("hil"))
-        // normal priority: under the test suite's load (several spinning loops on 2 CPUs) a
-        // lowered viz can be starved for longer than a test lasts.
+        // A lowered viz (nice 19) still accounts for every sample: hil starts the plant only
+        // once viz has subscribed, however long a loaded machine takes to run it.
         .args([
             "run",
             "--duration-s",
