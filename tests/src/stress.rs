@@ -95,7 +95,7 @@ pub struct VizEffect {
     pub rate_hz: f64,
     /// viz's priority.
     pub viz_priority: String,
-    /// Windows with viz detached and attached.
+    /// Windows with viz detached.
     pub windows_off: usize,
     /// Windows with viz attached.
     pub windows_on: usize,
@@ -274,9 +274,10 @@ pub fn measure_viz_effect(rate_hz: f64, spec: &StressSpec) -> Result<VizEffect> 
     run_spec.plant_args.push("--tick-log".into());
     let namespace = bridge::Namespace::new(&run_spec.namespace)?;
     let mut running = run::start(&run_spec)?;
-    // The windows start once the plant is ticking (it waits for the controller first).
+    // The windows start once the controller has subscribed (and the plant's clock with it).
+    let probe = bridge::service::SubscriberProbe::new(&namespace)?;
     let since = std::time::Instant::now();
-    while !bridge::service::list_nodes(&namespace)?.iter().any(|n| n.name == namespace.name("controller")) {
+    while probe.sensor_subscribers()? == 0 {
         if since.elapsed() > Duration::from_secs(20) || !running.plant_running() {
             anyhow::bail!("the run for viz windows did not start; see {}", run_spec.dir.display());
         }
@@ -284,7 +285,6 @@ pub fn measure_viz_effect(rate_hz: f64, spec: &StressSpec) -> Result<VizEffect> 
     }
     std::thread::sleep(Duration::from_millis(500));
     let settle_ns = (VIZ_SETTLE_S * 1e9) as u64;
-    let probe = bridge::service::SubscriberProbe::new(&namespace)?;
     // (attached, first counted ns, end ns) per window, CLOCK_MONOTONIC like the plant's ticks.
     let mut spans: Vec<(bool, u64, u64)> = Vec::new();
     let mut viz: Option<Proc> = None;
@@ -316,19 +316,16 @@ pub fn measure_viz_effect(rate_hz: f64, spec: &StressSpec) -> Result<VizEffect> 
             while probe.sensor_subscribers()? < 2 && bridge::clock::now_ns() < begin + window_ns {
                 std::thread::sleep(Duration::from_millis(5));
             }
-        } else if let Some(mut v) = viz.take() {
-            let status = v.stop(Duration::from_secs(20))?;
-            if !status.success() {
-                anyhow::bail!("viz failed ({status}); see {}", run_spec.dir.display());
-            }
+        } else if let Some(v) = viz.take() {
+            stop_viz(v, &run_spec.dir)?;
         }
         // Counted from the settling time after the switch (or after a slow viz exit).
         let counted = (bridge::clock::now_ns().max(begin)) + settle_ns;
         spans.push((attached, counted, begin + window_ns));
     }
     bridge::clock::sleep_until_ns(start + windows as u64 * window_ns);
-    if let Some(mut v) = viz.take() {
-        v.stop(Duration::from_secs(20))?;
+    if let Some(v) = viz.take() {
+        stop_viz(v, &run_spec.dir)?;
     }
     let summary = running.finish()?;
     if !summary.accounting.accounted {
@@ -372,6 +369,15 @@ pub fn measure_viz_effect(rate_hz: f64, spec: &StressSpec) -> Result<VizEffect> 
         viz_samples_received: viz_received,
         viz_samples_lost: viz_lost,
     })
+}
+
+/// Detaches viz: SIGTERM, and it must exit cleanly (its summary and recording written).
+fn stop_viz(mut viz: Proc, dir: &std::path::Path) -> Result<()> {
+    let status = viz.stop(Duration::from_secs(20))?;
+    if !status.success() {
+        anyhow::bail!("viz failed ({status}); see {}", dir.display());
+    }
+    Ok(())
 }
 
 /// Sorts a tick log into windows: `spans` are (viz attached, first counted ns, end ns) on the
