@@ -426,6 +426,9 @@ fn run_realtime(a: &RunArgs) -> Result<(), Failure> {
     if excitation.max_frequency_hz() * 2.0 >= a.rate_hz {
         return Err(bad(format!("the excitation frequency must be below half of --rate-hz {}", a.rate_hz)));
     }
+    if a.tick_log && (a.out.is_none() || a.duration_s <= 0.0) {
+        return Err(bad("--tick-log needs --out (its folder) and --duration-s (its length)".to_string()));
+    }
     for path in [&a.summary].into_iter().flatten() {
         ensure_parent(path)?;
     }

@@ -454,9 +454,9 @@ pub fn run(
         None => 100_000,
     };
     let mut recorder = Recorder::new(cfg.settle_s, freq, capacity);
-    // Filled (every page written) now, so that the loop only overwrites it.
+    // Filled with a non-zero word now (every page written, none left to fault in the loop).
     let mut tick_log: Vec<u32> = match (cfg.tick_log, cfg.ticks) {
-        (true, Some(n)) => vec![TICK_NONE; usize::try_from(n).unwrap_or(0)],
+        (true, Some(n)) => vec![TICK_MISS; usize::try_from(n).unwrap_or(0)],
         _ => Vec::new(),
     };
     let mut digest = ChannelDigest::default();

@@ -62,6 +62,8 @@ fn bad_flags_give_status_2() {
         &["simulate", "--freq-hz", "6000"][..],
         &["simulate", "--frobnicate"][..],
         &["linear", "--table", "2"][..],
+        &["run", "--tick-log", "--duration-s", "1"][..], // no --out
+        &["run", "--tick-log", "--out", "/tmp"][..],     // no --duration-s
     ] {
         let (code, _, stderr) = plant(args);
         assert_eq!(code, 2, "{args:?}: {stderr}");
