@@ -1,5 +1,7 @@
 //! Latency recording: preallocated HdrHistograms (recording neither allocates nor locks), their
-//! percentiles for summaries, and HdrHistogram's percentile-distribution text format (`.hgrm`).
+//! percentiles for summaries, HdrHistogram's percentile-distribution text format (`.hgrm`) and
+//! its interval log (`.hlog`, one compressed histogram per interval, for HdrHistogram's plotters
+//! and `HistogramLogProcessor`).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -124,6 +126,32 @@ pub struct FileError {
     pub source: std::io::Error,
 }
 
+/// Writes an interval log (`.hlog`): each `(start, duration, histogram)` as one line, start
+/// relative to the log's start; values in ns (the max column in ms).
+pub fn write_hlog(
+    path: &Path,
+    comment: &str,
+    intervals: &[(std::time::Duration, std::time::Duration, LatencyHistogram)],
+) -> Result<(), FileError> {
+    use hdrhistogram::serialization::V2DeflateSerializer;
+    use hdrhistogram::serialization::interval_log::{IntervalLogWriterBuilder, IntervalLogWriterError};
+    let error = |source| FileError { path: path.display().to_string(), source };
+    let mut out = Vec::new();
+    let mut serializer = V2DeflateSerializer::new();
+    let mut log = IntervalLogWriterBuilder::new()
+        .add_comment(comment)
+        .with_max_value_divisor(1e6)
+        .begin_log_with(&mut out, &mut serializer)
+        .map_err(error)?;
+    for (start, duration, h) in intervals {
+        log.write_histogram(&h.histogram, *start, *duration, None).map_err(|e| match e {
+            IntervalLogWriterError::IoError(e) => error(e),
+            IntervalLogWriterError::SerializeError(e) => error(std::io::Error::other(format!("{e:?}"))),
+        })?;
+    }
+    std::fs::write(path, out).map_err(error)
+}
+
 /// Writes each named histogram as `<dir>/<name>` in the `.hgrm` format.
 pub fn write_hgrm_files(dir: &Path, histograms: &[(&str, &LatencyHistogram)]) -> Result<(), FileError> {
     histograms.iter().try_for_each(|(name, h)| h.write_hgrm(&dir.join(name)))
@@ -132,6 +160,38 @@ pub fn write_hgrm_files(dir: &Path, histograms: &[(&str, &LatencyHistogram)]) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_interval_log_reads_back() {
+        use hdrhistogram::serialization::Deserializer;
+        use hdrhistogram::serialization::interval_log::{IntervalLogIterator, LogEntry};
+        let mut intervals = Vec::new();
+        for i in 0..3u64 {
+            let mut h = LatencyHistogram::new();
+            for v in 1..=100 {
+                h.record(v * 1000 * (i + 1));
+            }
+            intervals.push((std::time::Duration::from_secs(i), std::time::Duration::from_secs(1), h));
+        }
+        let path = std::env::temp_dir().join(format!("hlog-test-{}.hlog", std::process::id()));
+        write_hlog(&path, "round trip, ns", &intervals).unwrap();
+        let text = std::fs::read(&path).unwrap();
+        let _ = std::fs::remove_file(&path);
+        let mut maxima = Vec::new();
+        for entry in IntervalLogIterator::new(&text) {
+            if let Ok(LogEntry::Interval(h)) = entry {
+                use base64::Engine as _;
+                let bytes = base64::engine::general_purpose::STANDARD.decode(h.encoded_histogram()).unwrap();
+                let back: hdrhistogram::Histogram<u64> =
+                    Deserializer::new().deserialize(&mut std::io::Cursor::new(bytes)).unwrap();
+                assert_eq!(back.len(), 100);
+                maxima.push(back.max());
+            }
+        }
+        assert_eq!(maxima.len(), 3);
+        assert!(maxima.windows(2).all(|w| w[0] < w[1]), "{maxima:?}");
+        assert!(String::from_utf8_lossy(&text).contains("round trip, ns"));
+    }
 
     #[test]
     fn percentiles_and_hgrm() {

@@ -79,6 +79,9 @@ pub struct RunConfig {
 /// the answer applied at tick k (to sample k-1; [`TICK_NONE`] when none was due, [`TICK_MISS`]
 /// for a deadline miss). Written after the loop from a buffer filled before it.
 pub const TICK_LOG: &str = "ticks.u32";
+/// With the tick log: the round trips of the answers applied on time, one histogram per second
+/// of the run (HdrHistogram's interval log).
+pub const ROUND_TRIP_HLOG: &str = "plant_round_trip.hlog";
 /// In the tick log: no answer was due (tick 0).
 pub const TICK_NONE: u32 = 0;
 /// In the tick log: the answer missed its deadline.
@@ -680,11 +683,12 @@ pub fn run(
             .write_csv(&path)
             .map_err(|source| bridge::latency::FileError { path: path.display().to_string(), source })?;
         if cfg.tick_log {
+            let logged = &tick_log[..(k as usize).min(tick_log.len())];
             let path = dir.join(TICK_LOG);
-            let bytes: Vec<u8> =
-                tick_log[..(k as usize).min(tick_log.len())].iter().flat_map(|w| w.to_le_bytes()).collect();
+            let bytes: Vec<u8> = logged.iter().flat_map(|w| w.to_le_bytes()).collect();
             std::fs::write(&path, bytes)
                 .map_err(|source| bridge::latency::FileError { path: path.display().to_string(), source })?;
+            write_round_trip_hlog(&dir.join(ROUND_TRIP_HLOG), logged, period)?;
         }
     }
     let mut summary = summary(cfg, &plant, &books, k, duration_s, force, digest, controller_deaths, notes);
@@ -695,6 +699,30 @@ pub fn run(
     summary.periods_recorded = recorder.log.len() as u64;
     summary.periods_dropped = recorder.dropped;
     Ok(summary)
+}
+
+/// The tick log's on-time round trips as an interval log, a histogram per second.
+fn write_round_trip_hlog(
+    path: &std::path::Path,
+    ticks: &[u32],
+    period_ns: u64,
+) -> Result<(), bridge::latency::FileError> {
+    let per_interval = (1_000_000_000 / period_ns.max(1)).max(1) as usize;
+    let intervals: Vec<_> = ticks
+        .chunks(per_interval)
+        .enumerate()
+        .map(|(i, chunk)| {
+            let mut h = LatencyHistogram::new();
+            chunk.iter().filter(|&&t| t != TICK_NONE && t != TICK_MISS).for_each(|&t| h.record(u64::from(t)));
+            let start = std::time::Duration::from_nanos((i * per_interval) as u64 * period_ns);
+            (start, std::time::Duration::from_nanos(chunk.len() as u64 * period_ns), h)
+        })
+        .collect();
+    bridge::latency::write_hlog(
+        path,
+        "round trip of the commands applied on time, ns, a histogram per second (misses are in ticks.u32)",
+        &intervals,
+    )
 }
 
 /// Reports outages and dead controllers while the loop runs, from the loop's atomics and the

@@ -77,6 +77,10 @@ fn viz_windows_alternate_in_one_run_and_every_tick_lands_in_one_arm() {
     assert!(missed <= misses && misses <= missed + 1, "{missed} in the log, {misses} counted");
     assert!(on_time <= answered && answered <= on_time + 1, "{on_time} in the log, {answered} counted");
     assert_eq!(ticks[0], 0, "no answer is due at tick 0");
+    // ... and its interval log has a histogram per second of the run.
+    let hlog = std::fs::read_to_string(run.join("plant_round_trip.hlog")).unwrap();
+    let intervals = hlog.lines().filter(|l| l.starts_with(|c: char| c.is_ascii_digit())).count() as u64;
+    assert_eq!(intervals, (ticks.len() as u64).div_ceil(1000), "{hlog}");
     for w in [1, 3] {
         assert!(run.join(format!("viz-{w}.rrd")).is_file(), "viz-{w}.rrd");
         let log = std::fs::read_to_string(run.join(format!("viz-{w}.log"))).unwrap();
