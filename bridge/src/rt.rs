@@ -98,9 +98,9 @@ struct SchedAttr {
 
 /// Asks the fair scheduler (EEVDF, Linux 6.12 and later) for a time slice of `slice_ns` for the
 /// calling thread (the kernel takes 0.1 to 100 ms; threads created afterwards inherit it). A
-/// task with a slice shorter than the running task's preempts it as soon as it wakes, instead of
-/// waiting for that task's slice to end: an observer's wake-up then lands when it asked for (in
-/// the loop's idle gap) and it yields soon. Older kernels ignore or refuse it: a note says so.
+/// task with a shorter slice than the running one preempts it sooner after it wakes (within
+/// about its own slice: viz waited 67 µs on average here behind a spinning loop) and yields
+/// sooner. Older kernels ignore or refuse it: a note says so.
 pub fn request_slice(slice_ns: u64) -> Result<(), String> {
     let attr = SchedAttr {
         size: std::mem::size_of::<SchedAttr>() as u32,
