@@ -101,7 +101,8 @@ pub struct VizEffect {
     pub windows_on: usize,
     /// Length of a window, s.
     pub window_s: f64,
-    /// The ticks counted with viz detached.
+    /// The ticks counted with viz detached (from the tick log, which does not know late
+    /// answers: `late` is 0 in both arms).
     pub off: StressRow,
     /// The ticks counted with viz attached.
     pub on: StressRow,
