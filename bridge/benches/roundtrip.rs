@@ -4,6 +4,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
+use bridge::pacing::WaitMode;
 use bridge::sample::{Command, SensorSample};
 use bridge::{ControllerEnd, Namespace, PlantEnd, clock};
 
@@ -21,7 +22,7 @@ fn main() {
         eprintln!("{e}");
         std::process::exit(1)
     });
-    let (plant, controller) = match (PlantEnd::open(&ns, false), ControllerEnd::open(&ns, false)) {
+    let (plant, controller) = match (PlantEnd::open(&ns, WaitMode::Spin), ControllerEnd::open(&ns, WaitMode::Spin)) {
         (Ok(p), Ok(c)) => (p, c),
         _ => {
             eprintln!("cannot open the bridge");

@@ -9,6 +9,8 @@ use std::path::Path;
 use hdrhistogram::Histogram;
 use serde::{Deserialize, Serialize};
 
+use crate::files::{self, FileError};
+
 /// Largest value a histogram tracks exactly, ns (60 s); larger ones are recorded as this.
 const HIGHEST_NS: u64 = 60_000_000_000;
 
@@ -110,20 +112,10 @@ impl LatencyHistogram {
         out
     }
 
-    /// Writes [`Self::to_hgrm`] to a file.
+    /// Writes [`Self::to_hgrm`] to a file, whole.
     pub fn write_hgrm(&self, path: &Path) -> Result<(), FileError> {
-        std::fs::write(path, self.to_hgrm()).map_err(|source| FileError { path: path.display().to_string(), source })
+        files::write_atomic(path, self.to_hgrm().as_bytes())
     }
-}
-
-/// A result file that could not be written.
-#[derive(Debug, thiserror::Error)]
-#[error("writing {path}: {source}")]
-pub struct FileError {
-    /// The file.
-    pub path: String,
-    /// The cause.
-    pub source: std::io::Error,
 }
 
 /// Writes an interval log (`.hlog`): each `(start, duration, histogram)` as one line, start
@@ -135,7 +127,7 @@ pub fn write_hlog(
 ) -> Result<(), FileError> {
     use hdrhistogram::serialization::V2DeflateSerializer;
     use hdrhistogram::serialization::interval_log::{IntervalLogWriterBuilder, IntervalLogWriterError};
-    let error = |source| FileError { path: path.display().to_string(), source };
+    let error = |source| FileError::io("writing", path, source);
     let mut out = Vec::new();
     let mut serializer = V2DeflateSerializer::new();
     let mut log = IntervalLogWriterBuilder::new()
@@ -146,10 +138,10 @@ pub fn write_hlog(
     for (start, duration, h) in intervals {
         log.write_histogram(&h.histogram, *start, *duration, None).map_err(|e| match e {
             IntervalLogWriterError::IoError(e) => error(e),
-            IntervalLogWriterError::SerializeError(e) => error(std::io::Error::other(format!("{e:?}"))),
+            IntervalLogWriterError::SerializeError(e) => FileError::parse(path, format!("{e:?}")),
         })?;
     }
-    std::fs::write(path, out).map_err(error)
+    files::write_atomic(path, &out)
 }
 
 /// Writes each named histogram as `<dir>/<name>` in the `.hgrm` format.

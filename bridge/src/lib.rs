@@ -1,20 +1,27 @@
-//! The contract between the plant (the simulated rig) and the controller (the device under test).
+//! The contract between the plant (the simulated rig) and the controller (the device under test),
+//! and the runtime parts every process of the bench shares.
 //!
-//! Everything that crosses a process boundary is defined here and only here: the `#[repr(C)]`
-//! sample types and their flags ([`sample`]), the services and the ends that hold them
-//! ([`service`]), and the shared machinery of a real-time loop: the clock ([`clock`]), real-time
-//! set-up ([`rt`]), wait modes ([`pacing`]), signal handling ([`signal`]), latency histograms
-//! ([`latency`]) and the run summaries the processes write ([`summary`]); and the baselines that
-//! stress it is measured against ([`stress`]).
+//! The contract: the `#[repr(C)]` sample types and their flags ([`sample`]), the services and the
+//! ends that hold them ([`service`]), the clock ([`clock`]), the wait modes ([`pacing`]) and what
+//! both sides know of the drive ([`drive`]).
+//!
+//! The shared runtime: sequence tracking ([`sequence`]), real-time set-up ([`rt`]), signal
+//! handling ([`signal`]), latency histograms ([`latency`]), the typed summaries and the one
+//! accounting check ([`summary`]), result files ([`files`]), and, behind the `cli` feature, the
+//! command-line vocabulary and exit statuses of every binary (`cli`).
 
+#[cfg(feature = "cli")]
+pub mod cli;
 pub mod clock;
+pub mod drive;
+pub mod files;
 pub mod latency;
 pub mod pacing;
 pub mod rt;
 pub mod sample;
+pub mod sequence;
 pub mod service;
 pub mod signal;
-pub mod stress;
 pub mod summary;
 
 pub use sample::{ChannelDigest, Channels, Command, SensorSample, command_flags, sensor_flags};

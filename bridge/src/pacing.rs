@@ -5,12 +5,12 @@
 //! sleeps (with a 1 ns timer slack) until `margin` before the deadline and spins from there.
 
 use std::fmt;
-use std::str::FromStr;
 
 use crate::clock;
 
-/// The wait strategy of a loop.
+/// The wait strategy of a loop (`--wait spin|block|hybrid` on every command line).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum WaitMode {
     /// Busy-poll: lowest latency, one core per process.
     #[default]
@@ -19,19 +19,6 @@ pub enum WaitMode {
     Block,
     /// Sleep until shortly before the deadline, then spin.
     Hybrid,
-}
-
-impl FromStr for WaitMode {
-    type Err = String;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "spin" => Ok(Self::Spin),
-            "block" => Ok(Self::Block),
-            "hybrid" => Ok(Self::Hybrid),
-            other => Err(format!("unknown wait mode `{other}` (spin, block or hybrid)")),
-        }
-    }
 }
 
 impl fmt::Display for WaitMode {

@@ -1,5 +1,31 @@
-//! Real-time set-up of a loop process: timer slack, CPU pinning, SCHED_FIFO, memory locking.
-//! Each step falls back gracefully: it returns a note to print instead of failing the run.
+//! Real-time set-up of a process: timer slack, CPU pinning, SCHED_FIFO, memory locking, and the
+//! lower priorities of observers. Each step falls back gracefully: what could not be applied is
+//! a note for the run's log, never a failed run.
+
+use std::io;
+
+/// A set-up step the system refused.
+#[derive(Debug, thiserror::Error)]
+#[error("{what} not set")]
+pub struct RtError {
+    /// The step, in words (`SCHED_IDLE`, `nice 19`, ...).
+    pub what: &'static str,
+    /// The system's answer.
+    #[source]
+    pub source: io::Error,
+}
+
+impl RtError {
+    /// The error and its cause in one line, for a run's notes.
+    pub fn note(&self) -> String {
+        format!("{self}: {}", self.source)
+    }
+}
+
+/// The one wrapper of a libc call's status: 0 is success, anything else the errno.
+fn check(what: &'static str, rc: libc::c_long) -> Result<(), RtError> {
+    if rc == 0 { Ok(()) } else { Err(RtError { what, source: io::Error::last_os_error() }) }
+}
 
 /// What the user asked for.
 #[derive(Debug, Clone, Default)]
@@ -13,70 +39,84 @@ pub struct RtOptions {
 }
 
 /// Applies the options, always with a timer slack of 1 ns (so sleeps end on time). Returns one
-/// note per step that could not be applied, or that was applied, for the run's log.
+/// note per step that was applied or could not be, for the run's log.
 pub fn apply(options: &RtOptions) -> Vec<String> {
     let mut notes = Vec::new();
     // SAFETY: prctl(PR_SET_TIMERSLACK) takes an integer argument and touches no memory.
-    if unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) } != 0 {
-        notes.push(format!("timer slack not set: {}", std::io::Error::last_os_error()));
+    let slack = unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) };
+    if let Err(e) = check("timer slack", slack.into()) {
+        notes.push(e.note());
     }
+    let mut note = |done: String, result: Result<(), RtError>| notes.push(result.map_or_else(|e| e.note(), |()| done));
     if let Some(cpu) = options.cpu {
-        // SAFETY: `set` is a zeroed cpu_set_t; CPU_SET bounds-checks nothing, so check first.
-        let result = unsafe {
-            let mut set: libc::cpu_set_t = std::mem::zeroed();
-            if cpu >= 8 * std::mem::size_of::<libc::cpu_set_t>() {
-                -1
-            } else {
-                libc::CPU_SET(cpu, &mut set);
-                libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
-            }
-        };
-        if result == 0 {
-            notes.push(format!("pinned to CPU {cpu}"));
-        } else {
-            notes.push(format!("not pinned to CPU {cpu}: {}", std::io::Error::last_os_error()));
-        }
+        note(format!("pinned to CPU {cpu}"), pin(cpu));
     }
     if let Some(priority) = options.rt_priority {
         let param = libc::sched_param { sched_priority: priority };
         // SAFETY: `param` is a valid sched_param for the calling process (pid 0).
-        if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } == 0 {
-            notes.push(format!("SCHED_FIFO priority {priority}"));
-        } else {
-            notes.push(format!("SCHED_FIFO {priority} not permitted: {}", std::io::Error::last_os_error()));
-        }
+        let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
+        note(format!("SCHED_FIFO priority {priority}"), check("SCHED_FIFO", rc.into()));
     }
     if options.lock_memory {
         // SAFETY: mlockall takes flags only.
-        if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
-            notes.push("memory locked".to_string());
-        } else {
-            notes.push(format!("memory not locked: {}", std::io::Error::last_os_error()));
-        }
+        let rc = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };
+        note("memory locked".to_string(), check("memory lock", rc.into()));
     }
     notes
 }
 
-/// Moves the process to SCHED_IDLE (it runs when a CPU has nothing else to do, and never preempts
-/// the loop's processes); threads created afterwards inherit it. For observers such as viz.
-pub fn run_as_idle() -> Result<(), String> {
-    let param = libc::sched_param { sched_priority: 0 };
-    // SAFETY: a valid sched_param for the calling thread (pid 0); SCHED_IDLE needs no privilege.
-    if unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) } == 0 {
-        Ok(())
-    } else {
-        Err(format!("SCHED_IDLE not set: {}", std::io::Error::last_os_error()))
+fn pin(cpu: usize) -> Result<(), RtError> {
+    if cpu >= 8 * std::mem::size_of::<libc::cpu_set_t>() {
+        return Err(RtError { what: "CPU affinity", source: io::Error::from_raw_os_error(libc::EINVAL) });
     }
+    // SAFETY: `set` is a zeroed cpu_set_t and `cpu` is within it (checked above).
+    let rc = unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        libc::CPU_SET(cpu, &mut set);
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
+    };
+    check("CPU affinity", rc.into())
 }
 
-/// Lowers the process's priority to nice 19 (the least CPU share of normal scheduling; threads
-/// created afterwards inherit it). For observers such as viz.
-pub fn run_as_nice() -> Result<(), String> {
-    // SAFETY: setpriority on the calling process with a valid niceness.
-    if unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, 19) } == 0 {
-        Ok(())
-    } else {
-        Err(format!("nice 19 not set: {}", std::io::Error::last_os_error()))
+/// How an observer (viz) shares the CPU with the loop (`--priority` of viz, `--viz-priority` of hil).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum ObserverPriority {
+    /// Normal priority with a 0.1 ms time slice: its wake-ups preempt the loop's busy-polling
+    /// within 0.1 ms, near the gap it aims at, and it yields soon.
+    #[default]
+    Normal,
+    /// nice 19: the least CPU share of normal scheduling.
+    Nice,
+    /// SCHED_IDLE: runs only when a core has nothing else to do; where the loop keeps every core
+    /// busy it is starved and loses samples (counted).
+    Idle,
+}
+
+impl ObserverPriority {
+    /// The name the command line uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Normal => "normal",
+            Self::Nice => "nice",
+            Self::Idle => "idle",
+        }
+    }
+
+    /// Applies it to the calling process (threads created afterwards inherit it).
+    pub fn apply(self) -> Result<(), RtError> {
+        match self {
+            Self::Normal => request_slice(100_000),
+            Self::Nice => {
+                // SAFETY: setpriority on the calling process with a valid niceness.
+                check("nice 19", unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, 19) }.into())
+            }
+            Self::Idle => {
+                let param = libc::sched_param { sched_priority: 0 };
+                // SAFETY: a valid sched_param for the calling thread (pid 0); SCHED_IDLE needs no privilege.
+                check("SCHED_IDLE", unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) }.into())
+            }
+        }
     }
 }
 
@@ -100,8 +140,8 @@ struct SchedAttr {
 /// calling thread (the kernel takes 0.1 to 100 ms; threads created afterwards inherit it). A
 /// task with a shorter slice than the running one preempts it sooner after it wakes (within
 /// about its own slice: viz waited 67 µs on average here behind a spinning loop) and yields
-/// sooner. Older kernels ignore or refuse it: a note says so.
-pub fn request_slice(slice_ns: u64) -> Result<(), String> {
+/// sooner. Older kernels ignore or refuse it: the error says so.
+pub fn request_slice(slice_ns: u64) -> Result<(), RtError> {
     let attr = SchedAttr {
         size: std::mem::size_of::<SchedAttr>() as u32,
         sched_policy: libc::SCHED_OTHER as u32,
@@ -111,5 +151,5 @@ pub fn request_slice(slice_ns: u64) -> Result<(), String> {
     // SAFETY: `attr` is a valid, initialised sched_attr of the size it declares; pid 0 is the
     // calling thread; flags 0.
     let rc = unsafe { libc::syscall(libc::SYS_sched_setattr, 0, &attr as *const SchedAttr, 0) };
-    if rc == 0 { Ok(()) } else { Err(format!("time slice not set: {}", std::io::Error::last_os_error())) }
+    check("time slice", rc)
 }

@@ -1,8 +1,13 @@
-//! The summaries the plant and the controller write at the end of a run (JSON), which `hil`
-//! collects. One definition for writer and reader.
+//! What the processes write at the end of a run, one definition for the writer and every reader
+//! (`hil`, the tests, scripts): the plant's, the controller's and viz's summaries (JSON), the
+//! excitation periods the plant records (`periods.csv`), and the one check that the two sides'
+//! counts add up ([`Accounting`]).
+
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::files::{self, FileError};
 use crate::latency::Percentiles;
 
 /// The plant's latency figures, ns.
@@ -23,23 +28,40 @@ pub struct PlantLatency {
     pub controller_compute: Percentiles,
 }
 
+/// The paper's figures of the net transmitted force F_Ne over whole periods (Section 5), one
+/// definition for the real-time run ([`ForceSummary`]) and the in-process simulation.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct NetForce {
+    /// √2·RMS(F_Ne − mean)/X, kN/mm.
+    pub apparent_stiffness_rms_kn_per_mm: f64,
+    /// |F_Ne at f|/X, kN/mm.
+    pub apparent_stiffness_fundamental_kn_per_mm: f64,
+    /// The flex plate alone, k, kN/mm.
+    pub spring_stiffness_kn_per_mm: f64,
+    /// RMS of F_Ne about its mean, N.
+    pub net_force_rms_n: f64,
+    /// Amplitude of the fundamental of F_Ne, N.
+    pub net_force_fundamental_n: f64,
+    /// Phase of that fundamental relative to x = X·sin(2πft), degrees.
+    pub fundamental_phase_deg: f64,
+    /// The spring alone's RMS (k·X/√2) over the net force's RMS.
+    pub rms_reduction: f64,
+    /// The spring alone's fundamental (k·X) over the net force's.
+    pub fundamental_reduction: f64,
+}
+
 /// The transmitted force over the run (after settling), the paper's measures.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[allow(missing_docs)] // names carry meaning and unit
 pub struct ForceSummary {
+    /// Excitation frequency, Hz.
     pub freq_hz: f64,
+    /// Excitation amplitude X, mm.
     pub amplitude_mm: f64,
+    /// Whole periods measured, s.
     pub measured_s: f64,
-    pub apparent_stiffness_rms_kn_per_mm: f64,
-    pub apparent_stiffness_fundamental_kn_per_mm: f64,
-    pub spring_stiffness_kn_per_mm: f64,
-    pub net_force_rms_n: f64,
-    /// Amplitude of the net force's fundamental, N.
-    pub net_force_fundamental_n: f64,
-    /// Its phase relative to x, degrees.
-    pub fundamental_phase_deg: f64,
-    pub rms_reduction: f64,
-    pub fundamental_reduction: f64,
+    /// The net force's figures.
+    #[serde(flatten)]
+    pub net: NetForce,
     /// Mean of the torque the drive applied, N·m.
     pub torque_mean_nm: f64,
     /// Amplitude of the applied torque's fundamental, N·m.
@@ -122,14 +144,6 @@ pub struct PlantSummary {
     pub notes: Vec<String>,
 }
 
-impl PlantSummary {
-    /// Whether every tick and every received command is accounted for.
-    pub fn accounted(&self) -> bool {
-        self.cycles == self.on_time_commands + self.deadline_misses
-            && self.commands_received == self.on_time_commands + self.late_commands + self.rejected_commands
-    }
-}
-
 /// The controller's latency figures, ns.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct ControllerLatency {
@@ -174,4 +188,284 @@ pub struct ControllerSummary {
     pub latency_ns: ControllerLatency,
     /// Notes on the set-up.
     pub notes: Vec<String>,
+}
+
+/// How the plant's and the controller's counts add up: every sample and every command is
+/// accounted for when all four identities hold:
+/// `cycles = on_time + deadline_misses`, `commands_received = on_time + late + rejected`,
+/// `samples_sent = controller received + lost + before_join`, `commands_sent = plant received + lost`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Accounting {
+    /// Samples the plant sent.
+    pub samples_sent: u64,
+    /// Samples the controller received.
+    pub samples_received: u64,
+    /// Samples lost on the way (gaps).
+    pub samples_lost: u64,
+    /// Samples sent before the controller joined.
+    pub samples_before_join: u64,
+    /// Commands the controller sent.
+    pub commands_sent: u64,
+    /// Commands the plant received.
+    pub commands_received: u64,
+    /// Commands lost on the way (gaps).
+    pub commands_lost: u64,
+    /// Whether every identity holds ([`Accounting::imbalances`] is empty).
+    pub accounted: bool,
+}
+
+/// One accounting identity that does not hold: `left` should equal `right`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Imbalance {
+    /// The identity, in words.
+    pub identity: &'static str,
+    /// Its left side.
+    pub left: u64,
+    /// Its right side (summed without overflow).
+    pub right: u128,
+}
+
+impl std::fmt::Display for Imbalance {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {} != {}", self.identity, self.left, self.right)
+    }
+}
+
+impl Accounting {
+    /// The counts of one run's two sides, checked.
+    pub fn of(p: &PlantSummary, c: &ControllerSummary) -> Self {
+        Self {
+            samples_sent: p.samples_sent,
+            samples_received: c.samples_received,
+            samples_lost: c.samples_lost,
+            samples_before_join: c.samples_before_join,
+            commands_sent: c.commands_sent,
+            commands_received: p.commands_received,
+            commands_lost: p.lost_commands,
+            accounted: Self::imbalances(p, c).is_empty() && Self::plant_imbalances(p).is_empty(),
+        }
+    }
+
+    /// The plant's own identities that do not hold (ticks, and received commands).
+    pub fn plant_imbalances(p: &PlantSummary) -> Vec<Imbalance> {
+        let sum = |v: &[u64]| v.iter().map(|&x| u128::from(x)).sum::<u128>();
+        [
+            ("cycles = on time + deadline misses", p.cycles, sum(&[p.on_time_commands, p.deadline_misses])),
+            (
+                "commands received = on time + late + rejected",
+                p.commands_received,
+                sum(&[p.on_time_commands, p.late_commands, p.rejected_commands]),
+            ),
+        ]
+        .into_iter()
+        .filter(|(_, left, right)| u128::from(*left) != *right)
+        .map(|(identity, left, right)| Imbalance { identity, left, right })
+        .collect()
+    }
+
+    /// Every identity between the two sides (and the plant's own) that does not hold.
+    pub fn imbalances(p: &PlantSummary, c: &ControllerSummary) -> Vec<Imbalance> {
+        let sum = |v: &[u64]| v.iter().map(|&x| u128::from(x)).sum::<u128>();
+        let mut out = Self::plant_imbalances(p);
+        for (identity, left, right) in [
+            (
+                "samples sent = controller received + lost + before join",
+                p.samples_sent,
+                sum(&[c.samples_received, c.samples_lost, c.samples_before_join]),
+            ),
+            ("commands sent = plant received + lost", c.commands_sent, sum(&[p.commands_received, p.lost_commands])),
+        ] {
+            if u128::from(left) != right {
+                out.push(Imbalance { identity, left, right });
+            }
+        }
+        out
+    }
+}
+
+/// What `viz` writes: what the live view received and did.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct VizSummary {
+    /// Sensor samples received.
+    pub samples_received: u64,
+    /// Samples lost (gaps in the sequence: the view fell behind, the loop did not wait).
+    pub samples_lost: u64,
+    /// Samples sent before the view joined a run.
+    pub samples_before_join: u64,
+    /// Samples folded into display buckets (decimated mode): drawn as min/max, not lost.
+    pub samples_decimated: u64,
+    /// Rows logged per channel.
+    pub rows_logged: u64,
+    /// Commands received.
+    pub commands_received: u64,
+    /// Commands lost (gaps in their sequence: the view fell behind).
+    pub commands_lost: u64,
+    /// Deadline misses flagged in the samples received.
+    pub deadline_misses_seen: u64,
+    /// Runs of the plant seen.
+    pub plant_runs: u64,
+    /// Whether every sample was logged (full rate) or decimated.
+    pub full_rate: bool,
+    /// Display rate of the decimated view, Hz of simulated time.
+    pub display_hz: f64,
+    /// Wakes that landed in the loop's idle gap.
+    pub gap_wakes: u64,
+    /// Wakes that came too late for their gap and waited for the next one.
+    pub late_wakes: u64,
+    /// Wakes without a usable gap (no schedule known yet, lock-step, or a period too short).
+    pub ungapped_wakes: u64,
+    /// Wakes whose work ran past the end of their gap.
+    pub overran_wakes: u64,
+    /// The longest work of one wake, µs.
+    pub longest_wake_us: f64,
+}
+
+impl VizSummary {
+    /// The counts in one line.
+    pub fn line(&self) -> String {
+        format!(
+            "viz: {} samples received, {} lost, {} before joining, {} decimated into {} rows; {} commands received, {} lost; {} deadline misses seen; {} wakes in the loop's gap, {} late, {} without a gap, {} overran (longest {:.0} µs)",
+            self.samples_received,
+            self.samples_lost,
+            self.samples_before_join,
+            self.samples_decimated,
+            self.rows_logged,
+            self.commands_received,
+            self.commands_lost,
+            self.deadline_misses_seen,
+            self.gap_wakes,
+            self.late_wakes,
+            self.ungapped_wakes,
+            self.overran_wakes,
+            self.longest_wake_us
+        )
+    }
+}
+
+/// One period of the excitation (between upward zero crossings of x), a row of `periods.csv`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PeriodRecord {
+    /// Simulated time at the end of the period, s.
+    pub end_s: f64,
+    /// 1 / the period's length, Hz.
+    pub freq_hz: f64,
+    /// Amplitude of the net force's fundamental over the period, N.
+    pub force_fundamental_n: f64,
+    /// RMS of the net force about its mean over the period, N.
+    pub force_rms_n: f64,
+    /// Mean applied torque over the period, N·m.
+    pub torque_mean_nm: f64,
+    /// Amplitude of the applied torque's fundamental over the period, N·m.
+    pub torque_amplitude_nm: f64,
+}
+
+impl PeriodRecord {
+    /// The file's name in a run folder.
+    pub const FILE: &'static str = "periods.csv";
+    /// Its header line: the field names, in order.
+    pub const HEADER: &'static str = "end_s,freq_hz,force_fundamental_n,force_rms_n,torque_mean_nm,torque_amplitude_nm";
+
+    fn fields(&self) -> [f64; 6] {
+        [
+            self.end_s,
+            self.freq_hz,
+            self.force_fundamental_n,
+            self.force_rms_n,
+            self.torque_mean_nm,
+            self.torque_amplitude_nm,
+        ]
+    }
+
+    /// Writes records as CSV with [`Self::HEADER`], whole.
+    pub fn write_csv(path: &Path, records: &[Self]) -> Result<(), FileError> {
+        let mut text = String::with_capacity(64 * (records.len() + 1));
+        text.push_str(Self::HEADER);
+        text.push('\n');
+        for r in records {
+            let row: Vec<String> = r.fields().iter().map(f64::to_string).collect();
+            text.push_str(&row.join(","));
+            text.push('\n');
+        }
+        files::write_atomic(path, text.as_bytes())
+    }
+
+    /// Reads what [`Self::write_csv`] wrote; a wrong header or a bad number is an error naming
+    /// its line, never a silently dropped row.
+    pub fn read_csv(path: &Path) -> Result<Vec<Self>, FileError> {
+        let text = std::fs::read_to_string(path).map_err(|e| FileError::io("reading", path, e))?;
+        let mut lines = text.lines();
+        if lines.next() != Some(Self::HEADER) {
+            return Err(FileError::parse(path, format!("line 1 is not the header `{}`", Self::HEADER)));
+        }
+        lines
+            .enumerate()
+            .map(|(i, line)| Self::parse_row(line).map_err(|e| FileError::parse(path, format!("line {}: {e}", i + 2))))
+            .collect()
+    }
+
+    fn parse_row(line: &str) -> Result<Self, String> {
+        let mut v = [0.0; 6];
+        let mut cols = line.split(',');
+        for slot in &mut v {
+            let col = cols.next().ok_or("too few columns")?;
+            *slot = col.parse().map_err(|_| format!("`{col}` is not a number"))?;
+        }
+        if cols.next().is_some() {
+            return Err("too many columns".into());
+        }
+        let [end_s, freq_hz, force_fundamental_n, force_rms_n, torque_mean_nm, torque_amplitude_nm] = v;
+        Ok(Self { end_s, freq_hz, force_fundamental_n, force_rms_n, torque_mean_nm, torque_amplitude_nm })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn periods_round_trip_and_a_bad_row_is_an_error() {
+        let dir = std::env::temp_dir().join(format!("bridge-periods-{}", std::process::id()));
+        let path = dir.join(PeriodRecord::FILE);
+        let r = PeriodRecord {
+            end_s: 0.05,
+            freq_hz: 20.0,
+            force_fundamental_n: 1e-3,
+            force_rms_n: 12.5,
+            torque_mean_nm: 1.0,
+            torque_amplitude_nm: 0.575,
+        };
+        PeriodRecord::write_csv(&path, &[r, r]).unwrap();
+        assert_eq!(PeriodRecord::read_csv(&path).unwrap(), vec![r, r]);
+        let text = std::fs::read_to_string(&path).unwrap();
+        std::fs::write(&path, text.replacen("20", "x", 1)).unwrap();
+        let err = format!("{:#}", anyhow_like(&PeriodRecord::read_csv(&path).unwrap_err()));
+        assert!(err.contains("line 2") && err.contains("`x`"), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    fn anyhow_like(e: &FileError) -> String {
+        use std::error::Error;
+        format!("{e}: {}", e.source().map(ToString::to_string).unwrap_or_default())
+    }
+
+    #[test]
+    fn accounting_names_the_identity_that_fails() {
+        let p = PlantSummary {
+            cycles: 10,
+            samples_sent: 10,
+            on_time_commands: 9,
+            deadline_misses: 1,
+            commands_received: 9,
+            ..PlantSummary::default()
+        };
+        let c = ControllerSummary { samples_received: 10, commands_sent: 9, ..ControllerSummary::default() };
+        assert!(Accounting::of(&p, &c).accounted);
+        let lossy = ControllerSummary { commands_sent: 10, ..c.clone() };
+        let broken = Accounting::imbalances(&p, &lossy);
+        assert_eq!(broken.len(), 1);
+        assert!(broken[0].to_string().starts_with("commands sent"), "{}", broken[0]);
+        assert!(!Accounting::of(&p, &lossy).accounted);
+        let huge = PlantSummary { on_time_commands: u64::MAX, deadline_misses: u64::MAX, ..p };
+        assert_eq!(Accounting::plant_imbalances(&huge).len(), 2, "sums do not overflow");
+    }
 }

@@ -10,6 +10,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use bridge::latency::LatencyHistogram;
+use bridge::pacing::WaitMode;
 use bridge::sample::{Command, SensorSample};
 use bridge::{ControllerEnd, Namespace, PlantEnd, clock};
 
@@ -42,8 +43,8 @@ static GLOBAL: Counting = Counting;
 fn the_exchange_allocates_nothing() {
     bridge::service::init_logging();
     let ns = Namespace::new(&format!("noalloc-{}", std::process::id())).unwrap();
-    let plant = PlantEnd::open(&ns, false).unwrap();
-    let controller = ControllerEnd::open(&ns, false).unwrap();
+    let plant = PlantEnd::open(&ns, WaitMode::Spin).unwrap();
+    let controller = ControllerEnd::open(&ns, WaitMode::Spin).unwrap();
     let mut histogram = LatencyHistogram::new();
     let exchange = |k: u64, histogram: &mut LatencyHistogram| {
         let t = clock::now_ns();

@@ -6,6 +6,7 @@
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
+use bridge::pacing::WaitMode;
 use bridge::sample::{Command, SensorSample, command_flags, sensor_flags};
 use bridge::{ControllerEnd, Namespace, PlantEnd};
 
@@ -29,8 +30,8 @@ fn waits_shorter_than_a_microsecond_return() {
     // iceoryx2 0.10 turns a timeout under 1 µs into SO_RCVTIMEO 0, which blocks forever.
     within(Duration::from_secs(10), || {
         let ns = namespace("short");
-        let plant = PlantEnd::open(&ns, true).unwrap();
-        let controller = ControllerEnd::open(&ns, true).unwrap();
+        let plant = PlantEnd::open(&ns, WaitMode::Block).unwrap();
+        let controller = ControllerEnd::open(&ns, WaitMode::Block).unwrap();
         for ns in [0, 1, 500, 999, 1_000, 20_000] {
             plant.wait_for_command(Duration::from_nanos(ns)).unwrap();
             controller.wait_for_sample(Duration::from_nanos(ns)).unwrap();
@@ -43,8 +44,8 @@ fn a_listener_that_joins_after_the_notifier_is_woken_from_the_handshake_on() {
     within(Duration::from_secs(20), || {
         let ns = namespace("late");
         // The controller's command notifier exists before the plant listens for it.
-        let controller = ControllerEnd::open(&ns, true).unwrap();
-        let plant = PlantEnd::open(&ns, true).unwrap();
+        let controller = ControllerEnd::open(&ns, WaitMode::Block).unwrap();
+        let plant = PlantEnd::open(&ns, WaitMode::Block).unwrap();
         plant.publish(&SensorSample { flags: sensor_flags::HANDSHAKE, ..SensorSample::default() }).unwrap();
         controller.send(&Command { flags: command_flags::HANDSHAKE, ..Command::default() }).unwrap();
         // Drain the handshake answer and its wake-up.

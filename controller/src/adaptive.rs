@@ -41,6 +41,7 @@ use std::f64::consts::{PI, TAU};
 
 use nalgebra::Complex;
 
+use crate::ModeError;
 use bridge::SensorSample;
 
 /// The linear model of the torque-to-force path (eq 5), in the plant's sign convention (a
@@ -128,47 +129,28 @@ impl Default for AdaptiveConfig {
 
 impl AdaptiveConfig {
     /// Checks the numbers.
-    pub fn validate(&self) -> Result<(), String> {
-        let positive = [
-            ("--peak-torque-nm", self.peak_nm),
-            ("--continuous-torque-nm", self.continuous_nm),
-            ("--slew-nm-per-s", self.slew_nm_per_s),
-        ];
-        for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} must be positive and finite, got {v}"));
-            }
+    pub fn validate(&self) -> Result<(), ModeError> {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        let fraction = |v: f64| v.is_finite() && v > 0.0 && v <= 1.0;
+        ModeError::check("peak_nm", self.peak_nm, positive(self.peak_nm), "positive and finite")?;
+        ModeError::check("continuous_nm", self.continuous_nm, positive(self.continuous_nm), "positive and finite")?;
+        ModeError::check("slew_nm_per_s", self.slew_nm_per_s, positive(self.slew_nm_per_s), "positive and finite")?;
+        ModeError::check("gain", self.gain, fraction(self.gain), "within (0, 1]")?;
+        ModeError::check("identification", self.identification, fraction(self.identification), "within (0, 1]")?;
+        let ramp_ok = self.preload_ramp_s.is_finite() && self.preload_ramp_s >= 0.0;
+        ModeError::check("preload_ramp_s", self.preload_ramp_s, ramp_ok, "zero or positive")?;
+        let mean_ok = self.mean_nm.is_finite() && self.mean_nm.abs() < self.continuous_nm.min(self.peak_nm);
+        ModeError::check("mean_nm", self.mean_nm, mean_ok, "finite and below the continuous and peak torques")?;
+        match self.freq_hz {
+            Some(f) => ModeError::check("freq_hz", f, positive(f), "positive and finite"),
+            None => Ok(()),
         }
-        if !(self.gain.is_finite() && self.gain > 0.0 && self.gain <= 1.0) {
-            return Err(format!("--gain must be within (0, 1], got {}", self.gain));
-        }
-        if !(self.identification.is_finite() && self.identification > 0.0 && self.identification <= 1.0) {
-            return Err(format!("--identification must be within (0, 1], got {}", self.identification));
-        }
-        if !(self.preload_ramp_s.is_finite() && self.preload_ramp_s >= 0.0) {
-            return Err(format!("--preload-ramp-s must be zero or positive, got {}", self.preload_ramp_s));
-        }
-        if !self.mean_nm.is_finite() || self.mean_nm.abs() >= self.continuous_nm.min(self.peak_nm) {
-            return Err(format!(
-                "--mean-torque-nm must be finite and below the continuous and peak torques, got {}",
-                self.mean_nm
-            ));
-        }
-        if let Some(f) = self.freq_hz
-            && !(f.is_finite() && f > 0.0)
-        {
-            return Err(format!("--freq-hz must be positive and finite, got {f}"));
-        }
-        Ok(())
     }
 
-    /// The largest |τ| the drive allows with this preload: the peak (T0 + Ta <= peak) and the
-    /// continuous rating (sqrt(T0² + Ta²/2) <= continuous), with 5 % margin.
+    /// The largest |τ| the drive allows with this preload ([`bridge::drive::DriveRating`]).
     pub fn max_amplitude_nm(&self) -> f64 {
-        let t0 = self.mean_nm.abs();
-        let peak = self.peak_nm - t0;
-        let rms = (2.0 * (self.continuous_nm.powi(2) - t0 * t0)).max(0.0).sqrt();
-        0.95 * peak.min(rms).max(0.0)
+        bridge::drive::DriveRating { peak_nm: self.peak_nm, continuous_nm: self.continuous_nm }
+            .dynamic_capacity_nm(self.mean_nm)
     }
 }
 

@@ -17,7 +17,8 @@
 //! non-finite torque.
 
 pub mod adaptive;
-pub mod run;
+pub mod cli;
+pub mod realtime;
 
 use std::f64::consts::TAU;
 
@@ -59,23 +60,36 @@ impl Mode {
     }
 
     /// Checks the numbers.
-    pub fn validate(&self) -> Result<(), String> {
-        let finite =
-            |name: &str, v: f64| if v.is_finite() { Ok(()) } else { Err(format!("{name} must be finite, got {v}")) };
+    pub fn validate(&self) -> Result<(), ModeError> {
         match self {
-            Mode::Passive { torque_nm } => finite("--torque-nm", *torque_nm),
+            Mode::Passive { torque_nm } => ModeError::check("torque_nm", *torque_nm, torque_nm.is_finite(), "finite"),
             Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg } => {
-                finite("--mean-torque-nm", *mean_nm)?;
-                finite("--torque-amplitude-nm", *amplitude_nm)?;
-                finite("--torque-phase-deg", *phase_deg)?;
-                if freq_hz.is_finite() && *freq_hz > 0.0 {
-                    Ok(())
-                } else {
-                    Err(format!("--freq-hz must be positive and finite, got {freq_hz}"))
+                for (field, v) in [("mean_nm", mean_nm), ("amplitude_nm", amplitude_nm), ("phase_deg", phase_deg)] {
+                    ModeError::check(field, *v, v.is_finite(), "finite")?;
                 }
+                ModeError::check("freq_hz", *freq_hz, freq_hz.is_finite() && *freq_hz > 0.0, "positive and finite")
             }
             Mode::Adaptive(cfg) => cfg.validate(),
         }
+    }
+}
+
+/// A number of a [`Mode`] out of its range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("`{field}` must be {rule}, got {value}")]
+pub struct ModeError {
+    /// The field of the mode.
+    pub field: &'static str,
+    /// What it must be.
+    pub rule: &'static str,
+    /// What it was.
+    pub value: f64,
+}
+
+impl ModeError {
+    /// `Ok` when `ok`, else this error.
+    pub fn check(field: &'static str, value: f64, ok: bool, rule: &'static str) -> Result<(), Self> {
+        if ok { Ok(()) } else { Err(Self { field, rule, value }) }
     }
 }
 

@@ -1,26 +1,43 @@
-//! The `controller` binary refuses bad input with one line and exit status 2.
+//! The `controller` binary: bad input is one line and exit status 2, a runtime failure 1.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
 
 use std::process::Command;
+
+fn controller(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_controller")).args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
 
 #[test]
 fn bad_flags_give_one_line_and_status_2() {
     for args in [
         &["run", "--mode", "sine", "--torque-amplitude-nm", "nan"][..],
         &["run", "--mode", "sine", "--freq-hz", "0"][..],
+        &["run", "--mode", "sine", "--torque-freq-hz", "-1"][..],
         &["run", "--namespace", "no/slashes"][..],
         &["run", "--wait", "sometimes"][..],
         &["run", "--mode", "psychic"][..],
+        &["run", "--gain", "1.5"][..],
+        &["run", "--mode", "adaptive", "--mean-torque-nm", "3"][..],
+        &["run", "--bogus"][..],
     ] {
-        let out = Command::new(env!("CARGO_BIN_EXE_controller")).args(args).output().unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        let (code, stderr) = controller(args);
+        assert_eq!(code, 2, "{args:?}: {stderr}");
         assert!(!stderr.contains("panicked"), "{stderr}");
-        // Flag errors are clap's (an error line and a hint); our own checks print one line.
-        assert!(stderr.starts_with("error: ") || stderr.starts_with("controller: error: "), "{stderr}");
-        if stderr.starts_with("controller: ") {
-            assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
-        }
+        assert!(stderr.starts_with("controller: error: "), "{stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
     }
+}
+
+#[test]
+fn a_runtime_failure_gives_status_1() {
+    // The histogram folder cannot be made (its parent is a file).
+    let file = std::env::temp_dir().join(format!("controller-cli-{}", std::process::id()));
+    std::fs::write(&file, "not a folder").unwrap();
+    let out = file.join("hgrm");
+    let (code, stderr) = controller(&["run", "--out", out.to_str().unwrap()]);
+    let _ = std::fs::remove_file(&file);
+    assert_eq!(code, 1, "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
 }

@@ -10,7 +10,7 @@
 //! - [`drive`]: the servo drive's torque limits.
 //! - [`measure`], [`sim`]: the paper's measures of transmitted force, one operating point in
 //!   process, and the search for the cancelling torque.
-//! - [`run`]: the real-time shell that ticks the model behind the bridge (`plant run`).
+//! - [`realtime`]: the real-time loop that ticks the model behind the bridge (`plant run`).
 #![doc = include_str!("../MODEL.md")]
 
 pub mod drive;
@@ -19,7 +19,7 @@ pub mod linear;
 pub mod measure;
 pub mod model;
 pub mod params;
-pub mod run;
+pub mod realtime;
 pub mod sim;
 
 pub use excitation::Excitation;

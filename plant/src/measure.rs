@@ -84,6 +84,22 @@ pub fn apparent_stiffness_fundamental_kn_per_mm(force: &HarmonicSummary, amplitu
     force.fundamental_amplitude / amplitude_m * 1e-6
 }
 
+/// The paper's figures of the net force from its summary over whole periods, for the
+/// excitation amplitude X (`amplitude_m`) and the flex plate's stiffness k.
+pub fn net_force(force: &HarmonicSummary, amplitude_m: f64, spring_n_per_m: f64) -> bridge::summary::NetForce {
+    let spring_amplitude_n = spring_n_per_m * amplitude_m;
+    bridge::summary::NetForce {
+        apparent_stiffness_rms_kn_per_mm: apparent_stiffness_rms_kn_per_mm(force, amplitude_m),
+        apparent_stiffness_fundamental_kn_per_mm: apparent_stiffness_fundamental_kn_per_mm(force, amplitude_m),
+        spring_stiffness_kn_per_mm: spring_n_per_m * 1e-6,
+        net_force_rms_n: force.rms,
+        net_force_fundamental_n: force.fundamental_amplitude,
+        fundamental_phase_deg: force.fundamental_phase_rad.to_degrees(),
+        rms_reduction: spring_amplitude_n / std::f64::consts::SQRT_2 / force.rms,
+        fundamental_reduction: spring_amplitude_n / force.fundamental_amplitude,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -117,6 +117,13 @@ pub struct Drive {
     pub thermal_time_constant_s: f64,
 }
 
+impl Drive {
+    /// The ratings a controller plans with.
+    pub fn rating(&self) -> bridge::drive::DriveRating {
+        bridge::drive::DriveRating { peak_nm: self.peak_torque_nm, continuous_nm: self.continuous_torque_nm }
+    }
+}
+
 /// The hydraulic fluid.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

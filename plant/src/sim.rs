@@ -1,7 +1,7 @@
 //! In-process simulation of one operating point (`plant simulate`) and the paper's search for the
 //! sinusoidal torque that minimises the net force (Section 5).
 
-use std::f64::consts::{SQRT_2, TAU};
+use std::f64::consts::TAU;
 
 use nalgebra::Complex;
 use serde::Serialize;
@@ -11,6 +11,7 @@ use crate::measure::{self, Harmonic};
 use crate::model::{Output, Plant};
 use crate::params::Params;
 use bridge::sensor_flags;
+use bridge::summary::NetForce;
 
 /// One operating point: x = X·sin(2π·f·t), T = T0 + Ta·sin(2π·f·t + φ).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -48,36 +49,23 @@ impl SimSpec {
         }
     }
 
-    /// Checks the numbers a user gives.
-    pub fn validate(&self) -> Result<(), String> {
-        let positive = [
-            ("freq-hz", self.freq_hz),
-            ("amplitude-mm", self.amplitude_m),
-            ("measure-s", self.measure_s),
-            ("rate-hz", self.rate_hz),
-        ];
-        for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("--{name} must be positive and finite, got {v}"));
-            }
-        }
-        for (name, v) in [
-            ("mean-torque-nm", self.mean_torque_nm),
-            ("torque-amplitude-nm", self.torque_amplitude_nm),
-            ("torque-phase-deg", self.torque_phase_deg),
-            ("settle-s", self.settle_s),
+    /// Checks the numbers.
+    pub fn validate(&self) -> Result<(), SpecError> {
+        let check = |field, value: f64, ok: bool, rule| if ok { Ok(()) } else { Err(SpecError { field, rule, value }) };
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        check("freq_hz", self.freq_hz, positive(self.freq_hz), "positive and finite")?;
+        check("amplitude_m", self.amplitude_m, positive(self.amplitude_m), "positive and finite")?;
+        check("measure_s", self.measure_s, positive(self.measure_s), "positive and finite")?;
+        check("rate_hz", self.rate_hz, positive(self.rate_hz), "positive and finite")?;
+        for (field, v) in [
+            ("mean_torque_nm", self.mean_torque_nm),
+            ("torque_amplitude_nm", self.torque_amplitude_nm),
+            ("torque_phase_deg", self.torque_phase_deg),
         ] {
-            if !v.is_finite() {
-                return Err(format!("--{name} must be finite, got {v}"));
-            }
+            check(field, v, v.is_finite(), "finite")?;
         }
-        if self.settle_s < 0.0 {
-            return Err(format!("--settle-s must not be negative, got {}", self.settle_s));
-        }
-        if self.freq_hz * 2.0 >= self.rate_hz {
-            return Err(format!("--freq-hz {} must be below half of --rate-hz {}", self.freq_hz, self.rate_hz));
-        }
-        Ok(())
+        check("settle_s", self.settle_s, self.settle_s.is_finite() && self.settle_s >= 0.0, "zero or positive")?;
+        check("freq_hz", self.freq_hz, self.freq_hz * 2.0 < self.rate_hz, "below half of the tick rate")
     }
 
     /// The torque demand at time `t`, N·m.
@@ -87,6 +75,18 @@ impl SimSpec {
     }
 }
 
+/// A number of a [`SimSpec`] out of its range.
+#[derive(Debug, thiserror::Error)]
+#[error("`{field}` must be {rule}, got {value}")]
+pub struct SpecError {
+    /// The field of [`SimSpec`].
+    pub field: &'static str,
+    /// What it must be.
+    pub rule: &'static str,
+    /// What it was.
+    pub value: f64,
+}
+
 /// The figures of one operating point, over whole periods after settling.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SimReport {
@@ -94,24 +94,11 @@ pub struct SimReport {
     pub freq_hz: f64,
     /// Displacement amplitude, mm.
     pub amplitude_mm: f64,
-    /// √2·RMS(F_Ne - mean)/X, kN/mm.
-    pub apparent_stiffness_rms_kn_per_mm: f64,
-    /// |F_Ne at f|/X, kN/mm.
-    pub apparent_stiffness_fundamental_kn_per_mm: f64,
-    /// The flex plate alone, k, kN/mm.
-    pub spring_stiffness_kn_per_mm: f64,
-    /// RMS of F_Ne about its mean, N.
-    pub net_force_rms_n: f64,
+    /// The net force's figures.
+    #[serde(flatten)]
+    pub net: NetForce,
     /// Mean of F_Ne, N.
     pub net_force_mean_n: f64,
-    /// Amplitude of the fundamental of F_Ne, N.
-    pub net_force_fundamental_n: f64,
-    /// Phase of the fundamental of F_Ne relative to x, degrees.
-    pub fundamental_phase_deg: f64,
-    /// Spring alone RMS / net force RMS.
-    pub rms_reduction: f64,
-    /// Spring alone fundamental / net force fundamental.
-    pub fundamental_reduction: f64,
     /// Least P1 while measuring, bar.
     pub p1_bar_min: f64,
     /// Greatest P1 while measuring, bar.
@@ -159,23 +146,11 @@ pub fn simulate(params: &Params, spec: &SimSpec, mut observe: impl FnMut(f64, &O
         }
     }
     let s = force.summary();
-    let k = params.flex_plate.stiffness_n_per_m;
-    let spring_amplitude = k * spec.amplitude_m;
     SimReport {
         freq_hz: spec.freq_hz,
         amplitude_mm: spec.amplitude_m * 1e3,
-        apparent_stiffness_rms_kn_per_mm: measure::apparent_stiffness_rms_kn_per_mm(&s, spec.amplitude_m),
-        apparent_stiffness_fundamental_kn_per_mm: measure::apparent_stiffness_fundamental_kn_per_mm(
-            &s,
-            spec.amplitude_m,
-        ),
-        spring_stiffness_kn_per_mm: k * 1e-6,
-        net_force_rms_n: s.rms,
+        net: measure::net_force(&s, spec.amplitude_m, params.flex_plate.stiffness_n_per_m),
         net_force_mean_n: s.mean,
-        net_force_fundamental_n: s.fundamental_amplitude,
-        fundamental_phase_deg: s.fundamental_phase_rad.to_degrees(),
-        rms_reduction: spring_amplitude / SQRT_2 / s.rms,
-        fundamental_reduction: spring_amplitude / s.fundamental_amplitude,
         p1_bar_min: p1.0 * 1e-5,
         p1_bar_max: p1.1 * 1e-5,
         p2_bar_min: p2.0 * 1e-5,
@@ -246,7 +221,7 @@ pub fn secant_null<E>(
 
 /// The phasor of a report's force fundamental, N.
 pub fn fundamental_phasor(r: &SimReport) -> Complex<f64> {
-    Complex::from_polar(r.net_force_fundamental_n, r.fundamental_phase_deg.to_radians())
+    Complex::from_polar(r.net.net_force_fundamental_n, r.net.fundamental_phase_deg.to_radians())
 }
 
 /// The paper's procedure, automated: the amplitude and phase of the sinusoidal torque demand at
@@ -260,7 +235,7 @@ pub fn search_cancelling_torque(params: &Params, base: &SimSpec, tolerance: f64)
             SimSpec { torque_amplitude_nm: tau.norm(), torque_phase_deg: tau.arg().to_degrees(), ..base.clone() };
         simulate(params, &spec, |_, _| {})
     };
-    let max_norm = dynamic_torque_capacity_nm(params, base.mean_torque_nm);
+    let max_norm = params.drive.rating().dynamic_capacity_nm(base.mean_torque_nm);
     let result: Result<_, std::convert::Infallible> =
         secant_null(tolerance * spring, 20, max_norm, |tau| Ok(fundamental_phasor(&run(tau))));
     let (tau, _, evaluations) = match result {
@@ -273,14 +248,4 @@ pub fn search_cancelling_torque(params: &Params, base: &SimSpec, tolerance: f64)
         evaluations,
         report: run(tau),
     }
-}
-
-/// The largest dynamic torque amplitude the drive sustains on top of the preload `mean_nm`:
-/// its peak (T0 + Ta <= peak) and its continuous rating (sqrt(T0² + Ta²/2) <= continuous), with
-/// 5 % margin, N·m.
-pub fn dynamic_torque_capacity_nm(params: &Params, mean_nm: f64) -> f64 {
-    let t0 = mean_nm.abs();
-    let peak = params.drive.peak_torque_nm - t0;
-    let rms = (2.0 * (params.drive.continuous_torque_nm.powi(2) - t0 * t0)).max(0.0).sqrt();
-    0.95 * peak.min(rms).max(0.0)
 }

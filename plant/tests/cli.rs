@@ -139,3 +139,26 @@ fn linear_reports_both_tables() {
     assert_eq!(code, 0);
     assert!(out.contains("2273.5 rad/m"), "{out}");
 }
+
+#[test]
+fn unknown_flags_and_values_outside_their_set_exit_2_and_a_runtime_failure_1() {
+    for args in [
+        &["run", "--bogus"][..],
+        &["run", "--wait", "sometimes"][..],
+        &["run", "--rate-hz", "nan"][..],
+        &["run", "--rate-hz", "0"][..],
+        &["run", "--rt-priority", "100"][..],
+        &["linear", "--table", "2"][..],
+    ] {
+        let (code, _, stderr) = plant(args);
+        assert_eq!(code, 2, "{args:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.starts_with("plant: error: "), "{stderr}");
+    }
+    // No controller comes: a failure at run time, not bad input.
+    let ns = format!("cli-exit-{}", std::process::id());
+    let (code, _, stderr) = plant(&["run", "--namespace", &ns, "--start-timeout-s", "0.3"]);
+    assert_eq!(code, 1, "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("no controller connected"), "{stderr}");
+}

@@ -23,7 +23,7 @@ fn active_search(params: &Params, freq_hz: f64) -> sim::SearchResult {
 fn passive_apparent_stiffness_falls_40_percent_from_5_to_20_hz() {
     let p = Params::table3();
     let (s5, s20) = (passive(&p, 5.0), passive(&p, 20.0));
-    let fall = 1.0 - s20.apparent_stiffness_rms_kn_per_mm / s5.apparent_stiffness_rms_kn_per_mm;
+    let fall = 1.0 - s20.net.apparent_stiffness_rms_kn_per_mm / s5.net.apparent_stiffness_rms_kn_per_mm;
     assert!((0.35..=0.45).contains(&fall), "fall {fall}: {s5:?} {s20:?}");
     // The motor is open circuit: no torque, no saturation.
     assert_eq!(s20.torque_peak_nm, 0.0);
@@ -39,8 +39,8 @@ fn active_torque_for_minimum_force_matches_table_4() {
         let ta = r.torque_amplitude_nm;
         assert!((ta - paper).abs() <= tol * paper, "{f} Hz: Ta {ta} vs {paper}");
         let spring = p.flex_plate.stiffness_n_per_m * 0.18e-3;
-        assert!(r.report.net_force_fundamental_n < 1e-3 * spring, "{f} Hz: {:?}", r.report);
-        assert!(r.report.rms_reduction >= 4.0, "{f} Hz: {:?}", r.report);
+        assert!(r.report.net.net_force_fundamental_n < 1e-3 * spring, "{f} Hz: {:?}", r.report);
+        assert!(r.report.net.rms_reduction >= 4.0, "{f} Hz: {:?}", r.report);
         if f == 20.0 {
             // The paper's conclusion: about half the loss-free torque of a purely active system.
             let ratio = ta / loss_free;
@@ -56,7 +56,7 @@ fn printed_cylinder_leakage_reproduces_none_of_the_results() {
     let mut p = Params::table3();
     p.cylinder.leakage_m3_per_s_pa = CYLINDER_LEAKAGE_PRINTED;
     let (s5, s20) = (passive(&p, 5.0), passive(&p, 20.0));
-    assert!(s20.apparent_stiffness_rms_kn_per_mm > s5.apparent_stiffness_rms_kn_per_mm);
+    assert!(s20.net.apparent_stiffness_rms_kn_per_mm > s5.net.apparent_stiffness_rms_kn_per_mm);
     let p = Params::from_toml("[cylinder]\nleakage_m3_per_s_pa = 1e-11\n", "t").unwrap();
     assert_eq!(p.cylinder.leakage_m3_per_s_pa, CYLINDER_LEAKAGE_PRINTED);
 }
@@ -64,13 +64,13 @@ fn printed_cylinder_leakage_reproduces_none_of_the_results() {
 #[test]
 fn results_are_insensitive_to_the_transitional_friction_coefficients() {
     let base = Params::table3();
-    let reference = passive(&base, 20.0).apparent_stiffness_rms_kn_per_mm;
+    let reference = passive(&base, 20.0).net.apparent_stiffness_rms_kn_per_mm;
     let reference_ta = active_search(&base, 20.0).torque_amplitude_nm;
     for scale in [0.1, 10.0] {
         let mut p = base.clone();
         p.motor.transition_damping_nm_s_per_rad *= scale;
         p.cylinder.transition_damping_n_s_per_m *= scale.max(1.0); // 10x narrower band
-        let s = passive(&p, 20.0).apparent_stiffness_rms_kn_per_mm;
+        let s = passive(&p, 20.0).net.apparent_stiffness_rms_kn_per_mm;
         let ta = active_search(&p, 20.0).torque_amplitude_nm;
         assert!((s - reference).abs() <= 0.01 * reference, "scale {scale}: {s} vs {reference}");
         assert!((ta - reference_ta).abs() <= 0.01 * reference_ta, "scale {scale}: {ta} vs {reference_ta}");
@@ -93,8 +93,8 @@ fn halving_the_internal_step_changes_results_below_0_1_percent() {
             let a = sim::simulate(&base, &spec, |_, _| {});
             let b = sim::simulate(&half, &spec, |_, _| {});
             for (x, y) in [
-                (a.apparent_stiffness_rms_kn_per_mm, b.apparent_stiffness_rms_kn_per_mm),
-                (a.apparent_stiffness_fundamental_kn_per_mm, b.apparent_stiffness_fundamental_kn_per_mm),
+                (a.net.apparent_stiffness_rms_kn_per_mm, b.net.apparent_stiffness_rms_kn_per_mm),
+                (a.net.apparent_stiffness_fundamental_kn_per_mm, b.net.apparent_stiffness_fundamental_kn_per_mm),
                 (a.p1_bar_max, b.p1_bar_max),
                 (a.p2_bar_min, b.p2_bar_min),
             ] {
@@ -159,8 +159,8 @@ fn fluid_mass_is_conserved_with_leakage_and_relief_too() {
 /// The fundamental of F_Ne as a complex stiffness (N/m) relative to x = X·sin(ωt).
 fn complex_stiffness(p: &Params, f: f64) -> (f64, f64) {
     let r = sim::simulate(p, &SimSpec { settle_s: 3.0, ..SimSpec::paper(f) }, |_, _| {});
-    let k = r.net_force_fundamental_n / 0.18e-3;
-    let phase = r.fundamental_phase_deg.to_radians();
+    let k = r.net.net_force_fundamental_n / 0.18e-3;
+    let phase = r.net.fundamental_phase_deg.to_radians();
     (k * phase.cos(), k * phase.sin())
 }
 

@@ -6,12 +6,13 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use bridge::summary::PeriodRecord;
 use controller::{AdaptiveConfig, Mode};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Complex;
 use serde::Serialize;
 
-use crate::run::{self, RunSpec, RunSummary};
+use crate::session::{self, RunSpec, RunSummary};
 
 /// What every experiment shares.
 #[derive(Debug, Clone)]
@@ -31,7 +32,7 @@ pub struct ExperimentSpec {
     /// Measuring time, s.
     pub measure_s: f64,
     /// Wait mode of the processes.
-    pub wait: String,
+    pub wait: bridge::pacing::WaitMode,
     /// Run folder.
     pub dir: PathBuf,
     /// Plant parameter file.
@@ -154,14 +155,14 @@ fn point(
         dir: spec.dir.join(tag),
         rate_hz: spec.rate_hz,
         duration_s,
-        wait: spec.wait.clone(),
+        wait: spec.wait,
         freq_hz,
         amplitude_mm: spec.amplitude_mm,
-        controller_args: run::controller_args(mode),
+        controller_args: session::controller_args(mode),
         plant_args,
         viz_args: None,
     };
-    let s = run::run(&run)?;
+    let s = session::run(&run)?;
     if !s.accounting.accounted {
         bail!("run {} does not account for every sample", s.dir);
     }
@@ -200,9 +201,9 @@ pub fn passive(spec: &ExperimentSpec, freqs: &[f64]) -> Result<Vec<PassiveRecord
         let fs = force(&s)?;
         out.push(PassiveRecord {
             freq_hz: f,
-            apparent_stiffness_rms_kn_per_mm: fs.apparent_stiffness_rms_kn_per_mm,
-            apparent_stiffness_fundamental_kn_per_mm: fs.apparent_stiffness_fundamental_kn_per_mm,
-            net_force_rms_n: fs.net_force_rms_n,
+            apparent_stiffness_rms_kn_per_mm: fs.net.apparent_stiffness_rms_kn_per_mm,
+            apparent_stiffness_fundamental_kn_per_mm: fs.net.apparent_stiffness_fundamental_kn_per_mm,
+            net_force_rms_n: fs.net.net_force_rms_n,
             deadline_misses: s.deadline_misses,
         });
         bar.inc(1);
@@ -227,11 +228,11 @@ fn active_record(
         method: method.into(),
         torque_amplitude_nm: torque.norm(),
         torque_phase_deg: torque.arg().to_degrees(),
-        apparent_stiffness_rms_kn_per_mm: fs.apparent_stiffness_rms_kn_per_mm,
-        apparent_stiffness_fundamental_kn_per_mm: fs.apparent_stiffness_fundamental_kn_per_mm,
-        rms_reduction: fs.rms_reduction,
-        fundamental_reduction: fs.fundamental_reduction,
-        fundamental_reduction_db: 20.0 * fs.fundamental_reduction.log10(),
+        apparent_stiffness_rms_kn_per_mm: fs.net.apparent_stiffness_rms_kn_per_mm,
+        apparent_stiffness_fundamental_kn_per_mm: fs.net.apparent_stiffness_fundamental_kn_per_mm,
+        rms_reduction: fs.net.rms_reduction,
+        fundamental_reduction: fs.net.fundamental_reduction,
+        fundamental_reduction_db: 20.0 * fs.net.fundamental_reduction.log10(),
         loss_free_torque_nm: loss_free,
         torque_over_loss_free: torque.norm() / loss_free,
         runs,
@@ -243,7 +244,7 @@ fn active_record(
 pub fn active_search(spec: &ExperimentSpec, f: f64, bar: &ProgressBar) -> Result<ActiveRecord> {
     let p = params(spec)?;
     let spring = p.flex_plate.stiffness_n_per_m * spec.amplitude_mm * 1e-3;
-    let capacity = plant::sim::dynamic_torque_capacity_nm(&p, spec.mean_torque_nm);
+    let capacity = p.drive.rating().dynamic_capacity_nm(spec.mean_torque_nm);
     let mut n = 0;
     let mut runs = Vec::new();
     let (tau, _, _) =
@@ -259,7 +260,7 @@ pub fn active_search(spec: &ExperimentSpec, f: f64, bar: &ProgressBar) -> Result
             let s =
                 point(spec, &format!("search-{f}-{n}"), f, &mode, spec.settle_s + spec.measure_s, spec.settle_s, &[])?;
             let fs = force(&s)?;
-            let phasor = Complex::from_polar(fs.net_force_fundamental_n, fs.fundamental_phase_deg.to_radians());
+            let phasor = Complex::from_polar(fs.net.net_force_fundamental_n, fs.net.fundamental_phase_deg.to_radians());
             runs.push((tau, s));
             Ok(phasor)
         })?;
@@ -306,24 +307,6 @@ pub fn agreement(records: &[ActiveRecord]) -> Vec<Agreement> {
     out
 }
 
-/// One reading of `periods.csv`.
-struct Period {
-    end_s: f64,
-    fundamental_n: f64,
-}
-
-fn read_periods(path: &Path) -> Result<Vec<Period>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut out = Vec::new();
-    for line in text.lines().skip(1) {
-        let cols: Vec<f64> = line.split(',').map(|c| c.parse().unwrap_or(f64::NAN)).collect();
-        if cols.len() >= 3 && cols[0].is_finite() && cols[2].is_finite() {
-            out.push(Period { end_s: cols[0], fundamental_n: cols[2] });
-        }
-    }
-    Ok(out)
-}
-
 /// A step of the excitation frequency mid-run with the adaptive controller.
 pub fn track(
     spec: &ExperimentSpec,
@@ -340,14 +323,15 @@ pub fn track(
     let s = point(spec, &format!("track-{from_hz}-{to_hz}"), from_hz, &mode, step_at_s + after_s, step_at_s, &extra)?;
     bar.finish_and_clear();
     let spring = params(spec)?.flex_plate.stiffness_n_per_m * spec.amplitude_mm * 1e-3;
-    let periods = read_periods(&Path::new(&s.dir).join("periods.csv"))?;
-    let db = |p: &Period| 20.0 * (spring / p.fundamental_n).log10();
+    let periods = PeriodRecord::read_csv(&Path::new(&s.dir).join(PeriodRecord::FILE))?;
+    let db = |p: &PeriodRecord| 20.0 * (spring / p.force_fundamental_n).log10();
     let mean_db = |from: f64, to: f64| {
-        let v: Vec<f64> = periods.iter().filter(|p| p.end_s > from && p.end_s <= to).map(|p| p.fundamental_n).collect();
+        let v: Vec<f64> =
+            periods.iter().filter(|p| p.end_s > from && p.end_s <= to).map(|p| p.force_fundamental_n).collect();
         let mean = v.iter().sum::<f64>() / v.len().max(1) as f64;
         20.0 * (spring / mean).log10()
     };
-    let after: Vec<&Period> = periods.iter().filter(|p| p.end_s > step_at_s).collect();
+    let after: Vec<&PeriodRecord> = periods.iter().filter(|p| p.end_s > step_at_s).collect();
     let worst_after_db = after.iter().map(|p| db(p)).fold(f64::INFINITY, f64::min);
     // The last period below the threshold; reconverged from the end of the next one on.
     let reconvergence_s = match after.iter().rposition(|p| db(p) < threshold_db) {
@@ -365,7 +349,7 @@ pub fn track(
         reconvergence_s,
         threshold_db,
         reduction_after_db: mean_db(end - 1.0, end),
-        rms_reduction_after: force(&s)?.rms_reduction,
+        rms_reduction_after: force(&s)?.net.rms_reduction,
         dir: s.dir.clone(),
     })
 }

@@ -22,17 +22,36 @@ pub fn binary(name: &str) -> Result<PathBuf> {
     )
 }
 
-/// A child process with its log file.
+/// A child process that is stopped when dropped (nothing is left spinning, not even by a failed
+/// test).
 pub struct Proc {
     /// What it is, for messages.
-    pub name: &'static str,
+    pub name: String,
     /// The process.
     pub child: Child,
 }
 
+impl std::ops::Deref for Proc {
+    type Target = Child;
+    fn deref(&self) -> &Child {
+        &self.child
+    }
+}
+
+impl std::ops::DerefMut for Proc {
+    fn deref_mut(&mut self) -> &mut Child {
+        &mut self.child
+    }
+}
+
 impl Proc {
-    /// Starts `program args`, its output appended to `log`.
-    pub fn spawn(name: &'static str, program: &Path, args: &[String], log: &Path) -> Result<Self> {
+    /// A child started elsewhere.
+    pub fn from_child(name: &str, child: Child) -> Self {
+        Self { name: name.to_string(), child }
+    }
+
+    /// Starts `program args`, its output written to `log`.
+    pub fn spawn(name: &str, program: &Path, args: &[impl AsRef<std::ffi::OsStr>], log: &Path) -> Result<Self> {
         let out = std::fs::File::create(log).with_context(|| format!("creating {}", log.display()))?;
         let err = out.try_clone().context("duplicating the log file")?;
         let child = Command::new(program)
@@ -42,7 +61,7 @@ impl Proc {
             .stderr(err)
             .spawn()
             .with_context(|| format!("starting {}", program.display()))?;
-        Ok(Self { name, child })
+        Ok(Self { name: name.to_string(), child })
     }
 
     /// Process id.

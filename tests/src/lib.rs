@@ -1,13 +1,18 @@
 //! The HIL test bench: what the `hil` launcher does, as a library its integration tests share.
 //!
+//! - [`cli`]: `hil`'s command line; [`cmd`]: one module per subcommand.
+//! - [`session`]: one run of the loop's processes, their summaries joined (`hil run`).
 //! - [`experiment`]: `hil experiment`, the paper's experiments through the bridge.
-//! - [`launch`]: the workspace's binaries as child processes.
-//! - [`run`]: `hil run`, plant and controller as separate processes, their summaries joined.
-//! - [`reference`]: the same plant and controller code in one process, for the lock-step check.
 //! - [`stress`]: `hil stress`, the loop at several rates against same-run baselines.
+//! - [`baseline`]: those baselines, bare iceoryx2 and raw shared memory.
+//! - [`reference`]: the same plant and controller code in one process, for the lock-step check.
+//! - [`launch`]: the workspace's binaries as child processes.
 
+pub mod baseline;
+pub mod cli;
+pub mod cmd;
 pub mod experiment;
 pub mod launch;
 pub mod reference;
-pub mod run;
+pub mod session;
 pub mod stress;

@@ -142,7 +142,7 @@ fn bad_commands_are_rejected_counted_and_flagged() {
     bridge::service::init_logging();
     let dir = scratch("bad-commands");
     let ns = namespace("bad");
-    let end = ControllerEnd::open(&Namespace::new(&ns).unwrap(), false).unwrap();
+    let end = ControllerEnd::open(&Namespace::new(&ns).unwrap(), bridge::pacing::WaitMode::Spin).unwrap();
     let log = dir.join("plant.log");
     let pj = dir.join("plant.json");
     let mut plant =
@@ -224,7 +224,7 @@ fn every_wait_mode_keeps_the_loop_running_and_accounted() {
         let out = dir.to_str().unwrap();
         let args = ["run", "--duration-s", "1", "--settle-s", "0.5", "--viz", "none", "--wait", wait_mode];
         let mut hil = spawn("hil", &[&args[..], &["--namespace", &ns, "--out", out]].concat(), &log);
-        assert_eq!(wait(&mut hil.0, Duration::from_secs(60), &log), 0, "hil run --wait {wait_mode}");
+        assert_eq!(wait(&mut hil, Duration::from_secs(60), &log), 0, "hil run --wait {wait_mode}");
         let s = json(&dir.join("summary.json"));
         assert_eq!(s["cycles"], 10_000, "{s}");
         assert_eq!(s["accounting"]["accounted"], true, "{s}");

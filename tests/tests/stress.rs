@@ -96,10 +96,31 @@ fn stress_refuses_bad_flags() {
         &["stress", "--wait", "nap"][..],
         &["stress", "--viz", "--viz-windows", "2"][..],
         &["stress", "--viz", "--viz-priority", "high"][..],
+        &["stress", "--bogus"][..],
+        &["run", "--mode", "psychic"][..],
+        &["run", "--rate-hz", "1e20"][..],
+        &["run", "--duration-s", "nan"][..],
+        &["experiment", "passive", "--freqs", "6000"][..],
     ] {
         let out = std::process::Command::new(bin("hil")).args(args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}");
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
     }
+}
+
+#[test]
+fn hil_exits_1_on_a_runtime_failure() {
+    // The run folder cannot be made (its parent is a file).
+    let file = std::env::temp_dir().join(format!("hil-cli-{}", std::process::id()));
+    std::fs::write(&file, "not a folder").unwrap();
+    let out = std::process::Command::new(bin("hil"))
+        .args(["run", "--duration-s", "0.1", "--viz", "none", "--out", file.join("run").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_file(&file);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.starts_with("hil: error: "), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
 }

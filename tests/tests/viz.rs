@@ -1,7 +1,7 @@
 //! viz as an extra subscriber of real runs: recordings Rerun accepts, live streaming to a
 //! viewer, and attaching and detaching mid-run without disturbing the accounting.
-//! Needs the Rerun viewer CLI of the SDK's version (`pip install rerun-sdk==0.36.3`; `.ci/run`
-//! installs it).
+//! They use the Rerun viewer's command line of the SDK's version, which they install once under
+//! the target folder (`python3 -m pip`, from PyPI) the first time they run.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
 
@@ -9,20 +9,40 @@ mod common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::OnceLock;
 use std::time::Duration;
 
 use common::*;
 
-/// The native `rerun` binary of the pip package.
+/// The pinned Rerun viewer's version: the SDK's.
+const RERUN_SDK: &str = "rerun-sdk==0.36.3";
+
+/// The native `rerun` binary of the pinned SDK, installed the first time under the target
+/// folder (`pip install --no-deps --target`: only its command line is used) and kept there.
 fn rerun() -> PathBuf {
-    let out = Command::new("python3")
-        .args(["-c", "import os, rerun_cli; print(os.path.dirname(rerun_cli.__file__))"])
-        .output()
-        .expect("python3");
-    let dir = String::from_utf8_lossy(&out.stdout).trim().to_string();
-    let path = Path::new(&dir).join("rerun");
-    assert!(path.is_file(), "the Rerun viewer is not installed: pip install rerun-sdk==0.36.3 (.ci/run does)");
-    path
+    static PATH: OnceLock<PathBuf> = OnceLock::new();
+    PATH.get_or_init(|| {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(RERUN_SDK.replace("==", "-"));
+        let bin = dir.join("rerun_sdk/rerun_cli/rerun");
+        if !bin.is_file() {
+            let partial = dir.with_extension(format!("partial-{}", std::process::id()));
+            let _ = std::fs::remove_dir_all(&partial);
+            let out = Command::new("python3")
+                .args(["-m", "pip", "install", "--quiet", "--no-deps", "--target"])
+                .arg(&partial)
+                .arg(RERUN_SDK)
+                .output()
+                .expect("python3 is needed to install the Rerun viewer");
+            assert!(out.status.success(), "pip install {RERUN_SDK}: {}", String::from_utf8_lossy(&out.stderr));
+            let _ = std::fs::remove_dir_all(&dir);
+            std::fs::rename(&partial, &dir).unwrap();
+        }
+        assert!(bin.is_file(), "{} is not in {RERUN_SDK}", bin.display());
+        // The CLI asks about analytics once; answer it here.
+        let _ = Command::new(&bin).args(["analytics", "disable"]).output();
+        bin
+    })
+    .clone()
 }
 
 fn verify(rrd: &Path) {
@@ -107,7 +127,8 @@ fn viz_connect_delivers_data_to_a_viewer() {
     let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
     let log = dir.join("receiver.log");
     let out = std::fs::File::create(&log).unwrap();
-    let mut receiver = Proc(
+    let mut receiver = Proc::from_child(
+        "rerun",
         Command::new(rerun())
             .args(["--test-receive", "--port", &port.to_string()])
             .stdout(out.try_clone().unwrap())

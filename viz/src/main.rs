@@ -3,7 +3,10 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
+use bridge::Namespace;
+use bridge::cli::{bad_input, positive};
+use bridge::rt::ObserverPriority;
 use clap::{Parser, Subcommand};
 use viz::sink::{self, Sink};
 
@@ -56,12 +59,12 @@ impl SinkArgs {
 #[derive(clap::Args)]
 struct LiveArgs {
     /// Namespace of the bridge to watch.
-    #[arg(long, env = bridge::service::NAMESPACE_ENV, default_value = bridge::service::DEFAULT_NAMESPACE)]
-    namespace: String,
+    #[arg(long, env = bridge::service::NAMESPACE_ENV, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = bridge::cli::namespace)]
+    namespace: Namespace,
     #[command(flatten)]
     sink: SinkArgs,
     /// Display buckets per second of simulated time (each keeps the min and max of its samples).
-    #[arg(long, default_value_t = 200.0)]
+    #[arg(long, default_value_t = 200.0, value_parser = positive)]
     display_hz: f64,
     /// Log every sample instead of decimating (for --save).
     #[arg(long)]
@@ -70,10 +73,10 @@ struct LiveArgs {
     #[arg(long)]
     exit_on_end: bool,
     /// Exit after this long, s.
-    #[arg(long)]
+    #[arg(long, value_parser = positive)]
     duration_s: Option<f64>,
     /// Flex plate stiffness for the spring-alone force k·x, N/m (Table 3).
-    #[arg(long, default_value_t = 14.6e6)]
+    #[arg(long, default_value_t = 14.6e6, value_parser = positive)]
     spring_stiffness_n_per_m: f64,
     /// Time between two drains of the buffers, ms (each lands in the loop's idle gap, just
     /// after a tick has been answered; the 4096-sample buffer holds 0.4 s at 10 kHz).
@@ -86,21 +89,14 @@ struct LiveArgs {
     /// busy-polling within 0.1 ms, near the gap it aims at, and yield soon), nice (nice 19), or
     /// idle (SCHED_IDLE: it runs only when a core has nothing else to do; where the loop keeps
     /// every core busy it is starved, loses samples (counted) and still runs at random times).
-    #[arg(long, default_value = "normal")]
-    priority: Priority,
+    #[arg(long, value_enum, default_value_t = ObserverPriority::Normal)]
+    priority: ObserverPriority,
     /// Pin viz to this CPU (one the loop does not use, where there is one).
     #[arg(long)]
     cpu: Option<usize>,
     /// Write what the view received as JSON here.
     #[arg(long)]
     summary: Option<PathBuf>,
-}
-
-#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-enum Priority {
-    Nice,
-    Idle,
-    Normal,
 }
 
 #[derive(Subcommand)]
@@ -117,68 +113,41 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli: Cli = bridge::cli::parse("viz");
     bridge::service::init_logging();
     let result = match &cli.command {
         Some(Command::Experiment { files, sink }) => experiment(files, &sink.sink()),
         None => live(&cli.live),
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("viz: error: {e:#}");
-            ExitCode::from(2)
-        }
-    }
+    bridge::cli::exit("viz", result)
 }
 
 fn live(a: &LiveArgs) -> Result<()> {
-    let namespace = bridge::Namespace::new(&a.namespace)?;
-    if !(a.display_hz.is_finite() && a.display_hz > 0.0) {
-        bail!("--display-hz must be positive, got {}", a.display_hz);
-    }
-    if !(a.spring_stiffness_n_per_m.is_finite() && a.spring_stiffness_n_per_m > 0.0) {
-        bail!("--spring-stiffness-n-per-m must be positive");
-    }
-    if let Some(d) = a.duration_s
-        && !(d.is_finite() && d > 0.0)
-    {
-        bail!("--duration-s must be positive, got {d}");
-    }
     bridge::signal::install_termination_handler();
     // A timer slack of 1 ns, so that wake-ups land in the loop's gap; a CPU of its own if given.
     for note in bridge::rt::apply(&bridge::rt::RtOptions { cpu: a.cpu, ..bridge::rt::RtOptions::default() }) {
         println!("viz: {note}");
     }
-    let lowered = match a.priority {
-        Priority::Nice => bridge::rt::run_as_nice(),
-        Priority::Idle => bridge::rt::run_as_idle(),
-        // A short slice: a wake-up preempts the loop's busy-polling within 0.1 ms.
-        Priority::Normal => bridge::rt::request_slice(100_000),
-    };
-    if let Err(note) = lowered {
-        println!("viz: {note}");
+    if let Err(e) = a.priority.apply() {
+        println!("viz: {}", e.note());
     }
     let rec = sink::open("resonant_eha_hil", &a.sink.sink(), viz::layout::live_blueprint())?;
-
-    println!("viz: watching namespace {namespace}; see {}", rec.where_to_look);
+    println!("viz: watching namespace {}; see {}", a.namespace, rec.where_to_look);
     let cfg = viz::live::LiveConfig {
-        namespace,
+        namespace: a.namespace.clone(),
         display_hz: a.display_hz,
         full_rate: a.full_rate,
         exit_on_end: a.exit_on_end,
         duration_s: a.duration_s,
         spring_stiffness_n_per_m: a.spring_stiffness_n_per_m,
-        summary: a.summary.clone(),
         poll_ms: a.poll_ms.clamp(1, 1000),
         flush_ms: a.flush_ms.clamp(10, 10_000),
     };
     let summary = viz::live::run(&cfg, &rec.stream)?;
     rec.stream.flush_blocking().context("flushing the recording")?;
     println!("{}", summary.line());
-    if let Some(path) = &cfg.summary {
-        std::fs::write(path, serde_json::to_string_pretty(&summary)? + "\n")
-            .with_context(|| format!("writing {}", path.display()))?;
+    if let Some(path) = &a.summary {
+        bridge::files::write_json(path, &summary)?;
     }
     Ok(())
 }
@@ -186,7 +155,7 @@ fn live(a: &LiveArgs) -> Result<()> {
 fn experiment(files: &[PathBuf], sink: &Sink) -> Result<()> {
     let rec = sink::open("resonant_eha_experiments", sink, viz::layout::experiment_blueprint())?;
     for f in files {
-        let what = viz::experiment::log_file(&rec.stream, f)?;
+        let what = viz::experiment::log_file(&rec.stream, f).map_err(bad_input)?;
         println!("viz: {}: {what}", f.display());
     }
     rec.stream.flush_blocking().context("flushing the recording")?;

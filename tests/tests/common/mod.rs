@@ -2,7 +2,7 @@
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)] // shared by several test crates
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::Child;
 use std::time::{Duration, Instant};
 
 /// A built binary of the workspace (cargo builds them before running integration tests).
@@ -29,36 +29,11 @@ pub fn scratch(test: &str) -> PathBuf {
     dir
 }
 
-/// A child process that is killed if the test ends first (a failed test leaves nothing spinning).
-pub struct Proc(pub Child);
-
-impl std::ops::Deref for Proc {
-    type Target = Child;
-    fn deref(&self) -> &Child {
-        &self.0
-    }
-}
-
-impl std::ops::DerefMut for Proc {
-    fn deref_mut(&mut self) -> &mut Child {
-        &mut self.0
-    }
-}
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        if let Ok(None) = self.0.try_wait() {
-            self.0.kill().ok();
-            self.0.wait().ok();
-        }
-    }
-}
+pub use hil::launch::Proc;
 
 /// Starts a binary with its output into `log`.
 pub fn spawn(name: &str, args: &[&str], log: &Path) -> Proc {
-    let out = std::fs::File::create(log).unwrap();
-    let err = out.try_clone().unwrap();
-    Proc(Command::new(bin(name)).args(args).stdin(Stdio::null()).stdout(out).stderr(err).spawn().unwrap())
+    Proc::spawn(name, &bin(name), args, log).unwrap()
 }
 
 /// Waits for a child to exit, at most `timeout`; kills it after that and fails.
@@ -89,17 +64,11 @@ pub fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&text).unwrap()
 }
 
-/// Checks a plant summary and a controller summary against each other: every sample and every
-/// command accounted for.
+/// Checks a plant summary and a controller summary against each other with the bench's one
+/// accounting check: every sample and every command accounted for.
 pub fn assert_accounted(plant: &serde_json::Value, controller: &serde_json::Value) {
-    let p = |k: &str| plant[k].as_u64().unwrap_or_else(|| panic!("plant.{k} in {plant}"));
-    let c = |k: &str| controller[k].as_u64().unwrap_or_else(|| panic!("controller.{k} in {controller}"));
-    assert_eq!(p("cycles"), p("on_time_commands") + p("deadline_misses"), "{plant}");
-    assert_eq!(p("commands_received"), p("on_time_commands") + p("late_commands") + p("rejected_commands"), "{plant}");
-    assert_eq!(
-        p("samples_sent"),
-        c("samples_received") + c("samples_lost") + c("samples_before_join"),
-        "{plant}\n{controller}"
-    );
-    assert_eq!(c("commands_sent"), p("commands_received") + p("lost_commands"), "{plant}\n{controller}");
+    let p: bridge::summary::PlantSummary = serde_json::from_value(plant.clone()).unwrap();
+    let c: bridge::summary::ControllerSummary = serde_json::from_value(controller.clone()).unwrap();
+    let broken: Vec<String> = bridge::summary::Accounting::imbalances(&p, &c).iter().map(ToString::to_string).collect();
+    assert!(broken.is_empty(), "{broken:?}\n{plant}\n{controller}");
 }

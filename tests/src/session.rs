@@ -1,11 +1,15 @@
-//! `hil run`: plant and controller as separate OS processes, their summaries collected into one.
+//! One run of the loop's processes (what `hil run` and every experiment and stress trial do):
+//! plant and controller as separate OS processes, viz beside them if asked, their summaries
+//! collected into one.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
+use bridge::files::read_json;
 use bridge::latency::Percentiles;
-use bridge::summary::{ControllerSummary, ForceSummary, PlantLatency, PlantSummary};
+use bridge::pacing::WaitMode;
+use bridge::summary::{Accounting, ControllerSummary, ForceSummary, PlantLatency, PlantSummary, VizSummary};
 use serde::Serialize;
 
 use crate::launch::{self, Proc};
@@ -22,7 +26,7 @@ pub struct RunSpec {
     /// Plant run time, s.
     pub duration_s: f64,
     /// Wait mode of both processes.
-    pub wait: String,
+    pub wait: WaitMode,
     /// Excitation frequency, Hz.
     pub freq_hz: f64,
     /// Excitation amplitude, mm.
@@ -34,27 +38,6 @@ pub struct RunSpec {
     /// Start `viz` as a third process with these sink arguments (it subscribes before the
     /// plant starts and exits at the end of the run).
     pub viz_args: Option<Vec<String>>,
-}
-
-/// How the two sides' counts add up: every sample and every command is accounted for.
-#[derive(Debug, Clone, Serialize)]
-pub struct Accounting {
-    /// Samples the plant sent.
-    pub samples_sent: u64,
-    /// Samples the controller received.
-    pub samples_received: u64,
-    /// Samples lost on the way (gaps).
-    pub samples_lost: u64,
-    /// Samples sent before the controller joined.
-    pub samples_before_join: u64,
-    /// Commands the controller sent.
-    pub commands_sent: u64,
-    /// Commands the plant received.
-    pub commands_received: u64,
-    /// Commands lost on the way (gaps).
-    pub commands_lost: u64,
-    /// sent = received + lost (+ before join) both ways, and every tick is on time or missed.
-    pub accounted: bool,
 }
 
 /// The run's summary (`summary.json`).
@@ -107,7 +90,7 @@ pub struct RunSummary {
     /// The transmitted force.
     pub force: Option<ForceSummary>,
     /// What viz received, when it ran.
-    pub viz: Option<serde_json::Value>,
+    pub viz: Option<VizSummary>,
     /// The plant's whole summary.
     pub plant: PlantSummary,
     /// The controller's whole summary.
@@ -116,43 +99,7 @@ pub struct RunSummary {
 
 /// The `controller run` arguments that select `mode`.
 pub fn controller_args(mode: &controller::Mode) -> Vec<String> {
-    let mut v: Vec<String> = Vec::new();
-    let mut put = |k: &str, x: String| {
-        v.push(k.to_string());
-        v.push(x);
-    };
-    match mode {
-        controller::Mode::Passive { torque_nm } => {
-            put("--mode", "passive".into());
-            put("--torque-nm", torque_nm.to_string());
-        }
-        controller::Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg } => {
-            put("--mode", "sine".into());
-            put("--mean-torque-nm", mean_nm.to_string());
-            put("--torque-amplitude-nm", amplitude_nm.to_string());
-            put("--torque-phase-deg", phase_deg.to_string());
-            put("--freq-hz", freq_hz.to_string());
-        }
-        controller::Mode::Adaptive(c) => {
-            put("--mode", "adaptive".into());
-            put("--mean-torque-nm", c.mean_nm.to_string());
-            if let Some(f) = c.freq_hz {
-                put("--freq-hz", f.to_string());
-            }
-            put("--gain", c.gain.to_string());
-            put("--identification", c.identification.to_string());
-            put("--preload-ramp-s", c.preload_ramp_s.to_string());
-            put("--peak-torque-nm", c.peak_nm.to_string());
-            put("--continuous-torque-nm", c.continuous_nm.to_string());
-            put("--slew-nm-per-s", c.slew_nm_per_s.to_string());
-        }
-    }
-    v
-}
-
-fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+    controller::cli::ModeArgs::from_mode(mode).to_args()
 }
 
 /// Starts both processes, waits for the run, collects and joins their summaries.
@@ -174,8 +121,9 @@ pub fn start(spec: &RunSpec) -> Result<Running<'_>> {
     let dir = spec.dir.display().to_string();
     let plant_json = spec.dir.join("plant.json");
     let controller_json = spec.dir.join("controller.json");
+    let wait = spec.wait.to_string();
     let mut controller_args: Vec<String> =
-        ["run", "--namespace", &spec.namespace, "--wait", &spec.wait].iter().map(|s| s.to_string()).collect();
+        ["run", "--namespace", &spec.namespace, "--wait", &wait].iter().map(|s| s.to_string()).collect();
     controller_args.extend(spec.controller_args.iter().cloned());
     controller_args.extend(
         ["--on-plant-end", "exit", "--summary", &controller_json.display().to_string(), "--out", &dir]
@@ -187,7 +135,7 @@ pub fn start(spec: &RunSpec) -> Result<Running<'_>> {
         "--namespace".into(),
         spec.namespace.clone(),
         "--wait".into(),
-        spec.wait.clone(),
+        wait.clone(),
         "--rate-hz".into(),
         spec.rate_hz.to_string(),
         "--duration-s".into(),
@@ -280,18 +228,7 @@ impl Running<'_> {
         }
         let p: PlantSummary = read_json(&plant_json)?;
         let c: ControllerSummary = read_json(&controller_json)?;
-        let accounting = Accounting {
-            samples_sent: p.samples_sent,
-            samples_received: c.samples_received,
-            samples_lost: c.samples_lost,
-            samples_before_join: c.samples_before_join,
-            commands_sent: c.commands_sent,
-            commands_received: p.commands_received,
-            commands_lost: p.lost_commands,
-            accounted: p.accounted()
-                && p.samples_sent == c.samples_received + c.samples_lost + c.samples_before_join
-                && c.commands_sent == p.commands_received + p.lost_commands,
-        };
+        let accounting = Accounting::of(&p, &c);
         Ok(RunSummary {
             dir,
             namespace: spec.namespace.clone(),
@@ -359,35 +296,11 @@ pub fn print(s: &RunSummary) {
         a.commands_lost,
         if a.accounted { "all accounted" } else { "NOT ACCOUNTED" }
     );
-    println!("  latency, µs         p50      p99    p99.9   p99.99      max    count");
-    let l = &s.latency_ns;
-    for (name, p) in [
-        ("round trip", &l.round_trip),
-        ("sensor leg", &l.sensor_leg),
-        ("command leg", &l.command_leg),
-        ("controller", &l.controller_compute),
-        ("plant step", &l.step),
-        ("wake lateness", &l.wake_lateness),
-    ] {
-        println!(
-            "  {name:<15} {:8.2} {:8.2} {:8.2} {:8.2} {:8.2} {:8}",
-            us(p.p50),
-            us(p.p99),
-            us(p.p999),
-            us(p.p9999),
-            us(p.max),
-            p.count
-        );
-    }
+    print_latency(&s.latency_ns);
     if let Some(v) = &s.viz {
-        let n = |k: &str| v.get(k).and_then(serde_json::Value::as_u64).unwrap_or(0);
         println!(
             "  viz: {} samples received, {} lost, {} before joining, {} folded into {} display rows",
-            n("samples_received"),
-            n("samples_lost"),
-            n("samples_before_join"),
-            n("samples_decimated"),
-            n("rows_logged")
+            v.samples_received, v.samples_lost, v.samples_before_join, v.samples_decimated, v.rows_logged
         );
     }
     if let Some(r) = s.lockstep_steps_per_s {
@@ -406,11 +319,34 @@ pub fn print(s: &RunSummary) {
             "  net force over {:.1} s at {} Hz: {:.2} kN/mm RMS, {:.3} kN/mm fundamental; spring alone {:.1} kN/mm: reduction x{:.2} RMS, x{:.0} fundamental",
             f.measured_s,
             f.freq_hz,
-            f.apparent_stiffness_rms_kn_per_mm,
-            f.apparent_stiffness_fundamental_kn_per_mm,
-            f.spring_stiffness_kn_per_mm,
-            f.rms_reduction,
-            f.fundamental_reduction
+            f.net.apparent_stiffness_rms_kn_per_mm,
+            f.net.apparent_stiffness_fundamental_kn_per_mm,
+            f.net.spring_stiffness_kn_per_mm,
+            f.net.rms_reduction,
+            f.net.fundamental_reduction
+        );
+    }
+}
+
+/// The latency table of a run, µs.
+fn print_latency(l: &PlantLatency) {
+    println!("  latency, µs         p50      p99    p99.9   p99.99      max    count");
+    for (name, p) in [
+        ("round trip", &l.round_trip),
+        ("sensor leg", &l.sensor_leg),
+        ("command leg", &l.command_leg),
+        ("controller", &l.controller_compute),
+        ("plant step", &l.step),
+        ("wake lateness", &l.wake_lateness),
+    ] {
+        println!(
+            "  {name:<15} {:8.2} {:8.2} {:8.2} {:8.2} {:8.2} {:8}",
+            us(p.p50),
+            us(p.p99),
+            us(p.p999),
+            us(p.p9999),
+            us(p.max),
+            p.count
         );
     }
 }

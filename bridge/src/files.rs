@@ -1,0 +1,96 @@
+//! Result files: written whole or not at all (to a temporary name in the same folder, then
+//! renamed over the target), their folders created, and JSON read back into its typed form.
+
+use std::path::Path;
+
+/// A result file that could not be written or read.
+#[derive(Debug, thiserror::Error)]
+pub enum FileError {
+    /// Reading, writing or creating failed.
+    #[error("{action} {path}")]
+    Io {
+        /// What was being done: `writing`, `reading`, `creating`.
+        action: &'static str,
+        /// The file or folder.
+        path: String,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file's text is not what its reader expects.
+    #[error("parsing {path}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// The cause.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+}
+
+impl FileError {
+    /// An I/O error on `path`.
+    pub fn io(action: &'static str, path: &Path, source: std::io::Error) -> Self {
+        Self::Io { action, path: path.display().to_string(), source }
+    }
+
+    /// A parse error in `path`.
+    pub fn parse(path: &Path, source: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Self {
+        Self::Parse { path: path.display().to_string(), source: source.into() }
+    }
+}
+
+/// Creates the folder of a file if it is missing.
+pub fn ensure_parent(path: &Path) -> Result<(), FileError> {
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => {
+            std::fs::create_dir_all(dir).map_err(|e| FileError::io("creating", dir, e))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Writes `bytes` to `path` whole: to `<path>.tmp-<pid>` first, then renamed over `path`, so a
+/// crash mid-write never leaves a truncated file under the real name.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
+    ensure_parent(path)?;
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(format!(".tmp-{}", std::process::id()));
+    let tmp = std::path::PathBuf::from(tmp);
+    std::fs::write(&tmp, bytes).map_err(|e| FileError::io("writing", &tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        FileError::io("writing", path, e)
+    })
+}
+
+/// Writes a value as pretty JSON (with a final newline), whole.
+pub fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), FileError> {
+    let mut text = serde_json::to_string_pretty(value).map_err(|e| FileError::parse(path, e))?;
+    text.push('\n');
+    write_atomic(path, text.as_bytes())
+}
+
+/// Reads a JSON file into its typed form.
+pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, FileError> {
+    let text = std::fs::read_to_string(path).map_err(|e| FileError::io("reading", path, e))?;
+    serde_json::from_str(&text).map_err(|e| FileError::parse(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_file_is_written_whole_and_reads_back() {
+        let dir = std::env::temp_dir().join(format!("bridge-files-{}", std::process::id()));
+        let path = dir.join("a/b/value.json");
+        write_json(&path, &vec![1u32, 2, 3]).unwrap();
+        assert_eq!(read_json::<Vec<u32>>(&path).unwrap(), vec![1, 2, 3]);
+        let leftovers: Vec<_> = std::fs::read_dir(path.parent().unwrap()).unwrap().collect();
+        assert_eq!(leftovers.len(), 1, "no temporary file is left behind");
+        let err = read_json::<Vec<String>>(&path).unwrap_err();
+        assert!(err.to_string().starts_with("parsing "), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -1,0 +1,220 @@
+//! The iceoryx2 services of a namespace and the ends that plant, controller and observers hold.
+//!
+//! | service | pattern | payload | publishers | subscribers | buffer | overflow |
+//! |---|---|---|---|---|---|---|
+//! | `<ns>/sensor` | publish-subscribe | [`SensorSample`] | 1 (the plant) | 8 | up to 4096 per subscriber | safe overflow: the oldest is overwritten (subscribers count the gaps in `seq`) |
+//! | `<ns>/command` | publish-subscribe | [`Command`] | 1 (the controller) | 4 | up to 4096 (the plant's: 64) | safe overflow (the plant counts the gaps in `seq`) |
+//! | `<ns>/sensor_ready` | event | | the plant notifies after each sample | 4 listeners | | |
+//! | `<ns>/command_ready` | event | | the controller notifies after each command | 4 listeners | | |
+//!
+//! History is 0 on both: a late joiner sees only samples sent after it connected. The plant does
+//! not start its clock before a controller has connected (the handshake), so no early sample is
+//! lost. Whoever opens a service first creates it with these settings; every end here asks for
+//! the same ones, and a foreign client that leaves them unset opens it too.
+//!
+//! Nodes are named `<ns>/plant`, `<ns>/controller`, `<ns>/viz`. Within the loop's processes
+//! nothing outside this module touches iceoryx2, so that the transport can change (a Zenoh relay,
+//! say) without the plant or the controller noticing; the bench's bare-iceoryx2 baseline
+//! (`hil stress --baseline`) is the one other user, on purpose.
+//!
+//! - [`ends`]: the plant's, the controller's and an observer's end, and a subscriber probe.
+//! - [`registry`]: the services and nodes of a namespace, and the state of a peer's node.
+
+mod ends;
+mod registry;
+
+use std::borrow::Cow;
+use std::time::Duration;
+
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+
+use crate::sample::{Command, SensorSample};
+
+pub use ends::{ControllerEnd, Observer, PlantEnd, SubscriberProbe};
+pub use registry::{NodeInfo, PeerState, ServiceInfo, list_nodes, list_services, peer_state, remove_dead_nodes};
+
+/// The namespace used when none is given.
+pub const DEFAULT_NAMESPACE: &str = "resonant-eha";
+/// The environment variable that sets the namespace when no flag does.
+pub const NAMESPACE_ENV: &str = "HIL_NAMESPACE";
+
+/// Most subscribers of the sensor service (controller, viz, foreign clients).
+pub const SENSOR_MAX_SUBSCRIBERS: usize = 8;
+/// Largest subscriber buffer of the sensor service, samples.
+pub const SENSOR_MAX_BUFFER: usize = 4096;
+/// The controller's sensor buffer, samples: it always answers the newest and counts the rest.
+pub const CONTROLLER_SENSOR_BUFFER: usize = 64;
+/// Most subscribers of the command service (plant, viz, recorders).
+pub const COMMAND_MAX_SUBSCRIBERS: usize = 4;
+/// The plant's command buffer, commands.
+pub const COMMAND_BUFFER: usize = 64;
+/// Largest subscriber buffer of the command service, commands (observers drain rarely).
+pub const COMMAND_MAX_BUFFER: usize = 4096;
+/// Most listeners and notifiers of each event service.
+pub const EVENT_MAX_PORTS: usize = 4;
+
+/// A failure of the transport, said in one line.
+#[derive(Debug, thiserror::Error)]
+pub enum BridgeError {
+    /// The namespace cannot name services.
+    #[error("namespace `{0}` is not valid: {1}")]
+    Namespace(String, &'static str),
+    /// iceoryx2 refused something.
+    #[error("{what}")]
+    Transport {
+        /// What was being done.
+        what: Cow<'static, str>,
+        /// iceoryx2's error.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+}
+
+/// Maps an iceoryx2 error to ours. Nothing is allocated unless there is an error (the hot path
+/// passes a `&'static str`).
+fn transport<E: std::error::Error + Send + Sync + 'static>(
+    what: impl Into<Cow<'static, str>>,
+) -> impl FnOnce(E) -> BridgeError {
+    move |e| BridgeError::Transport { what: what.into(), source: Box::new(e) }
+}
+
+/// A validated namespace: letters, digits, `-` and `_`, at most 64 characters.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Namespace(String);
+
+impl Namespace {
+    /// Checks a namespace.
+    pub fn new(name: &str) -> Result<Self, BridgeError> {
+        if name.is_empty() || name.len() > 64 {
+            return Err(BridgeError::Namespace(name.into(), "it must have 1 to 64 characters"));
+        }
+        if !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+            return Err(BridgeError::Namespace(name.into(), "use only letters, digits, '-' and '_'"));
+        }
+        Ok(Self(name.into()))
+    }
+
+    /// The namespace as text.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+
+    /// The full name of a service or node of this namespace.
+    pub fn name(&self, leaf: &str) -> String {
+        format!("{}/{leaf}", self.0)
+    }
+}
+
+impl std::fmt::Display for Namespace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// Quietens iceoryx2's own log (it reports a missing config file at every start).
+pub fn init_logging() {
+    set_log_level(LogLevel::Error);
+}
+
+fn node(ns: &Namespace, role: &str) -> Result<Node<ipc::Service>, BridgeError> {
+    let name = ns.name(role);
+    let node_name = NodeName::new(&name).map_err(transport(format!("node name {name}")))?;
+    // Our own SIGINT/SIGTERM handling (crate::signal) stops the loops cleanly.
+    NodeBuilder::new()
+        .name(&node_name)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(transport(format!("creating node {name}")))
+}
+
+fn service_name(ns: &Namespace, leaf: &str) -> Result<ServiceName, BridgeError> {
+    let name = ns.name(leaf);
+    ServiceName::new(&name).map_err(transport(format!("service name {name}")))
+}
+
+type SensorService = publish_subscribe::PortFactory<ipc::Service, SensorSample, ()>;
+type CommandService = publish_subscribe::PortFactory<ipc::Service, Command, ()>;
+
+fn sensor_service(node: &Node<ipc::Service>, ns: &Namespace) -> Result<SensorService, BridgeError> {
+    node.service_builder(&service_name(ns, "sensor")?)
+        .publish_subscribe::<SensorSample>()
+        .max_publishers(1)
+        .max_subscribers(SENSOR_MAX_SUBSCRIBERS)
+        .history_size(0)
+        .subscriber_max_buffer_size(SENSOR_MAX_BUFFER)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(transport(format!("opening service {}", ns.name("sensor"))))
+}
+
+fn command_service(node: &Node<ipc::Service>, ns: &Namespace) -> Result<CommandService, BridgeError> {
+    node.service_builder(&service_name(ns, "command")?)
+        .publish_subscribe::<Command>()
+        .max_publishers(1)
+        .max_subscribers(COMMAND_MAX_SUBSCRIBERS)
+        .history_size(0)
+        .subscriber_max_buffer_size(COMMAND_MAX_BUFFER)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(transport(format!("opening service {}", ns.name("command"))))
+}
+
+fn event_service(
+    node: &Node<ipc::Service>,
+    ns: &Namespace,
+    leaf: &str,
+) -> Result<event::PortFactory<ipc::Service>, BridgeError> {
+    node.service_builder(&service_name(ns, leaf)?)
+        .event()
+        .max_listeners(EVENT_MAX_PORTS)
+        .max_notifiers(EVENT_MAX_PORTS)
+        .open_or_create()
+        .map_err(transport(format!("opening service {}", ns.name(leaf))))
+}
+
+/// The notifier of a ready event (`sensor_ready`, `command_ready`): wakes blocked listeners.
+/// Notifying costs ~100 ns even with nobody listening, and so does counting the listeners, so
+/// the count is refreshed at every handshake message and every [`ReadyNotifier::REFRESH`]
+/// calls: a peer that starts blocking later is woken within that many messages (it waits with a
+/// timeout meanwhile).
+struct ReadyNotifier {
+    service: event::PortFactory<ipc::Service>,
+    notifier: Notifier<ipc::Service>,
+    calls: std::cell::Cell<u32>,
+    listeners: std::cell::Cell<bool>,
+}
+
+impl ReadyNotifier {
+    const REFRESH: u32 = 64;
+
+    fn new(service: event::PortFactory<ipc::Service>, what: &'static str) -> Result<Self, BridgeError> {
+        let notifier = service.notifier_builder().create().map_err(transport(what))?;
+        let listeners = service.dynamic_config().number_of_listeners() > 0;
+        Ok(Self { service, notifier, calls: 0.into(), listeners: listeners.into() })
+    }
+
+    /// Wakes the listeners; `refresh`: count them first.
+    #[inline]
+    fn wake(&self, refresh: bool) -> Result<(), BridgeError> {
+        let calls = self.calls.get().wrapping_add(1);
+        self.calls.set(calls);
+        if refresh || calls.is_multiple_of(Self::REFRESH) {
+            self.listeners.set(self.service.dynamic_config().number_of_listeners() > 0);
+        }
+        if self.listeners.get() {
+            self.notifier.notify().map_err(transport("notifying a listener"))?;
+        }
+        Ok(())
+    }
+}
+
+/// Waits for an event for at most `timeout`. iceoryx2 0.10 hands the timeout to `SO_RCVTIMEO` in
+/// whole microseconds, where 0 means *forever*: a timeout under 1 µs only tries.
+#[inline]
+fn wait_event(listener: &Listener<ipc::Service>, timeout: Duration) -> Result<(), ListenerWaitError> {
+    if timeout < Duration::from_micros(1) { listener.try_wait(|_| {}) } else { listener.timed_wait(|_| {}, timeout) }
+        .map(|_| ())
+}

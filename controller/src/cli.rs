@@ -1,0 +1,190 @@
+//! The controller's mode flags, one definition for `controller run` and every `hil` command that
+//! starts our controller: `hil` flattens [`ModeArgs`] into its own command line and hands the
+//! values on with [`ModeArgs::to_args`] (a test parses them back).
+
+use bridge::cli::{finite, fraction, non_negative, positive};
+
+use crate::{AdaptiveConfig, Mode, ModeError, SecondaryPath};
+
+/// A mode's name on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModeName {
+    /// A constant torque (--mean-torque-nm).
+    Passive,
+    /// T0 + Ta·sin(2πft + φ) on the plant's simulated clock.
+    Sine,
+    /// Adaptive cancellation of the force at the excitation frequency (estimated from the
+    /// test-machine LVDT unless --freq-hz is given).
+    Adaptive,
+}
+
+/// The controller's mode and its numbers.
+#[derive(Debug, Clone, PartialEq, clap::Args)]
+pub struct ModeArgs {
+    /// The controller mode (default: passive for `controller run`, adaptive for `hil`).
+    #[arg(long, value_enum)]
+    pub mode: Option<ModeName>,
+    /// Mean torque T0, N·m: passive's constant torque (0 = motor open circuit), the preload of
+    /// sine and adaptive (the paper's is 1).
+    #[arg(long, alias = "torque-nm", default_value_t = 1.0, allow_negative_numbers = true, value_parser = finite)]
+    pub mean_torque_nm: f64,
+    /// sine: torque amplitude Ta, N·m (default 0; `hil run`: searched in process).
+    #[arg(long, allow_negative_numbers = true, value_parser = finite)]
+    pub torque_amplitude_nm: Option<f64>,
+    /// sine: phase φ relative to the displacement, degrees (default 0; `hil run`: searched).
+    #[arg(long, allow_negative_numbers = true, value_parser = finite)]
+    pub torque_phase_deg: Option<f64>,
+    /// sine: the frequency, Hz (default: the excitation's); adaptive: the excitation frequency
+    /// if known (default: estimated from the test-machine LVDT).
+    #[arg(long = "torque-freq-hz", value_parser = positive)]
+    pub torque_freq_hz: Option<f64>,
+    /// adaptive: Newton step μ of each update, in (0, 1].
+    #[arg(long, default_value_t = 0.7, value_parser = fraction)]
+    pub gain: f64,
+    /// adaptive: weight of each secant measurement of the secondary path, in (0, 1].
+    #[arg(long, default_value_t = 0.5, value_parser = fraction)]
+    pub identification: f64,
+    /// adaptive: the drive's peak torque, N·m.
+    #[arg(long, default_value_t = 6.0, value_parser = positive)]
+    pub peak_torque_nm: f64,
+    /// adaptive: the drive's continuous (RMS) torque, N·m.
+    #[arg(long, default_value_t = 2.1, value_parser = positive)]
+    pub continuous_torque_nm: f64,
+    /// adaptive: the largest rate of change of the torque demand, N·m/s.
+    #[arg(long, default_value_t = 2000.0, value_parser = positive)]
+    pub slew_nm_per_s: f64,
+    /// adaptive: ramp time of the preload at start, s.
+    #[arg(long, default_value_t = 0.1, value_parser = non_negative)]
+    pub preload_ramp_s: f64,
+}
+
+impl ModeArgs {
+    /// The mode, with `default` where no `--mode` was given and `excitation_hz` for sine's
+    /// frequency where no `--torque-freq-hz` was.
+    pub fn mode(&self, default: ModeName, excitation_hz: f64) -> Result<Mode, ModeError> {
+        let mode = match self.mode.unwrap_or(default) {
+            ModeName::Passive => Mode::Passive { torque_nm: self.mean_torque_nm },
+            ModeName::Sine => Mode::Sine {
+                mean_nm: self.mean_torque_nm,
+                amplitude_nm: self.torque_amplitude_nm.unwrap_or(0.0),
+                freq_hz: self.torque_freq_hz.unwrap_or(excitation_hz),
+                phase_deg: self.torque_phase_deg.unwrap_or(0.0),
+            },
+            ModeName::Adaptive => Mode::Adaptive(AdaptiveConfig {
+                mean_nm: self.mean_torque_nm,
+                freq_hz: self.torque_freq_hz,
+                gain: self.gain,
+                identification: self.identification,
+                preload_ramp_s: self.preload_ramp_s,
+                peak_nm: self.peak_torque_nm,
+                continuous_nm: self.continuous_torque_nm,
+                slew_nm_per_s: self.slew_nm_per_s,
+                path: SecondaryPath::default(),
+            }),
+        };
+        mode.validate()?;
+        Ok(mode)
+    }
+
+    /// The flags of a mode (those it does not use keep their defaults).
+    pub fn from_mode(mode: &Mode) -> Self {
+        let d = AdaptiveConfig::default();
+        let mut a = Self {
+            mode: Some(ModeName::Passive),
+            mean_torque_nm: 0.0,
+            torque_amplitude_nm: None,
+            torque_phase_deg: None,
+            torque_freq_hz: None,
+            gain: d.gain,
+            identification: d.identification,
+            peak_torque_nm: d.peak_nm,
+            continuous_torque_nm: d.continuous_nm,
+            slew_nm_per_s: d.slew_nm_per_s,
+            preload_ramp_s: d.preload_ramp_s,
+        };
+        match mode {
+            Mode::Passive { torque_nm } => a.mean_torque_nm = *torque_nm,
+            Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg } => {
+                a.mode = Some(ModeName::Sine);
+                (a.mean_torque_nm, a.torque_amplitude_nm) = (*mean_nm, Some(*amplitude_nm));
+                (a.torque_phase_deg, a.torque_freq_hz) = (Some(*phase_deg), Some(*freq_hz));
+            }
+            Mode::Adaptive(c) => {
+                a.mode = Some(ModeName::Adaptive);
+                (a.mean_torque_nm, a.torque_freq_hz, a.gain, a.identification) =
+                    (c.mean_nm, c.freq_hz, c.gain, c.identification);
+                (a.peak_torque_nm, a.continuous_torque_nm) = (c.peak_nm, c.continuous_nm);
+                (a.slew_nm_per_s, a.preload_ramp_s) = (c.slew_nm_per_s, c.preload_ramp_s);
+            }
+        }
+        a
+    }
+
+    /// The flags that give these values to `controller run` (every number exactly: Rust prints
+    /// an f64 so that it parses back to the same bits).
+    pub fn to_args(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        let mut put = |flag: &str, value: String| v.extend([flag.to_string(), value]);
+        if let Some(name) = self.mode.and_then(|m| clap::ValueEnum::to_possible_value(&m)) {
+            put("--mode", name.get_name().to_string());
+        }
+        put("--mean-torque-nm", self.mean_torque_nm.to_string());
+        for (flag, value) in [
+            ("--torque-amplitude-nm", self.torque_amplitude_nm),
+            ("--torque-phase-deg", self.torque_phase_deg),
+            ("--torque-freq-hz", self.torque_freq_hz),
+        ] {
+            if let Some(x) = value {
+                put(flag, x.to_string());
+            }
+        }
+        put("--gain", self.gain.to_string());
+        put("--identification", self.identification.to_string());
+        put("--peak-torque-nm", self.peak_torque_nm.to_string());
+        put("--continuous-torque-nm", self.continuous_torque_nm.to_string());
+        put("--slew-nm-per-s", self.slew_nm_per_s.to_string());
+        put("--preload-ramp-s", self.preload_ramp_s.to_string());
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::*;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        mode: ModeArgs,
+    }
+
+    fn parse(args: &[String]) -> ModeArgs {
+        Cli::try_parse_from(std::iter::once("controller".to_string()).chain(args.iter().cloned())).unwrap().mode
+    }
+
+    #[test]
+    fn the_flags_handed_on_parse_back_to_the_same_mode() {
+        let modes = [
+            Mode::Passive { torque_nm: 0.0 },
+            Mode::Passive { torque_nm: -0.1 },
+            Mode::Sine { mean_nm: 1.0, amplitude_nm: 0.575_123_456_789, freq_hz: 20.0, phase_deg: -97.3 },
+            Mode::Adaptive(AdaptiveConfig::default()),
+            Mode::Adaptive(AdaptiveConfig { freq_hz: Some(17.5), gain: 0.1 + 0.2, ..AdaptiveConfig::default() }),
+        ];
+        for mode in modes {
+            let args = ModeArgs::from_mode(&mode);
+            let back = parse(&args.to_args());
+            assert_eq!(back, args, "{:?}", args.to_args());
+            assert_eq!(back.mode(ModeName::Passive, 20.0).unwrap(), mode);
+        }
+    }
+
+    #[test]
+    fn the_old_spelling_of_the_passive_torque_still_works() {
+        let a = parse(&["--mode".into(), "passive".into(), "--torque-nm".into(), "0.5".into()]);
+        assert_eq!(a.mode(ModeName::Adaptive, 20.0).unwrap(), Mode::Passive { torque_nm: 0.5 });
+        assert!(Cli::try_parse_from(["c", "--gain", "1.5"]).is_err());
+    }
+}

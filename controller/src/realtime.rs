@@ -1,0 +1,348 @@
+//! `controller run`: the controller behind the bridge. It answers the newest sensor sample with
+//! one command, stamped with its receive and send times, and accounts for every sample.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use bridge::clock;
+use bridge::latency::LatencyHistogram;
+use bridge::pacing::{Pacer, WaitMode};
+use bridge::sample::{Command, SensorSample, command_flags, sensor_flags};
+use bridge::sequence::{SequenceTracker, Step};
+use bridge::service::PeerState;
+use bridge::summary::{ControllerLatency, ControllerSummary};
+use bridge::{BridgeError, ControllerEnd, Namespace};
+
+use crate::Controller;
+
+/// What to do when the plant ends its run (`--on-plant-end`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum OnPlantEnd {
+    /// Wait for the next plant run.
+    Wait,
+    /// Exit with the summary.
+    Exit,
+}
+
+/// How the controller runs.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    /// Services' namespace.
+    pub namespace: Namespace,
+    /// Wait mode.
+    pub wait: WaitMode,
+    /// `hybrid`'s spin margin, ns.
+    pub spin_margin_ns: u64,
+    /// What to do at the plant's end of run.
+    pub on_plant_end: OnPlantEnd,
+    /// Folder for the `.hgrm` files.
+    pub out_dir: Option<PathBuf>,
+    /// After this long without a sample the controller asks the node registry whether the
+    /// plant is still there, ns.
+    pub plant_timeout_ns: u64,
+}
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The transport failed.
+    #[error(transparent)]
+    Bridge(#[from] BridgeError),
+    /// A histogram file could not be written.
+    #[error(transparent)]
+    File(#[from] bridge::files::FileError),
+}
+
+/// The controller's accounts of the samples it received and the commands it sent.
+#[derive(Default)]
+struct SampleAccounts {
+    received: u64,
+    lost: u64,
+    before_join: u64,
+    skipped: u64,
+    sent: u64,
+    limited: u64,
+    plant_runs: u64,
+    end_markers: u64,
+    plant_losses: u64,
+    samples: SequenceTracker,
+    /// This controller answered the plant's handshake, so it was there from sample 0 on.
+    handshaken: bool,
+}
+
+impl SampleAccounts {
+    /// Accounts one received sample's sequence number.
+    fn sequence(&mut self, seq: u64) {
+        match self.samples.observe(seq) {
+            Step::First { skipped } => {
+                self.plant_runs += 1;
+                // Joined during the run, or there from the start and the first ones overflowed.
+                if std::mem::take(&mut self.handshaken) {
+                    self.lost += skipped;
+                } else {
+                    self.before_join += skipped;
+                }
+            }
+            Step::Gap { missing } => self.lost += missing,
+            // A new plant run (the plant restarted and counts from 0 again).
+            Step::Restart { skipped } => {
+                self.plant_runs += 1;
+                self.before_join += skipped;
+            }
+            Step::Repeat => {
+                self.plant_runs += 1;
+                self.before_join = self.before_join.saturating_add(seq);
+            }
+            Step::Next | Step::Jump { .. } => {}
+        }
+    }
+
+    /// The plant's end-of-run marker, whose `seq` is the number of samples of its run: the tail
+    /// never received is lost (or, if nothing of the run was seen, was before this controller).
+    fn end_of_run(&mut self, count: u64) {
+        let seen = self.samples.last().is_some();
+        let missing = self.samples.end(count);
+        if seen {
+            self.lost += missing;
+        } else {
+            self.before_join += missing;
+        }
+        self.end_markers += 1;
+    }
+}
+
+/// Whether the loop goes on.
+#[derive(PartialEq, Eq)]
+enum Flow {
+    Continue,
+    Exit,
+}
+
+/// When samples come: the plant's period and the least transport delay seen, on this clock.
+#[derive(Default)]
+struct Timing {
+    previous: Option<SensorSample>,
+    period_ns: u64,
+    least_offset_ns: Option<i64>,
+}
+
+impl Timing {
+    /// Learns from a sample received at `rx`.
+    fn observe(&mut self, s: &SensorSample, rx: u64) {
+        if let Some(p) = self.previous
+            && s.seq > p.seq
+        {
+            self.period_ns = s.tick_time_ns.saturating_sub(p.tick_time_ns) / (s.seq - p.seq);
+        }
+        self.previous = Some(*s);
+        let offset = rx as i64 - s.tick_time_ns as i64;
+        self.least_offset_ns = Some(self.least_offset_ns.map_or(offset, |o| o.min(offset)));
+    }
+
+    /// When the next sample is due here: the plant's schedule (tick time + period) moved onto
+    /// this clock by the least delay seen, so a late wake-up does not push the next one later
+    /// (and no shared clock is assumed).
+    fn next_expected(&self) -> Option<u64> {
+        match (self.previous, self.least_offset_ns) {
+            (Some(p), Some(o)) if self.period_ns > 0 => {
+                Some((p.tick_time_ns as i64 + self.period_ns as i64 + o).max(0) as u64)
+            }
+            _ => None,
+        }
+    }
+
+    /// Whether a sample received at `rx` came on schedule (within half a period), so no older
+    /// one can be waiting behind it: it is answered at once, without draining the buffer first.
+    fn fresh(&self, s: &SensorSample, rx: u64) -> bool {
+        match self.least_offset_ns {
+            Some(o) if self.period_ns > 0 => rx as i64 - s.tick_time_ns as i64 - o < (self.period_ns / 2) as i64,
+            _ => false,
+        }
+    }
+}
+
+/// The controller's loop: wait, drain the samples that came, answer the newest, watch for a
+/// silent or dead plant.
+struct ControllerLoop<'a> {
+    cfg: &'a RunConfig,
+    end: ControllerEnd,
+    controller: Controller,
+    pacer: Pacer,
+    accounts: SampleAccounts,
+    compute: LatencyHistogram,
+    sensor_leg: LatencyHistogram,
+    timing: Timing,
+    last_arrival: u64,
+    silence_reported: bool,
+}
+
+impl ControllerLoop<'_> {
+    /// Idles in the wait mode until a sample may be there.
+    #[inline]
+    fn idle(&self) -> Result<(), BridgeError> {
+        match self.cfg.wait {
+            WaitMode::Spin => std::hint::spin_loop(),
+            WaitMode::Hybrid => {
+                if let Some(next) = self.timing.next_expected() {
+                    self.pacer.idle_towards(next, clock::now_ns());
+                }
+            }
+            WaitMode::Block => self.end.wait_for_sample(Duration::from_millis(100))?,
+        }
+        Ok(())
+    }
+
+    /// Takes every sample waiting: a fresh one is answered at once, else the newest is kept for
+    /// an answer after the drain (the others are skipped, counted).
+    #[inline]
+    fn drain(&mut self) -> Result<(Flow, Option<(SensorSample, u64)>), BridgeError> {
+        let mut newest: Option<(SensorSample, u64)> = None;
+        while let Some(s) = self.end.receive_sample()? {
+            let rx = clock::now_ns();
+            if s.flags & sensor_flags::END_OF_RUN != 0 {
+                self.accounts.end_of_run(s.seq);
+                self.timing = Timing::default();
+                if let Some((old, old_rx)) = newest.take() {
+                    self.answer(&old, old_rx)?;
+                }
+                if self.cfg.on_plant_end == OnPlantEnd::Exit {
+                    return Ok((Flow::Exit, None));
+                }
+                continue;
+            }
+            if s.flags & sensor_flags::HANDSHAKE != 0 {
+                // The plant waits for us before its clock starts: say we are here.
+                self.end.send(&Command { flags: command_flags::HANDSHAKE, ..Command::default() })?;
+                self.accounts.handshaken = true;
+                continue;
+            }
+            self.accounts.received += 1;
+            self.accounts.sequence(s.seq);
+            if newest.is_none() && self.timing.fresh(&s, rx) {
+                self.answer_on_time(&s, rx)?;
+                continue;
+            }
+            if newest.replace((s, rx)).is_some() {
+                self.accounts.skipped += 1;
+            }
+        }
+        Ok((Flow::Continue, newest))
+    }
+
+    /// Silence in the middle of a run: is the plant still there? (No sample is due, so this I/O
+    /// delays nothing.)
+    fn check_silence(&mut self) -> Result<Flow, BridgeError> {
+        let Some(seq) = self.accounts.samples.last() else { return Ok(Flow::Continue) };
+        if clock::now_ns() - self.last_arrival <= self.cfg.plant_timeout_ns || self.silence_reported {
+            return Ok(Flow::Continue);
+        }
+        self.silence_reported = true;
+        let state = bridge::service::peer_state(&self.cfg.namespace, "plant")?;
+        if state == PeerState::Alive {
+            println!("controller: plant silent after sample {seq}");
+            return Ok(Flow::Continue);
+        }
+        let how = if state == PeerState::Dead { "died" } else { "is gone" };
+        println!("controller: the plant {how} after sample {seq} (no end of run)");
+        self.accounts.plant_losses += 1;
+        self.accounts.samples.reset();
+        self.timing = Timing::default();
+        if self.cfg.on_plant_end == OnPlantEnd::Exit {
+            return Ok(Flow::Exit);
+        }
+        println!("controller: waiting for a plant in namespace {}", self.cfg.namespace);
+        Ok(Flow::Continue)
+    }
+
+    /// Answers a sample received at `rx` and learns its timing.
+    #[inline]
+    fn answer_on_time(&mut self, s: &SensorSample, rx: u64) -> Result<(), BridgeError> {
+        self.last_arrival = rx;
+        self.silence_reported = false;
+        self.answer(s, rx)?;
+        self.timing.observe(s, rx);
+        Ok(())
+    }
+
+    /// One command for one sample, numbered and stamped.
+    #[inline]
+    fn answer(&mut self, sample: &SensorSample, rx: u64) -> Result<(), BridgeError> {
+        let mut command = self.controller.step(sample);
+        if command.flags & command_flags::OUTPUT_LIMITED != 0 {
+            self.accounts.limited += 1;
+        }
+        command.seq = self.accounts.sent;
+        command.receive_time_ns = rx;
+        command.send_time_ns = clock::now_ns();
+        self.end.send(&command)?;
+        self.accounts.sent += 1;
+        self.compute.record(command.send_time_ns - rx);
+        self.sensor_leg.record(rx.saturating_sub(sample.send_time_ns));
+        Ok(())
+    }
+
+    /// Writes the histograms and returns the summary.
+    fn finish(self, notes: Vec<String>) -> Result<ControllerSummary, RunError> {
+        if let Some(dir) = &self.cfg.out_dir {
+            bridge::latency::write_hgrm_files(
+                dir,
+                &[("controller_compute.hgrm", &self.compute), ("controller_sensor_leg.hgrm", &self.sensor_leg)],
+            )?;
+        }
+        let a = &self.accounts;
+        Ok(ControllerSummary {
+            namespace: self.cfg.namespace.to_string(),
+            pid: std::process::id(),
+            mode: self.controller.mode().name().to_string(),
+            wait: self.cfg.wait.to_string(),
+            samples_received: a.received,
+            samples_lost: a.lost,
+            samples_before_join: a.before_join,
+            samples_skipped: a.skipped,
+            commands_sent: a.sent,
+            inputs_rejected: self.controller.inputs_rejected(),
+            outputs_limited: a.limited,
+            plant_runs: a.plant_runs,
+            end_markers: a.end_markers,
+            plant_losses: a.plant_losses,
+            latency_ns: ControllerLatency {
+                compute: self.compute.percentiles(),
+                sensor_leg: self.sensor_leg.percentiles(),
+            },
+            notes,
+        })
+    }
+}
+
+/// Runs the controller until a signal (or the plant's end of run, with [`OnPlantEnd::Exit`]).
+pub fn run(controller: Controller, cfg: &RunConfig, notes: Vec<String>) -> Result<ControllerSummary, RunError> {
+    let end = ControllerEnd::open(&cfg.namespace, cfg.wait)?;
+    if !end.plant_present() {
+        println!("controller: waiting for a plant in namespace {}", cfg.namespace);
+    }
+    let mut l = ControllerLoop {
+        cfg,
+        end,
+        controller,
+        pacer: Pacer { mode: cfg.wait, margin_ns: cfg.spin_margin_ns },
+        accounts: SampleAccounts::default(),
+        compute: LatencyHistogram::new(),
+        sensor_leg: LatencyHistogram::new(),
+        timing: Timing::default(),
+        last_arrival: clock::now_ns(),
+        silence_reported: false,
+    };
+    while !bridge::signal::termination_requested() {
+        l.idle()?;
+        let (flow, newest) = l.drain()?;
+        if flow == Flow::Exit {
+            break;
+        }
+        match newest {
+            Some((s, rx)) => l.answer_on_time(&s, rx)?,
+            None if l.check_silence()? == Flow::Exit => break,
+            None => {}
+        }
+    }
+    l.finish(notes)
+}

@@ -1,0 +1,131 @@
+//! The plant's command intake: it takes every command that has arrived, stamps it, puts it in
+//! its bucket (on time, late, rejected; losses from the gaps in the numbering) and keeps the one
+//! that answers the awaited sample for the next tick.
+
+use bridge::clock;
+use bridge::pacing::{Pacer, WaitMode};
+use bridge::sample::{Command, command_flags, sensor_flags};
+use bridge::sequence::Step;
+use bridge::{BridgeError, PlantEnd};
+
+use super::accounts::{Accounts, RING};
+
+/// The schedule: t_k = t0 + k·period.
+#[derive(Clone, Copy)]
+pub(super) struct Schedule {
+    pub t0: u64,
+    pub period: u64,
+}
+
+impl Schedule {
+    #[inline]
+    pub fn tick(&self, k: u64) -> u64 {
+        self.t0 + k * self.period
+    }
+}
+
+/// The loop's transport side: the bridge end, the accounts and the command awaited.
+pub(super) struct CommandIntake<'a> {
+    pub end: &'a PlantEnd,
+    pub accounts: Accounts,
+    pub pacer: Pacer,
+    pub schedule: Schedule,
+    pub limit_nm: f64,
+    /// The on-time answer to the awaited sample, once it has come.
+    pub pending: Option<Command>,
+    /// The awaited sample was answered with a command that was refused (lock-step goes on,
+    /// holding the last command, instead of waiting for an answer that will not come).
+    pub refused: bool,
+}
+
+impl CommandIntake<'_> {
+    /// Takes every waiting command. `awaited` is the sample whose answer is due at `deadline`;
+    /// `sent` how many samples exist.
+    #[inline]
+    pub fn poll(&mut self, awaited: Option<u64>, deadline: u64, sent: u64) -> Result<(), BridgeError> {
+        while let Some(c) = self.end.receive_command()? {
+            let now = clock::now_ns();
+            if c.flags & command_flags::HANDSHAKE != 0 {
+                continue; // a spare answer to a handshake sample: not a command
+            }
+            self.count(&c, sent);
+            let valid =
+                c.torque_demand_nm.is_finite() && c.torque_demand_nm.abs() <= self.limit_nm && c.answers_seq < sent;
+            if !valid {
+                self.accounts.rejected += 1;
+                self.accounts.carry_flags |= sensor_flags::COMMAND_REJECTED;
+                self.refused |= Some(c.answers_seq) == awaited;
+                continue;
+            }
+            self.take(c, now, awaited, deadline, sent);
+        }
+        Ok(())
+    }
+
+    /// Counts a received command and the gaps in the numbering before it.
+    #[inline]
+    fn count(&mut self, c: &Command, sent: u64) {
+        let a = &mut self.accounts;
+        a.commands_received += 1;
+        match a.commands.observe(c.seq) {
+            Step::First { skipped } => a.lost += skipped,
+            Step::Gap { missing } => a.lost += missing,
+            // In order, or a restarted controller counting from 0 again.
+            Step::Next | Step::Repeat | Step::Restart { .. } | Step::Jump { .. } => {}
+        }
+        if c.answers_seq < sent {
+            a.highest_answer = a.highest_answer.max(Some(c.answers_seq));
+        }
+    }
+
+    /// A valid command arrived at `now`: its latencies, and on time or late.
+    #[inline]
+    fn take(&mut self, c: Command, now: u64, awaited: Option<u64>, deadline: u64, sent: u64) {
+        let a = &mut self.accounts;
+        let j = c.answers_seq;
+        let recent = sent - j <= RING as u64;
+        let tick_time = if recent { a.tick_times[(j as usize) % RING] } else { self.schedule.tick(j) };
+        a.histograms.round_trip.record(now.saturating_sub(tick_time));
+        // The legs need the controller's stamps on this machine's clock: a client that does
+        // not stamp (zeros), or stamps on another clock, leaves them out.
+        let sent_at = a.send_times[(j as usize) % RING];
+        if recent && sent_at <= c.receive_time_ns && c.receive_time_ns <= c.send_time_ns && c.send_time_ns <= now {
+            a.histograms.sensor_leg.record(c.receive_time_ns - sent_at);
+            a.histograms.controller_compute.record(c.send_time_ns - c.receive_time_ns);
+            a.histograms.command_leg.record(now - c.send_time_ns);
+        }
+        if Some(j) == awaited && now <= deadline && self.pending.is_none() {
+            a.last_on_time_round_trip_ns = now.saturating_sub(tick_time);
+            self.pending = Some(c);
+        } else {
+            a.late += 1;
+            a.carry_flags |= sensor_flags::COMMAND_LATE;
+        }
+    }
+
+    /// Waits in the pacer's mode until `deadline`, polling for the answer to `awaited`; with
+    /// `until_answer`, returns as soon as that answer is there. Returns the time it returned.
+    #[inline]
+    pub fn wait(
+        &mut self,
+        awaited: Option<u64>,
+        deadline: u64,
+        sent: u64,
+        until_answer: bool,
+    ) -> Result<u64, BridgeError> {
+        loop {
+            let now = clock::now_ns();
+            self.poll(awaited, deadline, sent)?;
+            let answered = awaited.is_none() || self.pending.is_some() || self.refused;
+            if now >= deadline || (until_answer && answered) {
+                return Ok(now);
+            }
+            match self.pacer.mode {
+                WaitMode::Spin => std::hint::spin_loop(),
+                WaitMode::Hybrid | WaitMode::Block if answered => self.pacer.idle_towards(deadline, now),
+                WaitMode::Hybrid => std::hint::spin_loop(),
+                WaitMode::Block => self.end.wait_for_command(std::time::Duration::from_nanos(deadline - now))?,
+            }
+        }
+    }
+}

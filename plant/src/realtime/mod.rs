@@ -1,0 +1,184 @@
+//! `plant run`: the rig as a real-time process behind the bridge. It owns the clock.
+//!
+//! Each tick k has a scheduled time t_k = t_0 + k·T:
+//! 1. the command answering sample k-1 is due at t_k; it is applied (zero-order hold over the
+//!    tick: a one-sample delay, like a digital drive). If it has not arrived by t_k, that is a
+//!    deadline miss: counted, flagged in sample k, the last command held; after
+//!    `safe_after_misses` misses in a row the plant holds its safe torque until the controller
+//!    answers on time again (an *outage*);
+//! 2. the model advances one period: as soon as the answer is there, ahead of t_k, so that
+//! 3. sample k is released at t_k exactly, stamped with t_k (its *scheduled* time: lateness shows
+//!    up in the round trip instead of being hidden).
+//!
+//! Between ticks the plant polls the command subscriber and stamps each arrival; a command that
+//! arrives after its deadline is counted late and never applied out of order. In lock-step the
+//! plant instead waits for each answer and goes on at once, as fast as the two processes allow.
+//! The loop allocates nothing of its own, takes no lock and does no I/O: a watchdog thread
+//! reports outages and dead controllers from atomics, and files are written after the loop.
+//!
+//! - [`plant_loop`]: the loop as a type (handshake, tick, drain, finish).
+//! - [`intake`]: the command intake (polling, stamping, on time or late, the schedule).
+//! - [`accounts`]: the run's counts, histograms and sample times.
+//! - [`recorder`]: the force and torque measures, whole run and period by period.
+//! - [`watchdog`]: the thread that reports outages and dead controllers.
+//! - [`tick_log`]: the per-tick log and its interval log.
+
+mod accounts;
+mod intake;
+mod plant_loop;
+mod recorder;
+mod tick_log;
+mod watchdog;
+
+use std::path::PathBuf;
+
+use bridge::pacing::WaitMode;
+use bridge::sample::ChannelDigest;
+use bridge::summary::PlantSummary;
+use bridge::{BridgeError, Namespace, PlantEnd};
+
+use crate::{Excitation, Params};
+use accounts::Accounts;
+use plant_loop::PlantLoop;
+
+pub use tick_log::{ROUND_TRIP_HLOG, TICK_LOG, TICK_MISS, TICK_NONE};
+
+/// The torque the plant holds while the controller is absent or silent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SafeTorque {
+    /// This torque, N·m.
+    Fixed(f64),
+    /// The mean of the recent commands (zero dynamic torque: a preload stays, its sine stops).
+    HoldMean,
+}
+
+/// How the plant runs.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    /// Services' namespace.
+    pub namespace: Namespace,
+    /// Tick rate, Hz (sets the model's step also in lock-step).
+    pub rate_hz: f64,
+    /// Ticks to run (`None`: until SIGINT/SIGTERM).
+    pub ticks: Option<u64>,
+    /// Wait for every command instead of keeping time.
+    pub lockstep: bool,
+    /// Wait mode between ticks.
+    pub wait: WaitMode,
+    /// `hybrid`'s spin margin, ns.
+    pub spin_margin_ns: u64,
+    /// Torque held when no controller answers.
+    pub safe_torque: SafeTorque,
+    /// Misses in a row after which the safe torque is held.
+    pub safe_after_misses: u64,
+    /// Commands beyond ±this are refused as out of range, N·m.
+    pub command_limit_nm: f64,
+    /// Settling time before the force is measured, s.
+    pub settle_s: f64,
+    /// How long to wait for a controller before the first tick (`None`: forever), s.
+    pub start_timeout_s: Option<f64>,
+    /// How long to wait for late answers after the last tick, ns.
+    pub drain_ns: u64,
+    /// Lock-step: how long to wait for one answer before giving up, ns.
+    pub lockstep_timeout_ns: u64,
+    /// Folder for the `.hgrm` histogram files (written after the loop).
+    pub out_dir: Option<PathBuf>,
+    /// Also write [`TICK_LOG`] into `out_dir`: one word per tick (needs `ticks`).
+    pub tick_log: bool,
+}
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The transport failed.
+    #[error(transparent)]
+    Bridge(#[from] BridgeError),
+    /// A result file could not be written.
+    #[error(transparent)]
+    File(#[from] bridge::files::FileError),
+    /// No controller came.
+    #[error("no controller connected in namespace {namespace} within {seconds} s")]
+    NoController {
+        /// The namespace.
+        namespace: String,
+        /// The time waited.
+        seconds: f64,
+    },
+    /// In lock-step the controller stopped answering.
+    #[error("lock-step: no answer to sample {seq} within {seconds} s (controller gone?)")]
+    LockstepSilence {
+        /// The sample unanswered.
+        seq: u64,
+        /// The time waited.
+        seconds: f64,
+    },
+}
+
+/// Runs the plant behind the bridge until its ticks are done or a signal stops it.
+pub fn run(
+    params: &Params,
+    excitation: Excitation,
+    cfg: &RunConfig,
+    notes: Vec<String>,
+) -> Result<PlantSummary, RunError> {
+    let end = PlantEnd::open(&cfg.namespace, cfg.wait)?;
+    let Some(mut plant_loop) = PlantLoop::handshake(&end, params, excitation, cfg)? else {
+        return Ok(summary(cfg, 0.0, &Accounts::new(), 0, 0.0, notes));
+    };
+    while plant_loop.running() {
+        if let Err(e) = plant_loop.tick() {
+            if matches!(e, RunError::LockstepSilence { .. }) {
+                plant_loop.abort()?;
+            }
+            return Err(e);
+        }
+    }
+    plant_loop.drain()?;
+    plant_loop.finish(notes)
+}
+
+/// The summary of `cycles` ticks from the accounts (the force, the digest and the schedule are
+/// the loop's to add).
+fn summary(
+    cfg: &RunConfig,
+    sim_time_s: f64,
+    a: &Accounts,
+    cycles: u64,
+    duration_s: f64,
+    notes: Vec<String>,
+) -> PlantSummary {
+    let tick_s = 1.0 / cfg.rate_hz;
+    PlantSummary {
+        namespace: cfg.namespace.to_string(),
+        pid: std::process::id(),
+        rate_hz: cfg.rate_hz,
+        lockstep: cfg.lockstep,
+        wait: cfg.wait.to_string(),
+        duration_s,
+        sim_time_s,
+        cycles,
+        samples_sent: cycles,
+        samples_undelivered: a.undelivered,
+        commands_received: a.commands_received,
+        on_time_commands: a.on_time,
+        deadline_misses: a.misses,
+        late_commands: a.late,
+        rejected_commands: a.rejected,
+        lost_commands: a.lost,
+        safe_state_ticks: a.safe_ticks,
+        outages: a.outages,
+        broken_s: a.broken_ticks as f64 * tick_s,
+        longest_outage_s: a.longest_outage_ticks as f64 * tick_s,
+        controller_deaths: 0,
+        lockstep_steps_per_s: (cfg.lockstep && duration_s > 0.0).then(|| cycles as f64 / duration_s),
+        channels_digest: format!("{:016x}", ChannelDigest::default().0),
+        saturated_ticks: a.saturated_ticks,
+        latency_ns: a.histograms.latency(),
+        force: None,
+        periods_recorded: 0,
+        periods_dropped: 0,
+        first_tick_ns: None,
+        period_ns: None,
+        notes,
+    }
+}

@@ -1,0 +1,378 @@
+//! The plant's loop as a type: [`PlantLoop::handshake`], then [`PlantLoop::tick`] until the run
+//! is over, then [`PlantLoop::drain`] and [`PlantLoop::finish`]. A tick reads like the README:
+//! apply the answer to sample k-1, step the model, release sample k.
+
+use std::sync::atomic::Ordering;
+
+use bridge::clock;
+use bridge::pacing::Pacer;
+use bridge::sample::{ChannelDigest, SensorSample, command_flags, sensor_flags};
+use bridge::summary::PlantSummary;
+use bridge::{BridgeError, PlantEnd};
+
+use super::accounts::{Accounts, RING};
+use super::intake::{CommandIntake, Schedule};
+use super::recorder::ForceRecorder;
+use super::tick_log::TickLog;
+use super::watchdog::Watchdog;
+use super::{RunConfig, RunError, SafeTorque};
+use crate::{Excitation, Output, Params, Plant};
+
+/// What the drive is holding, and the run of misses and the outage it is in.
+struct Hold {
+    /// The last command applied, N·m.
+    torque_nm: f64,
+    /// The mean of the commands (for the hold-mean safe torque), over about 0.25 s.
+    command_mean_nm: f64,
+    mean_alpha: f64,
+    misses_in_row: u64,
+    outage_start: Option<u64>,
+}
+
+/// How the answer due at a tick went.
+struct Applied {
+    demand_nm: f64,
+    flags: u32,
+    round_trip_ns: u32,
+}
+
+/// The plant's loop, between its handshake and its end.
+pub(super) struct PlantLoop<'a> {
+    cfg: &'a RunConfig,
+    params: &'a Params,
+    excitation: Excitation,
+    plant: Plant,
+    intake: CommandIntake<'a>,
+    recorder: ForceRecorder,
+    tick_log: TickLog,
+    digest: ChannelDigest,
+    hold: Hold,
+    watchdog: Watchdog,
+    dt: f64,
+    /// The next tick.
+    k: u64,
+    loop_start_ns: u64,
+}
+
+impl<'a> PlantLoop<'a> {
+    /// Waits until a controller has answered a handshake sample (so both directions are connected
+    /// and it misses no sample of the run), then prepares the run: `None` if a signal came first.
+    pub fn handshake(
+        end: &'a PlantEnd,
+        params: &'a Params,
+        excitation: Excitation,
+        cfg: &'a RunConfig,
+    ) -> Result<Option<Self>, RunError> {
+        if !wait_for_controller(end, cfg)? {
+            return Ok(None);
+        }
+        let period = (1e9 / cfg.rate_hz).round() as u64;
+        let dt = period as f64 * 1e-9;
+        let watchdog = Watchdog::spawn(cfg.namespace.clone(), period, cfg.lockstep);
+        // The measures, preallocated for the whole run.
+        let capacity = match cfg.ticks {
+            Some(n) => (n as f64 / cfg.rate_hz * excitation.max_frequency_hz() * 1.2) as usize + 16,
+            None => 100_000,
+        };
+        let recorder = ForceRecorder::new(cfg.settle_s, excitation.frequency_hz(0.0), capacity);
+        let tick_log = TickLog::new(cfg.ticks.filter(|_| cfg.tick_log));
+        let schedule = Schedule { t0: clock::now_ns() + 1_000_000, period };
+        Ok(Some(Self {
+            cfg,
+            params,
+            plant: Plant::new(params, excitation.clone()),
+            recorder,
+            excitation,
+            intake: CommandIntake {
+                end,
+                accounts: Accounts::new(),
+                pacer: Pacer { mode: cfg.wait, margin_ns: cfg.spin_margin_ns },
+                schedule,
+                limit_nm: cfg.command_limit_nm,
+                pending: None,
+                refused: false,
+            },
+            tick_log,
+            digest: ChannelDigest::default(),
+            hold: Hold {
+                torque_nm: 0.0,
+                command_mean_nm: 0.0,
+                mean_alpha: (dt / 0.25).min(1.0),
+                misses_in_row: 0,
+                outage_start: None,
+            },
+            watchdog,
+            dt,
+            k: 0,
+            loop_start_ns: clock::now_ns(),
+        }))
+    }
+
+    /// Whether another tick is to run.
+    pub fn running(&self) -> bool {
+        self.cfg.ticks.is_none_or(|n| self.k < n) && !bridge::signal::termination_requested()
+    }
+
+    /// Tick k at its scheduled time t_k: 1. apply the answer to sample k-1 (due at t_k), 2. step
+    /// the model (ahead of t_k when the answer came early), 3. release sample k at t_k.
+    #[inline]
+    pub fn tick(&mut self) -> Result<(), RunError> {
+        let t_k = if self.cfg.lockstep { 0 } else { self.intake.schedule.tick(self.k) };
+        let wake = self.await_answer(t_k)?;
+        let applied = self.apply_answer();
+        let step_start = clock::now_ns();
+        let out = self.plant.step(applied.demand_nm, self.dt);
+        let accounts = &mut self.intake.accounts;
+        accounts.histograms.step.record(clock::now_ns() - step_start);
+        if out.flags & (sensor_flags::PEAK_LIMIT | sensor_flags::CONTINUOUS_LIMIT) != 0 {
+            accounts.saturated_ticks += 1;
+        }
+        self.release(t_k, wake, &out, applied.flags | out.flags, applied.round_trip_ns)
+    }
+
+    /// Waits for the answer to sample k-1: until t_k, or in lock-step until it comes (a silent
+    /// controller fails the run). Returns when the wait ended.
+    #[inline]
+    fn await_answer(&mut self, t_k: u64) -> Result<u64, RunError> {
+        let (k, awaited) = (self.k, self.k.checked_sub(1));
+        if !self.cfg.lockstep {
+            return Ok(self.intake.wait(awaited, t_k, k, true)?);
+        }
+        let timeout = self.cfg.lockstep_timeout_ns;
+        let t = self.intake.wait(awaited, clock::now_ns() + timeout, k, true)?;
+        if awaited.is_some() && self.intake.pending.is_none() && !self.intake.refused {
+            return Err(RunError::LockstepSilence { seq: k - 1, seconds: timeout as f64 * 1e-9 });
+        }
+        Ok(t)
+    }
+
+    /// Applies the answer to sample k-1, or counts its miss; holds the safe torque while the
+    /// controller is absent or silent.
+    #[inline]
+    fn apply_answer(&mut self) -> Applied {
+        let k = self.k;
+        let due = k > 0;
+        let safe_torque = match self.cfg.safe_torque {
+            SafeTorque::Fixed(t) => t,
+            SafeTorque::HoldMean => self.hold.command_mean_nm,
+        };
+        self.intake.refused = false;
+        let mut applied = Applied { demand_nm: 0.0, flags: 0, round_trip_ns: 0 };
+        let (hold, accounts, watch) = (&mut self.hold, &mut self.intake.accounts, &self.watchdog.flags);
+        if due {
+            match self.intake.pending.take() {
+                Some(c) => {
+                    accounts.on_time += 1;
+                    applied.round_trip_ns = u32::try_from(accounts.last_on_time_round_trip_ns).unwrap_or(u32::MAX);
+                    hold.torque_nm = c.torque_demand_nm;
+                    hold.command_mean_nm += hold.mean_alpha * (hold.torque_nm - hold.command_mean_nm);
+                    hold.misses_in_row = 0;
+                    if let Some(start) = hold.outage_start.take() {
+                        accounts.close_outage(start, k);
+                        watch.in_outage.store(false, Ordering::Relaxed);
+                    }
+                }
+                None => {
+                    accounts.misses += 1;
+                    hold.misses_in_row += 1;
+                    applied.flags |= sensor_flags::COMMAND_MISSING;
+                    if hold.misses_in_row == self.cfg.safe_after_misses {
+                        accounts.outages += 1;
+                        let start = k + 1 - hold.misses_in_row;
+                        hold.outage_start = Some(start);
+                        watch.outage_started_tick.store(start, Ordering::Relaxed);
+                        watch.in_outage.store(true, Ordering::Relaxed);
+                    }
+                }
+            }
+        }
+        let missed = applied.flags & sensor_flags::COMMAND_MISSING != 0;
+        self.tick_log.set(k, due, (!missed).then_some(applied.round_trip_ns));
+        applied.demand_nm = if hold.misses_in_row >= self.cfg.safe_after_misses || !due {
+            applied.flags |= sensor_flags::SAFE_STATE;
+            accounts.safe_ticks += 1;
+            safe_torque
+        } else {
+            hold.torque_nm
+        };
+        applied
+    }
+
+    /// Releases sample k at t_k (in lock-step: now), stamped with that time, and records it.
+    #[inline]
+    fn release(
+        &mut self,
+        t_k: u64,
+        mut wake: u64,
+        out: &Output,
+        flags: u32,
+        round_trip_ns: u32,
+    ) -> Result<(), RunError> {
+        let k = self.k;
+        if !self.cfg.lockstep && wake < t_k {
+            wake = self.intake.wait(None, t_k, k, false)?;
+        }
+        let accounts = &mut self.intake.accounts;
+        let tick_time = if self.cfg.lockstep { clock::now_ns() } else { t_k };
+        accounts.histograms.wake_lateness.record(wake.saturating_sub(tick_time));
+        let flags = flags | std::mem::take(&mut accounts.carry_flags);
+        let send_time = clock::now_ns();
+        accounts.tick_times[(k as usize) % RING] = tick_time;
+        accounts.send_times[(k as usize) % RING] = send_time;
+        let sample = SensorSample {
+            seq: k,
+            tick_time_ns: tick_time,
+            send_time_ns: send_time,
+            sim_time_s: out.sim_time_s,
+            channels: out.channels,
+            applied_torque_nm: out.applied_torque_nm,
+            flags,
+            round_trip_ns,
+        };
+        if self.intake.end.publish(&sample)? == 0 {
+            accounts.undelivered += 1;
+        }
+        self.digest.add(&sample);
+        let t = out.sim_time_s;
+        let x = out.channels.test_machine_position_m;
+        let (force, torque) = (out.channels.load_cell_force_n, out.applied_torque_nm);
+        self.recorder.push(t, self.dt, x, self.excitation.frequency_hz(t), force, torque);
+        self.k += 1;
+        self.watchdog.flags.tick.store(self.k, Ordering::Relaxed);
+        Ok(())
+    }
+
+    /// After the last tick: the answer to the last sample is due at t_k too; when it misses, the
+    /// controller's late answer is waited for (so that every command it sends is received and
+    /// accounted); then the end-of-run marker goes out.
+    pub fn drain(&mut self) -> Result<(), RunError> {
+        let k = self.k;
+        if k > 0 {
+            let deadline = if self.cfg.lockstep {
+                clock::now_ns() + self.cfg.lockstep_timeout_ns
+            } else {
+                self.intake.schedule.tick(k)
+            };
+            self.intake.wait(Some(k - 1), deadline, k, true)?;
+            if self.intake.pending.take().is_some() {
+                self.intake.accounts.on_time += 1;
+            } else {
+                self.intake.accounts.misses += 1;
+                let grace = clock::now_ns() + self.cfg.drain_ns;
+                while clock::now_ns() < grace
+                    && self.intake.accounts.highest_answer < Some(k - 1)
+                    && self.intake.end.controller_present()
+                {
+                    self.intake.poll(None, 0, k)?;
+                    std::hint::spin_loop();
+                }
+            }
+        }
+        self.end_of_run()
+    }
+
+    /// Closes an open outage and publishes the end-of-run marker (its `seq` is the number of
+    /// samples of the run).
+    fn end_of_run(&mut self) -> Result<(), RunError> {
+        let k = self.k;
+        if let Some(start) = self.hold.outage_start.take() {
+            self.intake.accounts.close_outage(start, k);
+        }
+        if k > 0 {
+            let now = clock::now_ns();
+            let marker = SensorSample {
+                seq: k,
+                tick_time_ns: now,
+                send_time_ns: now,
+                sim_time_s: self.plant.time_s(),
+                flags: sensor_flags::END_OF_RUN,
+                ..SensorSample::default()
+            };
+            self.intake.end.publish(&marker)?;
+        }
+        Ok(())
+    }
+
+    /// Ends a run that failed: the end-of-run marker still goes out, so the controller is told.
+    pub fn abort(mut self) -> Result<(), RunError> {
+        self.end_of_run()?;
+        // The run's error is what is reported; the watchdog's count goes with the run.
+        let _ = self.watchdog.finish();
+        Ok(())
+    }
+
+    /// Stops the watchdog, writes the run's files and returns its summary.
+    pub fn finish(self, mut notes: Vec<String>) -> Result<PlantSummary, RunError> {
+        let loop_end = clock::now_ns();
+        let controller_deaths = self.watchdog.finish().unwrap_or_else(|note| {
+            notes.push(note);
+            0
+        });
+        let cfg = self.cfg;
+        let accounts = &self.intake.accounts;
+        let schedule = self.intake.schedule;
+        if let Some(dir) = &cfg.out_dir {
+            bridge::latency::write_hgrm_files(dir, &accounts.histograms.files())?;
+            bridge::summary::PeriodRecord::write_csv(
+                &dir.join(bridge::summary::PeriodRecord::FILE),
+                &self.recorder.log,
+            )?;
+            if cfg.tick_log {
+                self.tick_log.write(dir, self.k, schedule.period)?;
+            }
+        }
+        let duration_s = loop_end.saturating_sub(self.loop_start_ns) as f64 * 1e-9;
+        let force =
+            self.recorder.force_summary(self.excitation.amplitude_m(), self.params.flex_plate.stiffness_n_per_m);
+        let mut summary = super::summary(cfg, self.plant.time_s(), accounts, self.k, duration_s, notes);
+        summary.force = force;
+        summary.channels_digest = format!("{:016x}", self.digest.0);
+        summary.controller_deaths = controller_deaths;
+        summary.periods_recorded = self.recorder.log.len() as u64;
+        summary.periods_dropped = self.recorder.dropped;
+        if !cfg.lockstep {
+            summary.first_tick_ns = Some(schedule.t0);
+            summary.period_ns = Some(schedule.period);
+        }
+        Ok(summary)
+    }
+}
+
+/// Sends handshake samples until a controller answers one: `false` if a signal came first.
+fn wait_for_controller(end: &PlantEnd, cfg: &RunConfig) -> Result<bool, RunError> {
+    let waiting_since = clock::now_ns();
+    let mut told = false;
+    let hello = SensorSample { flags: sensor_flags::HANDSHAKE, ..SensorSample::default() };
+    loop {
+        if bridge::signal::termination_requested() {
+            return Ok(false);
+        }
+        if let Some(limit) = cfg.start_timeout_s
+            && (clock::now_ns() - waiting_since) as f64 * 1e-9 > limit
+        {
+            return Err(RunError::NoController { namespace: cfg.namespace.to_string(), seconds: limit });
+        }
+        if !told && !end.controller_present() {
+            println!("plant: waiting for a controller in namespace {}", cfg.namespace);
+            told = true;
+        }
+        end.publish(&SensorSample { send_time_ns: clock::now_ns(), ..hello })?;
+        if handshake_answered(end)? {
+            return Ok(true);
+        }
+    }
+}
+
+/// Watches the commands for 1 ms for an answer to a handshake sample.
+fn handshake_answered(end: &PlantEnd) -> Result<bool, BridgeError> {
+    let until = clock::now_ns() + 1_000_000;
+    while clock::now_ns() < until {
+        while let Some(c) = end.receive_command()? {
+            if c.flags & command_flags::HANDSHAKE != 0 {
+                return Ok(true);
+            }
+        }
+        clock::sleep_until_ns(clock::now_ns() + 50_000);
+    }
+    Ok(false)
+}

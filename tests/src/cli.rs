@@ -1,0 +1,313 @@
+//! `hil`'s command line: one type per subcommand, in the vocabulary every binary shares (the
+//! loop's wait modes, viz's priorities and the controller's mode flags are the same types as in
+//! `plant`, `viz` and `controller`).
+
+use std::path::PathBuf;
+
+use bridge::Namespace;
+use bridge::cli::{duration_s, finite, namespace, non_negative, positive, tick_rate_hz};
+use bridge::pacing::WaitMode;
+use bridge::rt::ObserverPriority;
+use clap::{Parser, Subcommand, ValueEnum};
+use controller::cli::ModeArgs;
+
+/// The HIL test bench.
+#[derive(Parser)]
+#[command(name = "hil", version, about = "HIL test bench for the Resonant EHA: run, measure, list")]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// `hil`'s subcommands.
+#[derive(Subcommand)]
+pub enum Command {
+    /// Plant and controller as separate processes: the paper's 20 Hz, 0.18 mm experiment with
+    /// 1 N·m preload at 10 kHz by default, the adaptive controller cancelling the force, with its
+    /// summary, histograms and logs in a run folder.
+    Run(Box<RunArgs>),
+    /// The closed loop at several rates, with same-run baselines and an optional CPU load.
+    Stress(Box<StressArgs>),
+    /// The paper's experiments through the bridge (lock-step unless --realtime).
+    Experiment(Box<ExperimentArgs>),
+    /// (internal) The ponger of a stress baseline.
+    #[command(hide = true)]
+    Pong {
+        /// The baseline's transport.
+        #[arg(long, value_enum)]
+        transport: Transport,
+        /// Namespace of the baseline.
+        #[arg(long, value_parser = namespace)]
+        namespace: Namespace,
+    },
+    /// (internal) Burn one CPU for a while.
+    #[command(hide = true)]
+    Burn {
+        /// How long, s.
+        #[arg(long, value_parser = non_negative)]
+        seconds: f64,
+    },
+    /// List the live services and nodes of a namespace.
+    Services {
+        /// Namespace to list.
+        #[arg(long, env = bridge::service::NAMESPACE_ENV, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = namespace)]
+        namespace: Namespace,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// A stress baseline's transport.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Transport {
+    /// Bare iceoryx2 publish-subscribe.
+    Iceoryx2,
+    /// Raw shared memory.
+    Raw,
+}
+
+/// Where viz sends what it sees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum VizSink {
+    /// recording.rrd in the run folder.
+    Save,
+    /// A local rerun viewer.
+    Spawn,
+    /// A running viewer at --viz-url.
+    Connect,
+    /// The web viewer on localhost:9090.
+    Web,
+    /// No viz.
+    None,
+}
+
+/// `hil run`.
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// Plant run time, s.
+    #[arg(long, default_value_t = 3.0, value_parser = duration_s)]
+    pub duration_s: f64,
+    /// Tick rate, Hz (1000 to 100000).
+    #[arg(long, default_value_t = 10_000.0, value_parser = tick_rate_hz)]
+    pub rate_hz: f64,
+    /// Wait mode of both processes.
+    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
+    pub wait: WaitMode,
+    /// Run folder (default runs/<UTC time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the summary JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Namespace of the run's services (default: hil-<pid>, unique to this run).
+    #[arg(long, value_parser = namespace)]
+    pub namespace: Option<Namespace>,
+    /// The controller's mode and numbers (`--mode` default: adaptive; sine's amplitude and phase
+    /// default to the paper's procedure, searched in process).
+    #[command(flatten)]
+    pub controller: ModeArgs,
+    /// Excitation frequency, Hz.
+    #[arg(long, default_value_t = 20.0, value_parser = positive)]
+    pub freq_hz: f64,
+    /// Excitation amplitude, mm.
+    #[arg(long, default_value_t = 0.18, value_parser = positive)]
+    pub amplitude_mm: f64,
+    /// Lock-step: the plant waits for every command and runs as fast as both processes go; the
+    /// result is checked bit for bit against the same code in one process.
+    #[arg(long)]
+    pub lockstep: bool,
+    /// Settling time before the net force is measured, s.
+    #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
+    pub settle_s: f64,
+    /// A TOML parameter file for the plant.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Watch or record with viz as a third process: save (recording.rrd in the run folder),
+    /// spawn, connect (--viz-url), web, or none.
+    #[arg(long, value_enum, default_value_t = VizSink::Save)]
+    pub viz: VizSink,
+    /// --viz connect: the viewer's gRPC URL.
+    #[arg(long, default_value = "rerun+http://127.0.0.1:9876/proxy")]
+    pub viz_url: String,
+    /// Record every sample instead of the decimated view.
+    #[arg(long)]
+    pub viz_full_rate: bool,
+    /// Where the processes run.
+    #[command(flatten)]
+    pub placement: Placement,
+}
+
+/// Where the loop's processes and viz run, for `hil run` and `hil stress`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct Placement {
+    /// viz's CPU priority: normal (it works in the loop's gap between ticks), nice, or idle
+    /// (SCHED_IDLE: starved where the loop keeps every core busy; it loses samples, counted).
+    #[arg(long, value_enum, default_value_t = ObserverPriority::Normal)]
+    pub viz_priority: ObserverPriority,
+    /// Pin the plant to this CPU.
+    #[arg(long)]
+    pub plant_cpu: Option<usize>,
+    /// Pin the controller to this CPU.
+    #[arg(long)]
+    pub controller_cpu: Option<usize>,
+    /// Pin viz to this CPU.
+    #[arg(long)]
+    pub viz_cpu: Option<usize>,
+}
+
+/// A competing load for `hil stress`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Load {
+    /// None.
+    None,
+    /// One busy process per CPU.
+    Cpu,
+}
+
+/// `hil stress`.
+#[derive(clap::Args)]
+pub struct StressArgs {
+    /// Tick rates, Hz, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1000,10000,50000,100000", value_parser = tick_rate_hz)]
+    pub rates: Vec<f64>,
+    /// Time per measurement, s.
+    #[arg(long, default_value_t = 3.0, value_parser = duration_s)]
+    pub duration_s: f64,
+    /// Wait mode of the bridge's processes.
+    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
+    pub wait: WaitMode,
+    /// Also measure a bare iceoryx2 and a raw shared-memory ping-pong on the same schedule.
+    #[arg(long)]
+    pub baseline: bool,
+    /// Competing load.
+    #[arg(long, value_enum, default_value_t = Load::None)]
+    pub load: Load,
+    /// Trials per measurement, interleaved; the table shows their medians.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=100))]
+    pub repeat: u64,
+    /// Also show what watching costs: per rate, one run with viz (recording) attached and
+    /// detached in alternating windows, compared window against window.
+    #[arg(long)]
+    pub viz: bool,
+    /// --viz: windows of that run (half of them with viz attached).
+    #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u64).range(4..=1000))]
+    pub viz_windows: u64,
+    /// --viz: length of a window, s (at least 2 s).
+    #[arg(long, default_value_t = 5.0, value_parser = positive)]
+    pub viz_window_s: f64,
+    /// Where the bridge's processes and viz run (the baselines are not pinned).
+    #[command(flatten)]
+    pub placement: Placement,
+    /// Folder for the runs (default runs/stress-<UTC time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the report as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+/// `hil experiment`.
+#[derive(clap::Args)]
+pub struct ExperimentArgs {
+    /// Which experiment.
+    #[command(subcommand)]
+    pub which: Which,
+    /// Excitation amplitude X, mm.
+    #[arg(long, global = true, default_value_t = 0.18, value_parser = positive)]
+    pub amplitude_mm: f64,
+    /// Preload of the active experiments, N·m.
+    #[arg(long, global = true, default_value_t = 1.0, allow_negative_numbers = true, value_parser = finite)]
+    pub mean_torque_nm: f64,
+    /// Run at the tick rate instead of in lock-step.
+    #[arg(long, global = true)]
+    pub realtime: bool,
+    /// Tick rate (the model's step in lock-step), Hz.
+    #[arg(long, global = true, default_value_t = 10_000.0, value_parser = tick_rate_hz)]
+    pub rate_hz: f64,
+    /// Settling time of the passive and searched points, s.
+    #[arg(long, global = true, default_value_t = 1.5, value_parser = positive)]
+    pub settle_s: f64,
+    /// Convergence time given to the adaptive controller, s.
+    #[arg(long, global = true, default_value_t = 3.0, value_parser = positive)]
+    pub adaptive_settle_s: f64,
+    /// Measuring time, s.
+    #[arg(long, global = true, default_value_t = 1.0, value_parser = positive)]
+    pub measure_s: f64,
+    /// Wait mode of the processes (real time).
+    #[arg(long, global = true, value_enum, default_value_t = WaitMode::Spin)]
+    pub wait: WaitMode,
+    /// A TOML parameter file for the plant.
+    #[arg(long, global = true)]
+    pub config: Option<PathBuf>,
+    /// Run folder (default runs/<experiment>-<UTC time>).
+    #[arg(long, global = true)]
+    pub out: Option<PathBuf>,
+    /// Also write the results as JSON here.
+    #[arg(long, global = true)]
+    pub json: Option<PathBuf>,
+    /// Also write the records as CSV here.
+    #[arg(long, global = true)]
+    pub csv: Option<PathBuf>,
+}
+
+/// The experiments.
+#[derive(Subcommand)]
+pub enum Which {
+    /// Apparent stiffness per frequency with the motor open circuit (Figure 20).
+    Passive {
+        /// Excitation frequencies, Hz.
+        #[arg(long, value_delimiter = ',', default_value = "5,7.5,10,12.5,15,17.5,20,22.5,25,27.5,30", value_parser = positive)]
+        freqs: Vec<f64>,
+    },
+    /// The torque that minimises the net force per frequency (Figure 21, Table 4).
+    Active {
+        /// Excitation frequencies, Hz.
+        #[arg(long, value_delimiter = ',', default_value = "5,7.5,10,12.5,15,17.5,20,22.5,25,27.5,30", value_parser = positive)]
+        freqs: Vec<f64>,
+        /// search (the paper's procedure), adaptive (the controller), or both.
+        #[arg(long, value_enum, default_value_t = Method::Both)]
+        method: Method,
+    },
+    /// A step of the excitation frequency mid-run, with the adaptive controller.
+    Track {
+        /// Frequency before the step, Hz.
+        #[arg(long, default_value_t = 20.0, value_parser = positive)]
+        from_hz: f64,
+        /// Frequency after the step, Hz.
+        #[arg(long, default_value_t = 18.0, value_parser = positive)]
+        to_hz: f64,
+        /// When the step comes, s (the controller starts cold at 0).
+        #[arg(long, default_value_t = 4.0, value_parser = positive)]
+        step_at_s: f64,
+        /// How long to run after the step, s (more than 1).
+        #[arg(long, default_value_t = 4.0, value_parser = positive)]
+        after_s: f64,
+        /// The fundamental's reduction that counts as converged, dB.
+        #[arg(long, default_value_t = 20.0, value_parser = finite)]
+        threshold_db: f64,
+    },
+}
+
+impl Which {
+    /// The experiment's name (its JSON file and run folder).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Which::Passive { .. } => "passive",
+            Which::Active { .. } => "active",
+            Which::Track { .. } => "track",
+        }
+    }
+}
+
+/// How the active experiment finds its torque.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Method {
+    /// The paper's procedure: a sinusoidal demand searched run by run.
+    Search,
+    /// The adaptive controller.
+    Adaptive,
+    /// Both, and how well they agree.
+    Both,
+}

@@ -1,0 +1,173 @@
+//! `hil experiment`: the paper's experiments, their tables printed and their results written.
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use bridge::cli::bad_input;
+
+use crate::cli::{ExperimentArgs, Method, Which};
+use crate::experiment::{self, ActiveRecord, ExperimentSpec, PassiveRecord, TrackReport};
+use crate::launch;
+
+/// Runs the experiment asked for.
+pub fn main(a: &ExperimentArgs) -> Result<()> {
+    let name = a.which.name();
+    let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{name}-{}", launch::utc_stamp())));
+    let spec = ExperimentSpec {
+        amplitude_mm: a.amplitude_mm,
+        mean_torque_nm: a.mean_torque_nm,
+        realtime: a.realtime,
+        rate_hz: a.rate_hz,
+        settle_s: a.settle_s,
+        adaptive_settle_s: a.adaptive_settle_s,
+        measure_s: a.measure_s,
+        wait: a.wait,
+        dir: dir.clone(),
+        config: a.config.clone(),
+    };
+    let how = if a.realtime { format!("real time, {}", a.wait) } else { "lock-step".to_string() };
+    let json = match &a.which {
+        Which::Passive { freqs } => passive(a, &spec, freqs, &how)?,
+        Which::Active { freqs, method } => active(a, &spec, freqs, *method, &how)?,
+        Which::Track { from_hz, to_hz, step_at_s, after_s, threshold_db } => {
+            check_freqs(&[*from_hz, *to_hz], a.rate_hz)?;
+            if *after_s <= 1.0 {
+                return Err(bad_input(anyhow::anyhow!("--after-s must be above 1, got {after_s}")));
+            }
+            let r = experiment::track(&spec, *from_hz, *to_hz, *step_at_s, *after_s, *threshold_db)?;
+            print_track(&r, &how);
+            if let Some(p) = &a.csv {
+                experiment::write_csv(p, std::slice::from_ref(&r))?;
+            }
+            serde_json::to_value(&r)?
+        }
+    };
+    let path = dir.join(format!("{name}.json"));
+    bridge::files::write_json(&path, &json)?;
+    if let Some(p) = &a.json {
+        bridge::files::write_json(p, &json)?;
+    }
+    println!("results: {}", path.display());
+    Ok(())
+}
+
+fn check_freqs(freqs: &[f64], rate_hz: f64) -> Result<()> {
+    if freqs.is_empty() || freqs.iter().any(|f| f * 2.0 >= rate_hz) {
+        return Err(bad_input(anyhow::anyhow!("--freqs must be below half of --rate-hz, got {freqs:?}")));
+    }
+    Ok(())
+}
+
+fn passive(a: &ExperimentArgs, spec: &ExperimentSpec, freqs: &[f64], how: &str) -> Result<serde_json::Value> {
+    check_freqs(freqs, a.rate_hz)?;
+    let records = experiment::passive(spec, freqs)?;
+    print_passive(&records, a.amplitude_mm, how);
+    if let Some(p) = &a.csv {
+        experiment::write_csv(p, &records)?;
+    }
+    Ok(serde_json::to_value(&records)?)
+}
+
+fn print_passive(records: &[PassiveRecord], amplitude_mm: f64, how: &str) {
+    println!("passive sweep, motor open circuit, X = {amplitude_mm} mm ({how}): apparent stiffness (Figure 20)");
+    println!("{:>8} {:>12} {:>16} {:>12}", "freq_hz", "rms_kn_mm", "fundamental_kn_mm", "rms_force_n");
+    for r in records {
+        println!(
+            "{:>8} {:>12.3} {:>16.3} {:>12.1}",
+            r.freq_hz,
+            r.apparent_stiffness_rms_kn_per_mm,
+            r.apparent_stiffness_fundamental_kn_per_mm,
+            r.net_force_rms_n
+        );
+    }
+    let at = |f: f64| records.iter().find(|r| r.freq_hz == f).map(|r| r.apparent_stiffness_rms_kn_per_mm);
+    if let (Some(s5), Some(s20)) = (at(5.0), at(20.0)) {
+        println!(
+            "fall of the RMS apparent stiffness from 5 to 20 Hz: {:.1} % (the paper: 40 %)",
+            100.0 * (1.0 - s20 / s5)
+        );
+    }
+}
+
+fn active(
+    a: &ExperimentArgs,
+    spec: &ExperimentSpec,
+    freqs: &[f64],
+    method: Method,
+    how: &str,
+) -> Result<serde_json::Value> {
+    check_freqs(freqs, a.rate_hz)?;
+    let per_point = if method == Method::Both { 2 } else { 1 };
+    let bar = experiment::progress((freqs.len() * per_point) as u64, "active");
+    let mut records = Vec::new();
+    for &f in freqs {
+        if method != Method::Adaptive {
+            records.push(experiment::active_search(spec, f, &bar)?);
+            bar.inc(1);
+        }
+        if method != Method::Search {
+            records.push(experiment::active_adaptive(spec, f, &bar)?);
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    print_active(&records, a.mean_torque_nm, a.amplitude_mm, how);
+    let agreement = experiment::agreement(&records);
+    for g in &agreement {
+        println!(
+            "{:>8} Hz: adaptive vs search: amplitude {:+.2} %, phase {:+.2}°",
+            g.freq_hz, g.amplitude_difference_percent, g.phase_difference_deg
+        );
+    }
+    if let Some(r) = records.iter().find(|r| r.freq_hz == 20.0) {
+        println!(
+            "20 Hz: dynamic torque {:.3} N·m = {:.2} of the loss-free active torque {:.3} N·m (the paper: 0.57 of 1.15)",
+            r.torque_amplitude_nm, r.torque_over_loss_free, r.loss_free_torque_nm
+        );
+    }
+    if let Some(p) = &a.csv {
+        experiment::write_csv(p, &records)?;
+    }
+    if method == Method::Both && agreement.len() != freqs.len() {
+        bail!("search and adaptive were compared at {} of {} frequencies", agreement.len(), freqs.len());
+    }
+    Ok(serde_json::json!({ "records": records, "agreement": agreement }))
+}
+
+fn print_active(records: &[ActiveRecord], mean_torque_nm: f64, amplitude_mm: f64, how: &str) {
+    println!(
+        "active, T0 = {mean_torque_nm} N·m, X = {amplitude_mm} mm ({how}): torque for minimum net force (Figure 21, Table 4)"
+    );
+    println!(
+        "{:>8} {:<9} {:>9} {:>9} {:>10} {:>10} {:>8} {:>8} {:>10}",
+        "freq_hz", "method", "torque_nm", "phase_deg", "rms_kn_mm", "fund_kn_mm", "rms_red", "fund_dB", "T/T_lossfree"
+    );
+    for r in records {
+        println!(
+            "{:>8} {:<9} {:>9.4} {:>9.2} {:>10.3} {:>10.4} {:>8.2} {:>8.1} {:>10.3}",
+            r.freq_hz,
+            r.method,
+            r.torque_amplitude_nm,
+            r.torque_phase_deg,
+            r.apparent_stiffness_rms_kn_per_mm,
+            r.apparent_stiffness_fundamental_kn_per_mm,
+            r.rms_reduction,
+            r.fundamental_reduction_db,
+            r.torque_over_loss_free
+        );
+    }
+}
+
+fn print_track(r: &TrackReport, how: &str) {
+    println!("tracking a step from {} to {} Hz at {} s, adaptive controller ({how})", r.from_hz, r.to_hz, r.step_at_s);
+    println!("  fundamental before the step: {:.1} dB below the spring alone", r.reduction_before_db);
+    println!("  worst period after the step: {:.1} dB", r.worst_after_db);
+    match r.reconvergence_s {
+        Some(t) => println!("  back to {} dB and stays there {:.3} s after the step", r.threshold_db, t),
+        None => println!("  NOT back to {} dB by the end of the run", r.threshold_db),
+    }
+    println!(
+        "  at the end: {:.1} dB, RMS reduction x{:.2}; every period in {}/periods.csv",
+        r.reduction_after_db, r.rms_reduction_after, r.dir
+    );
+}

@@ -1,0 +1,28 @@
+//! `hil services`: the live services and nodes of a namespace.
+
+use anyhow::Result;
+use bridge::Namespace;
+
+/// Lists them, as a table or JSON.
+pub fn main(ns: &Namespace, json: bool) -> Result<()> {
+    let services = bridge::service::list_services(ns)?;
+    let nodes = bridge::service::list_nodes(ns)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "services": services, "nodes": nodes }))?);
+        return Ok(());
+    }
+    println!("namespace {ns}: {} services, {} nodes", services.len(), nodes.len());
+    for s in &services {
+        println!(
+            "  service {:<40} {:<18} {:<32} {} nodes",
+            s.name,
+            s.pattern,
+            s.payload.as_deref().unwrap_or("-"),
+            s.nodes
+        );
+    }
+    for n in &nodes {
+        println!("  node    {:<40} pid {:<8} {}", n.name, n.pid, n.state);
+    }
+    Ok(())
+}

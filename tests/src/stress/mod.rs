@@ -1,0 +1,205 @@
+//! `hil stress`: the closed loop at several rates, with same-run baselines (bare iceoryx2 and
+//! raw shared-memory ping-pongs of the same payloads on the same schedule) and an optional
+//! competing CPU load.
+//!
+//! - [`trials`]: one trial of each loop (the bridge, the baselines), the load, their medians.
+//! - [`statistics`]: quantiles, ratios and bootstrap intervals over tick-log windows.
+//! - [`viz_windows`]: what viz costs the loop, in one run with viz attached and detached.
+//! - [`report`]: the table it prints.
+
+mod report;
+mod statistics;
+mod trials;
+mod viz_windows;
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use bridge::latency::Percentiles;
+use bridge::pacing::WaitMode;
+use bridge::rt::ObserverPriority;
+use serde::Serialize;
+
+use crate::launch;
+use trials::{Load, baseline, bridge_run, machine, median};
+
+pub use report::print;
+pub use viz_windows::{VIZ_SETTLE_S, VizEffect, measure_viz_effect};
+
+/// What `hil stress` runs.
+#[derive(Debug, Clone)]
+pub struct StressSpec {
+    /// Tick rates, Hz.
+    pub rates: Vec<f64>,
+    /// Time per measurement, s.
+    pub duration_s: f64,
+    /// Wait mode of the bridge's processes (the baselines spin).
+    pub wait: WaitMode,
+    /// Measure the baselines too.
+    pub baseline: bool,
+    /// Add a competing CPU load (one busy process per CPU).
+    pub load_cpu: bool,
+    /// Also measure what viz costs the loop: one long run per rate with viz attached and
+    /// detached in alternating windows ([`measure_viz_effect`]).
+    pub with_viz: bool,
+    /// Windows of that run (half with viz attached).
+    pub viz_windows: usize,
+    /// Length of a window, s.
+    pub viz_window_s: f64,
+    /// viz's `--priority`.
+    pub viz_priority: ObserverPriority,
+    /// Pin the bridge's plant to this CPU.
+    pub plant_cpu: Option<usize>,
+    /// Pin the bridge's controller to this CPU.
+    pub controller_cpu: Option<usize>,
+    /// Pin viz to this CPU.
+    pub viz_cpu: Option<usize>,
+    /// Trials per measurement, interleaved (bridge, iceoryx2, raw, bridge, ...); each row is
+    /// the element-wise median of its trials, so one host stall does not decide a ratio.
+    pub repeat: usize,
+    /// Folder for the runs' files.
+    pub dir: PathBuf,
+}
+
+/// One measurement.
+#[derive(Debug, Clone, Serialize)]
+pub struct StressRow {
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// `bridge`, `iceoryx2` or `raw`.
+    pub transport: String,
+    /// Trials this row is the median of.
+    pub trials: usize,
+    /// Ticks per trial.
+    pub cycles: u64,
+    /// Deadline misses.
+    pub misses: u64,
+    /// misses / cycles.
+    pub miss_rate: f64,
+    /// Answers after their deadline.
+    pub late: u64,
+    /// Round trip from the scheduled tick time, ns.
+    pub round_trip: Percentiles,
+}
+
+/// The bridge against the baselines at one rate.
+#[derive(Debug, Clone, Serialize)]
+pub struct Ratios {
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// Bridge round-trip p50 / bare iceoryx2 p50.
+    pub p50_bridge_over_iceoryx2: f64,
+    /// Bridge round-trip p50 / raw shared memory p50.
+    pub p50_bridge_over_raw: f64,
+    /// Bridge round-trip p99 / bare iceoryx2 p99.
+    pub p99_bridge_over_iceoryx2: f64,
+    /// Bridge miss rate minus the raw loop's.
+    pub miss_rate_bridge_minus_raw: f64,
+}
+
+/// The machine the figures were measured on.
+#[derive(Debug, Clone, Serialize)]
+pub struct Machine {
+    /// CPUs available.
+    pub cpus: usize,
+    /// CPU model.
+    pub cpu_model: String,
+    /// Kernel release.
+    pub kernel: String,
+}
+
+/// What `hil stress` reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct StressReport {
+    /// The machine.
+    pub machine: Machine,
+    /// Wait mode of the bridge.
+    pub wait: String,
+    /// `cpu` or `none`.
+    pub load: String,
+    /// Time per measurement, s.
+    pub duration_s: f64,
+    /// The measurements.
+    pub rows: Vec<StressRow>,
+    /// The ratios, where baselines were measured.
+    pub ratios: Vec<Ratios>,
+    /// viz attached against detached, where measured.
+    pub viz_effect: Vec<VizEffect>,
+    /// Lock-step across the processes (10 kHz model step), steps/s.
+    pub lockstep_steps_per_s: Option<f64>,
+}
+
+/// Runs every measurement.
+pub fn stress(spec: &StressSpec) -> Result<StressReport> {
+    std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
+    let mut rows = Vec::new();
+    let mut ratios = Vec::new();
+    let mut viz_effect = Vec::new();
+    for &rate in &spec.rates {
+        let tag = format!("{rate}").replace('.', "_");
+        let _load = if spec.load_cpu {
+            Some(Load::start((spec.duration_s * 3.0 + 10.0) * spec.repeat as f64, &spec.dir)?)
+        } else {
+            None
+        };
+        let (mut bridges, mut ioxs, mut raws) = (Vec::new(), Vec::new(), Vec::new());
+        let row = |b: &crate::session::RunSummary, transport: &str| StressRow {
+            rate_hz: rate,
+            transport: transport.into(),
+            trials: 1,
+            cycles: b.cycles,
+            misses: b.deadline_misses,
+            miss_rate: b.miss_rate,
+            late: b.late_commands,
+            round_trip: b.latency_ns.round_trip,
+        };
+        for trial in 0..spec.repeat.max(1) {
+            let b = bridge_run(rate, spec, false, trial)?;
+            if !b.accounting.accounted {
+                anyhow::bail!("the bridge run at {rate} Hz does not account for every sample; see {}", b.dir);
+            }
+            bridges.push(row(&b, "bridge"));
+            if spec.baseline {
+                ioxs.push(baseline("iceoryx2", rate, spec, &format!("{tag}-{trial}"))?);
+                raws.push(baseline("raw", rate, spec, &format!("{tag}-{trial}"))?);
+            }
+        }
+        let bridge = median(&bridges);
+        if spec.with_viz {
+            viz_effect.push(measure_viz_effect(rate, spec)?);
+        }
+        if spec.baseline {
+            let (iox, raw) = (median(&ioxs), median(&raws));
+            let r = |a: u64, b: u64| if b > 0 { a as f64 / b as f64 } else { f64::NAN };
+            ratios.push(Ratios {
+                rate_hz: rate,
+                p50_bridge_over_iceoryx2: r(bridge.round_trip.p50, iox.round_trip.p50),
+                p50_bridge_over_raw: r(bridge.round_trip.p50, raw.round_trip.p50),
+                p99_bridge_over_iceoryx2: r(bridge.round_trip.p99, iox.round_trip.p99),
+                miss_rate_bridge_minus_raw: bridge.miss_rate - raw.miss_rate,
+            });
+            rows.extend([bridge, iox, raw]);
+        } else {
+            rows.push(bridge);
+        }
+    }
+    let lockstep = {
+        let _load = if spec.load_cpu { Some(Load::start(spec.duration_s + 10.0, &spec.dir)?) } else { None };
+        bridge_run(10_000.0, spec, true, 0)?.lockstep_steps_per_s
+    };
+    Ok(StressReport {
+        machine: machine(),
+        wait: spec.wait.to_string(),
+        load: if spec.load_cpu { "cpu".into() } else { "none".into() },
+        duration_s: spec.duration_s,
+        rows,
+        ratios,
+        viz_effect,
+        lockstep_steps_per_s: lockstep,
+    })
+}
+
+/// Where a stress run leaves its files by default.
+pub fn default_dir() -> PathBuf {
+    PathBuf::from("runs").join(format!("stress-{}", launch::utc_stamp()))
+}

@@ -1,0 +1,84 @@
+//! The table `hil stress` prints.
+
+use super::{StressReport, VIZ_SETTLE_S};
+
+/// The table `hil stress` prints.
+pub fn print(r: &StressReport) {
+    let m = &r.machine;
+    println!(
+        "machine: {} CPUs, {}, kernel {}; wait {}, load {}, {} s per trial, median of {} trial(s)",
+        m.cpus,
+        m.cpu_model,
+        m.kernel,
+        r.wait,
+        r.load,
+        r.duration_s,
+        r.rows.first().map_or(0, |row| row.trials)
+    );
+    println!(
+        "{:>8} {:<9} {:>9} {:>7} {:>9} {:>8} {:>8} {:>9} {:>9} {:>9}",
+        "rate_hz", "loop", "cycles", "misses", "miss_rate", "p50_us", "p99_us", "p99.9_us", "p99.99_us", "max_us"
+    );
+    let us = |ns: u64| ns as f64 * 1e-3;
+    for row in &r.rows {
+        let p = &row.round_trip;
+        println!(
+            "{:>8} {:<9} {:>9} {:>7} {:>9.2e} {:>8.2} {:>8.2} {:>9.2} {:>9.2} {:>9.2}",
+            row.rate_hz,
+            row.transport,
+            row.cycles,
+            row.misses,
+            row.miss_rate,
+            us(p.p50),
+            us(p.p99),
+            us(p.p999),
+            us(p.p9999),
+            us(p.max)
+        );
+    }
+    for q in &r.ratios {
+        println!(
+            "{:>8} Hz: bridge/iceoryx2 p50 x{:.2}, p99 x{:.2}; bridge/raw p50 x{:.2}; miss rate bridge - raw {:+.2e}",
+            q.rate_hz,
+            q.p50_bridge_over_iceoryx2,
+            q.p99_bridge_over_iceoryx2,
+            q.p50_bridge_over_raw,
+            q.miss_rate_bridge_minus_raw
+        );
+    }
+    for v in &r.viz_effect {
+        let (off, on) = (&v.off, &v.on);
+        println!(
+            "{:>8} Hz, one run, viz ({}) attached in {} windows of {} s and detached in {} (first {VIZ_SETTLE_S} s after each switch not counted):",
+            v.rate_hz, v.viz_priority, v.windows_on, v.window_s, v.windows_off
+        );
+        for row in [off, on] {
+            println!(
+                "           {:<8} {:>8} ticks {:>6} misses ({:.2e}), round trip p50 {:.2} µs, p99 {:.2} µs, p99.9 {:.2} µs",
+                row.transport,
+                row.cycles,
+                row.misses,
+                row.miss_rate,
+                us(row.round_trip.p50),
+                us(row.round_trip.p99),
+                us(row.round_trip.p999)
+            );
+        }
+        println!(
+            "           attached / detached: miss rate x{:.2} (90 % interval {:.2}-{:.2}), p99 x{:.2} ({:.2}-{:.2}); noise floor (detached / detached): x{:.2}, x{:.2}; viz received {} samples, lost {}",
+            v.miss_rate_ratio,
+            v.miss_rate_ratio_ci90[0],
+            v.miss_rate_ratio_ci90[1],
+            v.p99_ratio,
+            v.p99_ratio_ci90[0],
+            v.p99_ratio_ci90[1],
+            v.noise_floor_miss_rate_ratio,
+            v.noise_floor_p99_ratio,
+            v.viz_samples_received,
+            v.viz_samples_lost
+        );
+    }
+    if let Some(s) = r.lockstep_steps_per_s {
+        println!("lock-step across the processes: {s:.0} steps/s");
+    }
+}

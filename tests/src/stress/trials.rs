@@ -1,0 +1,149 @@
+//! One trial of each loop: the bridge (plant and controller processes), the bare iceoryx2 and
+//! raw shared-memory baselines; the competing load; the median of trials.
+
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use bridge::latency::Percentiles;
+use bridge::{Command, Namespace, SensorSample};
+
+use super::{Machine, StressRow, StressSpec};
+use crate::baseline;
+use crate::baseline::iceoryx2::Iceoryx2Side;
+use crate::baseline::raw::RawSide;
+use crate::launch::Proc;
+use crate::session::{self, RunSpec};
+
+pub(super) fn machine() -> Machine {
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let cpu_model = cpuinfo
+        .lines()
+        .find_map(|l| l.strip_prefix("model name").and_then(|r| r.split(':').nth(1)))
+        .unwrap_or("unknown")
+        .trim()
+        .to_string();
+    Machine {
+        cpus: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        cpu_model,
+        kernel: std::fs::read_to_string("/proc/sys/kernel/osrelease").unwrap_or_default().trim().to_string(),
+    }
+}
+
+/// One busy process per CPU while it lives.
+pub(super) struct Load(Vec<Proc>);
+
+impl Load {
+    pub fn start(seconds: f64, dir: &std::path::Path) -> Result<Self> {
+        let hil = std::env::current_exe().context("locating hil")?;
+        let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let procs = (0..cpus)
+            .map(|i| {
+                Proc::spawn(
+                    "load",
+                    &hil,
+                    &["burn".into(), "--seconds".into(), seconds.to_string()],
+                    &dir.join(format!("load{i}.log")),
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Self(procs))
+    }
+}
+
+impl Drop for Load {
+    fn drop(&mut self) {
+        for p in &mut self.0 {
+            p.stop(Duration::from_millis(200)).ok();
+        }
+    }
+}
+
+pub(super) fn baseline(transport: &str, rate_hz: f64, spec: &StressSpec, tag: &str) -> Result<StressRow> {
+    let ns_name = format!("stress-{}-{tag}-{transport}", std::process::id());
+    let ns = Namespace::new(&ns_name)?;
+    let hil = std::env::current_exe().context("locating hil")?;
+    let args = ["pong".to_string(), "--transport".into(), transport.into(), "--namespace".into(), ns_name.clone()];
+    let mut ponger = Proc::spawn("ponger", &hil, &args, &spec.dir.join(format!("pong-{tag}-{transport}.log")))?;
+    let ticks = (spec.duration_s * rate_hz).round() as u64;
+    let timeout = 20_000_000_000;
+    let report = match transport {
+        "raw" => baseline::ping(&mut RawSide::open(&ns, true, timeout)?, rate_hz, ticks, timeout)?,
+        _ => baseline::ping(
+            &mut Iceoryx2Side::<SensorSample, Command>::open(&ns, "ping", "ping", "pong")?,
+            rate_hz,
+            ticks,
+            timeout,
+        )?,
+    };
+    if ponger.wait_timeout(Duration::from_secs(5))?.is_none() {
+        ponger.stop(Duration::from_secs(1))?;
+    }
+    Ok(StressRow {
+        rate_hz,
+        transport: transport.into(),
+        trials: 1,
+        cycles: report.cycles,
+        misses: report.misses,
+        miss_rate: report.misses as f64 / report.cycles.max(1) as f64,
+        late: report.late,
+        round_trip: report.round_trip,
+    })
+}
+
+pub(super) fn bridge_spec(rate_hz: f64, spec: &StressSpec, lockstep: bool, tag: &str) -> RunSpec {
+    RunSpec {
+        namespace: format!("stress-{}-{}", std::process::id(), tag.replace('.', "_")),
+        dir: spec.dir.join(format!("bridge-{tag}")),
+        rate_hz,
+        duration_s: spec.duration_s,
+        wait: spec.wait,
+        freq_hz: 20.0,
+        amplitude_mm: 0.18,
+        controller_args: ["--mode", "passive", "--torque-nm", "1"]
+            .iter()
+            .map(|s| s.to_string())
+            .chain(spec.controller_cpu.iter().flat_map(|c| ["--cpu".to_string(), c.to_string()]))
+            .collect(),
+        plant_args: if lockstep { vec!["--lockstep".into()] } else { vec![] }
+            .into_iter()
+            .chain(spec.plant_cpu.iter().flat_map(|c| ["--cpu".to_string(), c.to_string()]))
+            .collect(),
+        viz_args: None,
+    }
+}
+
+pub(super) fn bridge_run(rate_hz: f64, spec: &StressSpec, lockstep: bool, trial: usize) -> Result<session::RunSummary> {
+    let tag = if lockstep { "lockstep".to_string() } else { format!("{rate_hz}-{trial}") };
+    session::run(&bridge_spec(rate_hz, spec, lockstep, &tag))
+}
+
+/// The element-wise median of trials of one measurement.
+pub(super) fn median(trials: &[StressRow]) -> StressRow {
+    fn mid<T: Copy + PartialOrd>(mut v: Vec<T>) -> T {
+        v.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+        v[v.len() / 2]
+    }
+    let first = &trials[0];
+    let pick = |f: fn(&StressRow) -> u64| mid(trials.iter().map(f).collect());
+    let p = |f: fn(&Percentiles) -> u64| mid(trials.iter().map(|t| f(&t.round_trip)).collect());
+    StressRow {
+        rate_hz: first.rate_hz,
+        transport: first.transport.clone(),
+        trials: trials.len(),
+        cycles: first.cycles,
+        misses: pick(|t| t.misses),
+        miss_rate: mid(trials.iter().map(|t| t.miss_rate).collect()),
+        late: pick(|t| t.late),
+        round_trip: Percentiles {
+            count: p(|q| q.count),
+            min: p(|q| q.min),
+            p50: p(|q| q.p50),
+            p90: p(|q| q.p90),
+            p99: p(|q| q.p99),
+            p999: p(|q| q.p999),
+            p9999: p(|q| q.p9999),
+            max: p(|q| q.max),
+            mean: mid(trials.iter().map(|t| t.round_trip.mean).collect()),
+        },
+    }
+}

@@ -1,0 +1,198 @@
+//! What viz costs the loop: one run per rate with viz attached and detached in alternating
+//! windows, compared window against window from the plant's tick log.
+
+use std::time::Duration;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use bridge::summary::VizSummary;
+use serde::Serialize;
+
+use super::StressRow;
+use super::StressSpec;
+use super::statistics::{Windows, arm_row, bootstrap, ratios, split_ticks};
+use super::trials::bridge_spec;
+use crate::launch::{self, Proc};
+use crate::session;
+
+/// The loop with viz attached against detached, in one run: the run's windows alternate (off,
+/// on, off, ...), and the ticks of the first [`VIZ_SETTLE_S`] after each attach or detach are
+/// left out of both. The off windows split into two halves (alternate ones) give the same
+/// ratios for two sets of windows that differ in nothing: the noise floor of the measurement.
+#[derive(Debug, Clone, Serialize)]
+pub struct VizEffect {
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// viz's priority.
+    pub viz_priority: String,
+    /// Windows with viz detached.
+    pub windows_off: usize,
+    /// Windows with viz attached.
+    pub windows_on: usize,
+    /// Length of a window, s.
+    pub window_s: f64,
+    /// The ticks counted with viz detached (from the tick log, which does not know late
+    /// answers: `late` is 0 in both arms).
+    pub off: StressRow,
+    /// The ticks counted with viz attached.
+    pub on: StressRow,
+    /// Miss rate attached / detached.
+    pub miss_rate_ratio: f64,
+    /// Its 90 % bootstrap interval (windows resampled).
+    pub miss_rate_ratio_ci90: [f64; 2],
+    /// Round-trip p99 attached / detached.
+    pub p99_ratio: f64,
+    /// Its 90 % bootstrap interval.
+    pub p99_ratio_ci90: [f64; 2],
+    /// Miss rate of one half of the off windows / the other half (no viz in either).
+    pub noise_floor_miss_rate_ratio: f64,
+    /// Round-trip p99 of one half of the off windows / the other half.
+    pub noise_floor_p99_ratio: f64,
+    /// Samples viz received, over its attached windows.
+    pub viz_samples_received: u64,
+    /// Samples viz lost (fell behind), over its attached windows.
+    pub viz_samples_lost: u64,
+}
+
+/// Ticks within this long after viz is attached or detached are not counted.
+pub const VIZ_SETTLE_S: f64 = 1.0;
+
+/// Runs the loop once with viz attached in every other window, and compares the windows.
+pub fn measure_viz_effect(rate_hz: f64, spec: &StressSpec) -> Result<VizEffect> {
+    let windows = spec.viz_windows.max(4);
+    let tag = format!("{rate_hz}-viz-windows");
+    let mut run_spec = bridge_spec(rate_hz, spec, false, &tag);
+    run_spec.duration_s = windows as f64 * spec.viz_window_s + 2.0;
+    run_spec.plant_args.push("--tick-log".into());
+    let namespace = bridge::Namespace::new(&run_spec.namespace)?;
+    let mut running = session::start(&run_spec)?;
+    // The windows start once the controller has subscribed (and the plant's clock with it).
+    let probe = bridge::service::SubscriberProbe::new(&namespace)?;
+    let since = std::time::Instant::now();
+    while probe.sensor_subscribers()? == 0 {
+        if since.elapsed() > Duration::from_secs(20) || !running.plant_running() {
+            anyhow::bail!("the run for viz windows did not start; see {}", run_spec.dir.display());
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    let (spans, viz_summaries) = alternate(spec, windows, &run_spec.dir, &namespace, &probe)?;
+    let summary = running.finish()?;
+    if !summary.accounting.accounted {
+        anyhow::bail!("the run with viz windows does not account for every sample; see {}", summary.dir);
+    }
+    let (Some(first), Some(period)) = (summary.plant.first_tick_ns, summary.plant.period_ns) else {
+        anyhow::bail!("the plant reported no schedule; see {}", summary.dir);
+    };
+    let path = run_spec.dir.join(plant::realtime::TICK_LOG);
+    let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+    let ticks: Vec<u32> = bytes.chunks_exact(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+    let (off, on) = split_ticks(&ticks, first, period, &spans);
+    let mut effect = compare(rate_hz, spec, &off, &on);
+    for path in &viz_summaries {
+        let v: VizSummary = bridge::files::read_json(path)?;
+        effect.viz_samples_received += v.samples_received;
+        effect.viz_samples_lost += v.samples_lost;
+    }
+    Ok(effect)
+}
+
+/// (viz attached, first counted ns, end ns) of each window.
+type Spans = Vec<(bool, u64, u64)>;
+
+/// Attaches viz in every other window and detaches it in the others: returns (attached, first
+/// counted ns, end ns) per window, CLOCK_MONOTONIC like the plant's ticks, and viz's summaries.
+fn alternate(
+    spec: &StressSpec,
+    windows: usize,
+    dir: &Path,
+    namespace: &bridge::Namespace,
+    probe: &bridge::service::SubscriberProbe,
+) -> Result<(Spans, Vec<PathBuf>)> {
+    let window_ns = (spec.viz_window_s * 1e9) as u64;
+    let settle_ns = (VIZ_SETTLE_S * 1e9) as u64;
+    let mut spans: Spans = Vec::new();
+    let mut viz: Option<Proc> = None;
+    let mut viz_summaries = Vec::new();
+    let start = bridge::clock::now_ns();
+    for w in 0..windows {
+        let begin = start + w as u64 * window_ns;
+        bridge::clock::sleep_until_ns(begin);
+        let attached = w % 2 == 1;
+        if attached {
+            let summary = dir.join(format!("viz-{w}.json"));
+            viz = Some(attach(spec, dir, namespace, w, &summary)?);
+            viz_summaries.push(summary);
+            // Attached means subscribed (the controller is the other subscriber).
+            while probe.sensor_subscribers()? < 2 && bridge::clock::now_ns() < begin + window_ns {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        } else if let Some(v) = viz.take() {
+            stop_viz(v, dir)?;
+        }
+        // Counted from the settling time after the switch (or after a slow viz exit).
+        let counted = (bridge::clock::now_ns().max(begin)) + settle_ns;
+        spans.push((attached, counted, begin + window_ns));
+    }
+    bridge::clock::sleep_until_ns(start + windows as u64 * window_ns);
+    if let Some(v) = viz.take() {
+        stop_viz(v, dir)?;
+    }
+    Ok((spans, viz_summaries))
+}
+
+/// Starts viz for window `w`, recording to a file.
+fn attach(spec: &StressSpec, dir: &Path, namespace: &bridge::Namespace, w: usize, summary: &Path) -> Result<Proc> {
+    let args: Vec<String> = [
+        "--namespace",
+        namespace.as_str(),
+        "--priority",
+        spec.viz_priority.name(),
+        "--save",
+        &dir.join(format!("viz-{w}.rrd")).display().to_string(),
+        "--summary",
+        &summary.display().to_string(),
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .chain(spec.viz_cpu.iter().flat_map(|c| ["--cpu".to_string(), c.to_string()]))
+    .collect();
+    Proc::spawn("viz", &launch::binary("viz")?, &args, &dir.join(format!("viz-{w}.log")))
+}
+
+/// The two arms compared, with the noise floor from two halves of the detached windows.
+fn compare(rate_hz: f64, spec: &StressSpec, off: &Windows, on: &Windows) -> VizEffect {
+    let (miss_rate_ratio, p99_ratio) = ratios(on, off);
+    let (miss_ci, p99_ci) = bootstrap(on, off, 400);
+    let halves =
+        |parity: usize| off.iter().enumerate().filter(|(i, _)| i % 2 == parity).map(|(_, w)| w.clone()).collect();
+    let (a, b): (Windows, Windows) = (halves(0), halves(1));
+    let (noise_miss, noise_p99) = ratios(&a, &b);
+    VizEffect {
+        rate_hz,
+        viz_priority: spec.viz_priority.name().to_string(),
+        windows_off: off.len(),
+        windows_on: on.len(),
+        window_s: spec.viz_window_s,
+        off: arm_row(rate_hz, "viz off", off),
+        on: arm_row(rate_hz, "viz on", on),
+        miss_rate_ratio,
+        miss_rate_ratio_ci90: miss_ci,
+        p99_ratio,
+        p99_ratio_ci90: p99_ci,
+        noise_floor_miss_rate_ratio: noise_miss,
+        noise_floor_p99_ratio: noise_p99,
+        viz_samples_received: 0,
+        viz_samples_lost: 0,
+    }
+}
+
+/// Detaches viz: SIGTERM, and it must exit cleanly (its summary and recording written).
+fn stop_viz(mut viz: Proc, dir: &Path) -> Result<()> {
+    let status = viz.stop(Duration::from_secs(20))?;
+    if !status.success() {
+        anyhow::bail!("viz failed ({status}); see {}", dir.display());
+    }
+    Ok(())
+}
