@@ -242,7 +242,7 @@ impl Accounting {
             commands_sent: c.commands_sent,
             commands_received: p.commands_received,
             commands_lost: p.lost_commands,
-            accounted: Self::imbalances(p, c).is_empty() && Self::plant_imbalances(p).is_empty(),
+            accounted: Self::imbalances(p, c).is_empty(),
         }
     }
 
@@ -438,14 +438,10 @@ mod tests {
         assert_eq!(PeriodRecord::read_csv(&path).unwrap(), vec![r, r]);
         let text = std::fs::read_to_string(&path).unwrap();
         std::fs::write(&path, text.replacen("20", "x", 1)).unwrap();
-        let err = format!("{:#}", anyhow_like(&PeriodRecord::read_csv(&path).unwrap_err()));
-        assert!(err.contains("line 2") && err.contains("`x`"), "{err}");
+        let err = PeriodRecord::read_csv(&path).unwrap_err();
+        let cause = std::error::Error::source(&err).map(ToString::to_string).unwrap_or_default();
+        assert!(cause.contains("line 2") && cause.contains("`x`"), "{err}: {cause}");
         let _ = std::fs::remove_dir_all(&dir);
-    }
-
-    fn anyhow_like(e: &FileError) -> String {
-        use std::error::Error;
-        format!("{e}: {}", e.source().map(ToString::to_string).unwrap_or_default())
     }
 
     #[test]
