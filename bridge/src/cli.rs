@@ -11,6 +11,10 @@ use crate::pacing::{DEFAULT_SPIN_MARGIN_NS, WaitMode};
 use crate::rt::RtOptions;
 use crate::service::{DEFAULT_NAMESPACE, NAMESPACE_ENV, Namespace};
 
+/// The environment variable that gives `--wait` where no flag does (`hil --controller-cmd` sets
+/// it for the controller it starts).
+pub const WAIT_ENV: &str = "HIL_WAIT";
+
 /// The flags of every loop process (`plant run`, `controller run`), defined once.
 #[derive(Debug, Clone, clap::Args)]
 pub struct LoopArgs {
@@ -18,7 +22,7 @@ pub struct LoopArgs {
     #[arg(long, env = NAMESPACE_ENV, default_value = DEFAULT_NAMESPACE, value_parser = namespace)]
     pub namespace: Namespace,
     /// How to wait: spin (busy-poll), block (events and sleeps), hybrid (sleep, then spin).
-    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
+    #[arg(long, value_enum, env = WAIT_ENV, default_value_t = WaitMode::Spin)]
     pub wait: WaitMode,
     /// hybrid: stop sleeping this long before the deadline, µs.
     #[arg(long, default_value_t = DEFAULT_SPIN_MARGIN_NS as f64 * 1e-3, value_parser = non_negative)]

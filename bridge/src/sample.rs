@@ -59,6 +59,16 @@ impl Channels {
     }
 }
 
+impl SensorSample {
+    /// Its iceoryx2 type name (the `#[type_name]` above; a test checks they agree).
+    pub const TYPE_NAME: &'static str = "resonant_eha::SensorSample::v1";
+}
+
+impl Command {
+    /// Its iceoryx2 type name (the `#[type_name]` above; a test checks they agree).
+    pub const TYPE_NAME: &'static str = "resonant_eha::Command::v1";
+}
+
 /// Status flags carried by [`SensorSample::flags`].
 pub mod sensor_flags {
     /// The command for this tick had not arrived in time: the last command was held.
@@ -224,5 +234,9 @@ mod tests {
         // SAFETY: type_name only returns the static name given in #[type_name].
         assert_eq!(unsafe { SensorSample::type_name() }, "resonant_eha::SensorSample::v1");
         assert_eq!(unsafe { Command::type_name() }, "resonant_eha::Command::v1");
+        // SAFETY: as above.
+        assert_eq!(unsafe { SensorSample::type_name() }, SensorSample::TYPE_NAME);
+        // SAFETY: as above.
+        assert_eq!(unsafe { Command::type_name() }, Command::TYPE_NAME);
     }
 }

@@ -153,8 +153,10 @@ pub struct ControllerLatency {
     pub sensor_leg: Percentiles,
 }
 
-/// What `controller run` writes.
+/// What `controller run` writes (and any controller built on its runner; a controller of the
+/// user's own may leave fields out: they read as 0).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct ControllerSummary {
     /// Namespace of the services.
     pub namespace: String,
@@ -243,6 +245,22 @@ impl Accounting {
             commands_received: p.commands_received,
             commands_lost: p.lost_commands,
             accounted: Self::imbalances(p, c).is_empty(),
+        }
+    }
+
+    /// The plant's side alone, where the controller wrote no summary (a user's controller may
+    /// not): the controller's counts are 0 and `accounted` says whether the plant's own two
+    /// identities hold.
+    pub fn plant_only(p: &PlantSummary) -> Self {
+        Self {
+            samples_sent: p.samples_sent,
+            samples_received: 0,
+            samples_lost: 0,
+            samples_before_join: 0,
+            commands_sent: 0,
+            commands_received: p.commands_received,
+            commands_lost: p.lost_commands,
+            accounted: Self::plant_imbalances(p).is_empty(),
         }
     }
 

@@ -1,10 +1,88 @@
-//! The controller's mode flags, one definition for `controller run` and every `hil` command that
-//! starts our controller: `hil` flattens [`ModeArgs`] into its own command line and hands the
-//! values on with [`ModeArgs::to_args`] (a test parses them back).
+//! The controller's command line. [`RunnerArgs`]: the runner's flags, which every controller
+//! built on the runner takes (ours, and a user's through [`crate::serve`]), also from the
+//! environment that `hil --controller-cmd` sets. [`ModeArgs`]: our controller's mode flags, one
+//! definition for `controller run` and every `hil` command that starts our controller: `hil`
+//! flattens them into its own command line and hands the values on with [`ModeArgs::to_args`]
+//! (a test parses them back).
 
-use bridge::cli::{finite, fraction, non_negative, positive};
+use std::path::PathBuf;
 
+use anyhow::{Context, Result};
+use bridge::cli::{LoopArgs, finite, fraction, non_negative, positive};
+
+use crate::law::ControlLaw;
+use crate::realtime::{OnPlantEnd, RunConfig};
 use crate::{AdaptiveConfig, Mode, ModeError, SecondaryPath};
+
+/// The environment variable that gives `--summary` (set by `hil --controller-cmd`).
+pub const SUMMARY_ENV: &str = "HIL_CONTROLLER_SUMMARY";
+/// The environment variable that gives `--on-plant-end` (`hil` sets `exit`).
+pub const ON_PLANT_END_ENV: &str = "HIL_ON_PLANT_END";
+/// The environment variable that gives `--out`, the folder for the histograms (the run folder).
+pub const OUT_ENV: &str = "HIL_OUT";
+
+/// The runner's flags.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunnerArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub loop_args: LoopArgs,
+    /// What to do when the plant ends its run.
+    #[arg(long, value_enum, env = ON_PLANT_END_ENV, default_value_t = OnPlantEnd::Wait)]
+    pub on_plant_end: OnPlantEnd,
+    /// After this long without a sample, check whether the plant is still there, s.
+    #[arg(long, default_value_t = 0.5, value_parser = positive)]
+    pub plant_timeout_s: f64,
+    /// Write the run summary as JSON to this file.
+    #[arg(long, env = SUMMARY_ENV)]
+    pub summary: Option<PathBuf>,
+    /// Write the latency histograms (.hgrm) into this folder.
+    #[arg(long, env = OUT_ENV)]
+    pub out: Option<PathBuf>,
+}
+
+impl RunnerArgs {
+    /// Runs `law` behind the bridge with these flags: set-up, the loop, the summary line on
+    /// stdout, the summary file. `bin` names the program in its messages.
+    pub fn run(&self, bin: &str, law: impl ControlLaw) -> Result<()> {
+        if let Some(p) = &self.summary {
+            bridge::files::ensure_parent(p)?;
+        }
+        if let Some(dir) = &self.out {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        }
+        let cfg = RunConfig {
+            namespace: self.loop_args.namespace.clone(),
+            wait: self.loop_args.wait,
+            spin_margin_ns: self.loop_args.spin_margin_ns(),
+            on_plant_end: self.on_plant_end,
+            out_dir: self.out.clone(),
+            plant_timeout_ns: (self.plant_timeout_s * 1e9) as u64,
+        };
+        bridge::service::init_logging();
+        bridge::signal::install_termination_handler();
+        let notes = bridge::rt::apply(&self.loop_args.rt_options());
+        for n in &notes {
+            println!("{bin}: {n}");
+        }
+        let s = crate::realtime::run(law, &cfg, notes)?;
+        println!(
+            "{bin}: {} samples received ({} lost, {} before joining, {} skipped), {} commands sent, {} inputs rejected; compute p50 {:.2} µs, p99 {:.2} µs",
+            s.samples_received,
+            s.samples_lost,
+            s.samples_before_join,
+            s.samples_skipped,
+            s.commands_sent,
+            s.inputs_rejected,
+            s.latency_ns.compute.p50 as f64 * 1e-3,
+            s.latency_ns.compute.p99 as f64 * 1e-3
+        );
+        if let Some(path) = &self.summary {
+            bridge::files::write_json(path, &s)?;
+        }
+        Ok(())
+    }
+}
 
 /// A mode's name on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

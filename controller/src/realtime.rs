@@ -13,7 +13,7 @@ use bridge::service::PeerState;
 use bridge::summary::{ControllerLatency, ControllerSummary};
 use bridge::{BridgeError, ControllerEnd, Namespace};
 
-use crate::Controller;
+use crate::law::{ControlLaw, Guard};
 
 /// What to do when the plant ends its run (`--on-plant-end`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -163,10 +163,11 @@ impl Timing {
 
 /// The controller's loop: wait, drain the samples that came, answer the newest, watch for a
 /// silent or dead plant.
-struct ControllerLoop<'a> {
+struct ControllerLoop<'a, L: ControlLaw> {
     cfg: &'a RunConfig,
     end: ControllerEnd,
-    controller: Controller,
+    law: L,
+    guard: Guard,
     pacer: Pacer,
     accounts: SampleAccounts,
     compute: LatencyHistogram,
@@ -176,7 +177,7 @@ struct ControllerLoop<'a> {
     silence_reported: bool,
 }
 
-impl ControllerLoop<'_> {
+impl<L: ControlLaw> ControllerLoop<'_, L> {
     /// Idles in the wait mode until a sample may be there.
     #[inline]
     fn idle(&self) -> Result<(), BridgeError> {
@@ -267,13 +268,19 @@ impl ControllerLoop<'_> {
     /// One command for one sample, numbered and stamped.
     #[inline]
     fn answer(&mut self, sample: &SensorSample, rx: u64) -> Result<(), BridgeError> {
-        let mut command = self.controller.step(sample);
-        if command.flags & command_flags::OUTPUT_LIMITED != 0 {
+        let demand = self.guard.answer(&mut self.law, sample);
+        if demand.flags & command_flags::OUTPUT_LIMITED != 0 {
             self.accounts.limited += 1;
         }
-        command.seq = self.accounts.sent;
-        command.receive_time_ns = rx;
-        command.send_time_ns = clock::now_ns();
+        let command = Command {
+            answers_seq: sample.seq,
+            seq: self.accounts.sent,
+            torque_demand_nm: demand.torque_nm,
+            receive_time_ns: rx,
+            send_time_ns: clock::now_ns(),
+            flags: demand.flags,
+            reserved: 0,
+        };
         self.end.send(&command)?;
         self.accounts.sent += 1;
         self.compute.record(command.send_time_ns - rx);
@@ -293,14 +300,14 @@ impl ControllerLoop<'_> {
         Ok(ControllerSummary {
             namespace: self.cfg.namespace.to_string(),
             pid: std::process::id(),
-            mode: self.controller.mode().name().to_string(),
+            mode: self.law.name().to_string(),
             wait: self.cfg.wait.to_string(),
             samples_received: a.received,
             samples_lost: a.lost,
             samples_before_join: a.before_join,
             samples_skipped: a.skipped,
             commands_sent: a.sent,
-            inputs_rejected: self.controller.inputs_rejected(),
+            inputs_rejected: self.guard.inputs_rejected,
             outputs_limited: a.limited,
             plant_runs: a.plant_runs,
             end_markers: a.end_markers,
@@ -314,8 +321,9 @@ impl ControllerLoop<'_> {
     }
 }
 
-/// Runs the controller until a signal (or the plant's end of run, with [`OnPlantEnd::Exit`]).
-pub fn run(controller: Controller, cfg: &RunConfig, notes: Vec<String>) -> Result<ControllerSummary, RunError> {
+/// Runs a control law behind the bridge until a signal (or the plant's end of run, with
+/// [`OnPlantEnd::Exit`]).
+pub fn run<L: ControlLaw>(law: L, cfg: &RunConfig, notes: Vec<String>) -> Result<ControllerSummary, RunError> {
     let end = ControllerEnd::open(&cfg.namespace, cfg.wait)?;
     if !end.plant_present() {
         println!("controller: waiting for a plant in namespace {}", cfg.namespace);
@@ -323,7 +331,8 @@ pub fn run(controller: Controller, cfg: &RunConfig, notes: Vec<String>) -> Resul
     let mut l = ControllerLoop {
         cfg,
         end,
-        controller,
+        law,
+        guard: Guard::default(),
         pacer: Pacer { mode: cfg.wait, margin_ns: cfg.spin_margin_ns },
         accounts: SampleAccounts::default(),
         compute: LatencyHistogram::new(),

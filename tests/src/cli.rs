@@ -137,6 +137,11 @@ pub struct RunArgs {
     /// Where the processes run.
     #[command(flatten)]
     pub placement: Placement,
+    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with the
+    /// run's namespace, wait mode, summary path and folder in its environment (`HIL_NAMESPACE`,
+    /// `HIL_WAIT`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, and `HIL_ON_PLANT_END=exit`).
+    #[arg(long, value_name = "CMD ARGS")]
+    pub controller_cmd: Option<String>,
 }
 
 /// Where the loop's processes and viz run, for `hil run` and `hil stress`.
@@ -206,6 +211,11 @@ pub struct StressArgs {
     /// Also write the report as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with the
+    /// run's namespace, wait mode, summary path and folder in its environment (`HIL_NAMESPACE`,
+    /// `HIL_WAIT`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, and `HIL_ON_PLANT_END=exit`).
+    #[arg(long, value_name = "CMD ARGS")]
+    pub controller_cmd: Option<String>,
 }
 
 /// `hil experiment`.
@@ -250,6 +260,12 @@ pub struct ExperimentArgs {
     /// Also write the records as CSV here.
     #[arg(long, global = true)]
     pub csv: Option<PathBuf>,
+    /// Test this controller instead of ours (in place of the adaptive controller and of the passive
+    /// sweep's open circuit; the search stays the paper's procedure): a command line, run as `sh -c 'exec CMD'` with the
+    /// run's namespace, wait mode, summary path and folder in its environment (`HIL_NAMESPACE`,
+    /// `HIL_WAIT`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, and `HIL_ON_PLANT_END=exit`).
+    #[arg(long, global = true, value_name = "CMD ARGS")]
+    pub controller_cmd: Option<String>,
 }
 
 /// The experiments.

@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Complex;
 use serde::Serialize;
 
-use crate::session::{self, RunSpec, RunSummary};
+use crate::session::{self, ControllerSpec, RunSpec, RunSummary};
 
 /// What every experiment shares.
 #[derive(Debug, Clone)]
@@ -37,6 +37,9 @@ pub struct ExperimentSpec {
     pub dir: PathBuf,
     /// Plant parameter file.
     pub config: Option<PathBuf>,
+    /// The controller under test, a user's command line: it replaces the adaptive controller
+    /// (and the motor open circuit of the passive sweep); the search stays the paper's procedure.
+    pub controller_cmd: Option<String>,
 }
 
 /// One point of the passive sweep (Figure 20).
@@ -83,14 +86,14 @@ pub struct ActiveRecord {
     pub runs: u32,
 }
 
-/// Search against adaptive at one frequency.
+/// The search against the controller under test (adaptive, or the user's) at one frequency.
 #[derive(Debug, Clone, Serialize)]
 pub struct Agreement {
     /// Excitation frequency, Hz.
     pub freq_hz: f64,
-    /// (adaptive − search) / search amplitude, %.
+    /// (controller − search) / search amplitude, %.
     pub amplitude_difference_percent: f64,
-    /// adaptive − search phase, degrees.
+    /// controller − search phase, degrees.
     pub phase_difference_deg: f64,
 }
 
@@ -136,7 +139,7 @@ fn point(
     spec: &ExperimentSpec,
     tag: &str,
     freq_hz: f64,
-    mode: &Mode,
+    controller: ControllerSpec,
     duration_s: f64,
     settle_s: f64,
     extra: &[String],
@@ -158,7 +161,7 @@ fn point(
         wait: spec.wait,
         freq_hz,
         amplitude_mm: spec.amplitude_mm,
-        controller_args: session::controller_args(mode),
+        controller,
         plant_args,
         viz_args: None,
     };
@@ -170,6 +173,24 @@ fn point(
         bail!("run {} measured no force (too short?)", s.dir);
     }
     Ok(s)
+}
+
+/// The controller under test: the user's command if one was given, else ours in `mode`.
+fn under_test(spec: &ExperimentSpec, mode: &Mode) -> ControllerSpec {
+    match &spec.controller_cmd {
+        Some(cmd) => ControllerSpec::Command(cmd.clone()),
+        None => ControllerSpec::Ours(session::controller_args(mode)),
+    }
+}
+
+/// Our controller in `mode` (the search's sine: the paper's procedure, whoever is under test).
+fn ours(mode: &Mode) -> ControllerSpec {
+    ControllerSpec::Ours(session::controller_args(mode))
+}
+
+/// The method name of the controller under test's records.
+fn under_test_name(spec: &ExperimentSpec) -> &'static str {
+    if spec.controller_cmd.is_some() { "controller-cmd" } else { "adaptive" }
 }
 
 fn force(s: &RunSummary) -> Result<&bridge::summary::ForceSummary> {
@@ -193,7 +214,7 @@ pub fn passive(spec: &ExperimentSpec, freqs: &[f64]) -> Result<Vec<PassiveRecord
             spec,
             &format!("passive-{f}"),
             f,
-            &Mode::Passive { torque_nm: 0.0 },
+            under_test(spec, &Mode::Passive { torque_nm: 0.0 }),
             spec.settle_s + spec.measure_s,
             spec.settle_s,
             &[],
@@ -257,8 +278,15 @@ pub fn active_search(spec: &ExperimentSpec, f: f64, bar: &ProgressBar) -> Result
                 freq_hz: f,
                 phase_deg: tau.arg().to_degrees(),
             };
-            let s =
-                point(spec, &format!("search-{f}-{n}"), f, &mode, spec.settle_s + spec.measure_s, spec.settle_s, &[])?;
+            let s = point(
+                spec,
+                &format!("search-{f}-{n}"),
+                f,
+                ours(&mode),
+                spec.settle_s + spec.measure_s,
+                spec.settle_s,
+                &[],
+            )?;
             let fs = force(&s)?;
             let phasor = Complex::from_polar(fs.net.net_force_fundamental_n, fs.net.fundamental_phase_deg.to_radians());
             runs.push((tau, s));
@@ -270,30 +298,30 @@ pub fn active_search(spec: &ExperimentSpec, f: f64, bar: &ProgressBar) -> Result
     active_record(spec, f, "search", &s, tau, n)
 }
 
-/// The active experiment by the adaptive controller: its converged torque, as the plant's drive
-/// applied it.
+/// The active experiment by the controller under test (our adaptive controller, or the user's
+/// command): its torque, as the plant's drive applied it.
 pub fn active_adaptive(spec: &ExperimentSpec, f: f64, bar: &ProgressBar) -> Result<ActiveRecord> {
     bar.set_message(format!("{f} Hz adaptive"));
     let mode = Mode::Adaptive(AdaptiveConfig { mean_nm: spec.mean_torque_nm, ..AdaptiveConfig::default() });
     let s = point(
         spec,
-        &format!("adaptive-{f}"),
+        &format!("{}-{f}", under_test_name(spec)),
         f,
-        &mode,
+        under_test(spec, &mode),
         spec.adaptive_settle_s + spec.measure_s,
         spec.adaptive_settle_s,
         &[],
     )?;
     let fs = force(&s)?;
     let torque = Complex::from_polar(fs.torque_amplitude_nm, fs.torque_phase_deg.to_radians());
-    active_record(spec, f, "adaptive", &s, torque, 1)
+    active_record(spec, f, under_test_name(spec), &s, torque, 1)
 }
 
 /// Search and adaptive compared at each frequency both were run at.
 pub fn agreement(records: &[ActiveRecord]) -> Vec<Agreement> {
     let mut out = Vec::new();
     for s in records.iter().filter(|r| r.method == "search") {
-        if let Some(a) = records.iter().find(|r| r.method == "adaptive" && r.freq_hz == s.freq_hz) {
+        if let Some(a) = records.iter().find(|r| r.method != "search" && r.freq_hz == s.freq_hz) {
             let mut dphi = a.torque_phase_deg - s.torque_phase_deg;
             dphi -= 360.0 * (dphi / 360.0).round();
             out.push(Agreement {
@@ -320,7 +348,15 @@ pub fn track(
     bar.set_message(format!("{from_hz} -> {to_hz} Hz"));
     let mode = Mode::Adaptive(AdaptiveConfig { mean_nm: spec.mean_torque_nm, ..AdaptiveConfig::default() });
     let extra = ["--step-to-hz".to_string(), to_hz.to_string(), "--step-at-s".into(), step_at_s.to_string()];
-    let s = point(spec, &format!("track-{from_hz}-{to_hz}"), from_hz, &mode, step_at_s + after_s, step_at_s, &extra)?;
+    let s = point(
+        spec,
+        &format!("track-{from_hz}-{to_hz}"),
+        from_hz,
+        under_test(spec, &mode),
+        step_at_s + after_s,
+        step_at_s,
+        &extra,
+    )?;
     bar.finish_and_clear();
     let spring = params(spec)?.flex_plate.stiffness_n_per_m * spec.amplitude_mm * 1e-3;
     let periods = PeriodRecord::read_csv(&Path::new(&s.dir).join(PeriodRecord::FILE))?;

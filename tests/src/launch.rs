@@ -52,15 +52,23 @@ impl Proc {
 
     /// Starts `program args`, its output written to `log`.
     pub fn spawn(name: &str, program: &Path, args: &[impl AsRef<std::ffi::OsStr>], log: &Path) -> Result<Self> {
+        let mut command = Command::new(program);
+        command.args(args);
+        Self::start(name, command, log).with_context(|| format!("starting {}", program.display()))
+    }
+
+    /// Starts a command line of the user's as `sh -c 'exec CMD'` (so that signals reach the
+    /// program itself), with `env` added to its environment and its output written to `log`.
+    pub fn spawn_shell(name: &str, cmd: &str, env: &[(&str, String)], log: &Path) -> Result<Self> {
+        let mut command = Command::new("sh");
+        command.arg("-c").arg(format!("exec {cmd}")).envs(env.iter().map(|(k, v)| (k, v)));
+        Self::start(name, command, log).with_context(|| format!("starting `{cmd}`"))
+    }
+
+    fn start(name: &str, mut command: Command, log: &Path) -> Result<Self> {
         let out = std::fs::File::create(log).with_context(|| format!("creating {}", log.display()))?;
         let err = out.try_clone().context("duplicating the log file")?;
-        let child = Command::new(program)
-            .args(args)
-            .stdin(Stdio::null())
-            .stdout(out)
-            .stderr(err)
-            .spawn()
-            .with_context(|| format!("starting {}", program.display()))?;
+        let child = command.stdin(Stdio::null()).stdout(out).stderr(err).spawn()?;
         Ok(Self { name: name.to_string(), child })
     }
 

@@ -14,6 +14,18 @@ use serde::Serialize;
 
 use crate::launch::{self, Proc};
 
+/// Which controller a run drives.
+#[derive(Debug, Clone)]
+pub enum ControllerSpec {
+    /// Ours (`controller run`) with these mode flags.
+    Ours(Vec<String>),
+    /// A user's command line, run as `sh -c 'exec CMD'` with the run's namespace, wait mode,
+    /// summary path, run folder, tick rate and excitation frequency in its environment
+    /// (`HIL_NAMESPACE`, `HIL_WAIT`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, `HIL_RATE_HZ`,
+    /// `HIL_EXCITATION_HZ`) and `HIL_ON_PLANT_END=exit`.
+    Command(String),
+}
+
 /// What `hil run` runs.
 #[derive(Debug, Clone)]
 pub struct RunSpec {
@@ -31,8 +43,8 @@ pub struct RunSpec {
     pub freq_hz: f64,
     /// Excitation amplitude, mm.
     pub amplitude_mm: f64,
-    /// The controller's arguments after `controller run` (mode and its numbers).
-    pub controller_args: Vec<String>,
+    /// The controller under test.
+    pub controller: ControllerSpec,
     /// Extra arguments of `plant run`.
     pub plant_args: Vec<String>,
     /// Start `viz` as a third process with these sink arguments (it subscribes before the
@@ -81,6 +93,8 @@ pub struct RunSummary {
     pub plant_pid: u32,
     /// Controller process id.
     pub controller_pid: u32,
+    /// The user's controller command, when the run drove one (`--controller-cmd`).
+    pub controller_cmd: Option<String>,
     /// The counts of both sides.
     pub accounting: Accounting,
     /// Latency percentiles, ns.
@@ -93,8 +107,9 @@ pub struct RunSummary {
     pub viz: Option<VizSummary>,
     /// The plant's whole summary.
     pub plant: PlantSummary,
-    /// The controller's whole summary.
-    pub controller: ControllerSummary,
+    /// The controller's whole summary (none when a user's controller wrote none: then only the
+    /// plant's own counts are checked).
+    pub controller: Option<ControllerSummary>,
 }
 
 /// The `controller run` arguments that select `mode`.
@@ -118,24 +133,21 @@ pub struct Running<'a> {
 /// Starts viz (if asked), the controller and the plant; [`Running::finish`] collects them.
 pub fn start(spec: &RunSpec) -> Result<Running<'_>> {
     std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
+    // viz first, so that it sees the run from its first sample; nobody waits for it after that.
+    let viz = start_viz(spec)?;
+    let controller = start_controller(spec)?;
+    let plant = Proc::spawn("plant", &launch::binary("plant")?, &plant_args(spec), &spec.dir.join("plant.log"))?;
+    Ok(Running { spec, viz, controller, plant })
+}
+
+fn plant_args(spec: &RunSpec) -> Vec<String> {
     let dir = spec.dir.display().to_string();
-    let plant_json = spec.dir.join("plant.json");
-    let controller_json = spec.dir.join("controller.json");
-    let wait = spec.wait.to_string();
-    let mut controller_args: Vec<String> =
-        ["run", "--namespace", &spec.namespace, "--wait", &wait].iter().map(|s| s.to_string()).collect();
-    controller_args.extend(spec.controller_args.iter().cloned());
-    controller_args.extend(
-        ["--on-plant-end", "exit", "--summary", &controller_json.display().to_string(), "--out", &dir]
-            .iter()
-            .map(|s| s.to_string()),
-    );
-    let mut plant_args: Vec<String> = vec![
+    let mut args: Vec<String> = vec![
         "run".into(),
         "--namespace".into(),
         spec.namespace.clone(),
         "--wait".into(),
-        wait.clone(),
+        spec.wait.to_string(),
         "--rate-hz".into(),
         spec.rate_hz.to_string(),
         "--duration-s".into(),
@@ -147,41 +159,80 @@ pub fn start(spec: &RunSpec) -> Result<Running<'_>> {
         "--start-timeout-s".into(),
         "30".into(),
         "--summary".into(),
-        plant_json.display().to_string(),
+        spec.dir.join("plant.json").display().to_string(),
         "--out".into(),
-        dir.clone(),
+        dir,
     ];
-    plant_args.extend(spec.plant_args.iter().cloned());
+    args.extend(spec.plant_args.iter().cloned());
+    args
+}
 
-    // viz first, so that it sees the run from its first sample; nobody waits for it after that.
-    let viz_json = spec.dir.join("viz.json");
-    let viz = match &spec.viz_args {
-        Some(sink) => {
+/// Ours with its flags, or the user's command with the run's environment.
+fn start_controller(spec: &RunSpec) -> Result<Proc> {
+    let summary = spec.dir.join("controller.json");
+    let log = spec.dir.join("controller.log");
+    let wait = spec.wait.to_string();
+    match &spec.controller {
+        ControllerSpec::Ours(mode_args) => {
             let mut args: Vec<String> =
-                ["--namespace", &spec.namespace, "--exit-on-end", "--summary", &viz_json.display().to_string()]
-                    .iter()
-                    .map(|s| s.to_string())
-                    .collect();
-            args.extend(sink.iter().cloned());
-            let p = Proc::spawn("viz", &launch::binary("viz")?, &args, &spec.dir.join("viz.log"))?;
-            // Subscribed, not only started: a viz starved by a busy machine could otherwise
-            // subscribe after the whole run.
-            let probe = bridge::service::SubscriberProbe::new(&bridge::Namespace::new(&spec.namespace)?)?;
-            let since = std::time::Instant::now();
-            while probe.sensor_subscribers()? == 0 {
-                if since.elapsed() > Duration::from_secs(30) {
-                    bail!("viz did not subscribe within 30 s; see {}", spec.dir.join("viz.log").display());
-                }
-                std::thread::sleep(Duration::from_millis(20));
-            }
-            Some(p)
+                ["run", "--namespace", &spec.namespace, "--wait", &wait].iter().map(|s| s.to_string()).collect();
+            args.extend(mode_args.iter().cloned());
+            let (summary, dir) = (summary.display().to_string(), spec.dir.display().to_string());
+            args.extend(["--on-plant-end", "exit", "--summary", &summary, "--out", &dir].map(String::from));
+            Proc::spawn("controller", &launch::binary("controller")?, &args, &log)
         }
-        None => None,
-    };
-    let controller =
-        Proc::spawn("controller", &launch::binary("controller")?, &controller_args, &spec.dir.join("controller.log"))?;
-    let plant = Proc::spawn("plant", &launch::binary("plant")?, &plant_args, &spec.dir.join("plant.log"))?;
-    Ok(Running { spec, viz, controller, plant })
+        ControllerSpec::Command(cmd) => {
+            // A summary left by an earlier run in this folder must not pass for this one's.
+            let _ = std::fs::remove_file(&summary);
+            let env = [
+                (bridge::service::NAMESPACE_ENV, spec.namespace.clone()),
+                (bridge::cli::WAIT_ENV, wait),
+                (controller::cli::ON_PLANT_END_ENV, "exit".to_string()),
+                (controller::cli::SUMMARY_ENV, summary.display().to_string()),
+                (controller::cli::OUT_ENV, spec.dir.display().to_string()),
+                (RATE_ENV, spec.rate_hz.to_string()),
+                (EXCITATION_ENV, spec.freq_hz.to_string()),
+            ];
+            Proc::spawn_shell("controller", cmd, &env, &log)
+        }
+    }
+}
+
+/// viz with its sink, once it has subscribed.
+fn start_viz(spec: &RunSpec) -> Result<Option<Proc>> {
+    let Some(sink) = &spec.viz_args else { return Ok(None) };
+    let viz_json = spec.dir.join("viz.json").display().to_string();
+    let mut args: Vec<String> = ["--namespace", &spec.namespace, "--exit-on-end", "--summary", &viz_json]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    args.extend(sink.iter().cloned());
+    let p = Proc::spawn("viz", &launch::binary("viz")?, &args, &spec.dir.join("viz.log"))?;
+    // Subscribed, not only started: a viz starved by a busy machine could otherwise subscribe
+    // after the whole run.
+    let probe = bridge::service::SubscriberProbe::new(&bridge::Namespace::new(&spec.namespace)?)?;
+    let since = std::time::Instant::now();
+    while probe.sensor_subscribers()? == 0 {
+        if since.elapsed() > Duration::from_secs(30) {
+            bail!("viz did not subscribe within 30 s; see {}", spec.dir.join("viz.log").display());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    Ok(Some(p))
+}
+
+/// The environment variable with the run's tick rate, Hz, for a controller started by command.
+pub const RATE_ENV: &str = "HIL_RATE_HZ";
+/// The environment variable with the run's excitation frequency, Hz (the start frequency of a
+/// frequency step), for a controller started by command.
+pub const EXCITATION_ENV: &str = "HIL_EXCITATION_HZ";
+
+/// Waits for `p` up to `timeout`, then stops it (SIGTERM, SIGKILL after `grace`).
+fn wait_or_stop(p: &mut Proc, timeout: Duration, grace: Duration) -> Result<std::process::ExitStatus> {
+    match p.wait_timeout(timeout)? {
+        Some(s) => Ok(s),
+        None => p.stop(grace),
+    }
 }
 
 impl Running<'_> {
@@ -193,44 +244,51 @@ impl Running<'_> {
     /// Waits for the run to end, collects and joins the summaries.
     pub fn finish(self) -> Result<RunSummary> {
         let Running { spec, mut viz, mut controller, mut plant } = self;
-        let dir = spec.dir.display().to_string();
-        let plant_json = spec.dir.join("plant.json");
-        let controller_json = spec.dir.join("controller.json");
-        let viz_json = spec.dir.join("viz.json");
         let (plant_pid, controller_pid) = (plant.pid(), controller.pid());
-
-        let budget = Duration::from_secs_f64(spec.duration_s + 40.0);
-        let plant_status = match plant.wait_timeout(budget)? {
-            Some(s) => s,
-            None => plant.stop(Duration::from_secs(2))?,
-        };
-        let controller_status = match controller.wait_timeout(Duration::from_secs(5))? {
-            Some(s) => s,
-            None => controller.stop(Duration::from_secs(2))?,
-        };
+        let plant_status =
+            wait_or_stop(&mut plant, Duration::from_secs_f64(spec.duration_s + 40.0), Duration::from_secs(2))?;
+        let controller_status = wait_or_stop(&mut controller, Duration::from_secs(5), Duration::from_secs(2))?;
         let viz_status = match &mut viz {
-            Some(v) => Some(match v.wait_timeout(Duration::from_secs(30))? {
-                Some(s) => s,
-                None => v.stop(Duration::from_secs(10))?,
-            }),
+            Some(v) => Some(wait_or_stop(v, Duration::from_secs(30), Duration::from_secs(10))?),
             None => None,
         };
+        let log = |name: &str| spec.dir.join(format!("{name}.log")).display().to_string();
         if let Some(s) = viz_status
             && !s.success()
         {
-            bail!("viz failed ({s}); see {}", spec.dir.join("viz.log").display());
+            bail!("viz failed ({s}); see {}", log("viz"));
         }
         if !plant_status.success() {
-            bail!("the plant failed ({plant_status}); see {}", spec.dir.join("plant.log").display());
+            bail!("the plant failed ({plant_status}); see {}", log("plant"));
         }
         if !controller_status.success() {
-            bail!("the controller failed ({controller_status}); see {}", spec.dir.join("controller.log").display());
+            bail!("the controller failed ({controller_status}); see {}", log("controller"));
         }
-        let p: PlantSummary = read_json(&plant_json)?;
-        let c: ControllerSummary = read_json(&controller_json)?;
-        let accounting = Accounting::of(&p, &c);
-        Ok(RunSummary {
-            dir,
+        let p: PlantSummary = read_json(&spec.dir.join("plant.json"))?;
+        let c: Option<ControllerSummary> = match &spec.controller {
+            ControllerSpec::Ours(_) => Some(read_json(&spec.dir.join("controller.json"))?),
+            ControllerSpec::Command(_) => read_json(&spec.dir.join("controller.json")).ok(),
+        };
+        let viz = if spec.viz_args.is_some() { Some(read_json(&spec.dir.join("viz.json"))?) } else { None };
+        Ok(RunSummary::of(spec, p, c, viz, plant_pid, controller_pid))
+    }
+}
+
+impl RunSummary {
+    fn of(
+        spec: &RunSpec,
+        p: PlantSummary,
+        c: Option<ControllerSummary>,
+        viz: Option<VizSummary>,
+        plant_pid: u32,
+        controller_pid: u32,
+    ) -> Self {
+        let accounting = match &c {
+            Some(c) => Accounting::of(&p, c),
+            None => Accounting::plant_only(&p),
+        };
+        Self {
+            dir: spec.dir.display().to_string(),
             namespace: spec.namespace.clone(),
             rate_hz: p.rate_hz,
             lockstep: p.lockstep,
@@ -240,7 +298,7 @@ impl Running<'_> {
             deadline_misses: p.deadline_misses,
             miss_rate: if p.cycles > 0 { p.deadline_misses as f64 / p.cycles as f64 } else { 0.0 },
             late_commands: p.late_commands,
-            lost_samples: c.samples_lost + p.lost_commands,
+            lost_samples: c.as_ref().map_or(0, |c| c.samples_lost) + p.lost_commands,
             rejected_commands: p.rejected_commands,
             safe_state_ticks: p.safe_state_ticks,
             outages: p.outages,
@@ -249,14 +307,18 @@ impl Running<'_> {
             lockstep_identical: None,
             plant_pid,
             controller_pid,
+            controller_cmd: match &spec.controller {
+                ControllerSpec::Ours(_) => None,
+                ControllerSpec::Command(cmd) => Some(cmd.clone()),
+            },
             accounting,
             latency_ns: p.latency_ns.clone(),
-            controller_compute_ns: c.latency_ns.compute,
+            controller_compute_ns: c.as_ref().map(|c| c.latency_ns.compute).unwrap_or_default(),
             force: p.force.clone(),
-            viz: if spec.viz_args.is_some() { Some(read_json(&viz_json)?) } else { None },
+            viz,
             plant: p,
             controller: c,
-        })
+        }
     }
 }
 
@@ -285,17 +347,20 @@ pub fn print(s: &RunSummary) {
         s.safe_state_ticks
     );
     let a = &s.accounting;
-    println!(
-        "  accounting: samples {} sent = {} received + {} lost + {} before join; commands {} sent = {} received + {} lost: {}",
-        a.samples_sent,
-        a.samples_received,
-        a.samples_lost,
-        a.samples_before_join,
-        a.commands_sent,
-        a.commands_received,
-        a.commands_lost,
-        if a.accounted { "all accounted" } else { "NOT ACCOUNTED" }
-    );
+    if let Some(cmd) = &s.controller_cmd {
+        println!("  controller under test: `{cmd}`");
+    }
+    if s.controller.is_none() {
+        println!(
+            "  accounting: the controller wrote no summary: only the plant's counts are checked ({} ticks, {} commands received, {} lost): {}",
+            s.cycles,
+            a.commands_received,
+            a.commands_lost,
+            if a.accounted { "they add up" } else { "NOT ACCOUNTED" }
+        );
+    } else {
+        print_accounting(a);
+    }
     print_latency(&s.latency_ns);
     if let Some(v) = &s.viz {
         println!(
@@ -349,4 +414,19 @@ fn print_latency(l: &PlantLatency) {
             p.count
         );
     }
+}
+
+/// Both sides' counts, and whether they add up.
+fn print_accounting(a: &Accounting) {
+    println!(
+        "  accounting: samples {} sent = {} received + {} lost + {} before join; commands {} sent = {} received + {} lost: {}",
+        a.samples_sent,
+        a.samples_received,
+        a.samples_lost,
+        a.samples_before_join,
+        a.commands_sent,
+        a.commands_received,
+        a.commands_lost,
+        if a.accounted { "all accounted" } else { "NOT ACCOUNTED" }
+    );
 }

@@ -24,6 +24,7 @@ pub fn main(a: &ExperimentArgs) -> Result<()> {
         wait: a.wait,
         dir: dir.clone(),
         config: a.config.clone(),
+        controller_cmd: a.controller_cmd.clone(),
     };
     let how = if a.realtime { format!("real time, {}", a.wait) } else { "lock-step".to_string() };
     let json = match &a.which {

@@ -8,7 +8,7 @@ use controller::Mode;
 use controller::cli::ModeName;
 
 use crate::cli::{RunArgs, VizSink};
-use crate::session::{self, RunSpec};
+use crate::session::{self, ControllerSpec, RunSpec};
 use crate::{launch, reference};
 
 /// Runs it.
@@ -20,10 +20,16 @@ pub fn main(a: &RunArgs) -> Result<()> {
     let namespace = a.namespace.as_ref().map_or_else(|| format!("hil-{}", std::process::id()), ToString::to_string);
     let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(launch::utc_stamp()));
     let mode = mode(a, &params)?;
-    let mut controller_args = session::controller_args(&mode);
-    if let Some(cpu) = a.placement.controller_cpu {
-        controller_args.extend(["--cpu".into(), cpu.to_string()]);
-    }
+    let controller = match &a.controller_cmd {
+        Some(cmd) => ControllerSpec::Command(cmd.clone()),
+        None => {
+            let mut args = session::controller_args(&mode);
+            if let Some(cpu) = a.placement.controller_cpu {
+                args.extend(["--cpu".into(), cpu.to_string()]);
+            }
+            ControllerSpec::Ours(args)
+        }
+    };
     let mut plant_args = vec!["--settle-s".to_string(), a.settle_s.to_string()];
     if a.lockstep {
         plant_args.push("--lockstep".into());
@@ -42,12 +48,12 @@ pub fn main(a: &RunArgs) -> Result<()> {
         wait: a.wait,
         freq_hz: a.freq_hz,
         amplitude_mm: a.amplitude_mm,
-        controller_args,
+        controller,
         plant_args,
         viz_args: viz_args(a, &dir),
     };
     let mut summary = session::run(&spec)?;
-    if a.lockstep {
+    if a.lockstep && a.controller_cmd.is_none() {
         // The same plant and controller code in one process must give the same bits.
         let excitation = plant::Excitation::Sine { amplitude_m: a.amplitude_mm * 1e-3, freq_hz: a.freq_hz };
         let (digest, _) = reference::lockstep_digest(&params, excitation, mode, a.rate_hz, summary.cycles, 0.0);

@@ -27,6 +27,7 @@ pub fn main(a: &StressArgs) -> Result<()> {
         viz_cpu: a.placement.viz_cpu,
         repeat: a.repeat as usize,
         dir: a.out.clone().unwrap_or_else(stress::default_dir),
+        controller_cmd: a.controller_cmd.clone(),
     };
     let report = stress::stress(&spec)?;
     stress::print(&report);

@@ -59,6 +59,8 @@ pub struct StressSpec {
     pub repeat: usize,
     /// Folder for the runs' files.
     pub dir: PathBuf,
+    /// The controller under test, a user's command line (default: ours, passive).
+    pub controller_cmd: Option<String>,
 }
 
 /// One measurement.

@@ -12,7 +12,7 @@ use crate::baseline;
 use crate::baseline::iceoryx2::Iceoryx2Side;
 use crate::baseline::raw::RawSide;
 use crate::launch::Proc;
-use crate::session::{self, RunSpec};
+use crate::session::{self, ControllerSpec, RunSpec};
 
 pub(super) fn machine() -> Machine {
     let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
@@ -99,11 +99,16 @@ pub(super) fn bridge_spec(rate_hz: f64, spec: &StressSpec, lockstep: bool, tag: 
         wait: spec.wait,
         freq_hz: 20.0,
         amplitude_mm: 0.18,
-        controller_args: ["--mode", "passive", "--torque-nm", "1"]
-            .iter()
-            .map(|s| s.to_string())
-            .chain(spec.controller_cpu.iter().flat_map(|c| ["--cpu".to_string(), c.to_string()]))
-            .collect(),
+        controller: match &spec.controller_cmd {
+            Some(cmd) => ControllerSpec::Command(cmd.clone()),
+            None => ControllerSpec::Ours(
+                ["--mode", "passive", "--mean-torque-nm", "1"]
+                    .iter()
+                    .map(|s| s.to_string())
+                    .chain(spec.controller_cpu.iter().flat_map(|c| ["--cpu".to_string(), c.to_string()]))
+                    .collect(),
+            ),
+        },
         plant_args: if lockstep { vec!["--lockstep".into()] } else { vec![] }
             .into_iter()
             .chain(spec.plant_cpu.iter().flat_map(|c| ["--cpu".to_string(), c.to_string()]))

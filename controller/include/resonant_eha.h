@@ -1,0 +1,92 @@
+/*
+ * The Resonant EHA HIL bridge's contract for C and C++ controllers: the two sample types, their
+ * flag bits, their iceoryx2 type names and the service names. Layout version 1; a test compiles
+ * this header and compares every size and offset with the Rust definitions (bridge/src/sample.rs).
+ *
+ * All numbers are little-endian, all fields naturally aligned, no hidden padding. Times are
+ * CLOCK_MONOTONIC nanoseconds. Physical quantities are SI.
+ *
+ * With iceoryx2's C or C++ bindings, open the publish-subscribe services with these structs as
+ * payload and the type names below (C: iox2_service_builder_pub_sub_set_payload_type_details
+ * with iox2_type_variant_e_FIXED_SIZE, the name, sizeof and alignof; C++: a payload struct with
+ * `static constexpr const char* IOX2_TYPE_NAME`).
+ */
+#ifndef RESONANT_EHA_H
+#define RESONANT_EHA_H
+
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* iceoryx2 type names (the Rust #[type_name]s). */
+#define RESONANT_EHA_SENSOR_SAMPLE_TYPE_NAME "resonant_eha::SensorSample::v1"
+#define RESONANT_EHA_COMMAND_TYPE_NAME "resonant_eha::Command::v1"
+
+/* Services of a namespace NS (ipc service type): "NS/sensor", "NS/command" (publish-subscribe),
+ * "NS/sensor_ready", "NS/command_ready" (events). The controller's node is "NS/controller". */
+#define RESONANT_EHA_DEFAULT_NAMESPACE "resonant-eha"
+#define RESONANT_EHA_SENSOR_SERVICE "sensor"
+#define RESONANT_EHA_COMMAND_SERVICE "command"
+#define RESONANT_EHA_SENSOR_READY_SERVICE "sensor_ready"
+#define RESONANT_EHA_COMMAND_READY_SERVICE "command_ready"
+#define RESONANT_EHA_CONTROLLER_NODE "controller"
+
+/* SensorSample.flags */
+#define RESONANT_EHA_SENSOR_COMMAND_MISSING (1u << 0)  /* the command was not there: the last one held */
+#define RESONANT_EHA_SENSOR_COMMAND_LATE (1u << 1)     /* a command came after its deadline */
+#define RESONANT_EHA_SENSOR_SAFE_STATE (1u << 2)       /* the plant holds its safe torque */
+#define RESONANT_EHA_SENSOR_PEAK_LIMIT (1u << 3)       /* the drive clipped at its peak torque */
+#define RESONANT_EHA_SENSOR_CONTINUOUS_LIMIT (1u << 4) /* the drive folded back to its RMS rating */
+#define RESONANT_EHA_SENSOR_RELIEF_OPEN (1u << 5)      /* a relief valve was open */
+#define RESONANT_EHA_SENSOR_PRESSURE_FLOOR (1u << 6)   /* a line pressure sat on its floor */
+#define RESONANT_EHA_SENSOR_COMMAND_REJECTED (1u << 7) /* a command was refused */
+#define RESONANT_EHA_SENSOR_END_OF_RUN (1u << 8)       /* the run is over: no measurement, no answer */
+#define RESONANT_EHA_SENSOR_HANDSHAKE (1u << 9)        /* answer with a HANDSHAKE command */
+
+/* Command.flags */
+#define RESONANT_EHA_COMMAND_INPUT_REJECTED (1u << 0) /* the controller refused the sample */
+#define RESONANT_EHA_COMMAND_OUTPUT_LIMITED (1u << 1) /* the controller limited its output */
+#define RESONANT_EHA_COMMAND_HANDSHAKE (1u << 2)      /* the answer to a handshake sample */
+
+/* The measured channels, in field order. */
+typedef struct resonant_eha_channels {
+    double load_cell_force_n;       /* N (net force F_Ne, eq 27) */
+    double p1_pa;                   /* Pa absolute */
+    double p2_pa;                   /* Pa absolute */
+    double resolver_angle_rad;      /* rad in [0, 2 pi) */
+    double test_machine_position_m; /* m */
+    double cylinder_extension_m;    /* m */
+    double motor_speed_rad_per_s;   /* rad/s */
+    double motor_current_a;         /* A */
+} resonant_eha_channels;
+
+/* One plant tick, plant -> controller: 112 bytes, alignment 8. */
+typedef struct resonant_eha_sensor_sample {
+    uint64_t seq;                  /* tick number from 0 */
+    uint64_t tick_time_ns;         /* scheduled tick time */
+    uint64_t send_time_ns;         /* publish time */
+    double sim_time_s;             /* simulated time at the end of the tick, s */
+    resonant_eha_channels channels;
+    double applied_torque_nm;      /* N m after the drive's limits */
+    uint32_t flags;                /* RESONANT_EHA_SENSOR_* */
+    uint32_t round_trip_ns;        /* of the command applied in this tick (0: none) */
+} resonant_eha_sensor_sample;
+
+/* The answer to one sample, controller -> plant: 48 bytes, alignment 8. */
+typedef struct resonant_eha_command {
+    uint64_t answers_seq;      /* the seq of the sample answered */
+    uint64_t seq;              /* command number from 0 */
+    double torque_demand_nm;   /* N m */
+    uint64_t receive_time_ns;  /* when the sample was received (0 if not stamped) */
+    uint64_t send_time_ns;     /* when the command was sent (0 if not stamped) */
+    uint32_t flags;            /* RESONANT_EHA_COMMAND_* */
+    uint32_t reserved;         /* 0 */
+} resonant_eha_command;
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* RESONANT_EHA_H */

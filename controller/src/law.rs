@@ -1,0 +1,107 @@
+//! The seam between the bench and the controller under test: a control law sees each sensor
+//! sample and answers with a torque demand. The runner ([`crate::realtime::run`], or
+//! [`crate::serve`] for a whole program) does everything else: handshake, numbering, stamps,
+//! accounting, signals, summary and histograms.
+
+use bridge::{SensorSample, command_flags};
+
+/// What a control law answers to one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Demand {
+    /// Torque demand to the drive, N·m.
+    pub torque_nm: f64,
+    /// [`command_flags`] bits the law raises: [`command_flags::OUTPUT_LIMITED`] when it limited
+    /// its own output, [`command_flags::INPUT_REJECTED`] when it refused the sample (other bits
+    /// are the runner's and are cleared).
+    pub flags: u32,
+}
+
+impl Demand {
+    /// A torque demand with no flags.
+    pub fn torque(torque_nm: f64) -> Self {
+        Self { torque_nm, flags: 0 }
+    }
+}
+
+/// A control law: the device under test. It may keep state between samples; it sees every
+/// sample it answers, in order, and only finite ones (the runner refuses a sample with a
+/// non-finite channel, holds the last torque and counts it). A non-finite demand is never sent:
+/// the runner holds the last torque instead and flags the command
+/// [`command_flags::OUTPUT_LIMITED`].
+pub trait ControlLaw {
+    /// Answers one sensor sample.
+    fn step(&mut self, sample: &SensorSample) -> Demand;
+
+    /// The law's name, as the summary's `mode` gives it.
+    fn name(&self) -> &str {
+        "custom"
+    }
+}
+
+/// The runner's guard around a law: the input and output checks every law gets.
+#[derive(Debug, Default)]
+pub(crate) struct Guard {
+    last_torque_nm: f64,
+    /// Samples refused (non-finite), never shown to the law.
+    pub inputs_rejected: u64,
+}
+
+impl Guard {
+    /// The law's answer to `sample`, checked.
+    #[inline]
+    pub fn answer(&mut self, law: &mut impl ControlLaw, sample: &SensorSample) -> Demand {
+        let finite = sample.sim_time_s.is_finite() && sample.channels.as_array().iter().all(|v| v.is_finite());
+        if !finite {
+            self.inputs_rejected += 1;
+            return Demand { torque_nm: self.last_torque_nm, flags: command_flags::INPUT_REJECTED };
+        }
+        let d = law.step(sample);
+        let flags = d.flags & (command_flags::INPUT_REJECTED | command_flags::OUTPUT_LIMITED);
+        if d.torque_nm.is_finite() {
+            self.last_torque_nm = d.torque_nm;
+            Demand { torque_nm: d.torque_nm, flags }
+        } else {
+            Demand { torque_nm: self.last_torque_nm, flags: flags | command_flags::OUTPUT_LIMITED }
+        }
+    }
+}
+
+impl ControlLaw for crate::Controller {
+    fn step(&mut self, sample: &SensorSample) -> Demand {
+        let c = crate::Controller::step(self, sample);
+        Demand { torque_nm: c.torque_demand_nm, flags: c.flags }
+    }
+
+    fn name(&self) -> &str {
+        self.mode().name()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Wild(f64);
+
+    impl ControlLaw for Wild {
+        fn step(&mut self, _: &SensorSample) -> Demand {
+            Demand { torque_nm: self.0, flags: u32::MAX }
+        }
+    }
+
+    #[test]
+    fn the_guard_refuses_bad_input_and_never_passes_a_non_finite_demand() {
+        let mut g = Guard::default();
+        let good = SensorSample { sim_time_s: 0.1, ..SensorSample::default() };
+        let d = g.answer(&mut Wild(0.5), &good);
+        assert_eq!(d, Demand { torque_nm: 0.5, flags: command_flags::INPUT_REJECTED | command_flags::OUTPUT_LIMITED });
+        let d = g.answer(&mut Wild(f64::NAN), &good);
+        assert_eq!(d.torque_nm, 0.5, "the last torque is held");
+        assert_ne!(d.flags & command_flags::OUTPUT_LIMITED, 0);
+        assert_eq!(d.flags & command_flags::HANDSHAKE, 0, "the runner's bits are cleared");
+        let mut bad = good;
+        bad.channels.p1_pa = f64::INFINITY;
+        assert_eq!(g.answer(&mut Wild(3.0), &bad), Demand { torque_nm: 0.5, flags: command_flags::INPUT_REJECTED });
+        assert_eq!(g.inputs_rejected, 1);
+    }
+}
