@@ -1,11 +1,14 @@
-//! The user's controller under test: the Rust example on the runner, driven by `hil run` and
-//! `hil experiment` through `--controller-cmd`, against the real plant.
+//! The user's controller under test, driven by `hil run` and `hil experiment` through
+//! `--controller-cmd` against the real plant: the Rust example on the runner, and the Python
+//! example on the Python package (installed into a venv under target/tmp the first time).
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
 
 mod common;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
 
 use common::*;
 
@@ -17,7 +20,7 @@ fn example() -> PathBuf {
 }
 
 fn hil(args: &[&str]) -> (std::process::Output, String) {
-    let out = std::process::Command::new(bin("hil")).args(args).output().unwrap();
+    let out = Command::new(bin("hil")).args(args).output().unwrap();
     let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     (out, text)
 }
@@ -72,4 +75,81 @@ fn a_controller_command_that_writes_no_summary_is_checked_on_the_plants_counts_a
     assert!(s["controller"].is_null(), "{s}");
     assert_eq!(s["accounting"]["accounted"], true, "{s}");
     assert!(s["accounting"]["commands_received"].as_u64().unwrap() > 0, "{s}");
+}
+
+/// The Python package installed the README's way (`pip install ./controller/python`, which
+/// brings the official `iceoryx2` bindings from PyPI) into a venv made once under target/tmp,
+/// and reinstalled from the current sources at every test run.
+fn python() -> PathBuf {
+    static PYTHON: OnceLock<PathBuf> = OnceLock::new();
+    PYTHON
+        .get_or_init(|| {
+            let venv = Path::new(env!("CARGO_TARGET_TMPDIR")).join("python-venv");
+            let python = venv.join("bin").join("python");
+            if !python.is_file() {
+                let out = Command::new("python3").args(["-m", "venv"]).arg(&venv).output().expect("python3");
+                assert!(out.status.success(), "python3 -m venv: {}", String::from_utf8_lossy(&out.stderr));
+            }
+            let out = Command::new(&python)
+                .args(["-m", "pip", "install", "--quiet", "--force-reinstall"])
+                .arg(repo().join("controller/python"))
+                .output()
+                .unwrap();
+            assert!(out.status.success(), "pip install ./controller/python: {}", String::from_utf8_lossy(&out.stderr));
+            python
+        })
+        .clone()
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
+}
+
+#[test]
+fn the_python_example_closes_the_loop_at_1_khz_with_the_zero_order_hold_exact() {
+    let dir = scratch("own-python");
+    let record = dir.join("record.csv");
+    let example = repo().join("controller/python/examples/sine_controller.py");
+    let cmd = format!("{} {} --record {}", python().display(), example.display(), record.display());
+    let args = ["run", "--rate-hz", "1000", "--duration-s", "2", "--viz", "none", "--out", dir.to_str().unwrap()];
+    let mut all = args.to_vec();
+    all.extend(["--controller-cmd", &cmd]);
+    let (out, text) = hil(&all);
+    assert!(out.status.success(), "{text}");
+    let s = json(&dir.join("summary.json"));
+    assert_eq!(s["cycles"], 2000, "{s}");
+    assert_eq!(s["accounting"]["accounted"], true, "{s}");
+    assert_accounted(&s["plant"], &s["controller"]);
+    assert_eq!(s["plant"]["lost_commands"], 0, "{s}");
+    assert_eq!(s["plant"]["rejected_commands"], 0, "{s}");
+    assert_eq!(s["controller"]["samples_lost"], 0, "{s}");
+    // The zero-order hold: sample k carries the torque of the command answering sample k-1,
+    // bit for bit, wherever that command was applied as sent (no miss, no safe state, no limit).
+    let text = std::fs::read_to_string(&record).unwrap();
+    let mut demands = std::collections::HashMap::new();
+    let mut samples = Vec::new();
+    for line in text.lines() {
+        let f: Vec<&str> = line.split(',').collect();
+        match f[..] {
+            ["S", seq, applied, flags] => samples.push((
+                seq.parse::<u64>().unwrap(),
+                applied.parse::<f64>().unwrap(),
+                flags.parse::<u32>().unwrap(),
+            )),
+            [seq, demand] => {
+                demands.insert(seq.parse::<u64>().unwrap(), demand.parse::<f64>().unwrap());
+            }
+            _ => panic!("bad record line {line:?}"),
+        }
+    }
+    let held = bridge::sensor_flags::COMMAND_MISSING
+        | bridge::sensor_flags::SAFE_STATE
+        | bridge::sensor_flags::PEAK_LIMIT
+        | bridge::sensor_flags::CONTINUOUS_LIMIT;
+    let checked: Vec<_> = samples.iter().filter(|(k, _, flags)| *k > 0 && flags & held == 0).collect();
+    assert!(checked.len() > 1500, "{} of {} samples checked", checked.len(), samples.len());
+    for (k, applied, _) in checked {
+        let demand = demands.get(&(k - 1)).unwrap_or_else(|| panic!("no command recorded for sample {}", k - 1));
+        assert_eq!(applied.to_bits(), demand.to_bits(), "sample {k}: applied {applied}, commanded {demand}");
+    }
 }

@@ -11,6 +11,7 @@ waiting) or refused (non-finite) have no lines; the summary counts them.
 
 import argparse
 import math
+import os
 import sys
 
 import resonant_eha
@@ -24,7 +25,10 @@ def main():
     p.add_argument("--freq-hz", type=float, default=20.0)
     p.add_argument("--record", metavar="FILE", help="write samples and commands to FILE at exit")
     p.add_argument("--record-capacity", type=int, default=1_000_000, help="most samples recorded")
+    p.add_argument("--cpu", type=int, help="pin this process to one CPU (as the plant's --cpu)")
     args = p.parse_args()
+    if args.cpu is not None:
+        os.sched_setaffinity(0, {args.cpu})
 
     t0, ta = args.mean_torque_nm, args.torque_amplitude_nm
     w, phi = 2 * math.pi * args.freq_hz, math.radians(args.torque_phase_deg)
@@ -43,8 +47,9 @@ def main():
     summary = resonant_eha.serve(step, mode="sine")
     if args.record:
         with open(args.record, "w") as f:
-            for r in log[:n]:
-                f.write(f"S,{r[0]},{r[1]!r},{r[2]}\n" if len(r) == 3 else f"{r[0]},{r[1]!r}\n")
+            f.writelines(
+                f"S,{r[0]},{r[1]!r},{r[2]}\n" if len(r) == 3 else f"{r[0]},{r[1]!r}\n" for r in log[:n]
+            )
     print(
         f"controller: {summary['commands_sent']} commands for {summary['samples_received']} samples "
         f"({summary['samples_lost']} lost, {summary['samples_skipped']} skipped)",

@@ -10,4 +10,4 @@ from .sample import Channels, Command, CommandFlags, SensorFlags, SensorSample, 
 from .serve import serve
 
 __version__ = "0.1.0"
-__all__ = ["SensorSample", "Channels", "Command", "SensorFlags", "CommandFlags", "layout", "serve"]
+__all__ = ["Channels", "Command", "CommandFlags", "SensorFlags", "SensorSample", "layout", "serve"]

@@ -29,15 +29,13 @@ class Histogram:
 
     def record(self, ns):
         """Records one duration, ns."""
-        ns = 1 if ns < 1 else HIGHEST_NS if ns > HIGHEST_NS else ns
+        ns = 1 if ns < 1 else min(ns, HIGHEST_NS)
         e = ns.bit_length() - _SHIFT
         self.counts[ns if e <= 0 else _HALF * e + (ns >> e)] += 1
         self.count += 1
         self.total += ns
-        if ns < self.min:
-            self.min = ns
-        if ns > self.max:
-            self.max = ns
+        self.min = min(self.min, ns)
+        self.max = max(self.max, ns)
 
     def value_at_quantile(self, q):
         """The smallest recorded value (its bucket's highest equivalent) with a fraction q at or below it."""

@@ -216,10 +216,12 @@ class _Transport:
 
 def _iceoryx2_version():
     try:
-        from importlib.metadata import version
-
+        from importlib.metadata import PackageNotFoundError, version
+    except ImportError:  # Python < 3.8
+        return "unknown"
+    try:
         return version("iceoryx2")
-    except Exception:  # not installed as a distribution
+    except PackageNotFoundError:
         return "unknown"
 
 
@@ -309,7 +311,10 @@ def _run(step, t, a, compute, sensor_leg, stop, exit_at_end):
             if a.last is not None and _NOW(_MONOTONIC) - last_arrival > PLANT_TIMEOUT_NS:
                 last_arrival = _NOW(_MONOTONIC)
                 if not t.plant_alive():
-                    print(f"controller: the plant is gone after sample {a.last} (no end of run)", file=sys.stderr)
+                    print(
+                        f"controller: the plant is gone after sample {a.last} (no end of run)",
+                        file=sys.stderr,
+                    )
                     a.plant_losses += 1
                     a.last = None
                     if exit_at_end:
