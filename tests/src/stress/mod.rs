@@ -129,6 +129,8 @@ pub struct StressReport {
     pub viz_effect: Vec<VizEffect>,
     /// Lock-step across the processes (10 kHz model step), steps/s.
     pub lockstep_steps_per_s: Option<f64>,
+    /// The controller the bridge's rows drove: a user's command line, or none for ours (passive).
+    pub controller_cmd: Option<String>,
 }
 
 /// Runs every measurement.
@@ -198,6 +200,7 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
         ratios,
         viz_effect,
         lockstep_steps_per_s: lockstep,
+        controller_cmd: spec.controller_cmd.clone(),
     })
 }
 

@@ -15,6 +15,9 @@ pub fn print(r: &StressReport) {
         r.duration_s,
         r.rows.first().map_or(0, |row| row.trials)
     );
+    if let Some(cmd) = &r.controller_cmd {
+        println!("controller under test: `{cmd}`");
+    }
     println!(
         "{:>8} {:<9} {:>9} {:>7} {:>9} {:>8} {:>8} {:>9} {:>9} {:>9}",
         "rate_hz", "loop", "cycles", "misses", "miss_rate", "p50_us", "p99_us", "p99.9_us", "p99.99_us", "max_us"
@@ -47,38 +50,44 @@ pub fn print(r: &StressReport) {
         );
     }
     for v in &r.viz_effect {
-        let (off, on) = (&v.off, &v.on);
-        println!(
-            "{:>8} Hz, one run, viz ({}) attached in {} windows of {} s and detached in {} (first {VIZ_SETTLE_S} s after each switch not counted):",
-            v.rate_hz, v.viz_priority, v.windows_on, v.window_s, v.windows_off
-        );
-        for row in [off, on] {
-            println!(
-                "           {:<8} {:>8} ticks {:>6} misses ({:.2e}), round trip p50 {:.2} µs, p99 {:.2} µs, p99.9 {:.2} µs",
-                row.transport,
-                row.cycles,
-                row.misses,
-                row.miss_rate,
-                us(row.round_trip.p50),
-                us(row.round_trip.p99),
-                us(row.round_trip.p999)
-            );
-        }
-        println!(
-            "           attached / detached: miss rate x{:.2} (90 % interval {:.2}-{:.2}), p99 x{:.2} ({:.2}-{:.2}); noise floor (detached / detached): x{:.2}, x{:.2}; viz received {} samples, lost {}",
-            v.miss_rate_ratio,
-            v.miss_rate_ratio_ci90[0],
-            v.miss_rate_ratio_ci90[1],
-            v.p99_ratio,
-            v.p99_ratio_ci90[0],
-            v.p99_ratio_ci90[1],
-            v.noise_floor_miss_rate_ratio,
-            v.noise_floor_p99_ratio,
-            v.viz_samples_received,
-            v.viz_samples_lost
-        );
+        print_viz_effect(v);
     }
     if let Some(s) = r.lockstep_steps_per_s {
         println!("lock-step across the processes: {s:.0} steps/s");
     }
+}
+
+/// One rate's viz windows: both arms, their ratios and the noise floor.
+fn print_viz_effect(v: &super::VizEffect) {
+    let us = |ns: u64| ns as f64 * 1e-3;
+    let (off, on) = (&v.off, &v.on);
+    println!(
+        "{:>8} Hz, one run, viz ({}) attached in {} windows of {} s and detached in {} (first {VIZ_SETTLE_S} s after each switch not counted):",
+        v.rate_hz, v.viz_priority, v.windows_on, v.window_s, v.windows_off
+    );
+    for row in [off, on] {
+        println!(
+            "           {:<8} {:>8} ticks {:>6} misses ({:.2e}), round trip p50 {:.2} µs, p99 {:.2} µs, p99.9 {:.2} µs",
+            row.transport,
+            row.cycles,
+            row.misses,
+            row.miss_rate,
+            us(row.round_trip.p50),
+            us(row.round_trip.p99),
+            us(row.round_trip.p999)
+        );
+    }
+    println!(
+        "           attached / detached: miss rate x{:.2} (90 % interval {:.2}-{:.2}), p99 x{:.2} ({:.2}-{:.2}); noise floor (detached / detached): x{:.2}, x{:.2}; viz received {} samples, lost {}",
+        v.miss_rate_ratio,
+        v.miss_rate_ratio_ci90[0],
+        v.miss_rate_ratio_ci90[1],
+        v.p99_ratio,
+        v.p99_ratio_ci90[0],
+        v.p99_ratio_ci90[1],
+        v.noise_floor_miss_rate_ratio,
+        v.noise_floor_p99_ratio,
+        v.viz_samples_received,
+        v.viz_samples_lost
+    );
 }
