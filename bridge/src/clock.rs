@@ -10,7 +10,7 @@ pub fn now_ns() -> u64 {
 }
 
 /// Sleeps until the CLOCK_MONOTONIC time `deadline_ns` (returns at once if it has passed).
-/// Signals do not cut it short.
+/// A signal cuts it short only once SIGINT or SIGTERM has asked the process to stop.
 #[inline]
 pub fn sleep_until_ns(deadline_ns: u64) {
     let ts = libc::timespec {
@@ -21,7 +21,7 @@ pub fn sleep_until_ns(deadline_ns: u64) {
         // SAFETY: `ts` is a valid timespec; the remainder pointer may be null with TIMER_ABSTIME.
         let rc =
             unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut()) };
-        if rc != libc::EINTR {
+        if rc != libc::EINTR || crate::signal::termination_requested() {
             return;
         }
     }

@@ -31,6 +31,10 @@ impl fmt::Display for WaitMode {
     }
 }
 
+/// The longest a loop sleeps at once, ns: then it looks at its stop flag and its deadline again,
+/// so that a deadline far off (a peer's stamps that jump) never makes it deaf to SIGTERM.
+pub const MAX_SLEEP_NS: u64 = 10_000_000;
+
 /// Default spin margin of `hybrid`, ns: the sleep ends this long before the deadline.
 pub const DEFAULT_SPIN_MARGIN_NS: u64 = 20_000;
 
@@ -45,17 +49,19 @@ pub struct Pacer {
 
 impl Pacer {
     /// Idles towards `deadline_ns` without passing it: `spin` returns at once (the caller
-    /// polls), `hybrid` sleeps until `margin` before it, `block` sleeps until it.
+    /// polls), `hybrid` sleeps until `margin` before it, `block` sleeps until it; neither for
+    /// longer than [`MAX_SLEEP_NS`] at once.
     #[inline]
     pub fn idle_towards(&self, deadline_ns: u64, now_ns: u64) {
+        let bounded = |t: u64| t.min(now_ns.saturating_add(MAX_SLEEP_NS));
         match self.mode {
             WaitMode::Spin => {}
             WaitMode::Hybrid => {
-                if deadline_ns > now_ns + self.margin_ns {
-                    clock::sleep_until_ns(deadline_ns - self.margin_ns);
+                if deadline_ns > now_ns.saturating_add(self.margin_ns) {
+                    clock::sleep_until_ns(bounded(deadline_ns - self.margin_ns));
                 }
             }
-            WaitMode::Block => clock::sleep_until_ns(deadline_ns),
+            WaitMode::Block => clock::sleep_until_ns(bounded(deadline_ns)),
         }
     }
 }

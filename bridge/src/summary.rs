@@ -101,8 +101,13 @@ pub struct PlantSummary {
     pub deadline_misses: u64,
     /// Commands that arrived after their deadline (counted, never applied).
     pub late_commands: u64,
-    /// Commands refused: non-finite, out of range, or answering a sample never sent.
+    /// Commands refused: non-finite, out of range, answering a sample never sent, carrying an
+    /// unknown flag bit, the handshake bit (other than a handshake answer) or a non-zero
+    /// `reserved`.
     pub rejected_commands: u64,
+    /// Commands that repeated the last command's number (never applied twice).
+    #[serde(default)]
+    pub duplicate_commands: u64,
     /// Commands lost in transport (gaps in the command sequence).
     pub lost_commands: u64,
     /// Ticks run in safe state (controller absent or silent, and the first tick, which nothing
@@ -194,7 +199,7 @@ pub struct ControllerSummary {
 
 /// How the plant's and the controller's counts add up: every sample and every command is
 /// accounted for when all four identities hold:
-/// `cycles = on_time + deadline_misses`, `commands_received = on_time + late + rejected`,
+/// `cycles = on_time + deadline_misses`, `commands_received = on_time + late + rejected + duplicate`,
 /// `samples_sent = controller received + lost + before_join`, `commands_sent = plant received + lost`.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Accounting {
@@ -270,9 +275,9 @@ impl Accounting {
         [
             ("cycles = on time + deadline misses", p.cycles, sum(&[p.on_time_commands, p.deadline_misses])),
             (
-                "commands received = on time + late + rejected",
+                "commands received = on time + late + rejected + duplicate",
                 p.commands_received,
-                sum(&[p.on_time_commands, p.late_commands, p.rejected_commands]),
+                sum(&[p.on_time_commands, p.late_commands, p.rejected_commands, p.duplicate_commands]),
             ),
         ]
         .into_iter()

@@ -61,6 +61,9 @@ struct SampleAccounts {
     before_join: u64,
     skipped: u64,
     sent: u64,
+    /// Commands sent in this plant run: the next command's `seq` (each run counts from 0, so a
+    /// controller that outlives a plant gives the next one a clean account).
+    run_sent: u64,
     limited: u64,
     plant_runs: u64,
     end_markers: u64,
@@ -215,6 +218,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
                 // The plant waits for us before its clock starts: say we are here.
                 self.end.send(&Command { flags: command_flags::HANDSHAKE, ..Command::default() })?;
                 self.accounts.handshaken = true;
+                self.accounts.run_sent = 0;
                 continue;
             }
             self.accounts.received += 1;
@@ -274,7 +278,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
         }
         let command = Command {
             answers_seq: sample.seq,
-            seq: self.accounts.sent,
+            seq: self.accounts.run_sent,
             torque_demand_nm: demand.torque_nm,
             receive_time_ns: rx,
             send_time_ns: clock::now_ns(),
@@ -283,6 +287,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
         };
         self.end.send(&command)?;
         self.accounts.sent += 1;
+        self.accounts.run_sent += 1;
         self.compute.record(command.send_time_ns - rx);
         self.sensor_leg.record(rx.saturating_sub(sample.send_time_ns));
         Ok(())

@@ -349,6 +349,15 @@ impl Params {
                 return Err(ParamError::Invalid { field, rule: "must be positive and finite", value });
             }
         }
+        // The tick is split into substeps of at most this: bounded so that no tick of any rate
+        // the plant keeps (1 kHz and up) takes more than 10^4 of them.
+        if self.integration.max_substep_s < 1e-7 {
+            return Err(ParamError::Invalid {
+                field: "integration.max_substep_s",
+                rule: "must be at least 1e-7 s (at most 10^4 substeps in a 1 kHz tick)",
+                value: self.integration.max_substep_s,
+            });
+        }
         let non_negative: [(&'static str, f64); 10] = [
             ("cylinder.leakage_m3_per_s_pa", self.cylinder.leakage_m3_per_s_pa),
             ("cylinder.coulomb_friction_n", self.cylinder.coulomb_friction_n),

@@ -34,6 +34,7 @@ fn bad_parameter_files_give_one_line_and_status_2() {
         ("[fluid]\nbulk_modulus_pa = 0.0\n", "fluid.bulk_modulus_pa"),
         ("[cylinder]\nleakage_m3_per_s_pa = -1e-13\n", "cylinder.leakage_m3_per_s_pa"),
         ("[motor]\ninertia = 1.0\n", "unknown field `inertia`"),
+        ("[integration]\nmax_substep_s = 1e-300\n", "integration.max_substep_s"),
         ("[nonsense]\n", "unknown field `nonsense`"),
         ("[motor]\ninertia_kg_m2 = \"heavy\"\n", ":2:"),
         ("this is not toml", ":1:"),

@@ -105,6 +105,8 @@ pub struct RunSummary {
     pub force: Option<ForceSummary>,
     /// What viz received, when it ran.
     pub viz: Option<VizSummary>,
+    /// What became of viz when it did not end cleanly (the run does not fail for it).
+    pub viz_error: Option<String>,
     /// The plant's whole summary.
     pub plant: PlantSummary,
     /// The controller's whole summary (none when a user's controller wrote none: then only the
@@ -253,11 +255,8 @@ impl Running<'_> {
             None => None,
         };
         let log = |name: &str| spec.dir.join(format!("{name}.log")).display().to_string();
-        if let Some(s) = viz_status
-            && !s.success()
-        {
-            bail!("viz failed ({s}); see {}", log("viz"));
-        }
+        // Nobody waits for viz, so nobody fails for it: what it did goes into the summary.
+        let viz_error = viz_status.filter(|s| !s.success()).map(|s| format!("viz failed ({s}); see {}", log("viz")));
         if !plant_status.success() {
             bail!("the plant failed ({plant_status}); see {}", log("plant"));
         }
@@ -269,8 +268,13 @@ impl Running<'_> {
             ControllerSpec::Ours(_) => Some(read_json(&spec.dir.join("controller.json"))?),
             ControllerSpec::Command(_) => read_json(&spec.dir.join("controller.json")).ok(),
         };
-        let viz = if spec.viz_args.is_some() { Some(read_json(&spec.dir.join("viz.json"))?) } else { None };
-        Ok(RunSummary::of(spec, p, c, viz, plant_pid, controller_pid))
+        let viz = match (&spec.viz_args, &viz_error) {
+            (Some(_), None) => Some(read_json(&spec.dir.join("viz.json"))?),
+            _ => None,
+        };
+        let mut summary = RunSummary::of(spec, p, c, viz, plant_pid, controller_pid);
+        summary.viz_error = viz_error;
+        Ok(summary)
     }
 }
 
@@ -316,6 +320,7 @@ impl RunSummary {
             controller_compute_ns: c.as_ref().map(|c| c.latency_ns.compute).unwrap_or_default(),
             force: p.force.clone(),
             viz,
+            viz_error: None,
             plant: p,
             controller: c,
         }
@@ -362,6 +367,9 @@ pub fn print(s: &RunSummary) {
         print_accounting(a);
     }
     print_latency(&s.latency_ns);
+    if let Some(e) = &s.viz_error {
+        println!("  {e}: the loop did not wait for it and is unaffected");
+    }
     if let Some(v) = &s.viz {
         println!(
             "  viz: {} samples received, {} lost, {} before joining, {} folded into {} display rows",

@@ -100,6 +100,9 @@ fn stress_refuses_bad_flags() {
         &["run", "--mode", "psychic"][..],
         &["run", "--rate-hz", "1e20"][..],
         &["run", "--duration-s", "nan"][..],
+        &["run", "--duration-s", "1e20"][..],
+        &["run", "--rate-hz", "0"][..],
+        &["run", "--rate-hz", "nan"][..],
         &["experiment", "passive", "--freqs", "6000"][..],
     ] {
         let out = std::process::Command::new(bin("hil")).args(args).output().unwrap();

@@ -212,9 +212,18 @@ impl ReadyNotifier {
 }
 
 /// Waits for an event for at most `timeout`. iceoryx2 0.10 hands the timeout to `SO_RCVTIMEO` in
-/// whole microseconds, where 0 means *forever*: a timeout under 1 µs only tries.
+/// whole microseconds, where 0 means *forever*: a timeout under 1 µs only tries. A signal that
+/// interrupts the wait (EINTR, which iceoryx2 reports as an error) is a wake-up: the caller looks
+/// at its stop flag.
 #[inline]
 fn wait_event(listener: &Listener<ipc::Service>, timeout: Duration) -> Result<(), ListenerWaitError> {
-    if timeout < Duration::from_micros(1) { listener.try_wait(|_| {}) } else { listener.timed_wait(|_| {}, timeout) }
-        .map(|_| ())
+    let waited = if timeout < Duration::from_micros(1) {
+        listener.try_wait(|_| {})
+    } else {
+        listener.timed_wait(|_| {}, timeout)
+    };
+    match waited {
+        Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+        Err(e) => Err(e),
+    }
 }

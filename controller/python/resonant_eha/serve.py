@@ -79,6 +79,7 @@ class _Accounts:
     def __init__(self):
         self.received = self.lost = self.before_join = self.skipped = 0
         self.sent = self.rejected = self.limited = 0
+        self.run_sent = 0  # commands sent in this plant run: the next command's seq
         self.plant_runs = self.end_markers = self.plant_losses = 0
         self.last = None  # last seq seen in this run
         self.handshaken = False  # this controller answered the handshake of the coming run
@@ -102,6 +103,7 @@ class _Accounts:
         """The plant asked for a controller: a new run starts after this."""
         self.handshaken = True
         self.last = None
+        self.run_sent = 0  # each plant run's commands are numbered from 0
 
     def end_of_run(self, count):
         """The end-of-run marker: its ``seq`` is the number of samples of the run."""
@@ -353,7 +355,7 @@ def _run(step, t, a, compute, sensor_leg, stop, exit_at_end):
             torque = step(s)
             if type(torque) is tuple:
                 torque, flags = torque
-                flags = int(flags) & 0xFFFF_FFFF
+                flags = int(flags) & (CommandFlags.INPUT_REJECTED | CommandFlags.OUTPUT_LIMITED)
             torque = float(torque)
             if not math.isfinite(torque):
                 torque = last_torque
@@ -365,8 +367,9 @@ def _run(step, t, a, compute, sensor_leg, stop, exit_at_end):
         if flags & CommandFlags.OUTPUT_LIMITED:
             a.limited += 1
         last_torque = torque
-        cmd = Command(s.seq, a.sent, torque, rx, 0, flags, 0)
+        cmd = Command(s.seq, a.run_sent, torque, rx, 0, flags, 0)
         send(cmd)
         a.sent += 1
+        a.run_sent += 1
         compute.record(cmd.send_time_ns - rx)
         sensor_leg.record(rx - s.send_time_ns if rx > s.send_time_ns else 0)

@@ -15,6 +15,8 @@ pub(super) struct Accounts {
     pub misses: u64,
     pub late: u64,
     pub rejected: u64,
+    /// Commands whose number repeated the last one's (never applied twice).
+    pub duplicates: u64,
     pub lost: u64,
     pub undelivered: u64,
     pub safe_ticks: u64,
@@ -80,6 +82,7 @@ impl Accounts {
             misses: 0,
             late: 0,
             rejected: 0,
+            duplicates: 0,
             lost: 0,
             undelivered: 0,
             safe_ticks: 0,

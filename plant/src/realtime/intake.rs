@@ -24,6 +24,17 @@ impl Schedule {
     }
 }
 
+/// The command flags a controller may set; a command with any other bit is refused.
+const KNOWN_COMMAND_FLAGS: u32 = command_flags::INPUT_REJECTED | command_flags::OUTPUT_LIMITED;
+
+/// A controller's answer to a handshake sample: flagged HANDSHAKE and nothing else, number 0 and
+/// no torque (its stamps are free). Any other command with the HANDSHAKE bit is a command, and
+/// refused.
+#[inline]
+fn is_handshake_answer(c: &Command) -> bool {
+    c.flags == command_flags::HANDSHAKE && c.seq == 0 && c.torque_demand_nm == 0.0 && c.reserved == 0
+}
+
 /// The loop's transport side: the bridge end, the accounts and the command awaited.
 pub(super) struct CommandIntake<'a> {
     pub end: &'a PlantEnd,
@@ -45,12 +56,20 @@ impl CommandIntake<'_> {
     pub fn poll(&mut self, awaited: Option<u64>, deadline: u64, sent: u64) -> Result<(), BridgeError> {
         while let Some(c) = self.end.receive_command()? {
             let now = clock::now_ns();
-            if c.flags & command_flags::HANDSHAKE != 0 {
+            if is_handshake_answer(&c) {
                 continue; // a spare answer to a handshake sample: not a command
             }
-            self.count(&c, sent);
-            let valid =
-                c.torque_demand_nm.is_finite() && c.torque_demand_nm.abs() <= self.limit_nm && c.answers_seq < sent;
+            if self.count(&c, sent) == Step::Repeat {
+                // The same number again: never applied twice, counted on its own.
+                self.accounts.duplicates += 1;
+                self.accounts.carry_flags |= sensor_flags::COMMAND_REJECTED;
+                continue;
+            }
+            let valid = c.torque_demand_nm.is_finite()
+                && c.torque_demand_nm.abs() <= self.limit_nm
+                && c.answers_seq < sent
+                && c.flags & !KNOWN_COMMAND_FLAGS == 0
+                && c.reserved == 0;
             if !valid {
                 self.accounts.rejected += 1;
                 self.accounts.carry_flags |= sensor_flags::COMMAND_REJECTED;
@@ -62,20 +81,22 @@ impl CommandIntake<'_> {
         Ok(())
     }
 
-    /// Counts a received command and the gaps in the numbering before it.
+    /// Counts a received command and the gaps in the numbering before it; returns the step.
     #[inline]
-    fn count(&mut self, c: &Command, sent: u64) {
+    fn count(&mut self, c: &Command, sent: u64) -> Step {
         let a = &mut self.accounts;
         a.commands_received += 1;
-        match a.commands.observe(c.seq) {
+        let step = a.commands.observe(c.seq);
+        match step {
             Step::First { skipped } => a.lost += skipped,
             Step::Gap { missing } => a.lost += missing,
-            // In order, or a restarted controller counting from 0 again.
+            // In order, a repeat (the caller's), or a restarted controller counting from 0 again.
             Step::Next | Step::Repeat | Step::Restart { .. } | Step::Jump { .. } => {}
         }
         if c.answers_seq < sent {
             a.highest_answer = a.highest_answer.max(Some(c.answers_seq));
         }
+        step
     }
 
     /// A valid command arrived at `now`: its latencies, and on time or late.
@@ -117,7 +138,7 @@ impl CommandIntake<'_> {
             let now = clock::now_ns();
             self.poll(awaited, deadline, sent)?;
             let answered = awaited.is_none() || self.pending.is_some() || self.refused;
-            if now >= deadline || (until_answer && answered) {
+            if now >= deadline || (until_answer && answered) || bridge::signal::termination_requested() {
                 return Ok(now);
             }
             match self.pacer.mode {

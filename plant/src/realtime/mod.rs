@@ -104,6 +104,9 @@ pub enum RunError {
         /// The time waited.
         seconds: f64,
     },
+    /// SIGINT or SIGTERM came while the loop waited (a clean stop, not a failure).
+    #[error("interrupted")]
+    Interrupted,
     /// In lock-step the controller stopped answering.
     #[error("lock-step: no answer to sample {seq} within {seconds} s (controller gone?)")]
     LockstepSilence {
@@ -126,11 +129,15 @@ pub fn run(
         return Ok(summary(cfg, 0.0, &Accounts::new(), 0, 0.0, notes));
     };
     while plant_loop.running() {
-        if let Err(e) = plant_loop.tick() {
-            if matches!(e, RunError::LockstepSilence { .. }) {
+        match plant_loop.tick() {
+            Ok(()) => {}
+            // SIGINT or SIGTERM while waiting for a lock-step answer: a clean stop.
+            Err(RunError::Interrupted) => break,
+            Err(e @ RunError::LockstepSilence { .. }) => {
                 plant_loop.abort()?;
+                return Err(e);
             }
-            return Err(e);
+            Err(e) => return Err(e),
         }
     }
     plant_loop.drain()?;
@@ -164,6 +171,7 @@ fn summary(
         deadline_misses: a.misses,
         late_commands: a.late,
         rejected_commands: a.rejected,
+        duplicate_commands: a.duplicates,
         lost_commands: a.lost,
         safe_state_ticks: a.safe_ticks,
         outages: a.outages,

@@ -141,6 +141,9 @@ impl<'a> PlantLoop<'a> {
         let timeout = self.cfg.lockstep_timeout_ns;
         let t = self.intake.wait(awaited, clock::now_ns() + timeout, k, true)?;
         if awaited.is_some() && self.intake.pending.is_none() && !self.intake.refused {
+            if bridge::signal::termination_requested() {
+                return Err(RunError::Interrupted);
+            }
             return Err(RunError::LockstepSilence { seq: k - 1, seconds: timeout as f64 * 1e-9 });
         }
         Ok(t)
@@ -258,7 +261,9 @@ impl<'a> PlantLoop<'a> {
                 self.intake.accounts.on_time += 1;
             } else {
                 self.intake.accounts.misses += 1;
-                let grace = clock::now_ns() + self.cfg.drain_ns;
+                // Asked to stop: the grace is short, so that the process ends within 100 ms.
+                let drain_ns = if bridge::signal::termination_requested() { 50_000_000 } else { self.cfg.drain_ns };
+                let grace = clock::now_ns() + drain_ns;
                 while clock::now_ns() < grace
                     && self.intake.accounts.highest_answer < Some(k - 1)
                     && self.intake.end.controller_present()

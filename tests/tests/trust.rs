@@ -1,0 +1,160 @@
+//! Cases where the bench gave a wrong figure, lost a result or crashed (issue #11), each reversed
+//! with the real processes: signals in every wait mode, a controller outliving its plant, a
+//! viewer killed mid-run, and commands that carry a wrong flag or number.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
+
+mod common;
+
+use std::time::{Duration, Instant};
+
+use bridge::pacing::WaitMode;
+use bridge::sample::{Command, command_flags, sensor_flags};
+use bridge::{ControllerEnd, Namespace};
+use common::*;
+
+#[test]
+fn every_wait_mode_stops_on_sigint_and_sigterm_with_status_0_and_its_summary() {
+    for wait_mode in ["spin", "block", "hybrid"] {
+        let dir = scratch(&format!("signals-{wait_mode}"));
+        let ns = namespace(&format!("sig-{wait_mode}"));
+        let (plant_log, controller_log) = (dir.join("plant.log"), dir.join("controller.log"));
+        let (pj, cj) = (dir.join("plant.json"), dir.join("controller.json"));
+        let mut plant = spawn(
+            "plant",
+            &["run", "--namespace", &ns, "--wait", wait_mode, "--rate-hz", "1000", "--summary", pj.to_str().unwrap()],
+            &plant_log,
+        );
+        let mut controller = spawn(
+            "controller",
+            &["run", "--namespace", &ns, "--wait", wait_mode, "--summary", cj.to_str().unwrap()],
+            &controller_log,
+        );
+        std::thread::sleep(Duration::from_millis(1500));
+        signal(&plant, libc::SIGINT);
+        assert_eq!(wait(&mut plant, Duration::from_secs(10), &plant_log), 0, "plant, --wait {wait_mode}");
+        // The controller now waits for a plant that is not there: a blocking wait, in block mode.
+        std::thread::sleep(Duration::from_millis(300));
+        signal(&controller, libc::SIGTERM);
+        let stopping = Instant::now();
+        assert_eq!(
+            wait(&mut controller, Duration::from_secs(10), &controller_log),
+            0,
+            "controller, --wait {wait_mode}"
+        );
+        let stopped_in = stopping.elapsed();
+        let (p, c) = (json(&pj), json(&cj));
+        assert!(p["cycles"].as_u64().unwrap() > 100, "--wait {wait_mode}: {p}");
+        assert_accounted(&p, &c);
+        // Not a latency assertion: a stop that waited for a timeout would take 0.1 s or more
+        // on any machine; this only tells a wake-up from a timeout, with a wide margin.
+        assert!(stopped_in < Duration::from_secs(3), "--wait {wait_mode}: {stopped_in:?}");
+    }
+}
+
+#[test]
+fn a_controller_that_outlives_its_plant_gives_the_next_one_a_clean_account() {
+    let dir = scratch("two-plants");
+    let ns = namespace("two-plants");
+    let clog = dir.join("controller.log");
+    let cj = dir.join("controller.json");
+    let mut controller = spawn("controller", &["run", "--namespace", &ns, "--summary", cj.to_str().unwrap()], &clog);
+    for run in ["plant1", "plant2"] {
+        let (log, pj) = (dir.join(format!("{run}.log")), dir.join(format!("{run}.json")));
+        let args =
+            ["run", "--namespace", &ns, "--rate-hz", "1000", "--duration-s", "1.5", "--summary", pj.to_str().unwrap()];
+        let mut plant = spawn("plant", &args, &log);
+        assert_eq!(wait(&mut plant, Duration::from_secs(30), &log), 0, "{run}");
+        let p = json(&pj);
+        // Before: the second plant reported the first one's 1500 commands as lost.
+        assert_eq!(p["lost_commands"], 0, "{run}: {p}");
+        assert_eq!(p["cycles"], 1500, "{run}: {p}");
+        assert!(p["commands_received"].as_u64().unwrap() > 0, "{run}: {p}");
+    }
+    signal(&controller, libc::SIGTERM);
+    assert_eq!(wait(&mut controller, Duration::from_secs(10), &clog), 0);
+    let c = json(&cj);
+    assert_eq!(c["plant_runs"], 2, "{c}");
+    assert_eq!(c["end_markers"], 2, "{c}");
+}
+
+#[test]
+fn hil_run_keeps_its_summary_when_the_viewer_is_killed() {
+    let dir = scratch("viz-killed");
+    let ns = namespace("viz-killed");
+    let log = dir.join("hil.log");
+    let mut hil = spawn("hil", &["run", "--duration-s", "3", "--namespace", &ns, "--out", dir.to_str().unwrap()], &log);
+    let ns_checked = Namespace::new(&ns).unwrap();
+    let since = Instant::now();
+    let viz_pid = loop {
+        let node = bridge::service::list_nodes(&ns_checked)
+            .unwrap()
+            .into_iter()
+            .find(|n| n.name == format!("{ns}/viz") && n.state == "alive");
+        if let Some(n) = node {
+            break n.pid;
+        }
+        assert!(since.elapsed() < Duration::from_secs(60), "viz never came up");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    std::thread::sleep(Duration::from_millis(1000));
+    // SAFETY: kill(2) with a valid signal on the pid of viz, a grandchild of this test.
+    unsafe { libc::kill(viz_pid, libc::SIGKILL) };
+    assert_eq!(wait(&mut hil, Duration::from_secs(90), &log), 0, "{}", std::fs::read_to_string(&log).unwrap());
+    let s = json(&dir.join("summary.json"));
+    assert!(s["viz_error"].as_str().is_some_and(|e| e.contains("viz failed")), "{s}");
+    assert!(s["viz"].is_null(), "{s}");
+    assert_eq!(s["accounting"]["accounted"], true, "{s}");
+}
+
+#[test]
+fn commands_with_a_wrong_flag_or_a_repeated_number_land_in_their_own_bucket() {
+    // The test is the controller: among good commands it sends one with the handshake bit, one
+    // with an unknown bit, one with a non-zero `reserved`, and one twice.
+    bridge::service::init_logging();
+    let dir = scratch("wrong-commands");
+    let ns = namespace("wrong");
+    let end = ControllerEnd::open(&Namespace::new(&ns).unwrap(), WaitMode::Spin).unwrap();
+    let (log, pj) = (dir.join("plant.log"), dir.join("plant.json"));
+    let args = ["run", "--namespace", &ns, "--rate-hz", "1000", "--duration-s", "1", "--summary", pj.to_str().unwrap()];
+    let mut plant = spawn("plant", &args, &log);
+    let (mut seq, mut wrong, mut repeated) = (0u64, 0u64, 0u64);
+    let deadline = Instant::now() + Duration::from_secs(30);
+    'run: while Instant::now() < deadline {
+        while let Some(s) = end.receive_sample().unwrap() {
+            if s.flags & sensor_flags::END_OF_RUN != 0 {
+                break 'run;
+            }
+            if s.flags & sensor_flags::HANDSHAKE != 0 {
+                end.send(&Command { flags: command_flags::HANDSHAKE, ..Command::default() }).unwrap();
+                continue;
+            }
+            let mut c = Command { answers_seq: s.seq, seq, torque_demand_nm: 1.0, ..Command::default() };
+            match s.seq % 50 {
+                10 => c.flags = command_flags::HANDSHAKE,
+                20 => c.flags = 1 << 7,
+                30 => c.reserved = 7,
+                _ => {}
+            }
+            wrong += u64::from(matches!(s.seq % 50, 10 | 20 | 30));
+            end.send(&c).unwrap();
+            if s.seq % 50 == 40 {
+                end.send(&c).unwrap();
+                repeated += 1;
+            }
+            seq += 1;
+        }
+        std::hint::spin_loop();
+    }
+    assert_eq!(wait(&mut plant, Duration::from_secs(10), &log), 0);
+    let p: bridge::summary::PlantSummary = bridge::files::read_json(&pj).unwrap();
+    assert!(wrong >= 30 && repeated >= 10, "{wrong} wrong, {repeated} repeated");
+    // Nothing was lost on the way at 1 kHz, so every command is in exactly one bucket: the wrong
+    // ones rejected (the handshake-flagged one was counted as lost before), the repeats as
+    // duplicates, and the identity of the plant's books holds.
+    assert_eq!(p.lost_commands, 0, "{p:?}");
+    assert_eq!(p.rejected_commands, wrong, "{p:?}");
+    assert_eq!(p.duplicate_commands, repeated, "{p:?}");
+    assert_eq!(p.commands_received, seq + repeated, "{p:?}");
+    assert!(bridge::summary::Accounting::plant_imbalances(&p).is_empty(), "{p:?}");
+}
