@@ -93,6 +93,10 @@ pub mod sensor_flags {
     /// The plant waits for a controller before starting its clock: answer with a command that
     /// carries [`super::command_flags::HANDSHAKE`]. Not a measurement.
     pub const HANDSHAKE: u32 = 1 << 9;
+    /// The model left its envelope in this tick: a line pressure beyond the pressure sensors'
+    /// range (their reading saturates there) or a state that is no longer finite. What the
+    /// samples say from here on is not the rig's.
+    pub const OUT_OF_ENVELOPE: u32 = 1 << 10;
 }
 
 /// Status flags carried by [`Command::flags`].

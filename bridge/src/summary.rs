@@ -130,6 +130,10 @@ pub struct PlantSummary {
     pub channels_digest: String,
     /// Ticks in which the drive limited the torque.
     pub saturated_ticks: u64,
+    /// Ticks outside the model's envelope (a pressure beyond the sensors' range, a non-finite
+    /// state): what the samples said there is not the rig's.
+    #[serde(default)]
+    pub envelope_ticks: u64,
     /// Latency histograms' percentiles, ns.
     pub latency_ns: PlantLatency,
     /// The transmitted force, when the run was long enough to measure it.

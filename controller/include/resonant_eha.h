@@ -44,6 +44,7 @@ extern "C" {
 #define RESONANT_EHA_SENSOR_COMMAND_REJECTED (1u << 7) /* a command was refused */
 #define RESONANT_EHA_SENSOR_END_OF_RUN (1u << 8)       /* the run is over: no measurement, no answer */
 #define RESONANT_EHA_SENSOR_HANDSHAKE (1u << 9)        /* answer with a HANDSHAKE command */
+#define RESONANT_EHA_SENSOR_OUT_OF_ENVELOPE (1u << 10) /* the model left its envelope (e.g. > 200 bar) */
 
 /* Command.flags */
 #define RESONANT_EHA_COMMAND_INPUT_REJECTED (1u << 0) /* the controller refused the sample */

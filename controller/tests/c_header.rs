@@ -55,6 +55,7 @@ int main(void) {
     printf("SensorFlags.COMMAND_REJECTED %u\n", RESONANT_EHA_SENSOR_COMMAND_REJECTED);
     printf("SensorFlags.END_OF_RUN %u\n", RESONANT_EHA_SENSOR_END_OF_RUN);
     printf("SensorFlags.HANDSHAKE %u\n", RESONANT_EHA_SENSOR_HANDSHAKE);
+    printf("SensorFlags.OUT_OF_ENVELOPE %u\n", RESONANT_EHA_SENSOR_OUT_OF_ENVELOPE);
     printf("CommandFlags.INPUT_REJECTED %u\n", RESONANT_EHA_COMMAND_INPUT_REJECTED);
     printf("CommandFlags.OUTPUT_LIMITED %u\n", RESONANT_EHA_COMMAND_OUTPUT_LIMITED);
     printf("CommandFlags.HANDSHAKE %u\n", RESONANT_EHA_COMMAND_HANDSHAKE);

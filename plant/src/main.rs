@@ -159,6 +159,10 @@ struct RunArgs {
     /// Write the latency histograms (.hgrm) into this folder.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// End the run with an error (exit 1) at the first tick outside the model's envelope
+    /// (a line pressure beyond the sensors' range, a non-finite state) instead of flagging it.
+    #[arg(long)]
+    stop_outside_envelope: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -230,8 +234,19 @@ fn linear(a: &LinearArgs) -> Result<()> {
     Ok(())
 }
 
+/// The excitation amplitude within the cylinder's stroke (bad input beyond it).
+fn within_stroke(amplitude_mm: f64, params: &Params) -> Result<()> {
+    let half_stroke_mm = params.cylinder.stroke_m * 0.5e3;
+    if amplitude_mm > half_stroke_mm {
+        let m = format!("--amplitude-mm {amplitude_mm} is beyond the cylinder's stroke (±{half_stroke_mm} mm)");
+        return Err(bad_input(anyhow::anyhow!(m)));
+    }
+    Ok(())
+}
+
 fn simulate(a: &SimulateArgs) -> Result<()> {
     let params = load(a.config.as_deref())?;
+    within_stroke(a.amplitude_mm, &params)?;
     let spec = SimSpec {
         freq_hz: a.freq_hz,
         amplitude_m: a.amplitude_mm * 1e-3,
@@ -325,11 +340,23 @@ fn print_report(r: &sim::SimReport) {
         r.torque_peak_nm,
         if r.saturated { ", SATURATED" } else { "" }
     );
+    if r.envelope_ticks > 0 {
+        println!(
+            "  OUTSIDE THE MODEL'S ENVELOPE in {} measured ticks (a line pressure beyond the sensors' range, or a non-finite state): these figures are not the rig's",
+            r.envelope_ticks
+        );
+    } else if r.envelope_ticks_settling > 0 {
+        println!(
+            "  outside the model's envelope in {} ticks while settling (the start's transient), none measured",
+            r.envelope_ticks_settling
+        );
+    }
 }
 
 /// `plant run`'s flags as a run configuration; what no single flag can check is bad input here.
-fn run_config(a: &RunArgs) -> Result<(RunConfig, plant::Excitation)> {
+fn run_config(a: &RunArgs, params: &Params) -> Result<(RunConfig, plant::Excitation)> {
     let bad = |m: String| bad_input(anyhow::anyhow!(m));
+    within_stroke(a.amplitude_mm, params)?;
     let safe_torque = match a.safe_torque_nm {
         Some(t) if t.abs() > a.command_limit_nm => {
             return Err(bad(format!("--safe-torque-nm must be within --command-limit-nm, got {t}")));
@@ -365,13 +392,14 @@ fn run_config(a: &RunArgs) -> Result<(RunConfig, plant::Excitation)> {
         lockstep_timeout_ns: (a.lockstep_timeout_s * 1e9) as u64,
         out_dir: a.out.clone(),
         tick_log: a.tick_log,
+        stop_outside_envelope: a.stop_outside_envelope,
     };
     Ok((cfg, excitation))
 }
 
 fn run_realtime(a: &RunArgs) -> Result<()> {
     let params = load(a.config.as_deref())?;
-    let (cfg, excitation) = run_config(a)?;
+    let (cfg, excitation) = run_config(a, &params)?;
     if let Some(path) = &a.summary {
         bridge::files::ensure_parent(path)?;
     }

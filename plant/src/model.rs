@@ -242,6 +242,8 @@ pub struct Plant {
     resolver_step_rad: Option<f64>,
     load_cell_noise_n: f64,
     noise: Noise,
+    /// The pressure sensors' range, Pa absolute: readings saturate there.
+    pressure_range_pa: f64,
 }
 
 impl Plant {
@@ -265,6 +267,7 @@ impl Plant {
             max_step,
             resolver_step_rad,
             load_cell_noise_n: params.sensors.load_cell_noise_n,
+            pressure_range_pa: params.sensors.pressure_range_pa,
             noise: Noise { state: params.sensors.seed },
         }
     }
@@ -320,6 +323,13 @@ impl Plant {
         if self.load_cell_noise_n > 0.0 {
             force += self.load_cell_noise_n * self.noise.gaussian();
         }
+        // The model's envelope: a line pressure beyond the sensors' range (the paper's 200 bar
+        // sensors), or a state no longer finite. Flagged; the readings saturate like the sensors.
+        let range = self.pressure_range_pa;
+        let in_range = a.p1 <= range && a.p2 <= range; // false for NaN too
+        if !in_range || !self.y.iter().all(|v| v.is_finite()) {
+            flags |= sensor_flags::OUT_OF_ENVELOPE;
+        }
         let mut angle = self.y[0].rem_euclid(TAU);
         if let Some(q) = self.resolver_step_rad {
             angle = ((angle / q).round() * q).rem_euclid(TAU);
@@ -328,8 +338,8 @@ impl Plant {
             sim_time_s: self.t,
             channels: Channels {
                 load_cell_force_n: force,
-                p1_pa: a.p1,
-                p2_pa: a.p2,
+                p1_pa: a.p1.min(range),
+                p2_pa: a.p2.min(range),
                 resolver_angle_rad: angle,
                 test_machine_position_m: x,
                 cylinder_extension_m: x,

@@ -69,6 +69,9 @@ pub struct Cylinder {
     /// Transitional friction coefficient c_Cf near zero velocity, N·s/m (eq 25; not given in the
     /// paper: the default puts the transition at 0.1 mm/s).
     pub transition_damping_n_s_per_m: f64,
+    /// Stroke of the cylinder, m (Table 2: 10 mm): the excitation amplitude must stay within
+    /// half of it.
+    pub stroke_m: f64,
 }
 
 /// The gear pump, eqs 16, 18, 19, 21.
@@ -171,6 +174,9 @@ pub struct Sensors {
     pub load_cell_noise_n: f64,
     /// Seed of the noise generator (the same seed gives the same noise).
     pub seed: u64,
+    /// Range of the line pressure sensors, Pa absolute (Section 3.2: 200 bar): readings saturate
+    /// there, and a pressure beyond it is outside the model's envelope (flagged).
+    pub pressure_range_pa: f64,
 }
 
 /// Numerical integration.
@@ -223,6 +229,7 @@ impl Default for Cylinder {
             leakage_m3_per_s_pa: CYLINDER_LEAKAGE_CONSISTENT,
             coulomb_friction_n: 550.0,
             transition_damping_n_s_per_m: 550.0 / 1e-4,
+            stroke_m: 10e-3,
         }
     }
 }
@@ -277,7 +284,13 @@ impl Default for Relief {
 
 impl Default for Sensors {
     fn default() -> Self {
-        Self { resolver_quantisation: false, resolver_resolution_arcmin: 10.0, load_cell_noise_n: 0.0, seed: 1 }
+        Self {
+            resolver_quantisation: false,
+            resolver_resolution_arcmin: 10.0,
+            load_cell_noise_n: 0.0,
+            seed: 1,
+            pressure_range_pa: 200e5,
+        }
     }
 }
 
@@ -324,7 +337,7 @@ impl Params {
 
     /// Checks every value against its physical range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let positive: [(&'static str, f64); 18] = [
+        let positive: [(&'static str, f64); 20] = [
             ("flex_plate.stiffness_n_per_m", self.flex_plate.stiffness_n_per_m),
             ("cylinder.area_m2", self.cylinder.area_m2),
             ("cylinder.chamber1_volume_m3", self.cylinder.chamber1_volume_m3),
@@ -343,6 +356,8 @@ impl Params {
             ("accumulator.hose_bulk_modulus_pa", self.accumulator.hose_bulk_modulus_pa),
             ("sensors.resolver_resolution_arcmin", self.sensors.resolver_resolution_arcmin),
             ("integration.max_substep_s", self.integration.max_substep_s),
+            ("sensors.pressure_range_pa", self.sensors.pressure_range_pa),
+            ("cylinder.stroke_m", self.cylinder.stroke_m),
         ];
         for (field, value) in positive {
             if !(value.is_finite() && value > 0.0) {

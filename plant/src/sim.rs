@@ -117,6 +117,11 @@ pub struct SimReport {
     pub pressure_floor_hit: bool,
     /// Ticks measured.
     pub samples: u64,
+    /// Ticks measured outside the model's envelope: a line pressure beyond the sensors' range or
+    /// a non-finite state (the figures then are not the rig's).
+    pub envelope_ticks: u64,
+    /// Ticks outside the envelope while settling (the start's transient), not measured.
+    pub envelope_ticks_settling: u64,
     /// Internal integration step, s.
     pub substep_s: f64,
 }
@@ -132,10 +137,17 @@ pub fn simulate(params: &Params, spec: &SimSpec, mut observe: impl FnMut(f64, &O
     let (mut p1, mut p2) = ((f64::INFINITY, f64::NEG_INFINITY), (f64::INFINITY, f64::NEG_INFINITY));
     let mut torque_peak: f64 = 0.0;
     let mut all_flags = 0u32;
+    let (mut envelope_ticks, mut envelope_ticks_settling) = (0, 0);
     for tick in 0..settle_ticks + measure_ticks {
         let demand = spec.torque_demand_nm(plant.time_s());
         let out = plant.step(demand, dt);
         all_flags |= out.flags;
+        let outside = u64::from(out.flags & sensor_flags::OUT_OF_ENVELOPE != 0);
+        if tick >= settle_ticks {
+            envelope_ticks += outside;
+        } else {
+            envelope_ticks_settling += outside;
+        }
         observe(demand, &out);
         if tick >= settle_ticks {
             let ch = &out.channels;
@@ -160,6 +172,8 @@ pub fn simulate(params: &Params, spec: &SimSpec, mut observe: impl FnMut(f64, &O
         relief_opened: all_flags & sensor_flags::RELIEF_OPEN != 0,
         pressure_floor_hit: all_flags & sensor_flags::PRESSURE_FLOOR != 0,
         samples: s.samples,
+        envelope_ticks,
+        envelope_ticks_settling,
         substep_s: plant.max_substep_s(),
     }
 }

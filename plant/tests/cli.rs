@@ -163,3 +163,30 @@ fn unknown_flags_and_values_outside_their_set_exit_2_and_a_runtime_failure_1() {
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
     assert!(stderr.contains("no controller connected"), "{stderr}");
 }
+
+#[test]
+fn the_models_envelope_is_kept_beyond_the_stroke_refused_and_left_flagged() {
+    // Beyond the cylinder's ±5 mm stroke: refused.
+    let (code, _, stderr) = plant(&["simulate", "--amplitude-mm", "30"]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("stroke"), "{stderr}");
+    // 1 mm at 20 Hz drives the line pressures far beyond the 200 bar sensors: reported.
+    let dir = std::env::temp_dir().join(format!("plant-envelope-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("r.json");
+    let args = ["simulate", "--amplitude-mm", "1", "--settle-s", "0.2", "--measure-s", "0.1", "--json"];
+    let (code, stdout, stderr) = plant(&[&args[..], &[json.to_str().unwrap()]].concat());
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("OUTSIDE THE MODEL'S ENVELOPE"), "{stdout}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(v["envelope_ticks"].as_u64().unwrap() > 0, "{v}");
+    assert!(v["p1_bar_max"].as_f64().unwrap() <= 200.0 + 1e-9, "readings saturate at the sensors' range: {v}");
+    // The paper's 0.18 mm stays inside.
+    let args = ["simulate", "--settle-s", "0.2", "--measure-s", "0.1", "--json"];
+    let (code, stdout, _) = plant(&[&args[..], &[json.to_str().unwrap()]].concat());
+    assert_eq!(code, 0);
+    assert!(!stdout.contains("OUTSIDE"), "{stdout}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["envelope_ticks"], 0, "{v}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

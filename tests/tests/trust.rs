@@ -158,3 +158,32 @@ fn commands_with_a_wrong_flag_or_a_repeated_number_land_in_their_own_bucket() {
     assert_eq!(p.commands_received, seq + repeated, "{p:?}");
     assert!(bridge::summary::Accounting::plant_imbalances(&p).is_empty(), "{p:?}");
 }
+
+#[test]
+fn a_run_outside_the_models_envelope_is_flagged_and_counted_or_stopped_on_request() {
+    let dir = scratch("envelope");
+    for stop in [false, true] {
+        let ns = namespace(&format!("envelope-{stop}"));
+        let (plog, clog, pj) =
+            (dir.join(format!("p{stop}.log")), dir.join(format!("c{stop}.log")), dir.join(format!("p{stop}.json")));
+        let mut args = vec!["run", "--namespace", &ns, "--lockstep", "--duration-s", "0.5", "--amplitude-mm", "1"];
+        args.extend(["--summary", pj.to_str().unwrap()]);
+        if stop {
+            args.push("--stop-outside-envelope");
+        }
+        let mut plant = spawn("plant", &args, &plog);
+        let mut controller =
+            spawn("controller", &["run", "--namespace", &ns, "--on-plant-end", "exit", "--mean-torque-nm", "1"], &clog);
+        let code = wait(&mut plant, Duration::from_secs(30), &plog);
+        assert_eq!(wait(&mut controller, Duration::from_secs(10), &clog), 0);
+        let log = std::fs::read_to_string(&plog).unwrap();
+        if stop {
+            assert_eq!(code, 1, "{log}");
+            assert!(log.contains("left its envelope"), "{log}");
+        } else {
+            assert_eq!(code, 0, "{log}");
+            let p = json(&pj);
+            assert!(p["envelope_ticks"].as_u64().unwrap() > 0, "{p}");
+        }
+    }
+}

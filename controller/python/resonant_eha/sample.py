@@ -23,6 +23,7 @@ class SensorFlags:
     COMMAND_REJECTED = 1 << 7  #: a command was refused and not applied
     END_OF_RUN = 1 << 8  #: the plant ended its run; ``seq`` is the number of samples of the run
     HANDSHAKE = 1 << 9  #: the plant waits for a controller: answer with a HANDSHAKE command
+    OUT_OF_ENVELOPE = 1 << 10  #: the model left its envelope (a pressure beyond the 200 bar sensors)
 
 
 class CommandFlags:

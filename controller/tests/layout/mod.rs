@@ -56,6 +56,7 @@ pub fn rust_layout() -> BTreeMap<String, String> {
         ("COMMAND_REJECTED", sensor_flags::COMMAND_REJECTED),
         ("END_OF_RUN", sensor_flags::END_OF_RUN),
         ("HANDSHAKE", sensor_flags::HANDSHAKE),
+        ("OUT_OF_ENVELOPE", sensor_flags::OUT_OF_ENVELOPE),
     ] {
         put(&format!("SensorFlags.{name}"), bit.to_string());
     }

@@ -21,6 +21,8 @@ pub(super) struct Accounts {
     pub undelivered: u64,
     pub safe_ticks: u64,
     pub saturated_ticks: u64,
+    /// Ticks outside the model's envelope (flagged `OUT_OF_ENVELOPE`).
+    pub envelope_ticks: u64,
     pub outages: u64,
     pub broken_ticks: u64,
     pub longest_outage_ticks: u64,
@@ -87,6 +89,7 @@ impl Accounts {
             undelivered: 0,
             safe_ticks: 0,
             saturated_ticks: 0,
+            envelope_ticks: 0,
             outages: 0,
             broken_ticks: 0,
             longest_outage_ticks: 0,

@@ -85,6 +85,9 @@ pub struct RunConfig {
     pub out_dir: Option<PathBuf>,
     /// Also write [`TICK_LOG`] into `out_dir`: one word per tick (needs `ticks`).
     pub tick_log: bool,
+    /// End the run with [`RunError::OutsideEnvelope`] at the first tick outside the model's
+    /// envelope (else such ticks are flagged and counted).
+    pub stop_outside_envelope: bool,
 }
 
 /// Why a run failed.
@@ -103,6 +106,16 @@ pub enum RunError {
         namespace: String,
         /// The time waited.
         seconds: f64,
+    },
+    /// The model left its envelope and the run was asked to stop there.
+    #[error(
+        "the model left its envelope at tick {tick} ({sim_time_s:.4} s): a line pressure beyond the sensors' range or a non-finite state"
+    )]
+    OutsideEnvelope {
+        /// The tick.
+        tick: u64,
+        /// Its simulated time, s.
+        sim_time_s: f64,
     },
     /// SIGINT or SIGTERM came while the loop waited (a clean stop, not a failure).
     #[error("interrupted")]
@@ -133,7 +146,7 @@ pub fn run(
             Ok(()) => {}
             // SIGINT or SIGTERM while waiting for a lock-step answer: a clean stop.
             Err(RunError::Interrupted) => break,
-            Err(e @ RunError::LockstepSilence { .. }) => {
+            Err(e @ (RunError::LockstepSilence { .. } | RunError::OutsideEnvelope { .. })) => {
                 plant_loop.abort()?;
                 return Err(e);
             }
@@ -181,6 +194,7 @@ fn summary(
         lockstep_steps_per_s: (cfg.lockstep && duration_s > 0.0).then(|| cycles as f64 / duration_s),
         channels_digest: format!("{:016x}", ChannelDigest::default().0),
         saturated_ticks: a.saturated_ticks,
+        envelope_ticks: a.envelope_ticks,
         latency_ns: a.histograms.latency(),
         force: None,
         periods_recorded: 0,

@@ -127,7 +127,13 @@ impl<'a> PlantLoop<'a> {
         if out.flags & (sensor_flags::PEAK_LIMIT | sensor_flags::CONTINUOUS_LIMIT) != 0 {
             accounts.saturated_ticks += 1;
         }
-        self.release(t_k, wake, &out, applied.flags | out.flags, applied.round_trip_ns)
+        let outside = out.flags & sensor_flags::OUT_OF_ENVELOPE != 0;
+        accounts.envelope_ticks += u64::from(outside);
+        self.release(t_k, wake, &out, applied.flags | out.flags, applied.round_trip_ns)?;
+        if outside && self.cfg.stop_outside_envelope {
+            return Err(RunError::OutsideEnvelope { tick: self.k - 1, sim_time_s: out.sim_time_s });
+        }
+        Ok(())
     }
 
     /// Waits for the answer to sample k-1: until t_k, or in lock-step until it comes (a silent

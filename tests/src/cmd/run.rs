@@ -17,6 +17,11 @@ pub fn main(a: &RunArgs) -> Result<()> {
         Some(p) => plant::Params::load(p).map_err(bad_input)?,
         None => plant::Params::table3(),
     };
+    let half_stroke_mm = params.cylinder.stroke_m * 0.5e3;
+    if a.amplitude_mm > half_stroke_mm {
+        let m = format!("--amplitude-mm {} is beyond the cylinder's stroke (±{half_stroke_mm} mm)", a.amplitude_mm);
+        return Err(bad_input(anyhow::anyhow!(m)));
+    }
     let namespace = a.namespace.as_ref().map_or_else(|| format!("hil-{}", std::process::id()), ToString::to_string);
     let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(launch::utc_stamp()));
     let mode = mode(a, &params)?;
