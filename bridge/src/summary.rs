@@ -151,6 +151,9 @@ pub struct PlantSummary {
     pub period_ns: Option<u64>,
     /// Notes on the set-up (pinning, priorities, fall-backs).
     pub notes: Vec<String>,
+    /// Why the run failed, when it did (the counts are those until then).
+    #[serde(default)]
+    pub error: Option<String>,
 }
 
 /// The controller's latency figures, ns.
@@ -199,6 +202,20 @@ pub struct ControllerSummary {
     pub latency_ns: ControllerLatency,
     /// Notes on the set-up.
     pub notes: Vec<String>,
+    /// Why the run failed, when it did (the counts are those until then).
+    pub error: Option<String>,
+}
+
+/// An error and its causes on one line (`a: b: c`), for a summary's `error` field.
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text.push_str(": ");
+        text.push_str(&c.to_string());
+        cause = c.source();
+    }
+    text
 }
 
 /// How the plant's and the controller's counts add up: every sample and every command is
@@ -370,7 +387,7 @@ impl VizSummary {
 }
 
 /// One period of the excitation (between upward zero crossings of x), a row of `periods.csv`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct PeriodRecord {
     /// Simulated time at the end of the period, s.
     pub end_s: f64,

@@ -65,7 +65,10 @@ impl RunnerArgs {
         for n in &notes {
             println!("{bin}: {n}");
         }
-        let s = crate::realtime::run(law, &cfg, notes)?;
+        let (s, failure) = match crate::realtime::run(law, &cfg, notes) {
+            Ok(s) => (s, None),
+            Err(f) => (f.summary, Some(f.error)),
+        };
         println!(
             "{bin}: {} samples received ({} lost, {} before joining, {} skipped), {} commands sent, {} inputs rejected; compute p50 {:.2} µs, p99 {:.2} µs",
             s.samples_received,
@@ -77,10 +80,14 @@ impl RunnerArgs {
             s.latency_ns.compute.p50 as f64 * 1e-3,
             s.latency_ns.compute.p99 as f64 * 1e-3
         );
+        // A failed run's summary is written too (with its `error`): what it counted is kept.
         if let Some(path) = &self.summary {
             bridge::files::write_json(path, &s)?;
         }
-        Ok(())
+        match failure {
+            Some(e) => Err(e.into()),
+            None => Ok(()),
+        }
     }
 }
 

@@ -42,6 +42,15 @@ pub struct RunConfig {
     pub plant_timeout_ns: u64,
 }
 
+/// A failed run: why, and what it had counted until then (its summary, `error` set).
+#[derive(Debug)]
+pub struct RunFailure {
+    /// Why it failed.
+    pub error: RunError,
+    /// Its summary.
+    pub summary: ControllerSummary,
+}
+
 /// Why a run failed.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
@@ -293,16 +302,29 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
         Ok(())
     }
 
-    /// Writes the histograms and returns the summary.
-    fn finish(self, notes: Vec<String>) -> Result<ControllerSummary, RunError> {
-        if let Some(dir) = &self.cfg.out_dir {
-            bridge::latency::write_hgrm_files(
+    /// Writes the histograms and returns the summary, `error` set when the run or the files
+    /// failed.
+    fn finish(self, notes: Vec<String>, failure: Option<RunError>) -> Result<ControllerSummary, Box<RunFailure>> {
+        let written = match &self.cfg.out_dir {
+            Some(dir) => bridge::latency::write_hgrm_files(
                 dir,
                 &[("controller_compute.hgrm", &self.compute), ("controller_sensor_leg.hgrm", &self.sensor_leg)],
-            )?;
+            ),
+            None => Ok(()),
+        };
+        let summary = self.summary(notes);
+        match failure.or(written.err().map(RunError::from)) {
+            None => Ok(summary),
+            Some(error) => {
+                let summary = ControllerSummary { error: Some(bridge::summary::error_chain(&error)), ..summary };
+                Err(Box::new(RunFailure { error, summary }))
+            }
         }
+    }
+
+    fn summary(&self, notes: Vec<String>) -> ControllerSummary {
         let a = &self.accounts;
-        Ok(ControllerSummary {
+        ControllerSummary {
             namespace: self.cfg.namespace.to_string(),
             pid: std::process::id(),
             mode: self.law.name().to_string(),
@@ -322,14 +344,32 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
                 sensor_leg: self.sensor_leg.percentiles(),
             },
             notes,
-        })
+            error: None,
+        }
     }
 }
 
 /// Runs a control law behind the bridge until a signal (or the plant's end of run, with
 /// [`OnPlantEnd::Exit`]).
-pub fn run<L: ControlLaw>(law: L, cfg: &RunConfig, notes: Vec<String>) -> Result<ControllerSummary, RunError> {
-    let end = ControllerEnd::open(&cfg.namespace, cfg.wait)?;
+///
+/// A failed run still has its summary: what was counted until then, with `error` set.
+pub fn run<L: ControlLaw>(law: L, cfg: &RunConfig, notes: Vec<String>) -> Result<ControllerSummary, Box<RunFailure>> {
+    let end = match ControllerEnd::open(&cfg.namespace, cfg.wait) {
+        Ok(end) => end,
+        Err(e) => {
+            let error = RunError::from(e);
+            let summary = ControllerSummary {
+                namespace: cfg.namespace.to_string(),
+                pid: std::process::id(),
+                mode: law.name().to_string(),
+                wait: cfg.wait.to_string(),
+                notes,
+                error: Some(bridge::summary::error_chain(&error)),
+                ..ControllerSummary::default()
+            };
+            return Err(Box::new(RunFailure { error, summary }));
+        }
+    };
     if !end.plant_present() {
         println!("controller: waiting for a plant in namespace {}", cfg.namespace);
     }
@@ -346,6 +386,12 @@ pub fn run<L: ControlLaw>(law: L, cfg: &RunConfig, notes: Vec<String>) -> Result
         last_arrival: clock::now_ns(),
         silence_reported: false,
     };
+    let failure = serve(&mut l).err().map(RunError::from);
+    l.finish(notes, failure)
+}
+
+/// The loop, until a signal or the plant's end (with [`OnPlantEnd::Exit`]).
+fn serve<L: ControlLaw>(l: &mut ControllerLoop<'_, L>) -> Result<(), BridgeError> {
     while !bridge::signal::termination_requested() {
         l.idle()?;
         let (flow, newest) = l.drain()?;
@@ -358,5 +404,5 @@ pub fn run<L: ControlLaw>(law: L, cfg: &RunConfig, notes: Vec<String>) -> Result
             None => {}
         }
     }
-    l.finish(notes)
+    Ok(())
 }

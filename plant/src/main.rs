@@ -412,12 +412,19 @@ fn run_realtime(a: &RunArgs) -> Result<()> {
     for n in &notes {
         println!("plant: {n}");
     }
-    let summary = plant::realtime::run(&params, excitation, &cfg, notes)?;
+    // A failed run's summary is written too (with its `error`): what it counted is kept.
+    let (summary, failure) = match plant::realtime::run(&params, excitation, &cfg, notes) {
+        Ok(s) => (s, None),
+        Err(f) => (f.summary, Some(f.error)),
+    };
     print_run_summary(&summary);
     if let Some(path) = &a.summary {
         bridge::files::write_json(path, &summary)?;
     }
-    Ok(())
+    match failure {
+        Some(e) => Err(e.into()),
+        None => Ok(()),
+    }
 }
 
 fn print_run_summary(s: &bridge::summary::PlantSummary) {

@@ -158,10 +158,16 @@ fn unknown_flags_and_values_outside_their_set_exit_2_and_a_runtime_failure_1() {
     }
     // No controller comes: a failure at run time, not bad input.
     let ns = format!("cli-exit-{}", std::process::id());
-    let (code, _, stderr) = plant(&["run", "--namespace", &ns, "--start-timeout-s", "0.3"]);
+    let summary = std::env::temp_dir().join(format!("{ns}.json"));
+    let (code, _, stderr) =
+        plant(&["run", "--namespace", &ns, "--start-timeout-s", "0.3", "--summary", summary.to_str().unwrap()]);
     assert_eq!(code, 1, "{stderr}");
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
     assert!(stderr.contains("no controller connected"), "{stderr}");
+    // The failed run's summary is written all the same, with why it failed.
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert!(s["error"].as_str().is_some_and(|e| e.contains("no controller connected")), "{s}");
+    let _ = std::fs::remove_file(&summary);
 }
 
 #[test]

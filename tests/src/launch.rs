@@ -121,6 +121,22 @@ impl Drop for Proc {
     }
 }
 
+/// A new run folder `<root>/<prefix><UTC time>`, made now; `-1`, `-2`, ... is added to its name
+/// if another run (started in the same second) has it already, so two runs never share one.
+pub fn fresh_run_dir(root: &Path, prefix: &str) -> Result<PathBuf> {
+    let base = root.join(format!("{prefix}{}", utc_stamp()));
+    std::fs::create_dir_all(root).with_context(|| format!("creating {}", root.display()))?;
+    for n in 0..1000 {
+        let dir = if n == 0 { base.clone() } else { PathBuf::from(format!("{}-{n}", base.display())) };
+        match std::fs::create_dir(&dir) {
+            Ok(()) => return Ok(dir),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e).with_context(|| format!("creating {}", dir.display())),
+        }
+    }
+    bail!("no free run folder beside {}", base.display())
+}
+
 /// UTC now as `YYYYMMDDTHHMMSSZ`, for run folders.
 pub fn utc_stamp() -> String {
     let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
@@ -140,6 +156,15 @@ pub fn utc_stamp() -> String {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn two_runs_started_in_one_second_get_two_folders() {
+        let here = std::env::temp_dir().join(format!("hil-fresh-{}", std::process::id()));
+        let (a, b) = (super::fresh_run_dir(&here, "t-").unwrap(), super::fresh_run_dir(&here, "t-").unwrap());
+        assert_ne!(a, b);
+        assert!(a.is_dir() && b.is_dir());
+        let _ = std::fs::remove_dir_all(&here);
+    }
+
     #[test]
     fn stamp_has_the_right_shape() {
         let s = super::utc_stamp();

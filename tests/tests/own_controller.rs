@@ -19,6 +19,13 @@ fn example() -> PathBuf {
     path
 }
 
+/// The runs here take turns: each loop spins on both cores of a small machine, and a Python
+/// controller starved by three other loops answers one sample in ten.
+fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    TURN.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 fn hil(args: &[&str]) -> (std::process::Output, String) {
     let out = Command::new(bin("hil")).args(args).output().unwrap();
     let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
@@ -27,6 +34,7 @@ fn hil(args: &[&str]) -> (std::process::Output, String) {
 
 #[test]
 fn the_rust_example_closes_the_loop_at_10_khz_through_hil_run() {
+    let _turn = one_at_a_time();
     let dir = scratch("own-run");
     let cmd = example().display().to_string();
     let (out, text) =
@@ -46,6 +54,7 @@ fn the_rust_example_closes_the_loop_at_10_khz_through_hil_run() {
 
 #[test]
 fn hil_experiment_reports_the_reduction_of_the_users_controller_beside_the_search() {
+    let _turn = one_at_a_time();
     let dir = scratch("own-active");
     let cmd = example().display().to_string();
     let (out, text) =
@@ -64,6 +73,7 @@ fn hil_experiment_reports_the_reduction_of_the_users_controller_beside_the_searc
 
 #[test]
 fn a_controller_command_that_writes_no_summary_is_checked_on_the_plants_counts_alone() {
+    let _turn = one_at_a_time();
     let dir = scratch("own-nosummary");
     // The example with its summary path taken away: the run is still checked, plant side only.
     let cmd = format!("env -u HIL_CONTROLLER_SUMMARY {}", example().display());
@@ -107,6 +117,7 @@ fn repo() -> PathBuf {
 
 #[test]
 fn the_python_example_closes_the_loop_at_1_khz_with_the_zero_order_hold_exact() {
+    let _turn = one_at_a_time();
     let dir = scratch("own-python");
     let record = dir.join("record.csv");
     let example = repo().join("controller/python/examples/sine_controller.py");
@@ -148,8 +159,9 @@ fn the_python_example_closes_the_loop_at_1_khz_with_the_zero_order_hold_exact() 
         | bridge::sensor_flags::CONTINUOUS_LIMIT;
     let checked: Vec<_> = samples.iter().filter(|(k, _, flags)| *k > 0 && flags & held == 0).collect();
     // How many samples the example answered depends on how busy the machine is (it answers the
-    // newest and skips the others, counted): the hold is checked on every one it answered.
-    assert!(checked.len() >= 50, "{} of {} samples checked", checked.len(), samples.len());
+    // newest and skips the others, counted): the hold is checked on every one it answered
+    // (a loaded machine left it 202 of 2000 once).
+    assert!(checked.len() >= 20, "{} of {} samples checked", checked.len(), samples.len());
     for (k, applied, _) in checked {
         let demand = demands.get(&(k - 1)).unwrap_or_else(|| panic!("no command recorded for sample {}", k - 1));
         assert_eq!(applied.to_bits(), demand.to_bits(), "sample {k}: applied {applied}, commanded {demand}");

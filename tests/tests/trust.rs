@@ -180,6 +180,10 @@ fn a_run_outside_the_models_envelope_is_flagged_and_counted_or_stopped_on_reques
         if stop {
             assert_eq!(code, 1, "{log}");
             assert!(log.contains("left its envelope"), "{log}");
+            // Its summary is kept, with the error and the ticks until then.
+            let p = json(&pj);
+            assert!(p["error"].as_str().is_some_and(|e| e.contains("left its envelope")), "{p}");
+            assert_eq!(p["envelope_ticks"], 1, "{p}");
         } else {
             assert_eq!(code, 0, "{log}");
             let p = json(&pj);

@@ -131,30 +131,65 @@ pub enum RunError {
 }
 
 /// Runs the plant behind the bridge until its ticks are done or a signal stops it.
+///
+/// A failed run still has its summary: what was counted until then, with `error` set
+/// ([`RunFailure`]).
 pub fn run(
     params: &Params,
     excitation: Excitation,
     cfg: &RunConfig,
     notes: Vec<String>,
-) -> Result<PlantSummary, RunError> {
-    let end = PlantEnd::open(&cfg.namespace, cfg.wait)?;
-    let Some(mut plant_loop) = PlantLoop::handshake(&end, params, excitation, cfg)? else {
-        return Ok(summary(cfg, 0.0, &Accounts::new(), 0, 0.0, notes));
+) -> Result<PlantSummary, Box<RunFailure>> {
+    let before_the_loop =
+        |error: RunError, notes| RunFailure::new(error, summary(cfg, 0.0, &Accounts::new(), 0, 0.0, notes));
+    let end = match PlantEnd::open(&cfg.namespace, cfg.wait) {
+        Ok(end) => end,
+        Err(e) => return Err(before_the_loop(e.into(), notes)),
     };
+    let mut plant_loop = match PlantLoop::handshake(&end, params, excitation, cfg) {
+        Ok(Some(l)) => l,
+        Ok(None) => return Ok(summary(cfg, 0.0, &Accounts::new(), 0, 0.0, notes)),
+        Err(e) => return Err(before_the_loop(e, notes)),
+    };
+    let failure = ticks(&mut plant_loop).err();
+    if failure.is_some() {
+        // The controller is told the run is over (its error, if any, is the run's second).
+        let _ = plant_loop.end_of_run();
+    }
+    let summary = plant_loop.finish(notes)?;
+    match failure {
+        Some(error) => Err(RunFailure::new(error, summary)),
+        None => Ok(summary),
+    }
+}
+
+/// Every tick of the run, then the drain.
+fn ticks(plant_loop: &mut PlantLoop<'_>) -> Result<(), RunError> {
     while plant_loop.running() {
         match plant_loop.tick() {
             Ok(()) => {}
             // SIGINT or SIGTERM while waiting for a lock-step answer: a clean stop.
             Err(RunError::Interrupted) => break,
-            Err(e @ (RunError::LockstepSilence { .. } | RunError::OutsideEnvelope { .. })) => {
-                plant_loop.abort()?;
-                return Err(e);
-            }
             Err(e) => return Err(e),
         }
     }
-    plant_loop.drain()?;
-    plant_loop.finish(notes)
+    plant_loop.drain()
+}
+
+/// A failed run: why, and what it had counted until then (its summary, `error` set).
+#[derive(Debug)]
+pub struct RunFailure {
+    /// Why it failed.
+    pub error: RunError,
+    /// Its summary.
+    pub summary: PlantSummary,
+}
+
+impl RunFailure {
+    fn new(error: RunError, mut summary: PlantSummary) -> Box<Self> {
+        summary.error = Some(bridge::summary::error_chain(&error));
+        Box::new(Self { error, summary })
+    }
 }
 
 /// The summary of `cycles` ticks from the accounts (the force, the digest and the schedule are
@@ -202,5 +237,6 @@ fn summary(
         first_tick_ns: None,
         period_ns: None,
         notes,
+        error: None,
     }
 }

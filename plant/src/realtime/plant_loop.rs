@@ -15,7 +15,7 @@ use super::intake::{CommandIntake, Schedule};
 use super::recorder::ForceRecorder;
 use super::tick_log::TickLog;
 use super::watchdog::Watchdog;
-use super::{RunConfig, RunError, SafeTorque};
+use super::{RunConfig, RunError, RunFailure, SafeTorque};
 use crate::{Excitation, Output, Params, Plant};
 
 /// What the drive is holding, and the run of misses and the outage it is in.
@@ -284,7 +284,7 @@ impl<'a> PlantLoop<'a> {
 
     /// Closes an open outage and publishes the end-of-run marker (its `seq` is the number of
     /// samples of the run).
-    fn end_of_run(&mut self) -> Result<(), RunError> {
+    pub fn end_of_run(&mut self) -> Result<(), RunError> {
         let k = self.k;
         if let Some(start) = self.hold.outage_start.take() {
             self.intake.accounts.close_outage(start, k);
@@ -304,16 +304,9 @@ impl<'a> PlantLoop<'a> {
         Ok(())
     }
 
-    /// Ends a run that failed: the end-of-run marker still goes out, so the controller is told.
-    pub fn abort(mut self) -> Result<(), RunError> {
-        self.end_of_run()?;
-        // The run's error is what is reported; the watchdog's count goes with the run.
-        let _ = self.watchdog.finish();
-        Ok(())
-    }
-
-    /// Stops the watchdog, writes the run's files and returns its summary.
-    pub fn finish(self, mut notes: Vec<String>) -> Result<PlantSummary, RunError> {
+    /// Stops the watchdog, writes the run's files and returns its summary (with it, if a file
+    /// could not be written).
+    pub fn finish(mut self, mut notes: Vec<String>) -> Result<PlantSummary, Box<RunFailure>> {
         let loop_end = clock::now_ns();
         let controller_deaths = self.watchdog.finish().unwrap_or_else(|note| {
             notes.push(note);
@@ -322,16 +315,6 @@ impl<'a> PlantLoop<'a> {
         let cfg = self.cfg;
         let accounts = &self.intake.accounts;
         let schedule = self.intake.schedule;
-        if let Some(dir) = &cfg.out_dir {
-            bridge::latency::write_hgrm_files(dir, &accounts.histograms.files())?;
-            bridge::summary::PeriodRecord::write_csv(
-                &dir.join(bridge::summary::PeriodRecord::FILE),
-                &self.recorder.log,
-            )?;
-            if cfg.tick_log {
-                self.tick_log.write(dir, self.k, schedule.period)?;
-            }
-        }
         let duration_s = loop_end.saturating_sub(self.loop_start_ns) as f64 * 1e-9;
         let force =
             self.recorder.force_summary(self.excitation.amplitude_m(), self.params.flex_plate.stiffness_n_per_m);
@@ -345,7 +328,21 @@ impl<'a> PlantLoop<'a> {
             summary.first_tick_ns = Some(schedule.t0);
             summary.period_ns = Some(schedule.period);
         }
-        Ok(summary)
+        match self.write_files() {
+            Ok(()) => Ok(summary),
+            Err(e) => Err(RunFailure::new(e.into(), summary)),
+        }
+    }
+
+    /// The histograms, the periods and the tick log, into the run folder.
+    fn write_files(&self) -> Result<(), bridge::files::FileError> {
+        let Some(dir) = &self.cfg.out_dir else { return Ok(()) };
+        bridge::latency::write_hgrm_files(dir, &self.intake.accounts.histograms.files())?;
+        bridge::summary::PeriodRecord::write_csv(&dir.join(bridge::summary::PeriodRecord::FILE), &self.recorder.log)?;
+        if self.cfg.tick_log {
+            self.tick_log.write(dir, self.k, self.intake.schedule.period)?;
+        }
+        Ok(())
     }
 }
 

@@ -39,7 +39,7 @@ impl ForceRecorder {
             period_torque: Harmonic::new(f),
             last_x: 0.0,
             last_crossing_s: None,
-            log: Vec::with_capacity(capacity),
+            log: resident(capacity),
             dropped: 0,
         }
     }
@@ -111,4 +111,12 @@ impl ForceRecorder {
             torque_phase_deg: q.fundamental_phase_rad.to_degrees(),
         })
     }
+}
+
+/// An empty log whose whole capacity has been written once, so that filling it in the loop
+/// neither faults pages in nor grows the process's resident memory.
+fn resident(capacity: usize) -> Vec<PeriodRecord> {
+    let mut log = vec![PeriodRecord::default(); capacity];
+    log.clear();
+    log
 }

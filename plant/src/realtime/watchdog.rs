@@ -21,7 +21,7 @@ pub(super) struct WatchdogFlags {
 /// The running watchdog.
 pub(super) struct Watchdog {
     pub flags: Arc<WatchdogFlags>,
-    thread: std::thread::JoinHandle<u64>,
+    thread: Option<std::thread::JoinHandle<u64>>,
 }
 
 impl Watchdog {
@@ -30,13 +30,14 @@ impl Watchdog {
         let flags = Arc::new(WatchdogFlags::default());
         let watched = Arc::clone(&flags);
         let thread = std::thread::spawn(move || watch(&ns, &watched, period_ns, lockstep));
-        Self { flags, thread }
+        Self { flags, thread: Some(thread) }
     }
 
     /// Stops it; returns the dead or gone controllers it found, or a note if it failed.
-    pub fn finish(self) -> Result<u64, String> {
+    pub fn finish(&mut self) -> Result<u64, String> {
         self.flags.done.store(true, Ordering::Relaxed);
-        self.thread.join().map_err(|_| "the watchdog thread panicked: controller deaths not counted".to_string())
+        let thread = self.thread.take().ok_or_else(|| "the watchdog was stopped twice".to_string())?;
+        thread.join().map_err(|_| "the watchdog thread panicked: controller deaths not counted".to_string())
     }
 }
 

@@ -1,7 +1,5 @@
 //! `hil experiment`: the paper's experiments, their tables printed and their results written.
 
-use std::path::PathBuf;
-
 use anyhow::{Result, bail};
 use bridge::cli::bad_input;
 
@@ -12,7 +10,10 @@ use crate::launch;
 /// Runs the experiment asked for.
 pub fn main(a: &ExperimentArgs) -> Result<()> {
     let name = a.which.name();
-    let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(format!("{name}-{}", launch::utc_stamp())));
+    let dir = match &a.out {
+        Some(d) => d.clone(),
+        None => launch::fresh_run_dir(std::path::Path::new("runs"), &format!("{name}-"))?,
+    };
     let spec = ExperimentSpec {
         amplitude_mm: a.amplitude_mm,
         mean_torque_nm: a.mean_torque_nm,

@@ -1,7 +1,5 @@
 //! `hil run`: one run of the loop's processes, its summary printed and written.
 
-use std::path::PathBuf;
-
 use anyhow::{Result, bail};
 use bridge::cli::bad_input;
 use controller::Mode;
@@ -23,7 +21,10 @@ pub fn main(a: &RunArgs) -> Result<()> {
         return Err(bad_input(anyhow::anyhow!(m)));
     }
     let namespace = a.namespace.as_ref().map_or_else(|| format!("hil-{}", std::process::id()), ToString::to_string);
-    let dir = a.out.clone().unwrap_or_else(|| PathBuf::from("runs").join(launch::utc_stamp()));
+    let dir = match &a.out {
+        Some(d) => d.clone(),
+        None => launch::fresh_run_dir(std::path::Path::new("runs"), "")?,
+    };
     let mode = mode(a, &params)?;
     let controller = match &a.controller_cmd {
         Some(cmd) => ControllerSpec::Command(cmd.clone()),

@@ -26,7 +26,10 @@ pub fn main(a: &StressArgs) -> Result<()> {
         controller_cpu: a.placement.controller_cpu,
         viz_cpu: a.placement.viz_cpu,
         repeat: a.repeat as usize,
-        dir: a.out.clone().unwrap_or_else(stress::default_dir),
+        dir: match &a.out {
+            Some(d) => d.clone(),
+            None => crate::launch::fresh_run_dir(std::path::Path::new("runs"), "stress-")?,
+        },
         controller_cmd: a.controller_cmd.clone(),
     };
     let report = stress::stress(&spec)?;

@@ -20,7 +20,6 @@ use bridge::pacing::WaitMode;
 use bridge::rt::ObserverPriority;
 use serde::Serialize;
 
-use crate::launch;
 use trials::{Load, baseline, bridge_run, machine, median};
 
 pub use report::print;
@@ -202,9 +201,4 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
         lockstep_steps_per_s: lockstep,
         controller_cmd: spec.controller_cmd.clone(),
     })
-}
-
-/// Where a stress run leaves its files by default.
-pub fn default_dir() -> PathBuf {
-    PathBuf::from("runs").join(format!("stress-{}", launch::utc_stamp()))
 }
