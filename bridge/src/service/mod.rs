@@ -62,6 +62,21 @@ pub enum BridgeError {
     /// The namespace cannot name services.
     #[error("namespace `{0}` is not valid: {1}")]
     Namespace(String, &'static str),
+    /// A service of the namespace exists with settings other than the contract's (iceoryx2 takes
+    /// the settings an opener asks for as minimums, so it would have opened it).
+    #[error(
+        "service {service} was made with {setting} = {found}, the contract's is {expected}: stop the program that made it, or use another namespace"
+    )]
+    Contract {
+        /// The service.
+        service: String,
+        /// The setting that differs.
+        setting: &'static str,
+        /// The contract's value.
+        expected: String,
+        /// The service's.
+        found: String,
+    },
     /// iceoryx2 refused something.
     #[error("{what}")]
     Transport {
@@ -119,11 +134,21 @@ pub fn init_logging() {
     set_log_level(LogLevel::Error);
 }
 
+/// The iceoryx2 configuration every end and every registry call uses: iceoryx2's own defaults,
+/// pinned in code, so that no configuration file found on the machine (`config/iceoryx2.toml` in
+/// the working directory, the user's, `/etc/iceoryx2/`) changes the bridge: above all not the
+/// clean-up of dead nodes that the recovery after `kill -9` relies on, nor the file prefix.
+pub fn config() -> &'static Config {
+    static CONFIG: std::sync::OnceLock<Config> = std::sync::OnceLock::new();
+    CONFIG.get_or_init(Config::default)
+}
+
 fn node(ns: &Namespace, role: &str) -> Result<Node<ipc::Service>, BridgeError> {
     let name = ns.name(role);
     let node_name = NodeName::new(&name).map_err(transport(format!("node name {name}")))?;
     // Our own SIGINT/SIGTERM handling (crate::signal) stops the loops cleanly.
     NodeBuilder::new()
+        .config(config())
         .name(&node_name)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
@@ -139,7 +164,8 @@ type SensorService = publish_subscribe::PortFactory<ipc::Service, SensorSample, 
 type CommandService = publish_subscribe::PortFactory<ipc::Service, Command, ()>;
 
 fn sensor_service(node: &Node<ipc::Service>, ns: &Namespace) -> Result<SensorService, BridgeError> {
-    node.service_builder(&service_name(ns, "sensor")?)
+    let service = node
+        .service_builder(&service_name(ns, "sensor")?)
         .publish_subscribe::<SensorSample>()
         .max_publishers(1)
         .max_subscribers(SENSOR_MAX_SUBSCRIBERS)
@@ -147,11 +173,39 @@ fn sensor_service(node: &Node<ipc::Service>, ns: &Namespace) -> Result<SensorSer
         .subscriber_max_buffer_size(SENSOR_MAX_BUFFER)
         .enable_safe_overflow(true)
         .open_or_create()
-        .map_err(transport(format!("opening service {}", ns.name("sensor"))))
+        .map_err(transport(format!("opening service {}", ns.name("sensor"))))?;
+    check_pub_sub(&ns.name("sensor"), service.static_config(), SENSOR_MAX_SUBSCRIBERS, SENSOR_MAX_BUFFER)?;
+    Ok(service)
+}
+
+/// The settings of a publish-subscribe service as found, against the contract's.
+fn check_pub_sub(
+    service: &str,
+    found: &iceoryx2::service::static_config::publish_subscribe::StaticConfig,
+    max_subscribers: usize,
+    max_buffer: usize,
+) -> Result<(), BridgeError> {
+    let settings = [
+        ("max_publishers", 1, found.max_publishers()),
+        ("max_subscribers", max_subscribers, found.max_subscribers()),
+        ("history_size", 0, found.history_size()),
+        ("subscriber_max_buffer_size", max_buffer, found.subscriber_max_buffer_size()),
+        ("safe_overflow", 1, usize::from(found.has_safe_overflow())),
+    ];
+    match settings.into_iter().find(|(_, expected, value)| expected != value) {
+        Some((setting, expected, value)) => Err(BridgeError::Contract {
+            service: service.to_string(),
+            setting,
+            expected: expected.to_string(),
+            found: value.to_string(),
+        }),
+        None => Ok(()),
+    }
 }
 
 fn command_service(node: &Node<ipc::Service>, ns: &Namespace) -> Result<CommandService, BridgeError> {
-    node.service_builder(&service_name(ns, "command")?)
+    let service = node
+        .service_builder(&service_name(ns, "command")?)
         .publish_subscribe::<Command>()
         .max_publishers(1)
         .max_subscribers(COMMAND_MAX_SUBSCRIBERS)
@@ -159,7 +213,9 @@ fn command_service(node: &Node<ipc::Service>, ns: &Namespace) -> Result<CommandS
         .subscriber_max_buffer_size(COMMAND_MAX_BUFFER)
         .enable_safe_overflow(true)
         .open_or_create()
-        .map_err(transport(format!("opening service {}", ns.name("command"))))
+        .map_err(transport(format!("opening service {}", ns.name("command"))))?;
+    check_pub_sub(&ns.name("command"), service.static_config(), COMMAND_MAX_SUBSCRIBERS, COMMAND_MAX_BUFFER)?;
+    Ok(service)
 }
 
 fn event_service(

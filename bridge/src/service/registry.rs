@@ -35,7 +35,7 @@ pub struct NodeInfo {
 pub fn list_services(ns: &Namespace) -> Result<Vec<ServiceInfo>, BridgeError> {
     let prefix = ns.name("");
     let mut out = Vec::new();
-    ipc::Service::list(Config::global_config(), |details| {
+    ipc::Service::list(super::config(), |details| {
         let s = &details.static_details;
         let name = s.name().as_str().to_string();
         if name.starts_with(&prefix) {
@@ -63,7 +63,7 @@ pub fn list_services(ns: &Namespace) -> Result<Vec<ServiceInfo>, BridgeError> {
 pub fn list_nodes(ns: &Namespace) -> Result<Vec<NodeInfo>, BridgeError> {
     let prefix = ns.name("");
     let mut out = Vec::new();
-    Node::<ipc::Service>::list(Config::global_config(), |state| {
+    Node::<ipc::Service>::list(super::config(), |state| {
         let (details, label) = match &state {
             NodeState::Alive(v) => (v.details().clone(), "alive"),
             NodeState::Dead(v) => (v.details().clone(), "dead"),
@@ -116,7 +116,7 @@ pub fn peer_state(ns: &Namespace, role: &str) -> Result<PeerState, BridgeError> 
 pub fn remove_dead_nodes(ns: &Namespace) -> Result<Vec<NodeInfo>, BridgeError> {
     let prefix = ns.name("");
     let mut removed = Vec::new();
-    Node::<ipc::Service>::list(Config::global_config(), |state| {
+    Node::<ipc::Service>::list(super::config(), |state| {
         if let NodeState::Dead(view) = state
             && let Some(d) = view.details().clone()
         {
