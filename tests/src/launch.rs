@@ -66,8 +66,21 @@ impl Proc {
     }
 
     fn start(name: &str, mut command: Command, log: &Path) -> Result<Self> {
+        use std::os::unix::process::CommandExt as _;
         let out = std::fs::File::create(log).with_context(|| format!("creating {}", log.display()))?;
         let err = out.try_clone().context("duplicating the log file")?;
+        // SAFETY: runs in the child between fork and exec; prctl(PR_SET_PDEATHSIG) is a plain
+        // system call (async-signal-safe), touching no memory of the parent.
+        unsafe {
+            command.pre_exec(|| {
+                // If hil dies (kill -9 included), the kernel stops its children: none is left spinning.
+                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM as libc::c_ulong, 0, 0, 0) == 0 {
+                    Ok(())
+                } else {
+                    Err(std::io::Error::last_os_error())
+                }
+            });
+        }
         let child = command.stdin(Stdio::null()).stdout(out).stderr(err).spawn()?;
         Ok(Self { name: name.to_string(), child })
     }

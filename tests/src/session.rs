@@ -229,6 +229,26 @@ pub const RATE_ENV: &str = "HIL_RATE_HZ";
 /// frequency step), for a controller started by command.
 pub const EXCITATION_ENV: &str = "HIL_EXCITATION_HZ";
 
+/// Waits for the plant's run, at most `budget`; on SIGINT or SIGTERM to hil it stops the plant,
+/// which ends its run cleanly (the controller and viz follow its end-of-run marker).
+fn wait_for_plant(plant: &mut Proc, budget: Duration) -> Result<std::process::ExitStatus> {
+    let start = std::time::Instant::now();
+    let mut told = false;
+    loop {
+        if let Some(status) = plant.try_wait()? {
+            return Ok(status);
+        }
+        if bridge::signal::termination_requested() && !told {
+            plant.terminate();
+            told = true;
+        }
+        if start.elapsed() > budget {
+            return plant.stop(Duration::from_secs(2));
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
 /// Waits for `p` up to `timeout`, then stops it (SIGTERM, SIGKILL after `grace`).
 fn wait_or_stop(p: &mut Proc, timeout: Duration, grace: Duration) -> Result<std::process::ExitStatus> {
     match p.wait_timeout(timeout)? {
@@ -247,8 +267,7 @@ impl Running<'_> {
     pub fn finish(self) -> Result<RunSummary> {
         let Running { spec, mut viz, mut controller, mut plant } = self;
         let (plant_pid, controller_pid) = (plant.pid(), controller.pid());
-        let plant_status =
-            wait_or_stop(&mut plant, Duration::from_secs_f64(spec.duration_s + 40.0), Duration::from_secs(2))?;
+        let plant_status = wait_for_plant(&mut plant, Duration::from_secs_f64(spec.duration_s + 40.0))?;
         let controller_status = wait_or_stop(&mut controller, Duration::from_secs(5), Duration::from_secs(2))?;
         let viz_status = match &mut viz {
             Some(v) => Some(wait_or_stop(v, Duration::from_secs(30), Duration::from_secs(10))?),

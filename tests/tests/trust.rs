@@ -191,3 +191,46 @@ fn a_run_outside_the_models_envelope_is_flagged_and_counted_or_stopped_on_reques
         }
     }
 }
+
+/// The pid of the alive node `<ns>/<role>`, once it is there.
+fn node_pid(ns: &str, role: &str) -> i32 {
+    let checked = Namespace::new(ns).unwrap();
+    let since = Instant::now();
+    loop {
+        let nodes = bridge::service::list_nodes(&checked).unwrap();
+        if let Some(n) = nodes.iter().find(|n| n.name == format!("{ns}/{role}") && n.state == "alive") {
+            return n.pid;
+        }
+        assert!(since.elapsed() < Duration::from_secs(60), "{role} never came up");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn hil_run_stops_cleanly_on_sigterm_and_its_children_die_with_it() {
+    // SIGTERM: the run ends early, cleanly, with its summary.
+    let dir = scratch("hil-sigterm");
+    let ns = namespace("hil-sigterm");
+    let log = dir.join("hil.log");
+    let args = ["run", "--duration-s", "60", "--viz", "none", "--namespace", &ns, "--out", dir.to_str().unwrap()];
+    let mut hil = spawn("hil", &args, &log);
+    node_pid(&ns, "plant");
+    std::thread::sleep(Duration::from_millis(1500));
+    signal(&hil, libc::SIGTERM);
+    assert_eq!(wait(&mut hil, Duration::from_secs(30), &log), 0, "{}", std::fs::read_to_string(&log).unwrap());
+    let s = json(&dir.join("summary.json"));
+    assert!(s["cycles"].as_u64().unwrap() < 600_000, "{s}");
+    assert_eq!(s["accounting"]["accounted"], true, "{s}");
+    // kill -9 of hil: its plant and controller do not spin on without it.
+    let ns = namespace("hil-kill");
+    let mut hil = spawn("hil", &["run", "--duration-s", "60", "--viz", "none", "--namespace", &ns], &log);
+    let plant = node_pid(&ns, "plant");
+    signal(&hil, libc::SIGKILL);
+    hil.wait().unwrap();
+    let since = Instant::now();
+    // SAFETY: kill(2) with signal 0 only asks whether the process exists.
+    while unsafe { libc::kill(plant, 0) } == 0 {
+        assert!(since.elapsed() < Duration::from_secs(10), "the plant {plant} outlived hil");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}

@@ -9,8 +9,9 @@ use crate::cli::{RunArgs, VizSink};
 use crate::session::{self, ControllerSpec, RunSpec};
 use crate::{launch, reference};
 
-/// Runs it.
+/// Runs it. SIGINT or SIGTERM stops the run cleanly: its summary is written, exit status 0.
 pub fn main(a: &RunArgs) -> Result<()> {
+    bridge::signal::install_termination_handler();
     let params = match &a.config {
         Some(p) => plant::Params::load(p).map_err(bad_input)?,
         None => plant::Params::table3(),
