@@ -40,7 +40,7 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 #[test]
-fn the_exchange_allocates_nothing() {
+fn the_exchange_allocates_nothing_but_iceoryx2s_one_loan_per_publish() {
     bridge::service::init_logging();
     let ns = Namespace::new(&format!("noalloc-{}", std::process::id())).unwrap();
     let plant = PlantEnd::open(&ns, WaitMode::Spin).unwrap();

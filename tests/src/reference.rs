@@ -15,8 +15,36 @@ pub fn closed_loop(
     rate_hz: f64,
     ticks: u64,
     safe_torque_nm: f64,
+    observe: impl FnMut(&SensorSample, &Controller),
+) -> Controller {
+    let spec = LoopSpec { excitation, mode, rate_hz, ticks, safe_torque_nm };
+    closed_loop_through(params, spec, |_| {}, observe)
+}
+
+/// What [`closed_loop_through`] runs.
+pub struct LoopSpec {
+    /// The test machine's displacement.
+    pub excitation: Excitation,
+    /// The controller's mode.
+    pub mode: Mode,
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// Ticks to run.
+    pub ticks: u64,
+    /// The torque of tick 0, N·m.
+    pub safe_torque_nm: f64,
+}
+
+/// The loop with a sensor path that `corrupt` may change before the controller sees a sample
+/// (the controller drives the plant with what it makes of the changed samples); `observe` sees
+/// every sample as sent and the controller after it answered. Returns the controller.
+pub fn closed_loop_through(
+    params: &Params,
+    spec: LoopSpec,
+    mut corrupt: impl FnMut(&mut SensorSample),
     mut observe: impl FnMut(&SensorSample, &Controller),
 ) -> Controller {
+    let LoopSpec { excitation, mode, rate_hz, ticks, safe_torque_nm } = spec;
     let period_ns = (1e9 / rate_hz).round() as u64;
     let dt = period_ns as f64 * 1e-9;
     let mut plant = Plant::new(params, excitation);
@@ -32,7 +60,9 @@ pub fn closed_loop(
             flags: out.flags,
             ..SensorSample::default()
         };
-        demand = controller.step(&sample).torque_demand_nm;
+        let mut seen = sample;
+        corrupt(&mut seen);
+        demand = controller.step(&seen).torque_demand_nm;
         observe(&sample, &controller);
     }
     controller

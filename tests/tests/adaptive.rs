@@ -5,7 +5,7 @@
 
 use bridge::command_flags;
 use controller::{AdaptiveConfig, Controller, Mode};
-use hil::reference::closed_loop;
+use hil::reference::{LoopSpec, closed_loop, closed_loop_through};
 use plant::measure::Harmonic;
 use plant::sim::{SimSpec, search_cancelling_torque};
 use plant::{Excitation, Params};
@@ -166,15 +166,33 @@ fn every_mode_refuses_non_finite_samples_and_never_sends_nan() {
         assert_eq!(rejected, 40);
         assert_eq!(c.inputs_rejected(), 40);
     }
-    // The adaptive controller still converges through the bad samples.
-    let mode = Mode::Adaptive(AdaptiveConfig::default());
-    let mut c = Controller::new(mode.clone());
-    closed_loop(&p, Excitation::Sine { amplitude_m: X, freq_hz: 20.0 }, mode, RATE, 30_000, 0.0, |s, _| {
-        let mut s = *s;
-        if s.seq % 997 == 5 {
-            s.channels.load_cell_force_n = f64::NAN;
-        }
-        c.step(&s);
-    });
+    // The adaptive controller still converges when the samples it drives the plant with are bad
+    // now and then (before, a shadow controller saw them and its commands went nowhere).
+    let spec = LoopSpec {
+        excitation: Excitation::Sine { amplitude_m: X, freq_hz: 20.0 },
+        mode: Mode::Adaptive(AdaptiveConfig::default()),
+        rate_hz: RATE,
+        ticks: 30_000,
+        safe_torque_nm: 0.0,
+    };
+    let mut force = Harmonic::new(20.0);
+    let c = closed_loop_through(
+        &p,
+        spec,
+        |s| {
+            if s.seq % 997 == 5 {
+                s.channels.load_cell_force_n = f64::NAN;
+            }
+        },
+        |s, _| {
+            if s.sim_time_s > 2.0 {
+                force.push(s.sim_time_s, s.channels.load_cell_force_n);
+            }
+        },
+    );
+    assert_eq!(c.inputs_rejected(), 31, "one in 997 of 30000 samples");
     assert!(c.adaptive_state().unwrap().error.norm() < 0.01 * spring(&p));
+    // ... and the force the plant transmits is cancelled, not only the controller's estimate.
+    let reduction = spring(&p) / force.summary().fundamental_amplitude;
+    assert!(reduction > 100.0, "fundamental reduced x{reduction:.1} in the last second");
 }

@@ -44,6 +44,8 @@ fn active_search_and_adaptive_reproduce_table_4_and_agree() {
         }
         assert!(find(f, "adaptive")["fundamental_reduction_db"].as_f64().unwrap() >= 40.0);
     }
+    // One comparison per frequency (an empty list used to pass).
+    assert_eq!(v["agreement"].as_array().unwrap().len(), 2, "{v}");
     for g in v["agreement"].as_array().unwrap() {
         assert!(g["amplitude_difference_percent"].as_f64().unwrap().abs() <= 3.0, "{g}");
         assert!(g["phase_difference_deg"].as_f64().unwrap().abs() <= 2.0, "{g}");
