@@ -43,7 +43,7 @@ typedef struct {
 } handles;
 
 /* Measurement samples only: handshake and end-of-run samples are neither counted nor numbered. */
-typedef struct { uint64_t received, sent, skipped, rejected; } counts;
+typedef struct { uint64_t received, sent, skipped, rejected, run_sent; } counts; /* run_sent: this plant run's commands */
 
 static uint64_t now_ns(void) {
     struct timespec ts;
@@ -182,7 +182,7 @@ static int answer(handles* h, counts* n, const resonant_eha_sensor_sample* s, ui
                   isfinite(c->p2_pa) && isfinite(c->resolver_angle_rad) && isfinite(c->test_machine_position_m) &&
                   isfinite(c->cylinder_extension_m) && isfinite(c->motor_speed_rad_per_s) &&
                   isfinite(c->motor_current_a);
-    resonant_eha_command command = {.answers_seq = s->seq, .seq = n->sent, .receive_time_ns = rx};
+    resonant_eha_command command = {.answers_seq = s->seq, .seq = n->run_sent, .receive_time_ns = rx};
     if (finite) {
         *last_torque = PRELOAD_NM + VISCOUS_NM_S_PER_RAD * c->motor_speed_rad_per_s;
     } else {
@@ -192,6 +192,7 @@ static int answer(handles* h, counts* n, const resonant_eha_sensor_sample* s, ui
     command.torque_demand_nm = *last_torque;
     if (publish(h, &command, true) != 0) return -1;
     n->sent++;
+    n->run_sent++; /* each plant run numbers its commands from 0 */
     return 0;
 }
 
@@ -213,6 +214,7 @@ static int serve(handles* h, counts* n, bool exit_at_end) {
             } else if (s.flags & RESONANT_EHA_SENSOR_HANDSHAKE) {
                 resonant_eha_command hello = {.flags = RESONANT_EHA_COMMAND_HANDSHAKE};
                 if (publish(h, &hello, false) != 0) return 1;
+                n->run_sent = 0;
             } else {
                 n->received++;
                 if (pending) n->skipped++;
