@@ -115,16 +115,21 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
 }
 
-#[test]
-fn the_python_example_closes_the_loop_at_1_khz_with_the_zero_order_hold_exact() {
-    let _turn = one_at_a_time();
-    let dir = scratch("own-python");
+/// The Python example through `hil run` at 1 kHz (real time, or lock-step), checked: every
+/// sample and command accounted, none lost or rejected. Returns how many samples the
+/// zero-order hold was checked on, bit for bit (sample k carries the torque of the command
+/// answering sample k-1 wherever that command was applied as sent: no miss, safe state or limit).
+fn python_run(test: &str, lockstep: bool) -> usize {
+    let dir = scratch(test);
     let record = dir.join("record.csv");
     let example = repo().join("controller/python/examples/sine_controller.py");
     let cmd = format!("{} {} --record {}", python().display(), example.display(), record.display());
     let args = ["run", "--rate-hz", "1000", "--duration-s", "2", "--viz", "none", "--out", dir.to_str().unwrap()];
     let mut all = args.to_vec();
     all.extend(["--controller-cmd", &cmd]);
+    if lockstep {
+        all.push("--lockstep");
+    }
     let (out, text) = hil(&all);
     assert!(out.status.success(), "{text}");
     let s = json(&dir.join("summary.json"));
@@ -134,9 +139,11 @@ fn the_python_example_closes_the_loop_at_1_khz_with_the_zero_order_hold_exact() 
     assert_eq!(s["plant"]["lost_commands"], 0, "{s}");
     assert_eq!(s["plant"]["rejected_commands"], 0, "{s}");
     assert_eq!(s["controller"]["samples_lost"], 0, "{s}");
-    // The zero-order hold: sample k carries the torque of the command answering sample k-1,
-    // bit for bit, wherever that command was applied as sent (no miss, no safe state, no limit).
-    let text = std::fs::read_to_string(&record).unwrap();
+    zero_order_hold(&std::fs::read_to_string(&record).unwrap())
+}
+
+/// Checks the hold on every sample of a record file; returns how many were checked.
+fn zero_order_hold(text: &str) -> usize {
     let mut demands = std::collections::HashMap::new();
     let mut samples = Vec::new();
     for line in text.lines() {
@@ -158,12 +165,26 @@ fn the_python_example_closes_the_loop_at_1_khz_with_the_zero_order_hold_exact() 
         | bridge::sensor_flags::PEAK_LIMIT
         | bridge::sensor_flags::CONTINUOUS_LIMIT;
     let checked: Vec<_> = samples.iter().filter(|(k, _, flags)| *k > 0 && flags & held == 0).collect();
-    // How many samples the example answered depends on how busy the machine is (it answers the
-    // newest and skips the others, counted): the hold is checked on every one it answered
-    // (a loaded machine left it 202 of 2000 once).
-    assert!(checked.len() >= 20, "{} of {} samples checked", checked.len(), samples.len());
-    for (k, applied, _) in checked {
+    for (k, applied, _) in &checked {
         let demand = demands.get(&(k - 1)).unwrap_or_else(|| panic!("no command recorded for sample {}", k - 1));
         assert_eq!(applied.to_bits(), demand.to_bits(), "sample {k}: applied {applied}, commanded {demand}");
     }
+    checked.len()
+}
+
+#[test]
+fn the_python_example_closes_the_loop_at_1_khz_with_every_command_accounted() {
+    let _turn = one_at_a_time();
+    // In real time, how many samples a Python loop answers on time depends on how busy the
+    // machine is (it answers the newest and skips the others, counted): the hold is checked on
+    // every one that was applied, and the accounting on all of them.
+    python_run("own-python", false);
+}
+
+#[test]
+fn the_python_example_keeps_the_zero_order_hold_exact_in_lock_step() {
+    let _turn = one_at_a_time();
+    // In lock-step every command is applied: the hold is checked on (nearly) every sample.
+    let checked = python_run("own-python-lockstep", true);
+    assert!(checked >= 1900, "{checked} of 2000 samples checked");
 }
