@@ -188,6 +188,21 @@ pub struct Integration {
     pub max_substep_s: f64,
 }
 
+impl Integration {
+    /// The tick is split into substeps of at most `max_substep_s`: bounded so that no tick of
+    /// any rate the plant keeps (1 kHz and up) takes more than 10^4 of them.
+    fn validate(&self) -> Result<(), ParamError> {
+        if self.max_substep_s < 1e-7 {
+            return Err(ParamError::Invalid {
+                field: "integration.max_substep_s",
+                rule: "must be at least 1e-7 s (at most 10^4 substeps in a 1 kHz tick)",
+                value: self.max_substep_s,
+            });
+        }
+        Ok(())
+    }
+}
+
 /// The whole parameter set of the rig.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
@@ -364,15 +379,7 @@ impl Params {
                 return Err(ParamError::Invalid { field, rule: "must be positive and finite", value });
             }
         }
-        // The tick is split into substeps of at most this: bounded so that no tick of any rate
-        // the plant keeps (1 kHz and up) takes more than 10^4 of them.
-        if self.integration.max_substep_s < 1e-7 {
-            return Err(ParamError::Invalid {
-                field: "integration.max_substep_s",
-                rule: "must be at least 1e-7 s (at most 10^4 substeps in a 1 kHz tick)",
-                value: self.integration.max_substep_s,
-            });
-        }
+        self.integration.validate()?;
         let non_negative: [(&'static str, f64); 10] = [
             ("cylinder.leakage_m3_per_s_pa", self.cylinder.leakage_m3_per_s_pa),
             ("cylinder.coulomb_friction_n", self.cylinder.coulomb_friction_n),
