@@ -223,7 +223,9 @@ fn hil_run_stops_cleanly_on_sigterm_and_its_children_die_with_it() {
     assert_eq!(s["accounting"]["accounted"], true, "{s}");
     // kill -9 of hil: its plant and controller do not spin on without it.
     let ns = namespace("hil-kill");
-    let mut hil = spawn("hil", &["run", "--duration-s", "60", "--viz", "none", "--namespace", &ns], &log);
+    let out = dir.join("killed");
+    let args = ["run", "--duration-s", "60", "--viz", "none", "--namespace", &ns, "--out", out.to_str().unwrap()];
+    let mut hil = spawn("hil", &args, &log);
     let plant = node_pid(&ns, "plant");
     signal(&hil, libc::SIGKILL);
     hil.wait().unwrap();
