@@ -50,8 +50,7 @@ impl Guard {
     /// The law's answer to `sample`, checked.
     #[inline]
     pub fn answer(&mut self, law: &mut impl ControlLaw, sample: &SensorSample) -> Demand {
-        let finite = sample.sim_time_s.is_finite() && sample.channels.as_array().iter().all(|v| v.is_finite());
-        if !finite {
+        if !crate::sample_is_finite(sample) {
             self.inputs_rejected += 1;
             return Demand { torque_nm: self.last_torque_nm, flags: command_flags::INPUT_REJECTED };
         }

@@ -119,7 +119,8 @@ pub struct Controller {
     inputs_rejected: u64,
 }
 
-fn sample_is_finite(s: &SensorSample) -> bool {
+/// Whether every channel of a sample and its time are finite (the input check of every law).
+pub(crate) fn sample_is_finite(s: &SensorSample) -> bool {
     s.sim_time_s.is_finite() && s.channels.as_array().iter().all(|v| v.is_finite())
 }
 

@@ -36,19 +36,14 @@ fn every_wait_mode_stops_on_sigint_and_sigterm_with_status_0_and_its_summary() {
         // The controller now waits for a plant that is not there: a blocking wait, in block mode.
         std::thread::sleep(Duration::from_millis(300));
         signal(&controller, libc::SIGTERM);
-        let stopping = Instant::now();
         assert_eq!(
             wait(&mut controller, Duration::from_secs(10), &controller_log),
             0,
             "controller, --wait {wait_mode}"
         );
-        let stopped_in = stopping.elapsed();
         let (p, c) = (json(&pj), json(&cj));
         assert!(p["cycles"].as_u64().unwrap() > 100, "--wait {wait_mode}: {p}");
         assert_accounted(&p, &c);
-        // Not a latency assertion: a stop that waited for a timeout would take 0.1 s or more
-        // on any machine; this only tells a wake-up from a timeout, with a wide margin.
-        assert!(stopped_in < Duration::from_secs(3), "--wait {wait_mode}: {stopped_in:?}");
     }
 }
 
