@@ -97,6 +97,13 @@ pub mod sensor_flags {
     /// range (their reading saturates there) or a state that is no longer finite. What the
     /// samples say from here on is not the rig's.
     pub const OUT_OF_ENVELOPE: u32 = 1 << 10;
+    /// The plant's process stalled before this tick (it was stopped, or not run, for longer
+    /// than a few periods): the skipped ticks were not replayed; the schedule resumed at the
+    /// current time and the model at the state it had (the simulated world held still with it).
+    pub const STALLED: u32 = 1 << 11;
+    /// Every bit above; a sample with another one is from a plant this build does not know,
+    /// and is refused.
+    pub const KNOWN: u32 = (1 << 12) - 1;
 }
 
 /// Status flags carried by [`Command::flags`].

@@ -134,6 +134,17 @@ pub struct PlantSummary {
     /// state): what the samples said there is not the rig's.
     #[serde(default)]
     pub envelope_ticks: u64,
+    /// Stalls: times the plant's process woke more than a few periods after a tick was due (it
+    /// was stopped, or the host paused it) and resumed its schedule at the current time instead
+    /// of replaying the missed ticks. The first sample after each is flagged `STALLED`.
+    #[serde(default)]
+    pub stalls: u64,
+    /// The tick slots the stalls skipped (not run, not sent, not counted as misses).
+    #[serde(default)]
+    pub stalled_ticks: u64,
+    /// The time the stalls skipped, s (`stalled_ticks` periods).
+    #[serde(default)]
+    pub stall_s: f64,
     /// Latency histograms' percentiles, ns.
     pub latency_ns: PlantLatency,
     /// The transmitted force, when the run was long enough to measure it.
@@ -143,7 +154,7 @@ pub struct PlantSummary {
     /// Periods not recorded because the preallocated log was full.
     pub periods_dropped: u64,
     /// Scheduled time of tick 0, CLOCK_MONOTONIC ns (real time only): tick k is due at
-    /// `first_tick_ns + k·period_ns`.
+    /// `first_tick_ns + k·period_ns`, plus the stall time before it.
     #[serde(default)]
     pub first_tick_ns: Option<u64>,
     /// The tick period, ns (real time only).
@@ -186,6 +197,10 @@ pub struct ControllerSummary {
     pub samples_before_join: u64,
     /// Samples received but not answered because a newer one was already there.
     pub samples_skipped: u64,
+    /// Samples that repeated the last one's number (not answered again): `samples_received =
+    /// commands_sent + samples_skipped + samples_duplicate`.
+    #[serde(default)]
+    pub samples_duplicate: u64,
     /// Commands sent.
     pub commands_sent: u64,
     /// Samples refused (non-finite channels): the last output was held.
@@ -323,7 +338,22 @@ impl Accounting {
                 out.push(Imbalance { identity, left, right });
             }
         }
+        out.extend(Self::controller_imbalances(c));
         out
+    }
+
+    /// The controller's own identity, if it does not hold (every sample received was answered,
+    /// skipped for a newer one, or a duplicate).
+    pub fn controller_imbalances(c: &ControllerSummary) -> Vec<Imbalance> {
+        let right = [c.commands_sent, c.samples_skipped, c.samples_duplicate].iter().map(|&x| u128::from(x)).sum();
+        (u128::from(c.samples_received) != right)
+            .then_some(Imbalance {
+                identity: "controller received = commands sent + skipped + duplicate",
+                left: c.samples_received,
+                right,
+            })
+            .into_iter()
+            .collect()
     }
 }
 
@@ -336,6 +366,12 @@ pub struct VizSummary {
     pub samples_lost: u64,
     /// Samples sent before the view joined a run.
     pub samples_before_join: u64,
+    /// Samples that repeated the last one's number (drawn once).
+    #[serde(default)]
+    pub samples_duplicate: u64,
+    /// Samples with a flag bit this build does not know (not drawn).
+    #[serde(default)]
+    pub samples_rejected: u64,
     /// Samples folded into display buckets (decimated mode): drawn as min/max, not lost.
     pub samples_decimated: u64,
     /// Rows logged per channel.
@@ -344,6 +380,9 @@ pub struct VizSummary {
     pub commands_received: u64,
     /// Commands lost (gaps in their sequence: the view fell behind).
     pub commands_lost: u64,
+    /// Commands that repeated the last one's number.
+    #[serde(default)]
+    pub commands_duplicate: u64,
     /// Deadline misses flagged in the samples received.
     pub deadline_misses_seen: u64,
     /// Runs of the plant seen.
@@ -498,9 +537,17 @@ mod tests {
             commands_received: 9,
             ..PlantSummary::default()
         };
-        let c = ControllerSummary { samples_received: 10, commands_sent: 9, ..ControllerSummary::default() };
+        let c = ControllerSummary {
+            samples_received: 10,
+            commands_sent: 9,
+            samples_skipped: 1,
+            ..ControllerSummary::default()
+        };
         assert!(Accounting::of(&p, &c).accounted);
-        let lossy = ControllerSummary { commands_sent: 10, ..c.clone() };
+        let unanswered = ControllerSummary { samples_skipped: 0, ..c.clone() };
+        let broken = Accounting::controller_imbalances(&unanswered);
+        assert!(broken.len() == 1 && broken[0].to_string().starts_with("controller received"), "{broken:?}");
+        let lossy = ControllerSummary { commands_sent: 10, samples_skipped: 0, ..c.clone() };
         let broken = Accounting::imbalances(&p, &lossy);
         assert_eq!(broken.len(), 1);
         assert!(broken[0].to_string().starts_with("commands sent"), "{}", broken[0]);

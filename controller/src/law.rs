@@ -3,7 +3,7 @@
 //! [`crate::serve`] for a whole program) does everything else: handshake, numbering, stamps,
 //! accounting, signals, summary and histograms.
 
-use bridge::{SensorSample, command_flags};
+use bridge::{SensorSample, command_flags, sensor_flags};
 
 /// What a control law answers to one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -25,7 +25,7 @@ impl Demand {
 
 /// A control law: the device under test. It may keep state between samples; it sees every
 /// sample it answers, in order, and only finite ones (the runner refuses a sample with a
-/// non-finite channel, holds the last torque and counts it). A non-finite demand is never sent:
+/// non-finite channel or an unknown flag bit, holds the last torque and counts it). A non-finite demand is never sent:
 /// the runner holds the last torque instead and flags the command
 /// [`command_flags::OUTPUT_LIMITED`].
 pub trait ControlLaw {
@@ -42,7 +42,7 @@ pub trait ControlLaw {
 #[derive(Debug, Default)]
 pub(crate) struct Guard {
     last_torque_nm: f64,
-    /// Samples refused (non-finite), never shown to the law.
+    /// Samples refused (a non-finite channel, an unknown flag bit), never shown to the law.
     pub inputs_rejected: u64,
 }
 
@@ -50,7 +50,7 @@ impl Guard {
     /// The law's answer to `sample`, checked.
     #[inline]
     pub fn answer(&mut self, law: &mut impl ControlLaw, sample: &SensorSample) -> Demand {
-        if !crate::sample_is_finite(sample) {
+        if !crate::sample_is_finite(sample) || sample.flags & !sensor_flags::KNOWN != 0 {
             self.inputs_rejected += 1;
             return Demand { torque_nm: self.last_torque_nm, flags: command_flags::INPUT_REJECTED };
         }
@@ -102,5 +102,8 @@ mod tests {
         bad.channels.p1_pa = f64::INFINITY;
         assert_eq!(g.answer(&mut Wild(3.0), &bad), Demand { torque_nm: 0.5, flags: command_flags::INPUT_REJECTED });
         assert_eq!(g.inputs_rejected, 1);
+        let unknown = SensorSample { flags: 1 << 20, ..good };
+        assert_eq!(g.answer(&mut Wild(3.0), &unknown), Demand { torque_nm: 0.5, flags: command_flags::INPUT_REJECTED });
+        assert_eq!(g.inputs_rejected, 2);
     }
 }

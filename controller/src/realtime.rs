@@ -69,6 +69,8 @@ struct SampleAccounts {
     lost: u64,
     before_join: u64,
     skipped: u64,
+    /// Samples that repeated the last one's number (never answered twice).
+    duplicates: u64,
     sent: u64,
     /// Commands sent in this plant run: the next command's `seq` (each run counts from 0, so a
     /// controller that outlives a plant gives the next one a clean account).
@@ -83,8 +85,9 @@ struct SampleAccounts {
 }
 
 impl SampleAccounts {
-    /// Accounts one received sample's sequence number.
-    fn sequence(&mut self, seq: u64) {
+    /// Accounts one received sample's sequence number: `false` for a repeat of the last one,
+    /// which is not answered again.
+    fn sequence(&mut self, seq: u64) -> bool {
         match self.samples.observe(seq) {
             Step::First { skipped } => {
                 self.plant_runs += 1;
@@ -101,12 +104,15 @@ impl SampleAccounts {
                 self.plant_runs += 1;
                 self.before_join += skipped;
             }
+            // A new run starts with a handshake, which resets the tracker: the same number
+            // again is the same sample again.
             Step::Repeat => {
-                self.plant_runs += 1;
-                self.before_join = self.before_join.saturating_add(seq);
+                self.duplicates += 1;
+                return false;
             }
             Step::Next | Step::Jump { .. } => {}
         }
+        true
     }
 
     /// The plant's end-of-run marker, whose `seq` is the number of samples of its run: the tail
@@ -228,10 +234,14 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
                 self.end.send(&Command { flags: command_flags::HANDSHAKE, ..Command::default() })?;
                 self.accounts.handshaken = true;
                 self.accounts.run_sent = 0;
+                self.accounts.samples.reset(); // a new run, whatever became of the last
+
                 continue;
             }
             self.accounts.received += 1;
-            self.accounts.sequence(s.seq);
+            if !self.accounts.sequence(s.seq) {
+                continue;
+            }
             if newest.is_none() && self.timing.fresh(&s, rx) {
                 self.answer_on_time(&s, rx)?;
                 continue;
@@ -333,6 +343,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             samples_lost: a.lost,
             samples_before_join: a.before_join,
             samples_skipped: a.skipped,
+            samples_duplicate: a.duplicates,
             commands_sent: a.sent,
             inputs_rejected: self.guard.inputs_rejected,
             outputs_limited: a.limited,

@@ -244,6 +244,7 @@ pub struct Plant {
     noise: Noise,
     /// The pressure sensors' range, Pa absolute: readings saturate there.
     pressure_range_pa: f64,
+    load_cell_range_n: f64,
 }
 
 impl Plant {
@@ -268,6 +269,7 @@ impl Plant {
             resolver_step_rad,
             load_cell_noise_n: params.sensors.load_cell_noise_n,
             pressure_range_pa: params.sensors.pressure_range_pa,
+            load_cell_range_n: params.sensors.load_cell_range_n,
             noise: Noise { state: params.sensors.seed },
         }
     }
@@ -324,10 +326,14 @@ impl Plant {
             force += self.load_cell_noise_n * self.noise.gaussian();
         }
         // The model's envelope: a line pressure beyond the sensors' range (the paper's 200 bar
-        // sensors), or a state no longer finite. Flagged; the readings saturate like the sensors.
+        // sensors), a force beyond the load cell's, or a state no longer finite. Flagged; the
+        // readings saturate like the sensors.
         let range = self.pressure_range_pa;
         let in_range = a.p1 <= range && a.p2 <= range; // false for NaN too
-        if !in_range || !self.y.iter().all(|v| v.is_finite()) {
+        let force_range = self.load_cell_range_n;
+        let force_in_range = force.abs() <= force_range;
+        let force = force.clamp(-force_range, force_range);
+        if !in_range || !force_in_range || !self.y.iter().all(|v| v.is_finite()) {
             flags |= sensor_flags::OUT_OF_ENVELOPE;
         }
         let mut angle = self.y[0].rem_euclid(TAU);

@@ -177,6 +177,11 @@ pub struct Sensors {
     /// Range of the line pressure sensors, Pa absolute (Section 3.2: 200 bar): readings saturate
     /// there, and a pressure beyond it is outside the model's envelope (flagged).
     pub pressure_range_pa: f64,
+    /// Range of the load cell, ± N: readings saturate there, and a force beyond it is outside
+    /// the model's envelope (flagged). The paper names the load cell (an Instron 2518-101,
+    /// Section 3.2) but not its range: 25 kN is this model's choice, above the 7 kN the
+    /// prototype is built for; set your load cell's.
+    pub load_cell_range_n: f64,
 }
 
 /// Numerical integration.
@@ -305,6 +310,7 @@ impl Default for Sensors {
             load_cell_noise_n: 0.0,
             seed: 1,
             pressure_range_pa: 200e5,
+            load_cell_range_n: 25e3,
         }
     }
 }
@@ -352,7 +358,7 @@ impl Params {
 
     /// Checks every value against its physical range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let positive: [(&'static str, f64); 20] = [
+        let positive: [(&'static str, f64); 21] = [
             ("flex_plate.stiffness_n_per_m", self.flex_plate.stiffness_n_per_m),
             ("cylinder.area_m2", self.cylinder.area_m2),
             ("cylinder.chamber1_volume_m3", self.cylinder.chamber1_volume_m3),
@@ -372,6 +378,7 @@ impl Params {
             ("sensors.resolver_resolution_arcmin", self.sensors.resolver_resolution_arcmin),
             ("integration.max_substep_s", self.integration.max_substep_s),
             ("sensors.pressure_range_pa", self.sensors.pressure_range_pa),
+            ("sensors.load_cell_range_n", self.sensors.load_cell_range_n),
             ("cylinder.stroke_m", self.cylinder.stroke_m),
         ];
         for (field, value) in positive {

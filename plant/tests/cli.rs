@@ -194,5 +194,14 @@ fn the_models_envelope_is_kept_beyond_the_stroke_refused_and_left_flagged() {
     assert!(!stdout.contains("OUTSIDE"), "{stdout}");
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(v["envelope_ticks"], 0, "{v}");
+    // A load cell of ±1 kN is too small for the 2.6 kN the flex plate transmits at 0.18 mm.
+    let config = dir.join("small-load-cell.toml");
+    std::fs::write(&config, "[sensors]\nload_cell_range_n = 1000.0\n").unwrap();
+    let (code, stdout, _) =
+        plant(&[&args[..], &[json.to_str().unwrap(), "--config", config.to_str().unwrap()]].concat());
+    assert_eq!(code, 0);
+    assert!(stdout.contains("OUTSIDE"), "{stdout}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(v["envelope_ticks"].as_u64().unwrap() > 0, "{v}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -31,6 +31,9 @@ pub enum Command {
     Stress(Box<StressArgs>),
     /// The paper's experiments through the bridge (lock-step unless --realtime).
     Experiment(Box<ExperimentArgs>),
+    /// The loop under seeded faults (kill -9, SIGSTOP, restarts, hostile commands, a second
+    /// controller, a stray service), one per round, with the invariants checked after each.
+    Chaos(Box<ChaosArgs>),
     /// (internal) The ponger of a stress baseline.
     #[command(hide = true)]
     Pong {
@@ -326,4 +329,39 @@ pub enum Method {
     Adaptive,
     /// Both, and how well they agree.
     Both,
+}
+
+/// `hil chaos`.
+#[derive(clap::Args)]
+pub struct ChaosArgs {
+    /// Rounds, one fault each (every kind once in each 11 rounds, in a seeded order).
+    #[arg(long, default_value_t = 22, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    pub rounds: u64,
+    /// Seed of the faults' order, instants and lengths.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Tick rate, Hz (1000 to 100000).
+    #[arg(long, default_value_t = 2000.0, value_parser = tick_rate_hz)]
+    pub rate_hz: f64,
+    /// Plant run time of a round, s.
+    #[arg(long, default_value_t = 1.5, value_parser = duration_s)]
+    pub round_s: f64,
+    /// Wait mode of plant and controller.
+    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
+    pub wait: WaitMode,
+    /// Folder of the rounds (default runs/chaos-<UTC time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the report JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Namespace every round uses (default: hil-chaos-<pid>).
+    #[arg(long, value_parser = namespace)]
+    pub namespace: Option<Namespace>,
+    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with the
+    /// run's namespace, wait mode, summary path and folder in its environment (`HIL_NAMESPACE`,
+    /// `HIL_WAIT`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, and `HIL_ON_PLANT_END=wait`: chaos ends
+    /// it with SIGTERM).
+    #[arg(long, value_name = "CMD ARGS")]
+    pub controller_cmd: Option<String>,
 }

@@ -5,10 +5,12 @@
 //! - [`experiment`]: `hil experiment`, the paper's experiments through the bridge.
 //! - [`stress`]: `hil stress`, the loop at several rates against same-run baselines.
 //! - [`baseline`]: those baselines, bare iceoryx2 and raw shared memory.
+//! - [`chaos`]: `hil chaos`, the loop under seeded faults with its invariants checked.
 //! - [`reference`]: the same plant and controller code in one process, for the lock-step check.
 //! - [`launch`]: the workspace's binaries as child processes.
 
 pub mod baseline;
+pub mod chaos;
 pub mod cli;
 pub mod cmd;
 pub mod experiment;

@@ -17,6 +17,7 @@ fn main() -> ExitCode {
         Sub::Run(args) => cmd::run::main(args),
         Sub::Stress(args) => cmd::stress::main(args),
         Sub::Experiment(args) => cmd::experiment::main(args),
+        Sub::Chaos(args) => cmd::chaos::main(args),
         Sub::Services { namespace, json } => cmd::services::main(namespace, *json),
         Sub::Pong { transport, namespace } => pong(*transport, namespace),
         Sub::Burn { seconds } => {

@@ -73,6 +73,10 @@ pub struct RunSummary {
     pub deadline_misses: u64,
     /// deadline_misses / cycles.
     pub miss_rate: f64,
+    /// Stalls of the plant's process (it woke more than ten periods late and moved on).
+    pub stalls: u64,
+    /// The tick slots the stalls skipped (not in `cycles`, not in `deadline_misses`).
+    pub stalled_ticks: u64,
     /// Commands that came after their deadline.
     pub late_commands: u64,
     /// Samples and commands lost in transport.
@@ -137,9 +141,14 @@ pub fn start(spec: &RunSpec) -> Result<Running<'_>> {
     std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
     // viz first, so that it sees the run from its first sample; nobody waits for it after that.
     let viz = start_viz(spec)?;
-    let controller = start_controller(spec)?;
-    let plant = Proc::spawn("plant", &launch::binary("plant")?, &plant_args(spec), &spec.dir.join("plant.log"))?;
+    let controller = start_controller(spec, "exit")?;
+    let plant = start_plant(spec)?;
     Ok(Running { spec, viz, controller, plant })
+}
+
+/// The plant of `spec`, its summary and files in the run folder.
+pub(crate) fn start_plant(spec: &RunSpec) -> Result<Proc> {
+    Proc::spawn("plant", &launch::binary("plant")?, &plant_args(spec), &spec.dir.join("plant.log"))
 }
 
 fn plant_args(spec: &RunSpec) -> Vec<String> {
@@ -169,8 +178,9 @@ fn plant_args(spec: &RunSpec) -> Vec<String> {
     args
 }
 
-/// Ours with its flags, or the user's command with the run's environment.
-fn start_controller(spec: &RunSpec) -> Result<Proc> {
+/// Ours with its flags, or the user's command with the run's environment; `on_plant_end` is
+/// `exit` or `wait`.
+pub(crate) fn start_controller(spec: &RunSpec, on_plant_end: &str) -> Result<Proc> {
     let summary = spec.dir.join("controller.json");
     let log = spec.dir.join("controller.log");
     let wait = spec.wait.to_string();
@@ -180,7 +190,7 @@ fn start_controller(spec: &RunSpec) -> Result<Proc> {
                 ["run", "--namespace", &spec.namespace, "--wait", &wait].iter().map(|s| s.to_string()).collect();
             args.extend(mode_args.iter().cloned());
             let (summary, dir) = (summary.display().to_string(), spec.dir.display().to_string());
-            args.extend(["--on-plant-end", "exit", "--summary", &summary, "--out", &dir].map(String::from));
+            args.extend(["--on-plant-end", on_plant_end, "--summary", &summary, "--out", &dir].map(String::from));
             Proc::spawn("controller", &launch::binary("controller")?, &args, &log)
         }
         ControllerSpec::Command(cmd) => {
@@ -189,7 +199,7 @@ fn start_controller(spec: &RunSpec) -> Result<Proc> {
             let env = [
                 (bridge::service::NAMESPACE_ENV, spec.namespace.clone()),
                 (bridge::cli::WAIT_ENV, wait),
-                (controller::cli::ON_PLANT_END_ENV, "exit".to_string()),
+                (controller::cli::ON_PLANT_END_ENV, on_plant_end.to_string()),
                 (controller::cli::SUMMARY_ENV, summary.display().to_string()),
                 (controller::cli::OUT_ENV, spec.dir.display().to_string()),
                 (RATE_ENV, spec.rate_hz.to_string()),
@@ -201,8 +211,10 @@ fn start_controller(spec: &RunSpec) -> Result<Proc> {
 }
 
 /// viz with its sink, once it has subscribed.
-fn start_viz(spec: &RunSpec) -> Result<Option<Proc>> {
+pub(crate) fn start_viz(spec: &RunSpec) -> Result<Option<Proc>> {
     let Some(sink) = &spec.viz_args else { return Ok(None) };
+    let probe = bridge::service::SubscriberProbe::new(&bridge::Namespace::new(&spec.namespace)?)?;
+    let before = probe.sensor_subscribers()?;
     let viz_json = spec.dir.join("viz.json").display().to_string();
     let mut args: Vec<String> = ["--namespace", &spec.namespace, "--exit-on-end", "--summary", &viz_json]
         .iter()
@@ -212,9 +224,8 @@ fn start_viz(spec: &RunSpec) -> Result<Option<Proc>> {
     let p = Proc::spawn("viz", &launch::binary("viz")?, &args, &spec.dir.join("viz.log"))?;
     // Subscribed, not only started: a viz starved by a busy machine could otherwise subscribe
     // after the whole run.
-    let probe = bridge::service::SubscriberProbe::new(&bridge::Namespace::new(&spec.namespace)?)?;
     let since = std::time::Instant::now();
-    while probe.sensor_subscribers()? == 0 {
+    while probe.sensor_subscribers()? <= before {
         if since.elapsed() > Duration::from_secs(30) {
             bail!("viz did not subscribe within 30 s; see {}", spec.dir.join("viz.log").display());
         }
@@ -320,6 +331,8 @@ impl RunSummary {
             cycles: p.cycles,
             deadline_misses: p.deadline_misses,
             miss_rate: if p.cycles > 0 { p.deadline_misses as f64 / p.cycles as f64 } else { 0.0 },
+            stalls: p.stalls,
+            stalled_ticks: p.stalled_ticks,
             late_commands: p.late_commands,
             lost_samples: c.as_ref().map_or(0, |c| c.samples_lost) + p.lost_commands,
             rejected_commands: p.rejected_commands,
@@ -371,6 +384,12 @@ pub fn print(s: &RunSummary) {
         s.safe_state_ticks
     );
     let a = &s.accounting;
+    if s.stalls > 0 {
+        println!(
+            "  the plant stalled {} times ({} tick slots skipped, {:.3} s): its process was stopped or not run",
+            s.stalls, s.stalled_ticks, s.plant.stall_s
+        );
+    }
     if let Some(cmd) = &s.controller_cmd {
         println!("  controller under test: `{cmd}`");
     }

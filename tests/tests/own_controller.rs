@@ -90,6 +90,31 @@ fn a_controller_command_that_writes_no_summary_is_checked_on_the_plants_counts_a
 /// The Python package installed the README's way (`pip install ./controller/python`, which
 /// brings the official `iceoryx2` bindings from PyPI) into a venv made once under target/tmp,
 /// and reinstalled from the current sources at every test run.
+#[test]
+fn hil_chaos_takes_the_users_controller_and_restarts_it_after_its_faults() {
+    let _turn = one_at_a_time();
+    let dir = scratch("chaos-cmd");
+    let cmd = example().display().to_string();
+    let json_path = dir.join("chaos.json");
+    let out = dir.join("rounds");
+    let ns = namespace("chaos-cmd");
+    // Seed 20 deals a restart and a kill -9 of the controller, then a kill -9 of the plant.
+    let args = ["chaos", "--rounds", "3", "--seed", "20", "--round-s", "1", "--namespace", &ns];
+    let (o, text) = hil(&[
+        &args[..],
+        &["--out", out.to_str().unwrap(), "--json", json_path.to_str().unwrap()],
+        &["--controller-cmd", &cmd],
+    ]
+    .concat());
+    assert!(o.status.success(), "{text}");
+    let r = json(&json_path);
+    assert_eq!(r["controller_cmd"], cmd.as_str(), "{r}");
+    assert_eq!(r["invariants_held"], true, "{r}");
+    let faults: Vec<&str> =
+        r["round_reports"].as_array().unwrap().iter().map(|x| x["fault"].as_str().unwrap()).collect();
+    assert_eq!(faults, ["restart_controller", "kill9_controller", "kill9_plant"]);
+}
+
 fn python() -> PathBuf {
     static PYTHON: OnceLock<PathBuf> = OnceLock::new();
     PYTHON

@@ -187,6 +187,110 @@ fn a_run_outside_the_models_envelope_is_flagged_and_counted_or_stopped_on_reques
     }
 }
 
+#[test]
+fn a_stopped_plant_resumes_at_the_current_tick_instead_of_replaying_the_stall() {
+    let dir = scratch("stall");
+    let ns = namespace("stall");
+    let (plog, clog, pj, cj) =
+        (dir.join("plant.log"), dir.join("controller.log"), dir.join("plant.json"), dir.join("controller.json"));
+    let args = ["run", "--namespace", &ns, "--rate-hz", "1000", "--duration-s", "3", "--summary", pj.to_str().unwrap()];
+    let mut plant = spawn("plant", &args, &plog);
+    let cargs = ["run", "--namespace", &ns, "--on-plant-end", "exit", "--summary", cj.to_str().unwrap()];
+    let mut controller = spawn("controller", &cargs, &clog);
+    node_pid(&ns, "controller");
+    std::thread::sleep(Duration::from_millis(1000));
+    signal(&plant, libc::SIGSTOP);
+    std::thread::sleep(Duration::from_millis(1000));
+    signal(&plant, libc::SIGCONT);
+    assert_eq!(wait(&mut plant, Duration::from_secs(30), &plog), 0);
+    assert_eq!(wait(&mut controller, Duration::from_secs(10), &clog), 0);
+    let (p, c) = (json(&pj), json(&cj));
+    // The second the plant was stopped is a stall of about 1000 slots, skipped; before, the
+    // plant replayed them back to back with past tick times (and missed about 1000 deadlines,
+    // which a loaded machine can miss anyway: not asserted).
+    assert!(p["stalls"].as_u64().unwrap() >= 1, "{p}");
+    assert!(p["stalled_ticks"].as_u64().unwrap() >= 900, "{p}");
+    assert_eq!(p["cycles"], 3000, "{p}");
+    assert_accounted(&p, &c);
+}
+
+#[test]
+fn samples_that_repeat_or_carry_an_unknown_flag_land_in_their_own_bucket_at_controller_and_viz() {
+    // The test is the plant: among 200 good samples it sends one twice and one with a flag bit
+    // no build knows.
+    bridge::service::init_logging();
+    let dir = scratch("wrong-samples");
+    let ns = namespace("wrong-samples");
+    let checked = Namespace::new(&ns).unwrap();
+    let end = bridge::PlantEnd::open(&checked, WaitMode::Spin).unwrap();
+    let (cj, vj, rrd) = (dir.join("controller.json"), dir.join("viz.json"), dir.join("viz.rrd"));
+    let cargs = ["run", "--namespace", &ns, "--on-plant-end", "exit", "--summary", cj.to_str().unwrap()];
+    let mut controller = spawn("controller", &cargs, &dir.join("c.log"));
+    let vargs = ["--namespace", &ns, "--save", rrd.to_str().unwrap(), "--summary", vj.to_str().unwrap()];
+    let mut viz = spawn("viz", &[&vargs[..], &["--exit-on-end"]].concat(), &dir.join("v.log"));
+    let probe = bridge::service::SubscriberProbe::new(&checked).unwrap();
+    let since = Instant::now();
+    while probe.sensor_subscribers().unwrap() < 2 {
+        assert!(since.elapsed() < Duration::from_secs(60), "controller and viz never subscribed");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let hello = bridge::SensorSample { flags: sensor_flags::HANDSHAKE, ..Default::default() };
+    'handshake: loop {
+        end.publish(&hello).unwrap();
+        std::thread::sleep(Duration::from_millis(1));
+        while let Some(c) = end.receive_command().unwrap() {
+            if c.flags & command_flags::HANDSHAKE != 0 {
+                break 'handshake;
+            }
+        }
+    }
+    let t0 = bridge::clock::now_ns();
+    let mut answers = Vec::new();
+    for seq in 0..200u64 {
+        let flags = if seq == 100 { 1 << 20 } else { 0 };
+        let s = bridge::SensorSample {
+            seq,
+            tick_time_ns: t0 + seq * 1_000_000,
+            sim_time_s: seq as f64 * 1e-3,
+            flags,
+            ..Default::default()
+        };
+        end.publish(&s).unwrap();
+        if seq == 50 {
+            end.publish(&s).unwrap();
+        }
+        // Each sample answered before the next goes out, so that none is skipped for a newer.
+        let since = Instant::now();
+        while !answers.iter().any(|a: &Command| a.answers_seq == seq) {
+            assert!(since.elapsed() < Duration::from_secs(10), "sample {seq} was never answered");
+            while let Some(c) = end.receive_command().unwrap() {
+                answers.push(c);
+            }
+            std::thread::sleep(Duration::from_micros(100));
+        }
+    }
+    let marker = bridge::SensorSample { seq: 200, flags: sensor_flags::END_OF_RUN, ..Default::default() };
+    end.publish(&marker).unwrap();
+    assert_eq!(wait(&mut controller, Duration::from_secs(10), &dir.join("c.log")), 0);
+    assert_eq!(wait(&mut viz, Duration::from_secs(60), &dir.join("v.log")), 0);
+    while let Some(c) = end.receive_command().unwrap() {
+        answers.push(c);
+    }
+    let c: bridge::summary::ControllerSummary = bridge::files::read_json(&cj).unwrap();
+    // Before: the repeat counted as a second plant run and was answered twice, and the unknown
+    // flag went to the control law.
+    assert_eq!((c.samples_received, c.samples_duplicate, c.plant_runs), (201, 1, 1), "{c:?}");
+    assert_eq!(c.inputs_rejected, 1, "{c:?}");
+    assert_eq!(c.samples_received, c.commands_sent + c.samples_skipped + c.samples_duplicate, "{c:?}");
+    assert_eq!(answers.iter().filter(|a| a.answers_seq == 50).count(), 1);
+    if let Some(a) = answers.iter().find(|a| a.answers_seq == 100) {
+        assert_ne!(a.flags & command_flags::INPUT_REJECTED, 0, "{a:?}");
+    }
+    let v: bridge::summary::VizSummary = bridge::files::read_json(&vj).unwrap();
+    assert_eq!((v.samples_duplicate, v.samples_rejected, v.plant_runs), (1, 1, 1), "{v:?}");
+    assert_eq!(v.samples_received + v.samples_lost + v.samples_before_join, 201, "{v:?}");
+}
+
 /// The pid of the alive node `<ns>/<role>`, once it is there.
 fn node_pid(ns: &str, role: &str) -> i32 {
     let checked = Namespace::new(ns).unwrap();

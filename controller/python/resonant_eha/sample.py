@@ -24,6 +24,8 @@ class SensorFlags:
     END_OF_RUN = 1 << 8  #: the plant ended its run; ``seq`` is the number of samples of the run
     HANDSHAKE = 1 << 9  #: the plant waits for a controller: answer with a HANDSHAKE command
     OUT_OF_ENVELOPE = 1 << 10  #: the model left its envelope (a pressure beyond the 200 bar sensors)
+    STALLED = 1 << 11  #: the plant stalled before this tick: the skipped ticks were not replayed
+    KNOWN = (1 << 12) - 1  #: every bit above: a sample with another one is refused
 
 
 class CommandFlags:

@@ -77,7 +77,7 @@ class _Accounts:
     """The books on the samples received and the commands sent (as the Rust controller's)."""
 
     def __init__(self):
-        self.received = self.lost = self.before_join = self.skipped = 0
+        self.received = self.lost = self.before_join = self.skipped = self.duplicates = 0
         self.sent = self.rejected = self.limited = 0
         self.run_sent = 0  # commands sent in this plant run: the next command's seq
         self.plant_runs = self.end_markers = self.plant_losses = 0
@@ -85,10 +85,14 @@ class _Accounts:
         self.handshaken = False  # this controller answered the handshake of the coming run
 
     def sequence(self, seq):
-        """Accounts one received sample's ``seq``: gaps are lost, a new run is counted."""
+        """Accounts one received sample's ``seq``: gaps are lost, a new run is counted; returns
+        False for a repeat of the last number (the same sample again: not answered twice)."""
         last = self.last
+        if last is not None and seq == last:
+            self.duplicates += 1
+            return False
         self.last = seq
-        if last is None or seq <= last:  # first of a run, or the plant counts again
+        if last is None or seq < last:  # first of a run, or the plant counts again
             self.plant_runs += 1
             skipped = seq if seq <= MAX_GAP else 0
             if self.handshaken:
@@ -98,6 +102,7 @@ class _Accounts:
             self.handshaken = False
         elif seq - last - 1 <= MAX_GAP:
             self.lost += seq - last - 1
+        return True
 
     def handshake(self):
         """The plant asked for a controller: a new run starts after this."""
@@ -240,8 +245,9 @@ def serve(step, *, namespace=None, summary=None, on_plant_end=None, mode="python
 
     ``step(sample)`` gets a :class:`SensorSample` (a private copy) and returns the torque demand
     in N·m, or ``(torque, flags)`` with :class:`CommandFlags` bits. It is called once per command,
-    for the newest sample waiting, never for a handshake, an end-of-run marker or a sample with a
-    non-finite channel (the last torque is held then, flagged ``INPUT_REJECTED``). A non-finite
+    for the newest sample waiting, never for a handshake, an end-of-run marker, a repeat of the
+    last sample or a sample with a non-finite channel or an unknown flag bit (the last torque is
+    held then, flagged ``INPUT_REJECTED``). A non-finite
     torque is never sent: the last one is held, flagged ``OUTPUT_LIMITED``.
 
     Defaults come from the environment the bench's launcher sets: ``namespace`` from
@@ -285,6 +291,7 @@ def serve(step, *, namespace=None, summary=None, on_plant_end=None, mode="python
             "samples_lost": a.lost,
             "samples_before_join": a.before_join,
             "samples_skipped": a.skipped,
+            "samples_duplicate": a.duplicates,
             "commands_sent": a.sent,
             "inputs_rejected": a.rejected,
             "outputs_limited": a.limited,
@@ -341,7 +348,9 @@ def _run(step, t, a, compute, sensor_leg, stop, exit_at_end):
                 a.handshake()
             else:
                 a.received += 1
-                a.sequence(s.seq)
+                if not a.sequence(s.seq):
+                    raw = receive()
+                    continue
                 if newest is not None:
                     a.skipped += 1
                 newest = (s, rx)
@@ -351,7 +360,7 @@ def _run(step, t, a, compute, sensor_leg, stop, exit_at_end):
         s, rx = newest
         last_arrival = rx
         flags = 0
-        if _is_finite(s):
+        if _is_finite(s) and not s.flags & ~SensorFlags.KNOWN:
             torque = step(s)
             if type(torque) is tuple:
                 torque, flags = torque

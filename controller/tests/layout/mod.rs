@@ -57,6 +57,8 @@ pub fn rust_layout() -> BTreeMap<String, String> {
         ("END_OF_RUN", sensor_flags::END_OF_RUN),
         ("HANDSHAKE", sensor_flags::HANDSHAKE),
         ("OUT_OF_ENVELOPE", sensor_flags::OUT_OF_ENVELOPE),
+        ("STALLED", sensor_flags::STALLED),
+        ("KNOWN", sensor_flags::KNOWN),
     ] {
         put(&format!("SensorFlags.{name}"), bit.to_string());
     }

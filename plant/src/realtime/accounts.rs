@@ -23,6 +23,9 @@ pub(super) struct Accounts {
     pub saturated_ticks: u64,
     /// Ticks outside the model's envelope (flagged `OUT_OF_ENVELOPE`).
     pub envelope_ticks: u64,
+    /// Stalls of the plant's own process, and the tick slots they skipped.
+    pub stalls: u64,
+    pub stalled_ticks: u64,
     pub outages: u64,
     pub broken_ticks: u64,
     pub longest_outage_ticks: u64,
@@ -90,6 +93,8 @@ impl Accounts {
             safe_ticks: 0,
             saturated_ticks: 0,
             envelope_ticks: 0,
+            stalls: 0,
+            stalled_ticks: 0,
             outages: 0,
             broken_ticks: 0,
             longest_outage_ticks: 0,

@@ -18,9 +18,26 @@ pub(super) struct Schedule {
 }
 
 impl Schedule {
+    /// A wake-up more than this many periods after a tick was due is a stall of the process.
+    pub const STALL_PERIODS: u64 = 10;
+
     #[inline]
     pub fn tick(&self, k: u64) -> u64 {
         self.t0 + k * self.period
+    }
+
+    /// If `now` is more than [`Self::STALL_PERIODS`] periods past tick k's time, moves the
+    /// schedule on so that tick k is the next period boundary after `now` (a stall is not
+    /// replayed) and returns the tick slots skipped.
+    #[inline]
+    pub fn skip_stall(&mut self, k: u64, now: u64) -> Option<u64> {
+        let late = now.checked_sub(self.tick(k))?;
+        if late <= Self::STALL_PERIODS * self.period {
+            return None;
+        }
+        let skipped = late / self.period + 1;
+        self.t0 += skipped * self.period;
+        Some(skipped)
     }
 }
 
@@ -148,5 +165,24 @@ impl CommandIntake<'_> {
                 WaitMode::Block => self.end.wait_for_command(std::time::Duration::from_nanos(deadline - now))?,
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Schedule;
+
+    #[test]
+    fn a_stall_moves_the_schedule_on_instead_of_replaying_it() {
+        let mut s = Schedule { t0: 1_000_000, period: 100_000 }; // 10 kHz
+        // Ten periods late is lateness, not a stall: the tick stays where it was.
+        assert_eq!(s.skip_stall(5, s.tick(5) + 10 * 100_000), None);
+        assert_eq!(s.skip_stall(5, s.tick(5) - 1), None); // early
+        assert_eq!(s.tick(5), 1_500_000);
+        // Woken 2.05 ms after tick 5 was due: tick 5 becomes the next boundary after now.
+        let now = s.tick(5) + 2_050_000;
+        assert_eq!(s.skip_stall(5, now), Some(21));
+        assert!(s.tick(5) > now && s.tick(5) <= now + 100_000, "{}", s.tick(5));
+        assert_eq!(s.tick(6) - s.tick(5), 100_000); // the period is kept
     }
 }

@@ -10,6 +10,11 @@
 //! 3. sample k is released at t_k exactly, stamped with t_k (its *scheduled* time: lateness shows
 //!    up in the round trip instead of being hidden).
 //!
+//! A *stall* (the process woke more than ten periods after t_k: it was stopped, or the host
+//! paused it) is not replayed as a burst of past ticks: the schedule moves on to the next period
+//! boundary, the skipped slots are counted (`stalls`, `stalled_ticks`, `stall_s`) and the next
+//! sample is flagged `STALLED`. The model resumes from its state (it held still too).
+//!
 //! Between ticks the plant polls the command subscriber and stamps each arrival; a command that
 //! arrives after its deadline is counted late and never applied out of order. In lock-step the
 //! plant instead waits for each answer and goes on at once, as fast as the two processes allow.
@@ -230,6 +235,9 @@ fn summary(
         channels_digest: format!("{:016x}", ChannelDigest::default().0),
         saturated_ticks: a.saturated_ticks,
         envelope_ticks: a.envelope_ticks,
+        stalls: a.stalls,
+        stalled_ticks: a.stalled_ticks,
+        stall_s: a.stalled_ticks as f64 * tick_s,
         latency_ns: a.histograms.latency(),
         force: None,
         periods_recorded: 0,

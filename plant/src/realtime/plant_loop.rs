@@ -117,7 +117,7 @@ impl<'a> PlantLoop<'a> {
     /// the model (ahead of t_k when the answer came early), 3. release sample k at t_k.
     #[inline]
     pub fn tick(&mut self) -> Result<(), RunError> {
-        let t_k = if self.cfg.lockstep { 0 } else { self.intake.schedule.tick(self.k) };
+        let t_k = if self.cfg.lockstep { 0 } else { self.schedule_tick() };
         let wake = self.await_answer(t_k)?;
         let applied = self.apply_answer();
         let step_start = clock::now_ns();
@@ -134,6 +134,19 @@ impl<'a> PlantLoop<'a> {
             return Err(RunError::OutsideEnvelope { tick: self.k - 1, sim_time_s: out.sim_time_s });
         }
         Ok(())
+    }
+
+    /// t_k, after a stall (the process woke far past it) moved on to the next period boundary:
+    /// the skipped slots are counted, and the sample flagged `STALLED`.
+    #[inline]
+    fn schedule_tick(&mut self) -> u64 {
+        if let Some(skipped) = self.intake.schedule.skip_stall(self.k, clock::now_ns()) {
+            let accounts = &mut self.intake.accounts;
+            accounts.stalls += 1;
+            accounts.stalled_ticks += skipped;
+            accounts.carry_flags |= sensor_flags::STALLED;
+        }
+        self.intake.schedule.tick(self.k)
     }
 
     /// Waits for the answer to sample k-1: until t_k, or in lock-step until it comes (a silent
@@ -325,7 +338,8 @@ impl<'a> PlantLoop<'a> {
         summary.periods_recorded = self.recorder.log.len() as u64;
         summary.periods_dropped = self.recorder.dropped;
         if !cfg.lockstep {
-            summary.first_tick_ns = Some(schedule.t0);
+            // The schedule moved on by every stall's skipped slots.
+            summary.first_tick_ns = Some(schedule.t0 - accounts.stalled_ticks * schedule.period);
             summary.period_ns = Some(schedule.period);
         }
         match self.write_files() {

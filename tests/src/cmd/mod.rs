@@ -1,6 +1,7 @@
 //! One module per `hil` subcommand: its flags checked and turned into the library's specs, its
 //! report printed and written.
 
+pub mod chaos;
 pub mod experiment;
 pub mod run;
 pub mod services;

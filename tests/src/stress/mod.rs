@@ -73,9 +73,12 @@ pub struct StressRow {
     pub trials: usize,
     /// Ticks per trial.
     pub cycles: u64,
-    /// Deadline misses.
+    /// Deadlines missed: ticks whose answer was not there in time and, for the bridge, the tick
+    /// slots a stall of the plant skipped (the baselines replay those and miss them).
     pub misses: u64,
-    /// misses / cycles.
+    /// The bridge's skipped slots among `misses` (0 for the baselines).
+    pub stalled_ticks: u64,
+    /// misses / (cycles + stalled_ticks).
     pub miss_rate: f64,
     /// Answers after their deadline.
     pub late: u64,
@@ -151,8 +154,9 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
             transport: transport.into(),
             trials: 1,
             cycles: b.cycles,
-            misses: b.deadline_misses,
-            miss_rate: b.miss_rate,
+            misses: b.deadline_misses + b.stalled_ticks,
+            stalled_ticks: b.stalled_ticks,
+            miss_rate: (b.deadline_misses + b.stalled_ticks) as f64 / (b.cycles + b.stalled_ticks).max(1) as f64,
             late: b.late_commands,
             round_trip: b.latency_ns.round_trip,
         };

@@ -19,18 +19,29 @@ pub fn print(r: &StressReport) {
         println!("controller under test: `{cmd}`");
     }
     println!(
-        "{:>8} {:<9} {:>9} {:>7} {:>9} {:>8} {:>8} {:>9} {:>9} {:>9}",
-        "rate_hz", "loop", "cycles", "misses", "miss_rate", "p50_us", "p99_us", "p99.9_us", "p99.99_us", "max_us"
+        "{:>8} {:<9} {:>9} {:>7} {:>7} {:>9} {:>8} {:>8} {:>9} {:>9} {:>9}",
+        "rate_hz",
+        "loop",
+        "cycles",
+        "misses",
+        "stalled",
+        "miss_rate",
+        "p50_us",
+        "p99_us",
+        "p99.9_us",
+        "p99.99_us",
+        "max_us"
     );
     let us = |ns: u64| ns as f64 * 1e-3;
     for row in &r.rows {
         let p = &row.round_trip;
         println!(
-            "{:>8} {:<9} {:>9} {:>7} {:>9.2e} {:>8.2} {:>8.2} {:>9.2} {:>9.2} {:>9.2}",
+            "{:>8} {:<9} {:>9} {:>7} {:>7} {:>9.2e} {:>8.2} {:>8.2} {:>9.2} {:>9.2} {:>9.2}",
             row.rate_hz,
             row.transport,
             row.cycles,
             row.misses,
+            row.stalled_ticks,
             row.miss_rate,
             us(p.p50),
             us(p.p99),

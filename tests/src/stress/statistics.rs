@@ -107,6 +107,7 @@ pub(super) fn arm_row(rate_hz: f64, what: &str, windows: &Windows) -> StressRow 
         trials: 1,
         cycles,
         misses,
+        stalled_ticks: 0, // the windows count the ticks that ran
         miss_rate: rate,
         late: 0,
         round_trip: Percentiles { count: trips.len() as u64, ..round_trip },

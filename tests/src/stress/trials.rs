@@ -84,6 +84,7 @@ pub(super) fn baseline(transport: &str, rate_hz: f64, spec: &StressSpec, tag: &s
         trials: 1,
         cycles: report.cycles,
         misses: report.misses,
+        stalled_ticks: 0,
         miss_rate: report.misses as f64 / report.cycles.max(1) as f64,
         late: report.late,
         round_trip: report.round_trip,
@@ -137,6 +138,7 @@ pub(super) fn median(trials: &[StressRow]) -> StressRow {
         trials: trials.len(),
         cycles: first.cycles,
         misses: pick(|t| t.misses),
+        stalled_ticks: pick(|t| t.stalled_ticks),
         miss_rate: mid(trials.iter().map(|t| t.miss_rate).collect()),
         late: pick(|t| t.late),
         round_trip: Percentiles {

@@ -174,6 +174,7 @@ impl<'a> LiveView<'a> {
                 continue;
             };
             if s.flags & sensor_flags::HANDSHAKE != 0 {
+                self.samples.reset(); // a new run starts, whatever became of the last
                 continue;
             }
             if s.flags & sensor_flags::END_OF_RUN != 0 {
@@ -190,8 +191,10 @@ impl<'a> LiveView<'a> {
             return;
         }
         self.summary.commands_received += 1;
-        if let Step::Gap { missing } = self.commands.observe(c.seq) {
-            self.summary.commands_lost += missing;
+        match self.commands.observe(c.seq) {
+            Step::Gap { missing } => self.summary.commands_lost += missing,
+            Step::Repeat => self.summary.commands_duplicate += 1,
+            _ => {}
         }
         if c.torque_demand_nm.is_finite() {
             self.last_demand = c.torque_demand_nm;
@@ -226,8 +229,8 @@ impl<'a> LiveView<'a> {
                 self.summary.samples_before_join += skipped;
             }
             Step::Repeat => {
-                self.summary.plant_runs += 1;
-                self.summary.samples_before_join = self.summary.samples_before_join.saturating_add(s.seq);
+                self.summary.samples_duplicate += 1; // the same sample again: drawn once
+                return Ok(());
             }
             Step::Gap { missing } => {
                 self.summary.samples_lost += missing;
@@ -235,6 +238,10 @@ impl<'a> LiveView<'a> {
                 self.event(s, &text, "WARN")?;
             }
             Step::Next | Step::Jump { .. } => {}
+        }
+        if s.flags & !sensor_flags::KNOWN != 0 {
+            self.summary.samples_rejected += 1; // from a plant this build does not know: not drawn
+            return Ok(());
         }
         if s.flags & sensor_flags::COMMAND_MISSING != 0 {
             self.summary.deadline_misses_seen += 1;

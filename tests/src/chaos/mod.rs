@@ -1,0 +1,243 @@
+//! `hil chaos`: the loop under seeded faults, one per round, and the invariants checked after
+//! each. A round runs plant, controller and viz (recording) for a short real-time run in one
+//! namespace that every round reuses (so a round that needed a clean-up after the last would
+//! fail), applies its fault at a seeded instant, and checks what the README promises.
+//!
+//! - [`faults`]: the faults and how each is applied.
+//! - [`round`]: one round's processes and what became of them.
+//! - [`checks`]: the invariants, from a round's outcome.
+//! - [`watch`]: a subscriber that checks every sample's applied torque.
+
+mod checks;
+mod faults;
+mod round;
+mod watch;
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use anyhow::Result;
+use bridge::pacing::WaitMode;
+use serde::Serialize;
+
+pub use faults::Fault;
+
+/// What `hil chaos` runs.
+#[derive(Debug, Clone)]
+pub struct ChaosSpec {
+    /// Rounds.
+    pub rounds: usize,
+    /// Seed of the faults' order, instants and lengths.
+    pub seed: u64,
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// Plant run time of a round, s.
+    pub round_s: f64,
+    /// Wait mode of plant and controller.
+    pub wait: WaitMode,
+    /// Namespace every round uses.
+    pub namespace: String,
+    /// Folder of the rounds' folders and the report.
+    pub dir: PathBuf,
+    /// The controller under test, a user's command line (default: ours, passive 1 N·m).
+    pub controller_cmd: Option<String>,
+}
+
+/// One invariant that did not hold.
+#[derive(Debug, Clone, Serialize)]
+pub struct Failure {
+    /// Round, from 0.
+    pub round: usize,
+    /// The round's fault.
+    pub fault: String,
+    /// The invariant.
+    pub invariant: String,
+    /// What was found.
+    pub detail: String,
+}
+
+/// One round, as the report lists it.
+#[derive(Debug, Clone, Serialize)]
+pub struct RoundReport {
+    /// Round, from 0.
+    pub round: usize,
+    /// Its fault.
+    pub fault: String,
+    /// When the fault was applied, s after the plant started.
+    pub at_s: f64,
+    /// How long a stop lasted or a peer was away, s (0 where it does not apply).
+    pub away_s: f64,
+    /// Whether every invariant held.
+    pub held: bool,
+    /// Samples the watcher checked.
+    pub samples_watched: u64,
+    /// Its folder.
+    pub dir: String,
+}
+
+/// What `hil chaos` reports (`chaos.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct ChaosReport {
+    /// Rounds run.
+    pub rounds: usize,
+    /// The seed.
+    pub seed: u64,
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// Plant run time of a round, s.
+    pub round_s: f64,
+    /// The controller under test (none: ours).
+    pub controller_cmd: Option<String>,
+    /// Rounds per fault kind.
+    pub faults: BTreeMap<String, usize>,
+    /// The invariants checked after every round.
+    pub invariants: Vec<&'static str>,
+    /// Whether every invariant held in every round.
+    pub invariants_held: bool,
+    /// The invariants that did not.
+    pub failures: Vec<Failure>,
+    /// Each round.
+    pub round_reports: Vec<RoundReport>,
+}
+
+/// A small seeded generator (SplitMix64): the same seed gives the same faults, instants and
+/// lengths.
+#[derive(Debug, Clone)]
+pub struct Rng(u64);
+
+impl Rng {
+    /// From a seed.
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in 0..n.
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n.max(1) as u64) as usize
+    }
+}
+
+/// The faults in a seeded order: each kind once in every `Fault::ALL.len()` rounds.
+pub fn schedule(rounds: usize, rng: &mut Rng) -> Vec<Fault> {
+    let mut out = Vec::with_capacity(rounds);
+    while out.len() < rounds {
+        let mut deck = Fault::ALL.to_vec();
+        for i in (1..deck.len()).rev() {
+            deck.swap(i, rng.below(i + 1));
+        }
+        out.extend(deck);
+    }
+    out.truncate(rounds);
+    out
+}
+
+/// Runs every round; prints a line per round.
+pub fn chaos(spec: &ChaosSpec) -> Result<ChaosReport> {
+    std::fs::create_dir_all(&spec.dir)?;
+    let mut rng = Rng::new(spec.seed);
+    let faults = schedule(spec.rounds, &mut rng);
+    let mut report = ChaosReport {
+        rounds: spec.rounds,
+        seed: spec.seed,
+        rate_hz: spec.rate_hz,
+        round_s: spec.round_s,
+        controller_cmd: spec.controller_cmd.clone(),
+        faults: BTreeMap::new(),
+        invariants: checks::INVARIANTS.to_vec(),
+        invariants_held: true,
+        failures: Vec::new(),
+        round_reports: Vec::new(),
+    };
+    for (i, fault) in faults.into_iter().enumerate() {
+        if bridge::signal::termination_requested() {
+            break;
+        }
+        let plan = round::Plan::draw(i, fault, spec, &mut rng);
+        let outcome = round::run(spec, &plan)?;
+        let broken = checks::check(spec, &plan, &outcome);
+        *report.faults.entry(fault.name().to_string()).or_default() += 1;
+        let held = broken.is_empty();
+        println!(
+            "round {i:>4} {:<20} at {:.2} s{}: {}",
+            fault.name(),
+            plan.at_s,
+            if plan.away_s > 0.0 { format!(", {:.2} s away", plan.away_s) } else { String::new() },
+            if held { "held".to_string() } else { format!("BROKEN: {}", names(&broken)) }
+        );
+        report.round_reports.push(RoundReport {
+            round: i,
+            fault: fault.name().to_string(),
+            at_s: plan.at_s,
+            away_s: plan.away_s,
+            held,
+            samples_watched: outcome.watch.samples,
+            dir: plan.dir.display().to_string(),
+        });
+        report.failures.extend(broken.into_iter().map(|(invariant, detail)| Failure {
+            round: i,
+            fault: fault.name().to_string(),
+            invariant: invariant.to_string(),
+            detail,
+        }));
+    }
+    report.rounds = report.round_reports.len();
+    report.invariants_held = report.failures.is_empty();
+    Ok(report)
+}
+
+fn names(broken: &[(&'static str, String)]) -> String {
+    broken.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+}
+
+/// The table `hil chaos` prints at the end.
+pub fn print(r: &ChaosReport) {
+    println!("{} rounds at {} Hz, {} s each, seed {}", r.rounds, r.rate_hz, r.round_s, r.seed);
+    println!("{:<22} {:>6} {:>8}", "fault", "rounds", "broken");
+    for (fault, n) in &r.faults {
+        let broken: std::collections::BTreeSet<usize> =
+            r.failures.iter().filter(|f| &f.fault == fault).map(|f| f.round).collect();
+        println!("{fault:<22} {n:>6} {:>8}", broken.len());
+    }
+    for f in &r.failures {
+        println!("  round {} ({}): {}: {}", f.round, f.fault, f.invariant, f.detail);
+    }
+    println!(
+        "invariants ({}): {}",
+        r.invariants.join(", "),
+        if r.invariants_held { "all held" } else { "NOT ALL HELD" }
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_schedule_deals_every_fault_once_per_deck_and_repeats_with_its_seed() {
+        let a = schedule(2 * Fault::ALL.len(), &mut Rng::new(7));
+        let b = schedule(2 * Fault::ALL.len(), &mut Rng::new(7));
+        assert_eq!(a, b);
+        for deck in a.chunks(Fault::ALL.len()) {
+            for f in Fault::ALL {
+                assert_eq!(deck.iter().filter(|&&d| d == f).count(), 1, "{deck:?}");
+            }
+        }
+        assert_ne!(a, schedule(2 * Fault::ALL.len(), &mut Rng::new(8)));
+        let mut r = Rng::new(1);
+        assert!((0..1000).map(|_| r.range(0.2, 0.8)).all(|x| (0.2..0.8).contains(&x)));
+    }
+}

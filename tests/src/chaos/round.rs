@@ -1,0 +1,275 @@
+//! One chaos round: its plan drawn from the seed, its processes, its fault, and how each process
+//! ended.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitStatus;
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use bridge::Namespace;
+
+use super::faults::{self, Fault, Hostile};
+use super::watch::{WatchReport, Watcher};
+use super::{ChaosSpec, Rng};
+use crate::launch::Proc;
+use crate::session::{self, ControllerSpec, RunSpec};
+
+/// The torque the plant holds while the controller is away, N·m (not the preload our
+/// controller demands, so that the watcher can tell them apart).
+pub const SAFE_TORQUE_NM: f64 = 0.0;
+/// The plant's command limit, N·m (its default).
+pub const COMMAND_LIMIT_NM: f64 = 18.0;
+
+/// A round as drawn.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// Its fault.
+    pub fault: Fault,
+    /// When the fault comes, s after the plant's first sample.
+    pub at_s: f64,
+    /// How long a stopped process stays stopped, or a controller away, s.
+    pub away_s: f64,
+    /// The round's folder.
+    pub dir: PathBuf,
+}
+
+impl Plan {
+    /// Draws round `round`'s instant and length.
+    pub fn draw(round: usize, fault: Fault, spec: &ChaosSpec, rng: &mut Rng) -> Self {
+        // Early enough that a controller started after the fault has the last third of the run
+        // to come up and serve the plant.
+        let at_s = rng.range(0.15, 0.45) * spec.round_s;
+        let away_s = match fault {
+            Fault::StopPlant
+            | Fault::StopController
+            | Fault::StopViz
+            | Fault::KillController
+            | Fault::RestartController
+            | Fault::HostileCommands => rng.range(0.05, 0.25) * spec.round_s,
+            _ => 0.0,
+        };
+        Self { fault, at_s, away_s, dir: spec.dir.join(format!("round-{round:04}-{}", fault.name())) }
+    }
+
+    /// The run time of a plant that replaces the round's, s.
+    pub fn restart_s(&self, spec: &ChaosSpec) -> f64 {
+        (spec.round_s - self.at_s).max(0.5)
+    }
+}
+
+/// What a process should have done.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Expect {
+    /// Exit 0.
+    Clean,
+    /// Killed by SIGKILL.
+    Killed,
+    /// Refused to start: exit 1 or 2, with one error line containing this.
+    Refused(&'static str),
+    /// A user's program: its status is reported, not checked.
+    Unchecked,
+}
+
+/// How one process ended.
+#[derive(Debug)]
+pub struct Exited {
+    /// Which it was (`plant`, `restart/controller`, ...).
+    pub role: String,
+    /// Its exit status (none if it had to be killed after its time).
+    pub status: Option<ExitStatus>,
+    /// What it should have done.
+    pub expect: Expect,
+    /// Its log.
+    pub log: PathBuf,
+}
+
+/// A round's outcome.
+#[derive(Debug, Default)]
+pub struct Outcome {
+    /// Every process of the round.
+    pub exits: Vec<Exited>,
+    /// What the watcher saw.
+    pub watch: WatchReport,
+    /// What the hostile client sent.
+    pub hostile: Option<Hostile>,
+    /// The round could not be run as planned (a process never came up).
+    pub error: Option<String>,
+}
+
+/// The round's run spec, in `dir`, for `duration_s`.
+pub fn run_spec(spec: &ChaosSpec, dir: &Path, duration_s: f64) -> RunSpec {
+    RunSpec {
+        namespace: spec.namespace.clone(),
+        dir: dir.to_path_buf(),
+        rate_hz: spec.rate_hz,
+        duration_s,
+        wait: spec.wait,
+        freq_hz: 20.0,
+        amplitude_mm: 0.18,
+        controller: match &spec.controller_cmd {
+            Some(cmd) => ControllerSpec::Command(cmd.clone()),
+            None => ControllerSpec::Ours(["--mode", "passive", "--mean-torque-nm", "1"].map(String::from).to_vec()),
+        },
+        plant_args: vec!["--safe-torque-nm".into(), SAFE_TORQUE_NM.to_string()],
+        viz_args: Some(vec!["--save".into(), dir.join("recording.rrd").display().to_string()]),
+    }
+}
+
+/// The processes of a round, by role.
+struct Procs {
+    plant: Proc,
+    controller: Proc,
+    viz: Proc,
+    extra: Vec<(String, Proc, Expect)>,
+}
+
+/// Runs one round.
+pub fn run(spec: &ChaosSpec, plan: &Plan) -> Result<Outcome> {
+    std::fs::create_dir_all(&plan.dir).with_context(|| format!("creating {}", plan.dir.display()))?;
+    let ns = Namespace::new(&spec.namespace)?;
+    let mut out = Outcome::default();
+    if plan.fault == Fault::StrayService {
+        refuse_stray(spec, plan, &ns, &mut out)?;
+    }
+    let watcher = Watcher::start(&ns, SAFE_TORQUE_NM, COMMAND_LIMIT_NM)?;
+    let rs = run_spec(spec, &plan.dir, spec.round_s);
+    let viz = session::start_viz(&rs)?.context("viz was not asked for")?;
+    let controller = session::start_controller(&rs, "wait")?;
+    let plant = session::start_plant(&rs)?;
+    let mut procs = Procs { plant, controller, viz, extra: Vec::new() };
+    if !watcher.wait_for_samples(Duration::from_secs(30)) {
+        out.error = Some(format!("the run never started; see {}", plan.dir.display()));
+    } else {
+        std::thread::sleep(Duration::from_secs_f64(plan.at_s));
+        apply(spec, plan, &ns, &mut procs, &mut out)?;
+    }
+    end(spec, plan, procs, &mut out)?;
+    out.watch = watcher.finish();
+    Ok(out)
+}
+
+/// The stray service: the plant and our controller must refuse it, naming the setting.
+fn refuse_stray(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, out: &mut Outcome) -> Result<()> {
+    let stray = faults::stray_service(ns)?;
+    let rs = run_spec(spec, &plan.dir.join("refused"), spec.round_s);
+    std::fs::create_dir_all(&rs.dir)?;
+    let expect = if spec.controller_cmd.is_some() { Expect::Unchecked } else { Expect::Refused("max_publishers") };
+    for (role, mut p, expect) in [
+        ("refused/plant", session::start_plant(&rs)?, Expect::Refused("max_publishers")),
+        ("refused/controller", session::start_controller(&rs, "wait")?, expect),
+    ] {
+        let status = wait_or_stop(&mut p, Duration::from_secs(20))?;
+        out.exits.push(Exited { role: role.into(), status, expect, log: rs.dir.join(format!("{}.log", p.name)) });
+    }
+    drop(stray);
+    Ok(())
+}
+
+fn controller_expect(spec: &ChaosSpec) -> Expect {
+    if spec.controller_cmd.is_some() { Expect::Unchecked } else { Expect::Clean }
+}
+
+/// Applies the round's fault to the running loop.
+fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Procs, out: &mut Outcome) -> Result<()> {
+    let away = Duration::from_secs_f64(plan.away_s);
+    let pause = |p: &Proc| {
+        faults::signal(p.pid(), libc::SIGSTOP);
+        std::thread::sleep(away);
+        faults::signal(p.pid(), libc::SIGCONT);
+    };
+    let restart_dir = plan.dir.join("restart");
+    match plan.fault {
+        Fault::StopPlant => pause(&procs.plant),
+        Fault::StopController => pause(&procs.controller),
+        Fault::StopViz => pause(&procs.viz),
+        Fault::KillViz => faults::signal(procs.viz.pid(), libc::SIGKILL),
+        Fault::KillPlant | Fault::RestartPlant => {
+            let (sig, expect) = if plan.fault == Fault::KillPlant {
+                (libc::SIGKILL, Expect::Killed)
+            } else {
+                (libc::SIGTERM, Expect::Clean)
+            };
+            faults::signal(procs.plant.pid(), sig);
+            let status = procs.plant.wait_timeout(Duration::from_secs(10))?;
+            out.exits.push(Exited { role: "plant".into(), status, expect, log: plan.dir.join("plant.log") });
+            std::fs::create_dir_all(&restart_dir)?;
+            let rs = run_spec(spec, &restart_dir, plan.restart_s(spec));
+            let old = std::mem::replace(&mut procs.plant, session::start_plant(&rs)?);
+            drop(old);
+        }
+        Fault::KillController | Fault::RestartController | Fault::HostileCommands => {
+            let (sig, expect) = if plan.fault == Fault::KillController {
+                (libc::SIGKILL, Expect::Killed)
+            } else {
+                (libc::SIGTERM, controller_expect(spec))
+            };
+            faults::signal(procs.controller.pid(), sig);
+            let status = procs.controller.wait_timeout(Duration::from_secs(10))?;
+            out.exits.push(Exited { role: "controller".into(), status, expect, log: plan.dir.join("controller.log") });
+            if plan.fault == Fault::HostileCommands {
+                let mut rng = Rng::new(plan.at_s.to_bits());
+                out.hostile = Some(faults::hostile(ns, plan.away_s, &mut rng)?);
+            } else {
+                std::thread::sleep(away);
+            }
+            std::fs::create_dir_all(&restart_dir)?;
+            let rs = run_spec(spec, &restart_dir, spec.round_s);
+            let old = std::mem::replace(&mut procs.controller, session::start_controller(&rs, "wait")?);
+            drop(old);
+        }
+        Fault::SecondController => {
+            let dir = plan.dir.join("second");
+            std::fs::create_dir_all(&dir)?;
+            let mut rs = run_spec(spec, &dir, spec.round_s);
+            rs.controller = run_spec(&ChaosSpec { controller_cmd: None, ..spec.clone() }, &dir, 0.0).controller;
+            let mut second = session::start_controller(&rs, "wait")?;
+            let status = second.wait_timeout(Duration::from_secs(20))?;
+            let expect = Expect::Refused("another controller");
+            out.exits.push(Exited {
+                role: "second/controller".into(),
+                status,
+                expect,
+                log: dir.join("controller.log"),
+            });
+            procs.extra.push(("second/controller".into(), second, expect));
+        }
+        Fault::StrayService => {}
+    }
+    Ok(())
+}
+
+/// Waits for the plant, then stops the controller and viz; records how each ended.
+fn end(spec: &ChaosSpec, plan: &Plan, mut procs: Procs, out: &mut Outcome) -> Result<()> {
+    let replaced_plant = plan.fault.replaces_plant() && out.error.is_none();
+    let replaced_controller = plan.fault.replaces_controller() && out.error.is_none();
+    let prefix = |replaced: bool| if replaced { "restart/" } else { "" };
+    let (plant_role, controller_role) = (prefix(replaced_plant), prefix(replaced_controller));
+    let budget = Duration::from_secs_f64(spec.round_s + 30.0);
+    let status = wait_or_stop(&mut procs.plant, budget)?;
+    let log = |role: &str| plan.dir.join(format!("{role}.log"));
+    let role = format!("{plant_role}plant");
+    out.exits.push(Exited { log: log(&role), role, status, expect: Expect::Clean });
+    procs.controller.terminate();
+    let status = wait_or_stop(&mut procs.controller, Duration::from_secs(10))?;
+    let role = format!("{controller_role}controller");
+    out.exits.push(Exited { log: log(&role), role, status, expect: controller_expect(spec) });
+    if plan.fault != Fault::KillViz {
+        procs.viz.terminate();
+    }
+    let status = wait_or_stop(&mut procs.viz, Duration::from_secs(30))?;
+    let expect = if plan.fault == Fault::KillViz { Expect::Killed } else { Expect::Clean };
+    out.exits.push(Exited { role: "viz".into(), status, expect, log: log("viz") });
+    for (_, mut p, _) in procs.extra {
+        p.stop(Duration::from_secs(2)).ok();
+    }
+    Ok(())
+}
+
+/// Waits up to `budget` for `p`; past it, kills it and returns no status (it did not end).
+fn wait_or_stop(p: &mut Proc, budget: Duration) -> Result<Option<ExitStatus>> {
+    let status = p.wait_timeout(budget)?;
+    if status.is_none() {
+        p.stop(Duration::from_secs(2)).ok();
+    }
+    Ok(status)
+}
