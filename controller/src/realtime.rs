@@ -235,7 +235,6 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
                 self.accounts.handshaken = true;
                 self.accounts.run_sent = 0;
                 self.accounts.samples.reset(); // a new run, whatever became of the last
-
                 continue;
             }
             self.accounts.received += 1;
