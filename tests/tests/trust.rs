@@ -1,6 +1,7 @@
 //! Cases where the bench gave a wrong figure, lost a result or crashed (issue #11), each reversed
 //! with the real processes: signals in every wait mode, a controller outliving its plant, a
-//! viewer killed mid-run, and commands that carry a wrong flag or number.
+//! viewer killed mid-run, commands that carry a wrong flag or number, a stopped plant, and
+//! samples that repeat or carry an unknown flag.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
 
