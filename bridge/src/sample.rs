@@ -85,8 +85,9 @@ pub mod sensor_flags {
     pub const RELIEF_OPEN: u32 = 1 << 5;
     /// A line pressure sat on its floor (cavitation) during this tick.
     pub const PRESSURE_FLOOR: u32 = 1 << 6;
-    /// A command was rejected (non-finite, out of range, or answering a sample never sent)
-    /// and not applied.
+    /// A command was rejected (non-finite, out of range, answering a sample never sent, an
+    /// unknown flag bit, the handshake bit outside a handshake answer, a non-zero `reserved`) or
+    /// repeated the last one's number, and was not applied.
     pub const COMMAND_REJECTED: u32 = 1 << 7;
     /// The plant has ended its run: this sample carries no measurement and wants no answer.
     pub const END_OF_RUN: u32 = 1 << 8;
@@ -94,7 +95,8 @@ pub mod sensor_flags {
     /// carries [`super::command_flags::HANDSHAKE`]. Not a measurement.
     pub const HANDSHAKE: u32 = 1 << 9;
     /// The model left its envelope in this tick: a line pressure beyond the pressure sensors'
-    /// range (their reading saturates there) or a state that is no longer finite. What the
+    /// range or a force beyond the load cell's (the reading saturates there), or a state that
+    /// is no longer finite. What the
     /// samples say from here on is not the rig's.
     pub const OUT_OF_ENVELOPE: u32 = 1 << 10;
     /// The plant's process stalled before this tick (it was stopped, or not run, for longer

@@ -130,8 +130,8 @@ pub struct PlantSummary {
     pub channels_digest: String,
     /// Ticks in which the drive limited the torque.
     pub saturated_ticks: u64,
-    /// Ticks outside the model's envelope (a pressure beyond the sensors' range, a non-finite
-    /// state): what the samples said there is not the rig's.
+    /// Ticks outside the model's envelope (a pressure beyond the sensors' range, a force beyond
+    /// the load cell's, a non-finite state): what the samples said there is not the rig's.
     #[serde(default)]
     pub envelope_ticks: u64,
     /// Stalls: times the plant's process woke more than a few periods after a tick was due (it
@@ -195,7 +195,8 @@ pub struct ControllerSummary {
     pub samples_lost: u64,
     /// Samples sent before this controller joined the plant's run.
     pub samples_before_join: u64,
-    /// Samples received but not answered because a newer one was already there.
+    /// Samples received but not answered: a newer one was already there, or the plant's run
+    /// ended before the answer.
     pub samples_skipped: u64,
     /// Samples that repeated the last one's number (not answered again): `samples_received =
     /// commands_sent + samples_skipped + samples_duplicate`.
@@ -203,7 +204,7 @@ pub struct ControllerSummary {
     pub samples_duplicate: u64,
     /// Commands sent.
     pub commands_sent: u64,
-    /// Samples refused (non-finite channels): the last output was held.
+    /// Samples refused (a non-finite channel, an unknown flag bit): the last output was held.
     pub inputs_rejected: u64,
     /// Commands the controller limited itself.
     pub outputs_limited: u64,
@@ -257,6 +258,11 @@ pub struct Accounting {
     pub accounted: bool,
 }
 
+/// The sum of counts, in u128 so that no peer's numbers can overflow it.
+fn sum(counts: &[u64]) -> u128 {
+    counts.iter().map(|&x| u128::from(x)).sum()
+}
+
 /// One accounting identity that does not hold: `left` should equal `right`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Imbalance {
@@ -307,7 +313,6 @@ impl Accounting {
 
     /// The plant's own identities that do not hold (ticks, and received commands).
     pub fn plant_imbalances(p: &PlantSummary) -> Vec<Imbalance> {
-        let sum = |v: &[u64]| v.iter().map(|&x| u128::from(x)).sum::<u128>();
         [
             ("cycles = on time + deadline misses", p.cycles, sum(&[p.on_time_commands, p.deadline_misses])),
             (
@@ -324,7 +329,6 @@ impl Accounting {
 
     /// Every identity between the two sides (and the plant's own) that does not hold.
     pub fn imbalances(p: &PlantSummary, c: &ControllerSummary) -> Vec<Imbalance> {
-        let sum = |v: &[u64]| v.iter().map(|&x| u128::from(x)).sum::<u128>();
         let mut out = Self::plant_imbalances(p);
         for (identity, left, right) in [
             (
@@ -342,10 +346,26 @@ impl Accounting {
         out
     }
 
+    /// viz's identity against the plant's run it watched from the start, if it does not hold:
+    /// every sample sent reached it, was lost on its way or came before it joined (a duplicate
+    /// is counted among those received as well).
+    pub fn viz_imbalances(p: &PlantSummary, v: &VizSummary) -> Vec<Imbalance> {
+        let right = sum(&[v.samples_received, v.samples_lost, v.samples_before_join]);
+        let left = p.samples_sent.saturating_add(v.samples_duplicate);
+        (u128::from(left) != right)
+            .then_some(Imbalance {
+                identity: "samples sent + viz duplicate = viz received + lost + before join",
+                left,
+                right,
+            })
+            .into_iter()
+            .collect()
+    }
+
     /// The controller's own identity, if it does not hold (every sample received was answered,
     /// skipped for a newer one, or a duplicate).
     pub fn controller_imbalances(c: &ControllerSummary) -> Vec<Imbalance> {
-        let right = [c.commands_sent, c.samples_skipped, c.samples_duplicate].iter().map(|&x| u128::from(x)).sum();
+        let right = sum(&[c.commands_sent, c.samples_skipped, c.samples_duplicate]);
         (u128::from(c.samples_received) != right)
             .then_some(Imbalance {
                 identity: "controller received = commands sent + skipped + duplicate",
@@ -407,14 +427,17 @@ impl VizSummary {
     /// The counts in one line.
     pub fn line(&self) -> String {
         format!(
-            "viz: {} samples received, {} lost, {} before joining, {} decimated into {} rows; {} commands received, {} lost; {} deadline misses seen; {} wakes in the loop's gap, {} late, {} without a gap, {} overran (longest {:.0} µs)",
+            "viz: {} samples received, {} lost, {} before joining, {} duplicate, {} rejected, {} decimated into {} rows; {} commands received, {} lost, {} duplicate; {} deadline misses seen; {} wakes in the loop's gap, {} late, {} without a gap, {} overran (longest {:.0} µs)",
             self.samples_received,
             self.samples_lost,
             self.samples_before_join,
+            self.samples_duplicate,
+            self.samples_rejected,
             self.samples_decimated,
             self.rows_logged,
             self.commands_received,
             self.commands_lost,
+            self.commands_duplicate,
             self.deadline_misses_seen,
             self.gap_wakes,
             self.late_wakes,

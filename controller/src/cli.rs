@@ -99,7 +99,7 @@ pub enum ModeName {
     /// T0 + Ta·sin(2πft + φ) on the plant's simulated clock.
     Sine,
     /// Adaptive cancellation of the force at the excitation frequency (estimated from the
-    /// test-machine LVDT unless --freq-hz is given).
+    /// test-machine LVDT unless --torque-freq-hz is given).
     Adaptive,
 }
 

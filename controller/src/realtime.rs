@@ -1,5 +1,6 @@
-//! `controller run`: the controller behind the bridge. It answers the newest sensor sample with
-//! one command, stamped with its receive and send times, and accounts for every sample.
+//! The runner of a control law behind the bridge (`controller run`, [`crate::serve`]): it answers
+//! the newest sensor sample with one command, stamped with its receive and send times, and
+//! accounts for every sample.
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -192,7 +193,8 @@ struct ControllerLoop<'a, L: ControlLaw> {
     sensor_leg: LatencyHistogram,
     timing: Timing,
     last_arrival: u64,
-    silence_reported: bool,
+    /// When the node registry was last asked about a silent plant (none: not silent).
+    silence_checked_at: Option<u64>,
 }
 
 impl<L: ControlLaw> ControllerLoop<'_, L> {
@@ -221,8 +223,9 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             if s.flags & sensor_flags::END_OF_RUN != 0 {
                 self.accounts.end_of_run(s.seq);
                 self.timing = Timing::default();
-                if let Some((old, old_rx)) = newest.take() {
-                    self.answer(&old, old_rx)?;
+                // The run is over: an answer now would reach a plant no longer listening.
+                if newest.take().is_some() {
+                    self.accounts.skipped += 1;
                 }
                 if self.cfg.on_plant_end == OnPlantEnd::Exit {
                     return Ok((Flow::Exit, None));
@@ -256,13 +259,17 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
     /// delays nothing.)
     fn check_silence(&mut self) -> Result<Flow, BridgeError> {
         let Some(seq) = self.accounts.samples.last() else { return Ok(Flow::Continue) };
-        if clock::now_ns() - self.last_arrival <= self.cfg.plant_timeout_ns || self.silence_reported {
+        let (now, timeout) = (clock::now_ns(), self.cfg.plant_timeout_ns);
+        // Asked again every timeout: a plant alive but silent (stopped) may die later.
+        if now - self.last_arrival <= timeout || self.silence_checked_at.is_some_and(|t| now - t <= timeout) {
             return Ok(Flow::Continue);
         }
-        self.silence_reported = true;
+        let first = self.silence_checked_at.replace(now).is_none();
         let state = bridge::service::peer_state(&self.cfg.namespace, "plant")?;
         if state == PeerState::Alive {
-            println!("controller: plant silent after sample {seq}");
+            if first {
+                println!("controller: plant silent after sample {seq}");
+            }
             return Ok(Flow::Continue);
         }
         let how = if state == PeerState::Dead { "died" } else { "is gone" };
@@ -281,7 +288,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
     #[inline]
     fn answer_on_time(&mut self, s: &SensorSample, rx: u64) -> Result<(), BridgeError> {
         self.last_arrival = rx;
-        self.silence_reported = false;
+        self.silence_checked_at = None;
         self.answer(s, rx)?;
         self.timing.observe(s, rx);
         Ok(())
@@ -394,7 +401,7 @@ pub fn run<L: ControlLaw>(law: L, cfg: &RunConfig, notes: Vec<String>) -> Result
         sensor_leg: LatencyHistogram::new(),
         timing: Timing::default(),
         last_arrival: clock::now_ns(),
-        silence_reported: false,
+        silence_checked_at: None,
     };
     let failure = serve(&mut l).err().map(RunError::from);
     l.finish(notes, failure)

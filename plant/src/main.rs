@@ -160,7 +160,8 @@ struct RunArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// End the run with an error (exit 1) at the first tick outside the model's envelope
-    /// (a line pressure beyond the sensors' range, a non-finite state) instead of flagging it.
+    /// (a line pressure beyond the sensors' range, a force beyond the load cell's, a non-finite
+    /// state) instead of flagging it.
     #[arg(long)]
     stop_outside_envelope: bool,
 }
@@ -342,7 +343,7 @@ fn print_report(r: &sim::SimReport) {
     );
     if r.envelope_ticks > 0 {
         println!(
-            "  OUTSIDE THE MODEL'S ENVELOPE in {} measured ticks (a line pressure beyond the sensors' range, or a non-finite state): these figures are not the rig's",
+            "  OUTSIDE THE MODEL'S ENVELOPE in {} measured ticks (a line pressure beyond the sensors' range, a force beyond the load cell's, or a non-finite state): these figures are not the rig's",
             r.envelope_ticks
         );
     } else if r.envelope_ticks_settling > 0 {

@@ -117,8 +117,8 @@ pub struct SimReport {
     pub pressure_floor_hit: bool,
     /// Ticks measured.
     pub samples: u64,
-    /// Ticks measured outside the model's envelope: a line pressure beyond the sensors' range or
-    /// a non-finite state (the figures then are not the rig's).
+    /// Ticks measured outside the model's envelope: a line pressure beyond the sensors' range, a
+    /// force beyond the load cell's or a non-finite state (the figures then are not the rig's).
     pub envelope_ticks: u64,
     /// Ticks outside the envelope while settling (the start's transient), not measured.
     pub envelope_ticks_settling: u64,

@@ -106,8 +106,13 @@ impl Proc {
 
     /// Sends SIGTERM (a clean stop with summary).
     pub fn terminate(&self) {
-        // SAFETY: kill(2) on our own child's pid with a valid signal number.
-        unsafe { libc::kill(self.child.id() as libc::pid_t, libc::SIGTERM) };
+        self.signal(libc::SIGTERM);
+    }
+
+    /// Sends it a signal (`libc::SIGSTOP`, `libc::SIGKILL`, ...).
+    pub fn signal(&self, sig: libc::c_int) {
+        // SAFETY: kill(2) on our own child's pid with a signal number from libc.
+        unsafe { libc::kill(self.child.id() as libc::pid_t, sig) };
     }
 
     /// Stops it: SIGTERM, then SIGKILL after `grace`. Returns its exit status.

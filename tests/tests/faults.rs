@@ -99,7 +99,7 @@ fn the_plant_survives_a_killed_controller_and_resumes_with_a_new_one() {
         &c1,
     );
     std::thread::sleep(Duration::from_millis(1500));
-    signal(&first, libc::SIGKILL);
+    first.signal(libc::SIGKILL);
     first.wait().unwrap();
     wait_for_log(&plog, &["controller silent since"], Duration::from_secs(10));
     // Dead, or already gone when another process's new node cleaned it away first.
@@ -163,7 +163,7 @@ fn the_controller_waits_through_a_killed_plant_and_serves_a_new_one() {
     );
     let mut first = spawn("plant", &["run", "--namespace", &ns, "--wait", "hybrid", "--duration-s", "30"], &p1);
     std::thread::sleep(Duration::from_millis(1500));
-    signal(&first, libc::SIGKILL);
+    first.signal(libc::SIGKILL);
     first.wait().unwrap();
     wait_for_log(&clog, &["(no end of run)"], Duration::from_secs(10));
     // A new plant starts after the kill -9 with no manual clean-up.
@@ -174,7 +174,7 @@ fn the_controller_waits_through_a_killed_plant_and_serves_a_new_one() {
     );
     assert_eq!(wait(&mut second, Duration::from_secs(30), &p2), 0);
     std::thread::sleep(Duration::from_millis(300));
-    signal(&controller, libc::SIGTERM);
+    controller.signal(libc::SIGTERM);
     assert_eq!(wait(&mut controller, Duration::from_secs(10), &clog), 0);
     let c = json(&cj);
     assert_eq!(c["plant_losses"], 1, "{c}");

@@ -87,9 +87,6 @@ fn a_controller_command_that_writes_no_summary_is_checked_on_the_plants_counts_a
     assert!(s["accounting"]["commands_received"].as_u64().unwrap() > 0, "{s}");
 }
 
-/// The Python package installed the README's way (`pip install ./controller/python`, which
-/// brings the official `iceoryx2` bindings from PyPI) into a venv made once under target/tmp,
-/// and reinstalled from the current sources at every test run.
 #[test]
 fn hil_chaos_takes_the_users_controller_and_restarts_it_after_its_faults() {
     let _turn = one_at_a_time();
@@ -115,6 +112,9 @@ fn hil_chaos_takes_the_users_controller_and_restarts_it_after_its_faults() {
     assert_eq!(faults, ["restart_controller", "kill9_controller", "kill9_plant"]);
 }
 
+/// The Python package installed the README's way (`pip install ./controller/python`, which
+/// brings the official `iceoryx2` bindings from PyPI) into a venv made once under target/tmp,
+/// and reinstalled from the current sources at every test run.
 fn python() -> PathBuf {
     static PYTHON: OnceLock<PathBuf> = OnceLock::new();
     PYTHON

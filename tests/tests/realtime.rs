@@ -126,9 +126,9 @@ fn sigint_and_sigterm_stop_both_cleanly_with_their_summaries() {
     let mut controller =
         spawn("controller", &["run", "--namespace", &ns, "--summary", cj.to_str().unwrap()], &controller_log);
     std::thread::sleep(Duration::from_millis(1500));
-    signal(&plant, libc::SIGINT);
+    plant.signal(libc::SIGINT);
     assert_eq!(wait(&mut plant, Duration::from_secs(10), &plant_log), 0);
-    signal(&controller, libc::SIGTERM);
+    controller.signal(libc::SIGTERM);
     assert_eq!(wait(&mut controller, Duration::from_secs(10), &controller_log), 0);
     let (p, c) = (json(&pj), json(&cj));
     assert!(p["cycles"].as_u64().unwrap() > 0, "{p}");
@@ -200,7 +200,7 @@ fn hil_services_lists_a_live_namespace() {
     let mut plant = spawn("plant", &["run", "--namespace", &ns], &log);
     std::thread::sleep(Duration::from_millis(700));
     let out = std::process::Command::new(bin("hil")).args(["services", "--namespace", &ns, "--json"]).output().unwrap();
-    signal(&plant, libc::SIGTERM);
+    plant.signal(libc::SIGTERM);
     assert_eq!(wait(&mut plant, Duration::from_secs(10), &log), 0);
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();

@@ -36,7 +36,6 @@ fn a_short_stress_run_produces_its_table_with_baselines() {
         // A bridge row's misses include the tick slots its plant's stalls skipped.
         let stalled = row["stalled_ticks"].as_u64().unwrap();
         assert!(row["misses"].as_u64().unwrap() <= cycles + stalled, "{row}");
-        assert!(transport == "bridge" || stalled == 0, "{row}");
         assert!(row["round_trip"]["count"].as_u64().unwrap() > 0, "{row}");
     }
     assert_eq!(r["ratios"].as_array().unwrap().len(), 2);

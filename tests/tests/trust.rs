@@ -32,11 +32,11 @@ fn every_wait_mode_stops_on_sigint_and_sigterm_with_status_0_and_its_summary() {
             &controller_log,
         );
         std::thread::sleep(Duration::from_millis(1500));
-        signal(&plant, libc::SIGINT);
+        plant.signal(libc::SIGINT);
         assert_eq!(wait(&mut plant, Duration::from_secs(10), &plant_log), 0, "plant, --wait {wait_mode}");
         // The controller now waits for a plant that is not there: a blocking wait, in block mode.
         std::thread::sleep(Duration::from_millis(300));
-        signal(&controller, libc::SIGTERM);
+        controller.signal(libc::SIGTERM);
         assert_eq!(
             wait(&mut controller, Duration::from_secs(10), &controller_log),
             0,
@@ -67,7 +67,7 @@ fn a_controller_that_outlives_its_plant_gives_the_next_one_a_clean_account() {
         assert_eq!(p["cycles"], 1500, "{run}: {p}");
         assert!(p["commands_received"].as_u64().unwrap() > 0, "{run}: {p}");
     }
-    signal(&controller, libc::SIGTERM);
+    controller.signal(libc::SIGTERM);
     assert_eq!(wait(&mut controller, Duration::from_secs(10), &clog), 0);
     let c = json(&cj);
     assert_eq!(c["plant_runs"], 2, "{c}");
@@ -80,19 +80,7 @@ fn hil_run_keeps_its_summary_when_the_viewer_is_killed() {
     let ns = namespace("viz-killed");
     let log = dir.join("hil.log");
     let mut hil = spawn("hil", &["run", "--duration-s", "3", "--namespace", &ns, "--out", dir.to_str().unwrap()], &log);
-    let ns_checked = Namespace::new(&ns).unwrap();
-    let since = Instant::now();
-    let viz_pid = loop {
-        let node = bridge::service::list_nodes(&ns_checked)
-            .unwrap()
-            .into_iter()
-            .find(|n| n.name == format!("{ns}/viz") && n.state == "alive");
-        if let Some(n) = node {
-            break n.pid;
-        }
-        assert!(since.elapsed() < Duration::from_secs(60), "viz never came up");
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let viz_pid = node_pid(&ns, "viz");
     std::thread::sleep(Duration::from_millis(1000));
     // SAFETY: kill(2) with a valid signal on the pid of viz, a grandchild of this test.
     unsafe { libc::kill(viz_pid, libc::SIGKILL) };
@@ -200,9 +188,9 @@ fn a_stopped_plant_resumes_at_the_current_tick_instead_of_replaying_the_stall() 
     let mut controller = spawn("controller", &cargs, &clog);
     node_pid(&ns, "controller");
     std::thread::sleep(Duration::from_millis(1000));
-    signal(&plant, libc::SIGSTOP);
+    plant.signal(libc::SIGSTOP);
     std::thread::sleep(Duration::from_millis(1000));
-    signal(&plant, libc::SIGCONT);
+    plant.signal(libc::SIGCONT);
     assert_eq!(wait(&mut plant, Duration::from_secs(30), &plog), 0);
     assert_eq!(wait(&mut controller, Duration::from_secs(10), &clog), 0);
     let (p, c) = (json(&pj), json(&cj));
@@ -292,6 +280,28 @@ fn samples_that_repeat_or_carry_an_unknown_flag_land_in_their_own_bucket_at_cont
     assert_eq!(v.samples_received + v.samples_lost + v.samples_before_join, 201, "{v:?}");
 }
 
+#[test]
+fn a_controller_notices_a_plant_that_dies_after_it_fell_silent() {
+    let dir = scratch("silent-then-dead");
+    let ns = namespace("silent-then-dead");
+    let (plog, clog, cj) = (dir.join("plant.log"), dir.join("controller.log"), dir.join("controller.json"));
+    let mut plant = spawn("plant", &["run", "--namespace", &ns, "--rate-hz", "1000"], &plog);
+    let cargs = ["run", "--namespace", &ns, "--on-plant-end", "exit", "--summary", cj.to_str().unwrap()];
+    let mut controller = spawn("controller", &cargs, &clog);
+    node_pid(&ns, "controller");
+    std::thread::sleep(Duration::from_millis(800));
+    // Stopped: the controller finds it silent but alive; killed later: it must find it dead.
+    // (Before, it asked the registry once per silence and waited for ever.)
+    plant.signal(libc::SIGSTOP);
+    std::thread::sleep(Duration::from_millis(1500));
+    plant.signal(libc::SIGKILL);
+    plant.wait().unwrap();
+    assert_eq!(wait(&mut controller, Duration::from_secs(10), &clog), 0);
+    let c = json(&cj);
+    assert_eq!(c["plant_losses"], 1, "{c}");
+    assert!(std::fs::read_to_string(&clog).unwrap().contains("plant silent"));
+}
+
 /// The pid of the alive node `<ns>/<role>`, once it is there.
 fn node_pid(ns: &str, role: &str) -> i32 {
     let checked = Namespace::new(ns).unwrap();
@@ -316,7 +326,7 @@ fn hil_run_stops_cleanly_on_sigterm_and_its_children_die_with_it() {
     let mut hil = spawn("hil", &args, &log);
     node_pid(&ns, "plant");
     std::thread::sleep(Duration::from_millis(1500));
-    signal(&hil, libc::SIGTERM);
+    hil.signal(libc::SIGTERM);
     assert_eq!(wait(&mut hil, Duration::from_secs(30), &log), 0, "{}", std::fs::read_to_string(&log).unwrap());
     let s = json(&dir.join("summary.json"));
     assert!(s["cycles"].as_u64().unwrap() < 600_000, "{s}");
@@ -327,7 +337,7 @@ fn hil_run_stops_cleanly_on_sigterm_and_its_children_die_with_it() {
     let args = ["run", "--duration-s", "60", "--viz", "none", "--namespace", &ns, "--out", out.to_str().unwrap()];
     let mut hil = spawn("hil", &args, &log);
     let plant = node_pid(&ns, "plant");
-    signal(&hil, libc::SIGKILL);
+    hil.signal(libc::SIGKILL);
     hil.wait().unwrap();
     let since = Instant::now();
     // SAFETY: kill(2) with signal 0 only asks whether the process exists.

@@ -108,11 +108,9 @@ fn hil_run_records_every_channel_in_an_rrd_rerun_accepts() {
     let s = json(&dir.join("summary.json"));
     let v = &s["viz"];
     let n = |k: &str| v[k].as_u64().unwrap();
-    assert_eq!(
-        s["plant"]["samples_sent"].as_u64().unwrap(),
-        n("samples_received") + n("samples_lost") + n("samples_before_join"),
-        "{v}"
-    );
+    let plant: bridge::summary::PlantSummary = serde_json::from_value(s["plant"].clone()).unwrap();
+    let viz: bridge::summary::VizSummary = serde_json::from_value(v.clone()).unwrap();
+    assert!(bridge::summary::Accounting::viz_imbalances(&plant, &viz).is_empty(), "{v}");
     assert_eq!(
         n("samples_decimated"),
         n("samples_received"),
@@ -201,11 +199,11 @@ fn viz_attached_and_detached_mid_run_leaves_the_loop_accounted() {
         std::thread::sleep(Duration::from_millis(20));
     }
     std::thread::sleep(Duration::from_millis(300));
-    signal(&viz, libc::SIGTERM);
+    viz.signal(libc::SIGTERM);
     assert_eq!(wait(&mut viz, Duration::from_secs(30), &dir.join("v.log")), 0);
     // The loop goes on without it; stop it.
     std::thread::sleep(Duration::from_millis(300));
-    signal(&plant, libc::SIGTERM);
+    plant.signal(libc::SIGTERM);
     assert_eq!(wait(&mut plant, Duration::from_secs(30), &dir.join("p.log")), 0);
     assert_eq!(wait(&mut controller, Duration::from_secs(30), &dir.join("c.log")), 0);
     assert_accounted(&json(&pj), &json(&cj));

@@ -273,6 +273,9 @@ impl ReadyNotifier {
 /// at its stop flag.
 #[inline]
 fn wait_event(listener: &Listener<ipc::Service>, timeout: Duration) -> Result<(), ListenerWaitError> {
+    // Bounded like every sleep: a signal that lands just before the wait is seen within
+    // MAX_SLEEP_NS (callers wait again until their deadline).
+    let timeout = timeout.min(Duration::from_nanos(crate::pacing::MAX_SLEEP_NS));
     let waited = if timeout < Duration::from_micros(1) {
         listener.try_wait(|_| {})
     } else {

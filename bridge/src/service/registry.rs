@@ -27,7 +27,8 @@ pub struct NodeInfo {
     /// Process id.
     pub pid: i32,
     /// `alive`, `dead` (its process is gone; its resources are cleaned when the next node
-    /// starts), `inaccessible` or `undefined`.
+    /// starts), `inaccessible` or `undefined`; after a clean-up, `removed` or
+    /// `not removed: <why>`.
     pub state: String,
 }
 

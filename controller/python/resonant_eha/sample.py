@@ -31,7 +31,7 @@ class SensorFlags:
 class CommandFlags:
     """Bits of ``Command.flags``."""
 
-    INPUT_REJECTED = 1 << 0  #: the sample had a non-finite channel: the last output was held
+    INPUT_REJECTED = 1 << 0  #: the sample had a non-finite channel or an unknown flag: the last output was held
     OUTPUT_LIMITED = 1 << 1  #: the controller limited its output
     HANDSHAKE = 1 << 2  #: the answer to a handshake sample (no torque, no place in the sequence)
 

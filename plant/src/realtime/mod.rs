@@ -114,7 +114,7 @@ pub enum RunError {
     },
     /// The model left its envelope and the run was asked to stop there.
     #[error(
-        "the model left its envelope at tick {tick} ({sim_time_s:.4} s): a line pressure beyond the sensors' range or a non-finite state"
+        "the model left its envelope at tick {tick} ({sim_time_s:.4} s): a line pressure beyond the sensors' range, a force beyond the load cell's or a non-finite state"
     )]
     OutsideEnvelope {
         /// The tick.

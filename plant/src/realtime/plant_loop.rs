@@ -52,6 +52,8 @@ pub(super) struct PlantLoop<'a> {
     /// The next tick.
     k: u64,
     loop_start_ns: u64,
+    /// When the last tick was done (before the drain's wait for a late answer).
+    loop_end_ns: Option<u64>,
 }
 
 impl<'a> PlantLoop<'a> {
@@ -105,6 +107,7 @@ impl<'a> PlantLoop<'a> {
             dt,
             k: 0,
             loop_start_ns: clock::now_ns(),
+            loop_end_ns: None,
         }))
     }
 
@@ -268,6 +271,8 @@ impl<'a> PlantLoop<'a> {
     /// controller's late answer is waited for (so that every command it sends is received and
     /// accounted); then the end-of-run marker goes out.
     pub fn drain(&mut self) -> Result<(), RunError> {
+        // The loop's wall time ends here: the drain's grace is not a tick.
+        self.loop_end_ns = Some(clock::now_ns());
         let k = self.k;
         if k > 0 {
             let deadline = if self.cfg.lockstep {
@@ -320,7 +325,7 @@ impl<'a> PlantLoop<'a> {
     /// Stops the watchdog, writes the run's files and returns its summary (with it, if a file
     /// could not be written).
     pub fn finish(mut self, mut notes: Vec<String>) -> Result<PlantSummary, Box<RunFailure>> {
-        let loop_end = clock::now_ns();
+        let loop_end = self.loop_end_ns.unwrap_or_else(clock::now_ns);
         let controller_deaths = self.watchdog.finish().unwrap_or_else(|note| {
             notes.push(note);
             0

@@ -39,10 +39,10 @@ pub fn check(spec: &ChaosSpec, plan: &Plan, out: &Outcome) -> Vec<(&'static str,
 fn processes(out: &Outcome, broken: &mut Vec<(&'static str, String)>) {
     for e in &out.exits {
         let log = std::fs::read_to_string(&e.log).unwrap_or_default();
-        if e.status.and_then(|s| s.code()) == Some(101) || log.contains("panicked at") {
+        let code = e.status.and_then(|s| s.code());
+        if code == Some(101) || log.contains("panicked at") {
             broken.push(("no_panic", format!("{} panicked; see {}", e.role, e.log.display())));
         }
-        let code = e.status.and_then(|s| s.code());
         let signal = e.status.and_then(|s| std::os::unix::process::ExitStatusExt::signal(&s));
         let ok = match e.expect {
             Expect::Clean => code == Some(0),
@@ -76,40 +76,32 @@ impl Summaries {
     fn read(spec: &ChaosSpec, plan: &Plan, out: &Outcome, broken: &mut Vec<(&'static str, String)>) -> Self {
         let clean = |role: &str| out.exits.iter().any(|e| e.role == role && e.expect == Expect::Clean);
         let ours = spec.controller_cmd.is_none();
-        let mut read = |role: &str, file: &str, required: bool| -> Option<serde_json::Value> {
-            let path = plan.dir.join(file);
-            match bridge::files::read_json::<serde_json::Value>(&path) {
-                Ok(v) => Some(v),
-                Err(e) => {
-                    if required {
-                        broken.push(("summaries_parse", format!("{role}: {e}")));
-                    }
-                    None
-                }
-            }
-        };
-        let plant = read("plant", "plant.json", clean("plant"));
-        let restart_plant = read("restart/plant", "restart/plant.json", clean("restart/plant"));
-        let controller = read("controller", "controller.json", ours && clean("controller"));
-        let restart_controller =
-            read("restart/controller", "restart/controller.json", ours && clean("restart/controller"));
-        let viz = read("viz", "viz.json", clean("viz"));
         Self {
-            plant: plant.and_then(|v| parse("plant", v, broken)),
-            restart_plant: restart_plant.and_then(|v| parse("restart/plant", v, broken)),
-            controller: controller.and_then(|v| parse("controller", v, broken)),
-            restart_controller: restart_controller.and_then(|v| parse("restart/controller", v, broken)),
-            viz: viz.and_then(|v| parse("viz", v, broken)),
+            plant: read(plan, "plant", clean("plant"), broken),
+            restart_plant: read(plan, "restart/plant", clean("restart/plant"), broken),
+            controller: read(plan, "controller", ours && clean("controller"), broken),
+            restart_controller: read(plan, "restart/controller", ours && clean("restart/controller"), broken),
+            viz: read(plan, "viz", clean("viz"), broken),
         }
     }
 }
 
-fn parse<T: serde::de::DeserializeOwned>(
+/// The summary `<role>.json` of the round: a failure to read it is broken when it was required
+/// or is there but does not parse.
+fn read<T: serde::de::DeserializeOwned>(
+    plan: &Plan,
     role: &str,
-    v: serde_json::Value,
+    required: bool,
     broken: &mut Vec<(&'static str, String)>,
 ) -> Option<T> {
-    serde_json::from_value(v).map_err(|e| broken.push(("summaries_parse", format!("{role}: {e}")))).ok()
+    let path = plan.dir.join(format!("{role}.json"));
+    bridge::files::read_json(&path)
+        .map_err(|e| {
+            if required || path.exists() {
+                broken.push(("summaries_parse", format!("{role}: {e}")));
+            }
+        })
+        .ok()
 }
 
 /// Every sample and command in exactly one bucket, on each side that can tell.
@@ -135,13 +127,7 @@ fn accounted(plan: &Plan, s: &Summaries, broken: &mut Vec<(&'static str, String)
         report("plant and controller", Accounting::imbalances(p, c));
     }
     if let (true, Some(p), Some(v)) = (whole, &s.plant, &s.viz) {
-        let seen = u128::from(v.samples_received) + u128::from(v.samples_lost) + u128::from(v.samples_before_join);
-        if seen != u128::from(p.samples_sent) || v.samples_duplicate != 0 {
-            broken.push((
-                "accounted",
-                format!("viz: received + lost + before join = {seen}, plant sent {}", p.samples_sent),
-            ));
-        }
+        report("plant and viz", Accounting::viz_imbalances(p, v));
     }
 }
 

@@ -90,12 +90,6 @@ impl Fault {
     }
 }
 
-/// Sends a signal to a process.
-pub fn signal(pid: u32, sig: i32) {
-    // SAFETY: kill(2) with a valid signal on the pid of a child this process started.
-    unsafe { libc::kill(pid as libc::pid_t, sig) };
-}
-
 /// What the hostile client sent.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Hostile {

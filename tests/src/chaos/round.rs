@@ -37,8 +37,9 @@ impl Plan {
     /// Draws round `round`'s instant and length.
     pub fn draw(round: usize, fault: Fault, spec: &ChaosSpec, rng: &mut Rng) -> Self {
         // Early enough that a controller started after the fault has the last third of the run
-        // to come up and serve the plant.
-        let at_s = rng.range(0.15, 0.45) * spec.round_s;
+        // to come up and serve the plant; late enough that the plant's watchdog (from 0.2 s) sees
+        // a killed controller dead before a new one registers.
+        let at_s = rng.range(0.2, 0.45) * spec.round_s;
         let away_s = match fault {
             Fault::StopPlant
             | Fault::StopController
@@ -108,11 +109,16 @@ pub fn run_spec(spec: &ChaosSpec, dir: &Path, duration_s: f64) -> RunSpec {
         amplitude_mm: 0.18,
         controller: match &spec.controller_cmd {
             Some(cmd) => ControllerSpec::Command(cmd.clone()),
-            None => ControllerSpec::Ours(["--mode", "passive", "--mean-torque-nm", "1"].map(String::from).to_vec()),
+            None => ours(),
         },
         plant_args: vec!["--safe-torque-nm".into(), SAFE_TORQUE_NM.to_string()],
         viz_args: Some(vec!["--save".into(), dir.join("recording.rrd").display().to_string()]),
     }
+}
+
+/// Our controller as chaos runs it: passive, 1 N·m.
+fn ours() -> ControllerSpec {
+    ControllerSpec::Ours(["--mode", "passive", "--mean-torque-nm", "1"].map(String::from).to_vec())
 }
 
 /// The processes of a round, by role.
@@ -120,7 +126,6 @@ struct Procs {
     plant: Proc,
     controller: Proc,
     viz: Proc,
-    extra: Vec<(String, Proc, Expect)>,
 }
 
 /// Runs one round.
@@ -136,7 +141,7 @@ pub fn run(spec: &ChaosSpec, plan: &Plan) -> Result<Outcome> {
     let viz = session::start_viz(&rs)?.context("viz was not asked for")?;
     let controller = session::start_controller(&rs, "wait")?;
     let plant = session::start_plant(&rs)?;
-    let mut procs = Procs { plant, controller, viz, extra: Vec::new() };
+    let mut procs = Procs { plant, controller, viz };
     if !watcher.wait_for_samples(Duration::from_secs(30)) {
         out.error = Some(format!("the run never started; see {}", plan.dir.display()));
     } else {
@@ -173,29 +178,28 @@ fn controller_expect(spec: &ChaosSpec) -> Expect {
 fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Procs, out: &mut Outcome) -> Result<()> {
     let away = Duration::from_secs_f64(plan.away_s);
     let pause = |p: &Proc| {
-        faults::signal(p.pid(), libc::SIGSTOP);
+        p.signal(libc::SIGSTOP);
         std::thread::sleep(away);
-        faults::signal(p.pid(), libc::SIGCONT);
+        p.signal(libc::SIGCONT);
     };
     let restart_dir = plan.dir.join("restart");
     match plan.fault {
         Fault::StopPlant => pause(&procs.plant),
         Fault::StopController => pause(&procs.controller),
         Fault::StopViz => pause(&procs.viz),
-        Fault::KillViz => faults::signal(procs.viz.pid(), libc::SIGKILL),
+        Fault::KillViz => procs.viz.signal(libc::SIGKILL),
         Fault::KillPlant | Fault::RestartPlant => {
             let (sig, expect) = if plan.fault == Fault::KillPlant {
                 (libc::SIGKILL, Expect::Killed)
             } else {
                 (libc::SIGTERM, Expect::Clean)
             };
-            faults::signal(procs.plant.pid(), sig);
+            procs.plant.signal(sig);
             let status = procs.plant.wait_timeout(Duration::from_secs(10))?;
             out.exits.push(Exited { role: "plant".into(), status, expect, log: plan.dir.join("plant.log") });
             std::fs::create_dir_all(&restart_dir)?;
             let rs = run_spec(spec, &restart_dir, plan.restart_s(spec));
-            let old = std::mem::replace(&mut procs.plant, session::start_plant(&rs)?);
-            drop(old);
+            procs.plant = session::start_plant(&rs)?;
         }
         Fault::KillController | Fault::RestartController | Fault::HostileCommands => {
             let (sig, expect) = if plan.fault == Fault::KillController {
@@ -203,7 +207,7 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Procs, out: 
             } else {
                 (libc::SIGTERM, controller_expect(spec))
             };
-            faults::signal(procs.controller.pid(), sig);
+            procs.controller.signal(sig);
             let status = procs.controller.wait_timeout(Duration::from_secs(10))?;
             out.exits.push(Exited { role: "controller".into(), status, expect, log: plan.dir.join("controller.log") });
             if plan.fault == Fault::HostileCommands {
@@ -214,16 +218,15 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Procs, out: 
             }
             std::fs::create_dir_all(&restart_dir)?;
             let rs = run_spec(spec, &restart_dir, spec.round_s);
-            let old = std::mem::replace(&mut procs.controller, session::start_controller(&rs, "wait")?);
-            drop(old);
+            procs.controller = session::start_controller(&rs, "wait")?;
         }
         Fault::SecondController => {
             let dir = plan.dir.join("second");
             std::fs::create_dir_all(&dir)?;
-            let mut rs = run_spec(spec, &dir, spec.round_s);
-            rs.controller = run_spec(&ChaosSpec { controller_cmd: None, ..spec.clone() }, &dir, 0.0).controller;
+            // Ours, whoever the controller under test is: the bench must refuse a second one.
+            let rs = RunSpec { controller: ours(), ..run_spec(spec, &dir, spec.round_s) };
             let mut second = session::start_controller(&rs, "wait")?;
-            let status = second.wait_timeout(Duration::from_secs(20))?;
+            let status = wait_or_stop(&mut second, Duration::from_secs(20))?;
             let expect = Expect::Refused("another controller");
             out.exits.push(Exited {
                 role: "second/controller".into(),
@@ -231,7 +234,6 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Procs, out: 
                 expect,
                 log: dir.join("controller.log"),
             });
-            procs.extra.push(("second/controller".into(), second, expect));
         }
         Fault::StrayService => {}
     }
@@ -259,9 +261,6 @@ fn end(spec: &ChaosSpec, plan: &Plan, mut procs: Procs, out: &mut Outcome) -> Re
     let status = wait_or_stop(&mut procs.viz, Duration::from_secs(30))?;
     let expect = if plan.fault == Fault::KillViz { Expect::Killed } else { Expect::Clean };
     out.exits.push(Exited { role: "viz".into(), status, expect, log: log("viz") });
-    for (_, mut p, _) in procs.extra {
-        p.stop(Duration::from_secs(2)).ok();
-    }
     Ok(())
 }
 

@@ -52,12 +52,6 @@ pub fn wait(child: &mut Child, timeout: Duration, log: &Path) -> i32 {
     }
 }
 
-/// Sends a signal to a child.
-pub fn signal(child: &Child, sig: i32) {
-    // SAFETY: kill(2) on our own child with a valid signal.
-    unsafe { libc::kill(child.id() as i32, sig) };
-}
-
 /// Reads a JSON file.
 pub fn json(path: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));

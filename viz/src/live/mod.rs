@@ -222,7 +222,6 @@ impl<'a> LiveView<'a> {
     /// Counts a sample, its gaps and its events, and adds it to the rows.
     fn take_sample(&mut self, s: &SensorSample) -> Result<()> {
         self.summary.samples_received += 1;
-        self.gap.observe(s.seq, s.tick_time_ns);
         match self.samples.observe(s.seq) {
             Step::First { skipped } | Step::Restart { skipped } => {
                 self.summary.plant_runs += 1;
@@ -239,6 +238,8 @@ impl<'a> LiveView<'a> {
             }
             Step::Next | Step::Jump { .. } => {}
         }
+        // After the repeat check: the same sample again would tell the gap no period.
+        self.gap.observe(s.seq, s.tick_time_ns);
         if s.flags & !sensor_flags::KNOWN != 0 {
             self.summary.samples_rejected += 1; // from a plant this build does not know: not drawn
             return Ok(());
