@@ -83,6 +83,12 @@ pub fn fraction(s: &str) -> Result<f64, String> {
     if v > 0.0 && v <= 1.0 { Ok(v) } else { Err("must be within (0, 1]".into()) }
 }
 
+/// A number within [0, 1].
+pub fn fraction_or_zero(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    if (0.0..=1.0).contains(&v) { Ok(v) } else { Err("must be within [0, 1]".into()) }
+}
+
 /// The longest run any flag may ask for, s (about 116 days).
 pub const MAX_RUN_S: f64 = 1e7;
 

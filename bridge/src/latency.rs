@@ -118,6 +118,33 @@ impl LatencyHistogram {
     }
 }
 
+/// Reads the percentile distribution of an `.hgrm` file (the format of
+/// [`LatencyHistogram::to_hgrm`], and of HdrHistogram's tools): its (value, cumulative fraction)
+/// rows in order, values in the file's unit (µs). A line that is not a row, a header or a
+/// comment is an error naming it.
+pub fn parse_hgrm(text: &str) -> Result<Vec<(f64, f64)>, String> {
+    let mut rows: Vec<(f64, f64)> = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') || line.starts_with("Value") {
+            continue;
+        }
+        let mut fields = line.split_whitespace().map(str::parse::<f64>);
+        let (Some(Ok(value)), Some(Ok(q))) = (fields.next(), fields.next()) else {
+            return Err(format!("line {}: not a value and a percentile: `{line}`", i + 1));
+        };
+        let in_order = rows.last().is_none_or(|&(v, p)| value >= v && q >= p);
+        if !(value.is_finite() && value >= 0.0 && (0.0..=1.0).contains(&q) && in_order) {
+            return Err(format!("line {}: values and percentiles must be finite, non-negative and rising", i + 1));
+        }
+        rows.push((value, q));
+    }
+    if rows.is_empty() {
+        return Err("no percentile rows".to_string());
+    }
+    Ok(rows)
+}
+
 /// Writes an interval log (`.hlog`): each `(start, duration, histogram)` as one line, start
 /// relative to the log's start; values in ns (the max column in ms).
 pub fn write_hlog(
@@ -204,5 +231,21 @@ mod tests {
         let last = text.lines().rev().find(|l| !l.starts_with('#') && !l.is_empty()).unwrap();
         assert!(last.contains("1.000000000000"), "{last}");
         assert!(last.trim_end().ends_with("10002"), "{last}");
+    }
+
+    #[test]
+    fn an_hgrm_file_reads_back_as_its_distribution() {
+        let mut h = LatencyHistogram::new();
+        for v in 1..=1000u64 {
+            h.record(v * 1000); // 1 µs to 1 ms
+        }
+        let rows = super::parse_hgrm(&h.to_hgrm()).unwrap();
+        let &(last, q) = rows.last().unwrap();
+        assert_eq!(q, 1.0);
+        assert!((last - 1000.0).abs() < 1.0, "{last}");
+        let median = rows.iter().find(|r| r.1 >= 0.5).unwrap().0;
+        assert!((median - 500.0).abs() < 5.0, "{median}");
+        assert!(super::parse_hgrm("  12.0 zero 3\n").unwrap_err().contains("line 1"));
+        assert!(super::parse_hgrm("# nothing\n").is_err());
     }
 }

@@ -57,6 +57,21 @@ impl Channels {
             self.motor_current_a,
         ]
     }
+
+    /// The channels from an array in field order (as [`Self::NAMES`]).
+    #[inline]
+    pub fn from_array(v: [f64; 8]) -> Self {
+        Self {
+            load_cell_force_n: v[0],
+            p1_pa: v[1],
+            p2_pa: v[2],
+            resolver_angle_rad: v[3],
+            test_machine_position_m: v[4],
+            cylinder_extension_m: v[5],
+            motor_speed_rad_per_s: v[6],
+            motor_current_a: v[7],
+        }
+    }
 }
 
 impl SensorSample {

@@ -26,6 +26,87 @@ pub struct PlantLatency {
     pub command_leg: Percentiles,
     /// Controller receive to controller send, as the controller stamped it.
     pub controller_compute: Percentiles,
+    /// The delay an injected fault added to each command on top of its round trip (in whole
+    /// ticks), apart from the measured latencies above.
+    #[serde(default)]
+    pub injected_delay: Percentiles,
+}
+
+/// What the injected faults did (`plant run --faults`): every count is the injection's, none is
+/// the transport's (`lost_commands`, `deadline_misses` and `late_commands` stay the bridge's own).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct FaultSummary {
+    /// The scenario file.
+    pub scenario: String,
+    /// Its seed.
+    pub seed: u64,
+    /// The scenario as it was applied.
+    pub applied: serde_json::Value,
+    /// The command path's counts, when it had faults.
+    pub command: Option<CommandFaultCounts>,
+    /// Each sensor channel with faults, and its counts.
+    pub sensors: Vec<SensorFaultCounts>,
+    /// Samples withheld from the controller by its input stalls.
+    pub samples_withheld: u64,
+}
+
+/// The injected command path's counts. Every command that entered is delivered, superseded,
+/// dropped or still in flight at the end: `entered - dropped - burst_dropped + duplicated =
+/// delivered + superseded + in_flight`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct CommandFaultCounts {
+    /// The fixed delay, ticks.
+    pub delay_ticks: u64,
+    /// Commands that came on time and entered the injected path.
+    pub entered: u64,
+    /// Dropped at random (the good state of the burst model).
+    pub dropped: u64,
+    /// Dropped in a burst (the bad state).
+    pub burst_dropped: u64,
+    /// Bursts: entries into the bad state.
+    pub bursts: u64,
+    /// Copies delivered a tick after the original.
+    pub duplicated: u64,
+    /// Delivered a tick late, after the next command.
+    pub reordered: u64,
+    /// Applied by the drive.
+    pub delivered: u64,
+    /// Never applied: another command reached the drive in the same tick and won (the newest,
+    /// or the one that came late).
+    pub superseded: u64,
+    /// Still in the delay line when the run ended.
+    pub in_flight: u64,
+    /// Ticks at which the drive had no new command (`missing`: it held the last or applied zero).
+    pub empty_ticks: u64,
+    /// `hold` or `zero`.
+    pub missing: String,
+}
+
+impl CommandFaultCounts {
+    /// Whether the counts add up: every command that entered the path was delivered,
+    /// superseded, dropped or is in flight.
+    pub fn balanced(&self) -> bool {
+        let left = u128::from(self.entered) + u128::from(self.duplicated);
+        left == sum(&[self.delivered, self.superseded, self.in_flight, self.dropped, self.burst_dropped])
+    }
+}
+
+/// One sensor channel's injected faults' counts.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SensorFaultCounts {
+    /// The channel (as `Channels::NAMES`).
+    pub channel: String,
+    /// Samples its faults were active in.
+    pub samples: u64,
+    /// Readings that dropped out (read 0).
+    pub dropouts: u64,
+    /// Readings the injected saturation clipped.
+    pub saturated: u64,
+    /// Readings held at `stuck_at`.
+    pub stuck: u64,
 }
 
 /// The paper's figures of the net transmitted force F_Ne over whole periods (Section 5), one
@@ -130,6 +211,9 @@ pub struct PlantSummary {
     pub channels_digest: String,
     /// Ticks in which the drive limited the torque.
     pub saturated_ticks: u64,
+    /// The largest |torque| the drive applied in the run, N·m.
+    #[serde(default)]
+    pub peak_torque_nm: f64,
     /// Ticks outside the model's envelope (a pressure beyond the sensors' range, a force beyond
     /// the load cell's, a non-finite state): what the samples said there is not the rig's.
     #[serde(default)]
@@ -145,6 +229,14 @@ pub struct PlantSummary {
     /// The time the stalls skipped, s (`stalled_ticks` periods).
     #[serde(default)]
     pub stall_s: f64,
+    /// Samples not sent because an injected fault stalled the controller's input (the
+    /// controller counts them among its lost: `samples_sent + samples_withheld = controller
+    /// received + lost + before join`). Not in `samples_sent`.
+    #[serde(default)]
+    pub samples_withheld: u64,
+    /// The faults injected, when a scenario was given (`plant run --faults`).
+    #[serde(default)]
+    pub faults: Option<FaultSummary>,
     /// Latency histograms' percentiles, ns.
     pub latency_ns: PlantLatency,
     /// The transmitted force, when the run was long enough to measure it.
@@ -237,15 +329,20 @@ pub fn error_chain(e: &dyn std::error::Error) -> String {
 /// How the plant's and the controller's counts add up: every sample and every command is
 /// accounted for when all four identities hold:
 /// `cycles = on_time + deadline_misses`, `commands_received = on_time + late + rejected + duplicate`,
-/// `samples_sent = controller received + lost + before_join`, `commands_sent = plant received + lost`.
+/// `samples_sent + withheld = controller received + lost + before_join`, `commands_sent = plant
+/// received + lost`.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Accounting {
     /// Samples the plant sent.
     pub samples_sent: u64,
     /// Samples the controller received.
     pub samples_received: u64,
-    /// Samples lost on the way (gaps).
+    /// Samples lost on the way: the controller's gaps, less the samples an injected stall
+    /// withheld.
     pub samples_lost: u64,
+    /// Samples an injected input stall withheld (the controller saw them as gaps).
+    #[serde(default)]
+    pub samples_withheld: u64,
     /// Samples sent before the controller joined.
     pub samples_before_join: u64,
     /// Commands the controller sent.
@@ -286,7 +383,8 @@ impl Accounting {
         Self {
             samples_sent: p.samples_sent,
             samples_received: c.samples_received,
-            samples_lost: c.samples_lost,
+            samples_lost: c.samples_lost.saturating_sub(p.samples_withheld),
+            samples_withheld: p.samples_withheld,
             samples_before_join: c.samples_before_join,
             commands_sent: c.commands_sent,
             commands_received: p.commands_received,
@@ -303,6 +401,7 @@ impl Accounting {
             samples_sent: p.samples_sent,
             samples_received: 0,
             samples_lost: 0,
+            samples_withheld: p.samples_withheld,
             samples_before_join: 0,
             commands_sent: 0,
             commands_received: p.commands_received,
@@ -332,8 +431,8 @@ impl Accounting {
         let mut out = Self::plant_imbalances(p);
         for (identity, left, right) in [
             (
-                "samples sent = controller received + lost + before join",
-                p.samples_sent,
+                "samples sent + withheld = controller received + lost + before join",
+                p.samples_sent.saturating_add(p.samples_withheld),
                 sum(&[c.samples_received, c.samples_lost, c.samples_before_join]),
             ),
             ("commands sent = plant received + lost", c.commands_sent, sum(&[p.commands_received, p.lost_commands])),
@@ -351,10 +450,10 @@ impl Accounting {
     /// is counted among those received as well).
     pub fn viz_imbalances(p: &PlantSummary, v: &VizSummary) -> Vec<Imbalance> {
         let right = sum(&[v.samples_received, v.samples_lost, v.samples_before_join]);
-        let left = p.samples_sent.saturating_add(v.samples_duplicate);
+        let left = p.samples_sent.saturating_add(p.samples_withheld).saturating_add(v.samples_duplicate);
         (u128::from(left) != right)
             .then_some(Imbalance {
-                identity: "samples sent + viz duplicate = viz received + lost + before join",
+                identity: "samples sent + withheld + viz duplicate = viz received + lost + before join",
                 left,
                 right,
             })

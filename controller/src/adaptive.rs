@@ -97,7 +97,8 @@ pub struct AdaptiveConfig {
     pub freq_hz: Option<f64>,
     /// Newton step μ (0 < μ ≤ 1).
     pub gain: f64,
-    /// Weight β of each secant measurement of the secondary path (0 < β ≤ 1).
+    /// Weight β of each secant measurement of the secondary path (0 ≤ β ≤ 1; 0: Ĝ stays the
+    /// linear model's).
     pub identification: f64,
     /// Ramp time of the preload from 0 at start, s.
     pub preload_ramp_s: f64,
@@ -136,7 +137,8 @@ impl AdaptiveConfig {
         ModeError::check("continuous_nm", self.continuous_nm, positive(self.continuous_nm), "positive and finite")?;
         ModeError::check("slew_nm_per_s", self.slew_nm_per_s, positive(self.slew_nm_per_s), "positive and finite")?;
         ModeError::check("gain", self.gain, fraction(self.gain), "within (0, 1]")?;
-        ModeError::check("identification", self.identification, fraction(self.identification), "within (0, 1]")?;
+        let weight_ok = (0.0..=1.0).contains(&self.identification);
+        ModeError::check("identification", self.identification, weight_ok, "within [0, 1]")?;
         let ramp_ok = self.preload_ramp_s.is_finite() && self.preload_ramp_s >= 0.0;
         ModeError::check("preload_ramp_s", self.preload_ramp_s, ramp_ok, "zero or positive")?;
         let mean_ok = self.mean_nm.is_finite() && self.mean_nm.abs() < self.continuous_nm.min(self.peak_nm);
@@ -145,6 +147,12 @@ impl AdaptiveConfig {
             Some(f) => ModeError::check("freq_hz", f, positive(f), "positive and finite"),
             None => Ok(()),
         }
+    }
+
+    /// The secondary-path estimate Ĝ starts from (and keeps, with `identification` 0): the linear
+    /// model at the given frequency, or at 20 Hz when the frequency is estimated.
+    pub fn initial_path(&self) -> Complex<f64> {
+        self.path.gain(self.freq_hz.unwrap_or(20.0))
     }
 
     /// The largest |τ| the drive allows with this preload ([`bridge::drive::DriveRating`]).
@@ -269,7 +277,7 @@ pub struct Adaptive {
 impl Adaptive {
     /// A cold controller.
     pub fn new(cfg: AdaptiveConfig) -> Self {
-        let path = cfg.path.gain(cfg.freq_hz.unwrap_or(20.0));
+        let path = cfg.initial_path();
         Self {
             phase: Phase::new(cfg.freq_hz),
             cfg,

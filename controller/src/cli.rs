@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use bridge::cli::{LoopArgs, finite, fraction, non_negative, positive};
+use bridge::cli::{LoopArgs, finite, fraction, fraction_or_zero, non_negative, positive};
 
 use crate::law::ControlLaw;
 use crate::realtime::{OnPlantEnd, RunConfig};
@@ -126,8 +126,9 @@ pub struct ModeArgs {
     /// adaptive: Newton step μ of each update, in (0, 1].
     #[arg(long, default_value_t = 0.7, value_parser = fraction)]
     pub gain: f64,
-    /// adaptive: weight of each secant measurement of the secondary path, in (0, 1].
-    #[arg(long, default_value_t = 0.5, value_parser = fraction)]
+    /// adaptive: weight of each secant measurement of the secondary path, in [0, 1] (0: the
+    /// estimate stays the linear model's, eq 5).
+    #[arg(long, default_value_t = 0.5, value_parser = fraction_or_zero)]
     pub identification: f64,
     /// adaptive: the drive's peak torque, N·m.
     #[arg(long, default_value_t = 6.0, value_parser = positive)]

@@ -15,10 +15,12 @@
 
 pub mod drive;
 pub mod excitation;
+pub mod faults;
 pub mod linear;
 pub mod measure;
 pub mod model;
 pub mod params;
+pub mod random;
 pub mod realtime;
 pub mod sim;
 

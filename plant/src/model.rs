@@ -27,6 +27,7 @@ use bridge::{Channels, sensor_flags};
 use crate::drive::Drive;
 use crate::excitation::Excitation;
 use crate::params::Params;
+use crate::random::Random;
 
 /// h·|λ_max| the step selection keeps to (RK4 is stable to 2.78 on the negative real axis).
 const STEP_STIFFNESS_LIMIT: f64 = 0.5;
@@ -204,31 +205,6 @@ pub struct Output {
     pub flags: u32,
 }
 
-/// Small deterministic noise source (SplitMix64 and Box-Muller): no allocation, no dependency.
-#[derive(Debug, Clone)]
-struct Noise {
-    state: u64,
-}
-
-impl Noise {
-    fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-
-    fn gaussian(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
-    }
-}
-
 /// The rig: the nonlinear model, the test machine and the sensors. `step` is pure physics: no
 /// clock, no I/O, no allocation.
 #[derive(Debug, Clone)]
@@ -241,7 +217,7 @@ pub struct Plant {
     max_step: f64,
     resolver_step_rad: Option<f64>,
     load_cell_noise_n: f64,
-    noise: Noise,
+    noise: Random,
     /// The pressure sensors' range, Pa absolute: readings saturate there.
     pressure_range_pa: f64,
     load_cell_range_n: f64,
@@ -270,7 +246,7 @@ impl Plant {
             load_cell_noise_n: params.sensors.load_cell_noise_n,
             pressure_range_pa: params.sensors.pressure_range_pa,
             load_cell_range_n: params.sensors.load_cell_range_n,
-            noise: Noise { state: params.sensors.seed },
+            noise: Random::new(params.sensors.seed),
         }
     }
 

@@ -43,6 +43,12 @@ pub enum ParamError {
     },
 }
 
+/// A TOML error of `text` as its 1-based line and its message on one line.
+pub(crate) fn toml_error(e: &toml::de::Error, text: &str) -> (usize, String) {
+    let line = e.span().map_or(1, |s| 1 + text[..s.start.min(text.len())].matches('\n').count());
+    (line, e.message().replace('\n', " "))
+}
+
 /// The flex plate (the strut stiffness in the helicopter), eq 26.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -343,8 +349,8 @@ impl Params {
     /// Parses and validates TOML text; `origin` names it in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ParamError> {
         let params: Params = toml::from_str(text).map_err(|e| {
-            let line = e.span().map_or(1, |s| 1 + text[..s.start.min(text.len())].matches('\n').count());
-            ParamError::Parse { path: origin.to_string(), line, message: e.message().replace('\n', " ") }
+            let (line, message) = toml_error(&e, text);
+            ParamError::Parse { path: origin.to_string(), line, message }
         })?;
         params.validate()?;
         Ok(params)

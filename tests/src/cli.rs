@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use bridge::Namespace;
-use bridge::cli::{duration_s, finite, namespace, non_negative, positive, tick_rate_hz};
+use bridge::cli::{duration_s, finite, fraction_or_zero, namespace, non_negative, positive, tick_rate_hz};
 use bridge::pacing::WaitMode;
 use bridge::rt::ObserverPriority;
 use clap::{Parser, Subcommand, ValueEnum};
@@ -34,6 +34,10 @@ pub enum Command {
     /// The loop under seeded faults (kill -9, SIGSTOP, restarts, hostile commands, a second
     /// controller, a stray service), one per round, with the invariants checked after each.
     Chaos(Box<ChaosArgs>),
+    /// How much injected delay, jitter, loss or sensor noise the controller under test
+    /// survives: one dimension swept, a run per value (lock-step unless --realtime), the margin
+    /// and, for a delay, the margin the adaptive update law predicts.
+    Margin(Box<MarginArgs>),
     /// (internal) The ponger of a stress baseline.
     #[command(hide = true)]
     Pong {
@@ -145,6 +149,9 @@ pub struct RunArgs {
     /// `HIL_WAIT`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, and `HIL_ON_PLANT_END=exit`).
     #[arg(long, value_name = "CMD ARGS")]
     pub controller_cmd: Option<String>,
+    /// Inject the faults of this scenario file into the plant (TOML; README, "Injected faults").
+    #[arg(long)]
+    pub faults: Option<PathBuf>,
 }
 
 /// Where the loop's processes and viz run, for `hil run` and `hil stress`.
@@ -269,6 +276,10 @@ pub struct ExperimentArgs {
     /// `HIL_WAIT`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, and `HIL_ON_PLANT_END=exit`).
     #[arg(long, global = true, value_name = "CMD ARGS")]
     pub controller_cmd: Option<String>,
+    /// Inject the faults of this scenario file into the plant in every run (TOML; README,
+    /// "Injected faults"); the search's in-process model has none.
+    #[arg(long, global = true)]
+    pub faults: Option<PathBuf>,
 }
 
 /// The experiments.
@@ -364,4 +375,80 @@ pub struct ChaosArgs {
     /// it with SIGTERM).
     #[arg(long, value_name = "CMD ARGS")]
     pub controller_cmd: Option<String>,
+}
+
+/// The shape of `hil margin --jitter-ms`'s jitter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum JitterShape {
+    /// Uniform in [0, value].
+    Uniform,
+    /// Normal, the value its standard deviation.
+    Normal,
+}
+
+/// `hil margin`: give exactly one of --delay-ms, --jitter-ms, --drop, --noise.
+#[derive(clap::Args)]
+pub struct MarginArgs {
+    /// Sweep an added command delay over these values, ms.
+    #[arg(long, value_delimiter = ',', value_parser = non_negative)]
+    pub delay_ms: Vec<f64>,
+    /// Sweep command jitter over these values, ms (its width or standard deviation).
+    #[arg(long, value_delimiter = ',', value_parser = non_negative)]
+    pub jitter_ms: Vec<f64>,
+    /// --jitter-ms: its shape.
+    #[arg(long, value_enum, default_value_t = JitterShape::Uniform)]
+    pub jitter_distribution: JitterShape,
+    /// Sweep the probability that a command is dropped over these values.
+    #[arg(long, value_delimiter = ',', value_parser = fraction_or_zero)]
+    pub drop: Vec<f64>,
+    /// Sweep gaussian noise on --channel over these standard deviations (its unit: N, Pa, ...).
+    #[arg(long, value_delimiter = ',', value_parser = non_negative)]
+    pub noise: Vec<f64>,
+    /// --noise: the sensor channel.
+    #[arg(long, default_value = "load_cell_force_n")]
+    pub channel: String,
+    /// Faults held fixed beside the swept one (a scenario file).
+    #[arg(long)]
+    pub faults: Option<PathBuf>,
+    /// Excitation frequency, Hz.
+    #[arg(long, default_value_t = 20.0, value_parser = positive)]
+    pub freq_hz: f64,
+    /// Excitation amplitude, mm.
+    #[arg(long, default_value_t = 0.18, value_parser = positive)]
+    pub amplitude_mm: f64,
+    /// Tick rate, Hz (1000 to 100000).
+    #[arg(long, default_value_t = 10_000.0, value_parser = tick_rate_hz)]
+    pub rate_hz: f64,
+    /// On the clock instead of in lock-step.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Wait mode of the processes (real time).
+    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
+    pub wait: WaitMode,
+    /// Length of each run, periods of the excitation (300: 15 s at 20 Hz).
+    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u32).range(10..=100_000))]
+    pub periods: u32,
+    /// The run's figures are those of its last this many periods.
+    #[arg(long, default_value_t = 40, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub measure_periods: u32,
+    /// Converged: the force's fundamental over the measured periods is below this fraction of
+    /// the spring alone's (k·X).
+    #[arg(long, default_value_t = 0.01, value_parser = fraction_or_zero)]
+    pub threshold: f64,
+    /// The controller's mode and numbers (default: adaptive), e.g. --identification 0 to hold
+    /// its secondary-path estimate at the model's.
+    #[command(flatten)]
+    pub controller: ModeArgs,
+    /// Test this controller instead of ours (a command line, as for `hil run`).
+    #[arg(long, value_name = "CMD ARGS")]
+    pub controller_cmd: Option<String>,
+    /// A TOML parameter file for the plant.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Run folder (default runs/margin-<UTC time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the report JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
 }

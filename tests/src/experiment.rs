@@ -40,6 +40,8 @@ pub struct ExperimentSpec {
     /// The controller under test, a user's command line: it replaces the adaptive controller
     /// (and the motor open circuit of the passive sweep); the search stays the paper's procedure.
     pub controller_cmd: Option<String>,
+    /// A fault scenario the plant injects in every run (`plant run --faults`).
+    pub faults: Option<PathBuf>,
 }
 
 /// One point of the passive sweep (Figure 20).
@@ -150,6 +152,9 @@ fn point(
     }
     if let Some(c) = &spec.config {
         plant_args.extend(["--config".into(), c.display().to_string()]);
+    }
+    if let Some(f) = &spec.faults {
+        plant_args.extend(["--faults".into(), f.display().to_string()]);
     }
     plant_args.extend(extra.iter().cloned());
     let safe_tag = tag.replace('.', "_");

@@ -6,6 +6,7 @@
 //! - [`stress`]: `hil stress`, the loop at several rates against same-run baselines.
 //! - [`baseline`]: those baselines, bare iceoryx2 and raw shared memory.
 //! - [`chaos`]: `hil chaos`, the loop under seeded faults with its invariants checked.
+//! - [`margin`]: `hil margin`, one injected fault swept against the controller under test.
 //! - [`reference`]: the same plant and controller code in one process, for the lock-step check.
 //! - [`launch`]: the workspace's binaries as child processes.
 
@@ -15,6 +16,7 @@ pub mod cli;
 pub mod cmd;
 pub mod experiment;
 pub mod launch;
+pub mod margin;
 pub mod reference;
 pub mod session;
 pub mod stress;

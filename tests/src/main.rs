@@ -18,6 +18,7 @@ fn main() -> ExitCode {
         Sub::Stress(args) => cmd::stress::main(args),
         Sub::Experiment(args) => cmd::experiment::main(args),
         Sub::Chaos(args) => cmd::chaos::main(args),
+        Sub::Margin(args) => cmd::margin::main(args),
         Sub::Services { namespace, json } => cmd::services::main(namespace, *json),
         Sub::Pong { transport, namespace } => pong(*transport, namespace),
         Sub::Burn { seconds } => {

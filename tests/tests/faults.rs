@@ -41,12 +41,19 @@ fn lockstep_across_processes_equals_the_in_process_run_bit_for_bit() {
     // 0.18 mm converted as `plant run --amplitude-mm` converts it (0.18e-3 differs in the last bit).
     let excitation = plant::Excitation::Sine { amplitude_m: 0.18 * 1e-3, freq_hz: 20.0 };
     let params = plant::Params::table3();
-    let (reference, _) =
-        hil::reference::lockstep_digest(&params, excitation.clone(), mode.clone(), 10_000.0, 20_000, 0.0);
+    let spec = |mode| hil::reference::LoopSpec {
+        excitation: excitation.clone(),
+        mode,
+        rate_hz: 10_000.0,
+        ticks: 20_000,
+        safe_torque_nm: 0.0,
+        faults: None,
+    };
+    let (reference, _) = hil::reference::lockstep_digest(&params, spec(mode.clone()));
     assert_eq!(digest_of(&p), format!("{:016x}", reference.0), "cross-process channels differ from in-process");
     // The check can fail: another torque phase gives other channels.
     let other = controller::Mode::Sine { mean_nm: 1.0, amplitude_nm: 0.58, freq_hz: 20.0, phase_deg: 96.0 };
-    let (different, _) = hil::reference::lockstep_digest(&params, excitation, other, 10_000.0, 20_000, 0.0);
+    let (different, _) = hil::reference::lockstep_digest(&params, spec(other));
     assert_ne!(reference, different);
 }
 

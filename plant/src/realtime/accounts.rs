@@ -21,6 +21,8 @@ pub(super) struct Accounts {
     pub undelivered: u64,
     pub safe_ticks: u64,
     pub saturated_ticks: u64,
+    /// The largest |torque| applied, N·m.
+    pub peak_torque_nm: f64,
     /// Ticks outside the model's envelope (flagged `OUT_OF_ENVELOPE`).
     pub envelope_ticks: u64,
     /// Stalls of the plant's own process, and the tick slots they skipped.
@@ -51,11 +53,13 @@ pub(super) struct PlantHistograms {
     pub sensor_leg: LatencyHistogram,
     pub command_leg: LatencyHistogram,
     pub controller_compute: LatencyHistogram,
+    /// The delay the injected faults added to each command (not part of the round trip).
+    pub injected_delay: LatencyHistogram,
 }
 
 impl PlantHistograms {
     /// Each histogram with its file name in the run folder.
-    pub fn files(&self) -> [(&'static str, &LatencyHistogram); 6] {
+    pub fn files(&self) -> [(&'static str, &LatencyHistogram); 7] {
         [
             ("plant_round_trip.hgrm", &self.round_trip),
             ("plant_wake_lateness.hgrm", &self.wake_lateness),
@@ -63,6 +67,7 @@ impl PlantHistograms {
             ("plant_sensor_leg.hgrm", &self.sensor_leg),
             ("plant_command_leg.hgrm", &self.command_leg),
             ("plant_controller_compute.hgrm", &self.controller_compute),
+            ("plant_injected_delay.hgrm", &self.injected_delay),
         ]
     }
 
@@ -75,6 +80,7 @@ impl PlantHistograms {
             sensor_leg: self.sensor_leg.percentiles(),
             command_leg: self.command_leg.percentiles(),
             controller_compute: self.controller_compute.percentiles(),
+            injected_delay: self.injected_delay.percentiles(),
         }
     }
 }
@@ -92,6 +98,7 @@ impl Accounts {
             undelivered: 0,
             safe_ticks: 0,
             saturated_ticks: 0,
+            peak_torque_nm: 0.0,
             envelope_ticks: 0,
             stalls: 0,
             stalled_ticks: 0,
@@ -111,6 +118,7 @@ impl Accounts {
                 sensor_leg: LatencyHistogram::new(),
                 command_leg: LatencyHistogram::new(),
                 controller_compute: LatencyHistogram::new(),
+                injected_delay: LatencyHistogram::new(),
             },
         }
     }

@@ -93,6 +93,8 @@ pub struct RunConfig {
     /// End the run with [`RunError::OutsideEnvelope`] at the first tick outside the model's
     /// envelope (else such ticks are flagged and counted).
     pub stop_outside_envelope: bool,
+    /// Faults to inject ([`crate::faults`]).
+    pub faults: Option<crate::faults::Faults>,
 }
 
 /// Why a run failed.
@@ -234,10 +236,13 @@ fn summary(
         lockstep_steps_per_s: (cfg.lockstep && duration_s > 0.0).then(|| cycles as f64 / duration_s),
         channels_digest: format!("{:016x}", ChannelDigest::default().0),
         saturated_ticks: a.saturated_ticks,
+        peak_torque_nm: a.peak_torque_nm,
         envelope_ticks: a.envelope_ticks,
         stalls: a.stalls,
         stalled_ticks: a.stalled_ticks,
         stall_s: a.stalled_ticks as f64 * tick_s,
+        samples_withheld: 0,
+        faults: None,
         latency_ns: a.histograms.latency(),
         force: None,
         periods_recorded: 0,

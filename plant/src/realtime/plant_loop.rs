@@ -16,6 +16,7 @@ use super::recorder::ForceRecorder;
 use super::tick_log::TickLog;
 use super::watchdog::Watchdog;
 use super::{RunConfig, RunError, RunFailure, SafeTorque};
+use crate::faults::{Faults, Missing};
 use crate::{Excitation, Output, Params, Plant};
 
 /// What the drive is holding, and the run of misses and the outage it is in.
@@ -48,6 +49,10 @@ pub(super) struct PlantLoop<'a> {
     digest: ChannelDigest,
     hold: Hold,
     watchdog: Watchdog,
+    /// The injected faults, when a scenario was given.
+    faults: Option<Faults>,
+    /// Whether the last sample was withheld from the controller (an injected input stall).
+    withheld_last: bool,
     dt: f64,
     /// The next tick.
     k: u64,
@@ -104,6 +109,8 @@ impl<'a> PlantLoop<'a> {
                 outage_start: None,
             },
             watchdog,
+            faults: cfg.faults.clone(),
+            withheld_last: false,
             dt,
             k: 0,
             loop_start_ns: clock::now_ns(),
@@ -130,6 +137,7 @@ impl<'a> PlantLoop<'a> {
         if out.flags & (sensor_flags::PEAK_LIMIT | sensor_flags::CONTINUOUS_LIMIT) != 0 {
             accounts.saturated_ticks += 1;
         }
+        accounts.peak_torque_nm = accounts.peak_torque_nm.max(out.applied_torque_nm.abs());
         let outside = out.flags & sensor_flags::OUT_OF_ENVELOPE != 0;
         accounts.envelope_ticks += u64::from(outside);
         self.release(t_k, wake, &out, applied.flags | out.flags, applied.round_trip_ns)?;
@@ -156,7 +164,8 @@ impl<'a> PlantLoop<'a> {
     /// controller fails the run). Returns when the wait ended.
     #[inline]
     fn await_answer(&mut self, t_k: u64) -> Result<u64, RunError> {
-        let (k, awaited) = (self.k, self.k.checked_sub(1));
+        // A sample withheld by an injected stall is answered by nobody: its tick is a miss.
+        let (k, awaited) = (self.k, self.k.checked_sub(1).filter(|_| !self.withheld_last));
         if !self.cfg.lockstep {
             return Ok(self.intake.wait(awaited, t_k, k, true)?);
         }
@@ -185,12 +194,11 @@ impl<'a> PlantLoop<'a> {
         let mut applied = Applied { demand_nm: 0.0, flags: 0, round_trip_ns: 0 };
         let (hold, accounts, watch) = (&mut self.hold, &mut self.intake.accounts, &self.watchdog.flags);
         if due {
-            match self.intake.pending.take() {
-                Some(c) => {
+            let arriving = self.intake.pending.take();
+            match arriving {
+                Some(_) => {
                     accounts.on_time += 1;
                     applied.round_trip_ns = u32::try_from(accounts.last_on_time_round_trip_ns).unwrap_or(u32::MAX);
-                    hold.torque_nm = c.torque_demand_nm;
-                    hold.command_mean_nm += hold.mean_alpha * (hold.torque_nm - hold.command_mean_nm);
                     hold.misses_in_row = 0;
                     if let Some(start) = hold.outage_start.take() {
                         accounts.close_outage(start, k);
@@ -209,6 +217,22 @@ impl<'a> PlantLoop<'a> {
                         watch.in_outage.store(true, Ordering::Relaxed);
                     }
                 }
+            }
+            // What reaches the drive: the command that came, or what the injected path lets out.
+            let (delivered, missing) = match &mut self.faults {
+                Some(f) => {
+                    let t = self.plant.time_s();
+                    (f.command(k, arriving, t, &mut accounts.histograms.injected_delay), f.missing())
+                }
+                None => (arriving, Missing::Hold),
+            };
+            match delivered {
+                Some(c) => {
+                    hold.torque_nm = c.torque_demand_nm;
+                    hold.command_mean_nm += hold.mean_alpha * (hold.torque_nm - hold.command_mean_nm);
+                }
+                None if missing == Missing::Zero => hold.torque_nm = 0.0,
+                None => {}
             }
         }
         let missed = applied.flags & sensor_flags::COMMAND_MISSING != 0;
@@ -237,6 +261,11 @@ impl<'a> PlantLoop<'a> {
         if !self.cfg.lockstep && wake < t_k {
             wake = self.intake.wait(None, t_k, k, false)?;
         }
+        let (channels, withheld) = match &mut self.faults {
+            Some(f) => (f.sensors(&out.channels, out.sim_time_s), f.withhold(out.sim_time_s)),
+            None => (out.channels, false),
+        };
+        self.withheld_last = withheld;
         let accounts = &mut self.intake.accounts;
         let tick_time = if self.cfg.lockstep { clock::now_ns() } else { t_k };
         accounts.histograms.wake_lateness.record(wake.saturating_sub(tick_time));
@@ -249,15 +278,17 @@ impl<'a> PlantLoop<'a> {
             tick_time_ns: tick_time,
             send_time_ns: send_time,
             sim_time_s: out.sim_time_s,
-            channels: out.channels,
+            channels,
             applied_torque_nm: out.applied_torque_nm,
             flags,
             round_trip_ns,
         };
-        if self.intake.end.publish(&sample)? == 0 {
-            accounts.undelivered += 1;
+        if !withheld {
+            if self.intake.end.publish(&sample)? == 0 {
+                accounts.undelivered += 1;
+            }
+            self.digest.add(&sample);
         }
-        self.digest.add(&sample);
         let t = out.sim_time_s;
         let x = out.channels.test_machine_position_m;
         let (force, torque) = (out.channels.load_cell_force_n, out.applied_torque_nm);
@@ -342,6 +373,11 @@ impl<'a> PlantLoop<'a> {
         summary.controller_deaths = controller_deaths;
         summary.periods_recorded = self.recorder.log.len() as u64;
         summary.periods_dropped = self.recorder.dropped;
+        if let Some(f) = &self.faults {
+            summary.samples_withheld = f.withheld();
+            summary.samples_sent = self.k - f.withheld();
+            summary.faults = Some(f.summary());
+        }
         if !cfg.lockstep {
             // The schedule moved on by every stall's skipped slots.
             summary.first_tick_ns = Some(schedule.t0 - accounts.stalled_ticks * schedule.period);

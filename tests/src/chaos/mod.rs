@@ -100,36 +100,8 @@ pub struct ChaosReport {
     pub round_reports: Vec<RoundReport>,
 }
 
-/// A small seeded generator (SplitMix64): the same seed gives the same faults, instants and
-/// lengths.
-#[derive(Debug, Clone)]
-pub struct Rng(u64);
-
-impl Rng {
-    /// From a seed.
-    pub fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [lo, hi).
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in 0..n.
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n.max(1) as u64) as usize
-    }
-}
+/// The seeded generator of the faults, instants and lengths.
+pub use plant::random::Random as Rng;
 
 /// The faults in a seeded order: each kind once in every `Fault::ALL.len()` rounds.
 pub fn schedule(rounds: usize, rng: &mut Rng) -> Vec<Fault> {

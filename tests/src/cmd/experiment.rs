@@ -14,6 +14,9 @@ pub fn main(a: &ExperimentArgs) -> Result<()> {
         Some(d) => d.clone(),
         None => launch::fresh_run_dir(std::path::Path::new("runs"), &format!("{name}-"))?,
     };
+    if let Some(f) = &a.faults {
+        plant::faults::Scenario::load(f).map_err(bad_input)?;
+    }
     let spec = ExperimentSpec {
         amplitude_mm: a.amplitude_mm,
         mean_torque_nm: a.mean_torque_nm,
@@ -26,6 +29,7 @@ pub fn main(a: &ExperimentArgs) -> Result<()> {
         dir: dir.clone(),
         config: a.config.clone(),
         controller_cmd: a.controller_cmd.clone(),
+        faults: a.faults.clone(),
     };
     let how = if a.realtime { format!("real time, {}", a.wait) } else { "lock-step".to_string() };
     let json = match &a.which {

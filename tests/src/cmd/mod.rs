@@ -3,6 +3,7 @@
 
 pub mod chaos;
 pub mod experiment;
+pub mod margin;
 pub mod run;
 pub mod services;
 pub mod stress;

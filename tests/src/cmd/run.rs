@@ -47,6 +47,15 @@ pub fn main(a: &RunArgs) -> Result<()> {
     if let Some(c) = &a.config {
         plant_args.extend(["--config".into(), c.display().to_string()]);
     }
+    let scenario = match &a.faults {
+        Some(path) => {
+            let s = plant::faults::Scenario::load(path).map_err(bad_input)?;
+            plant::faults::Faults::new(&s, &path.display().to_string(), &params, a.rate_hz).map_err(bad_input)?;
+            plant_args.extend(["--faults".into(), path.display().to_string()]);
+            Some((s, path.display().to_string()))
+        }
+        None => None,
+    };
     let spec = RunSpec {
         namespace,
         dir: dir.clone(),
@@ -61,10 +70,7 @@ pub fn main(a: &RunArgs) -> Result<()> {
     };
     let mut summary = session::run(&spec)?;
     if a.lockstep && a.controller_cmd.is_none() {
-        // The same plant and controller code in one process must give the same bits.
-        let excitation = plant::Excitation::Sine { amplitude_m: a.amplitude_mm * 1e-3, freq_hz: a.freq_hz };
-        let (digest, _) = reference::lockstep_digest(&params, excitation, mode, a.rate_hz, summary.cycles, 0.0);
-        summary.lockstep_identical = Some(format!("{:016x}", digest.0) == summary.plant.channels_digest);
+        summary.lockstep_identical = same_as_in_process(a, &params, mode, scenario.as_ref(), &summary)?;
     }
     session::print(&summary);
     let path = dir.join("summary.json");
@@ -80,6 +86,35 @@ pub fn main(a: &RunArgs) -> Result<()> {
         bail!("the lock-step run is not bit-identical to the same code in one process; see {}", path.display());
     }
     Ok(())
+}
+
+/// Whether the lock-step run's channels are those of the same plant and controller code in one
+/// process, with the same faults (`None`: not compared, where an input stall put the plant in its
+/// safe state, which the reference has not).
+fn same_as_in_process(
+    a: &RunArgs,
+    params: &plant::Params,
+    mode: Mode,
+    scenario: Option<&(plant::faults::Scenario, String)>,
+    summary: &session::RunSummary,
+) -> Result<Option<bool>> {
+    if scenario.is_some_and(|(s, _)| !s.stall.is_empty()) {
+        return Ok(None);
+    }
+    let faults = match scenario {
+        Some((s, origin)) => Some(plant::faults::Faults::new(s, origin, params, a.rate_hz)?),
+        None => None,
+    };
+    let loop_spec = reference::LoopSpec {
+        excitation: plant::Excitation::Sine { amplitude_m: a.amplitude_mm * 1e-3, freq_hz: a.freq_hz },
+        mode,
+        rate_hz: a.rate_hz,
+        ticks: summary.cycles,
+        safe_torque_nm: 0.0,
+        faults,
+    };
+    let (digest, _) = reference::lockstep_digest(params, loop_spec);
+    Ok(Some(format!("{:016x}", digest.0) == summary.plant.channels_digest))
 }
 
 /// The controller's mode: sine's torque is the paper's procedure, searched in process, unless

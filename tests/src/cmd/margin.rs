@@ -1,0 +1,178 @@
+//! `hil margin`: the sweep, its table printed and its report written.
+
+use anyhow::{Result, anyhow};
+use bridge::cli::bad_input;
+use controller::Mode;
+use controller::cli::ModeName;
+use plant::faults::{Distribution, Scenario};
+
+use crate::cli::{JitterShape, MarginArgs};
+use crate::launch;
+use crate::margin::{self, Dimension, MarginReport, MarginSpec};
+use crate::session::{self, ControllerSpec};
+
+/// Runs the sweep; exits 2 on bad flags or a bad scenario before any run.
+pub fn main(a: &MarginArgs) -> Result<()> {
+    let (dimension, values) = dimension(a)?;
+    let params = match &a.config {
+        Some(p) => plant::Params::load(p).map_err(bad_input)?,
+        None => plant::Params::table3(),
+    };
+    let base = match &a.faults {
+        Some(p) => Scenario::load(p).map_err(bad_input)?,
+        None => Scenario::default(),
+    };
+    if a.freq_hz * 2.0 >= a.rate_hz {
+        return Err(bad_input(anyhow!("--freq-hz must be below half of --rate-hz")));
+    }
+    if a.measure_periods >= a.periods {
+        return Err(bad_input(anyhow!("--measure-periods must be below --periods")));
+    }
+    let mode = a.controller.mode(ModeName::Adaptive, a.freq_hz).map_err(bad_input)?;
+    let (controller, name) = match &a.controller_cmd {
+        Some(cmd) => (ControllerSpec::Command(cmd.clone()), cmd.clone()),
+        None => {
+            let args = session::controller_args(&mode);
+            (ControllerSpec::Ours(args.clone()), format!("controller run {}", args.join(" ")))
+        }
+    };
+    check_values(&dimension, &values, &base, &params, a.rate_hz)?;
+    let dir = match &a.out {
+        Some(d) => d.clone(),
+        None => launch::fresh_run_dir(std::path::Path::new("runs"), "margin-")?,
+    };
+    let spec = MarginSpec {
+        dimension: dimension.clone(),
+        values,
+        base,
+        freq_hz: a.freq_hz,
+        amplitude_mm: a.amplitude_mm,
+        rate_hz: a.rate_hz,
+        realtime: a.realtime,
+        wait: a.wait,
+        periods: a.periods,
+        measure_periods: a.measure_periods,
+        threshold: a.threshold,
+        controller,
+        config: a.config.clone(),
+        dir: dir.clone(),
+    };
+    let theory = match (&dimension, &mode, &a.controller_cmd) {
+        (Dimension::DelayMs, Mode::Adaptive(cfg), None) => {
+            margin::delay_theory(&params, cfg, a.freq_hz, a.amplitude_mm * 1e-3, a.rate_hz)
+        }
+        _ => None,
+    };
+    let points = margin::sweep(&spec, &params)?;
+    let (found, beyond) = margin::margin(&points);
+    let report = MarginReport {
+        dimension: dimension.name().to_string(),
+        channel: match &dimension {
+            Dimension::Noise(c) => Some(c.clone()),
+            _ => None,
+        },
+        freq_hz: a.freq_hz,
+        amplitude_mm: a.amplitude_mm,
+        rate_hz: a.rate_hz,
+        lockstep: !a.realtime,
+        threshold: a.threshold,
+        run_s: margin::run_s(&spec),
+        controller: name,
+        margin: found,
+        margin_beyond_sweep: beyond,
+        theory,
+        points,
+    };
+    print(&report);
+    let path = dir.join("margin.json");
+    bridge::files::write_json(&path, &report)?;
+    if let Some(p) = &a.json {
+        bridge::files::write_json(p, &report)?;
+    }
+    println!("results: {}", path.display());
+    Ok(())
+}
+
+/// Each value's scenario loads as the plant will load it.
+fn check_values(d: &Dimension, values: &[f64], base: &Scenario, params: &plant::Params, rate_hz: f64) -> Result<()> {
+    for &v in values {
+        let s = d.apply(base, v);
+        Scenario::from_toml(&s.to_toml(), "the swept scenario").map_err(bad_input)?;
+        plant::faults::Faults::new(&s, "the swept scenario", params, rate_hz).map_err(bad_input)?;
+    }
+    Ok(())
+}
+
+/// The one dimension given, and its values.
+fn dimension(a: &MarginArgs) -> Result<(Dimension, Vec<f64>)> {
+    let shape = match a.jitter_distribution {
+        JitterShape::Uniform => Distribution::Uniform,
+        JitterShape::Normal => Distribution::Normal,
+    };
+    if !bridge::Channels::NAMES.contains(&a.channel.as_str()) {
+        let names = bridge::Channels::NAMES.join(", ");
+        return Err(bad_input(anyhow!("--channel {}: no such channel (one of {names})", a.channel)));
+    }
+    let given: Vec<(Dimension, &Vec<f64>)> = [
+        (Dimension::DelayMs, &a.delay_ms),
+        (Dimension::JitterMs(shape), &a.jitter_ms),
+        (Dimension::Drop, &a.drop),
+        (Dimension::Noise(a.channel.clone()), &a.noise),
+    ]
+    .into_iter()
+    .filter(|(_, v)| !v.is_empty())
+    .collect();
+    match given.as_slice() {
+        [(d, v)] => Ok((d.clone(), v.to_vec())),
+        _ => Err(bad_input(anyhow!("give exactly one of --delay-ms, --jitter-ms, --drop, --noise (a list of values)"))),
+    }
+}
+
+fn print(r: &MarginReport) {
+    let how = if r.lockstep { "lock-step" } else { "real time" };
+    let what = match &r.channel {
+        Some(c) => format!("{} on {c}", r.dimension),
+        None => r.dimension.clone(),
+    };
+    println!(
+        "margin: {what} at {} Hz, {} mm, {} Hz ticks, {how}, {:.1} s a run; converged: fundamental below {} % of k·X",
+        r.freq_hz,
+        r.amplitude_mm,
+        r.rate_hz,
+        r.run_s,
+        100.0 * r.threshold
+    );
+    println!("  controller: {}", r.controller);
+    println!(
+        "  {:>10}  {:>9}  {:>13}  {:>9}  {:>10}  {:>9}",
+        r.dimension, "RMS red.", "fund. red.", "converged", "converge s", "peak N·m"
+    );
+    for p in &r.points {
+        let at = p.converge_s.map_or("never".to_string(), |s| format!("{s:.2}"));
+        println!(
+            "  {:>10}  {:>8.2}x  {:>12.1}x  {:>9}  {:>10}  {:>9.3}",
+            p.value,
+            p.rms_reduction,
+            p.fundamental_reduction,
+            if p.converged { "yes" } else { "NO" },
+            at,
+            p.peak_torque_nm
+        );
+    }
+    match (r.margin, r.margin_beyond_sweep) {
+        (Some(m), false) => println!("  margin: {} = {m} (the next value does not converge)", r.dimension),
+        (Some(m), true) => println!("  margin: beyond the sweep (every value converged, up to {m})"),
+        (None, _) => println!("  margin: none (the first value does not converge)"),
+    }
+    if let Some(t) = &r.theory {
+        println!(
+            "  theory (Ĝ held): G/Ĝ = {:.3} at {:+.1}°, μ = {}: converges while 360·f·τ < {:+.1}° + acos(μ·ρ/2) = {:.1}°, i.e. τ < {:.2} ms",
+            t.ratio,
+            t.phase_error_deg,
+            t.gain,
+            t.phase_error_deg,
+            t.phase_error_deg + t.limit_deg,
+            t.margin_ms
+        );
+    }
+}
