@@ -11,6 +11,8 @@
 //! - [`measure`], [`sim`]: the paper's measures of transmitted force, one operating point in
 //!   process, and the search for the cancelling torque.
 //! - [`realtime`]: the real-time loop that ticks the model behind the bridge (`plant run`).
+//! - [`faults`]: the faults that loop injects (`plant run --faults`).
+//! - [`random`]: the seeded generator of the sensor noise and the injected faults.
 #![doc = include_str!("../MODEL.md")]
 
 pub mod drive;

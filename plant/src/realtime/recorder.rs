@@ -6,6 +6,10 @@ use bridge::summary::{ForceSummary, PeriodRecord};
 
 use crate::measure::{self, Harmonic};
 
+/// How close to zero a displacement sample counts as on the zero crossing, m (far above the
+/// rounding of x = X·sin(2πft), far below one tick's travel).
+const CROSSING_M: f64 = 1e-12;
+
 /// Measures the transmitted force and the applied torque: over whole periods after settling
 /// (restarted when the excitation frequency changes), and period by period. Preallocated.
 pub(super) struct ForceRecorder {
@@ -48,8 +52,11 @@ impl ForceRecorder {
     /// start, where the controller's demand for it was evaluated, so its phase is the demand's.
     #[inline]
     pub fn push(&mut self, t: f64, dt: f64, x: f64, freq_now: f64, force: f64, torque: f64) {
-        // Period by period, between upward zero crossings of x.
-        if self.last_x < 0.0 && x >= 0.0 {
+        // Period by period, between upward zero crossings of x. A sample that falls on the
+        // crossing reads ±1e-20 m or so: within CROSSING_M it is the crossing (else rounding
+        // would make one period a tick long and the next a tick short, and their fundamentals
+        // leak the force's harmonics).
+        if self.last_x < -CROSSING_M && x >= -CROSSING_M {
             if let Some(last) = self.last_crossing_s {
                 let (f, q) = (self.period_force.summary(), self.period_torque.summary());
                 let record = PeriodRecord {
