@@ -234,15 +234,31 @@ fn viz_experiment_records_the_sweeps_and_the_bode_plots() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let out = Command::new(bin("plant")).args(["linear", "--json", linear.to_str().unwrap()]).output().unwrap();
     assert!(out.status.success());
+    let margin = dir.join("margin.json");
+    let out = Command::new(bin("hil"))
+        .args(["margin", "--delay-ms", "0,12", "--periods", "40", "--measure-periods", "10", "--rate-hz", "2000"])
+        .args(["--out", dir.join("m").to_str().unwrap(), "--json", margin.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let rrd = dir.join("experiments.rrd");
+    let files = [&passive, &linear, &margin].map(|p| p.to_str().unwrap().to_string());
     let out = Command::new(bin("viz"))
-        .args(["experiment", passive.to_str().unwrap(), linear.to_str().unwrap(), "--save", rrd.to_str().unwrap()])
+        .arg("experiment")
+        .args(files)
+        .args(["--save", rrd.to_str().unwrap()])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     verify(&rrd);
     let printed = entities(&rrd);
-    for path in ["passive/rms_kN_per_mm", "bode/torque/eq6_compliant_Nm_per_m", "bode/force/eq7_compliant_N_per_m"] {
+    for path in [
+        "passive/rms_kN_per_mm",
+        "bode/torque/eq6_compliant_Nm_per_m",
+        "bode/force/eq7_compliant_N_per_m",
+        "margin/delay_ms/20Hz/fundamental_reduction_dB",
+        "margin/delay_ms/20Hz/converged",
+    ] {
         assert!(printed.contains(path), "{path} not in the recording");
     }
 }

@@ -1,5 +1,6 @@
 //! `viz experiment`: the experiments' sweeps (`hil experiment ... --json`) and the linear
-//! analysis' Bode data (`plant linear --json`) as a recording, on a frequency timeline.
+//! analysis' Bode data (`plant linear --json`) as a recording, on a frequency timeline; and the
+//! margin curves of `hil margin --json`, on a timeline of the swept value.
 
 use std::path::Path;
 
@@ -10,15 +11,49 @@ use serde_json::Value;
 /// The frequency timeline, in mHz (a sequence: Rerun's timelines are time or sequence).
 const TIMELINE: &str = "frequency_mHz";
 
+/// The timeline of `hil margin`'s curves: the swept value in thousandths of its unit (ms: µs;
+/// a probability: per mille).
+const SWEEP_TIMELINE: &str = "swept_value_milli";
+
 fn series(rec: &RecordingStream, path: &str, points: &[(f64, f64)]) -> Result<()> {
+    series_on(rec, TIMELINE, path, points)
+}
+
+/// Points (x, y) on `timeline`, x in thousandths.
+fn series_on(rec: &RecordingStream, timeline: &'static str, path: &str, points: &[(f64, f64)]) -> Result<()> {
     if points.is_empty() {
         return Ok(());
     }
-    let freqs = points.iter().map(|p| (p.0 * 1e3).round() as i64);
+    let xs = points.iter().map(|p| (p.0 * 1e3).round() as i64);
     rec.send_columns(
         path,
-        [TimeColumn::new_sequence(TIMELINE, freqs)],
+        [TimeColumn::new_sequence(timeline, xs)],
         rerun::Scalars::new(points.iter().map(|p| p.1)).columns_of_unit_batches()?,
+    )?;
+    Ok(())
+}
+
+/// `hil margin --json`: its curves under `margin/<dimension>/<freq>Hz/`, so that the sweeps of
+/// several frequencies overlay.
+fn log_margin(rec: &RecordingStream, v: &Value, points: &[Value]) -> Result<()> {
+    let dimension = v.get("dimension").and_then(Value::as_str).unwrap_or("value");
+    let base = format!("margin/{dimension}/{}Hz", num(v, "freq_hz").unwrap_or(0.0));
+    let db = |r: &Value| Some((num(r, "value")?, 20.0 * num(r, "fundamental_reduction")?.log10()));
+    series_on(
+        rec,
+        SWEEP_TIMELINE,
+        &format!("{base}/fundamental_reduction_dB"),
+        &points.iter().filter_map(db).collect::<Vec<_>>(),
+    )?;
+    for key in ["rms_reduction", "converge_s", "peak_torque_nm"] {
+        series_on(rec, SWEEP_TIMELINE, &format!("{base}/{key}"), &column(points, "value", key))?;
+    }
+    let converged = |r: &Value| Some((num(r, "value")?, f64::from(u8::from(r.get("converged")?.as_bool()?))));
+    series_on(
+        rec,
+        SWEEP_TIMELINE,
+        &format!("{base}/converged"),
+        &points.iter().filter_map(converged).collect::<Vec<_>>(),
     )?;
     Ok(())
 }
@@ -75,6 +110,10 @@ pub fn log_file(rec: &RecordingStream, path: &Path) -> Result<&'static str> {
         )?;
         return Ok("active sweep");
     }
+    if let (Some(points), Some(_)) = (v.get("points").and_then(Value::as_array), v.get("dimension")) {
+        log_margin(rec, &v, points)?;
+        return Ok("margin sweep");
+    }
     if let Some(bode) = v.get("bode").and_then(Value::as_array) {
         // `plant linear --json`
         series(
@@ -101,5 +140,5 @@ pub fn log_file(rec: &RecordingStream, path: &Path) -> Result<&'static str> {
         series(rec, "bode/phase/eq7_deg", &column(bode, "freq_hz", "passive_force_phase_deg"))?;
         return Ok("linear analysis (Bode data of eqs 6, 7, 10, 11)");
     }
-    bail!("{}: neither `hil experiment` nor `plant linear` results", path.display())
+    bail!("{}: neither `hil experiment`, `hil margin` nor `plant linear` results", path.display())
 }
