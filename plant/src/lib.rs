@@ -11,10 +11,11 @@
 //! - [`measure`], [`sim`]: the paper's measures of transmitted force, one operating point in
 //!   process, and the search for the cancelling torque.
 //! - [`realtime`]: the real-time loop that ticks the model behind the bridge (`plant run`).
-//! - [`faults`]: the faults that loop injects (`plant run --faults`).
+//! - [`faults`]: the faults that loop injects (`plant run --faults`); [`cli`]: their flags.
 //! - [`random`]: the seeded generator of the sensor noise and the injected faults.
 #![doc = include_str!("../MODEL.md")]
 
+pub mod cli;
 pub mod drive;
 pub mod excitation;
 pub mod faults;

@@ -164,10 +164,8 @@ struct RunArgs {
     /// state) instead of flagging it.
     #[arg(long)]
     stop_outside_envelope: bool,
-    /// Inject the faults of this scenario file (TOML; README, "Injected faults"): delays, jitter
-    /// and drops of the commands, faulty sensors, stalls of the controller's input.
-    #[arg(long)]
-    faults: Option<PathBuf>,
+    #[command(flatten)]
+    faults: plant::cli::FaultArgs,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -381,10 +379,8 @@ fn run_config(a: &RunArgs, params: &Params) -> Result<(RunConfig, plant::Excitat
     if a.tick_log && (a.out.is_none() || a.duration_s <= 0.0) {
         return Err(bad("--tick-log needs --out (its folder) and --duration-s (its length)".to_string()));
     }
-    let faults = match &a.faults {
-        Some(path) => {
-            let scenario = plant::faults::Scenario::load(path).map_err(bad_input)?;
-            let origin = path.display().to_string();
+    let faults = match a.faults.scenario().map_err(bad_input)? {
+        Some((scenario, origin)) => {
             Some(plant::faults::Faults::new(&scenario, &origin, params, a.rate_hz).map_err(bad_input)?)
         }
         None => None,

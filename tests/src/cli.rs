@@ -149,9 +149,9 @@ pub struct RunArgs {
     /// `HIL_WAIT`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, and `HIL_ON_PLANT_END=exit`).
     #[arg(long, value_name = "CMD ARGS")]
     pub controller_cmd: Option<String>,
-    /// Inject the faults of this scenario file into the plant (TOML; README, "Injected faults").
-    #[arg(long)]
-    pub faults: Option<PathBuf>,
+    /// Faults the plant injects: a scenario file and the common cases as flags.
+    #[command(flatten)]
+    pub faults: plant::cli::FaultArgs,
 }
 
 /// Where the loop's processes and viz run, for `hil run` and `hil stress`.

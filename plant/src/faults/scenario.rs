@@ -15,7 +15,7 @@ use super::FaultError;
 pub const MAX_DELAY_S: f64 = 1.0;
 
 /// What the plant injects.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Seed of every random draw (drops, jitter, noise, dropouts): the same seed gives the same
@@ -35,6 +35,13 @@ pub struct Scenario {
 
 fn default_seed() -> u64 {
     1
+}
+
+impl Default for Scenario {
+    /// Nothing injected, seed 1 (as a file with no keys).
+    fn default() -> Self {
+        Self { seed: default_seed(), command: None, sensors: BTreeMap::new(), stall: Vec::new() }
+    }
 }
 
 /// What the drive does at a tick with no new command.
@@ -191,6 +198,8 @@ impl Scenario {
                 bridge::latency::parse_hgrm(&text).map_err(|message| FaultError::Hgrm { path: name, message })?;
             // µs in the file, s here.
             c.jitter_table = table.into_iter().map(|(us, q)| (us * 1e-6, q)).collect();
+            // Absolute, so that the scenario written elsewhere (a run folder) still finds it.
+            c.jitter_hgrm = Some(std::path::absolute(&file).unwrap_or(file));
         }
         Ok(s)
     }

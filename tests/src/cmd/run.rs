@@ -47,15 +47,11 @@ pub fn main(a: &RunArgs) -> Result<()> {
     if let Some(c) = &a.config {
         plant_args.extend(["--config".into(), c.display().to_string()]);
     }
-    let scenario = match &a.faults {
-        Some(path) => {
-            let s = plant::faults::Scenario::load(path).map_err(bad_input)?;
-            plant::faults::Faults::new(&s, &path.display().to_string(), &params, a.rate_hz).map_err(bad_input)?;
-            plant_args.extend(["--faults".into(), path.display().to_string()]);
-            Some((s, path.display().to_string()))
-        }
-        None => None,
-    };
+    let scenario = a.faults.scenario().map_err(bad_input)?;
+    if let Some((s, origin)) = &scenario {
+        plant::faults::Faults::new(s, origin, &params, a.rate_hz).map_err(bad_input)?;
+    }
+    plant_args.extend(a.faults.to_args());
     let spec = RunSpec {
         namespace,
         dir: dir.clone(),
