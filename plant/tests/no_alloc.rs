@@ -28,8 +28,12 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// The count is global: the tests take turns.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 #[test]
 fn a_tick_allocates_nothing() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     let mut p = Params::table3();
     p.sensors.load_cell_noise_n = 1.0;
     p.sensors.resolver_quantisation = true;
@@ -44,4 +48,31 @@ fn a_tick_allocates_nothing() {
     let after = ALLOCATIONS.load(Ordering::Relaxed);
     assert_eq!(after - before, 0);
     assert!(force.summary().rms > 0.0);
+}
+
+#[test]
+fn the_fault_layer_allocates_nothing_per_tick() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    use bridge::latency::LatencyHistogram;
+    use plant::faults::{Faults, Scenario};
+    let text = "[command]\ndelay_ms = 2\njitter_ms = 0.5\ndrop = 0.01\nburst_enter = 0.01\nduplicate = 0.05\n\
+                reorder = 0.05\n[sensors.load_cell_force_n]\nnoise = 5.0\ndelay_ticks = 3\nquantisation_bits = 12\n\
+                saturation = [-5000.0, 5000.0]\ndropout = 0.01\n[[stall]]\nat_s = 0.5\nduration_s = 0.1\n";
+    let scenario = Scenario::from_toml(text, "test").unwrap();
+    let mut faults = Faults::new(&scenario, "test", &Params::table3(), 10_000.0).unwrap();
+    let mut delays = LatencyHistogram::new();
+    let channels = bridge::Channels { load_cell_force_n: 100.0, ..bridge::Channels::default() };
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let mut delivered = 0u64;
+    for k in 1..20_000u64 {
+        let t = k as f64 * 1e-4;
+        let c = bridge::Command { seq: k, answers_seq: k - 1, torque_demand_nm: 1.0, ..bridge::Command::default() };
+        delivered += u64::from(faults.command(k, Some(c), t, &mut delays).is_some());
+        let read = faults.sensors(&channels, t);
+        assert!(read.load_cell_force_n.is_finite());
+        faults.withhold(t);
+    }
+    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    assert_eq!(after - before, 0);
+    assert!(delivered > 10_000 && faults.withheld() == 1000, "{delivered} {}", faults.withheld());
 }

@@ -114,8 +114,8 @@ pub struct MarginPoint {
     pub fundamental_reduction: f64,
     /// Whether the fundamental over the measured periods is below the threshold.
     pub converged: bool,
-    /// From the start until every later period's fundamental is below the threshold, s (none if
-    /// it never got there).
+    /// From the start until the mean fundamental of every later window of `measure_periods`
+    /// periods is below the threshold, s (none if it did not converge).
     pub converge_s: Option<f64>,
     /// The largest |torque| the drive applied, N·m.
     pub peak_torque_nm: f64,
@@ -230,7 +230,7 @@ pub fn sweep(spec: &MarginSpec, params: &plant::Params) -> Result<Vec<MarginPoin
     for (i, &value) in spec.values.iter().enumerate() {
         bar.set_message(format!("{} = {value}", spec.dimension.name()));
         let s = run_one(spec, i, value)?;
-        points.push(point(&s, value, spring_n * spec.threshold)?);
+        points.push(point(&s, value, spring_n * spec.threshold, spec.measure_periods as usize)?);
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -287,17 +287,13 @@ fn run_one(spec: &MarginSpec, i: usize, value: f64) -> Result<RunSummary> {
     Ok(s)
 }
 
-/// A run's figures against the threshold `threshold_n` (N of force fundamental).
-fn point(s: &RunSummary, value: f64, threshold_n: f64) -> Result<MarginPoint> {
+/// A run's figures against the threshold `threshold_n` (N of force fundamental), its
+/// convergence time over windows of `window` periods.
+fn point(s: &RunSummary, value: f64, threshold_n: f64, window: usize) -> Result<MarginPoint> {
     let Some(f) = &s.force else { bail!("run {} measured no force (too short?)", s.dir) };
     let periods = PeriodRecord::read_csv(&Path::new(&s.dir).join(PeriodRecord::FILE))?;
     let converged = f.net.net_force_fundamental_n < threshold_n;
-    // From the end of the last period above the threshold on, every period is below it.
-    let converge_s = match periods.iter().rposition(|p| p.force_fundamental_n >= threshold_n) {
-        _ if !converged => None,
-        Some(i) => Some(periods[i].end_s),
-        None => Some(0.0),
-    };
+    let converge_s = converged.then(|| converge_s(&periods, threshold_n, window));
     Ok(MarginPoint {
         value,
         rms_reduction: f.net.rms_reduction,
@@ -309,9 +305,31 @@ fn point(s: &RunSummary, value: f64, threshold_n: f64) -> Result<MarginPoint> {
     })
 }
 
+/// The end of the first period of the last window of `window` periods whose mean fundamental
+/// is at or above `threshold_n`: from there on every window is below it (0 if none was above).
+/// A window, not a period: one period's fundamental is noisy where commands jitter or drop.
+fn converge_s(periods: &[PeriodRecord], threshold_n: f64, window: usize) -> f64 {
+    let window = window.clamp(1, periods.len().max(1));
+    let means = periods.windows(window).map(|w| w.iter().map(|p| p.force_fundamental_n).sum::<f64>() / w.len() as f64);
+    match means.collect::<Vec<_>>().iter().rposition(|&m| m >= threshold_n) {
+        Some(j) => periods[j].end_s,
+        None => 0.0,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn convergence_is_the_end_of_the_last_window_above_the_threshold() {
+        let p = |end_s: f64, f: f64| PeriodRecord { end_s, force_fundamental_n: f, ..PeriodRecord::default() };
+        // A decay with one noisy period after it: windows of 3 ride over the spike.
+        let periods = [p(0.1, 9.0), p(0.2, 5.0), p(0.3, 1.0), p(0.4, 0.5), p(0.5, 2.5), p(0.6, 0.2), p(0.7, 0.1)];
+        assert_eq!(converge_s(&periods, 2.0, 3), 0.2);
+        assert_eq!(converge_s(&periods, 2.0, 1), 0.5);
+        assert_eq!(converge_s(&periods, 10.0, 3), 0.0);
+    }
 
     fn at(value: f64, converged: bool) -> MarginPoint {
         MarginPoint {
