@@ -84,6 +84,49 @@ pub struct CommandFaultCounts {
     pub missing: String,
 }
 
+impl FaultSummary {
+    /// What was injected, in lines for a terminal (`plant run` and `hil run` print them);
+    /// `injected_delay` is the summary's `latency_ns.injected_delay`.
+    pub fn lines(&self, injected_delay: &Percentiles) -> Vec<String> {
+        let mut out = vec![format!(
+            "faults injected ({}, seed {}), none of them counted as the transport's:",
+            self.scenario, self.seed
+        )];
+        if let Some(c) = &self.command {
+            out.push(format!(
+                "  commands: {} entered, {} dropped, {} dropped in {} bursts, {} duplicated, {} reordered, {} superseded, {} delivered, {} in flight; {} ticks without a new command ({})",
+                c.entered,
+                c.dropped,
+                c.burst_dropped,
+                c.bursts,
+                c.duplicated,
+                c.reordered,
+                c.superseded,
+                c.delivered,
+                c.in_flight,
+                c.empty_ticks,
+                c.missing
+            ));
+            out.push(format!(
+                "  injected delay: {} ticks fixed; p50 {:.3} ms, max {:.3} ms (apart from the measured round trip)",
+                c.delay_ticks,
+                injected_delay.p50 as f64 * 1e-6,
+                injected_delay.max as f64 * 1e-6
+            ));
+        }
+        for c in &self.sensors {
+            out.push(format!(
+                "  {}: faulty in {} samples ({} dropouts, {} saturated, {} stuck)",
+                c.channel, c.samples, c.dropouts, c.saturated, c.stuck
+            ));
+        }
+        if self.samples_withheld > 0 {
+            out.push(format!("  controller's input stalled: {} samples withheld", self.samples_withheld));
+        }
+        out
+    }
+}
+
 impl CommandFaultCounts {
     /// Whether the counts add up: every command that entered the path was delivered,
     /// superseded, dropped or is in flight.

@@ -467,6 +467,11 @@ fn print_run_summary(s: &bridge::summary::PlantSummary) {
             s.outages, s.broken_s, s.longest_outage_s, s.controller_deaths
         );
     }
+    if let Some(f) = &s.faults {
+        for line in f.lines(&s.latency_ns.injected_delay) {
+            println!("plant: {line}");
+        }
+    }
     if let Some(r) = s.lockstep_steps_per_s {
         println!("plant: lock-step {:.0} steps/s; channels digest {}", r, s.channels_digest);
     }

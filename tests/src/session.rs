@@ -405,7 +405,9 @@ pub fn print(s: &RunSummary) {
         print_accounting(a);
     }
     if let Some(f) = &s.plant.faults {
-        print_faults(f, &s.latency_ns.injected_delay);
+        for line in f.lines(&s.latency_ns.injected_delay) {
+            println!("  {line}");
+        }
     }
     print_latency(&s.latency_ns);
     if let Some(e) = &s.viz_error {
@@ -462,42 +464,6 @@ fn print_latency(l: &PlantLatency) {
             us(p.max),
             p.count
         );
-    }
-}
-
-/// What the injected faults did.
-fn print_faults(f: &bridge::summary::FaultSummary, delay: &Percentiles) {
-    println!("  faults injected ({}, seed {}), none of them counted as the transport's:", f.scenario, f.seed);
-    if let Some(c) = &f.command {
-        println!(
-            "    commands: {} entered, {} dropped, {} dropped in {} bursts, {} duplicated, {} reordered, {} superseded, {} delivered, {} in flight; {} ticks without a new command ({})",
-            c.entered,
-            c.dropped,
-            c.burst_dropped,
-            c.bursts,
-            c.duplicated,
-            c.reordered,
-            c.superseded,
-            c.delivered,
-            c.in_flight,
-            c.empty_ticks,
-            c.missing
-        );
-        println!(
-            "    injected delay: {} ticks fixed; p50 {:.3} ms, max {:.3} ms (apart from the round trip below)",
-            c.delay_ticks,
-            delay.p50 as f64 * 1e-6,
-            delay.max as f64 * 1e-6
-        );
-    }
-    for c in &f.sensors {
-        println!(
-            "    {}: faulty in {} samples ({} dropouts, {} saturated, {} stuck)",
-            c.channel, c.samples, c.dropouts, c.saturated, c.stuck
-        );
-    }
-    if f.samples_withheld > 0 {
-        println!("    controller's input stalled: {} samples withheld", f.samples_withheld);
     }
 }
 
