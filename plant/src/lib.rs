@@ -3,7 +3,8 @@
 //! parallel with a flex plate, shaken by a test machine, with a load cell measuring the
 //! transmitted force.
 //!
-//! - [`params`]: the parameters (Table 3 as default), loaded from TOML and validated.
+//! - [`params`]: the parameters (Table 3 as default), loaded from TOML and validated
+//!   ([`config_file`]: reading the TOML files, one error for all).
 //! - [`linear`]: the linear analysis of Section 2 (eqs 1-14).
 //! - [`model`]: the nonlinear model of Section 4 (eqs 15-27), integrated at a fixed step.
 //! - [`excitation`]: the test machine's displacement.
@@ -16,6 +17,7 @@
 #![doc = include_str!("../MODEL.md")]
 
 pub mod cli;
+pub mod config_file;
 pub mod drive;
 pub mod excitation;
 pub mod faults;

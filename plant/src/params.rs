@@ -13,24 +13,9 @@ use serde::{Deserialize, Serialize};
 /// Why a parameter set could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum ParamError {
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// The file is not valid TOML for this schema (unknown key, wrong type, ...).
-    #[error("{path}:{line}: {message}")]
-    Parse {
-        /// The file.
-        path: String,
-        /// 1-based line of the offending key or value.
-        line: usize,
-        /// The parser's message, on one line.
-        message: String,
-    },
+    /// The file could not be read, or is not valid TOML for this schema.
+    #[error(transparent)]
+    File(#[from] crate::config_file::FileError),
     /// A value is out of its physical range.
     #[error("parameter `{field}` {rule}, got {value}")]
     Invalid {
@@ -41,12 +26,6 @@ pub enum ParamError {
         /// The value found.
         value: f64,
     },
-}
-
-/// A TOML error of `text` as its 1-based line and its message on one line.
-pub(crate) fn toml_error(e: &toml::de::Error, text: &str) -> (usize, String) {
-    let line = e.span().map_or(1, |s| 1 + text[..s.start.min(text.len())].matches('\n').count());
-    (line, e.message().replace('\n', " "))
 }
 
 /// The flex plate (the strut stiffness in the helicopter), eq 26.
@@ -341,17 +320,13 @@ impl Params {
 
     /// Reads and validates a TOML parameter file.
     pub fn load(path: &Path) -> Result<Self, ParamError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ParamError::Io { path: path.display().to_string(), source })?;
+        let text = crate::config_file::read(path)?;
         Self::from_toml(&text, &path.display().to_string())
     }
 
     /// Parses and validates TOML text; `origin` names it in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ParamError> {
-        let params: Params = toml::from_str(text).map_err(|e| {
-            let (line, message) = toml_error(&e, text);
-            ParamError::Parse { path: origin.to_string(), line, message }
-        })?;
+        let params: Params = crate::config_file::parse(text, origin)?;
         params.validate()?;
         Ok(params)
     }

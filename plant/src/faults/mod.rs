@@ -32,24 +32,9 @@ use sensor_path::{Quantiser, SensorPath};
 /// Why a scenario could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum FaultError {
-    /// A file could not be read.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// The file is not valid TOML for a scenario (unknown key, wrong type, ...).
-    #[error("{path}:{line}: {message}")]
-    Parse {
-        /// The file.
-        path: String,
-        /// 1-based line.
-        line: usize,
-        /// The parser's message, on one line.
-        message: String,
-    },
+    /// A file could not be read, or is not valid TOML for a scenario (unknown key, wrong type).
+    #[error(transparent)]
+    File(#[from] crate::config_file::FileError),
     /// The jitter's `.hgrm` file is not a percentile distribution.
     #[error("{path}: {message}")]
     Hgrm {

@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use bridge::Channels;
 
 use super::FaultError;
+use crate::config_file;
 
 /// The longest injected delay (fixed plus jitter), s: the delay line is allocated before the run.
 pub const MAX_DELAY_S: f64 = 1.0;
@@ -184,16 +185,14 @@ pub struct InputStall {
 impl Scenario {
     /// Reads, parses and checks a scenario file (and the `.hgrm` file it names, if any).
     pub fn load(path: &Path) -> Result<Self, FaultError> {
-        let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| FaultError::Io { path: origin.clone(), source })?;
-        let mut s = Self::from_toml(&text, &origin)?;
+        let text = config_file::read(path)?;
+        let mut s = Self::from_toml(&text, &path.display().to_string())?;
         if let Some(c) = &mut s.command
             && let Some(hgrm) = &c.jitter_hgrm
         {
             let file = path.parent().unwrap_or(Path::new(".")).join(hgrm);
             let name = file.display().to_string();
-            let text =
-                std::fs::read_to_string(&file).map_err(|source| FaultError::Io { path: name.clone(), source })?;
+            let text = config_file::read(&file)?;
             let table =
                 bridge::latency::parse_hgrm(&text).map_err(|message| FaultError::Hgrm { path: name, message })?;
             // µs in the file, s here.
@@ -206,10 +205,7 @@ impl Scenario {
 
     /// Parses and checks TOML text; `origin` names it in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, FaultError> {
-        let s: Self = toml::from_str(text).map_err(|e| {
-            let (line, message) = crate::params::toml_error(&e, text);
-            FaultError::Parse { path: origin.to_string(), line, message }
-        })?;
+        let s: Self = config_file::parse(text, origin)?;
         s.validate()?;
         Ok(s)
     }
