@@ -187,3 +187,21 @@ fn on_the_clock_an_added_200_us_is_two_ticks_at_10_khz_kept_apart_from_the_round
     assert_eq!(s["latency_ns"]["round_trip"]["count"], s["plant"]["commands_received"]);
     assert_eq!(s["accounting"]["accounted"], true);
 }
+
+#[test]
+fn jitter_drawn_from_a_recorded_hgrm_follows_its_distribution() {
+    let dir = scratch("inject-hgrm");
+    // A "network" whose latency is uniform from 1 to 2 ms, as an HdrHistogram percentile file.
+    let mut h = bridge::latency::LatencyHistogram::new();
+    for us in 1000..=2000u64 {
+        h.record(us * 1000);
+    }
+    h.write_hgrm(&dir.join("net.hgrm")).unwrap();
+    let s = run_with(&dir, "hgrm", "seed = 2\n[command]\njitter_hgrm = \"net.hgrm\"\n", "1", &[]);
+    assert_eq!(s["lockstep_identical"], true, "{s}");
+    let d = &s["latency_ns"]["injected_delay"];
+    let (min, p50, max) = (d["min"].as_u64().unwrap(), d["p50"].as_u64().unwrap(), d["max"].as_u64().unwrap());
+    // Whole ticks of 0.1 ms, nearest to the draw.
+    assert!(min >= 990_000 && max <= 2_010_000, "{d}");
+    assert!((1_400_000..=1_600_000).contains(&p50), "{d}");
+}
