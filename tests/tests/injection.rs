@@ -105,6 +105,7 @@ fn a_misspelt_key_or_a_bad_value_exits_2_naming_it() {
         ("[command]\ndrop = 2\n", "command.drop"),
         ("[sensors.load_cel_force_n]\nnoise = 1\n", "load_cel_force_n"),
         ("[sensors.motor_speed_rad_per_s]\nquantisation_bits = 8\n", "quantisation_range"),
+        ("[command]\ndelay_ticks = 1000000000000\n", "delay_ticks"),
     ] {
         std::fs::write(&bad, text).unwrap();
         for bin_args in [

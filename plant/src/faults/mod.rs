@@ -117,12 +117,17 @@ impl Faults {
     /// The scenario `origin` (its file) for a run at `rate_hz` of the rig `params`.
     pub fn new(scenario: &Scenario, origin: &str, params: &Params, rate_hz: f64) -> Result<Self, FaultError> {
         let seed = scenario.seed;
+        if let Some(c) = &scenario.command {
+            let longest_s = c.fixed_delay_ticks(rate_hz) as f64 / rate_hz + c.max_jitter_s();
+            within_delay_line("command.delay_ms, delay_ticks or the jitter", longest_s)?;
+        }
         let command = scenario.command.as_ref().map(|c| CommandPath::new(c, rate_hz, seed));
         let mut channels = Vec::new();
         for (name, cfg) in &scenario.sensors {
             let Some(index) = Channels::NAMES.iter().position(|n| n == name) else {
                 return Err(FaultError::Channel { name: name.clone() });
             };
+            within_delay_line(&format!("sensors.{name}.delay_ticks"), cfg.delay_ticks(rate_hz) as f64 / rate_hz)?;
             let quantiser = match cfg.quantisation_bits {
                 Some(bits) => Some(Quantiser::new(bits, quantisation_range(name, cfg, params)?)),
                 None => None,
@@ -190,6 +195,14 @@ impl Faults {
             samples_withheld: self.withheld,
         }
     }
+}
+
+/// A delay the delay lines can hold ([`scenario::MAX_DELAY_S`]), or an error naming `field`.
+fn within_delay_line(field: &str, delay_s: f64) -> Result<(), FaultError> {
+    if delay_s <= scenario::MAX_DELAY_S {
+        return Ok(());
+    }
+    Err(FaultError::Invalid { field: field.to_string(), rule: "a delay of at most 1 s in all", value: delay_s })
 }
 
 /// The quantiser's range of a channel: given, or the sensor's range in the model.
