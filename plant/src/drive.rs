@@ -13,6 +13,8 @@ pub struct Drive {
     time_constant_s: f64,
     mean_square_nm2: f64,
     folded_back: bool,
+    /// The thermal filter's weight for the last tick length: (dt, 1 - e^(-dt/τ)).
+    alpha: (f64, f64),
 }
 
 impl Drive {
@@ -24,6 +26,7 @@ impl Drive {
             time_constant_s: p.thermal_time_constant_s,
             mean_square_nm2: 0.0,
             folded_back: false,
+            alpha: (f64::NAN, 0.0),
         }
     }
 
@@ -37,7 +40,11 @@ impl Drive {
         if demand_nm.abs() > limit {
             flags |= if self.folded_back { sensor_flags::CONTINUOUS_LIMIT } else { sensor_flags::PEAK_LIMIT };
         }
-        let alpha = -(-dt / self.time_constant_s).exp_m1();
+        if self.alpha.0 != dt {
+            // The tick length rarely changes: its exponential is kept.
+            self.alpha = (dt, -(-dt / self.time_constant_s).exp_m1());
+        }
+        let alpha = self.alpha.1;
         self.mean_square_nm2 += alpha * (applied * applied - self.mean_square_nm2);
         let c2 = self.continuous_nm * self.continuous_nm;
         // Hysteresis: fold back above the rating, recover once 10 % below it in mean square.

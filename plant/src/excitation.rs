@@ -149,6 +149,22 @@ impl Excitation {
         }
     }
 
+    /// The displacements at `t0`, `t0 + step`, `t0 + 2·step`, ... in turn (the points a tick's
+    /// substeps need).
+    #[inline]
+    pub fn samples(&self, t0: f64, step: f64) -> Samples<'_> {
+        let rotor = match self {
+            // A sine's phasor turns by ω·step a point: two sin_cos a tick instead of one a point.
+            Excitation::Sine { amplitude_m, freq_hz } => {
+                let w = TAU * freq_hz;
+                let ((s, c), (ds, dc)) = ((w * t0).sin_cos(), (w * step).sin_cos());
+                Some(Rotor { amplitude_m: *amplitude_m, s, c, ds, dc })
+            }
+            _ => None,
+        };
+        Samples { excitation: self, t0, step, i: 0, rotor }
+    }
+
     /// The (largest) displacement amplitude, m.
     pub fn amplitude_m(&self) -> f64 {
         match self {
@@ -187,6 +203,50 @@ impl Excitation {
                     *then_hz
                 }
             }
+        }
+    }
+}
+
+/// A sine's phasor, turned a step at a time.
+#[derive(Debug, Clone, Copy)]
+struct Rotor {
+    amplitude_m: f64,
+    s: f64,
+    c: f64,
+    ds: f64,
+    dc: f64,
+}
+
+/// The displacements of [`Excitation::samples`].
+#[derive(Debug, Clone)]
+pub struct Samples<'a> {
+    excitation: &'a Excitation,
+    t0: f64,
+    step: f64,
+    i: u32,
+    rotor: Option<Rotor>,
+}
+
+impl Samples<'_> {
+    /// The displacement at `t0`, m.
+    #[inline]
+    pub fn first(&self) -> f64 {
+        match &self.rotor {
+            Some(r) => r.amplitude_m * r.s,
+            None => self.excitation.eval(self.t0).0,
+        }
+    }
+
+    /// The displacement one step further than the last, m.
+    #[inline]
+    pub fn advance(&mut self) -> f64 {
+        self.i += 1;
+        match &mut self.rotor {
+            Some(r) => {
+                (r.s, r.c) = (r.s * r.dc + r.c * r.ds, r.c * r.dc - r.s * r.ds);
+                r.amplitude_m * r.s
+            }
+            None => self.excitation.eval(self.t0 + f64::from(self.i) * self.step).0,
         }
     }
 }

@@ -63,6 +63,9 @@ struct Constants {
     relief: bool,
     p_crack: f64,
     relief_gain: f64,
+    /// 1/I and 1/V_Ho, so that a derivative divides only once.
+    inv_inertia: f64,
+    inv_v_ho: f64,
 }
 
 /// The pressures and forces at one instant, from the state and the excitation.
@@ -103,6 +106,8 @@ impl Constants {
             relief: p.relief.enabled,
             p_crack: p.relief.cracking_pressure_pa,
             relief_gain: p.relief.flow_gain_m3_per_s_pa,
+            inv_inertia: 1.0 / p.motor.inertia_kg_m2,
+            inv_v_ho: 1.0 / p.accumulator.hose_volume_m3,
         }
     }
 
@@ -129,11 +134,12 @@ impl Constants {
     fn algebraic(&self, y: &State, x: f64) -> Algebraic {
         let v1 = self.v1i + self.area * x;
         let v2 = self.v2i - self.area * x;
-        let p1_raw = self.p_ref + self.b * (y[2] / v1 - 1.0);
-        let p2_raw = self.p_ref + self.b * (y[3] / v2 - 1.0);
+        let inv = 1.0 / (v1 * v2); // one division for both chambers
+        let p1_raw = self.p_ref + self.b * (y[2] * v2 * inv - 1.0);
+        let p2_raw = self.p_ref + self.b * (y[3] * v1 * inv - 1.0);
         let p1 = p1_raw.max(self.p_min);
         let p2 = p2_raw.max(self.p_min);
-        let p_ac = (self.p_ref + self.b_ho * (y[4] / self.v_ho - 1.0)).max(self.p_min); // eq 20
+        let p_ac = (self.p_ref + self.b_ho * (y[4] * self.inv_v_ho - 1.0)).max(self.p_min); // eq 20
         let dp = p1 - p2;
         let relief_flow = if self.relief && dp.abs() > self.p_crack {
             self.relief_gain * (dp.abs() - self.p_crack).copysign(dp)
@@ -182,7 +188,7 @@ impl Constants {
         let v2_dot = -q2 + q_piston + a.relief_flow; // eq 23
         let v_ac_dot = q_e1 + q_e2; // eq 21
         // Eq 15 with eq 16: I·ω̇ = K_t·i - T_f - D·(P1 - P2).
-        let w_dot = (torque - self.motor_friction(w) - self.d * dp) / self.inertia;
+        let w_dot = (torque - self.motor_friction(w) - self.d * dp) * self.inv_inertia;
         [w, w_dot, v1_dot, v2_dot, v_ac_dot]
     }
 }
@@ -272,11 +278,11 @@ impl Plant {
         let n = (dt / self.max_step).ceil().max(1.0);
         let h = dt / n;
         let t0 = self.t;
-        let mut x_start = self.excitation.eval(t0).0;
-        for j in 0..n as u32 {
-            let ts = t0 + h * f64::from(j);
-            let x_half = self.excitation.eval(ts + 0.5 * h).0;
-            let x_end = self.excitation.eval(ts + h).0;
+        let mut xs = self.excitation.samples(t0, 0.5 * h);
+        let mut x_start = xs.first();
+        for _ in 0..n as u32 {
+            let x_half = xs.advance();
+            let x_end = xs.advance();
             let y = &self.y;
             let k1 = self.c.derivative(y, x_start, torque);
             let k2 = self.c.derivative(&axpy(y, 0.5 * h, &k1), x_half, torque);

@@ -28,12 +28,15 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// The count is global: the tests take turns.
-static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
+/// One test: the count is global, and the test harness allocates on its own thread whenever
+/// another test of this binary ends.
 #[test]
+fn a_tick_and_the_fault_layer_allocate_nothing() {
+    a_tick_allocates_nothing();
+    the_fault_layer_allocates_nothing_per_tick();
+}
+
 fn a_tick_allocates_nothing() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     let mut p = Params::table3();
     p.sensors.load_cell_noise_n = 1.0;
     p.sensors.resolver_quantisation = true;
@@ -50,9 +53,7 @@ fn a_tick_allocates_nothing() {
     assert!(force.summary().rms > 0.0);
 }
 
-#[test]
 fn the_fault_layer_allocates_nothing_per_tick() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     use bridge::latency::LatencyHistogram;
     use plant::faults::{Faults, Scenario};
     let text = "[command]\ndelay_ms = 2\njitter_ms = 0.5\ndrop = 0.01\nburst_enter = 0.01\nduplicate = 0.05\n\

@@ -45,11 +45,11 @@ pub struct PingReport {
     pub round_trip: Percentiles,
 }
 
-/// Runs the paced pinger for `ticks` ticks at `rate_hz`, after a handshake with the ponger.
-pub fn ping(side: &mut impl PingSide, rate_hz: f64, ticks: u64, timeout_ns: u64) -> Result<PingReport> {
+/// Sends handshake samples until the ponger answers one.
+fn handshake(side: &mut impl PingSide, timeout_ns: u64) -> Result<()> {
     let hello = SensorSample { flags: sensor_flags::HANDSHAKE, ..SensorSample::default() };
     let give_up = clock::now_ns() + timeout_ns;
-    'handshake: loop {
+    loop {
         if clock::now_ns() > give_up {
             bail!("ping handshake: no ponger answered");
         }
@@ -58,11 +58,38 @@ pub fn ping(side: &mut impl PingSide, rate_hz: f64, ticks: u64, timeout_ns: u64)
         while clock::now_ns() < until {
             while let Some(c) = side.receive()? {
                 if c.flags & command_flags::HANDSHAKE != 0 {
-                    break 'handshake;
+                    return Ok(());
                 }
             }
         }
     }
+}
+
+/// The lock-step ceiling: `steps` back-to-back round trips (each sample sent as soon as the
+/// last answer came, no schedule), after a handshake; returns round trips per second.
+pub fn ping_back_to_back(side: &mut impl PingSide, steps: u64, timeout_ns: u64) -> Result<f64> {
+    handshake(side, timeout_ns)?;
+    let start = clock::now_ns();
+    for k in 0..steps {
+        side.send(&SensorSample { seq: k, tick_time_ns: clock::now_ns(), ..SensorSample::default() })?;
+        let give_up = clock::now_ns() + timeout_ns;
+        loop {
+            match side.receive()? {
+                Some(c) if c.flags & command_flags::HANDSHAKE == 0 && c.answers_seq == k => break,
+                Some(_) => {}
+                None if clock::now_ns() > give_up => bail!("back-to-back ping: no answer to {k}"),
+                None => std::hint::spin_loop(),
+            }
+        }
+    }
+    let elapsed_ns = clock::now_ns() - start;
+    side.send(&SensorSample { seq: steps, flags: sensor_flags::END_OF_RUN, ..SensorSample::default() })?;
+    Ok(steps as f64 / (elapsed_ns.max(1) as f64 * 1e-9))
+}
+
+/// Runs the paced pinger for `ticks` ticks at `rate_hz`, after a handshake with the ponger.
+pub fn ping(side: &mut impl PingSide, rate_hz: f64, ticks: u64, timeout_ns: u64) -> Result<PingReport> {
+    handshake(side, timeout_ns)?;
     let period = (1e9 / rate_hz).round() as u64;
     let t0 = clock::now_ns() + 1_000_000;
     let mut report = PingReport::default();

@@ -20,7 +20,7 @@ use bridge::pacing::WaitMode;
 use bridge::rt::ObserverPriority;
 use serde::Serialize;
 
-use trials::{Load, baseline, bridge_run, machine, median};
+use trials::{Load, back_to_back, baseline, bridge_run, machine, median};
 
 pub use report::print;
 pub use viz_windows::{VIZ_SETTLE_S, VizEffect, measure_viz_effect};
@@ -129,10 +129,36 @@ pub struct StressReport {
     pub ratios: Vec<Ratios>,
     /// viz attached against detached, where measured.
     pub viz_effect: Vec<VizEffect>,
-    /// Lock-step across the processes (10 kHz model step), steps/s.
+    /// Lock-step across the processes (10 kHz model step), steps/s (median of the trials).
     pub lockstep_steps_per_s: Option<f64>,
+    /// With `--baseline`: the lock-step ceiling, a bare iceoryx2 back-to-back ping-pong of the
+    /// same payloads and as many round trips, in the same run, round trips/s (median).
+    #[serde(default)]
+    pub lockstep_ceiling_per_s: Option<f64>,
+    /// `lockstep_steps_per_s / lockstep_ceiling_per_s`.
+    #[serde(default)]
+    pub lockstep_over_ceiling: Option<f64>,
     /// The controller the bridge's rows drove: a user's command line, or none for ours (passive).
     pub controller_cmd: Option<String>,
+}
+
+/// Lock-step's speed and, with the baselines, its ceiling: interleaved trials, their medians.
+fn lockstep_and_ceiling(spec: &StressSpec) -> Result<(Option<f64>, Option<f64>)> {
+    let (mut steps, mut ceilings) = (Vec::new(), Vec::new());
+    for trial in 0..spec.repeat.max(1) {
+        let s = bridge_run(10_000.0, spec, true, trial)?;
+        if let Some(rate) = s.lockstep_steps_per_s {
+            steps.push(rate);
+        }
+        if spec.baseline {
+            ceilings.push(back_to_back(s.cycles, spec)?);
+        }
+    }
+    let mid = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied()
+    };
+    Ok((mid(steps), mid(ceilings)))
 }
 
 /// Runs every measurement.
@@ -190,9 +216,9 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
             rows.push(bridge);
         }
     }
-    let lockstep = {
+    let (lockstep, ceiling) = {
         let _load = if spec.load_cpu { Some(Load::start(spec.duration_s + 10.0, &spec.dir)?) } else { None };
-        bridge_run(10_000.0, spec, true, 0)?.lockstep_steps_per_s
+        lockstep_and_ceiling(spec)?
     };
     Ok(StressReport {
         machine: machine(),
@@ -203,6 +229,8 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
         ratios,
         viz_effect,
         lockstep_steps_per_s: lockstep,
+        lockstep_ceiling_per_s: ceiling,
+        lockstep_over_ceiling: lockstep.zip(ceiling).map(|(l, c)| l / c),
         controller_cmd: spec.controller_cmd.clone(),
     })
 }

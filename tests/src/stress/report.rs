@@ -63,8 +63,13 @@ pub fn print(r: &StressReport) {
     for v in &r.viz_effect {
         print_viz_effect(v);
     }
-    if let Some(s) = r.lockstep_steps_per_s {
-        println!("lock-step across the processes: {s:.0} steps/s");
+    match (r.lockstep_steps_per_s, r.lockstep_ceiling_per_s) {
+        (Some(s), Some(c)) => println!(
+            "lock-step across the processes: {s:.0} steps/s, {:.0} % of a bare iceoryx2 back-to-back ping-pong of the same payloads ({c:.0} round trips/s)",
+            100.0 * s / c
+        ),
+        (Some(s), None) => println!("lock-step across the processes: {s:.0} steps/s"),
+        _ => {}
     }
 }
 

@@ -91,6 +91,23 @@ pub(super) fn baseline(transport: &str, rate_hz: f64, spec: &StressSpec, tag: &s
     })
 }
 
+/// The lock-step ceiling: a bare iceoryx2 back-to-back ping-pong of `steps` round trips of the
+/// bridge's payloads, its ponger a process of its own; round trips per second.
+pub(super) fn back_to_back(steps: u64, spec: &StressSpec) -> Result<f64> {
+    let ns_name = format!("stress-{}-back-to-back", std::process::id());
+    let ns = Namespace::new(&ns_name)?;
+    let hil = std::env::current_exe().context("locating hil")?;
+    let args = ["pong".to_string(), "--transport".into(), "iceoryx2".into(), "--namespace".into(), ns_name.clone()];
+    let mut ponger = Proc::spawn("ponger", &hil, &args, &spec.dir.join("pong-back-to-back.log"))?;
+    let timeout = 20_000_000_000;
+    let mut side = Iceoryx2Side::<SensorSample, Command>::open(&ns, "ping", "ping", "pong")?;
+    let rate = baseline::ping_back_to_back(&mut side, steps, timeout)?;
+    if ponger.wait_timeout(Duration::from_secs(5))?.is_none() {
+        ponger.stop(Duration::from_secs(1))?;
+    }
+    Ok(rate)
+}
+
 pub(super) fn bridge_spec(rate_hz: f64, spec: &StressSpec, lockstep: bool, tag: &str) -> RunSpec {
     RunSpec {
         namespace: format!("stress-{}-{}", std::process::id(), tag.replace('.', "_")),
@@ -119,7 +136,7 @@ pub(super) fn bridge_spec(rate_hz: f64, spec: &StressSpec, lockstep: bool, tag: 
 }
 
 pub(super) fn bridge_run(rate_hz: f64, spec: &StressSpec, lockstep: bool, trial: usize) -> Result<session::RunSummary> {
-    let tag = if lockstep { "lockstep".to_string() } else { format!("{rate_hz}-{trial}") };
+    let tag = if lockstep { format!("lockstep-{trial}") } else { format!("{rate_hz}-{trial}") };
     session::run(&bridge_spec(rate_hz, spec, lockstep, &tag))
 }
 
