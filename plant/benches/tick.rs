@@ -1,5 +1,6 @@
-//! `cargo bench -p plant`: time per 10 kHz plant tick (with its RK4 substeps) and the real-time
-//! factor, for the paper's operating point with preload and a dynamic torque.
+//! `cargo bench -p plant --bench tick`: time per plant tick with its RK4 substeps (4 at 10 kHz)
+//! and without (one at 100 kHz), per substep, and the real-time factor, for the paper's
+//! operating point with preload and a dynamic torque.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -27,10 +28,11 @@ fn main() {
             best = best.min(start.elapsed().as_secs_f64() / f64::from(ticks / 5));
         }
         println!(
-            "plant tick at {:>6} Hz ({} RK4 substeps): {:7.1} ns per tick, {:.2} % of the period, real-time factor {:.0}x",
+            "plant tick at {:>6} Hz ({} RK4 substeps): {:7.1} ns per tick, {:6.1} ns per substep, {:.2} % of the period, real-time factor {:.0}x",
             rate_hz,
             substeps,
             best * 1e9,
+            best * 1e9 / substeps,
             100.0 * best / dt,
             dt / best
         );

@@ -4,7 +4,8 @@
 //! run. This is the one place outside `bridge` that touches iceoryx2: on purpose, as a baseline.
 //!
 //! The pinger keeps the plant's schedule: sample k is released at t_k = t_0 + k·T and its answer
-//! is due at t_{k+1}; the round trip is measured from t_k. The ponger answers every sample at
+//! is due at t_{k+1}; the round trip is measured from t_k to the answer, stamped once received
+//! (as the plant stamps its commands, so that both measure the same thing). The ponger answers every sample at
 //! once. Both spin.
 
 pub mod iceoryx2;
@@ -103,8 +104,10 @@ pub fn ping(side: &mut impl PingSide, rate_hz: f64, ticks: u64, timeout_ns: u64)
                 if c.flags & command_flags::HANDSHAKE != 0 || c.answers_seq >= k {
                     continue;
                 }
-                rtt.record(now.saturating_sub(t0 + c.answers_seq * period));
-                if c.answers_seq + 1 == k && now <= t_k && !answered {
+                // Stamped once received, as the plant stamps its commands.
+                let arrived = clock::now_ns();
+                rtt.record(arrived.saturating_sub(t0 + c.answers_seq * period));
+                if c.answers_seq + 1 == k && arrived <= t_k && !answered {
                     answered = true;
                 } else {
                     report.late += 1;
