@@ -39,7 +39,11 @@ fn a_short_stress_run_produces_its_table_with_baselines() {
         assert!(row["round_trip"]["count"].as_u64().unwrap() > 0, "{row}");
     }
     assert_eq!(r["ratios"].as_array().unwrap().len(), 2);
-    assert!(r["lockstep_steps_per_s"].as_f64().unwrap() > 0.0);
+    // Lock-step against its ceiling, a bare iceoryx2 back-to-back ping-pong in the same run.
+    let (steps, ceiling) = (r["lockstep_steps_per_s"].as_f64().unwrap(), r["lockstep_ceiling_per_s"].as_f64().unwrap());
+    assert!(steps > 0.0 && ceiling > 0.0, "{r}");
+    assert!((r["lockstep_over_ceiling"].as_f64().unwrap() - steps / ceiling).abs() < 1e-9);
+    assert!(stdout.contains("back-to-back ping-pong"), "{stdout}");
     assert!(r["machine"]["cpus"].as_u64().unwrap() >= 1);
 }
 
