@@ -7,7 +7,6 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use bridge::latency::LatencyHistogram;
 use bridge::pacing::WaitMode;
@@ -16,12 +15,27 @@ use bridge::{ControllerEnd, Namespace, PlantEnd, clock};
 
 struct Counting;
 
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+thread_local! {
+    /// This thread's allocations: the test harness's own threads, and other tests running at the
+    /// same time, allocate too, whenever they like.
+    static ALLOCATED: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+fn count_one() {
+    let _ = ALLOCATED.try_with(|n| n.set(n.get() + 1));
+}
+
+/// Allocations made by this thread while `f` runs.
+fn allocations_in<R>(f: impl FnOnce() -> R) -> (R, u64) {
+    let before = ALLOCATED.with(std::cell::Cell::get);
+    let r = f();
+    (r, ALLOCATED.with(std::cell::Cell::get) - before)
+}
 
 // SAFETY: forwards to the system allocator, counting calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count_one();
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
@@ -30,7 +44,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count_one();
         // SAFETY: same contract as the caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -67,12 +81,12 @@ fn the_exchange_allocates_nothing_but_iceoryx2s_one_loan_per_publish() {
     for k in 0..100 {
         exchange(k, &mut histogram);
     }
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    for k in 100..10_100 {
-        exchange(k, &mut histogram);
-    }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    let ((), allocations) = allocations_in(|| {
+        for k in 100..10_100 {
+            exchange(k, &mut histogram);
+        }
+    });
     // Two publishes per round trip (sample and command), one iceoryx2 loan each.
-    assert_eq!(after - before, 2 * 10_000, "{} allocations in 10 000 round trips", after - before);
+    assert_eq!(allocations, 2 * 10_000, "{allocations} allocations in 10 000 round trips");
     assert_eq!(histogram.count(), 10_100);
 }

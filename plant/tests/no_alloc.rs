@@ -1,21 +1,36 @@
-//! Measured, not guessed: a plant tick and the force measure allocate nothing.
+//! Measured, not guessed: a plant tick, the force measure and the fault layer allocate nothing
+//! (counted per thread).
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use plant::measure::Harmonic;
 use plant::{Excitation, Params, Plant};
 
 struct Counting;
 
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+thread_local! {
+    /// This thread's allocations: the test harness's own threads, and other tests running at the
+    /// same time, allocate too, whenever they like.
+    static ALLOCATED: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+fn count_one() {
+    let _ = ALLOCATED.try_with(|n| n.set(n.get() + 1));
+}
+
+/// Allocations made by this thread while `f` runs.
+fn allocations_in<R>(f: impl FnOnce() -> R) -> (R, u64) {
+    let before = ALLOCATED.with(std::cell::Cell::get);
+    let r = f();
+    (r, ALLOCATED.with(std::cell::Cell::get) - before)
+}
 
 // SAFETY: forwards to the system allocator, counting calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count_one();
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
@@ -28,14 +43,7 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// One test: the count is global, and the test harness allocates on its own thread whenever
-/// another test of this binary ends.
 #[test]
-fn a_tick_and_the_fault_layer_allocate_nothing() {
-    a_tick_allocates_nothing();
-    the_fault_layer_allocates_nothing_per_tick();
-}
-
 fn a_tick_allocates_nothing() {
     let mut p = Params::table3();
     p.sensors.load_cell_noise_n = 1.0;
@@ -43,16 +51,17 @@ fn a_tick_allocates_nothing() {
     p.relief.enabled = true;
     let mut plant = Plant::new(&p, Excitation::Sine { amplitude_m: 0.18e-3, freq_hz: 20.0 });
     let mut force = Harmonic::new(20.0);
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    for _ in 0..20_000 {
-        let out = plant.step(1.0, 1e-4);
-        force.push(out.sim_time_s, out.channels.load_cell_force_n);
-    }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
-    assert_eq!(after - before, 0);
+    let ((), allocations) = allocations_in(|| {
+        for _ in 0..20_000 {
+            let out = plant.step(1.0, 1e-4);
+            force.push(out.sim_time_s, out.channels.load_cell_force_n);
+        }
+    });
+    assert_eq!(allocations, 0);
     assert!(force.summary().rms > 0.0);
 }
 
+#[test]
 fn the_fault_layer_allocates_nothing_per_tick() {
     use bridge::latency::LatencyHistogram;
     use plant::faults::{Faults, Scenario};
@@ -63,17 +72,18 @@ fn the_fault_layer_allocates_nothing_per_tick() {
     let mut faults = Faults::new(&scenario, "test", &Params::table3(), 10_000.0).unwrap();
     let mut delays = LatencyHistogram::new();
     let channels = bridge::Channels { load_cell_force_n: 100.0, ..bridge::Channels::default() };
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    let mut delivered = 0u64;
-    for k in 1..20_000u64 {
-        let t = k as f64 * 1e-4;
-        let c = bridge::Command { seq: k, answers_seq: k - 1, torque_demand_nm: 1.0, ..bridge::Command::default() };
-        delivered += u64::from(faults.command(k, Some(c), t, &mut delays).is_some());
-        let read = faults.sensors(&channels, t);
-        assert!(read.load_cell_force_n.is_finite());
-        faults.withhold(t);
-    }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
-    assert_eq!(after - before, 0);
+    let (delivered, allocations) = allocations_in(|| {
+        let mut delivered = 0u64;
+        for k in 1..20_000u64 {
+            let t = k as f64 * 1e-4;
+            let c = bridge::Command { seq: k, answers_seq: k - 1, torque_demand_nm: 1.0, ..bridge::Command::default() };
+            delivered += u64::from(faults.command(k, Some(c), t, &mut delays).is_some());
+            let read = faults.sensors(&channels, t);
+            assert!(read.load_cell_force_n.is_finite());
+            faults.withhold(t);
+        }
+        delivered
+    });
+    assert_eq!(allocations, 0);
     assert!(delivered > 10_000 && faults.withheld() == 1000, "{delivered} {}", faults.withheld());
 }

@@ -258,21 +258,19 @@ impl<'a> PlantLoop<'a> {
         round_trip_ns: u32,
     ) -> Result<(), RunError> {
         let k = self.k;
-        if !self.cfg.lockstep && wake < t_k {
-            wake = self.intake.wait(None, t_k, k, false)?;
-        }
+        // The readings are ready before t_k; only the stamps and the flags wait for it.
         let (channels, withheld) = match &mut self.faults {
             Some(f) => (f.sensors(&out.channels, out.sim_time_s), f.withhold(out.sim_time_s)),
             None => (out.channels, false),
         };
         self.withheld_last = withheld;
+        if !self.cfg.lockstep && wake < t_k {
+            wake = self.intake.wait(None, t_k, k, false)?;
+        }
         let accounts = &mut self.intake.accounts;
-        let tick_time = if self.cfg.lockstep { clock::now_ns() } else { t_k };
-        accounts.histograms.wake_lateness.record(wake.saturating_sub(tick_time));
-        let flags = flags | std::mem::take(&mut accounts.carry_flags);
         let send_time = clock::now_ns();
-        accounts.tick_times[(k as usize) % RING] = tick_time;
-        accounts.send_times[(k as usize) % RING] = send_time;
+        let tick_time = if self.cfg.lockstep { send_time } else { t_k };
+        let flags = flags | std::mem::take(&mut accounts.carry_flags);
         let sample = SensorSample {
             seq: k,
             tick_time_ns: tick_time,
@@ -289,6 +287,10 @@ impl<'a> PlantLoop<'a> {
             }
             self.digest.add(&sample);
         }
+        // What the answer will need, after the publish: nothing is received before the next poll.
+        accounts.tick_times[(k as usize) % RING] = tick_time;
+        accounts.send_times[(k as usize) % RING] = send_time;
+        accounts.histograms.wake_lateness.record(wake.saturating_sub(tick_time));
         let t = out.sim_time_s;
         let x = out.channels.test_machine_position_m;
         let (force, torque) = (out.channels.load_cell_force_n, out.applied_torque_nm);
