@@ -7,7 +7,7 @@ use serde::de::DeserializeOwned;
 
 /// A file that could not be read, or is not valid TOML for its schema.
 #[derive(Debug, thiserror::Error)]
-pub enum FileError {
+pub enum ConfigError {
     /// The file could not be read.
     #[error("{path}: {source}")]
     Io {
@@ -29,14 +29,14 @@ pub enum FileError {
 }
 
 /// The text of a file.
-pub fn read(path: &Path) -> Result<String, FileError> {
-    std::fs::read_to_string(path).map_err(|source| FileError::Io { path: path.display().to_string(), source })
+pub fn read(path: &Path) -> Result<String, ConfigError> {
+    std::fs::read_to_string(path).map_err(|source| ConfigError::Io { path: path.display().to_string(), source })
 }
 
 /// TOML text as a `T`; `origin` names it in errors.
-pub fn parse<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T, FileError> {
+pub fn parse<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T, ConfigError> {
     toml::from_str(text).map_err(|e| {
         let line = e.span().map_or(1, |s| 1 + text[..s.start.min(text.len())].matches('\n').count());
-        FileError::Parse { path: origin.to_string(), line, message: e.message().replace('\n', " ") }
+        ConfigError::Parse { path: origin.to_string(), line, message: e.message().replace('\n', " ") }
     })
 }

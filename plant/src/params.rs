@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 pub enum ParamError {
     /// The file could not be read, or is not valid TOML for this schema.
     #[error(transparent)]
-    File(#[from] crate::config_file::FileError),
+    Config(#[from] crate::config_file::ConfigError),
     /// A value is out of its physical range.
     #[error("parameter `{field}` {rule}, got {value}")]
     Invalid {

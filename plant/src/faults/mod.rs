@@ -34,7 +34,7 @@ use sensor_path::{Quantiser, SensorPath};
 pub enum FaultError {
     /// A file could not be read, or is not valid TOML for a scenario (unknown key, wrong type).
     #[error(transparent)]
-    File(#[from] crate::config_file::FileError),
+    Config(#[from] crate::config_file::ConfigError),
     /// The jitter's `.hgrm` file is not a percentile distribution.
     #[error("{path}: {message}")]
     Hgrm {

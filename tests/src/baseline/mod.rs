@@ -5,8 +5,9 @@
 //!
 //! The pinger keeps the plant's schedule: sample k is released at t_k = t_0 + k·T and its answer
 //! is due at t_{k+1}; the round trip is measured from t_k to the answer, stamped once received
-//! (as the plant stamps its commands, so that both measure the same thing). The ponger answers every sample at
-//! once. Both spin.
+//! (as the plant stamps its commands, so that both measure the same thing). The ponger answers
+//! every sample at once. Both spin. [`ping_back_to_back`] is lock-step's ceiling: no schedule,
+//! each sample sent as soon as the last answer came.
 
 pub mod iceoryx2;
 pub mod raw;
