@@ -9,15 +9,39 @@ use std::process::ExitCode;
 
 use crate::pacing::{DEFAULT_SPIN_MARGIN_NS, WaitMode};
 use crate::rt::RtOptions;
-use crate::service::{DEFAULT_NAMESPACE, NAMESPACE_ENV, Namespace};
+use crate::service::{DEFAULT_NAMESPACE, DOMAIN_ENV, Domain, NAMESPACE_ENV, Namespace};
 
 /// The environment variable that gives `--wait` where no flag does (`hil --controller-cmd` sets
 /// it for the controller it starts).
 pub const WAIT_ENV: &str = "HIL_WAIT";
 
+/// The `--domain` flag of every binary that opens the bridge's services, defined once.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct DomainArg {
+    /// iceoryx2 domain (its file prefix): processes of different domains share nothing, as on
+    /// two hosts; a relay joins them (`hil relay`). Empty: iceoryx2's default.
+    #[arg(long, global = true, env = DOMAIN_ENV, default_value = "", hide_default_value = true, value_parser = domain)]
+    pub domain: Domain,
+}
+
+impl DomainArg {
+    /// Makes it the process's domain (before anything is opened).
+    pub fn select(&self) -> anyhow::Result<()> {
+        crate::service::select_domain(&self.domain).map_err(bad_input)
+    }
+}
+
+/// Parses a domain name.
+pub fn domain(s: &str) -> Result<Domain, String> {
+    Domain::new(s).map_err(|e| e.to_string())
+}
+
 /// The flags of every loop process (`plant run`, `controller run`), defined once.
 #[derive(Debug, Clone, clap::Args)]
 pub struct LoopArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub domain: DomainArg,
     /// Namespace of the services (runs with different namespaces coexist).
     #[arg(long, env = NAMESPACE_ENV, default_value = DEFAULT_NAMESPACE, value_parser = namespace)]
     pub namespace: Namespace,

@@ -2,12 +2,16 @@
 //!
 //! All physical quantities are SI. Times are `CLOCK_MONOTONIC` nanoseconds of the machine that
 //! stamped them (only ever compared with stamps of the same machine).
+//!
+//! Each type is plain bytes without padding (`bytemuck::Pod`, checked at compile time): its
+//! bytes are the README's layout, and a relay carries them as they are ([`to_bytes`],
+//! [`from_bytes`]).
 
 use iceoryx2::prelude::*;
 
 /// The measured channels of the rig: the six recorded channels of the paper's test set-up
 /// (Section 3.2) plus the drive's speed and current feedback.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 #[type_name("resonant_eha::Channels::v1")]
 pub struct Channels {
@@ -134,7 +138,7 @@ pub mod command_flags {
 }
 
 /// One plant tick, plant -> controller.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 #[type_name("resonant_eha::SensorSample::v1")]
 pub struct SensorSample {
@@ -159,7 +163,7 @@ pub struct SensorSample {
 }
 
 /// The controller's answer to one sensor sample, controller -> plant.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 #[type_name("resonant_eha::Command::v1")]
 pub struct Command {
@@ -177,6 +181,16 @@ pub struct Command {
     pub flags: u32,
     /// Explicit padding, always zero.
     pub reserved: u32,
+}
+
+/// The bytes of a sample, as they are in shared memory.
+pub fn to_bytes<T: bytemuck::Pod>(sample: &T) -> &[u8] {
+    bytemuck::bytes_of(sample)
+}
+
+/// A sample from its bytes; `None` unless there are exactly as many as the type has.
+pub fn from_bytes<T: bytemuck::Pod>(bytes: &[u8]) -> Option<T> {
+    bytemuck::try_pod_read_unaligned(bytes).ok()
 }
 
 /// A running digest of the recorded channels of a sequence of samples (their bit patterns, with
@@ -266,5 +280,18 @@ mod tests {
         assert_eq!(unsafe { SensorSample::type_name() }, SensorSample::TYPE_NAME);
         // SAFETY: as above.
         assert_eq!(unsafe { Command::type_name() }, Command::TYPE_NAME);
+    }
+
+    #[test]
+    fn bytes_round_trip_and_a_wrong_length_is_refused() {
+        let s = SensorSample { seq: 7, sim_time_s: 0.25, flags: sensor_flags::STALLED, ..SensorSample::default() };
+        let bytes = to_bytes(&s);
+        assert_eq!(bytes.len(), 112);
+        assert_eq!(bytes[..8], 7u64.to_ne_bytes());
+        assert_eq!(from_bytes::<SensorSample>(bytes), Some(s));
+        assert_eq!(from_bytes::<SensorSample>(&bytes[1..]), None);
+        assert_eq!(from_bytes::<Command>(bytes), None);
+        let c = Command { seq: 3, torque_demand_nm: -1.5, ..Command::default() };
+        assert_eq!(from_bytes::<Command>(to_bytes(&c)), Some(c));
     }
 }

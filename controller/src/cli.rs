@@ -59,6 +59,7 @@ impl RunnerArgs {
             out_dir: self.out.clone(),
             plant_timeout_ns: (self.plant_timeout_s * 1e9) as u64,
         };
+        self.loop_args.domain.select()?;
         bridge::service::init_logging();
         bridge::signal::install_termination_handler();
         let notes = bridge::rt::apply(&self.loop_args.rt_options());

@@ -416,6 +416,7 @@ fn run_realtime(a: &RunArgs) -> Result<()> {
     if let Some(dir) = &a.out {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
+    a.loop_args.domain.select()?;
     bridge::service::init_logging();
     bridge::signal::install_termination_handler();
     let notes = bridge::rt::apply(&a.loop_args.rt_options());

@@ -18,6 +18,9 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub domain: bridge::cli::DomainArg,
 }
 
 /// `hil`'s subcommands.
@@ -38,6 +41,9 @@ pub enum Command {
     /// survives: one dimension swept, a run per value (lock-step unless --realtime), the margin
     /// and, for a delay, the margin the adaptive update law predicts.
     Margin(Box<MarginArgs>),
+    /// Carry a namespace's loop between two domains (two hosts) over Zenoh: one relay in the
+    /// plant's domain, one in the controller's, one listening, one connecting.
+    Relay(Box<RelayArgs>),
     /// (internal) The ponger of a stress baseline.
     #[command(hide = true)]
     Pong {
@@ -55,7 +61,7 @@ pub enum Command {
         #[arg(long, value_parser = non_negative)]
         seconds: f64,
     },
-    /// List the live services and nodes of a namespace.
+    /// List the live services and nodes of a namespace in a domain (`--domain`).
     Services {
         /// Namespace to list.
         #[arg(long, env = bridge::service::NAMESPACE_ENV, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = namespace)]
@@ -64,6 +70,59 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// `hil relay`.
+#[derive(clap::Args)]
+pub struct RelayArgs {
+    /// Namespace of the loop.
+    #[arg(long, env = bridge::service::NAMESPACE_ENV, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = namespace)]
+    pub namespace: Namespace,
+    /// Listen here for the other relay, in Zenoh's form (`tcp/0.0.0.0:7447`).
+    #[arg(long, value_parser = endpoint, required_unless_present = "connect", conflicts_with = "connect")]
+    pub listen: Option<String>,
+    /// Connect here to the other relay (`tcp/HOST:7447`); retried until it answers.
+    #[arg(long, value_parser = endpoint)]
+    pub connect: Option<String>,
+    /// The side this relay serves (default: that of the first plant or controller found in the
+    /// domain).
+    #[arg(long, value_enum)]
+    pub role: Option<RelayRole>,
+    /// Write the relay's summary as JSON here.
+    #[arg(long)]
+    pub summary: Option<PathBuf>,
+    /// What to do when the plant ends its run: exit (after the run's last messages) or wait for
+    /// the next run.
+    #[arg(long, value_enum, default_value_t = controller::realtime::OnPlantEnd::Wait)]
+    pub on_plant_end: controller::realtime::OnPlantEnd,
+    /// Capacity of the inbound queue, messages (a full queue drops and counts).
+    #[arg(long, default_value_t = 4096, value_parser = clap::value_parser!(u32).range(1..=1_048_576))]
+    pub queue: u32,
+}
+
+/// The side a relay serves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RelayRole {
+    /// The plant's domain.
+    Plant,
+    /// The controller's domain.
+    Controller,
+}
+
+/// A Zenoh endpoint: `<protocol>/<address>`, e.g. `tcp/127.0.0.1:7447`.
+fn endpoint(s: &str) -> Result<String, String> {
+    s.parse::<zenoh::config::EndPoint>()
+        .map(|_| s.to_string())
+        .map_err(|e| format!("not a Zenoh endpoint (tcp/HOST:PORT): {e}"))
+}
+
+/// What carries a run's loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LoopTransport {
+    /// One iceoryx2 domain: shared memory.
+    Local,
+    /// Two domains joined by two relays over Zenoh.
+    Zenoh,
 }
 
 /// A stress baseline's transport.
@@ -125,6 +184,14 @@ pub struct RunArgs {
     /// result is checked bit for bit against the same code in one process.
     #[arg(long)]
     pub lockstep: bool,
+    /// What carries the loop: local (one iceoryx2 domain), or zenoh (the controller in a domain
+    /// of its own, as on another host, joined to the plant's by two `hil relay`s over TCP).
+    #[arg(long, value_enum, default_value_t = LoopTransport::Local)]
+    pub transport: LoopTransport,
+    /// With `--transport zenoh`: the endpoint the relays meet at (default: a free port on
+    /// 127.0.0.1).
+    #[arg(long, value_parser = endpoint)]
+    pub relay_endpoint: Option<String>,
     /// Settling time before the net force is measured, s.
     #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
     pub settle_s: f64,

@@ -169,6 +169,7 @@ fn point(
         controller,
         plant_args,
         viz_args: None,
+        relay: None,
     };
     let s = session::run(&run)?;
     if !s.accounting.accounted {

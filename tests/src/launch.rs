@@ -52,8 +52,19 @@ impl Proc {
 
     /// Starts `program args`, its output written to `log`.
     pub fn spawn(name: &str, program: &Path, args: &[impl AsRef<std::ffi::OsStr>], log: &Path) -> Result<Self> {
+        Self::spawn_env(name, program, args, &[], log)
+    }
+
+    /// Starts `program args` with `env` added to its environment, its output written to `log`.
+    pub fn spawn_env(
+        name: &str,
+        program: &Path,
+        args: &[impl AsRef<std::ffi::OsStr>],
+        env: &[(&str, String)],
+        log: &Path,
+    ) -> Result<Self> {
         let mut command = Command::new(program);
-        command.args(args);
+        command.args(args).envs(env.iter().map(|(k, v)| (k, v)));
         Self::start(name, command, log).with_context(|| format!("starting {}", program.display()))
     }
 
@@ -65,8 +76,13 @@ impl Proc {
         Self::start(name, command, log).with_context(|| format!("starting `{cmd}`"))
     }
 
+    /// Every child lives in hil's domain unless its environment names another.
     fn start(name: &str, mut command: Command, log: &Path) -> Result<Self> {
         use std::os::unix::process::CommandExt as _;
+        let domain_env = std::ffi::OsStr::new(bridge::service::DOMAIN_ENV);
+        if !command.get_envs().any(|(k, _)| k == domain_env) {
+            command.env(domain_env, bridge::service::domain().as_str());
+        }
         let out = std::fs::File::create(log).with_context(|| format!("creating {}", log.display()))?;
         let err = out.try_clone().context("duplicating the log file")?;
         // SAFETY: runs in the child between fork and exec; prctl(PR_SET_PDEATHSIG) is a plain

@@ -13,19 +13,20 @@ use hil::cmd;
 fn main() -> ExitCode {
     let cli: Cli = bridge::cli::parse("hil");
     bridge::service::init_logging();
-    let result = match &cli.command {
+    let result = cli.domain.select().and_then(|()| match &cli.command {
         Sub::Run(args) => cmd::run::main(args),
         Sub::Stress(args) => cmd::stress::main(args),
         Sub::Experiment(args) => cmd::experiment::main(args),
         Sub::Chaos(args) => cmd::chaos::main(args),
         Sub::Margin(args) => cmd::margin::main(args),
+        Sub::Relay(args) => cmd::relay::main(args),
         Sub::Services { namespace, json } => cmd::services::main(namespace, *json),
         Sub::Pong { transport, namespace } => pong(*transport, namespace),
         Sub::Burn { seconds } => {
             baseline::burn(seconds.min(3600.0));
             Ok(())
         }
-    };
+    });
     bridge::cli::exit("hil", result)
 }
 

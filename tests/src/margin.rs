@@ -279,6 +279,7 @@ fn run_one(spec: &MarginSpec, i: usize, value: f64) -> Result<RunSummary> {
         controller: spec.controller.clone(),
         plant_args,
         viz_args: None,
+        relay: None,
     };
     let s = session::run(&run)?;
     if !s.accounting.accounted {

@@ -9,7 +9,9 @@ use anyhow::{Context, Result, bail};
 use bridge::files::read_json;
 use bridge::latency::Percentiles;
 use bridge::pacing::WaitMode;
-use bridge::summary::{Accounting, ControllerSummary, ForceSummary, PlantLatency, PlantSummary, VizSummary};
+use bridge::summary::{
+    Accounting, ControllerSummary, ForceSummary, PlantLatency, PlantSummary, RelaySummary, VizSummary,
+};
 use serde::Serialize;
 
 use crate::launch::{self, Proc};
@@ -50,6 +52,18 @@ pub struct RunSpec {
     /// Start `viz` as a third process with these sink arguments (it subscribes before the
     /// plant starts and exits at the end of the run).
     pub viz_args: Option<Vec<String>>,
+    /// Put the controller in a domain of its own, joined to the plant's by two relays.
+    pub relay: Option<RelayLink>,
+}
+
+/// A relayed run: the controller in its own domain, as on another host, joined to the plant's
+/// (hil's) by two `hil relay` processes over Zenoh.
+#[derive(Debug, Clone)]
+pub struct RelayLink {
+    /// The controller's domain.
+    pub controller_domain: String,
+    /// The Zenoh endpoint the plant's relay listens on and the controller's connects to.
+    pub endpoint: String,
 }
 
 /// The run's summary (`summary.json`).
@@ -116,6 +130,10 @@ pub struct RunSummary {
     /// The controller's whole summary (none when a user's controller wrote none: then only the
     /// plant's own counts are checked).
     pub controller: Option<ControllerSummary>,
+    /// A relayed run's relays (the plant's, then the controller's); empty otherwise.
+    pub relays: Vec<RelaySummary>,
+    /// What does not add up across the relays (part of `accounting.accounted`).
+    pub relay_imbalances: Vec<String>,
 }
 
 /// The `controller run` arguments that select `mode`.
@@ -132,6 +150,8 @@ pub fn run(spec: &RunSpec) -> Result<RunSummary> {
 pub struct Running<'a> {
     spec: &'a RunSpec,
     viz: Option<Proc>,
+    /// The relays of a relayed run: the plant's, then the controller's.
+    relays: Vec<Proc>,
     controller: Proc,
     plant: Proc,
 }
@@ -141,9 +161,48 @@ pub fn start(spec: &RunSpec) -> Result<Running<'_>> {
     std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
     // viz first, so that it sees the run from its first sample; nobody waits for it after that.
     let viz = start_viz(spec)?;
+    let relays = start_relays(spec)?;
     let controller = start_controller(spec, "exit")?;
     let plant = start_plant(spec)?;
-    Ok(Running { spec, viz, controller, plant })
+    Ok(Running { spec, viz, relays, controller, plant })
+}
+
+/// The two relays of a relayed run (none otherwise), each exiting after the run's end.
+fn start_relays(spec: &RunSpec) -> Result<Vec<Proc>> {
+    let Some(link) = &spec.relay else { return Ok(Vec::new()) };
+    let hil = std::env::current_exe().context("locating the hil executable")?;
+    let mut relays = Vec::new();
+    for (side, how, domain) in [
+        ("plant", "--listen", bridge::service::domain().as_str().to_string()),
+        ("controller", "--connect", link.controller_domain.clone()),
+    ] {
+        let summary = spec.dir.join(format!("relay_{side}.json")).display().to_string();
+        let args = [
+            "relay",
+            "--namespace",
+            &spec.namespace,
+            how,
+            &link.endpoint,
+            "--role",
+            side,
+            "--on-plant-end",
+            "exit",
+            "--summary",
+            &summary,
+        ];
+        let env = [(bridge::service::DOMAIN_ENV, domain)];
+        let log = spec.dir.join(format!("relay_{side}.log"));
+        relays.push(Proc::spawn_env(&format!("{side}'s relay"), &hil, &args, &env, &log)?);
+    }
+    Ok(relays)
+}
+
+/// The controller's domain: its own in a relayed run, hil's otherwise.
+fn controller_domain(spec: &RunSpec) -> String {
+    match &spec.relay {
+        Some(link) => link.controller_domain.clone(),
+        None => bridge::service::domain().as_str().to_string(),
+    }
 }
 
 /// The plant of `spec`, its summary and files in the run folder.
@@ -191,7 +250,8 @@ pub(crate) fn start_controller(spec: &RunSpec, on_plant_end: &str) -> Result<Pro
             args.extend(mode_args.iter().cloned());
             let (summary, dir) = (summary.display().to_string(), spec.dir.display().to_string());
             args.extend(["--on-plant-end", on_plant_end, "--summary", &summary, "--out", &dir].map(String::from));
-            Proc::spawn("controller", &launch::binary("controller")?, &args, &log)
+            let env = [(bridge::service::DOMAIN_ENV, controller_domain(spec))];
+            Proc::spawn_env("controller", &launch::binary("controller")?, &args, &env, &log)
         }
         ControllerSpec::Command(cmd) => {
             // A summary left by an earlier run in this folder must not pass for this one's.
@@ -204,6 +264,7 @@ pub(crate) fn start_controller(spec: &RunSpec, on_plant_end: &str) -> Result<Pro
                 (controller::cli::OUT_ENV, spec.dir.display().to_string()),
                 (RATE_ENV, spec.rate_hz.to_string()),
                 (EXCITATION_ENV, spec.freq_hz.to_string()),
+                (bridge::service::DOMAIN_ENV, controller_domain(spec)),
             ];
             Proc::spawn_shell("controller", cmd, &env, &log)
         }
@@ -276,10 +337,16 @@ impl Running<'_> {
 
     /// Waits for the run to end, collects and joins the summaries.
     pub fn finish(self) -> Result<RunSummary> {
-        let Running { spec, mut viz, mut controller, mut plant } = self;
+        let Running { spec, mut viz, mut relays, mut controller, mut plant } = self;
         let (plant_pid, controller_pid) = (plant.pid(), controller.pid());
         let plant_status = wait_for_plant(&mut plant, Duration::from_secs_f64(spec.duration_s + 40.0))?;
         let controller_status = wait_or_stop(&mut controller, Duration::from_secs(5), Duration::from_secs(2))?;
+        for r in &mut relays {
+            let status = wait_or_stop(r, Duration::from_secs(5), Duration::from_secs(2))?;
+            if !status.success() {
+                bail!("the {} failed ({status}); see its log in {}", r.name, spec.dir.display());
+            }
+        }
         let viz_status = match &mut viz {
             Some(v) => Some(wait_or_stop(v, Duration::from_secs(30), Duration::from_secs(10))?),
             None => None,
@@ -304,6 +371,13 @@ impl Running<'_> {
         };
         let mut summary = RunSummary::of(spec, p, c, viz, plant_pid, controller_pid);
         summary.viz_error = viz_error;
+        if spec.relay.is_some() {
+            for side in ["plant", "controller"] {
+                summary.relays.push(read_json(&spec.dir.join(format!("relay_{side}.json")))?);
+            }
+            summary.relay_imbalances = relay_imbalances(&summary);
+            summary.accounting.accounted &= summary.relay_imbalances.is_empty();
+        }
         Ok(summary)
     }
 }
@@ -355,8 +429,43 @@ impl RunSummary {
             viz_error: None,
             plant: p,
             controller: c,
+            relays: Vec::new(),
+            relay_imbalances: Vec::new(),
         }
     }
+}
+
+/// The identities across the relays of a run: each direction of each relay forwards or counts
+/// what it took; the link delivers what was put on it; the plant's relay took every sample the
+/// plant sent (and its end-of-run marker), the controller's every command the controller sent.
+fn relay_imbalances(s: &RunSummary) -> Vec<String> {
+    let [rp, rc] = s.relays.as_slice() else { return vec!["a relayed run needs two relay summaries".into()] };
+    let mut out = Vec::new();
+    for (name, r) in [("plant's", rp), ("controller's", rc)] {
+        for (way, d) in [("outbound", &r.outbound), ("inbound", &r.inbound)] {
+            if !d.balanced() {
+                out.push(format!("the {name} relay's {way} messages do not add up: {d:?}"));
+            }
+        }
+    }
+    let mut check = |what: &str, left: u64, right: u64| {
+        if left != right {
+            out.push(format!("{what}: {left} against {right}"));
+        }
+    };
+    check("samples put on the link / arrived", rp.outbound.forwarded, rc.inbound.received);
+    check("commands put on the link / arrived", rc.outbound.forwarded, rp.inbound.received);
+    let marker = u64::from(s.plant.cycles > 0);
+    let taken = |d: &bridge::summary::RelayDirection| d.received - d.handshakes + d.gaps;
+    check(
+        "samples the plant sent (and its marker) / the plant's relay took",
+        s.plant.samples_sent + marker,
+        taken(&rp.outbound),
+    );
+    if let Some(c) = &s.controller {
+        check("commands the controller sent / the controller's relay took", c.commands_sent, taken(&rc.outbound));
+    }
+    out
 }
 
 fn us(ns: u64) -> f64 {
@@ -410,6 +519,7 @@ pub fn print(s: &RunSummary) {
         }
     }
     print_latency(&s.latency_ns);
+    print_relays(s);
     if let Some(e) = &s.viz_error {
         println!("  {e}: the loop did not wait for it and is unaffected");
     }
@@ -464,6 +574,42 @@ fn print_latency(l: &PlantLatency) {
             us(p.max),
             p.count
         );
+    }
+}
+
+/// What carried the loop; a relayed run's relays: what each carried, and whether it adds up
+/// across them.
+fn print_relays(s: &RunSummary) {
+    if !s.plant.transport.is_empty() {
+        println!("  carried by {}", s.plant.transport);
+    }
+    if s.plant.legs_left_out > 0 {
+        println!(
+            "  one-way legs left out for {} answers: the controller's stamps are not on the plant's clock (the round trip counts every answer)",
+            s.plant.legs_left_out
+        );
+    }
+    for r in &s.relays {
+        println!(
+            "  {} relay ({}, domain {}): out {} of {} forwarded, in {} of {} ({} before its peer was there); residence p50 {:.1} µs, p99 {:.1} µs; queue max {}",
+            r.side,
+            r.endpoint,
+            if r.domain.is_empty() { "(default)" } else { &r.domain },
+            r.outbound.forwarded,
+            r.outbound.received,
+            r.inbound.forwarded,
+            r.inbound.received,
+            r.inbound.dropped_no_peer,
+            us(r.residence_ns.p50),
+            us(r.residence_ns.p99),
+            r.queue_max
+        );
+    }
+    if !s.relays.is_empty() {
+        match s.relay_imbalances.as_slice() {
+            [] => println!("  across the relays: every sample and command accounted"),
+            list => list.iter().for_each(|l| println!("  across the relays: NOT ACCOUNTED: {l}")),
+        }
     }
 }
 

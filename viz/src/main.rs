@@ -62,6 +62,8 @@ struct LiveArgs {
     #[arg(long, env = bridge::service::NAMESPACE_ENV, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = bridge::cli::namespace)]
     namespace: Namespace,
     #[command(flatten)]
+    domain: bridge::cli::DomainArg,
+    #[command(flatten)]
     sink: SinkArgs,
     /// Display buckets per second of simulated time (each keeps the min and max of its samples).
     #[arg(long, default_value_t = 200.0, value_parser = positive)]
@@ -123,6 +125,7 @@ fn main() -> ExitCode {
 }
 
 fn live(a: &LiveArgs) -> Result<()> {
+    a.domain.select()?;
     bridge::signal::install_termination_handler();
     // A timer slack of 1 ns, so that wake-ups land in the loop's gap; a CPU of its own if given.
     for note in bridge::rt::apply(&bridge::rt::RtOptions { cpu: a.cpu, ..bridge::rt::RtOptions::default() }) {
@@ -132,7 +135,7 @@ fn live(a: &LiveArgs) -> Result<()> {
         println!("viz: {}", e.note());
     }
     let rec = sink::open("resonant_eha_hil", &a.sink.sink(), viz::layout::live_blueprint())?;
-    println!("viz: watching namespace {}; see {}", a.namespace, rec.where_to_look);
+    println!("viz: watching namespace {} (domain {}); see {}", a.namespace, a.domain.domain, rec.where_to_look);
     let cfg = viz::live::LiveConfig {
         namespace: a.namespace.clone(),
         display_hz: a.display_hz,

@@ -17,11 +17,15 @@
 //! say) without the plant or the controller noticing; the bench's bare-iceoryx2 baseline
 //! (`hil stress --baseline`) is the one other user, on purpose.
 //!
+//! - [`domain`]: which iceoryx2 world (file prefix) the process lives in.
 //! - [`ends`]: the plant's, the controller's and an observer's end, and a subscriber probe.
+//! - [`relay`]: the local side of a relay between domains (a tap and a stand-in).
 //! - [`registry`]: the services and nodes of a namespace, and the state of a peer's node.
 
+mod domain;
 mod ends;
 mod registry;
+pub mod relay;
 
 use std::borrow::Cow;
 use std::time::Duration;
@@ -33,8 +37,11 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use crate::sample::{Command, SensorSample};
 
+pub use domain::{DOMAIN_ENV, Domain, config, domain, select_domain};
 pub use ends::{ControllerEnd, Observer, PlantEnd, SubscriberProbe};
-pub use registry::{NodeInfo, PeerState, ServiceInfo, list_nodes, list_services, peer_state, remove_dead_nodes};
+pub use registry::{
+    NodeInfo, PeerState, ServiceInfo, list_nodes, list_services, loop_transport, peer_state, remove_dead_nodes,
+};
 
 /// The namespace used when none is given.
 pub const DEFAULT_NAMESPACE: &str = "resonant-eha";
@@ -62,6 +69,9 @@ pub enum BridgeError {
     /// The namespace cannot name services.
     #[error("namespace `{0}` is not valid: {1}")]
     Namespace(String, &'static str),
+    /// The domain cannot be used.
+    #[error("domain `{0}` is not valid: {1}")]
+    Domain(String, &'static str),
     /// A service of the namespace exists with settings other than the contract's (iceoryx2 takes
     /// the settings an opener asks for as minimums, so it would have opened it).
     #[error(
@@ -132,15 +142,6 @@ impl std::fmt::Display for Namespace {
 /// Quietens iceoryx2's own log (it reports a missing config file at every start).
 pub fn init_logging() {
     set_log_level(LogLevel::Error);
-}
-
-/// The iceoryx2 configuration every end and every registry call uses: iceoryx2's own defaults,
-/// pinned in code, so that no configuration file found on the machine (`config/iceoryx2.toml` in
-/// the working directory, the user's, `/etc/iceoryx2/`) changes the bridge: above all not the
-/// clean-up of dead nodes that the recovery after `kill -9` relies on, nor the file prefix.
-pub fn config() -> &'static Config {
-    static CONFIG: std::sync::OnceLock<Config> = std::sync::OnceLock::new();
-    CONFIG.get_or_init(Config::default)
 }
 
 fn node(ns: &Namespace, role: &str) -> Result<Node<ipc::Service>, BridgeError> {

@@ -135,3 +135,12 @@ pub fn remove_dead_nodes(ns: &Namespace) -> Result<Vec<NodeInfo>, BridgeError> {
     .map_err(transport("listing nodes"))?;
     Ok(removed)
 }
+
+/// What carries the namespace's loop from this domain: `iceoryx2 + zenoh relay` while a relay's
+/// node (`<ns>/relay`) is alive here, `iceoryx2` otherwise (or when the registry cannot be read).
+pub fn loop_transport(ns: &Namespace) -> &'static str {
+    match peer_state(ns, super::relay::RELAY_ROLE) {
+        Ok(PeerState::Alive) => "iceoryx2 + zenoh relay",
+        _ => "iceoryx2",
+    }
+}

@@ -40,6 +40,9 @@ pub(super) struct Accounts {
     pub carry_flags: u32,
     /// Round trip of the last on-time answer, ns (carried in the sample that applies it).
     pub last_on_time_round_trip_ns: u64,
+    /// Answers whose one-way legs were left out: the controller's stamps are not on this
+    /// machine's clock (another host's, or none).
+    pub legs_left_out: u64,
     pub tick_times: Box<[u64; RING]>,
     pub send_times: Box<[u64; RING]>,
     pub histograms: PlantHistograms,
@@ -109,6 +112,7 @@ impl Accounts {
             highest_answer: None,
             carry_flags: 0,
             last_on_time_round_trip_ns: 0,
+            legs_left_out: 0,
             tick_times: Box::new([0; RING]),
             send_times: Box::new([0; RING]),
             histograms: PlantHistograms {

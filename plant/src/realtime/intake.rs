@@ -131,6 +131,8 @@ impl CommandIntake<'_> {
             a.histograms.sensor_leg.record(c.receive_time_ns - sent_at);
             a.histograms.controller_compute.record(c.send_time_ns - c.receive_time_ns);
             a.histograms.command_leg.record(now - c.send_time_ns);
+        } else if recent {
+            a.legs_left_out += 1;
         }
         if Some(j) == awaited && now <= deadline && self.pending.is_none() {
             a.last_on_time_round_trip_ns = now.saturating_sub(tick_time);

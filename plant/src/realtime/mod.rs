@@ -234,6 +234,8 @@ fn summary(
         longest_outage_s: a.longest_outage_ticks as f64 * tick_s,
         controller_deaths: 0,
         lockstep_steps_per_s: (cfg.lockstep && duration_s > 0.0).then(|| cycles as f64 / duration_s),
+        transport: String::new(),
+        legs_left_out: 0,
         channels_digest: format!("{:016x}", ChannelDigest::default().0),
         saturated_ticks: a.saturated_ticks,
         peak_torque_nm: a.peak_torque_nm,

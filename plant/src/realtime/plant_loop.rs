@@ -59,6 +59,8 @@ pub(super) struct PlantLoop<'a> {
     loop_start_ns: u64,
     /// When the last tick was done (before the drain's wait for a late answer).
     loop_end_ns: Option<u64>,
+    /// What carried the loop, as found at the handshake.
+    transport: &'static str,
 }
 
 impl<'a> PlantLoop<'a> {
@@ -73,6 +75,7 @@ impl<'a> PlantLoop<'a> {
         if !wait_for_controller(end, cfg)? {
             return Ok(None);
         }
+        let transport = bridge::service::loop_transport(&cfg.namespace);
         let period = (1e9 / cfg.rate_hz).round() as u64;
         let dt = period as f64 * 1e-9;
         let watchdog = Watchdog::spawn(cfg.namespace.clone(), period, cfg.lockstep);
@@ -115,6 +118,7 @@ impl<'a> PlantLoop<'a> {
             k: 0,
             loop_start_ns: clock::now_ns(),
             loop_end_ns: None,
+            transport,
         }))
     }
 
@@ -373,6 +377,8 @@ impl<'a> PlantLoop<'a> {
         summary.force = force;
         summary.channels_digest = format!("{:016x}", self.digest.0);
         summary.controller_deaths = controller_deaths;
+        summary.transport = self.transport.to_string();
+        summary.legs_left_out = accounts.legs_left_out;
         summary.periods_recorded = self.recorder.log.len() as u64;
         summary.periods_dropped = self.recorder.dropped;
         if let Some(f) = &self.faults {

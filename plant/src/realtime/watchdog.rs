@@ -83,8 +83,12 @@ fn controller_gone(ns: &Namespace) -> bool {
         Ok(PeerState::Dead) => {
             match service::remove_dead_nodes(ns) {
                 Ok(removed) => {
+                    let relay = ns.name(service::relay::RELAY_ROLE);
                     for n in removed {
                         println!("plant: {} (pid {}) is dead; its resources: {}", n.name, n.pid, n.state);
+                        if n.name == relay {
+                            println!("plant: the relay died: the link to the controller is broken");
+                        }
                     }
                 }
                 Err(e) => println!("plant: the controller is dead; its resources stay: {e}"),
@@ -92,7 +96,11 @@ fn controller_gone(ns: &Namespace) -> bool {
             true
         }
         Ok(PeerState::Absent) => {
-            println!("plant: the controller is gone (no controller node registered)");
+            if service::peer_state(ns, service::relay::RELAY_ROLE).is_ok_and(|s| s == PeerState::Alive) {
+                println!("plant: the remote controller is gone (the relay withdrew its stand-in)");
+            } else {
+                println!("plant: the controller is gone (no controller node registered)");
+            }
             true
         }
         Err(e) => {

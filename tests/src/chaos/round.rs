@@ -113,6 +113,7 @@ pub fn run_spec(spec: &ChaosSpec, dir: &Path, duration_s: f64) -> RunSpec {
         },
         plant_args: vec!["--safe-torque-nm".into(), SAFE_TORQUE_NM.to_string()],
         viz_args: Some(vec!["--save".into(), dir.join("recording.rrd").display().to_string()]),
+        relay: None,
     }
 }
 

@@ -4,6 +4,7 @@
 pub mod chaos;
 pub mod experiment;
 pub mod margin;
+pub mod relay;
 pub mod run;
 pub mod services;
 pub mod stress;

@@ -5,8 +5,8 @@ use bridge::cli::bad_input;
 use controller::Mode;
 use controller::cli::ModeName;
 
-use crate::cli::{RunArgs, VizSink};
-use crate::session::{self, ControllerSpec, RunSpec};
+use crate::cli::{LoopTransport, RunArgs, VizSink};
+use crate::session::{self, ControllerSpec, RelayLink, RunSpec};
 use crate::{launch, reference};
 
 /// Runs it. SIGINT or SIGTERM stops the run cleanly: its summary is written, exit status 0.
@@ -63,6 +63,7 @@ pub fn main(a: &RunArgs) -> Result<()> {
         controller,
         plant_args,
         viz_args: viz_args(a, &dir),
+        relay: relay_link(a)?,
     };
     let mut summary = session::run(&spec)?;
     if a.lockstep && a.controller_cmd.is_none() {
@@ -164,4 +165,18 @@ fn viz_args(a: &RunArgs, dir: &std::path::Path) -> Option<Vec<String>> {
         v.push("--full-rate".into());
     }
     Some(v)
+}
+
+/// `--transport zenoh`: the controller's domain of its own and the relays' endpoint.
+fn relay_link(a: &RunArgs) -> Result<Option<RelayLink>> {
+    Ok(match a.transport {
+        LoopTransport::Local => None,
+        LoopTransport::Zenoh => Some(RelayLink {
+            controller_domain: format!("remote-{}", std::process::id()),
+            endpoint: match &a.relay_endpoint {
+                Some(e) => e.clone(),
+                None => crate::relay::link::free_local_endpoint()?,
+            },
+        }),
+    })
 }

@@ -8,10 +8,21 @@ pub fn main(ns: &Namespace, json: bool) -> Result<()> {
     let services = bridge::service::list_services(ns)?;
     let nodes = bridge::service::list_nodes(ns)?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&serde_json::json!({ "services": services, "nodes": nodes }))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(
+                &serde_json::json!({ "domain": bridge::service::domain().as_str(), "services": services, "nodes": nodes })
+            )?
+        );
         return Ok(());
     }
-    println!("namespace {ns}: {} services, {} nodes", services.len(), nodes.len());
+    println!(
+        "namespace {ns}, domain {} (file prefix {}): {} services, {} nodes",
+        bridge::service::domain(),
+        bridge::service::domain().prefix(),
+        services.len(),
+        nodes.len()
+    );
     for s in &services {
         println!(
             "  service {:<40} {:<18} {:<32} {} nodes",

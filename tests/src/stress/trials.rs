@@ -132,6 +132,7 @@ pub(super) fn bridge_spec(rate_hz: f64, spec: &StressSpec, lockstep: bool, tag: 
             .chain(spec.plant_cpu.iter().flat_map(|c| ["--cpu".to_string(), c.to_string()]))
             .collect(),
         viz_args: None,
+        relay: None,
     }
 }
 

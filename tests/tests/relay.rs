@@ -1,0 +1,103 @@
+//! The loop between domains (issue #13): domains share nothing, and two relays over Zenoh carry
+//! the loop between them with every sample and command accounted.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
+
+mod common;
+
+use std::process::Command;
+
+use common::*;
+
+/// `hil ARGS`, its exit code and output.
+fn hil(args: &[&str]) -> (i32, String) {
+    let out = Command::new(bin("hil")).args(args).output().unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    (out.status.code().unwrap_or(-1), text)
+}
+
+#[test]
+fn a_relayed_run_carries_the_loop_between_two_domains_with_every_message_accounted() {
+    let dir = scratch("relay-run");
+    let out = dir.join("run");
+    // Lock-step: the result does not hang on how fast this machine runs the relays (on two
+    // cores a real-time run at 1 kHz misses many deadlines in a debug build), and it must be
+    // bit-identical to the same code in one process.
+    let args = [
+        "run",
+        "--transport",
+        "zenoh",
+        "--lockstep",
+        "--wait",
+        "block",
+        "--rate-hz",
+        "1000",
+        "--duration-s",
+        "3",
+        "--viz",
+        "none",
+    ];
+    let (code, text) = hil(&[&args[..], &["--out", out.to_str().unwrap()]].concat());
+    assert_eq!(code, 0, "{text}");
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["accounting"]["accounted"], true, "{text}");
+    assert_eq!(s["lockstep_identical"], true, "{text}");
+    assert_eq!(s["relay_imbalances"].as_array().map(Vec::len), Some(0), "{text}");
+    assert_eq!(s["plant"]["transport"], "iceoryx2 + zenoh relay", "{text}");
+    let relays = s["relays"].as_array().unwrap();
+    assert_eq!(relays.len(), 2);
+    assert_eq!((relays[0]["side"].as_str(), relays[1]["side"].as_str()), (Some("plant"), Some("controller")));
+    assert_ne!(relays[0]["domain"], relays[1]["domain"], "the controller lives in a domain of its own");
+    for r in relays {
+        assert_eq!(r["links"], 1, "{r}");
+        assert_eq!(r["error"], serde_json::Value::Null, "{r}");
+    }
+    // The samples crossed: the plant sent its run, the controller received it through both relays.
+    let sent = s["plant"]["samples_sent"].as_u64().unwrap();
+    assert_eq!(sent, 3000);
+    assert_eq!(s["accounting"]["samples_received"].as_u64(), Some(sent), "{text}");
+    assert!(relays[1]["inbound"]["forwarded"].as_u64().unwrap() > sent, "samples and handshakes: {text}");
+    // The adaptive controller still cancels the force across the link.
+    let reduction = s["force"]["fundamental_reduction"].as_f64().unwrap();
+    assert!(reduction > 20.0, "fundamental reduction x{reduction}: {text}");
+}
+
+#[test]
+fn domains_share_nothing() {
+    let dir = scratch("relay-domains");
+    let ns = format!("dom-{}", std::process::id());
+    // A plant waiting for its controller in one domain...
+    let mut plant = Command::new(bin("plant"))
+        .args(["run", "--domain", "one", "--namespace", &ns, "--duration-s", "1", "--start-timeout-s", "20"])
+        .stdout(std::fs::File::create(dir.join("plant.log")).unwrap())
+        .spawn()
+        .unwrap();
+    let listed = |domain: &str| {
+        let (code, text) = hil(&["services", "--domain", domain, "--namespace", &ns, "--json"]);
+        assert_eq!(code, 0, "{text}");
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(v["domain"], domain);
+        v["services"].as_array().unwrap().len()
+    };
+    let since = std::time::Instant::now();
+    while listed("one") == 0 {
+        assert!(since.elapsed().as_secs() < 20, "the plant's services never appeared");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    // ...is not seen from another, nor from the default one.
+    assert_eq!(listed("two"), 0);
+    assert_eq!(listed(""), 0);
+    plant.kill().unwrap();
+    plant.wait().unwrap();
+}
+
+#[test]
+fn a_bad_domain_or_endpoint_is_refused_with_exit_2() {
+    let (code, text) = hil(&["services", "--domain", "a_b"]);
+    assert_eq!(code, 2, "{text}");
+    assert!(text.contains("domain") && text.lines().count() == 1, "{text}");
+    let (code, text) = hil(&["relay", "--listen", "nowhere"]);
+    assert_eq!(code, 2, "{text}");
+    let (code, text) = hil(&["relay", "--listen", "tcp/127.0.0.1:7447", "--connect", "tcp/127.0.0.1:7447"]);
+    assert_eq!(code, 2, "{text}");
+}
