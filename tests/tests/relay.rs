@@ -101,3 +101,37 @@ fn a_bad_domain_or_endpoint_is_refused_with_exit_2() {
     let (code, text) = hil(&["relay", "--listen", "tcp/127.0.0.1:7447", "--connect", "tcp/127.0.0.1:7447"]);
     assert_eq!(code, 2, "{text}");
 }
+
+#[test]
+fn stress_measures_the_relayed_loop_beside_the_local_one_in_one_run() {
+    let dir = scratch("relay-stress");
+    let (code, text) = hil(&[
+        "stress",
+        "--transport",
+        "local,zenoh",
+        "--rates",
+        "1000",
+        "--duration-s",
+        "0.5",
+        "--wait",
+        "block",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{text}");
+    let r = json(&dir.join("stress.json"));
+    let rows = r["rows"].as_array().unwrap();
+    let loops: Vec<_> = rows.iter().map(|row| row["transport"].as_str().unwrap()).collect();
+    assert_eq!(loops, ["bridge", "zenoh"], "{r}");
+    for row in rows {
+        assert_eq!(row["cycles"], 500, "{row}");
+        assert!(row["round_trip"]["count"].as_u64().unwrap() > 0, "{row}");
+    }
+    // The relayed trial's files: the plant was carried by the relays (hil stress fails a trial
+    // whose counts, the relays' included, do not add up).
+    let run = dir.join("bridge-zenoh-1000-0");
+    assert_eq!(json(&run.join("plant.json"))["transport"], "iceoryx2 + zenoh relay");
+    let (rp, rc) = (json(&run.join("relay_plant.json")), json(&run.join("relay_controller.json")));
+    assert_eq!(rp["outbound"]["forwarded"], rc["inbound"]["received"], "{rp}\n{rc}");
+    assert_eq!(json(&dir.join("bridge-1000-0").join("plant.json"))["transport"], "iceoryx2");
+}

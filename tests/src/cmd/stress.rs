@@ -3,7 +3,7 @@
 use anyhow::Result;
 use bridge::cli::bad_input;
 
-use crate::cli::{Load, StressArgs};
+use crate::cli::{Load, LoopTransport, StressArgs};
 use crate::stress::{self, StressSpec, VIZ_SETTLE_S};
 
 /// Runs it.
@@ -14,6 +14,8 @@ pub fn main(a: &StressArgs) -> Result<()> {
     }
     let spec = StressSpec {
         rates: a.rates.clone(),
+        local: a.transport.contains(&LoopTransport::Local),
+        zenoh: a.transport.contains(&LoopTransport::Zenoh),
         duration_s: a.duration_s,
         wait: a.wait,
         baseline: a.baseline,

@@ -226,6 +226,10 @@ fn config(endpoint: &Endpoint) -> Result<zenoh::Config> {
     }
     set(&mut c, "scouting/multicast/enabled", "false")?;
     set(&mut c, "scouting/gossip/enabled", "false")?;
+    // Zenoh's low-latency transport writes each message on the caller's thread, without the
+    // batching queue and its task (it needs QoS off: one priority, so order is kept too).
+    set(&mut c, "transport/unicast/lowlatency", "true")?;
+    set(&mut c, "transport/unicast/qos/enabled", "false")?;
     Ok(c)
 }
 

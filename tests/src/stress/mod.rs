@@ -30,6 +30,10 @@ pub use viz_windows::{VIZ_SETTLE_S, VizEffect, measure_viz_effect};
 pub struct StressSpec {
     /// Tick rates, Hz.
     pub rates: Vec<f64>,
+    /// Measure the local loop (one domain): the `bridge` rows.
+    pub local: bool,
+    /// Measure the relayed loop (two domains, two relays over Zenoh): the `zenoh` rows.
+    pub zenoh: bool,
     /// Time per measurement, s.
     pub duration_s: f64,
     /// Wait mode of the bridge's processes (the baselines spin).
@@ -67,7 +71,7 @@ pub struct StressSpec {
 pub struct StressRow {
     /// Tick rate, Hz.
     pub rate_hz: f64,
-    /// `bridge`, `iceoryx2` or `raw`.
+    /// `bridge`, `zenoh` (the bridge relayed between two domains), `iceoryx2` or `raw`.
     pub transport: String,
     /// Trials this row is the median of.
     pub trials: usize,
@@ -146,7 +150,7 @@ pub struct StressReport {
 fn lockstep_and_ceiling(spec: &StressSpec) -> Result<(Option<f64>, Option<f64>)> {
     let (mut steps, mut ceilings) = (Vec::new(), Vec::new());
     for trial in 0..spec.repeat.max(1) {
-        let s = bridge_run(10_000.0, spec, true, trial)?;
+        let s = bridge_run(10_000.0, spec, true, false, trial)?;
         if let Some(rate) = s.lockstep_steps_per_s {
             steps.push(rate);
         }
@@ -159,6 +163,21 @@ fn lockstep_and_ceiling(spec: &StressSpec) -> Result<(Option<f64>, Option<f64>)>
         v.get(v.len() / 2).copied()
     };
     Ok((mid(steps), mid(ceilings)))
+}
+
+/// One trial of a bridge loop as a row.
+fn row(rate_hz: f64, b: &crate::session::RunSummary, transport: &str) -> StressRow {
+    StressRow {
+        rate_hz,
+        transport: transport.into(),
+        trials: 1,
+        cycles: b.cycles,
+        misses: b.deadline_misses + b.stalled_ticks,
+        stalled_ticks: b.stalled_ticks,
+        miss_rate: (b.deadline_misses + b.stalled_ticks) as f64 / (b.cycles + b.stalled_ticks).max(1) as f64,
+        late: b.late_commands,
+        round_trip: b.latency_ns.round_trip,
+    }
 }
 
 /// Runs every measurement.
@@ -174,28 +193,27 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
         } else {
             None
         };
-        let (mut bridges, mut ioxs, mut raws) = (Vec::new(), Vec::new(), Vec::new());
-        let row = |b: &crate::session::RunSummary, transport: &str| StressRow {
-            rate_hz: rate,
-            transport: transport.into(),
-            trials: 1,
-            cycles: b.cycles,
-            misses: b.deadline_misses + b.stalled_ticks,
-            stalled_ticks: b.stalled_ticks,
-            miss_rate: (b.deadline_misses + b.stalled_ticks) as f64 / (b.cycles + b.stalled_ticks).max(1) as f64,
-            late: b.late_commands,
-            round_trip: b.latency_ns.round_trip,
-        };
+        let (mut bridges, mut relayed, mut ioxs, mut raws) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for trial in 0..spec.repeat.max(1) {
-            let b = bridge_run(rate, spec, false, trial)?;
-            if !b.accounting.accounted {
-                anyhow::bail!("the bridge run at {rate} Hz does not account for every sample; see {}", b.dir);
+            for (relay, rows, name) in [(false, &mut bridges, "bridge"), (true, &mut relayed, "zenoh")] {
+                if (relay && !spec.zenoh) || (!relay && !spec.local) {
+                    continue;
+                }
+                let b = bridge_run(rate, spec, false, relay, trial)?;
+                if !b.accounting.accounted {
+                    anyhow::bail!("the {name} run at {rate} Hz does not account for every sample; see {}", b.dir);
+                }
+                rows.push(row(rate, &b, name));
             }
-            bridges.push(row(&b, "bridge"));
             if spec.baseline {
                 ioxs.push(baseline("iceoryx2", rate, spec, &format!("{tag}-{trial}"))?);
                 raws.push(baseline("raw", rate, spec, &format!("{tag}-{trial}"))?);
             }
+        }
+        let relayed = (!relayed.is_empty()).then(|| median(&relayed));
+        if bridges.is_empty() {
+            rows.extend(relayed);
+            continue;
         }
         let bridge = median(&bridges);
         if spec.with_viz {
@@ -211,12 +229,14 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
                 p99_bridge_over_iceoryx2: r(bridge.round_trip.p99, iox.round_trip.p99),
                 miss_rate_bridge_minus_raw: bridge.miss_rate - raw.miss_rate,
             });
-            rows.extend([bridge, iox, raw]);
+            rows.extend([bridge].into_iter().chain(relayed).chain([iox, raw]));
         } else {
-            rows.push(bridge);
+            rows.extend([bridge].into_iter().chain(relayed));
         }
     }
-    let (lockstep, ceiling) = {
+    let (lockstep, ceiling) = if !spec.local {
+        (None, None)
+    } else {
         let _load = if spec.load_cpu { Some(Load::start(spec.duration_s + 10.0, &spec.dir)?) } else { None };
         lockstep_and_ceiling(spec)?
     };

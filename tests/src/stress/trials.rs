@@ -12,7 +12,7 @@ use crate::baseline;
 use crate::baseline::iceoryx2::Iceoryx2Side;
 use crate::baseline::raw::RawSide;
 use crate::launch::Proc;
-use crate::session::{self, ControllerSpec, RunSpec};
+use crate::session::{self, ControllerSpec, RelayLink, RunSpec};
 
 pub(super) fn machine() -> Machine {
     let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
@@ -108,8 +108,23 @@ pub(super) fn back_to_back(steps: u64, spec: &StressSpec) -> Result<f64> {
     Ok(rate)
 }
 
-pub(super) fn bridge_spec(rate_hz: f64, spec: &StressSpec, lockstep: bool, tag: &str) -> RunSpec {
-    RunSpec {
+/// The bridge's run of one trial; `relayed`: with the controller in a domain of its own, joined
+/// by two relays over TCP on 127.0.0.1.
+pub(super) fn bridge_spec(
+    rate_hz: f64,
+    spec: &StressSpec,
+    lockstep: bool,
+    relayed: bool,
+    tag: &str,
+) -> Result<RunSpec> {
+    let relay = match relayed {
+        true => Some(RelayLink {
+            controller_domain: format!("stress-{}-{}", std::process::id(), tag.replace('.', "-")),
+            endpoint: crate::relay::link::free_local_endpoint()?,
+        }),
+        false => None,
+    };
+    Ok(RunSpec {
         namespace: format!("stress-{}-{}", std::process::id(), tag.replace('.', "_")),
         dir: spec.dir.join(format!("bridge-{tag}")),
         rate_hz,
@@ -132,13 +147,23 @@ pub(super) fn bridge_spec(rate_hz: f64, spec: &StressSpec, lockstep: bool, tag: 
             .chain(spec.plant_cpu.iter().flat_map(|c| ["--cpu".to_string(), c.to_string()]))
             .collect(),
         viz_args: None,
-        relay: None,
-    }
+        relay,
+    })
 }
 
-pub(super) fn bridge_run(rate_hz: f64, spec: &StressSpec, lockstep: bool, trial: usize) -> Result<session::RunSummary> {
-    let tag = if lockstep { format!("lockstep-{trial}") } else { format!("{rate_hz}-{trial}") };
-    session::run(&bridge_spec(rate_hz, spec, lockstep, &tag))
+pub(super) fn bridge_run(
+    rate_hz: f64,
+    spec: &StressSpec,
+    lockstep: bool,
+    relayed: bool,
+    trial: usize,
+) -> Result<session::RunSummary> {
+    let tag = match (lockstep, relayed) {
+        (true, _) => format!("lockstep-{trial}"),
+        (false, false) => format!("{rate_hz}-{trial}"),
+        (false, true) => format!("zenoh-{rate_hz}-{trial}"),
+    };
+    session::run(&bridge_spec(rate_hz, spec, lockstep, relayed, &tag)?)
 }
 
 /// The element-wise median of trials of one measurement.

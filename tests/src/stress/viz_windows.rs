@@ -62,7 +62,7 @@ pub const VIZ_SETTLE_S: f64 = 1.0;
 pub fn measure_viz_effect(rate_hz: f64, spec: &StressSpec) -> Result<VizEffect> {
     let windows = spec.viz_windows.max(4);
     let tag = format!("{rate_hz}-viz-windows");
-    let mut run_spec = bridge_spec(rate_hz, spec, false, &tag);
+    let mut run_spec = bridge_spec(rate_hz, spec, false, false, &tag)?;
     run_spec.duration_s = windows as f64 * spec.viz_window_s + 2.0;
     run_spec.plant_args.push("--tick-log".into());
     let namespace = bridge::Namespace::new(&run_spec.namespace)?;
