@@ -135,3 +135,56 @@ fn stress_measures_the_relayed_loop_beside_the_local_one_in_one_run() {
     assert_eq!(rp["outbound"]["forwarded"], rc["inbound"]["received"], "{rp}\n{rc}");
     assert_eq!(json(&dir.join("bridge-1000-0").join("plant.json"))["transport"], "iceoryx2");
 }
+
+#[test]
+fn a_killed_remote_controller_and_a_killed_relay_are_reported_and_replaced() {
+    use std::time::Duration;
+    let dir = scratch("relay-kill");
+    let ns = namespace("relay-kill");
+    let endpoint = hil::relay::link::free_local_endpoint().unwrap();
+    let relay = |side: &str, domain: &str, how: &str, log: &str| {
+        let args = ["relay", "--domain", domain, "--namespace", &ns, how, &endpoint, "--role", side];
+        spawn("hil", &args, &dir.join(log))
+    };
+    let controller = |log: &str| {
+        let args = ["run", "--domain", "kc", "--namespace", &ns, "--mode", "adaptive", "--wait", "block"];
+        spawn("controller", &args, &dir.join(log))
+    };
+    let mut plant_relay = relay("plant", "kp", "--listen", "relay_plant_1.log");
+    let _controller_relay = relay("controller", "kc", "--connect", "relay_controller.log");
+    let plant_log = dir.join("plant.log");
+    let summary = dir.join("plant.json");
+    let mut plant = spawn(
+        "plant",
+        &["run", "--domain", "kp", "--namespace", &ns, "--rate-hz", "1000", "--duration-s", "10", "--wait", "block"]
+            .into_iter()
+            .chain(["--start-timeout-s", "30", "--summary", summary.to_str().unwrap()])
+            .collect::<Vec<_>>(),
+        &plant_log,
+    );
+    let mut first = controller("controller_1.log");
+    std::thread::sleep(Duration::from_secs(3));
+    first.kill().unwrap();
+    first.wait().unwrap();
+    std::thread::sleep(Duration::from_secs(2));
+    let _second = controller("controller_2.log");
+    std::thread::sleep(Duration::from_secs(2));
+    plant_relay.kill().unwrap();
+    plant_relay.wait().unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let _new_relay = relay("plant", "kp", "--listen", "relay_plant_2.log");
+    assert_eq!(wait(&mut plant, Duration::from_secs(40), &plant_log), 0);
+    let text = std::fs::read_to_string(&plant_log).unwrap();
+    let at = |needle: &str| text.find(needle).unwrap_or_else(|| panic!("`{needle}` not in\n{text}"));
+    // The remote controller's death, told apart from silence, then a new one serving the loop.
+    let gone = at("the remote controller is gone (the relay withdrew its stand-in)");
+    let broken = at("the relay died: the link to the controller is broken");
+    assert!(gone < broken, "{text}");
+    assert!(text[gone..broken].contains("controller answering again"), "the second controller never served:\n{text}");
+    assert!(text[broken..].contains("controller answering again"), "the new relay never carried the loop:\n{text}");
+    let s = json(&summary);
+    assert_eq!(s["controller_deaths"], 2, "{s}");
+    let other = std::fs::read_to_string(dir.join("relay_controller.log")).unwrap();
+    assert!(other.contains("the link to the other relay is broken"), "{other}");
+    assert!(other.matches("the other relay joined").count() >= 2, "{other}");
+}
