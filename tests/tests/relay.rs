@@ -188,3 +188,28 @@ fn a_killed_remote_controller_and_a_killed_relay_are_reported_and_replaced() {
     assert!(other.contains("the link to the other relay is broken"), "{other}");
     assert!(other.matches("the other relay joined").count() >= 2, "{other}");
 }
+
+#[test]
+fn a_relay_refuses_a_peer_relay_of_another_layout() {
+    use zenoh::Wait as _;
+    let dir = scratch("relay-refuse");
+    let ns = namespace("relay-refuse");
+    let endpoint = hil::relay::link::free_local_endpoint().unwrap();
+    let log = dir.join("relay.log");
+    let args = ["relay", "--domain", "rf", "--namespace", &ns, "--listen", &endpoint, "--role", "plant"];
+    let mut relay = spawn("hil", &args, &log);
+    // A peer relay whose sensor samples are of a later layout, as its token says.
+    let mut config = zenoh::Config::default();
+    config.insert_json5("mode", "\"peer\"").unwrap();
+    config.insert_json5("connect/endpoints", &format!("[\"{endpoint}\"]")).unwrap();
+    config.insert_json5("listen/endpoints", "[]").unwrap();
+    config.insert_json5("scouting/multicast/enabled", "false").unwrap();
+    config.insert_json5("transport/unicast/lowlatency", "true").unwrap();
+    config.insert_json5("transport/unicast/qos/enabled", "false").unwrap();
+    let session = zenoh::open(config).wait().unwrap();
+    let key = format!("hil/{ns}/relay/controller/resonant_eha::SensorSample::v2/resonant_eha::Command::v1");
+    let _token = session.liveliness().declare_token(key).wait().unwrap();
+    assert_eq!(wait(&mut relay, std::time::Duration::from_secs(20), &log), 1);
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(text.contains("resonant_eha::SensorSample::v2") && text.contains("refused"), "{text}");
+}
