@@ -359,6 +359,9 @@ pub struct ControllerSummary {
     pub end_markers: u64,
     /// Plants that went silent and were found dead or gone (no end-of-run marker).
     pub plant_losses: u64,
+    /// What carried the loop, as found at the end: `iceoryx2`, or `iceoryx2 + zenoh relay` (a
+    /// relay in this domain stood in for the plant).
+    pub transport: String,
     /// Latency percentiles, ns.
     pub latency_ns: ControllerLatency,
     /// Notes on the set-up.

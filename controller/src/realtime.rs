@@ -356,6 +356,9 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             plant_runs: a.plant_runs,
             end_markers: a.end_markers,
             plant_losses: a.plant_losses,
+            // The node registry, read once at the end (the relay outlives the run's last
+            // message by a few hundred ms).
+            transport: bridge::service::loop_transport(&self.cfg.namespace).to_string(),
             latency_ns: ControllerLatency {
                 compute: self.compute.percentiles(),
                 sensor_leg: self.sensor_leg.percentiles(),

@@ -44,6 +44,7 @@ fn a_relayed_run_carries_the_loop_between_two_domains_with_every_message_account
     assert_eq!(s["lockstep_identical"], true, "{text}");
     assert_eq!(s["relay_imbalances"].as_array().map(Vec::len), Some(0), "{text}");
     assert_eq!(s["plant"]["transport"], "iceoryx2 + zenoh relay", "{text}");
+    assert_eq!(s["controller"]["transport"], "iceoryx2 + zenoh relay", "{text}");
     let relays = s["relays"].as_array().unwrap();
     assert_eq!(relays.len(), 2);
     assert_eq!((relays[0]["side"].as_str(), relays[1]["side"].as_str()), (Some("plant"), Some("controller")));
