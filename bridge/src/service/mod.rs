@@ -12,7 +12,8 @@
 //! lost. Whoever opens a service first creates it with these settings; every end here asks for
 //! the same ones, and a foreign client that leaves them unset opens it too.
 //!
-//! Nodes are named `<ns>/plant`, `<ns>/controller`, `<ns>/viz`. Within the loop's processes
+//! Nodes are named `<ns>/plant`, `<ns>/controller`, `<ns>/viz`, `<ns>/relay` (a relay stands in
+//! for a remote peer with a node of the peer's name, [`relay`]). Within the loop's processes
 //! nothing outside this module touches iceoryx2, so that the transport can change (a Zenoh relay,
 //! say) without the plant or the controller noticing; the bench's bare-iceoryx2 baseline
 //! (`hil stress --baseline`) is the one other user, on purpose.

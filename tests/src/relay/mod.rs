@@ -146,9 +146,13 @@ fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result
     };
     let mut outbound = RelayDirection { type_name: Out::TYPE_NAME.into(), ..RelayDirection::default() };
     let carried = carry_out::<Out>(spec, side, &tap, &link, (&publisher, &matched), &shared, &mut outbound);
+    // The link goes first: once its subscriber is undeclared no callback counts a message in,
+    // and the inbound thread drains what is queued before it stops.
+    drop(publisher);
+    drop(link);
+    drop(queue);
     shared.stop.store(true, Ordering::Relaxed);
     let (inbound, residence) = inbound.join().map_err(|_| anyhow!("the inbound thread panicked"))?;
-    drop(queue);
     let failure = shared.failure.lock().ok().and_then(|mut f| f.take());
     let mut s = RelaySummary {
         namespace: ns.to_string(),
