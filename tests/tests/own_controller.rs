@@ -144,7 +144,7 @@ fn repo() -> PathBuf {
 /// sample and command accounted, none lost or rejected. Returns how many samples the
 /// zero-order hold was checked on, bit for bit (sample k carries the torque of the command
 /// answering sample k-1 wherever that command was applied as sent: no miss, safe state or limit).
-fn python_run(test: &str, lockstep: bool) -> usize {
+fn python_run(test: &str, lockstep: bool, extra: &[&str]) -> usize {
     let dir = scratch(test);
     let record = dir.join("record.csv");
     let example = repo().join("controller/python/examples/sine_controller.py");
@@ -155,6 +155,7 @@ fn python_run(test: &str, lockstep: bool) -> usize {
     if lockstep {
         all.push("--lockstep");
     }
+    all.extend(extra);
     let (out, text) = hil(&all);
     assert!(out.status.success(), "{text}");
     let s = json(&dir.join("summary.json"));
@@ -203,13 +204,22 @@ fn the_python_example_closes_the_loop_at_1_khz_with_every_command_accounted() {
     // In real time, how many samples a Python loop answers on time depends on how busy the
     // machine is (it answers the newest and skips the others, counted): the hold is checked on
     // every one that was applied, and the accounting on all of them.
-    python_run("own-python", false);
+    python_run("own-python", false, &[]);
 }
 
 #[test]
 fn the_python_example_keeps_the_zero_order_hold_exact_in_lock_step() {
     let _turn = one_at_a_time();
     // In lock-step every command is applied: the hold is checked on (nearly) every sample.
-    let checked = python_run("own-python-lockstep", true);
+    let checked = python_run("own-python-lockstep", true, &[]);
+    assert!(checked >= 1900, "{checked} of 2000 samples checked");
+}
+
+#[test]
+fn the_python_example_serves_a_relayed_run_from_its_own_domain() {
+    let _turn = one_at_a_time();
+    // The package reads HIL_DOMAIN: hil puts it in the controller's domain, and the relays carry
+    // the loop (their accounting is part of the run's, checked in python_run).
+    let checked = python_run("own-python-relayed", true, &["--transport", "zenoh", "--wait", "block"]);
     assert!(checked >= 1900, "{checked} of 2000 samples checked");
 }

@@ -45,6 +45,15 @@ def _check_namespace(ns):
     return ns
 
 
+def _check_domain(domain):
+    """A domain name (letters, digits and '-', at most 32; empty: iceoryx2's default) as
+    iceoryx2's file prefix, the bench's rule: ``iox2_`` for the default, ``hil_<domain>_``."""
+    ok = len(domain) <= 32 and all(c.isascii() and (c.isalnum() or c == "-") for c in domain)
+    if not ok:
+        raise ValueError(f"domain {domain!r}: use at most 32 letters, digits and '-'")
+    return f"hil_{domain}_" if domain else "iox2_"
+
+
 def _is_finite(s):
     """Whether the simulated time and all eight channels are finite (x*0 is 0 for finite x,
     NaN otherwise, so the sum is finite exactly when every term is)."""
@@ -152,14 +161,19 @@ class _Transport:
     """The controller's end: node ``<ns>/controller``, the sensor subscriber, the command
     publisher and the command-ready notifier."""
 
-    def __init__(self, ns):
+    def __init__(self, ns, prefix):
         import iceoryx2 as iox
 
         self.iox = iox
         self.ns = ns
         iox.set_log_level(iox.LogLevel.Error)
+        # iceoryx2's defaults with the domain's file prefix, as the Rust ends pin them (no
+        # configuration file found on the machine changes them).
+        config = iox.config.default()
+        config.global_cfg.prefix = iox.FileName.new(prefix)
         self.node = (
             iox.NodeBuilder.new()
+            .config(config)
             .name(iox.NodeName.new(f"{ns}/controller"))
             .signal_handling_mode(iox.SignalHandlingMode.Disabled)
             .create(iox.ServiceType.Ipc)
@@ -251,11 +265,13 @@ def serve(step, *, namespace=None, summary=None, on_plant_end=None, mode="python
     torque is never sent: the last one is held, flagged ``OUTPUT_LIMITED``.
 
     Defaults come from the environment the bench's launcher sets: ``namespace`` from
-    ``HIL_NAMESPACE`` (else ``resonant-eha``), ``summary`` (a JSON file path) from
+    ``HIL_NAMESPACE`` (else ``resonant-eha``), the domain from ``HIL_DOMAIN`` (else iceoryx2's
+    default), ``summary`` (a JSON file path) from
     ``HIL_CONTROLLER_SUMMARY`` (else none), ``on_plant_end`` from ``HIL_ON_PLANT_END``
     (``"wait"``, the default: serve the next plant run; ``"exit"``: return).
     """
     ns = _check_namespace(namespace or os.environ.get("HIL_NAMESPACE") or DEFAULT_NAMESPACE)
+    prefix = _check_domain(os.environ.get("HIL_DOMAIN") or "")
     summary = summary if summary is not None else os.environ.get("HIL_CONTROLLER_SUMMARY") or None
     exit_at_end = _env_choice(on_plant_end, "HIL_ON_PLANT_END", "wait", ("wait", "exit")) == "exit"
 
@@ -270,7 +286,7 @@ def serve(step, *, namespace=None, summary=None, on_plant_end=None, mode="python
     a = _Accounts()
     compute, sensor_leg = Histogram(), Histogram()
     try:
-        t = _Transport(ns)
+        t = _Transport(ns, prefix)
         # What exists now (the user's preallocated logs, say) is moved out of the collector's
         # reach: a full collection over it would stall the loop for milliseconds.
         gc.collect()
