@@ -554,13 +554,9 @@ pub struct RelaySummary {
     pub outbound: RelayDirection,
     /// The remote relay's messages, into the local domain.
     pub inbound: RelayDirection,
-    /// Time an inbound message spent in this relay (from Zenoh's delivery to the local publish),
-    /// ns.
+    /// Time an inbound message spent in this relay (from Zenoh's delivery to the local publish,
+    /// on Zenoh's thread: the relay queues nothing), ns.
     pub residence_ns: Percentiles,
-    /// The inbound queue's capacity and its largest depth, messages.
-    pub queue_capacity: u64,
-    /// See `queue_capacity`.
-    pub queue_max: u64,
     /// Times the remote relay joined, and times the link to it was lost.
     pub links: u64,
     /// See `links`.
@@ -574,7 +570,7 @@ pub struct RelaySummary {
 }
 
 /// One direction of a relay. Every message it took is forwarded or dropped for one reason:
-/// `received = forwarded + dropped_queue_full + dropped_no_peer + send_errors + malformed`.
+/// `received = forwarded + dropped_no_peer + send_errors + malformed`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct RelayDirection {
@@ -589,8 +585,6 @@ pub struct RelayDirection {
     /// Gaps in the sequence as the relay received it: lost before it (the local subscription
     /// overflowed, or the link lost them), each gap counted by the messages it skips.
     pub gaps: u64,
-    /// Dropped: the inbound queue was full.
-    pub dropped_queue_full: u64,
     /// Dropped: no peer to hand them to (inbound before the remote peer's stand-in exists).
     pub dropped_no_peer: u64,
     /// Dropped: the link or the local transport refused them.
@@ -602,8 +596,7 @@ pub struct RelayDirection {
 impl RelayDirection {
     /// Whether every message taken is forwarded or counted as dropped.
     pub fn balanced(&self) -> bool {
-        self.received
-            == self.forwarded + self.dropped_queue_full + self.dropped_no_peer + self.send_errors + self.malformed
+        self.received == self.forwarded + self.dropped_no_peer + self.send_errors + self.malformed
     }
 }
 

@@ -95,9 +95,6 @@ pub struct RelayArgs {
     /// the next run.
     #[arg(long, value_enum, default_value_t = controller::realtime::OnPlantEnd::Wait)]
     pub on_plant_end: controller::realtime::OnPlantEnd,
-    /// Capacity of the inbound queue, messages (a full queue drops and counts).
-    #[arg(long, default_value_t = 4096, value_parser = clap::value_parser!(u32).range(1..=1_048_576))]
-    pub queue: u32,
 }
 
 /// The side a relay serves.

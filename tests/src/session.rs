@@ -591,7 +591,7 @@ fn print_relays(s: &RunSummary) {
     }
     for r in &s.relays {
         println!(
-            "  {} relay ({}, domain {}): out {} of {} forwarded, in {} of {} ({} before its peer was there); residence p50 {:.1} µs, p99 {:.1} µs; queue max {}",
+            "  {} relay ({}, domain {}): out {} of {} forwarded, in {} of {} ({} before its peer was there); residence p50 {:.1} µs, p99 {:.1} µs",
             r.side,
             r.endpoint,
             if r.domain.is_empty() { "(default)" } else { &r.domain },
@@ -601,8 +601,7 @@ fn print_relays(s: &RunSummary) {
             r.inbound.received,
             r.inbound.dropped_no_peer,
             us(r.residence_ns.p50),
-            us(r.residence_ns.p99),
-            r.queue_max
+            us(r.residence_ns.p99)
         );
     }
     if !s.relays.is_empty() {

@@ -34,6 +34,7 @@ use std::time::Duration;
 use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
+use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use crate::sample::{Command, SensorSample};
@@ -145,7 +146,7 @@ pub fn init_logging() {
     set_log_level(LogLevel::Error);
 }
 
-fn node(ns: &Namespace, role: &str) -> Result<Node<ipc::Service>, BridgeError> {
+fn node<S: Service>(ns: &Namespace, role: &str) -> Result<Node<S>, BridgeError> {
     let name = ns.name(role);
     let node_name = NodeName::new(&name).map_err(transport(format!("node name {name}")))?;
     // Our own SIGINT/SIGTERM handling (crate::signal) stops the loops cleanly.
@@ -153,7 +154,7 @@ fn node(ns: &Namespace, role: &str) -> Result<Node<ipc::Service>, BridgeError> {
         .config(config())
         .name(&node_name)
         .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
+        .create::<S>()
         .map_err(transport(format!("creating node {name}")))
 }
 
@@ -165,7 +166,10 @@ fn service_name(ns: &Namespace, leaf: &str) -> Result<ServiceName, BridgeError> 
 type SensorService = publish_subscribe::PortFactory<ipc::Service, SensorSample, ()>;
 type CommandService = publish_subscribe::PortFactory<ipc::Service, Command, ()>;
 
-fn sensor_service(node: &Node<ipc::Service>, ns: &Namespace) -> Result<SensorService, BridgeError> {
+fn sensor_service<S: Service>(
+    node: &Node<S>,
+    ns: &Namespace,
+) -> Result<publish_subscribe::PortFactory<S, SensorSample, ()>, BridgeError> {
     let service = node
         .service_builder(&service_name(ns, "sensor")?)
         .publish_subscribe::<SensorSample>()
@@ -205,7 +209,10 @@ fn check_pub_sub(
     }
 }
 
-fn command_service(node: &Node<ipc::Service>, ns: &Namespace) -> Result<CommandService, BridgeError> {
+fn command_service<S: Service>(
+    node: &Node<S>,
+    ns: &Namespace,
+) -> Result<publish_subscribe::PortFactory<S, Command, ()>, BridgeError> {
     let service = node
         .service_builder(&service_name(ns, "command")?)
         .publish_subscribe::<Command>()
@@ -220,11 +227,7 @@ fn command_service(node: &Node<ipc::Service>, ns: &Namespace) -> Result<CommandS
     Ok(service)
 }
 
-fn event_service(
-    node: &Node<ipc::Service>,
-    ns: &Namespace,
-    leaf: &str,
-) -> Result<event::PortFactory<ipc::Service>, BridgeError> {
+fn event_service<S: Service>(node: &Node<S>, ns: &Namespace, leaf: &str) -> Result<event::PortFactory<S>, BridgeError> {
     node.service_builder(&service_name(ns, leaf)?)
         .event()
         .max_listeners(EVENT_MAX_PORTS)
@@ -238,17 +241,17 @@ fn event_service(
 /// the count is refreshed at every handshake message and every [`ReadyNotifier::REFRESH`]
 /// calls: a peer that starts blocking later is woken within that many messages (it waits with a
 /// timeout meanwhile).
-struct ReadyNotifier {
-    service: event::PortFactory<ipc::Service>,
-    notifier: Notifier<ipc::Service>,
+struct ReadyNotifier<S: Service = ipc::Service> {
+    service: event::PortFactory<S>,
+    notifier: Notifier<S>,
     calls: std::cell::Cell<u32>,
     listeners: std::cell::Cell<bool>,
 }
 
-impl ReadyNotifier {
+impl<S: Service> ReadyNotifier<S> {
     const REFRESH: u32 = 64;
 
-    fn new(service: event::PortFactory<ipc::Service>, what: &'static str) -> Result<Self, BridgeError> {
+    fn new(service: event::PortFactory<S>, what: &'static str) -> Result<Self, BridgeError> {
         let notifier = service.notifier_builder().create().map_err(transport(what))?;
         let listeners = service.dynamic_config().number_of_listeners() > 0;
         Ok(Self { service, notifier, calls: 0.into(), listeners: listeners.into() })
@@ -274,7 +277,7 @@ impl ReadyNotifier {
 /// interrupts the wait (EINTR, which iceoryx2 reports as an error) is a wake-up: the caller looks
 /// at its stop flag.
 #[inline]
-fn wait_event(listener: &Listener<ipc::Service>, timeout: Duration) -> Result<(), ListenerWaitError> {
+fn wait_event<S: Service>(listener: &Listener<S>, timeout: Duration) -> Result<(), ListenerWaitError> {
     // Bounded like every sleep: a signal that lands just before the wait is seen within
     // MAX_SLEEP_NS (callers wait again until their deadline).
     let timeout = timeout.min(Duration::from_nanos(crate::pacing::MAX_SLEEP_NS));

@@ -12,6 +12,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::publish_subscribe;
 
 use super::{
@@ -62,10 +63,10 @@ pub trait Carried: Copy + Default + bytemuck::Pod + ZeroCopySend + std::fmt::Deb
     /// Largest subscriber buffer of its service.
     const MAX_BUFFER: usize;
     /// Opens its service with the contract's settings.
-    fn service(
-        node: &Node<ipc::Service>,
+    fn service<S: Service>(
+        node: &Node<S>,
         ns: &Namespace,
-    ) -> Result<publish_subscribe::PortFactory<ipc::Service, Self, ()>, BridgeError>;
+    ) -> Result<publish_subscribe::PortFactory<S, Self, ()>, BridgeError>;
     /// A handshake message (no place in the sequence).
     fn is_handshake(&self) -> bool;
     /// The plant's end-of-run marker.
@@ -79,10 +80,10 @@ impl Carried for SensorSample {
     const READY_LEAF: &'static str = "sensor_ready";
     const TYPE_NAME: &'static str = SensorSample::TYPE_NAME;
     const MAX_BUFFER: usize = SENSOR_MAX_BUFFER;
-    fn service(
-        node: &Node<ipc::Service>,
+    fn service<S: Service>(
+        node: &Node<S>,
         ns: &Namespace,
-    ) -> Result<publish_subscribe::PortFactory<ipc::Service, Self, ()>, BridgeError> {
+    ) -> Result<publish_subscribe::PortFactory<S, Self, ()>, BridgeError> {
         sensor_service(node, ns)
     }
     fn is_handshake(&self) -> bool {
@@ -101,10 +102,10 @@ impl Carried for Command {
     const READY_LEAF: &'static str = "command_ready";
     const TYPE_NAME: &'static str = Command::TYPE_NAME;
     const MAX_BUFFER: usize = COMMAND_MAX_BUFFER;
-    fn service(
-        node: &Node<ipc::Service>,
+    fn service<S: Service>(
+        node: &Node<S>,
         ns: &Namespace,
-    ) -> Result<publish_subscribe::PortFactory<ipc::Service, Self, ()>, BridgeError> {
+    ) -> Result<publish_subscribe::PortFactory<S, Self, ()>, BridgeError> {
         command_service(node, ns)
     }
     fn is_handshake(&self) -> bool {
@@ -154,11 +155,13 @@ impl<T: Carried> Tap<T> {
 }
 
 /// The remote peer's stand-in: a node named as the peer, publishing what the peer publishes and
-/// raising its ready event.
+/// raising its ready event. Its ports are iceoryx2's thread-safe variant of the same IPC
+/// service (the same shared memory; only the ports' own locking differs), so that a relay can
+/// publish from the thread its network delivers on.
 pub struct StandIn<T: Carried> {
-    _node: Node<ipc::Service>,
-    publisher: Publisher<ipc::Service, T, ()>,
-    ready: ReadyNotifier,
+    _node: Node<ipc_threadsafe::Service>,
+    publisher: Publisher<ipc_threadsafe::Service, T, ()>,
+    ready: ReadyNotifier<ipc_threadsafe::Service>,
 }
 
 impl<T: Carried> StandIn<T> {

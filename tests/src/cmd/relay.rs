@@ -24,7 +24,6 @@ pub fn main(a: &RelayArgs) -> Result<()> {
         endpoint,
         summary: a.summary.clone(),
         exit_on_end: a.on_plant_end == controller::realtime::OnPlantEnd::Exit,
-        queue: a.queue as usize,
     };
     let summary = relay::run(&spec)?;
     match summary.error {

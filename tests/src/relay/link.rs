@@ -11,9 +11,7 @@
 //! The type names carry the layout version (`resonant_eha::SensorSample::v1`): relays of two
 //! layouts share no data key, and each refuses the other by its token.
 
-use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::mpsc::Sender;
 
 use anyhow::{Context, Result, anyhow};
 use bridge::Namespace;
@@ -40,84 +38,13 @@ impl std::fmt::Display for Endpoint {
     }
 }
 
-/// The largest message carried, bytes.
-pub const MAX_MESSAGE: usize = size_of::<SensorSample>();
-
-/// What reaches the inbound queue.
-pub enum Inbound {
-    /// A message from the other relay.
-    Message {
-        /// Its bytes, the first `len` of them.
-        bytes: [u8; MAX_MESSAGE],
-        /// How many bytes it had (more than [`MAX_MESSAGE`]: malformed, none kept).
-        len: usize,
-        /// When Zenoh delivered it, CLOCK_MONOTONIC ns.
-        at_ns: u64,
-    },
+/// What the link tells the relay besides messages (rare: they go through a channel to the
+/// relay's event thread).
+pub enum Event {
     /// The remote peer is alive (`true`) or gone.
     RemotePeer(bool),
     /// The remote relay joined (`Ok`), left (`Err(None)`), or carries other types (`Err(Some)`).
     RemoteRelay(Result<(), Option<String>>),
-}
-
-/// What the callbacks count (they run on Zenoh's threads).
-#[derive(Default)]
-pub struct CallbackCounts {
-    /// Inbound messages taken.
-    pub received: AtomicU64,
-    /// Inbound messages dropped because the queue was full.
-    pub dropped_queue_full: AtomicU64,
-    /// Messages in the queue now, and the most there ever were.
-    pub depth: AtomicU64,
-    /// See `depth`.
-    pub depth_max: AtomicU64,
-}
-
-/// The inbound queue: bounded, so that a stalled domain costs counted drops, not memory.
-pub struct Queue {
-    sender: SyncSender<Inbound>,
-    counts: Arc<CallbackCounts>,
-}
-
-impl Queue {
-    /// A queue of `capacity` messages and its receiving end.
-    pub fn new(capacity: usize) -> (Arc<Self>, Receiver<Inbound>, Arc<CallbackCounts>) {
-        let (sender, receiver) = sync_channel(capacity);
-        let counts = Arc::new(CallbackCounts::default());
-        (Arc::new(Self { sender, counts: Arc::clone(&counts) }), receiver, counts)
-    }
-
-    fn push_message(&self, payload: &[u8]) {
-        let mut bytes = [0; MAX_MESSAGE];
-        let len = payload.len();
-        if len <= MAX_MESSAGE {
-            bytes[..len].copy_from_slice(payload);
-        }
-        self.counts.received.fetch_add(1, Ordering::Relaxed);
-        let message = Inbound::Message { bytes, len, at_ns: bridge::clock::now_ns() };
-        // Counted in before it is sent: the receiver counts it out as soon as it has it.
-        let depth = self.counts.depth.fetch_add(1, Ordering::Relaxed) + 1;
-        match self.sender.try_send(message) {
-            Ok(()) => {
-                self.counts.depth_max.fetch_max(depth, Ordering::Relaxed);
-            }
-            Err(e) => {
-                self.counts.depth.fetch_sub(1, Ordering::Relaxed);
-                // Disconnected: the relay is ending, nothing takes messages any more.
-                if matches!(e, TrySendError::Full(_)) {
-                    self.counts.dropped_queue_full.fetch_add(1, Ordering::Relaxed);
-                }
-            }
-        }
-    }
-
-    /// Events are never dropped: they wait for room (the queue drains continuously).
-    fn push_event(&self, event: Inbound) {
-        self.counts.depth.fetch_add(1, Ordering::Relaxed);
-        if self.sender.send(event).is_err() {
-            self.counts.depth.fetch_sub(1, Ordering::Relaxed);
-        }
-    }
 }
 
 fn key(ns: &Namespace, parts: &[&str]) -> String {
@@ -149,13 +76,15 @@ pub struct Link {
 }
 
 /// Opens the session at `endpoint`, declares this relay's token and watches the other side's
-/// relay and peer; the other side's messages (`inbound_key`) go to `queue`.
+/// relay and peer (their changes go to `events`); each of the other side's messages
+/// (`inbound_key`) is handed to `on_message` with the time Zenoh delivered it, on Zenoh's thread.
 pub fn open(
     ns: &Namespace,
     side: RelaySide,
     endpoint: &Endpoint,
     inbound_key: &str,
-    queue: &Arc<Queue>,
+    events: &Sender<Event>,
+    on_message: impl Fn(&[u8], u64) + Send + Sync + 'static,
 ) -> Result<Link> {
     let session =
         zenoh::open(config(endpoint)?).wait().map_err(|e| anyhow!("opening the Zenoh session ({endpoint}): {e}"))?;
@@ -167,7 +96,7 @@ pub fn open(
         .wait()
         .map_err(|e| anyhow!("declaring the relay's token {own}: {e}"))?;
     let other = side_name(side.other());
-    let q = Arc::clone(queue);
+    let tx = events.clone();
     let relay_watch = session
         .liveliness()
         .declare_subscriber(key(ns, &["relay", other, "**"]))
@@ -179,22 +108,24 @@ pub fn open(
                 SampleKind::Put => Err(Some(theirs.join(", "))),
                 SampleKind::Delete => Err(None),
             };
-            q.push_event(Inbound::RemoteRelay(event));
+            // A send fails only once the relay is ending: nobody listens any more.
+            let _ = tx.send(Event::RemoteRelay(event));
         })
         .wait()
         .map_err(|e| anyhow!("watching the other relay: {e}"))?;
-    let q = Arc::clone(queue);
+    let tx = events.clone();
     let peer_watch = session
         .liveliness()
         .declare_subscriber(key(ns, &["peer", other]))
         .history(true)
-        .callback(move |s| q.push_event(Inbound::RemotePeer(s.kind() == SampleKind::Put)))
+        .callback(move |s| {
+            let _ = tx.send(Event::RemotePeer(s.kind() == SampleKind::Put));
+        })
         .wait()
         .map_err(|e| anyhow!("watching the remote {other}: {e}"))?;
-    let q = Arc::clone(queue);
     let data = session
         .declare_subscriber(inbound_key)
-        .callback(move |s| q.push_message(&s.payload().to_bytes()))
+        .callback(move |s| on_message(&s.payload().to_bytes(), bridge::clock::now_ns()))
         .wait()
         .map_err(|e| anyhow!("subscribing to {inbound_key}: {e}"))?;
     Ok(Link { session, _relay_token: relay_token, _relay_watch: relay_watch, _peer_watch: peer_watch, _data: data })

@@ -3,18 +3,18 @@
 //!
 //! On the plant's side it taps the sensor samples and stands in for the remote controller; on
 //! the controller's side it taps the commands and stands in for the remote plant
-//! ([`bridge::service::relay`]). Bytes travel as they are ([`link`]). Two threads: this one
-//! carries the local peer's messages out (blocking on its ready event) and says whether the
-//! local peer is alive; the inbound thread publishes what the other relay sends (blocking on the
-//! queue that Zenoh's callbacks fill) and makes or drops the stand-in as the remote peer comes
-//! and goes.
+//! ([`bridge::service::relay`]). Bytes travel as they are ([`link`]). This thread carries the
+//! local peer's messages out (blocking on its ready event) and says whether the local peer is
+//! alive; what the other relay sends is published into the domain on the thread Zenoh delivers
+//! it on (no queue, no hand-over between threads: a wake-up less each way); an event thread
+//! makes or drops the stand-in as the remote peer comes and goes.
 
 pub mod link;
 
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, anyhow};
@@ -26,7 +26,7 @@ use bridge::service::{PeerState, peer_state};
 use bridge::summary::{RelayDirection, RelaySummary};
 use zenoh::Wait as _;
 
-use link::{CallbackCounts, Endpoint, Inbound, Link, Queue};
+use link::{Endpoint, Event, Link};
 
 /// What `hil relay` runs.
 #[derive(Debug, Clone)]
@@ -41,8 +41,6 @@ pub struct RelaySpec {
     pub summary: Option<PathBuf>,
     /// Exit once the plant's end-of-run marker has been carried (and the last answers with it).
     pub exit_on_end: bool,
-    /// Capacity of the inbound queue, messages.
-    pub queue: usize,
 }
 
 /// After the end-of-run marker, the time the relay keeps carrying late answers, and the time a
@@ -108,8 +106,20 @@ impl Shared {
 fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result<RelaySummary> {
     let ns = &spec.namespace;
     let tap = Tap::<Out>::open(ns)?;
-    let (queue, receiver, counts) = Queue::new(spec.queue);
-    let link = link::open(ns, side, &spec.endpoint, &link::data_key(ns, In::LEAF, In::TYPE_NAME), &queue)?;
+    let shared =
+        Arc::new(Shared { stop: AtomicBool::new(false), ended: AtomicBool::new(false), failure: Default::default() });
+    let inbound = Arc::new(Mutex::new(InboundState::<In>::new()));
+    let (events, receiver) = std::sync::mpsc::channel();
+    let on_message = {
+        let (inbound, shared) = (Arc::clone(&inbound), Arc::clone(&shared));
+        move |bytes: &[u8], at_ns: u64| {
+            if let Ok(mut state) = inbound.lock() {
+                state.deliver(bytes, at_ns, &shared);
+            }
+        }
+    };
+    let link = link::open(ns, side, &spec.endpoint, &link::data_key(ns, In::LEAF, In::TYPE_NAME), &events, on_message)?;
+    drop(events);
     let out_key = link::data_key(ns, Out::LEAF, Out::TYPE_NAME);
     let publisher = link
         .session
@@ -137,39 +147,30 @@ fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result
         Out::TYPE_NAME,
         In::TYPE_NAME
     );
-    let shared =
-        Arc::new(Shared { stop: AtomicBool::new(false), ended: AtomicBool::new(false), failure: Default::default() });
-    let inbound = {
-        let (ns, shared, counts) = (ns.clone(), Arc::clone(&shared), Arc::clone(&counts));
+    let event_thread = {
+        let (ns, shared, inbound) = (ns.clone(), Arc::clone(&shared), Arc::clone(&inbound));
         let remote_role = side.other().local_role();
-        std::thread::spawn(move || InboundThread::<In>::new(ns, remote_role, shared, counts).run(&receiver))
+        std::thread::spawn(move || EventThread::<In>::new(ns, remote_role, shared, inbound).run(&receiver))
     };
     let mut outbound = RelayDirection { type_name: Out::TYPE_NAME.into(), ..RelayDirection::default() };
     let carried = carry_out::<Out>(spec, side, &tap, &link, (&publisher, &matched), &shared, &mut outbound);
-    // The link goes first: once its subscriber is undeclared no callback counts a message in,
-    // and the inbound thread drains what is queued before it stops.
+    // The link goes first: once its subscriber is undeclared no message comes in any more.
     drop(publisher);
     drop(link);
-    drop(queue);
     shared.stop.store(true, Ordering::Relaxed);
-    let (inbound, residence) = inbound.join().map_err(|_| anyhow!("the inbound thread panicked"))?;
+    let mut s = event_thread.join().map_err(|_| anyhow!("the event thread panicked"))?;
     let failure = shared.failure.lock().ok().and_then(|mut f| f.take());
-    let mut s = RelaySummary {
-        namespace: ns.to_string(),
-        domain: bridge::service::domain().as_str().to_string(),
-        side: side.local_role().to_string(),
-        transport: "zenoh".into(),
-        endpoint: spec.endpoint.to_string(),
-        pid: std::process::id(),
-        queue_capacity: spec.queue as u64,
-        error: failure.or_else(|| carried.err().map(|e| format!("{e:#}"))),
-        outbound,
-        ..inbound
-    };
-    s.inbound.received = counts.received.load(Ordering::Relaxed);
-    s.inbound.dropped_queue_full = counts.dropped_queue_full.load(Ordering::Relaxed);
-    s.queue_max = counts.depth_max.load(Ordering::Relaxed);
-    s.residence_ns = residence.percentiles();
+    let state = inbound.lock().map_err(|_| anyhow!("the inbound state was poisoned"))?;
+    s.namespace = ns.to_string();
+    s.domain = bridge::service::domain().as_str().to_string();
+    s.side = side.local_role().to_string();
+    s.transport = "zenoh".into();
+    s.endpoint = spec.endpoint.to_string();
+    s.pid = std::process::id();
+    s.error = failure.or_else(|| carried.err().map(|e| format!("{e:#}")));
+    s.outbound = outbound;
+    s.inbound = state.direction.clone();
+    s.residence_ns = state.residence.percentiles();
     print_summary(&s);
     Ok(s)
 }
@@ -263,98 +264,27 @@ fn watch_local_peer(
     Ok(())
 }
 
-/// The inbound direction's thread and what it counts.
-struct InboundThread<In: Carried> {
-    ns: Namespace,
-    remote_role: &'static str,
-    shared: Arc<Shared>,
-    counts: Arc<CallbackCounts>,
+/// The inbound direction: the remote peer's stand-in and what was counted, shared by Zenoh's
+/// delivering thread (each message) and the event thread (the stand-in's making and dropping).
+struct InboundState<In: Carried> {
     stand_in: Option<StandIn<In>>,
-    /// The remote peer's token went: the stand-in goes at this time.
-    drop_at: Option<Instant>,
+    direction: RelayDirection,
     gaps: Gaps,
-    summary: RelaySummary,
     residence: LatencyHistogram,
 }
 
-impl<In: Carried> InboundThread<In> {
-    fn new(ns: Namespace, remote_role: &'static str, shared: Arc<Shared>, counts: Arc<CallbackCounts>) -> Self {
-        let mut summary = RelaySummary::default();
-        summary.inbound.type_name = In::TYPE_NAME.into();
-        Self {
-            ns,
-            remote_role,
-            shared,
-            counts,
-            stand_in: None,
-            drop_at: None,
-            gaps: Gaps::default(),
-            summary,
-            residence: LatencyHistogram::new(),
-        }
+impl<In: Carried> InboundState<In> {
+    fn new() -> Self {
+        let direction = RelayDirection { type_name: In::TYPE_NAME.into(), ..RelayDirection::default() };
+        Self { stand_in: None, direction, gaps: Gaps::default(), residence: LatencyHistogram::new() }
     }
 
-    /// Runs until told to stop and the queue is empty; returns what it counted.
-    fn run(mut self, receiver: &Receiver<Inbound>) -> (RelaySummary, LatencyHistogram) {
-        loop {
-            match receiver.recv_timeout(Duration::from_millis(10)) {
-                Ok(event) => {
-                    self.counts.depth.fetch_sub(1, Ordering::Relaxed);
-                    self.handle(event);
-                }
-                Err(RecvTimeoutError::Timeout) if !self.shared.stop.load(Ordering::Relaxed) => {}
-                Err(_) => break,
-            }
-            if self.drop_at.is_some_and(|t| Instant::now() >= t) {
-                self.drop_at = None;
-                if self.stand_in.take().is_some() {
-                    self.summary.remote_peer_losses += 1;
-                    println!("relay: the remote {} is gone: its stand-in is withdrawn", self.remote_role);
-                }
-            }
-        }
-        (self.summary, self.residence)
-    }
-
-    fn handle(&mut self, event: Inbound) {
-        match event {
-            Inbound::Message { bytes, len, at_ns } => self.deliver(&bytes[..len.min(bytes.len())], len, at_ns),
-            Inbound::RemotePeer(true) => {
-                self.drop_at = None;
-                if self.stand_in.is_none() {
-                    match StandIn::<In>::open(&self.ns, self.remote_role) {
-                        Ok(s) => {
-                            self.stand_in = Some(s);
-                            self.summary.remote_peer_joins += 1;
-                            println!("relay: the remote {} is alive: standing in for it", self.remote_role);
-                        }
-                        Err(e) => self.shared.fail(format!("cannot stand in for the remote {}: {e}", self.remote_role)),
-                    }
-                }
-            }
-            Inbound::RemotePeer(false) => {
-                self.drop_at.get_or_insert_with(|| Instant::now() + LINGER);
-            }
-            Inbound::RemoteRelay(Ok(())) => {
-                self.summary.links += 1;
-                println!("relay: the other relay joined");
-            }
-            Inbound::RemoteRelay(Err(None)) => {
-                self.summary.link_losses += 1;
-                println!("relay: the link to the other relay is broken");
-                self.drop_at.get_or_insert_with(|| Instant::now() + LINGER);
-            }
-            Inbound::RemoteRelay(Err(Some(theirs))) => self.shared.fail(format!(
-                "the other relay carries {theirs}, this one {}, {}: refused",
-                SensorSample::TYPE_NAME,
-                Command::TYPE_NAME
-            )),
-        }
-    }
-
-    fn deliver(&mut self, bytes: &[u8], len: usize, at_ns: u64) {
-        let d = &mut self.summary.inbound;
-        let Some(m) = (len == size_of::<In>()).then(|| from_bytes::<In>(bytes)).flatten() else {
+    /// One message from the other relay, delivered by Zenoh at `at_ns`: published into the
+    /// domain through the stand-in, or counted as dropped.
+    fn deliver(&mut self, bytes: &[u8], at_ns: u64, shared: &Shared) {
+        let d = &mut self.direction;
+        d.received += 1;
+        let Some(m) = from_bytes::<In>(bytes) else {
             d.malformed += 1;
             return;
         };
@@ -370,7 +300,85 @@ impl<In: Carried> InboundThread<In> {
         }
         self.residence.record(bridge::clock::now_ns().saturating_sub(at_ns));
         if m.ends_run() {
-            self.shared.ended.store(true, Ordering::Relaxed);
+            shared.ended.store(true, Ordering::Relaxed);
+        }
+    }
+}
+
+/// The event thread: the link's and the remote peer's comings and goings.
+struct EventThread<In: Carried> {
+    ns: Namespace,
+    remote_role: &'static str,
+    shared: Arc<Shared>,
+    inbound: Arc<Mutex<InboundState<In>>>,
+    /// The remote peer's token went: the stand-in goes at this time.
+    drop_at: Option<Instant>,
+    summary: RelaySummary,
+}
+
+impl<In: Carried> EventThread<In> {
+    fn new(
+        ns: Namespace,
+        remote_role: &'static str,
+        shared: Arc<Shared>,
+        inbound: Arc<Mutex<InboundState<In>>>,
+    ) -> Self {
+        Self { ns, remote_role, shared, inbound, drop_at: None, summary: RelaySummary::default() }
+    }
+
+    /// Runs until told to stop; returns the link's counts (in a summary to be completed).
+    fn run(mut self, events: &Receiver<Event>) -> RelaySummary {
+        loop {
+            match events.recv_timeout(Duration::from_millis(10)) {
+                Ok(event) => self.handle(event),
+                Err(RecvTimeoutError::Timeout) if !self.shared.stop.load(Ordering::Relaxed) => {}
+                Err(_) => break,
+            }
+            if self.drop_at.is_some_and(|t| Instant::now() >= t) {
+                self.drop_at = None;
+                let dropped = self.inbound.lock().ok().and_then(|mut s| s.stand_in.take());
+                if dropped.is_some() {
+                    self.summary.remote_peer_losses += 1;
+                    println!("relay: the remote {} is gone: its stand-in is withdrawn", self.remote_role);
+                }
+            }
+        }
+        self.summary
+    }
+
+    fn handle(&mut self, event: Event) {
+        match event {
+            Event::RemotePeer(true) => {
+                self.drop_at = None;
+                let Ok(mut state) = self.inbound.lock() else { return };
+                if state.stand_in.is_none() {
+                    match StandIn::<In>::open(&self.ns, self.remote_role) {
+                        Ok(s) => {
+                            state.stand_in = Some(s);
+                            self.summary.remote_peer_joins += 1;
+                            println!("relay: the remote {} is alive: standing in for it", self.remote_role);
+                        }
+                        Err(e) => self.shared.fail(format!("cannot stand in for the remote {}: {e}", self.remote_role)),
+                    }
+                }
+            }
+            Event::RemotePeer(false) => {
+                self.drop_at.get_or_insert_with(|| Instant::now() + LINGER);
+            }
+            Event::RemoteRelay(Ok(())) => {
+                self.summary.links += 1;
+                println!("relay: the other relay joined");
+            }
+            Event::RemoteRelay(Err(None)) => {
+                self.summary.link_losses += 1;
+                println!("relay: the link to the other relay is broken");
+                self.drop_at.get_or_insert_with(|| Instant::now() + LINGER);
+            }
+            Event::RemoteRelay(Err(Some(theirs))) => self.shared.fail(format!(
+                "the other relay carries {theirs}, this one {}, {}: refused",
+                SensorSample::TYPE_NAME,
+                Command::TYPE_NAME
+            )),
         }
     }
 }
@@ -378,13 +386,12 @@ impl<In: Carried> InboundThread<In> {
 fn print_summary(s: &RelaySummary) {
     for (name, d) in [("out", &s.outbound), ("in", &s.inbound)] {
         println!(
-            "relay: {name:>3} {}: {} received, {} forwarded, {} handshakes, {} in gaps before the relay; dropped {} queue full, {} no peer, {} send errors, {} malformed: {}",
+            "relay: {name:>3} {}: {} received, {} forwarded, {} handshakes, {} in gaps before the relay; dropped {} no peer, {} send errors, {} malformed: {}",
             d.type_name,
             d.received,
             d.forwarded,
             d.handshakes,
             d.gaps,
-            d.dropped_queue_full,
             d.dropped_no_peer,
             d.send_errors,
             d.malformed,
@@ -392,12 +399,10 @@ fn print_summary(s: &RelaySummary) {
         );
     }
     println!(
-        "relay: residence p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs; queue max {} of {}; links {}, lost {}",
+        "relay: residence p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs; links {}, lost {}",
         s.residence_ns.p50 as f64 * 1e-3,
         s.residence_ns.p99 as f64 * 1e-3,
         s.residence_ns.max as f64 * 1e-3,
-        s.queue_max,
-        s.queue_capacity,
         s.links,
         s.link_losses
     );
