@@ -1,5 +1,5 @@
 //! The Zenoh side of a relay: the session, the key expressions, the liveliness tokens, and the
-//! callbacks that feed the inbound queue.
+//! callbacks that hand the other relay's messages and events to the relay.
 //!
 //! | key expression | what |
 //! |---|---|
