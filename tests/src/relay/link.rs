@@ -132,9 +132,13 @@ pub fn open(
 }
 
 /// The token that says this side's peer is alive.
-pub fn declare_peer(link: &Link, ns: &Namespace, side: RelaySide) -> Result<zenoh::liveliness::LivelinessToken> {
+pub fn declare_peer(
+    session: &zenoh::Session,
+    ns: &Namespace,
+    side: RelaySide,
+) -> Result<zenoh::liveliness::LivelinessToken> {
     let k = key(ns, &["peer", side.local_role()]);
-    link.session.liveliness().declare_token(&k).wait().map_err(|e| anyhow!("declaring {k}: {e}"))
+    session.liveliness().declare_token(&k).wait().map_err(|e| anyhow!("declaring {k}: {e}"))
 }
 
 /// A peer-to-peer session on one explicit link: no scouting (multicast may not work on the

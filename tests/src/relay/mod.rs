@@ -26,7 +26,7 @@ use bridge::service::{PeerState, peer_state};
 use bridge::summary::{RelayDirection, RelaySummary};
 use zenoh::Wait as _;
 
-use link::{Endpoint, Event, Link};
+use link::{Endpoint, Event};
 
 /// What `hil relay` runs.
 #[derive(Debug, Clone)]
@@ -53,17 +53,22 @@ const PEER_POLL: Duration = Duration::from_millis(100);
 /// Runs the relay until SIGINT, SIGTERM or (with `exit_on_end`) the end of a run; returns its
 /// summary (written to `spec.summary` too).
 pub fn run(spec: &RelaySpec) -> Result<RelaySummary> {
-    let side = match spec.side {
-        Some(s) => s,
-        None => match find_side(&spec.namespace)? {
-            Some(s) => s,
-            None => return Err(anyhow!("stopped before a plant or a controller appeared")),
-        },
-    };
     let start = Instant::now();
+    let side = match spec.side {
+        Some(s) => Some(s),
+        None => find_side(&spec.namespace)?,
+    };
     let mut summary = match side {
-        RelaySide::Plant => carry::<SensorSample, Command>(spec, side)?,
-        RelaySide::Controller => carry::<Command, SensorSample>(spec, side)?,
+        Some(RelaySide::Plant) => carry::<SensorSample, Command>(spec, RelaySide::Plant)?,
+        Some(RelaySide::Controller) => carry::<Command, SensorSample>(spec, RelaySide::Controller)?,
+        // Stopped (SIGINT, SIGTERM) before a peer appeared: a clean stop, with nothing carried.
+        None => RelaySummary {
+            namespace: spec.namespace.to_string(),
+            domain: bridge::service::domain().as_str().to_string(),
+            endpoint: spec.endpoint.to_string(),
+            pid: std::process::id(),
+            ..RelaySummary::default()
+        },
     };
     summary.duration_s = start.elapsed().as_secs_f64();
     if let Some(p) = &spec.summary {
@@ -148,12 +153,12 @@ fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result
         In::TYPE_NAME
     );
     let event_thread = {
-        let (ns, shared, inbound) = (ns.clone(), Arc::clone(&shared), Arc::clone(&inbound));
-        let remote_role = side.other().local_role();
-        std::thread::spawn(move || EventThread::<In>::new(ns, remote_role, shared, inbound).run(&receiver))
+        let (shared, inbound) = (Arc::clone(&shared), Arc::clone(&inbound));
+        let mut t = EventThread::<In>::new(ns.clone(), side, shared, inbound, link.session.clone());
+        std::thread::spawn(move || t.run(&receiver))
     };
     let mut outbound = RelayDirection { type_name: Out::TYPE_NAME.into(), ..RelayDirection::default() };
-    let carried = carry_out::<Out>(spec, side, &tap, &link, (&publisher, &matched), &shared, &mut outbound);
+    let carried = carry_out::<Out>(spec, &tap, (&publisher, &matched), &shared, &mut outbound);
     // The link goes first: once its subscriber is undeclared no message comes in any more.
     drop(publisher);
     drop(link);
@@ -199,20 +204,16 @@ impl Gaps {
     }
 }
 
-/// The outbound direction, on this thread: the local peer's messages onto the link, and the
-/// local peer's liveliness as a token.
+/// The outbound direction, on this thread: the local peer's messages onto the link (nothing else
+/// here, so that no registry listing delays a message).
 fn carry_out<Out: Carried>(
     spec: &RelaySpec,
-    side: RelaySide,
     tap: &Tap<Out>,
-    link: &Link,
     (publisher, matched): (&zenoh::pubsub::Publisher<'_>, &AtomicBool),
     shared: &Shared,
     d: &mut RelayDirection,
 ) -> Result<()> {
     let mut gaps = Gaps::default();
-    let mut peer_token = None;
-    let mut last_poll: Option<Instant> = None;
     let mut ended_at: Option<Instant> = None;
     while !shared.stop.load(Ordering::Relaxed) && !bridge::signal::termination_requested() {
         tap.wait(Duration::from_millis(10))?;
@@ -231,35 +232,12 @@ fn carry_out<Out: Carried>(
                 shared.ended.store(true, Ordering::Relaxed);
             }
         }
-        if last_poll.is_none_or(|t| t.elapsed() >= PEER_POLL) {
-            last_poll = Some(Instant::now());
-            watch_local_peer(spec, side, link, &mut peer_token)?;
-        }
         if spec.exit_on_end && shared.ended.load(Ordering::Relaxed) {
             let at = *ended_at.get_or_insert_with(Instant::now);
             if at.elapsed() >= LINGER {
                 break;
             }
         }
-    }
-    Ok(())
-}
-
-/// Declares the local peer's token while its node is alive, and undeclares it when it goes.
-fn watch_local_peer(
-    spec: &RelaySpec,
-    side: RelaySide,
-    link: &Link,
-    token: &mut Option<zenoh::liveliness::LivelinessToken>,
-) -> Result<()> {
-    let role = side.local_role();
-    let alive = peer_state(&spec.namespace, role)? == PeerState::Alive;
-    if alive && token.is_none() {
-        *token = Some(link::declare_peer(link, &spec.namespace, side)?);
-        println!("relay: the local {role} is alive: told the other side");
-    } else if !alive && token.is_some() {
-        *token = None;
-        println!("relay: the local {role} is gone: told the other side");
     }
     Ok(())
 }
@@ -305,12 +283,18 @@ impl<In: Carried> InboundState<In> {
     }
 }
 
-/// The event thread: the link's and the remote peer's comings and goings.
+/// The event thread: the link's and the remote peer's comings and goings, and the local peer's
+/// liveliness told to the other side as a token.
 struct EventThread<In: Carried> {
     ns: Namespace,
+    side: RelaySide,
     remote_role: &'static str,
     shared: Arc<Shared>,
     inbound: Arc<Mutex<InboundState<In>>>,
+    session: zenoh::Session,
+    /// The local peer's token, while its node is alive.
+    peer_token: Option<zenoh::liveliness::LivelinessToken>,
+    last_poll: Option<Instant>,
     /// The remote peer's token went: the stand-in goes at this time.
     drop_at: Option<Instant>,
     summary: RelaySummary,
@@ -319,16 +303,25 @@ struct EventThread<In: Carried> {
 impl<In: Carried> EventThread<In> {
     fn new(
         ns: Namespace,
-        remote_role: &'static str,
+        side: RelaySide,
         shared: Arc<Shared>,
         inbound: Arc<Mutex<InboundState<In>>>,
+        session: zenoh::Session,
     ) -> Self {
-        Self { ns, remote_role, shared, inbound, drop_at: None, summary: RelaySummary::default() }
+        let remote_role = side.other().local_role();
+        let (peer_token, last_poll, drop_at, summary) = (None, None, None, RelaySummary::default());
+        Self { ns, side, remote_role, shared, inbound, session, peer_token, last_poll, drop_at, summary }
     }
 
     /// Runs until told to stop; returns the link's counts (in a summary to be completed).
-    fn run(mut self, events: &Receiver<Event>) -> RelaySummary {
+    fn run(&mut self, events: &Receiver<Event>) -> RelaySummary {
         loop {
+            if self.last_poll.is_none_or(|t| t.elapsed() >= PEER_POLL) {
+                self.last_poll = Some(Instant::now());
+                if let Err(e) = self.watch_local_peer() {
+                    self.shared.fail(format!("{e:#}"));
+                }
+            }
             match events.recv_timeout(Duration::from_millis(10)) {
                 Ok(event) => self.handle(event),
                 Err(RecvTimeoutError::Timeout) if !self.shared.stop.load(Ordering::Relaxed) => {}
@@ -343,7 +336,21 @@ impl<In: Carried> EventThread<In> {
                 }
             }
         }
-        self.summary
+        std::mem::take(&mut self.summary)
+    }
+
+    /// Declares the local peer's token while its node is alive, and undeclares it when it goes.
+    fn watch_local_peer(&mut self) -> Result<()> {
+        let role = self.side.local_role();
+        let alive = peer_state(&self.ns, role)? == PeerState::Alive;
+        if alive && self.peer_token.is_none() {
+            self.peer_token = Some(link::declare_peer(&self.session, &self.ns, self.side)?);
+            println!("relay: the local {role} is alive: told the other side");
+        } else if !alive && self.peer_token.is_some() {
+            self.peer_token = None;
+            println!("relay: the local {role} is gone: told the other side");
+        }
+        Ok(())
     }
 
     fn handle(&mut self, event: Event) {
