@@ -170,7 +170,7 @@ pub fn start(spec: &RunSpec) -> Result<Running<'_>> {
 /// The two relays of a relayed run (none otherwise), each exiting after the run's end.
 fn start_relays(spec: &RunSpec) -> Result<Vec<Proc>> {
     let Some(link) = &spec.relay else { return Ok(Vec::new()) };
-    let hil = std::env::current_exe().context("locating the hil executable")?;
+    let hil = launch::binary("hil")?;
     let mut relays = Vec::new();
     for (side, how, domain) in [
         ("plant", "--listen", bridge::service::domain().as_str().to_string()),
