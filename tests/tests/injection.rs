@@ -10,13 +10,6 @@ use std::process::Command;
 
 use common::*;
 
-/// `hil ARGS`, its exit code and output.
-fn hil(args: &[&str]) -> (i32, String) {
-    let out = Command::new(bin("hil")).args(args).output().unwrap();
-    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    (out.status.code().unwrap_or(-1), text)
-}
-
 /// A lock-step `hil run` of `duration_s` at 10 kHz with the scenario `toml`: its summary.
 fn run_with(dir: &Path, name: &str, toml: &str, duration_s: &str, extra: &[&str]) -> serde_json::Value {
     let scenario = dir.join(format!("{name}.toml"));

@@ -9,13 +9,6 @@ use std::process::Command;
 
 use common::*;
 
-/// `hil ARGS`, its exit code and output.
-fn hil(args: &[&str]) -> (i32, String) {
-    let out = Command::new(bin("hil")).args(args).output().unwrap();
-    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    (out.status.code().unwrap_or(-1), text)
-}
-
 #[test]
 fn a_relayed_run_carries_the_loop_between_two_domains_with_every_message_accounted() {
     let dir = scratch("relay-run");
@@ -200,13 +193,7 @@ fn a_relay_refuses_a_peer_relay_of_another_layout() {
     let args = ["relay", "--domain", "rf", "--namespace", &ns, "--listen", &endpoint, "--role", "plant"];
     let mut relay = spawn("hil", &args, &log);
     // A peer relay whose sensor samples are of a later layout, as its token says.
-    let mut config = zenoh::Config::default();
-    config.insert_json5("mode", "\"peer\"").unwrap();
-    config.insert_json5("connect/endpoints", &format!("[\"{endpoint}\"]")).unwrap();
-    config.insert_json5("listen/endpoints", "[]").unwrap();
-    config.insert_json5("scouting/multicast/enabled", "false").unwrap();
-    config.insert_json5("transport/unicast/lowlatency", "true").unwrap();
-    config.insert_json5("transport/unicast/qos/enabled", "false").unwrap();
+    let config = hil::relay::link::config(&hil::relay::link::Endpoint::Connect(endpoint.clone())).unwrap();
     let session = zenoh::open(config).wait().unwrap();
     let key = format!("hil/{ns}/relay/controller/resonant_eha::SensorSample::v2/resonant_eha::Command::v1");
     let _token = session.liveliness().declare_token(key).wait().unwrap();

@@ -9,7 +9,7 @@ use iceoryx2::prelude::*;
 
 use super::{
     BridgeError, COMMAND_BUFFER, COMMAND_MAX_BUFFER, CONTROLLER_SENSOR_BUFFER, CommandService, Namespace,
-    ReadyNotifier, SENSOR_MAX_BUFFER, SensorService, command_service, event_service, node, sensor_service,
+    ReadyNotifier, SENSOR_MAX_BUFFER, SensorService, command_service, event_service, node, publish, sensor_service,
     service_name, transport, wait_event,
 };
 use crate::pacing::WaitMode;
@@ -65,15 +65,8 @@ impl PlantEnd {
     /// subscribers it reached.
     #[inline]
     pub fn publish(&self, sample: &SensorSample) -> Result<usize, BridgeError> {
-        let sent = self
-            .publisher
-            .loan_uninit()
-            .map_err(transport("loaning a sensor sample"))?
-            .write_payload(*sample)
-            .send()
-            .map_err(transport("sending a sensor sample"))?;
-        self.ready.wake(sample.flags & sensor_flags::HANDSHAKE != 0)?;
-        Ok(sent)
+        let handshake = sample.flags & sensor_flags::HANDSHAKE != 0;
+        publish(&self.publisher, &self.ready, sample, handshake, ("loaning a sensor sample", "sending a sensor sample"))
     }
 
     /// The next command, if one is waiting.
@@ -146,15 +139,8 @@ impl ControllerEnd {
     /// Publishes a command into shared memory and wakes the listeners.
     #[inline]
     pub fn send(&self, command: &Command) -> Result<usize, BridgeError> {
-        let sent = self
-            .publisher
-            .loan_uninit()
-            .map_err(transport("loaning a command"))?
-            .write_payload(*command)
-            .send()
-            .map_err(transport("sending a command"))?;
-        self.ready.wake(command.flags & command_flags::HANDSHAKE != 0)?;
-        Ok(sent)
+        let handshake = command.flags & command_flags::HANDSHAKE != 0;
+        publish(&self.publisher, &self.ready, command, handshake, ("loaning a command", "sending a command"))
     }
 
     /// Blocks until a sensor-ready event or `timeout` (returns at once unless opened for `block`).

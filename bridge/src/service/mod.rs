@@ -272,6 +272,27 @@ impl<S: Service> ReadyNotifier<S> {
     }
 }
 
+/// Publishes a message into shared memory and wakes the ready event's listeners (`refresh`:
+/// count them first); returns how many subscribers it reached. The one publish of every end;
+/// `what` names the message in errors (`(loaning, sending)`).
+#[inline]
+fn publish<S: Service, T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
+    publisher: &iceoryx2::port::publisher::Publisher<S, T, ()>,
+    ready: &ReadyNotifier<S>,
+    message: &T,
+    refresh: bool,
+    what: (&'static str, &'static str),
+) -> Result<usize, BridgeError> {
+    let sent = publisher
+        .loan_uninit()
+        .map_err(transport(what.0))?
+        .write_payload(*message)
+        .send()
+        .map_err(transport(what.1))?;
+    ready.wake(refresh)?;
+    Ok(sent)
+}
+
 /// Waits for an event for at most `timeout`. iceoryx2 0.10 hands the timeout to `SO_RCVTIMEO` in
 /// whole microseconds, where 0 means *forever*: a timeout under 1 µs only tries. A signal that
 /// interrupts the wait (EINTR, which iceoryx2 reports as an error) is a wake-up: the caller looks

@@ -17,7 +17,7 @@ use iceoryx2::service::port_factory::publish_subscribe;
 
 use super::{
     BridgeError, COMMAND_MAX_BUFFER, Namespace, ReadyNotifier, SENSOR_MAX_BUFFER, command_service, event_service, node,
-    sensor_service, transport, wait_event,
+    publish, sensor_service, transport, wait_event,
 };
 use crate::sample::{Command, SensorSample, command_flags, sensor_flags};
 
@@ -179,14 +179,7 @@ impl<T: Carried> StandIn<T> {
     /// Publishes a message into shared memory and wakes the listeners; returns how many
     /// subscribers it reached.
     pub fn publish(&self, message: &T) -> Result<usize, BridgeError> {
-        let sent = self
-            .publisher
-            .loan_uninit()
-            .map_err(transport("loaning a relayed message"))?
-            .write_payload(*message)
-            .send()
-            .map_err(transport("sending a relayed message"))?;
-        self.ready.wake(message.is_handshake())?;
-        Ok(sent)
+        let what = ("loaning a relayed message", "sending a relayed message");
+        publish(&self.publisher, &self.ready, message, message.is_handshake(), what)
     }
 }

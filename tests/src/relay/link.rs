@@ -61,10 +61,6 @@ pub fn data_key(ns: &Namespace, leaf: &str, type_name: &str) -> String {
     key(ns, &[leaf, type_name])
 }
 
-fn side_name(side: RelaySide) -> &'static str {
-    side.local_role()
-}
-
 /// The open link: the session and what it declared (all undeclared when dropped).
 pub struct Link {
     /// The session.
@@ -89,13 +85,13 @@ pub fn open(
     let session =
         zenoh::open(config(endpoint)?).wait().map_err(|e| anyhow!("opening the Zenoh session ({endpoint}): {e}"))?;
     let types = [SensorSample::TYPE_NAME, Command::TYPE_NAME];
-    let own = key(ns, &["relay", side_name(side), types[0], types[1]]);
+    let own = key(ns, &["relay", side.local_role(), types[0], types[1]]);
     let relay_token = session
         .liveliness()
         .declare_token(&own)
         .wait()
         .map_err(|e| anyhow!("declaring the relay's token {own}: {e}"))?;
-    let other = side_name(side.other());
+    let other = side.other().local_role();
     let tx = events.clone();
     let relay_watch = session
         .liveliness()
@@ -141,9 +137,10 @@ pub fn declare_peer(
     session.liveliness().declare_token(&k).wait().map_err(|e| anyhow!("declaring {k}: {e}"))
 }
 
-/// A peer-to-peer session on one explicit link: no scouting (multicast may not work on the
-/// hosts' network, and gossip would open a second link), the listener or the connection given.
-fn config(endpoint: &Endpoint) -> Result<zenoh::Config> {
+/// The relays' Zenoh configuration: a peer-to-peer session on one explicit link, no scouting
+/// (multicast may not work on the hosts' network, and gossip would open a second link), the
+/// listener or the connection given.
+pub fn config(endpoint: &Endpoint) -> Result<zenoh::Config> {
     let mut c = zenoh::Config::default();
     let (key, value) = match endpoint {
         Endpoint::Listen(e) => ("listen/endpoints", e),

@@ -52,6 +52,13 @@ pub fn wait(child: &mut Child, timeout: Duration, log: &Path) -> i32 {
     }
 }
 
+/// `hil ARGS`, its exit code and output (stdout, then stderr).
+pub fn hil(args: &[&str]) -> (i32, String) {
+    let out = std::process::Command::new(bin("hil")).args(args).output().unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    (out.status.code().unwrap_or(-1), text)
+}
+
 /// Reads a JSON file.
 pub fn json(path: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
