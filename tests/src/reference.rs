@@ -1,13 +1,17 @@
 //! Plant and controller in one process, with the loop `plant run --lockstep` runs across two:
 //! tick k applies the answer to sample k-1 (tick 0 the safe torque), advances one period and
 //! publishes sample k. Its digest is what the cross-process run must reproduce bit for bit, with
-//! the same injected faults if the run had any (but no input stall: the plant's safe state is
-//! not modelled here).
+//! the same injected faults if the run had any: a sample an input stall withholds is not seen
+//! by the controller, its tick misses its answer, and the drive holds as the plant's does (the
+//! same [`DriveHold`], safe state included).
 
 use bridge::latency::LatencyHistogram;
+use bridge::sample::sensor_flags;
 use bridge::{ChannelDigest, SensorSample};
 use controller::{Controller, Mode};
 use plant::faults::{Faults, Missing};
+use plant::realtime::SafeTorque;
+use plant::realtime::hold::{DEFAULT_SAFE_AFTER_MISSES, DriveHold};
 use plant::{Excitation, Params, Plant};
 
 /// Runs `ticks` ticks of the loop; `observe` sees every sample and the controller after it
@@ -21,7 +25,8 @@ pub fn closed_loop(
     safe_torque_nm: f64,
     observe: impl FnMut(&SensorSample, &Controller),
 ) -> Controller {
-    let spec = LoopSpec { excitation, mode, rate_hz, ticks, safe_torque_nm, faults: None };
+    let safe_torque = SafeTorque::Fixed(safe_torque_nm);
+    let spec = LoopSpec { excitation, mode, rate_hz, ticks, safe_torque, faults: None };
     closed_loop_through(params, spec, |_| {}, observe)
 }
 
@@ -35,50 +40,67 @@ pub struct LoopSpec {
     pub rate_hz: f64,
     /// Ticks to run.
     pub ticks: u64,
-    /// The torque of tick 0, N·m.
-    pub safe_torque_nm: f64,
-    /// Faults the plant injects (sensor and command paths).
+    /// The torque of tick 0 and of an outage (`plant run`'s default: hold the mean).
+    pub safe_torque: SafeTorque,
+    /// Faults the plant injects (sensor and command paths, input stalls).
     pub faults: Option<Faults>,
 }
 
 /// The loop with a sensor path that `corrupt` may change before the controller sees a sample
 /// (the controller drives the plant with what it makes of the changed samples); `observe` sees
-/// every sample as sent and the controller after it answered. Returns the controller.
+/// every sample sent (not those an input stall withheld) and the controller after it answered.
+/// Returns the controller.
 pub fn closed_loop_through(
     params: &Params,
     spec: LoopSpec,
     mut corrupt: impl FnMut(&mut SensorSample),
     mut observe: impl FnMut(&SensorSample, &Controller),
 ) -> Controller {
-    let LoopSpec { excitation, mode, rate_hz, ticks, safe_torque_nm, mut faults } = spec;
+    let LoopSpec { excitation, mode, rate_hz, ticks, safe_torque, mut faults } = spec;
     let period_ns = (1e9 / rate_hz).round() as u64;
     let dt = period_ns as f64 * 1e-9;
     let mut plant = Plant::new(params, excitation);
     let mut controller = Controller::new(mode);
     let mut delays = LatencyHistogram::new();
-    // What the drive holds (the plant's starts at 0 N·m), and the last answer.
-    let (mut held, mut answer): (f64, Option<bridge::Command>) = (0.0, None);
+    let mut hold = DriveHold::new(dt, safe_torque, DEFAULT_SAFE_AFTER_MISSES);
+    // The answer to the last sample (none to a withheld one).
+    let mut answer: Option<bridge::Command> = None;
     for k in 0..ticks {
-        let demand = match (&mut faults, answer) {
-            (_, None) => safe_torque_nm,
-            (None, Some(c)) => c.torque_demand_nm,
-            (Some(f), arriving) => {
-                match f.command(k, arriving, plant.time_s(), &mut delays) {
-                    Some(c) => held = c.torque_demand_nm,
-                    None if f.missing() == Missing::Zero => held = 0.0,
-                    None => {}
+        let due = k > 0;
+        // The flags the plant adds: as the controller process sees them.
+        let mut flags = 0;
+        if due {
+            match answer {
+                Some(_) => hold.answered(),
+                None => {
+                    hold.missed();
+                    flags |= sensor_flags::COMMAND_MISSING;
                 }
-                held
             }
+            let (delivered, missing) = match &mut faults {
+                Some(f) => (f.command(k, answer.take(), plant.time_s(), &mut delays), f.missing()),
+                None => (answer.take(), Missing::Hold),
+            };
+            hold.deliver(delivered.map(|c| c.torque_demand_nm), missing);
+        }
+        let (demand_nm, safe) = hold.demand(due);
+        if safe {
+            flags |= sensor_flags::SAFE_STATE;
+        }
+        let out = plant.step(demand_nm, dt);
+        let (channels, withheld) = match &mut faults {
+            Some(f) => (f.sensors(&out.channels, out.sim_time_s), f.withhold(out.sim_time_s)),
+            None => (out.channels, false),
         };
-        let out = plant.step(demand, dt);
-        let channels = faults.as_mut().map_or(out.channels, |f| f.sensors(&out.channels, out.sim_time_s));
+        if withheld {
+            continue;
+        }
         let sample = SensorSample {
             seq: k,
             sim_time_s: out.sim_time_s,
             channels,
             applied_torque_nm: out.applied_torque_nm,
-            flags: out.flags,
+            flags: flags | out.flags,
             ..SensorSample::default()
         };
         let mut seen = sample;

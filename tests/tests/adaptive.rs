@@ -173,7 +173,7 @@ fn every_mode_refuses_non_finite_samples_and_never_sends_nan() {
         mode: Mode::Adaptive(AdaptiveConfig::default()),
         rate_hz: RATE,
         ticks: 30_000,
-        safe_torque_nm: 0.0,
+        safe_torque: plant::realtime::SafeTorque::Fixed(0.0),
         faults: None,
     };
     let mut force = Harmonic::new(20.0);

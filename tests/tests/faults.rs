@@ -46,7 +46,7 @@ fn lockstep_across_processes_equals_the_in_process_run_bit_for_bit() {
         mode,
         rate_hz: 10_000.0,
         ticks: 20_000,
-        safe_torque_nm: 0.0,
+        safe_torque: plant::realtime::SafeTorque::Fixed(0.0),
         faults: None,
     };
     let (reference, _) = hil::reference::lockstep_digest(&params, spec(mode.clone()));

@@ -86,7 +86,8 @@ fn a_faulty_load_cell_misleads_the_controller_and_an_input_stall_is_withheld_not
     assert_eq!(stalled["accounting"]["samples_lost"], 0);
     assert_eq!(stalled["accounting"]["samples_withheld"].as_u64().unwrap(), withheld);
     assert_eq!(stalled["accounting"]["accounted"], true, "{}", stalled["accounting"]);
-    assert_eq!(stalled["lockstep_identical"], serde_json::Value::Null, "not compared with a stall");
+    // The stall and the safe state it leads to are in the in-process reference too.
+    assert_eq!(stalled["lockstep_identical"], true, "compared bit for bit, the stall included");
 }
 
 #[test]

@@ -24,11 +24,13 @@
 //! - [`plant_loop`]: the loop as a type (handshake, tick, drain, finish).
 //! - [`intake`]: the command intake (polling, stamping, on time or late, the schedule).
 //! - [`accounts`]: the run's counts, histograms and sample times.
+//! - [`hold`]: what the drive holds between commands, and when it holds its safe torque.
 //! - [`recorder`]: the force and torque measures, whole run and period by period.
 //! - [`watchdog`]: the thread that reports outages and dead controllers.
 //! - [`tick_log`]: the per-tick log and its interval log.
 
 mod accounts;
+pub mod hold;
 mod intake;
 mod plant_loop;
 mod recorder;

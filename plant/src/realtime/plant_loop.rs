@@ -11,24 +11,14 @@ use bridge::summary::PlantSummary;
 use bridge::{BridgeError, PlantEnd};
 
 use super::accounts::{Accounts, RING};
+use super::hold::DriveHold;
 use super::intake::{CommandIntake, Schedule};
 use super::recorder::ForceRecorder;
 use super::tick_log::TickLog;
 use super::watchdog::Watchdog;
-use super::{RunConfig, RunError, RunFailure, SafeTorque};
+use super::{RunConfig, RunError, RunFailure};
 use crate::faults::{Faults, Missing};
 use crate::{Excitation, Output, Params, Plant};
-
-/// What the drive is holding, and the run of misses and the outage it is in.
-struct Hold {
-    /// The last command applied, N·m.
-    torque_nm: f64,
-    /// The mean of the commands (for the hold-mean safe torque), over about 0.25 s.
-    command_mean_nm: f64,
-    mean_alpha: f64,
-    misses_in_row: u64,
-    outage_start: Option<u64>,
-}
 
 /// How the answer due at a tick went.
 struct Applied {
@@ -47,7 +37,9 @@ pub(super) struct PlantLoop<'a> {
     recorder: ForceRecorder,
     tick_log: TickLog,
     digest: ChannelDigest,
-    hold: Hold,
+    hold: DriveHold,
+    /// The first tick of the outage the loop is in.
+    outage_start: Option<u64>,
     watchdog: Watchdog,
     /// The injected faults, when a scenario was given.
     faults: Option<Faults>,
@@ -104,13 +96,8 @@ impl<'a> PlantLoop<'a> {
             },
             tick_log,
             digest: ChannelDigest::default(),
-            hold: Hold {
-                torque_nm: 0.0,
-                command_mean_nm: 0.0,
-                mean_alpha: (dt / 0.25).min(1.0),
-                misses_in_row: 0,
-                outage_start: None,
-            },
+            hold: DriveHold::new(dt, cfg.safe_torque, cfg.safe_after_misses),
+            outage_start: None,
             watchdog,
             faults: cfg.faults.clone(),
             withheld_last: false,
@@ -190,10 +177,6 @@ impl<'a> PlantLoop<'a> {
     fn apply_answer(&mut self) -> Applied {
         let k = self.k;
         let due = k > 0;
-        let safe_torque = match self.cfg.safe_torque {
-            SafeTorque::Fixed(t) => t,
-            SafeTorque::HoldMean => self.hold.command_mean_nm,
-        };
         self.intake.refused = false;
         let mut applied = Applied { demand_nm: 0.0, flags: 0, round_trip_ns: 0 };
         let (hold, accounts, watch) = (&mut self.hold, &mut self.intake.accounts, &self.watchdog.flags);
@@ -203,20 +186,19 @@ impl<'a> PlantLoop<'a> {
                 Some(_) => {
                     accounts.on_time += 1;
                     applied.round_trip_ns = u32::try_from(accounts.last_on_time_round_trip_ns).unwrap_or(u32::MAX);
-                    hold.misses_in_row = 0;
-                    if let Some(start) = hold.outage_start.take() {
+                    hold.answered();
+                    if let Some(start) = self.outage_start.take() {
                         accounts.close_outage(start, k);
                         watch.in_outage.store(false, Ordering::Relaxed);
                     }
                 }
                 None => {
                     accounts.misses += 1;
-                    hold.misses_in_row += 1;
                     applied.flags |= sensor_flags::COMMAND_MISSING;
-                    if hold.misses_in_row == self.cfg.safe_after_misses {
+                    if hold.missed() {
                         accounts.outages += 1;
-                        let start = k + 1 - hold.misses_in_row;
-                        hold.outage_start = Some(start);
+                        let start = k + 1 - hold.misses_in_row();
+                        self.outage_start = Some(start);
                         watch.outage_started_tick.store(start, Ordering::Relaxed);
                         watch.in_outage.store(true, Ordering::Relaxed);
                     }
@@ -230,24 +212,16 @@ impl<'a> PlantLoop<'a> {
                 }
                 None => (arriving, Missing::Hold),
             };
-            match delivered {
-                Some(c) => {
-                    hold.torque_nm = c.torque_demand_nm;
-                    hold.command_mean_nm += hold.mean_alpha * (hold.torque_nm - hold.command_mean_nm);
-                }
-                None if missing == Missing::Zero => hold.torque_nm = 0.0,
-                None => {}
-            }
+            hold.deliver(delivered.map(|c| c.torque_demand_nm), missing);
         }
         let missed = applied.flags & sensor_flags::COMMAND_MISSING != 0;
         self.tick_log.set(k, due, (!missed).then_some(applied.round_trip_ns));
-        applied.demand_nm = if hold.misses_in_row >= self.cfg.safe_after_misses || !due {
+        let (demand_nm, safe) = hold.demand(due);
+        if safe {
             applied.flags |= sensor_flags::SAFE_STATE;
             accounts.safe_ticks += 1;
-            safe_torque
-        } else {
-            hold.torque_nm
-        };
+        }
+        applied.demand_nm = demand_nm;
         applied
     }
 
@@ -341,7 +315,7 @@ impl<'a> PlantLoop<'a> {
     /// samples of the run).
     pub fn end_of_run(&mut self) -> Result<(), RunError> {
         let k = self.k;
-        if let Some(start) = self.hold.outage_start.take() {
+        if let Some(start) = self.outage_start.take() {
             self.intake.accounts.close_outage(start, k);
         }
         if k > 0 {

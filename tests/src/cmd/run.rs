@@ -86,8 +86,7 @@ pub fn main(a: &RunArgs) -> Result<()> {
 }
 
 /// Whether the lock-step run's channels are those of the same plant and controller code in one
-/// process, with the same faults (`None`: not compared, where an input stall put the plant in its
-/// safe state, which the reference has not).
+/// process, with the same faults (input stalls and the safe state they lead to included).
 fn same_as_in_process(
     a: &RunArgs,
     params: &plant::Params,
@@ -95,9 +94,6 @@ fn same_as_in_process(
     scenario: Option<&(plant::faults::Scenario, String)>,
     summary: &session::RunSummary,
 ) -> Result<Option<bool>> {
-    if scenario.is_some_and(|(s, _)| !s.stall.is_empty()) {
-        return Ok(None);
-    }
     let faults = match scenario {
         Some((s, origin)) => Some(plant::faults::Faults::new(s, origin, params, a.rate_hz)?),
         None => None,
@@ -107,7 +103,7 @@ fn same_as_in_process(
         mode,
         rate_hz: a.rate_hz,
         ticks: summary.cycles,
-        safe_torque_nm: 0.0,
+        safe_torque: plant::realtime::SafeTorque::HoldMean,
         faults,
     };
     let (digest, _) = reference::lockstep_digest(params, loop_spec);
