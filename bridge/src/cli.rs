@@ -7,6 +7,10 @@
 
 use std::process::ExitCode;
 
+mod values;
+
+pub use values::{MAX_VALUES, Values, fraction_or_zero_values, non_negative_values, positive_values};
+
 use crate::pacing::{DEFAULT_SPIN_MARGIN_NS, WaitMode};
 use crate::rt::RtOptions;
 use crate::service::{DEFAULT_NAMESPACE, DOMAIN_ENV, Domain, NAMESPACE_ENV, Namespace};

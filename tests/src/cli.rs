@@ -5,7 +5,10 @@
 use std::path::PathBuf;
 
 use bridge::Namespace;
-use bridge::cli::{duration_s, finite, fraction_or_zero, namespace, non_negative, positive, tick_rate_hz};
+use bridge::cli::{
+    Values, duration_s, finite, fraction_or_zero, fraction_or_zero_values, namespace, non_negative,
+    non_negative_values, positive, positive_values, tick_rate_hz,
+};
 use bridge::pacing::WaitMode;
 use bridge::rt::ObserverPriority;
 use clap::{Parser, Subcommand, ValueEnum};
@@ -208,9 +211,10 @@ pub struct RunArgs {
     /// Where the processes run.
     #[command(flatten)]
     pub placement: Placement,
-    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with the
-    /// run's namespace, wait mode, summary path and folder in its environment (`HIL_NAMESPACE`,
-    /// `HIL_WAIT`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, and `HIL_ON_PLANT_END=exit`).
+    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with what it
+    /// needs to join the run in its environment: `HIL_NAMESPACE`, `HIL_DOMAIN`, `HIL_WAIT`,
+    /// `HIL_ON_PLANT_END=exit`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, `HIL_RATE_HZ` and
+    /// `HIL_EXCITATION_HZ`.
     #[arg(long, value_name = "CMD ARGS")]
     pub controller_cmd: Option<String>,
     /// Faults the plant injects: a scenario file and the common cases as flags.
@@ -275,7 +279,8 @@ pub struct StressArgs {
     /// detached in alternating windows, compared window against window.
     #[arg(long)]
     pub viz: bool,
-    /// --viz: windows of that run (half of them with viz attached).
+    /// --viz: windows of that run, 4 to 1000 (half of them with viz attached; the noise floor
+    /// compares the detached ones in two halves).
     #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u64).range(4..=1000))]
     pub viz_windows: u64,
     /// --viz: length of a window, s (at least 2 s).
@@ -290,9 +295,10 @@ pub struct StressArgs {
     /// Also write the report as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with the
-    /// run's namespace, wait mode, summary path and folder in its environment (`HIL_NAMESPACE`,
-    /// `HIL_WAIT`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, and `HIL_ON_PLANT_END=exit`).
+    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with what it
+    /// needs to join the run in its environment: `HIL_NAMESPACE`, `HIL_DOMAIN`, `HIL_WAIT`,
+    /// `HIL_ON_PLANT_END=exit`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, `HIL_RATE_HZ` and
+    /// `HIL_EXCITATION_HZ`.
     #[arg(long, value_name = "CMD ARGS")]
     pub controller_cmd: Option<String>,
 }
@@ -340,9 +346,10 @@ pub struct ExperimentArgs {
     #[arg(long, global = true)]
     pub csv: Option<PathBuf>,
     /// Test this controller instead of ours (in place of the adaptive controller and of the passive
-    /// sweep's open circuit; the search stays the paper's procedure): a command line, run as `sh -c 'exec CMD'` with the
-    /// run's namespace, wait mode, summary path and folder in its environment (`HIL_NAMESPACE`,
-    /// `HIL_WAIT`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, and `HIL_ON_PLANT_END=exit`).
+    /// sweep's open circuit; the search stays the paper's procedure): a command line, run as `sh -c
+    /// 'exec CMD'` with what it needs to join the run in its environment: `HIL_NAMESPACE`,
+    /// `HIL_DOMAIN`, `HIL_WAIT`, `HIL_ON_PLANT_END=exit`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`,
+    /// `HIL_RATE_HZ` and `HIL_EXCITATION_HZ`.
     #[arg(long, global = true, value_name = "CMD ARGS")]
     pub controller_cmd: Option<String>,
     /// Inject the faults of this scenario file into the plant in every run (TOML; README,
@@ -354,22 +361,24 @@ pub struct ExperimentArgs {
 /// The experiments.
 #[derive(Subcommand)]
 pub enum Which {
-    /// Apparent stiffness per frequency with the motor open circuit (Figure 20).
+    /// Apparent stiffness per frequency with the motor open circuit (Figure 20), or with the
+    /// controller under test (--controller-cmd) in its place.
     Passive {
-        /// Excitation frequencies, Hz.
-        #[arg(long, value_delimiter = ',', default_value = "5,7.5,10,12.5,15,17.5,20,22.5,25,27.5,30", value_parser = positive)]
-        freqs: Vec<f64>,
+        /// Excitation frequencies, Hz: a list (`5,20`), a range START:STOP:STEP, or both.
+        #[arg(long, default_value = "5:30:2.5", value_parser = positive_values)]
+        freqs: Values,
     },
     /// The torque that minimises the net force per frequency (Figure 21, Table 4).
     Active {
-        /// Excitation frequencies, Hz.
-        #[arg(long, value_delimiter = ',', default_value = "5,7.5,10,12.5,15,17.5,20,22.5,25,27.5,30", value_parser = positive)]
-        freqs: Vec<f64>,
+        /// Excitation frequencies, Hz: a list (`5,20`), a range START:STOP:STEP, or both.
+        #[arg(long, default_value = "5:30:2.5", value_parser = positive_values)]
+        freqs: Values,
         /// search (the paper's procedure), adaptive (the controller), or both.
         #[arg(long, value_enum, default_value_t = Method::Both)]
         method: Method,
     },
-    /// A step of the excitation frequency mid-run, with the adaptive controller.
+    /// A step of the excitation frequency mid-run, with the controller under test (ours: the
+    /// adaptive controller).
     Track {
         /// Frequency before the step, Hz.
         #[arg(long, default_value_t = 20.0, value_parser = positive)]
@@ -438,10 +447,10 @@ pub struct ChaosArgs {
     /// Namespace every round uses (default: hil-chaos-<pid>).
     #[arg(long, value_parser = namespace)]
     pub namespace: Option<Namespace>,
-    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with the
-    /// run's namespace, wait mode, summary path and folder in its environment (`HIL_NAMESPACE`,
-    /// `HIL_WAIT`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, and `HIL_ON_PLANT_END=wait`: chaos ends
-    /// it with SIGTERM).
+    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with what it
+    /// needs to join the run in its environment: `HIL_NAMESPACE`, `HIL_DOMAIN`, `HIL_WAIT`,
+    /// `HIL_ON_PLANT_END=wait` (chaos ends it with SIGTERM), `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`,
+    /// `HIL_RATE_HZ` and `HIL_EXCITATION_HZ`.
     #[arg(long, value_name = "CMD ARGS")]
     pub controller_cmd: Option<String>,
 }
@@ -458,21 +467,22 @@ pub enum JitterShape {
 /// `hil margin`: give exactly one of --delay-ms, --jitter-ms, --drop, --noise.
 #[derive(clap::Args)]
 pub struct MarginArgs {
-    /// Sweep an added command delay over these values, ms.
-    #[arg(long, value_delimiter = ',', value_parser = non_negative)]
-    pub delay_ms: Vec<f64>,
+    /// Sweep an added command delay over these values, ms (a list, a range START:STOP:STEP, or
+    /// both).
+    #[arg(long, value_parser = non_negative_values)]
+    pub delay_ms: Option<Values>,
     /// Sweep command jitter over these values, ms (its width or standard deviation).
-    #[arg(long, value_delimiter = ',', value_parser = non_negative)]
-    pub jitter_ms: Vec<f64>,
+    #[arg(long, value_parser = non_negative_values)]
+    pub jitter_ms: Option<Values>,
     /// --jitter-ms: its shape.
     #[arg(long, value_enum, default_value_t = JitterShape::Uniform)]
     pub jitter_distribution: JitterShape,
     /// Sweep the probability that a command is dropped over these values.
-    #[arg(long, value_delimiter = ',', value_parser = fraction_or_zero)]
-    pub drop: Vec<f64>,
+    #[arg(long, value_parser = fraction_or_zero_values)]
+    pub drop: Option<Values>,
     /// Sweep gaussian noise on --channel over these standard deviations (its unit: N, Pa, ...).
-    #[arg(long, value_delimiter = ',', value_parser = non_negative)]
-    pub noise: Vec<f64>,
+    #[arg(long, value_parser = non_negative_values)]
+    pub noise: Option<Values>,
     /// --noise: the sensor channel.
     #[arg(long, default_value = "load_cell_force_n")]
     pub channel: String,
@@ -508,7 +518,10 @@ pub struct MarginArgs {
     /// its secondary-path estimate at the model's.
     #[command(flatten)]
     pub controller: ModeArgs,
-    /// Test this controller instead of ours (a command line, as for `hil run`).
+    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with what it
+    /// needs to join the run in its environment: `HIL_NAMESPACE`, `HIL_DOMAIN`, `HIL_WAIT`,
+    /// `HIL_ON_PLANT_END=exit`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, `HIL_RATE_HZ` and
+    /// `HIL_EXCITATION_HZ`.
     #[arg(long, value_name = "CMD ARGS")]
     pub controller_cmd: Option<String>,
     /// A TOML parameter file for the plant.

@@ -1,7 +1,7 @@
 //! `hil margin`: the sweep, its table printed and its report written.
 
 use anyhow::{Result, anyhow};
-use bridge::cli::bad_input;
+use bridge::cli::{Values, bad_input};
 use controller::Mode;
 use controller::cli::ModeName;
 use plant::faults::{Distribution, Scenario};
@@ -113,14 +113,14 @@ fn dimension(a: &MarginArgs) -> Result<(Dimension, Vec<f64>)> {
         let names = bridge::Channels::NAMES.join(", ");
         return Err(bad_input(anyhow!("--channel {}: no such channel (one of {names})", a.channel)));
     }
-    let given: Vec<(Dimension, &Vec<f64>)> = [
+    let given: Vec<(Dimension, &Values)> = [
         (Dimension::DelayMs, &a.delay_ms),
         (Dimension::JitterMs(shape), &a.jitter_ms),
         (Dimension::Drop, &a.drop),
         (Dimension::Noise(a.channel.clone()), &a.noise),
     ]
     .into_iter()
-    .filter(|(_, v)| !v.is_empty())
+    .filter_map(|(d, v)| Some((d, v.as_ref()?)))
     .collect();
     match given.as_slice() {
         [(d, v)] => Ok((d.clone(), v.to_vec())),
