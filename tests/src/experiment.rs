@@ -49,6 +49,11 @@ pub struct ExperimentSpec {
 pub struct PassiveRecord {
     /// Excitation frequency, Hz.
     pub freq_hz: f64,
+    /// What drove the motor: `open-circuit` (ours, 0 N·m: the paper's passive isolator) or
+    /// `controller-cmd` (the user's command, in its place).
+    pub method: String,
+    /// The user's command line, when it drove the run.
+    pub controller_cmd: Option<String>,
     /// √2·RMS(F_Ne − mean)/X, kN/mm.
     pub apparent_stiffness_rms_kn_per_mm: f64,
     /// |F_Ne at f|/X, kN/mm.
@@ -64,8 +69,11 @@ pub struct PassiveRecord {
 pub struct ActiveRecord {
     /// Excitation frequency, Hz.
     pub freq_hz: f64,
-    /// `search` (the paper's procedure) or `adaptive` (the controller's converged torque).
+    /// `search` (the paper's procedure, our sine controller), `adaptive` (our adaptive
+    /// controller's converged torque) or `controller-cmd` (the user's command's).
     pub method: String,
+    /// The user's command line, on its records.
+    pub controller_cmd: Option<String>,
     /// Dynamic torque amplitude, N·m.
     pub torque_amplitude_nm: f64,
     /// Its phase relative to x, degrees.
@@ -93,6 +101,8 @@ pub struct ActiveRecord {
 pub struct Agreement {
     /// Excitation frequency, Hz.
     pub freq_hz: f64,
+    /// The method compared with the search (`adaptive` or `controller-cmd`).
+    pub method: String,
     /// (controller − search) / search amplitude, %.
     pub amplitude_difference_percent: f64,
     /// controller − search phase, degrees.
@@ -102,6 +112,10 @@ pub struct Agreement {
 /// The tracking experiment's result.
 #[derive(Debug, Clone, Serialize)]
 pub struct TrackReport {
+    /// What tracked the step: `adaptive` (ours) or `controller-cmd` (the user's command).
+    pub method: String,
+    /// The user's command line, when it drove the run.
+    pub controller_cmd: Option<String>,
     /// Frequency before the step, Hz.
     pub from_hz: f64,
     /// Frequency after the step, Hz.
@@ -194,9 +208,18 @@ fn ours(mode: &Mode) -> ControllerSpec {
     ControllerSpec::Ours(session::controller_args(mode))
 }
 
-/// The method name of the controller under test's records.
-fn under_test_name(spec: &ExperimentSpec) -> &'static str {
-    if spec.controller_cmd.is_some() { "controller-cmd" } else { "adaptive" }
+/// The method name of the controller under test's records: `ours` (our controller's), or
+/// `controller-cmd`.
+pub fn under_test_name(spec: &ExperimentSpec, ours: &'static str) -> &'static str {
+    if spec.controller_cmd.is_some() { "controller-cmd" } else { ours }
+}
+
+/// The controller under test in words, for a printout: `ours`, or the user's command.
+pub fn under_test_label(spec: &ExperimentSpec, ours: &str) -> String {
+    match &spec.controller_cmd {
+        Some(cmd) => format!("the controller under test `{cmd}`"),
+        None => ours.to_string(),
+    }
 }
 
 fn force(s: &RunSummary) -> Result<&bridge::summary::ForceSummary> {
@@ -228,6 +251,8 @@ pub fn passive(spec: &ExperimentSpec, freqs: &[f64]) -> Result<Vec<PassiveRecord
         let fs = force(&s)?;
         out.push(PassiveRecord {
             freq_hz: f,
+            method: under_test_name(spec, "open-circuit").into(),
+            controller_cmd: spec.controller_cmd.clone(),
             apparent_stiffness_rms_kn_per_mm: fs.net.apparent_stiffness_rms_kn_per_mm,
             apparent_stiffness_fundamental_kn_per_mm: fs.net.apparent_stiffness_fundamental_kn_per_mm,
             net_force_rms_n: fs.net.net_force_rms_n,
@@ -253,6 +278,7 @@ fn active_record(
     Ok(ActiveRecord {
         freq_hz: f,
         method: method.into(),
+        controller_cmd: spec.controller_cmd.clone().filter(|_| method == "controller-cmd"),
         torque_amplitude_nm: torque.norm(),
         torque_phase_deg: torque.arg().to_degrees(),
         apparent_stiffness_rms_kn_per_mm: fs.net.apparent_stiffness_rms_kn_per_mm,
@@ -311,7 +337,7 @@ pub fn active_adaptive(spec: &ExperimentSpec, f: f64, bar: &ProgressBar) -> Resu
     let mode = Mode::Adaptive(AdaptiveConfig { mean_nm: spec.mean_torque_nm, ..AdaptiveConfig::default() });
     let s = point(
         spec,
-        &format!("{}-{f}", under_test_name(spec)),
+        &format!("{}-{f}", under_test_name(spec, "adaptive")),
         f,
         under_test(spec, &mode),
         spec.adaptive_settle_s + spec.measure_s,
@@ -320,7 +346,7 @@ pub fn active_adaptive(spec: &ExperimentSpec, f: f64, bar: &ProgressBar) -> Resu
     )?;
     let fs = force(&s)?;
     let torque = Complex::from_polar(fs.torque_amplitude_nm, fs.torque_phase_deg.to_radians());
-    active_record(spec, f, under_test_name(spec), &s, torque, 1)
+    active_record(spec, f, under_test_name(spec, "adaptive"), &s, torque, 1)
 }
 
 /// Search and adaptive compared at each frequency both were run at.
@@ -332,6 +358,7 @@ pub fn agreement(records: &[ActiveRecord]) -> Vec<Agreement> {
             dphi -= 360.0 * (dphi / 360.0).round();
             out.push(Agreement {
                 freq_hz: s.freq_hz,
+                method: a.method.clone(),
                 amplitude_difference_percent: 100.0 * (a.torque_amplitude_nm - s.torque_amplitude_nm)
                     / s.torque_amplitude_nm,
                 phase_difference_deg: dphi,
@@ -341,7 +368,8 @@ pub fn agreement(records: &[ActiveRecord]) -> Vec<Agreement> {
     out
 }
 
-/// A step of the excitation frequency mid-run with the adaptive controller.
+/// A step of the excitation frequency mid-run with the controller under test (our adaptive
+/// controller, or the user's command).
 pub fn track(
     spec: &ExperimentSpec,
     from_hz: f64,
@@ -383,6 +411,8 @@ pub fn track(
     };
     let end = step_at_s + after_s;
     Ok(TrackReport {
+        method: under_test_name(spec, "adaptive").into(),
+        controller_cmd: spec.controller_cmd.clone(),
         from_hz,
         to_hz,
         step_at_s,

@@ -20,8 +20,14 @@ fn experiment(args: &[&str], dir: &std::path::Path) -> serde_json::Value {
 #[test]
 fn passive_sweep_falls_40_percent_from_5_to_20_hz() {
     let dir = scratch("exp-passive");
-    let v = experiment(&["passive", "--freqs", "5,20"], &dir);
+    // 5:20:15 is the range 5, 20 (the README's synopsis writes its sweeps so).
+    let v = experiment(&["passive", "--freqs", "5:20:15"], &dir);
     let records = v.as_array().unwrap();
+    assert_eq!(records.len(), 2, "{v}");
+    assert_eq!(
+        (records[0]["method"].as_str(), &records[0]["controller_cmd"]),
+        (Some("open-circuit"), &serde_json::Value::Null)
+    );
     let s = |i: usize| records[i]["apparent_stiffness_rms_kn_per_mm"].as_f64().unwrap();
     let fall = 1.0 - s(1) / s(0);
     assert!((0.35..=0.45).contains(&fall), "{fall}: {v}");

@@ -41,7 +41,7 @@ pub fn main(a: &ExperimentArgs) -> Result<()> {
                 return Err(bad_input(anyhow::anyhow!("--after-s must be above 1, got {after_s}")));
             }
             let r = experiment::track(&spec, *from_hz, *to_hz, *step_at_s, *after_s, *threshold_db)?;
-            print_track(&r, &how);
+            print_track(&r, &experiment::under_test_label(&spec, "adaptive controller"), &how);
             if let Some(p) = &a.csv {
                 experiment::write_csv(p, std::slice::from_ref(&r))?;
             }
@@ -67,15 +67,16 @@ fn check_freqs(freqs: &[f64], rate_hz: f64) -> Result<()> {
 fn passive(a: &ExperimentArgs, spec: &ExperimentSpec, freqs: &[f64], how: &str) -> Result<serde_json::Value> {
     check_freqs(freqs, a.rate_hz)?;
     let records = experiment::passive(spec, freqs)?;
-    print_passive(&records, a.amplitude_mm, how);
+    let what = experiment::under_test_label(spec, "motor open circuit");
+    print_passive(&records, &what, a.amplitude_mm, how);
     if let Some(p) = &a.csv {
         experiment::write_csv(p, &records)?;
     }
     Ok(serde_json::to_value(&records)?)
 }
 
-fn print_passive(records: &[PassiveRecord], amplitude_mm: f64, how: &str) {
-    println!("passive sweep, motor open circuit, X = {amplitude_mm} mm ({how}): apparent stiffness (Figure 20)");
+fn print_passive(records: &[PassiveRecord], what: &str, amplitude_mm: f64, how: &str) {
+    println!("passive sweep, {what}, X = {amplitude_mm} mm ({how}): apparent stiffness (Figure 20)");
     println!("{:>8} {:>12} {:>16} {:>12}", "freq_hz", "rms_kn_mm", "fundamental_kn_mm", "rms_force_n");
     for r in records {
         println!(
@@ -117,18 +118,25 @@ fn active(
         }
     }
     bar.finish_and_clear();
+    if method != Method::Search {
+        let (name, label) = (
+            experiment::under_test_name(spec, "adaptive"),
+            experiment::under_test_label(spec, "our adaptive controller"),
+        );
+        println!("controller under test: {label} (its records: method \"{name}\")");
+    }
     print_active(&records, a.mean_torque_nm, a.amplitude_mm, how);
     let agreement = experiment::agreement(&records);
     for g in &agreement {
         println!(
-            "{:>8} Hz: adaptive vs search: amplitude {:+.2} %, phase {:+.2}°",
-            g.freq_hz, g.amplitude_difference_percent, g.phase_difference_deg
+            "{:>8} Hz: {} vs search: amplitude {:+.2} %, phase {:+.2}°",
+            g.freq_hz, g.method, g.amplitude_difference_percent, g.phase_difference_deg
         );
     }
     if let Some(r) = records.iter().find(|r| r.freq_hz == 20.0) {
         println!(
-            "20 Hz: dynamic torque {:.3} N·m = {:.2} of the loss-free active torque {:.3} N·m (the paper: 0.57 of 1.15)",
-            r.torque_amplitude_nm, r.torque_over_loss_free, r.loss_free_torque_nm
+            "20 Hz ({}): dynamic torque {:.3} N·m = {:.2} of the loss-free active torque {:.3} N·m (the paper: 0.57 of 1.15)",
+            r.method, r.torque_amplitude_nm, r.torque_over_loss_free, r.loss_free_torque_nm
         );
     }
     if let Some(p) = &a.csv {
@@ -164,8 +172,8 @@ fn print_active(records: &[ActiveRecord], mean_torque_nm: f64, amplitude_mm: f64
     }
 }
 
-fn print_track(r: &TrackReport, how: &str) {
-    println!("tracking a step from {} to {} Hz at {} s, adaptive controller ({how})", r.from_hz, r.to_hz, r.step_at_s);
+fn print_track(r: &TrackReport, what: &str, how: &str) {
+    println!("tracking a step from {} to {} Hz at {} s, {what} ({how})", r.from_hz, r.to_hz, r.step_at_s);
     println!("  fundamental before the step: {:.1} dB below the spring alone", r.reduction_before_db);
     println!("  worst period after the step: {:.1} dB", r.worst_after_db);
     match r.reconvergence_s {
