@@ -1,4 +1,4 @@
-//! `cargo bench -p bridge`: costs of the bridge's primitives in one process (publish, receive,
+//! `cargo bench -p bridge --profile benches`: costs of the bridge's primitives in one process (publish, receive,
 //! notify), to see what a round trip is made of, against bare iceoryx2 publish-subscribe of the
 //! same payloads (default settings but the buffers, as `hil stress`'s baseline). The
 //! cross-process figures come from `hil stress`.

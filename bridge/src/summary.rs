@@ -401,6 +401,10 @@ pub struct Accounting {
     pub samples_withheld: u64,
     /// Samples sent before the controller joined.
     pub samples_before_join: u64,
+    /// Samples the controller received and did not answer: a newer one was already waiting (it
+    /// answers the newest), or the run ended first.
+    #[serde(default)]
+    pub samples_skipped: u64,
     /// Commands the controller sent.
     pub commands_sent: u64,
     /// Commands the plant received.
@@ -442,6 +446,7 @@ impl Accounting {
             samples_lost: c.samples_lost.saturating_sub(p.samples_withheld),
             samples_withheld: p.samples_withheld,
             samples_before_join: c.samples_before_join,
+            samples_skipped: c.samples_skipped,
             commands_sent: c.commands_sent,
             commands_received: p.commands_received,
             commands_lost: p.lost_commands,
@@ -459,6 +464,7 @@ impl Accounting {
             samples_lost: 0,
             samples_withheld: p.samples_withheld,
             samples_before_join: 0,
+            samples_skipped: 0,
             commands_sent: 0,
             commands_received: p.commands_received,
             commands_lost: p.lost_commands,

@@ -112,7 +112,7 @@ pub struct ModeArgs {
     pub mode: Option<ModeName>,
     /// Mean torque T0, N·m: passive's constant torque (0 = motor open circuit), the preload of
     /// sine and adaptive (the paper's is 1).
-    #[arg(long, alias = "torque-nm", default_value_t = 1.0, allow_negative_numbers = true, value_parser = finite)]
+    #[arg(long, visible_alias = "torque-nm", default_value_t = 1.0, allow_negative_numbers = true, value_parser = finite)]
     pub mean_torque_nm: f64,
     /// sine: torque amplitude Ta, N·m (default 0; `hil run`: searched in process).
     #[arg(long, allow_negative_numbers = true, value_parser = finite)]

@@ -29,6 +29,8 @@ fn the_python_mirror_has_the_rust_layout() {
     let out = Command::new("python3")
         .args(["-c", SNIPPET])
         .env("PYTHONPATH", &package)
+        // Imported from the source tree: no __pycache__ written into it.
+        .env("PYTHONDONTWRITEBYTECODE", "1")
         .output()
         .expect("python3 is needed for the Python mirror's layout test");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

@@ -1,4 +1,4 @@
-//! `cargo bench -p plant --bench faults`: what the fault-injection layer costs the plant's tick,
+//! `cargo bench -p plant --profile benches --bench faults`: what the fault-injection layer costs the plant's tick,
 //! ns: the calls the loop makes at each tick (command path, sensor path, input-stall check)
 //! with no scenario, with an empty one, and with a busy one.
 

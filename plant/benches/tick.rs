@@ -1,4 +1,4 @@
-//! `cargo bench -p plant --bench tick`: time per plant tick with its RK4 substeps (4 at 10 kHz)
+//! `cargo bench -p plant --profile benches --bench tick`: time per plant tick with its RK4 substeps (4 at 10 kHz)
 //! and without (one at 100 kHz), per substep, and the real-time factor, for the paper's
 //! operating point with preload and a dynamic torque.
 

@@ -8,8 +8,8 @@ use serde::de::DeserializeOwned;
 /// A file that could not be read, or is not valid TOML for its schema.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    /// The file could not be read.
-    #[error("{path}: {source}")]
+    /// The file could not be read (the cause follows in the error's chain, printed once).
+    #[error("reading {path}")]
     Io {
         /// The file.
         path: String,

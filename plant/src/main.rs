@@ -135,7 +135,7 @@ struct RunArgs {
     #[arg(long, allow_negative_numbers = true, value_parser = finite)]
     safe_torque_nm: Option<f64>,
     /// Misses in a row after which the safe torque is held.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = plant::realtime::hold::DEFAULT_SAFE_AFTER_MISSES)]
     safe_after_misses: u64,
     /// Commands beyond ±this are refused as out of range, N·m (the drive clips at its peak).
     #[arg(long, default_value_t = 18.0, value_parser = positive)]
@@ -478,8 +478,9 @@ fn print_run_summary(s: &bridge::summary::PlantSummary) {
     }
     if let Some(f) = &s.force {
         println!(
-            "plant: net force over {:.1} s: {:.2} kN/mm RMS, {:.3} kN/mm fundamental (spring alone {:.1}): reduction x{:.2} RMS, x{:.1} fundamental",
+            "plant: transmitted force over {:.1} s: {:.1} N RMS; as the paper's apparent stiffness (force / X): {:.2} kN/mm RMS, {:.3} kN/mm fundamental (spring alone {:.1}): reduction x{:.2} RMS, x{:.1} fundamental",
             f.measured_s,
+            f.net.net_force_rms_n,
             f.net.apparent_stiffness_rms_kn_per_mm,
             f.net.apparent_stiffness_fundamental_kn_per_mm,
             f.net.spring_stiffness_kn_per_mm,

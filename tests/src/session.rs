@@ -529,22 +529,34 @@ pub fn print(s: &RunSummary) {
             v.samples_received, v.samples_lost, v.samples_before_join, v.samples_decimated, v.rows_logged
         );
     }
+    print_outcome(s);
+}
+
+/// The lock-step check, the broken loop, the misses and the force.
+fn print_outcome(s: &RunSummary) {
     if let Some(r) = s.lockstep_steps_per_s {
         let same = match s.lockstep_identical {
             Some(true) => "bit-identical to the same code in one process",
             Some(false) => "NOT bit-identical to the same code in one process",
-            None => "not compared",
+            None => "not compared (the controller under test is not our code: nothing to run in one process)",
         };
         println!("  lock-step: {r:.0} steps/s across the processes; channels {same}");
     }
     if s.outages > 0 {
         println!("  loop broken {} times, {:.3} s in all", s.outages, s.broken_s);
     }
+    if s.deadline_misses > 0 && !s.lockstep {
+        println!(
+            "  deadline misses are the host's timing as much as the loop's: compare {} with this machine's in tests/MEASUREMENTS.md (\"Wait modes\") or measure it beside bare iceoryx2 with `hil stress --baseline`",
+            s.wait
+        );
+    }
     if let Some(f) = &s.force {
         println!(
-            "  net force over {:.1} s at {} Hz: {:.2} kN/mm RMS, {:.3} kN/mm fundamental; spring alone {:.1} kN/mm: reduction x{:.2} RMS, x{:.0} fundamental",
+            "  transmitted force over {:.1} s at {} Hz: {:.1} N RMS; as the paper's apparent stiffness (force / X): {:.2} kN/mm RMS, {:.3} kN/mm fundamental; spring alone {:.1} kN/mm: reduction x{:.2} RMS, x{:.0} fundamental",
             f.measured_s,
             f.freq_hz,
+            f.net.net_force_rms_n,
             f.net.apparent_stiffness_rms_kn_per_mm,
             f.net.apparent_stiffness_fundamental_kn_per_mm,
             f.net.spring_stiffness_kn_per_mm,
@@ -615,11 +627,12 @@ fn print_relays(s: &RunSummary) {
 /// Both sides' counts, and whether they add up.
 fn print_accounting(a: &Accounting) {
     println!(
-        "  accounting: samples {} sent = {} received + {} lost + {} before join; commands {} sent = {} received + {} lost: {}",
+        "  accounting: samples {} sent = {} received + {} lost + {} before join; {} skipped by the controller (a newer one was waiting: it answers the newest); commands {} sent = {} received + {} lost: {}",
         a.samples_sent,
         a.samples_received,
         a.samples_lost,
         a.samples_before_join,
+        a.samples_skipped,
         a.commands_sent,
         a.commands_received,
         a.commands_lost,

@@ -69,6 +69,30 @@ fn hil_experiment_reports_the_reduction_of_the_users_controller_beside_the_searc
     assert!((1.5..4.0).contains(&reduction), "{ours}");
     assert!(search["rms_reduction"].as_f64().unwrap() > 2.0 * reduction, "{search}");
     assert_eq!(v["agreement"].as_array().unwrap().len(), 1, "{v}");
+    // Every record and line says which controller drove it: the user's is never labelled ours.
+    assert_eq!(ours["controller_cmd"], cmd.as_str(), "{ours}");
+    assert!(search["controller_cmd"].is_null(), "the search is our sine: {search}");
+    assert_eq!(v["agreement"][0]["method"], "controller-cmd", "{v}");
+    assert!(text.contains("controller-cmd vs search") && !text.contains("adaptive vs search"), "{text}");
+    assert!(text.contains(&format!("controller under test: the controller under test `{cmd}`")), "{text}");
+}
+
+#[test]
+fn hil_experiment_passive_with_the_users_controller_says_so_in_its_records_and_printout() {
+    let _turn = one_at_a_time();
+    let dir = scratch("own-passive");
+    let cmd = example().display().to_string();
+    let (out, text) =
+        hil(&["experiment", "passive", "--freqs", "20", "--controller-cmd", &cmd, "--out", dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{text}");
+    let v = json(&dir.join("passive.json"));
+    let r = &v.as_array().unwrap()[0];
+    assert_eq!(
+        (r["method"].as_str(), r["controller_cmd"].as_str()),
+        (Some("controller-cmd"), Some(cmd.as_str())),
+        "{v}"
+    );
+    assert!(!text.contains("motor open circuit") && text.contains(&format!("`{cmd}`")), "{text}");
 }
 
 #[test]
@@ -114,7 +138,8 @@ fn hil_chaos_takes_the_users_controller_and_restarts_it_after_its_faults() {
 
 /// The Python package installed the README's way (`pip install ./controller/python`, which
 /// brings the official `iceoryx2` bindings from PyPI) into a venv made once under target/tmp,
-/// and reinstalled from the current sources at every test run.
+/// and reinstalled from the current sources at every test run: from a copy under target/tmp, so
+/// that pip's `build/` and `egg-info` folders are not written into the source tree.
 fn python() -> PathBuf {
     static PYTHON: OnceLock<PathBuf> = OnceLock::new();
     PYTHON
@@ -125,15 +150,36 @@ fn python() -> PathBuf {
                 let out = Command::new("python3").args(["-m", "venv"]).arg(&venv).output().expect("python3");
                 assert!(out.status.success(), "python3 -m venv: {}", String::from_utf8_lossy(&out.stderr));
             }
+            let copy = Path::new(env!("CARGO_TARGET_TMPDIR")).join("python-src");
+            let _ = std::fs::remove_dir_all(&copy);
+            copy_sources(&repo().join("controller/python"), &copy);
             let out = Command::new(&python)
                 .args(["-m", "pip", "install", "--quiet", "--force-reinstall"])
-                .arg(repo().join("controller/python"))
+                .arg(&copy)
                 .output()
                 .unwrap();
             assert!(out.status.success(), "pip install ./controller/python: {}", String::from_utf8_lossy(&out.stderr));
             python
         })
         .clone()
+}
+
+/// Copies a source folder (without pip's and Python's own output) to `to`.
+fn copy_sources(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        let name = entry.file_name();
+        let name_text = name.to_string_lossy();
+        if name_text == "build" || name_text == "__pycache__" || name_text.ends_with(".egg-info") {
+            continue;
+        }
+        if entry.file_type().unwrap().is_dir() {
+            copy_sources(&entry.path(), &to.join(&name));
+        } else {
+            std::fs::copy(entry.path(), to.join(&name)).unwrap();
+        }
+    }
 }
 
 fn repo() -> PathBuf {

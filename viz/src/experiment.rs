@@ -66,10 +66,23 @@ fn column(records: &[Value], x: &str, y: &str) -> Vec<(f64, f64)> {
     records.iter().filter_map(|r| Some((num(r, x)?, num(r, y)?))).collect()
 }
 
-/// Logs one results file; returns what it was.
-pub fn log_file(rec: &RecordingStream, path: &Path) -> Result<&'static str> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let v: Value = serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
+/// The largest results file read, bytes (a sweep of a thousand points is well under 1 MiB).
+pub const MAX_FILE_BYTES: u64 = 64 << 20;
+
+/// Reads one results file as JSON (at most [`MAX_FILE_BYTES`]).
+pub fn read(path: &Path) -> Result<Value> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut text = String::new();
+    file.take(MAX_FILE_BYTES + 1).read_to_string(&mut text).with_context(|| format!("reading {}", path.display()))?;
+    if text.len() as u64 > MAX_FILE_BYTES {
+        bail!("{}: larger than {} MiB: not a results file", path.display(), MAX_FILE_BYTES >> 20);
+    }
+    serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))
+}
+
+/// Logs one results file read by [`read`]; returns what it was.
+pub fn log_file(rec: &RecordingStream, path: &Path, v: &Value) -> Result<&'static str> {
     if let Some(records) = v.as_array() {
         // `hil experiment passive`
         series(rec, "passive/rms_kN_per_mm", &column(records, "freq_hz", "apparent_stiffness_rms_kn_per_mm"))?;
@@ -81,8 +94,14 @@ pub fn log_file(rec: &RecordingStream, path: &Path) -> Result<&'static str> {
         return Ok("passive sweep");
     }
     if let Some(records) = v.get("records").and_then(Value::as_array) {
-        // `hil experiment active`
-        for method in ["search", "adaptive"] {
+        // `hil experiment active`: every method it has (search, adaptive, controller-cmd)
+        let mut methods: Vec<&str> = Vec::new();
+        for m in records.iter().filter_map(|r| r.get("method").and_then(Value::as_str)) {
+            if !methods.contains(&m) {
+                methods.push(m);
+            }
+        }
+        for method in methods {
             let r: Vec<Value> =
                 records.iter().filter(|r| r.get("method").and_then(Value::as_str) == Some(method)).cloned().collect();
             series(
@@ -111,7 +130,7 @@ pub fn log_file(rec: &RecordingStream, path: &Path) -> Result<&'static str> {
         return Ok("active sweep");
     }
     if let (Some(points), Some(_)) = (v.get("points").and_then(Value::as_array), v.get("dimension")) {
-        log_margin(rec, &v, points)?;
+        log_margin(rec, v, points)?;
         return Ok("margin sweep");
     }
     if let Some(bode) = v.get("bode").and_then(Value::as_array) {

@@ -156,9 +156,14 @@ fn live(a: &LiveArgs) -> Result<()> {
 }
 
 fn experiment(files: &[PathBuf], sink: &Sink) -> Result<()> {
-    let rec = sink::open("resonant_eha_experiments", sink, viz::layout::experiment_blueprint())?;
+    // Every file is read before a viewer is started or a recording begun.
+    let mut read = Vec::new();
     for f in files {
-        let what = viz::experiment::log_file(&rec.stream, f).map_err(bad_input)?;
+        read.push(viz::experiment::read(f).map_err(bad_input)?);
+    }
+    let rec = sink::open("resonant_eha_experiments", sink, viz::layout::experiment_blueprint())?;
+    for (f, v) in files.iter().zip(&read) {
+        let what = viz::experiment::log_file(&rec.stream, f, v).map_err(bad_input)?;
         println!("viz: {}: {what}", f.display());
     }
     rec.stream.flush_blocking().context("flushing the recording")?;

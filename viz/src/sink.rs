@@ -47,7 +47,10 @@ pub fn open(app: &'static str, sink: &Sink, blueprint: rerun::blueprint::Bluepri
     let (stream, web_server, where_to_look): (RecordingStream, Option<Box<dyn std::any::Any>>, String) = match sink {
         Sink::Spawn => {
             let stream = builder.spawn().map_err(|e| {
-                anyhow::anyhow!("cannot start a Rerun viewer ({e}): install it with `pip install rerun-sdk==0.36.3` (it puts `rerun` on the PATH), or use --save FILE.rrd")
+                // Rerun's own message is a paragraph of install hints: its first line is the cause.
+                let text = e.to_string();
+                let cause = text.lines().next().unwrap_or_default().trim().trim_end_matches('.');
+                anyhow::anyhow!("cannot start a Rerun viewer ({cause}): install it with `pip install rerun-sdk==0.36.3` (it puts `rerun` on the PATH), or use --save FILE.rrd")
             })?;
             (stream, None, "the spawned Rerun viewer".into())
         }
