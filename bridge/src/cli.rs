@@ -7,8 +7,11 @@
 
 use std::process::ExitCode;
 
+mod to_args;
 mod values;
+pub mod viz;
 
+pub use to_args::{ArgsError, to_args};
 pub use values::{MAX_VALUES, Values, fraction_or_zero_values, non_negative_values, positive_values};
 
 use crate::pacing::{DEFAULT_SPIN_MARGIN_NS, WaitMode};
@@ -20,7 +23,7 @@ use crate::service::{DEFAULT_NAMESPACE, DOMAIN_ENV, Domain, NAMESPACE_ENV, Names
 pub const WAIT_ENV: &str = "HIL_WAIT";
 
 /// The `--domain` flag of every binary that opens the bridge's services, defined once.
-#[derive(Debug, Clone, Default, clap::Args)]
+#[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
 pub struct DomainArg {
     /// iceoryx2 domain (its file prefix): processes of different domains share nothing, as on
     /// two hosts; a relay joins them (`hil relay`). Empty: iceoryx2's default.
@@ -41,9 +44,10 @@ pub fn domain(s: &str) -> Result<Domain, String> {
 }
 
 /// The flags of every loop process (`plant run`, `controller run`), defined once.
-#[derive(Debug, Clone, clap::Args)]
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
 pub struct LoopArgs {
     #[command(flatten)]
+    #[serde(flatten)]
     #[allow(missing_docs)]
     pub domain: DomainArg,
     /// Namespace of the services (runs with different namespaces coexist).
@@ -76,6 +80,13 @@ impl LoopArgs {
     pub fn rt_options(&self) -> RtOptions {
         RtOptions { cpu: self.cpu, rt_priority: self.rt_priority, lock_memory: self.mlock }
     }
+}
+
+/// The value of a clap `Args` type that an empty command line gives: its defaults, from its one
+/// definition (and, for flags read from the environment, from this process's environment).
+pub fn defaults<T: clap::Args + clap::FromArgMatches>() -> Result<T, clap::Error> {
+    let matches = T::augment_args(clap::Command::new("defaults")).try_get_matches_from(["defaults"])?;
+    T::from_arg_matches(&matches)
 }
 
 /// Parses a namespace.

@@ -9,8 +9,9 @@ use std::fmt;
 use crate::clock;
 
 /// The wait strategy of a loop (`--wait spin|block|hybrid` on every command line).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "kebab-case")]
 pub enum WaitMode {
     /// Busy-poll: lowest latency, one core per process.
     #[default]

@@ -79,8 +79,9 @@ fn pin(cpu: usize) -> Result<(), RtError> {
 }
 
 /// How an observer (viz) shares the CPU with the loop (`--priority` of viz, `--viz-priority` of hil).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "kebab-case")]
 pub enum ObserverPriority {
     /// Normal priority with a 0.1 ms time slice: its wake-ups preempt the loop's busy-polling
     /// within 0.1 ms, near the gap it aims at, and it yields soon.

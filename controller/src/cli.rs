@@ -21,10 +21,45 @@ pub const ON_PLANT_END_ENV: &str = "HIL_ON_PLANT_END";
 /// The environment variable that gives `--out`, the folder for the histograms (the run folder).
 pub const OUT_ENV: &str = "HIL_OUT";
 
+/// The name of `controller run`'s subcommand.
+pub const RUN: &str = "run";
+
+/// `controller run`: the runner's flags, our controller's mode, and an old spelling.
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+pub struct RunArgs {
+    #[command(flatten)]
+    #[serde(flatten)]
+    #[allow(missing_docs)]
+    pub runner: RunnerArgs,
+    #[command(flatten)]
+    #[serde(flatten)]
+    #[allow(missing_docs)]
+    pub mode: ModeArgs,
+    /// The old spelling of --torque-freq-hz.
+    #[arg(long, hide = true, value_parser = positive, conflicts_with = "torque_freq_hz")]
+    pub freq_hz: Option<f64>,
+}
+
+impl RunArgs {
+    /// `controller run`'s defaults, as an empty command line gives them (the runner's flags
+    /// that the environment gives, from this process's environment).
+    pub fn defaults() -> Result<Self> {
+        Ok(bridge::cli::defaults()?)
+    }
+
+    /// The command line that gives these values to `controller`: `run` and its flags.
+    pub fn to_args(&self) -> Result<Vec<String>> {
+        let mut args = vec![RUN.to_string()];
+        args.extend(bridge::cli::to_args(self)?);
+        Ok(args)
+    }
+}
+
 /// The runner's flags.
-#[derive(Debug, Clone, clap::Args)]
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
 pub struct RunnerArgs {
     #[command(flatten)]
+    #[serde(flatten)]
     #[allow(missing_docs)]
     pub loop_args: LoopArgs,
     /// What to do when the plant ends its run.
@@ -93,7 +128,8 @@ impl RunnerArgs {
 }
 
 /// A mode's name on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum ModeName {
     /// A constant torque (--mean-torque-nm).
     Passive,
@@ -105,7 +141,7 @@ pub enum ModeName {
 }
 
 /// The controller's mode and its numbers.
-#[derive(Debug, Clone, PartialEq, clap::Args)]
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
 pub struct ModeArgs {
     /// The controller mode (default: passive for `controller run`, adaptive for `hil`).
     #[arg(long, value_enum)]
@@ -209,29 +245,8 @@ impl ModeArgs {
 
     /// The flags that give these values to `controller run` (every number exactly: Rust prints
     /// an f64 so that it parses back to the same bits).
-    pub fn to_args(&self) -> Vec<String> {
-        let mut v = Vec::new();
-        let mut put = |flag: &str, value: String| v.extend([flag.to_string(), value]);
-        if let Some(name) = self.mode.and_then(|m| clap::ValueEnum::to_possible_value(&m)) {
-            put("--mode", name.get_name().to_string());
-        }
-        put("--mean-torque-nm", self.mean_torque_nm.to_string());
-        for (flag, value) in [
-            ("--torque-amplitude-nm", self.torque_amplitude_nm),
-            ("--torque-phase-deg", self.torque_phase_deg),
-            ("--torque-freq-hz", self.torque_freq_hz),
-        ] {
-            if let Some(x) = value {
-                put(flag, x.to_string());
-            }
-        }
-        put("--gain", self.gain.to_string());
-        put("--identification", self.identification.to_string());
-        put("--peak-torque-nm", self.peak_torque_nm.to_string());
-        put("--continuous-torque-nm", self.continuous_torque_nm.to_string());
-        put("--slew-nm-per-s", self.slew_nm_per_s.to_string());
-        put("--preload-ramp-s", self.preload_ramp_s.to_string());
-        v
+    pub fn to_args(&self) -> Result<Vec<String>> {
+        Ok(bridge::cli::to_args(self)?)
     }
 }
 
@@ -262,10 +277,65 @@ mod tests {
         ];
         for mode in modes {
             let args = ModeArgs::from_mode(&mode);
-            let back = parse(&args.to_args());
+            let back = parse(&args.to_args().unwrap());
             assert_eq!(back, args, "{:?}", args.to_args());
             assert_eq!(back.mode(ModeName::Passive, 20.0).unwrap(), mode);
         }
+    }
+
+    #[derive(Parser)]
+    struct Controller {
+        #[command(subcommand)]
+        command: Command,
+    }
+
+    #[derive(clap::Subcommand)]
+    enum Command {
+        #[command(name = RUN)]
+        Run(Box<RunArgs>),
+    }
+
+    /// Every field away from its default, written out (no `..`: a new field must be added
+    /// here), so that a field `to_args` left out comes back as its default.
+    #[test]
+    fn run_args_parse_back_from_their_own_command_line_field_for_field() {
+        let a = RunArgs {
+            runner: RunnerArgs {
+                loop_args: LoopArgs {
+                    domain: bridge::cli::DomainArg { domain: bridge::service::Domain::new("remote-1").unwrap() },
+                    namespace: bridge::Namespace::new("ns_9").unwrap(),
+                    wait: bridge::pacing::WaitMode::Block,
+                    spin_margin_us: 7.5,
+                    cpu: Some(0),
+                    rt_priority: Some(1),
+                    mlock: true,
+                },
+                on_plant_end: OnPlantEnd::Exit,
+                plant_timeout_s: 0.25,
+                summary: Some("c d/controller.json".into()),
+                out: Some("runs/y".into()),
+            },
+            mode: ModeArgs {
+                mode: Some(ModeName::Sine),
+                mean_torque_nm: -1.5,
+                torque_amplitude_nm: Some(0.1 + 0.2),
+                torque_phase_deg: Some(-97.25),
+                torque_freq_hz: None,
+                gain: 0.5,
+                identification: 0.0,
+                peak_torque_nm: 5.0,
+                continuous_torque_nm: 2.0,
+                slew_nm_per_s: 100.0,
+                preload_ramp_s: 0.0,
+            },
+            freq_hz: Some(19.5),
+        };
+        let args = a.to_args().unwrap();
+        let back = match Controller::try_parse_from(std::iter::once("controller".to_string()).chain(args.clone())) {
+            Ok(Controller { command: Command::Run(b) }) => *b,
+            Err(e) => panic!("{args:?}: {e}"),
+        };
+        assert_eq!(back, a, "{args:?}");
     }
 
     #[test]

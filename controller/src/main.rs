@@ -3,10 +3,10 @@
 use std::process::ExitCode;
 
 use anyhow::Result;
-use bridge::cli::{bad_input, positive};
+use bridge::cli::bad_input;
 use clap::{Parser, Subcommand};
 use controller::Controller;
-use controller::cli::{ModeArgs, ModeName, RunnerArgs};
+use controller::cli::{ModeName, RunArgs};
 
 #[derive(Parser)]
 #[command(name = "controller", version, about = "The controller under test, behind the HIL bridge")]
@@ -18,18 +18,8 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Answer the plant's samples in real time until SIGINT or SIGTERM.
+    #[command(name = controller::cli::RUN)]
     Run(Box<RunArgs>),
-}
-
-#[derive(clap::Args)]
-struct RunArgs {
-    #[command(flatten)]
-    runner: RunnerArgs,
-    #[command(flatten)]
-    mode: ModeArgs,
-    /// The old spelling of --torque-freq-hz.
-    #[arg(long, hide = true, value_parser = positive, conflicts_with = "torque_freq_hz")]
-    freq_hz: Option<f64>,
 }
 
 fn main() -> ExitCode {

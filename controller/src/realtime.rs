@@ -17,7 +17,8 @@ use bridge::{BridgeError, ControllerEnd, Namespace};
 use crate::law::{ControlLaw, Guard};
 
 /// What to do when the plant ends its run (`--on-plant-end`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum OnPlantEnd {
     /// Wait for the next plant run.
     Wait,

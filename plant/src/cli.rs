@@ -1,14 +1,177 @@
-//! The plant's command-line pieces that `hil` shares: the fault flags of `plant run` and `hil run`.
+//! The plant's command line as a library, so that `hil` starts `plant run` with the same type
+//! that parses it: [`RunArgs`] (with [`RunArgs::to_args`] and [`RunArgs::config`], the one check
+//! of what no single flag can check) and its fault flags, [`FaultArgs`].
 
 use std::path::PathBuf;
 
-use bridge::cli::{fraction_or_zero, non_negative};
+use anyhow::Result;
+use bridge::cli::{LoopArgs, bad_input, finite, fraction_or_zero, non_negative, positive, run_time_s, tick_rate_hz};
 
 use crate::faults::{CommandFaults, FaultError, Scenario};
+use crate::realtime::hold::DEFAULT_SAFE_AFTER_MISSES;
+use crate::realtime::{RunConfig, SafeTorque};
+use crate::{Excitation, Params};
+
+/// The name of `plant run`'s subcommand.
+pub const RUN: &str = "run";
+
+/// `plant run`: the loop flags every loop process shares, and the plant's own.
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+pub struct RunArgs {
+    #[command(flatten)]
+    #[serde(flatten)]
+    #[allow(missing_docs)]
+    pub loop_args: LoopArgs,
+    /// Tick rate, Hz (1000 to 100000).
+    #[arg(long, default_value_t = 10_000.0, value_parser = tick_rate_hz)]
+    pub rate_hz: f64,
+    /// Run time, s (0: until SIGINT or SIGTERM).
+    #[arg(long, default_value_t = 0.0, value_parser = run_time_s)]
+    pub duration_s: f64,
+    /// Excitation frequency, Hz (x = X·sin(2πft)).
+    #[arg(long, default_value_t = 20.0, value_parser = positive)]
+    pub freq_hz: f64,
+    /// Excitation amplitude X, mm.
+    #[arg(long, default_value_t = 0.18, value_parser = non_negative)]
+    pub amplitude_mm: f64,
+    /// Step the excitation frequency to this value (phase-continuous), Hz.
+    #[arg(long, requires = "step_at_s", value_parser = positive)]
+    pub step_to_hz: Option<f64>,
+    /// When the frequency steps, s of simulated time.
+    #[arg(long, requires = "step_to_hz", value_parser = non_negative)]
+    pub step_at_s: Option<f64>,
+    /// Wait for every command instead of keeping time: as fast as both processes go, and
+    /// bit-identical to running plant and controller in one process.
+    #[arg(long)]
+    pub lockstep: bool,
+    /// Lock-step: give up when one answer takes longer than this, s.
+    #[arg(long, default_value_t = 2.0, value_parser = positive)]
+    pub lockstep_timeout_s: f64,
+    /// Torque held when the controller is absent or silent, N·m (default: the mean of the recent
+    /// commands, i.e. zero dynamic torque with the preload kept).
+    #[arg(long, allow_negative_numbers = true, value_parser = finite)]
+    pub safe_torque_nm: Option<f64>,
+    /// Misses in a row after which the safe torque is held.
+    #[arg(long, default_value_t = DEFAULT_SAFE_AFTER_MISSES)]
+    pub safe_after_misses: u64,
+    /// Commands beyond ±this are refused as out of range, N·m (the drive clips at its peak).
+    #[arg(long, default_value_t = 18.0, value_parser = positive)]
+    pub command_limit_nm: f64,
+    /// Settling time before the transmitted force is measured, s.
+    #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
+    pub settle_s: f64,
+    /// Give up if no controller connects within this time, s (0: wait forever).
+    #[arg(long, default_value_t = 0.0, value_parser = non_negative)]
+    pub start_timeout_s: f64,
+    /// A TOML parameter file.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Write the run summary as JSON to this file.
+    #[arg(long)]
+    pub summary: Option<PathBuf>,
+    /// Also write ticks.u32 into --out: each tick's round trip, ns (u32 LE; 0 none due,
+    /// 4294967295 a deadline miss). Needs --duration-s (its buffer is filled before the loop).
+    #[arg(long)]
+    pub tick_log: bool,
+    /// Write the latency histograms (.hgrm) into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// End the run with an error (exit 1) at the first tick outside the model's envelope
+    /// (a line pressure beyond the sensors' range, a force beyond the load cell's, a non-finite
+    /// state) instead of flagging it.
+    #[arg(long)]
+    pub stop_outside_envelope: bool,
+    #[command(flatten)]
+    #[serde(flatten)]
+    #[allow(missing_docs)]
+    pub faults: FaultArgs,
+}
+
+impl RunArgs {
+    /// `plant run`'s defaults, as an empty command line gives them.
+    pub fn defaults() -> Result<Self> {
+        Ok(bridge::cli::defaults()?)
+    }
+
+    /// The command line that gives these values to `plant`: `run` and its flags.
+    pub fn to_args(&self) -> Result<Vec<String>> {
+        let mut args = vec![RUN.to_string()];
+        args.extend(bridge::cli::to_args(self)?);
+        Ok(args)
+    }
+
+    /// The excitation these flags ask for.
+    pub fn excitation(&self) -> Excitation {
+        let amplitude_m = self.amplitude_mm * 1e-3;
+        match (self.step_to_hz, self.step_at_s) {
+            (Some(then_hz), Some(at_s)) => Excitation::SineStep { amplitude_m, freq_hz: self.freq_hz, then_hz, at_s },
+            _ => Excitation::Sine { amplitude_m, freq_hz: self.freq_hz },
+        }
+    }
+
+    /// The run these flags ask for, checked against the parameters: what no single flag can
+    /// check (the stroke, the excitation below half the rate, the safe torque within the limit,
+    /// the tick log's needs, the fault scenario) is bad input here, the one place it is checked.
+    pub fn config(&self, params: &Params) -> Result<(RunConfig, Excitation)> {
+        let bad = |m: String| bad_input(anyhow::anyhow!(m));
+        within_stroke(self.amplitude_mm, params)?;
+        let safe_torque = match self.safe_torque_nm {
+            Some(t) if t.abs() > self.command_limit_nm => {
+                return Err(bad(format!("--safe-torque-nm must be within --command-limit-nm, got {t}")));
+            }
+            Some(t) => SafeTorque::Fixed(t),
+            None => SafeTorque::HoldMean,
+        };
+        let excitation = self.excitation();
+        excitation.validate().map_err(bad_input)?;
+        if excitation.max_frequency_hz() * 2.0 >= self.rate_hz {
+            return Err(bad(format!("the excitation frequency must be below half of --rate-hz {}", self.rate_hz)));
+        }
+        if self.tick_log && (self.out.is_none() || self.duration_s <= 0.0) {
+            return Err(bad("--tick-log needs --out (its folder) and --duration-s (its length)".to_string()));
+        }
+        let faults = match self.faults.scenario().map_err(bad_input)? {
+            Some((scenario, origin)) => {
+                Some(crate::faults::Faults::new(&scenario, &origin, params, self.rate_hz).map_err(bad_input)?)
+            }
+            None => None,
+        };
+        let cfg = RunConfig {
+            namespace: self.loop_args.namespace.clone(),
+            rate_hz: self.rate_hz,
+            ticks: (self.duration_s > 0.0).then(|| (self.duration_s * self.rate_hz).round() as u64),
+            lockstep: self.lockstep,
+            wait: self.loop_args.wait,
+            spin_margin_ns: self.loop_args.spin_margin_ns(),
+            safe_torque,
+            safe_after_misses: self.safe_after_misses.max(1),
+            command_limit_nm: self.command_limit_nm,
+            settle_s: self.settle_s,
+            start_timeout_s: (self.start_timeout_s > 0.0).then_some(self.start_timeout_s),
+            drain_ns: 1_000_000_000,
+            lockstep_timeout_ns: (self.lockstep_timeout_s * 1e9) as u64,
+            out_dir: self.out.clone(),
+            tick_log: self.tick_log,
+            stop_outside_envelope: self.stop_outside_envelope,
+            faults,
+        };
+        Ok((cfg, excitation))
+    }
+}
+
+/// The excitation amplitude within the cylinder's stroke (bad input beyond it).
+pub fn within_stroke(amplitude_mm: f64, params: &Params) -> Result<()> {
+    let half_stroke_mm = params.cylinder.stroke_m * 0.5e3;
+    if amplitude_mm > half_stroke_mm {
+        let m = format!("--amplitude-mm {amplitude_mm} is beyond the cylinder's stroke (±{half_stroke_mm} mm)");
+        return Err(bad_input(anyhow::anyhow!(m)));
+    }
+    Ok(())
+}
 
 /// A fault scenario file, and the common cases as flags: each flag sets its key of the scenario
 /// (of an empty one without `--faults`).
-#[derive(Debug, Clone, Default, PartialEq, clap::Args)]
+#[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
 pub struct FaultArgs {
     /// Inject the faults of this scenario file (TOML; README, "Injected faults"): delays, jitter
     /// and drops of the commands, faulty sensors, stalls of the controller's input.
@@ -66,28 +229,6 @@ impl FaultArgs {
         }
         Ok(Some((s, origin)))
     }
-
-    /// The flags that give these values to `plant run`.
-    pub fn to_args(&self) -> Vec<String> {
-        let mut v = Vec::new();
-        if let Some(p) = &self.faults {
-            v.extend(["--faults".to_string(), p.display().to_string()]);
-        }
-        for (flag, value) in [
-            ("--fault-delay-ms", self.fault_delay_ms),
-            ("--fault-jitter-ms", self.fault_jitter_ms),
-            ("--fault-drop", self.fault_drop),
-            ("--fault-load-cell-noise-n", self.fault_load_cell_noise_n),
-        ] {
-            if let Some(x) = value {
-                v.extend([flag.to_string(), x.to_string()]);
-            }
-        }
-        if let Some(seed) = self.fault_seed {
-            v.extend(["--fault-seed".to_string(), seed.to_string()]);
-        }
-        v
-    }
 }
 
 #[cfg(test)]
@@ -102,6 +243,18 @@ mod tests {
         faults: FaultArgs,
     }
 
+    #[derive(Parser)]
+    struct Plant {
+        #[command(subcommand)]
+        command: Command,
+    }
+
+    #[derive(clap::Subcommand)]
+    enum Command {
+        #[command(name = RUN)]
+        Run(Box<RunArgs>),
+    }
+
     #[test]
     fn flags_set_their_keys_and_round_trip_as_arguments() {
         let parse =
@@ -112,8 +265,63 @@ mod tests {
         let (s, origin) = a.scenario().unwrap().unwrap();
         let c = s.command.as_ref().unwrap();
         assert_eq!((c.delay_ms, c.drop, s.seed, origin.as_str()), (4.5, 0.01, 7, "flags"));
-        assert_eq!(parse(&a.to_args()).unwrap().faults, a);
+        assert_eq!(parse(&bridge::cli::to_args(&a).unwrap()).unwrap().faults, a);
         assert_eq!(FaultArgs::default().scenario().unwrap(), None);
         assert!(parse(&["--fault-drop".to_string(), "1.5".to_string()]).is_err());
+    }
+
+    /// Every field set away from its default (written out, no `..`: a new field must be added
+    /// here), so that a field `to_args` left out would come back as its default.
+    #[test]
+    fn run_args_parse_back_from_their_own_command_line_field_for_field() {
+        let a = RunArgs {
+            loop_args: LoopArgs {
+                domain: bridge::cli::DomainArg { domain: bridge::service::Domain::new("lab-2").unwrap() },
+                namespace: bridge::Namespace::new("rt_1").unwrap(),
+                wait: bridge::pacing::WaitMode::Hybrid,
+                spin_margin_us: 12.5,
+                cpu: Some(1),
+                rt_priority: Some(80),
+                mlock: true,
+            },
+            rate_hz: 2000.0,
+            duration_s: 0.1 + 0.2,
+            freq_hz: 17.25,
+            amplitude_mm: 0.0,
+            step_to_hz: Some(18.0),
+            step_at_s: Some(2.5),
+            lockstep: true,
+            lockstep_timeout_s: 7.0,
+            safe_torque_nm: Some(-0.5),
+            safe_after_misses: 3,
+            command_limit_nm: 9.0,
+            settle_s: 0.25,
+            start_timeout_s: 30.0,
+            config: Some("p a.toml".into()),
+            summary: Some("plant.json".into()),
+            tick_log: true,
+            out: Some("runs/x".into()),
+            stop_outside_envelope: true,
+            faults: FaultArgs {
+                faults: Some("f.toml".into()),
+                fault_delay_ms: Some(1.5),
+                fault_jitter_ms: Some(0.25),
+                fault_drop: Some(0.01),
+                fault_load_cell_noise_n: Some(5.0),
+                fault_seed: Some(u64::MAX),
+            },
+        };
+        let args = a.to_args().unwrap();
+        let back = match Plant::try_parse_from(std::iter::once("plant".to_string()).chain(args.clone())) {
+            Ok(Plant { command: Command::Run(b) }) => *b,
+            Err(e) => panic!("{args:?}: {e}"),
+        };
+        assert_eq!(back, a, "{args:?}");
+        // The defaults come from the same definition.
+        let d = RunArgs::defaults().unwrap();
+        assert_eq!(
+            (d.rate_hz, d.safe_after_misses, d.faults),
+            (10_000.0, DEFAULT_SAFE_AFTER_MISSES, FaultArgs::default())
+        );
     }
 }

@@ -6,12 +6,12 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use bridge::cli::{LoopArgs, bad_input, finite, non_negative, positive, tick_rate_hz};
+use bridge::cli::{bad_input, finite, non_negative, positive};
 use clap::{Parser, Subcommand, ValueEnum};
 
 use plant::Params;
+use plant::cli::RunArgs;
 use plant::linear::LinearParams;
-use plant::realtime::{RunConfig, SafeTorque};
 use plant::sim::{self, SimSpec};
 
 #[derive(Parser)]
@@ -24,6 +24,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run the rig in real time behind the bridge: it owns the clock and waits for a controller.
+    #[command(name = plant::cli::RUN)]
     Run(Box<RunArgs>),
     /// Show or check a parameter set.
     Params {
@@ -100,74 +101,6 @@ struct SimulateArgs {
     csv: Option<PathBuf>,
 }
 
-/// `plant run`: the loop flags every loop process shares, and the plant's own.
-#[derive(clap::Args)]
-struct RunArgs {
-    #[command(flatten)]
-    loop_args: LoopArgs,
-    /// Tick rate, Hz (1000 to 100000).
-    #[arg(long, default_value_t = 10_000.0, value_parser = tick_rate_hz)]
-    rate_hz: f64,
-    /// Run time, s (0: until SIGINT or SIGTERM).
-    #[arg(long, default_value_t = 0.0, value_parser = bridge::cli::run_time_s)]
-    duration_s: f64,
-    /// Excitation frequency, Hz (x = X·sin(2πft)).
-    #[arg(long, default_value_t = 20.0, value_parser = positive)]
-    freq_hz: f64,
-    /// Excitation amplitude X, mm.
-    #[arg(long, default_value_t = 0.18, value_parser = non_negative)]
-    amplitude_mm: f64,
-    /// Step the excitation frequency to this value (phase-continuous), Hz.
-    #[arg(long, requires = "step_at_s", value_parser = positive)]
-    step_to_hz: Option<f64>,
-    /// When the frequency steps, s of simulated time.
-    #[arg(long, requires = "step_to_hz", value_parser = non_negative)]
-    step_at_s: Option<f64>,
-    /// Wait for every command instead of keeping time: as fast as both processes go, and
-    /// bit-identical to running plant and controller in one process.
-    #[arg(long)]
-    lockstep: bool,
-    /// Lock-step: give up when one answer takes longer than this, s.
-    #[arg(long, default_value_t = 2.0, value_parser = positive)]
-    lockstep_timeout_s: f64,
-    /// Torque held when the controller is absent or silent, N·m (default: the mean of the recent
-    /// commands, i.e. zero dynamic torque with the preload kept).
-    #[arg(long, allow_negative_numbers = true, value_parser = finite)]
-    safe_torque_nm: Option<f64>,
-    /// Misses in a row after which the safe torque is held.
-    #[arg(long, default_value_t = plant::realtime::hold::DEFAULT_SAFE_AFTER_MISSES)]
-    safe_after_misses: u64,
-    /// Commands beyond ±this are refused as out of range, N·m (the drive clips at its peak).
-    #[arg(long, default_value_t = 18.0, value_parser = positive)]
-    command_limit_nm: f64,
-    /// Settling time before the transmitted force is measured, s.
-    #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
-    settle_s: f64,
-    /// Give up if no controller connects within this time, s (0: wait forever).
-    #[arg(long, default_value_t = 0.0, value_parser = non_negative)]
-    start_timeout_s: f64,
-    /// A TOML parameter file.
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Write the run summary as JSON to this file.
-    #[arg(long)]
-    summary: Option<PathBuf>,
-    /// Also write ticks.u32 into --out: each tick's round trip, ns (u32 LE; 0 none due,
-    /// 4294967295 a deadline miss). Needs --duration-s (its buffer is filled before the loop).
-    #[arg(long)]
-    tick_log: bool,
-    /// Write the latency histograms (.hgrm) into this folder.
-    #[arg(long)]
-    out: Option<PathBuf>,
-    /// End the run with an error (exit 1) at the first tick outside the model's envelope
-    /// (a line pressure beyond the sensors' range, a force beyond the load cell's, a non-finite
-    /// state) instead of flagging it.
-    #[arg(long)]
-    stop_outside_envelope: bool,
-    #[command(flatten)]
-    faults: plant::cli::FaultArgs,
-}
-
 #[derive(Clone, Copy, ValueEnum)]
 enum Table {
     #[value(name = "1")]
@@ -237,19 +170,9 @@ fn linear(a: &LinearArgs) -> Result<()> {
     Ok(())
 }
 
-/// The excitation amplitude within the cylinder's stroke (bad input beyond it).
-fn within_stroke(amplitude_mm: f64, params: &Params) -> Result<()> {
-    let half_stroke_mm = params.cylinder.stroke_m * 0.5e3;
-    if amplitude_mm > half_stroke_mm {
-        let m = format!("--amplitude-mm {amplitude_mm} is beyond the cylinder's stroke (±{half_stroke_mm} mm)");
-        return Err(bad_input(anyhow::anyhow!(m)));
-    }
-    Ok(())
-}
-
 fn simulate(a: &SimulateArgs) -> Result<()> {
     let params = load(a.config.as_deref())?;
-    within_stroke(a.amplitude_mm, &params)?;
+    plant::cli::within_stroke(a.amplitude_mm, &params)?;
     let spec = SimSpec {
         freq_hz: a.freq_hz,
         amplitude_m: a.amplitude_mm * 1e-3,
@@ -356,60 +279,9 @@ fn print_report(r: &sim::SimReport) {
     }
 }
 
-/// `plant run`'s flags as a run configuration; what no single flag can check is bad input here.
-fn run_config(a: &RunArgs, params: &Params) -> Result<(RunConfig, plant::Excitation)> {
-    let bad = |m: String| bad_input(anyhow::anyhow!(m));
-    within_stroke(a.amplitude_mm, params)?;
-    let safe_torque = match a.safe_torque_nm {
-        Some(t) if t.abs() > a.command_limit_nm => {
-            return Err(bad(format!("--safe-torque-nm must be within --command-limit-nm, got {t}")));
-        }
-        Some(t) => SafeTorque::Fixed(t),
-        None => SafeTorque::HoldMean,
-    };
-    let amplitude_m = a.amplitude_mm * 1e-3;
-    let excitation = match (a.step_to_hz, a.step_at_s) {
-        (Some(then_hz), Some(at_s)) => plant::Excitation::SineStep { amplitude_m, freq_hz: a.freq_hz, then_hz, at_s },
-        _ => plant::Excitation::Sine { amplitude_m, freq_hz: a.freq_hz },
-    };
-    excitation.validate().map_err(bad_input)?;
-    if excitation.max_frequency_hz() * 2.0 >= a.rate_hz {
-        return Err(bad(format!("the excitation frequency must be below half of --rate-hz {}", a.rate_hz)));
-    }
-    if a.tick_log && (a.out.is_none() || a.duration_s <= 0.0) {
-        return Err(bad("--tick-log needs --out (its folder) and --duration-s (its length)".to_string()));
-    }
-    let faults = match a.faults.scenario().map_err(bad_input)? {
-        Some((scenario, origin)) => {
-            Some(plant::faults::Faults::new(&scenario, &origin, params, a.rate_hz).map_err(bad_input)?)
-        }
-        None => None,
-    };
-    let cfg = RunConfig {
-        namespace: a.loop_args.namespace.clone(),
-        rate_hz: a.rate_hz,
-        ticks: (a.duration_s > 0.0).then(|| (a.duration_s * a.rate_hz).round() as u64),
-        lockstep: a.lockstep,
-        wait: a.loop_args.wait,
-        spin_margin_ns: a.loop_args.spin_margin_ns(),
-        safe_torque,
-        safe_after_misses: a.safe_after_misses.max(1),
-        command_limit_nm: a.command_limit_nm,
-        settle_s: a.settle_s,
-        start_timeout_s: (a.start_timeout_s > 0.0).then_some(a.start_timeout_s),
-        drain_ns: 1_000_000_000,
-        lockstep_timeout_ns: (a.lockstep_timeout_s * 1e9) as u64,
-        out_dir: a.out.clone(),
-        tick_log: a.tick_log,
-        stop_outside_envelope: a.stop_outside_envelope,
-        faults,
-    };
-    Ok((cfg, excitation))
-}
-
 fn run_realtime(a: &RunArgs) -> Result<()> {
     let params = load(a.config.as_deref())?;
-    let (cfg, excitation) = run_config(a, &params)?;
+    let (cfg, excitation) = a.config(&params)?;
     if let Some(path) = &a.summary {
         bridge::files::ensure_parent(path)?;
     }

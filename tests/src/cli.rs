@@ -46,24 +46,14 @@ pub enum Command {
     Margin(Box<MarginArgs>),
     /// Carry a namespace's loop between two domains (two hosts) over Zenoh: one relay in the
     /// plant's domain, one in the controller's, one listening, one connecting.
+    #[command(name = RELAY)]
     Relay(Box<RelayArgs>),
     /// (internal) The ponger of a stress baseline.
-    #[command(hide = true)]
-    Pong {
-        /// The baseline's transport.
-        #[arg(long, value_enum)]
-        transport: Transport,
-        /// Namespace of the baseline.
-        #[arg(long, value_parser = namespace)]
-        namespace: Namespace,
-    },
+    #[command(name = PONG, hide = true)]
+    Pong(PongArgs),
     /// (internal) Burn one CPU for a while.
-    #[command(hide = true)]
-    Burn {
-        /// How long, s.
-        #[arg(long, value_parser = non_negative)]
-        seconds: f64,
-    },
+    #[command(name = BURN, hide = true)]
+    Burn(BurnArgs),
     /// List the live services and nodes of a namespace in a domain (`--domain`).
     Services {
         /// Namespace to list.
@@ -75,8 +65,41 @@ pub enum Command {
     },
 }
 
+/// The name of `hil relay`'s subcommand (hil starts its own relays).
+pub const RELAY: &str = "relay";
+/// The name of the stress baselines' ponger subcommand.
+pub const PONG: &str = "pong";
+/// The name of the CPU burner subcommand (`hil stress --load cpu`).
+pub const BURN: &str = "burn";
+
+/// `hil pong`: the ponger of a stress baseline.
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+pub struct PongArgs {
+    /// The baseline's transport.
+    #[arg(long, value_enum)]
+    pub transport: Transport,
+    /// Namespace of the baseline.
+    #[arg(long, value_parser = namespace)]
+    pub namespace: Namespace,
+}
+
+/// `hil burn`: one CPU busy for a while.
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+pub struct BurnArgs {
+    /// How long, s.
+    #[arg(long, value_parser = non_negative)]
+    pub seconds: f64,
+}
+
+/// The command line that gives `args` to `hil`'s subcommand `name` (hil starting itself).
+pub fn self_args<T: serde::Serialize + clap::Args>(name: &str, args: &T) -> anyhow::Result<Vec<String>> {
+    let mut v = vec![name.to_string()];
+    v.extend(bridge::cli::to_args(args)?);
+    Ok(v)
+}
+
 /// `hil relay`.
-#[derive(clap::Args)]
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
 pub struct RelayArgs {
     /// Namespace of the loop.
     #[arg(long, env = bridge::service::NAMESPACE_ENV, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = namespace)]
@@ -101,7 +124,8 @@ pub struct RelayArgs {
 }
 
 /// The side a relay serves.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum RelayRole {
     /// The plant's domain.
     Plant,
@@ -126,7 +150,8 @@ pub enum LoopTransport {
 }
 
 /// A stress baseline's transport.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Transport {
     /// Bare iceoryx2 publish-subscribe.
     Iceoryx2,
@@ -533,4 +558,43 @@ pub struct MarginArgs {
     /// Also write the report JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::panic)]
+
+    use super::*;
+
+    fn parse(args: Vec<String>) -> Command {
+        Cli::try_parse_from(std::iter::once("hil".to_string()).chain(args)).unwrap().command
+    }
+
+    /// hil's own subcommands that hil starts (relays, pongers, burners) parse back from the
+    /// command lines it gives them, every field away from its default and written out.
+    #[test]
+    fn the_subcommands_hil_starts_itself_parse_back_field_for_field() {
+        let relay = RelayArgs {
+            namespace: Namespace::new("relayed").unwrap(),
+            listen: None,
+            connect: Some("tcp/127.0.0.1:7447".into()),
+            role: Some(RelayRole::Controller),
+            summary: Some("relay controller.json".into()),
+            on_plant_end: controller::realtime::OnPlantEnd::Exit,
+        };
+        match parse(self_args(RELAY, &relay).unwrap()) {
+            Command::Relay(back) => assert_eq!(*back, relay),
+            _ => panic!("not a relay"),
+        }
+        let pong = PongArgs { transport: Transport::Raw, namespace: Namespace::new("p").unwrap() };
+        match parse(self_args(PONG, &pong).unwrap()) {
+            Command::Pong(back) => assert_eq!(back, pong),
+            _ => panic!("not a ponger"),
+        }
+        let burn = BurnArgs { seconds: 0.1 + 0.2 };
+        match parse(self_args(BURN, &burn).unwrap()) {
+            Command::Burn(back) => assert_eq!(back, burn),
+            _ => panic!("not a burner"),
+        }
+    }
 }

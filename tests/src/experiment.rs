@@ -151,40 +151,22 @@ pub fn progress(len: u64, what: &str) -> ProgressBar {
     bar
 }
 
+/// One run of an experiment: `step` is a frequency step (to Hz, at s).
 fn point(
     spec: &ExperimentSpec,
     tag: &str,
     freq_hz: f64,
     controller: ControllerSpec,
-    duration_s: f64,
-    settle_s: f64,
-    extra: &[String],
+    (duration_s, settle_s): (f64, f64),
+    step: Option<(f64, f64)>,
 ) -> Result<RunSummary> {
-    let mut plant_args = vec!["--settle-s".to_string(), settle_s.to_string()];
-    if !spec.realtime {
-        plant_args.push("--lockstep".into());
-    }
-    if let Some(c) = &spec.config {
-        plant_args.extend(["--config".into(), c.display().to_string()]);
-    }
-    if let Some(f) = &spec.faults {
-        plant_args.extend(["--faults".into(), f.display().to_string()]);
-    }
-    plant_args.extend(extra.iter().cloned());
-    let safe_tag = tag.replace('.', "_");
-    let run = RunSpec {
-        namespace: format!("exp-{}-{safe_tag}", std::process::id()),
-        dir: spec.dir.join(tag),
-        rate_hz: spec.rate_hz,
-        duration_s,
-        wait: spec.wait,
-        freq_hz,
-        amplitude_mm: spec.amplitude_mm,
-        controller,
-        plant_args,
-        viz_args: None,
-        relay: None,
-    };
+    let namespace = format!("exp-{}-{}", std::process::id(), tag.replace('.', "_"));
+    let mut run = RunSpec::new(&namespace, spec.dir.join(tag), controller)?;
+    let p = &mut run.plant;
+    (p.rate_hz, p.duration_s, p.settle_s, p.loop_args.wait) = (spec.rate_hz, duration_s, settle_s, spec.wait);
+    (p.freq_hz, p.amplitude_mm, p.lockstep) = (freq_hz, spec.amplitude_mm, !spec.realtime);
+    (p.config, p.faults.faults) = (spec.config.clone(), spec.faults.clone());
+    (p.step_to_hz, p.step_at_s) = (step.map(|s| s.0), step.map(|s| s.1));
     let s = session::run(&run)?;
     if !s.accounting.accounted {
         bail!("run {} does not account for every sample", s.dir);
@@ -199,13 +181,13 @@ fn point(
 fn under_test(spec: &ExperimentSpec, mode: &Mode) -> ControllerSpec {
     match &spec.controller_cmd {
         Some(cmd) => ControllerSpec::Command(cmd.clone()),
-        None => ControllerSpec::Ours(session::controller_args(mode)),
+        None => ControllerSpec::ours(mode),
     }
 }
 
 /// Our controller in `mode` (the search's sine: the paper's procedure, whoever is under test).
 fn ours(mode: &Mode) -> ControllerSpec {
-    ControllerSpec::Ours(session::controller_args(mode))
+    ControllerSpec::ours(mode)
 }
 
 /// The method name of the controller under test's records: `ours` (our controller's), or
@@ -244,9 +226,8 @@ pub fn passive(spec: &ExperimentSpec, freqs: &[f64]) -> Result<Vec<PassiveRecord
             &format!("passive-{f}"),
             f,
             under_test(spec, &Mode::Passive { torque_nm: 0.0 }),
-            spec.settle_s + spec.measure_s,
-            spec.settle_s,
-            &[],
+            (spec.settle_s + spec.measure_s, spec.settle_s),
+            None,
         )?;
         let fs = force(&s)?;
         out.push(PassiveRecord {
@@ -315,9 +296,8 @@ pub fn active_search(spec: &ExperimentSpec, f: f64, bar: &ProgressBar) -> Result
                 &format!("search-{f}-{n}"),
                 f,
                 ours(&mode),
-                spec.settle_s + spec.measure_s,
-                spec.settle_s,
-                &[],
+                (spec.settle_s + spec.measure_s, spec.settle_s),
+                None,
             )?;
             let fs = force(&s)?;
             let phasor = Complex::from_polar(fs.net.net_force_fundamental_n, fs.net.fundamental_phase_deg.to_radians());
@@ -340,9 +320,8 @@ pub fn active_adaptive(spec: &ExperimentSpec, f: f64, bar: &ProgressBar) -> Resu
         &format!("{}-{f}", under_test_name(spec, "adaptive")),
         f,
         under_test(spec, &mode),
-        spec.adaptive_settle_s + spec.measure_s,
-        spec.adaptive_settle_s,
-        &[],
+        (spec.adaptive_settle_s + spec.measure_s, spec.adaptive_settle_s),
+        None,
     )?;
     let fs = force(&s)?;
     let torque = Complex::from_polar(fs.torque_amplitude_nm, fs.torque_phase_deg.to_radians());
@@ -381,15 +360,13 @@ pub fn track(
     let bar = progress(1, "track");
     bar.set_message(format!("{from_hz} -> {to_hz} Hz"));
     let mode = Mode::Adaptive(AdaptiveConfig { mean_nm: spec.mean_torque_nm, ..AdaptiveConfig::default() });
-    let extra = ["--step-to-hz".to_string(), to_hz.to_string(), "--step-at-s".into(), step_at_s.to_string()];
     let s = point(
         spec,
         &format!("track-{from_hz}-{to_hz}"),
         from_hz,
         under_test(spec, &mode),
-        step_at_s + after_s,
-        step_at_s,
-        &extra,
+        (step_at_s + after_s, step_at_s),
+        Some((to_hz, step_at_s)),
     )?;
     bar.finish_and_clear();
     let spring = params(spec)?.flex_plate.stiffness_n_per_m * spec.amplitude_mm * 1e-3;

@@ -21,9 +21,9 @@ fn main() -> ExitCode {
         Sub::Margin(args) => cmd::margin::main(args),
         Sub::Relay(args) => cmd::relay::main(args),
         Sub::Services { namespace, json } => cmd::services::main(namespace, *json),
-        Sub::Pong { transport, namespace } => pong(*transport, namespace),
-        Sub::Burn { seconds } => {
-            baseline::burn(seconds.min(3600.0));
+        Sub::Pong(a) => pong(a.transport, &a.namespace),
+        Sub::Burn(a) => {
+            baseline::burn(a.seconds.min(3600.0));
             Ok(())
         }
     });

@@ -260,27 +260,11 @@ fn run_one(spec: &MarginSpec, i: usize, value: f64) -> Result<RunSummary> {
         .with_context(|| format!("writing {}", scenario.display()))?;
     let run_s = run_s(spec);
     let settle_s = run_s - f64::from(spec.measure_periods) / spec.freq_hz;
-    let mut plant_args = vec!["--settle-s".to_string(), settle_s.to_string()];
-    plant_args.extend(["--faults".to_string(), scenario.display().to_string()]);
-    if !spec.realtime {
-        plant_args.push("--lockstep".into());
-    }
-    if let Some(c) = &spec.config {
-        plant_args.extend(["--config".into(), c.display().to_string()]);
-    }
-    let run = RunSpec {
-        namespace: format!("margin-{}-{i}", std::process::id()),
-        dir,
-        rate_hz: spec.rate_hz,
-        duration_s: run_s,
-        wait: spec.wait,
-        freq_hz: spec.freq_hz,
-        amplitude_mm: spec.amplitude_mm,
-        controller: spec.controller.clone(),
-        plant_args,
-        viz_args: None,
-        relay: None,
-    };
+    let mut run = RunSpec::new(&format!("margin-{}-{i}", std::process::id()), dir, spec.controller.clone())?;
+    let p = &mut run.plant;
+    (p.rate_hz, p.duration_s, p.settle_s, p.loop_args.wait) = (spec.rate_hz, run_s, settle_s, spec.wait);
+    (p.freq_hz, p.amplitude_mm, p.lockstep) = (spec.freq_hz, spec.amplitude_mm, !spec.realtime);
+    (p.config, p.faults.faults) = (spec.config.clone(), Some(scenario));
     let s = session::run(&run)?;
     if !s.accounting.accounted {
         bail!("run {} does not account for every sample", s.dir);

@@ -6,54 +6,80 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
+use bridge::Namespace;
+use bridge::cli::viz::LiveArgs;
 use bridge::files::read_json;
 use bridge::latency::Percentiles;
 use bridge::pacing::WaitMode;
+use bridge::service::Domain;
 use bridge::summary::{
     Accounting, ControllerSummary, ForceSummary, PlantLatency, PlantSummary, RelaySummary, VizSummary,
 };
+use clap::ValueEnum;
+use controller::cli::ModeArgs;
+use controller::realtime::OnPlantEnd;
 use serde::Serialize;
 
+use crate::cli::{self, RelayArgs, RelayRole};
 use crate::launch::{self, Proc};
 
 /// Which controller a run drives.
 #[derive(Debug, Clone)]
 pub enum ControllerSpec {
-    /// Ours (`controller run`) with these mode flags.
-    Ours(Vec<String>),
-    /// A user's command line, run as `sh -c 'exec CMD'` with the run's namespace, wait mode,
-    /// summary path, run folder, tick rate and excitation frequency in its environment
-    /// (`HIL_NAMESPACE`, `HIL_WAIT`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, `HIL_RATE_HZ`,
-    /// `HIL_EXCITATION_HZ`) and `HIL_ON_PLANT_END=exit`.
+    /// Ours (`controller run`) in this mode, on this CPU if one is given.
+    Ours {
+        /// Its mode and numbers.
+        mode: ModeArgs,
+        /// The CPU to pin it to.
+        cpu: Option<usize>,
+    },
+    /// A user's command line, run as `sh -c 'exec CMD'` with the run's namespace, domain, wait
+    /// mode, end-of-run policy, summary path, run folder, tick rate and excitation frequency in
+    /// its environment ([`controller_env`]).
     Command(String),
 }
 
-/// What `hil run` runs.
+impl ControllerSpec {
+    /// Ours in `mode`, on no CPU of its own.
+    pub fn ours(mode: &controller::Mode) -> Self {
+        Self::Ours { mode: ModeArgs::from_mode(mode), cpu: None }
+    }
+}
+
+/// What `hil run` runs: the plant's flags as `plant run` takes them, the controller, viz, and
+/// the relays of a relayed run.
 #[derive(Debug, Clone)]
 pub struct RunSpec {
-    /// Namespace of the run's services.
-    pub namespace: String,
     /// Run folder.
     pub dir: PathBuf,
-    /// Tick rate, Hz.
-    pub rate_hz: f64,
-    /// Plant run time, s.
-    pub duration_s: f64,
-    /// Wait mode of both processes.
-    pub wait: WaitMode,
-    /// Excitation frequency, Hz.
-    pub freq_hz: f64,
-    /// Excitation amplitude, mm.
-    pub amplitude_mm: f64,
+    /// The plant's flags: its namespace (the run's), wait mode (both processes'), rate,
+    /// duration, excitation, lock-step, parameters and faults. The run fills in its domain, its
+    /// summary and output folder, and a start timeout.
+    pub plant: plant::cli::RunArgs,
     /// The controller under test.
     pub controller: ControllerSpec,
-    /// Extra arguments of `plant run`.
-    pub plant_args: Vec<String>,
-    /// Start `viz` as a third process with these sink arguments (it subscribes before the
-    /// plant starts and exits at the end of the run).
-    pub viz_args: Option<Vec<String>>,
+    /// Start `viz` as a third process with these flags (its sink, priority, CPU); the run fills
+    /// in its namespace, domain, summary and `--exit-on-end`. It subscribes before the plant
+    /// starts.
+    pub viz: Option<LiveArgs>,
     /// Put the controller in a domain of its own, joined to the plant's by two relays.
     pub relay: Option<RelayLink>,
+}
+
+impl RunSpec {
+    /// A run in `namespace` and `dir` of `controller` against the plant's defaults (10 kHz, the
+    /// paper's 20 Hz, 0.18 mm), no viz, no relay.
+    pub fn new(namespace: &str, dir: PathBuf, controller: ControllerSpec) -> Result<Self> {
+        let mut plant = plant::cli::RunArgs::defaults()?;
+        plant.loop_args.namespace = Namespace::new(namespace)?;
+        plant.loop_args.wait = WaitMode::Spin;
+        Ok(Self { dir, plant, controller, viz: None, relay: None })
+    }
+
+    /// The run's namespace.
+    pub fn namespace(&self) -> &Namespace {
+        &self.plant.loop_args.namespace
+    }
 }
 
 /// A relayed run: the controller in its own domain, as on another host, joined to the plant's
@@ -61,7 +87,7 @@ pub struct RunSpec {
 #[derive(Debug, Clone)]
 pub struct RelayLink {
     /// The controller's domain.
-    pub controller_domain: String,
+    pub controller_domain: Domain,
     /// The Zenoh endpoint the plant's relay listens on and the controller's connects to.
     pub endpoint: String,
 }
@@ -136,11 +162,6 @@ pub struct RunSummary {
     pub relay_imbalances: Vec<String>,
 }
 
-/// The `controller run` arguments that select `mode`.
-pub fn controller_args(mode: &controller::Mode) -> Vec<String> {
-    controller::cli::ModeArgs::from_mode(mode).to_args()
-}
-
 /// Starts both processes, waits for the run, collects and joins their summaries.
 pub fn run(spec: &RunSpec) -> Result<RunSummary> {
     start(spec)?.finish()
@@ -162,7 +183,7 @@ pub fn start(spec: &RunSpec) -> Result<Running<'_>> {
     // viz first, so that it sees the run from its first sample; nobody waits for it after that.
     let viz = start_viz(spec)?;
     let relays = start_relays(spec)?;
-    let controller = start_controller(spec, "exit")?;
+    let controller = start_controller(spec, OnPlantEnd::Exit)?;
     let plant = start_plant(spec)?;
     Ok(Running { spec, viz, relays, controller, plant })
 }
@@ -172,117 +193,101 @@ fn start_relays(spec: &RunSpec) -> Result<Vec<Proc>> {
     let Some(link) = &spec.relay else { return Ok(Vec::new()) };
     let hil = launch::binary("hil")?;
     let mut relays = Vec::new();
-    for (side, how, domain) in [
-        ("plant", "--listen", bridge::service::domain().as_str().to_string()),
-        ("controller", "--connect", link.controller_domain.clone()),
-    ] {
-        let summary = spec.dir.join(format!("relay_{side}.json")).display().to_string();
-        let args = [
-            "relay",
-            "--namespace",
-            &spec.namespace,
-            how,
-            &link.endpoint,
-            "--role",
-            side,
-            "--on-plant-end",
-            "exit",
-            "--summary",
-            &summary,
-        ];
-        let env = [(bridge::service::DOMAIN_ENV, domain)];
+    for (role, domain) in
+        [(RelayRole::Plant, bridge::service::domain().clone()), (RelayRole::Controller, link.controller_domain.clone())]
+    {
+        let side = if role == RelayRole::Plant { "plant" } else { "controller" };
+        let (listen, connect) = match role {
+            RelayRole::Plant => (Some(link.endpoint.clone()), None),
+            RelayRole::Controller => (None, Some(link.endpoint.clone())),
+        };
+        let args = RelayArgs {
+            namespace: spec.namespace().clone(),
+            listen,
+            connect,
+            role: Some(role),
+            summary: Some(spec.dir.join(format!("relay_{side}.json"))),
+            on_plant_end: OnPlantEnd::Exit,
+        };
+        let env = [(bridge::service::DOMAIN_ENV, domain.as_str().to_string())];
         let log = spec.dir.join(format!("relay_{side}.log"));
-        relays.push(Proc::spawn_env(&format!("{side}'s relay"), &hil, &args, &env, &log)?);
+        relays.push(Proc::spawn_env(
+            &format!("{side}'s relay"),
+            &hil,
+            &cli::self_args(cli::RELAY, &args)?,
+            &env,
+            &log,
+        )?);
     }
     Ok(relays)
 }
 
 /// The controller's domain: its own in a relayed run, hil's otherwise.
-fn controller_domain(spec: &RunSpec) -> String {
+fn controller_domain(spec: &RunSpec) -> Domain {
     match &spec.relay {
         Some(link) => link.controller_domain.clone(),
-        None => bridge::service::domain().as_str().to_string(),
+        None => bridge::service::domain().clone(),
     }
 }
 
 /// The plant of `spec`, its summary and files in the run folder.
 pub(crate) fn start_plant(spec: &RunSpec) -> Result<Proc> {
-    Proc::spawn("plant", &launch::binary("plant")?, &plant_args(spec), &spec.dir.join("plant.log"))
+    let mut a = spec.plant.clone();
+    a.loop_args.domain.domain = bridge::service::domain().clone();
+    a.start_timeout_s = 30.0;
+    a.summary = Some(spec.dir.join("plant.json"));
+    a.out = Some(spec.dir.clone());
+    Proc::spawn("plant", &launch::binary("plant")?, &a.to_args()?, &spec.dir.join("plant.log"))
 }
 
-fn plant_args(spec: &RunSpec) -> Vec<String> {
-    let dir = spec.dir.display().to_string();
-    let mut args: Vec<String> = vec![
-        "run".into(),
-        "--namespace".into(),
-        spec.namespace.clone(),
-        "--wait".into(),
-        spec.wait.to_string(),
-        "--rate-hz".into(),
-        spec.rate_hz.to_string(),
-        "--duration-s".into(),
-        spec.duration_s.to_string(),
-        "--freq-hz".into(),
-        spec.freq_hz.to_string(),
-        "--amplitude-mm".into(),
-        spec.amplitude_mm.to_string(),
-        "--start-timeout-s".into(),
-        "30".into(),
-        "--summary".into(),
-        spec.dir.join("plant.json").display().to_string(),
-        "--out".into(),
-        dir,
-    ];
-    args.extend(spec.plant_args.iter().cloned());
-    args
-}
-
-/// Ours with its flags, or the user's command with the run's environment; `on_plant_end` is
-/// `exit` or `wait`.
-pub(crate) fn start_controller(spec: &RunSpec, on_plant_end: &str) -> Result<Proc> {
+/// Ours with its flags, or the user's command with the run's environment.
+pub(crate) fn start_controller(spec: &RunSpec, on_plant_end: OnPlantEnd) -> Result<Proc> {
     let summary = spec.dir.join("controller.json");
     let log = spec.dir.join("controller.log");
-    let wait = spec.wait.to_string();
     match &spec.controller {
-        ControllerSpec::Ours(mode_args) => {
-            let mut args: Vec<String> =
-                ["run", "--namespace", &spec.namespace, "--wait", &wait].iter().map(|s| s.to_string()).collect();
-            args.extend(mode_args.iter().cloned());
-            let (summary, dir) = (summary.display().to_string(), spec.dir.display().to_string());
-            args.extend(["--on-plant-end", on_plant_end, "--summary", &summary, "--out", &dir].map(String::from));
-            let env = [(bridge::service::DOMAIN_ENV, controller_domain(spec))];
-            Proc::spawn_env("controller", &launch::binary("controller")?, &args, &env, &log)
+        ControllerSpec::Ours { mode, cpu } => {
+            let mut a = controller::cli::RunArgs::defaults()?;
+            a.mode = mode.clone();
+            let l = &mut a.runner.loop_args;
+            (l.namespace, l.wait, l.cpu) = (spec.namespace().clone(), spec.plant.loop_args.wait, *cpu);
+            l.domain.domain = controller_domain(spec);
+            a.runner.on_plant_end = on_plant_end;
+            (a.runner.summary, a.runner.out) = (Some(summary), Some(spec.dir.clone()));
+            Proc::spawn("controller", &launch::binary("controller")?, &a.to_args()?, &log)
         }
         ControllerSpec::Command(cmd) => {
             // A summary left by an earlier run in this folder must not pass for this one's.
             let _ = std::fs::remove_file(&summary);
-            let env = [
-                (bridge::service::NAMESPACE_ENV, spec.namespace.clone()),
-                (bridge::cli::WAIT_ENV, wait),
-                (controller::cli::ON_PLANT_END_ENV, on_plant_end.to_string()),
-                (controller::cli::SUMMARY_ENV, summary.display().to_string()),
-                (controller::cli::OUT_ENV, spec.dir.display().to_string()),
-                (RATE_ENV, spec.rate_hz.to_string()),
-                (EXCITATION_ENV, spec.freq_hz.to_string()),
-                (bridge::service::DOMAIN_ENV, controller_domain(spec)),
-            ];
-            Proc::spawn_shell("controller", cmd, &env, &log)
+            Proc::spawn_shell("controller", cmd, &controller_env(spec, on_plant_end), &log)
         }
     }
 }
 
+/// What a controller started by command finds in its environment: everything it needs to join
+/// the run (the README's list).
+pub fn controller_env(spec: &RunSpec, on_plant_end: OnPlantEnd) -> Vec<(&'static str, String)> {
+    let end = on_plant_end.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
+    vec![
+        (bridge::service::NAMESPACE_ENV, spec.namespace().to_string()),
+        (bridge::cli::WAIT_ENV, spec.plant.loop_args.wait.to_string()),
+        (controller::cli::ON_PLANT_END_ENV, end),
+        (controller::cli::SUMMARY_ENV, spec.dir.join("controller.json").display().to_string()),
+        (controller::cli::OUT_ENV, spec.dir.display().to_string()),
+        (RATE_ENV, spec.plant.rate_hz.to_string()),
+        (EXCITATION_ENV, spec.plant.freq_hz.to_string()),
+        (bridge::service::DOMAIN_ENV, controller_domain(spec).as_str().to_string()),
+    ]
+}
+
 /// viz with its sink, once it has subscribed.
 pub(crate) fn start_viz(spec: &RunSpec) -> Result<Option<Proc>> {
-    let Some(sink) = &spec.viz_args else { return Ok(None) };
-    let probe = bridge::service::SubscriberProbe::new(&bridge::Namespace::new(&spec.namespace)?)?;
+    let Some(viz) = &spec.viz else { return Ok(None) };
+    let probe = bridge::service::SubscriberProbe::new(spec.namespace())?;
     let before = probe.sensor_subscribers()?;
-    let viz_json = spec.dir.join("viz.json").display().to_string();
-    let mut args: Vec<String> = ["--namespace", &spec.namespace, "--exit-on-end", "--summary", &viz_json]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    args.extend(sink.iter().cloned());
-    let p = Proc::spawn("viz", &launch::binary("viz")?, &args, &spec.dir.join("viz.log"))?;
+    let mut a = viz.clone();
+    (a.namespace, a.exit_on_end, a.summary) = (spec.namespace().clone(), true, Some(spec.dir.join("viz.json")));
+    a.domain.domain = bridge::service::domain().clone();
+    let p = Proc::spawn("viz", &launch::binary("viz")?, &a.to_args()?, &spec.dir.join("viz.log"))?;
     // Subscribed, not only started: a viz starved by a busy machine could otherwise subscribe
     // after the whole run.
     let since = std::time::Instant::now();
@@ -339,7 +344,7 @@ impl Running<'_> {
     pub fn finish(self) -> Result<RunSummary> {
         let Running { spec, mut viz, mut relays, mut controller, mut plant } = self;
         let (plant_pid, controller_pid) = (plant.pid(), controller.pid());
-        let plant_status = wait_for_plant(&mut plant, Duration::from_secs_f64(spec.duration_s + 40.0))?;
+        let plant_status = wait_for_plant(&mut plant, Duration::from_secs_f64(spec.plant.duration_s + 40.0))?;
         let controller_status = wait_or_stop(&mut controller, Duration::from_secs(5), Duration::from_secs(2))?;
         for r in &mut relays {
             let status = wait_or_stop(r, Duration::from_secs(5), Duration::from_secs(2))?;
@@ -362,10 +367,10 @@ impl Running<'_> {
         }
         let p: PlantSummary = read_json(&spec.dir.join("plant.json"))?;
         let c: Option<ControllerSummary> = match &spec.controller {
-            ControllerSpec::Ours(_) => Some(read_json(&spec.dir.join("controller.json"))?),
+            ControllerSpec::Ours { .. } => Some(read_json(&spec.dir.join("controller.json"))?),
             ControllerSpec::Command(_) => read_json(&spec.dir.join("controller.json")).ok(),
         };
-        let viz = match (&spec.viz_args, &viz_error) {
+        let viz = match (&spec.viz, &viz_error) {
             (Some(_), None) => Some(read_json(&spec.dir.join("viz.json"))?),
             _ => None,
         };
@@ -397,7 +402,7 @@ impl RunSummary {
         };
         Self {
             dir: spec.dir.display().to_string(),
-            namespace: spec.namespace.clone(),
+            namespace: spec.namespace().to_string(),
             rate_hz: p.rate_hz,
             lockstep: p.lockstep,
             wait: p.wait.clone(),
@@ -418,7 +423,7 @@ impl RunSummary {
             plant_pid,
             controller_pid,
             controller_cmd: match &spec.controller {
-                ControllerSpec::Ours(_) => None,
+                ControllerSpec::Ours { .. } => None,
                 ControllerSpec::Command(cmd) => Some(cmd.clone()),
             },
             accounting,

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 
-/// The default gRPC address of a Rerun viewer.
-pub const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
+pub use bridge::cli::viz::DEFAULT_URL;
+use bridge::cli::viz::SinkArgs;
 
 /// A sink.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,6 +25,21 @@ pub enum Sink {
     },
     /// Write an `.rrd` file.
     Save(PathBuf),
+}
+
+impl Sink {
+    /// The sink viz's flags name (`--spawn` where none is given).
+    pub fn of(a: &SinkArgs) -> Self {
+        if let Some(path) = &a.save {
+            Self::Save(path.clone())
+        } else if let Some(url) = &a.connect {
+            Self::Connect(url.clone())
+        } else if a.serve_web {
+            Self::ServeWeb { grpc_port: a.grpc_port, web_port: a.web_port }
+        } else {
+            Self::Spawn
+        }
+    }
 }
 
 /// An open recording and what must live as long as it.

@@ -12,8 +12,23 @@ use super::{BridgeError, transport};
 pub const DOMAIN_ENV: &str = "HIL_DOMAIN";
 
 /// A validated domain name; the empty name is iceoryx2's default domain (file prefix `iox2_`).
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+/// Text in serde's formats, checked when read.
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "String", into = "String")]
 pub struct Domain(String);
+
+impl TryFrom<String> for Domain {
+    type Error = BridgeError;
+    fn try_from(s: String) -> Result<Self, BridgeError> {
+        Self::new(&s)
+    }
+}
+
+impl From<Domain> for String {
+    fn from(d: Domain) -> String {
+        d.0
+    }
+}
 
 impl Domain {
     /// Most characters of a domain name.

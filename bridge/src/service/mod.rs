@@ -108,9 +108,24 @@ fn transport<E: std::error::Error + Send + Sync + 'static>(
     move |e| BridgeError::Transport { what: what.into(), source: Box::new(e) }
 }
 
-/// A validated namespace: letters, digits, `-` and `_`, at most 64 characters.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// A validated namespace: letters, digits, `-` and `_`, at most 64 characters (as text in
+/// serde's formats, checked when read).
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "String", into = "String")]
 pub struct Namespace(String);
+
+impl TryFrom<String> for Namespace {
+    type Error = BridgeError;
+    fn try_from(s: String) -> Result<Self, BridgeError> {
+        Self::new(&s)
+    }
+}
+
+impl From<Namespace> for String {
+    fn from(n: Namespace) -> String {
+        n.0
+    }
+}
 
 impl Namespace {
     /// Checks a namespace.

@@ -13,6 +13,7 @@ use super::watch::{WatchReport, Watcher};
 use super::{ChaosSpec, Rng};
 use crate::launch::Proc;
 use crate::session::{self, ControllerSpec, RunSpec};
+use controller::realtime::OnPlantEnd;
 
 /// The torque the plant holds while the controller is away, N·m (not the preload our
 /// controller demands, so that the watcher can tell them apart).
@@ -98,28 +99,19 @@ pub struct Outcome {
 }
 
 /// The round's run spec, in `dir`, for `duration_s`.
-pub fn run_spec(spec: &ChaosSpec, dir: &Path, duration_s: f64) -> RunSpec {
-    RunSpec {
-        namespace: spec.namespace.clone(),
-        dir: dir.to_path_buf(),
-        rate_hz: spec.rate_hz,
-        duration_s,
-        wait: spec.wait,
-        freq_hz: 20.0,
-        amplitude_mm: 0.18,
-        controller: match &spec.controller_cmd {
-            Some(cmd) => ControllerSpec::Command(cmd.clone()),
-            None => ours(),
-        },
-        plant_args: vec!["--safe-torque-nm".into(), SAFE_TORQUE_NM.to_string()],
-        viz_args: Some(vec!["--save".into(), dir.join("recording.rrd").display().to_string()]),
-        relay: None,
-    }
-}
-
-/// Our controller as chaos runs it: passive, 1 N·m.
-fn ours() -> ControllerSpec {
-    ControllerSpec::Ours(["--mode", "passive", "--mean-torque-nm", "1"].map(String::from).to_vec())
+pub fn run_spec(spec: &ChaosSpec, dir: &Path, duration_s: f64) -> Result<RunSpec> {
+    let controller = match &spec.controller_cmd {
+        Some(cmd) => ControllerSpec::Command(cmd.clone()),
+        None => ControllerSpec::ours(&controller::Mode::Passive { torque_nm: 1.0 }),
+    };
+    let mut run = RunSpec::new(&spec.namespace, dir.to_path_buf(), controller)?;
+    let p = &mut run.plant;
+    (p.rate_hz, p.duration_s, p.loop_args.wait, p.safe_torque_nm) =
+        (spec.rate_hz, duration_s, spec.wait, Some(SAFE_TORQUE_NM));
+    let mut viz = bridge::cli::viz::LiveArgs::defaults()?;
+    viz.sink.save = Some(dir.join("recording.rrd"));
+    run.viz = Some(viz);
+    Ok(run)
 }
 
 /// The processes of a round, by role.
@@ -138,9 +130,9 @@ pub fn run(spec: &ChaosSpec, plan: &Plan) -> Result<Outcome> {
         refuse_stray(spec, plan, &ns, &mut out)?;
     }
     let watcher = Watcher::start(&ns, SAFE_TORQUE_NM, COMMAND_LIMIT_NM)?;
-    let rs = run_spec(spec, &plan.dir, spec.round_s);
+    let rs = run_spec(spec, &plan.dir, spec.round_s)?;
     let viz = session::start_viz(&rs)?.context("viz was not asked for")?;
-    let controller = session::start_controller(&rs, "wait")?;
+    let controller = session::start_controller(&rs, OnPlantEnd::Wait)?;
     let plant = session::start_plant(&rs)?;
     let mut procs = Procs { plant, controller, viz };
     if !watcher.wait_for_samples(Duration::from_secs(30)) {
@@ -157,12 +149,12 @@ pub fn run(spec: &ChaosSpec, plan: &Plan) -> Result<Outcome> {
 /// The stray service: the plant and our controller must refuse it, naming the setting.
 fn refuse_stray(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, out: &mut Outcome) -> Result<()> {
     let stray = faults::stray_service(ns)?;
-    let rs = run_spec(spec, &plan.dir.join("refused"), spec.round_s);
+    let rs = run_spec(spec, &plan.dir.join("refused"), spec.round_s)?;
     std::fs::create_dir_all(&rs.dir)?;
     let expect = if spec.controller_cmd.is_some() { Expect::Unchecked } else { Expect::Refused("max_publishers") };
     for (role, mut p, expect) in [
         ("refused/plant", session::start_plant(&rs)?, Expect::Refused("max_publishers")),
-        ("refused/controller", session::start_controller(&rs, "wait")?, expect),
+        ("refused/controller", session::start_controller(&rs, OnPlantEnd::Wait)?, expect),
     ] {
         let status = wait_or_stop(&mut p, Duration::from_secs(20))?;
         out.exits.push(Exited { role: role.into(), status, expect, log: rs.dir.join(format!("{}.log", p.name)) });
@@ -199,7 +191,7 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Procs, out: 
             let status = procs.plant.wait_timeout(Duration::from_secs(10))?;
             out.exits.push(Exited { role: "plant".into(), status, expect, log: plan.dir.join("plant.log") });
             std::fs::create_dir_all(&restart_dir)?;
-            let rs = run_spec(spec, &restart_dir, plan.restart_s(spec));
+            let rs = run_spec(spec, &restart_dir, plan.restart_s(spec))?;
             procs.plant = session::start_plant(&rs)?;
         }
         Fault::KillController | Fault::RestartController | Fault::HostileCommands => {
@@ -218,15 +210,18 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Procs, out: 
                 std::thread::sleep(away);
             }
             std::fs::create_dir_all(&restart_dir)?;
-            let rs = run_spec(spec, &restart_dir, spec.round_s);
-            procs.controller = session::start_controller(&rs, "wait")?;
+            let rs = run_spec(spec, &restart_dir, spec.round_s)?;
+            procs.controller = session::start_controller(&rs, OnPlantEnd::Wait)?;
         }
         Fault::SecondController => {
             let dir = plan.dir.join("second");
             std::fs::create_dir_all(&dir)?;
             // Ours, whoever the controller under test is: the bench must refuse a second one.
-            let rs = RunSpec { controller: ours(), ..run_spec(spec, &dir, spec.round_s) };
-            let mut second = session::start_controller(&rs, "wait")?;
+            let rs = RunSpec {
+                controller: ControllerSpec::ours(&controller::Mode::Passive { torque_nm: 1.0 }),
+                ..run_spec(spec, &dir, spec.round_s)?
+            };
+            let mut second = session::start_controller(&rs, OnPlantEnd::Wait)?;
             let status = wait_or_stop(&mut second, Duration::from_secs(20))?;
             let expect = Expect::Refused("another controller");
             out.exits.push(Exited {

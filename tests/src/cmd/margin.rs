@@ -3,13 +3,13 @@
 use anyhow::{Result, anyhow};
 use bridge::cli::{Values, bad_input};
 use controller::Mode;
-use controller::cli::ModeName;
+use controller::cli::{ModeArgs, ModeName};
 use plant::faults::{Distribution, Scenario};
 
 use crate::cli::{JitterShape, MarginArgs};
 use crate::launch;
 use crate::margin::{self, Dimension, MarginReport, MarginSpec};
-use crate::session::{self, ControllerSpec};
+use crate::session::ControllerSpec;
 
 /// Runs the sweep; exits 2 on bad flags or a bad scenario before any run.
 pub fn main(a: &MarginArgs) -> Result<()> {
@@ -32,8 +32,9 @@ pub fn main(a: &MarginArgs) -> Result<()> {
     let (controller, name) = match &a.controller_cmd {
         Some(cmd) => (ControllerSpec::Command(cmd.clone()), cmd.clone()),
         None => {
-            let args = session::controller_args(&mode);
-            (ControllerSpec::Ours(args.clone()), format!("controller run {}", args.join(" ")))
+            let args = ModeArgs::from_mode(&mode);
+            let name = format!("controller run {}", args.to_args()?.join(" "));
+            (ControllerSpec::Ours { mode: args, cpu: None }, name)
         }
     };
     check_values(&dimension, &values, &base, &params, a.rate_hz)?;

@@ -2,8 +2,9 @@
 
 use anyhow::{Result, bail};
 use bridge::cli::bad_input;
+use bridge::cli::viz::LiveArgs;
 use controller::Mode;
-use controller::cli::ModeName;
+use controller::cli::{ModeArgs, ModeName};
 
 use crate::cli::{LoopTransport, RunArgs, VizSink};
 use crate::session::{self, ControllerSpec, RelayLink, RunSpec};
@@ -16,55 +17,21 @@ pub fn main(a: &RunArgs) -> Result<()> {
         Some(p) => plant::Params::load(p).map_err(bad_input)?,
         None => plant::Params::table3(),
     };
-    let half_stroke_mm = params.cylinder.stroke_m * 0.5e3;
-    if a.amplitude_mm > half_stroke_mm {
-        let m = format!("--amplitude-mm {} is beyond the cylinder's stroke (±{half_stroke_mm} mm)", a.amplitude_mm);
-        return Err(bad_input(anyhow::anyhow!(m)));
-    }
     let namespace = a.namespace.as_ref().map_or_else(|| format!("hil-{}", std::process::id()), ToString::to_string);
     let dir = match &a.out {
         Some(d) => d.clone(),
         None => launch::fresh_run_dir(std::path::Path::new("runs"), "")?,
     };
+    let plant = plant_args(a, &namespace)?;
+    // What the plant would refuse is refused here, by the same check, before anything starts.
+    plant.config(&params)?;
     let mode = mode(a, &params)?;
     let controller = match &a.controller_cmd {
         Some(cmd) => ControllerSpec::Command(cmd.clone()),
-        None => {
-            let mut args = session::controller_args(&mode);
-            if let Some(cpu) = a.placement.controller_cpu {
-                args.extend(["--cpu".into(), cpu.to_string()]);
-            }
-            ControllerSpec::Ours(args)
-        }
+        None => ControllerSpec::Ours { mode: ModeArgs::from_mode(&mode), cpu: a.placement.controller_cpu },
     };
-    let mut plant_args = vec!["--settle-s".to_string(), a.settle_s.to_string()];
-    if a.lockstep {
-        plant_args.push("--lockstep".into());
-    }
-    if let Some(cpu) = a.placement.plant_cpu {
-        plant_args.extend(["--cpu".into(), cpu.to_string()]);
-    }
-    if let Some(c) = &a.config {
-        plant_args.extend(["--config".into(), c.display().to_string()]);
-    }
+    let spec = RunSpec { dir: dir.clone(), plant, controller, viz: viz_args(a, &dir)?, relay: relay_link(a)? };
     let scenario = a.faults.scenario().map_err(bad_input)?;
-    if let Some((s, origin)) = &scenario {
-        plant::faults::Faults::new(s, origin, &params, a.rate_hz).map_err(bad_input)?;
-    }
-    plant_args.extend(a.faults.to_args());
-    let spec = RunSpec {
-        namespace,
-        dir: dir.clone(),
-        rate_hz: a.rate_hz,
-        duration_s: a.duration_s,
-        wait: a.wait,
-        freq_hz: a.freq_hz,
-        amplitude_mm: a.amplitude_mm,
-        controller,
-        plant_args,
-        viz_args: viz_args(a, &dir),
-        relay: relay_link(a)?,
-    };
     let mut summary = session::run(&spec)?;
     if a.lockstep && a.controller_cmd.is_none() {
         summary.lockstep_identical = same_as_in_process(a, &params, mode, scenario.as_ref(), &summary)?;
@@ -83,6 +50,17 @@ pub fn main(a: &RunArgs) -> Result<()> {
         bail!("the lock-step run is not bit-identical to the same code in one process; see {}", path.display());
     }
     Ok(())
+}
+
+/// `plant run`'s flags for this run.
+fn plant_args(a: &RunArgs, namespace: &str) -> Result<plant::cli::RunArgs> {
+    let mut p = plant::cli::RunArgs::defaults()?;
+    p.loop_args.namespace = bridge::Namespace::new(namespace)?;
+    (p.rate_hz, p.duration_s, p.loop_args.wait, p.loop_args.cpu) =
+        (a.rate_hz, a.duration_s, a.wait, a.placement.plant_cpu);
+    (p.freq_hz, p.amplitude_mm, p.settle_s, p.lockstep) = (a.freq_hz, a.amplitude_mm, a.settle_s, a.lockstep);
+    (p.config, p.faults) = (a.config.clone(), a.faults.clone());
+    Ok(p)
 }
 
 /// Whether the lock-step run's channels are those of the same plant and controller code in one
@@ -144,23 +122,18 @@ fn mode(a: &RunArgs, params: &plant::Params) -> Result<Mode> {
     Ok(mode)
 }
 
-/// viz's arguments for the chosen sink, or `None` for no viz.
-fn viz_args(a: &RunArgs, dir: &std::path::Path) -> Option<Vec<String>> {
-    let mut v = match a.viz {
-        VizSink::Save => vec!["--save".to_string(), dir.join("recording.rrd").display().to_string()],
-        VizSink::Spawn => vec!["--spawn".to_string()],
-        VizSink::Connect => vec!["--connect".to_string(), a.viz_url.clone()],
-        VizSink::Web => vec!["--serve-web".to_string()],
-        VizSink::None => return None,
-    };
-    v.extend(["--priority".to_string(), a.placement.viz_priority.name().to_string()]);
-    if let Some(cpu) = a.placement.viz_cpu {
-        v.extend(["--cpu".to_string(), cpu.to_string()]);
+/// viz's flags for the chosen sink, or `None` for no viz.
+fn viz_args(a: &RunArgs, dir: &std::path::Path) -> Result<Option<LiveArgs>> {
+    let mut v = LiveArgs::defaults()?;
+    match a.viz {
+        VizSink::Save => v.sink.save = Some(dir.join("recording.rrd")),
+        VizSink::Spawn => v.sink.spawn = true,
+        VizSink::Connect => v.sink.connect = Some(a.viz_url.clone()),
+        VizSink::Web => v.sink.serve_web = true,
+        VizSink::None => return Ok(None),
     }
-    if a.viz_full_rate {
-        v.push("--full-rate".into());
-    }
-    Some(v)
+    (v.priority, v.cpu, v.full_rate) = (a.placement.viz_priority, a.placement.viz_cpu, a.viz_full_rate);
+    Ok(Some(v))
 }
 
 /// `--transport zenoh`: the controller's domain of its own and the relays' endpoint.
@@ -168,7 +141,7 @@ fn relay_link(a: &RunArgs) -> Result<Option<RelayLink>> {
     Ok(match a.transport {
         LoopTransport::Local => None,
         LoopTransport::Zenoh => Some(RelayLink {
-            controller_domain: format!("remote-{}", std::process::id()),
+            controller_domain: bridge::service::Domain::new(&format!("remote-{}", std::process::id()))?,
             endpoint: match &a.relay_endpoint {
                 Some(e) => e.clone(),
                 None => crate::relay::link::free_local_endpoint()?,

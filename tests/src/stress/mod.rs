@@ -22,6 +22,8 @@ use serde::Serialize;
 
 use trials::{Load, back_to_back, baseline, bridge_run, machine, median};
 
+use crate::cli::Transport;
+
 pub use report::print;
 pub use viz_windows::{VIZ_SETTLE_S, VizEffect, measure_viz_effect};
 
@@ -206,8 +208,8 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
                 rows.push(row(rate, &b, name));
             }
             if spec.baseline {
-                ioxs.push(baseline("iceoryx2", rate, spec, &format!("{tag}-{trial}"))?);
-                raws.push(baseline("raw", rate, spec, &format!("{tag}-{trial}"))?);
+                ioxs.push(baseline(Transport::Iceoryx2, rate, spec, &format!("{tag}-{trial}"))?);
+                raws.push(baseline(Transport::Raw, rate, spec, &format!("{tag}-{trial}"))?);
             }
         }
         let relayed = (!relayed.is_empty()).then(|| median(&relayed));

@@ -6,11 +6,13 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use bridge::latency::Percentiles;
 use bridge::{Command, Namespace, SensorSample};
+use clap::ValueEnum;
 
 use super::{Machine, StressRow, StressSpec};
 use crate::baseline;
 use crate::baseline::iceoryx2::Iceoryx2Side;
 use crate::baseline::raw::RawSide;
+use crate::cli::{self, Transport};
 use crate::launch::Proc;
 use crate::session::{self, ControllerSpec, RelayLink, RunSpec};
 
@@ -38,12 +40,8 @@ impl Load {
         let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
         let procs = (0..cpus)
             .map(|i| {
-                Proc::spawn(
-                    "load",
-                    &hil,
-                    &["burn".into(), "--seconds".into(), seconds.to_string()],
-                    &dir.join(format!("load{i}.log")),
-                )
+                let args = cli::self_args(cli::BURN, &cli::BurnArgs { seconds })?;
+                Proc::spawn("load", &hil, &args, &dir.join(format!("load{i}.log")))
             })
             .collect::<Result<Vec<_>>>()?;
         Ok(Self(procs))
@@ -58,17 +56,22 @@ impl Drop for Load {
     }
 }
 
-pub(super) fn baseline(transport: &str, rate_hz: f64, spec: &StressSpec, tag: &str) -> Result<StressRow> {
-    let ns_name = format!("stress-{}-{tag}-{transport}", std::process::id());
-    let ns = Namespace::new(&ns_name)?;
+/// The ponger of a baseline, a process of its own.
+fn ponger(transport: Transport, ns: &Namespace, log: &std::path::Path) -> Result<Proc> {
     let hil = std::env::current_exe().context("locating hil")?;
-    let args = ["pong".to_string(), "--transport".into(), transport.into(), "--namespace".into(), ns_name.clone()];
-    let mut ponger = Proc::spawn("ponger", &hil, &args, &spec.dir.join(format!("pong-{tag}-{transport}.log")))?;
+    let args = cli::self_args(cli::PONG, &cli::PongArgs { transport, namespace: ns.clone() })?;
+    Proc::spawn("ponger", &hil, &args, log)
+}
+
+pub(super) fn baseline(transport: Transport, rate_hz: f64, spec: &StressSpec, tag: &str) -> Result<StressRow> {
+    let name = transport.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
+    let ns = Namespace::new(&format!("stress-{}-{tag}-{name}", std::process::id()))?;
+    let mut ponger = ponger(transport, &ns, &spec.dir.join(format!("pong-{tag}-{name}.log")))?;
     let ticks = (spec.duration_s * rate_hz).round() as u64;
     let timeout = 20_000_000_000;
     let report = match transport {
-        "raw" => baseline::ping(&mut RawSide::open(&ns, true, timeout)?, rate_hz, ticks, timeout)?,
-        _ => baseline::ping(
+        Transport::Raw => baseline::ping(&mut RawSide::open(&ns, true, timeout)?, rate_hz, ticks, timeout)?,
+        Transport::Iceoryx2 => baseline::ping(
             &mut Iceoryx2Side::<SensorSample, Command>::open(&ns, "ping", "ping", "pong")?,
             rate_hz,
             ticks,
@@ -80,7 +83,7 @@ pub(super) fn baseline(transport: &str, rate_hz: f64, spec: &StressSpec, tag: &s
     }
     Ok(StressRow {
         rate_hz,
-        transport: transport.into(),
+        transport: name,
         trials: 1,
         cycles: report.cycles,
         misses: report.misses,
@@ -94,11 +97,8 @@ pub(super) fn baseline(transport: &str, rate_hz: f64, spec: &StressSpec, tag: &s
 /// The lock-step ceiling: a bare iceoryx2 back-to-back ping-pong of `steps` round trips of the
 /// bridge's payloads, its ponger a process of its own; round trips per second.
 pub(super) fn back_to_back(steps: u64, spec: &StressSpec) -> Result<f64> {
-    let ns_name = format!("stress-{}-back-to-back", std::process::id());
-    let ns = Namespace::new(&ns_name)?;
-    let hil = std::env::current_exe().context("locating hil")?;
-    let args = ["pong".to_string(), "--transport".into(), "iceoryx2".into(), "--namespace".into(), ns_name.clone()];
-    let mut ponger = Proc::spawn("ponger", &hil, &args, &spec.dir.join("pong-back-to-back.log"))?;
+    let ns = Namespace::new(&format!("stress-{}-back-to-back", std::process::id()))?;
+    let mut ponger = ponger(Transport::Iceoryx2, &ns, &spec.dir.join("pong-back-to-back.log"))?;
     let timeout = 20_000_000_000;
     let mut side = Iceoryx2Side::<SensorSample, Command>::open(&ns, "ping", "ping", "pong")?;
     let rate = baseline::ping_back_to_back(&mut side, steps, timeout)?;
@@ -119,36 +119,29 @@ pub(super) fn bridge_spec(
 ) -> Result<RunSpec> {
     let relay = match relayed {
         true => Some(RelayLink {
-            controller_domain: format!("stress-{}-{}", std::process::id(), tag.replace('.', "-")),
+            controller_domain: bridge::service::Domain::new(&format!(
+                "stress-{}-{}",
+                std::process::id(),
+                tag.replace('.', "-")
+            ))?,
             endpoint: crate::relay::link::free_local_endpoint()?,
         }),
         false => None,
     };
-    Ok(RunSpec {
-        namespace: format!("stress-{}-{}", std::process::id(), tag.replace('.', "_")),
-        dir: spec.dir.join(format!("bridge-{tag}")),
-        rate_hz,
-        duration_s: spec.duration_s,
-        wait: spec.wait,
-        freq_hz: 20.0,
-        amplitude_mm: 0.18,
-        controller: match &spec.controller_cmd {
-            Some(cmd) => ControllerSpec::Command(cmd.clone()),
-            None => ControllerSpec::Ours(
-                ["--mode", "passive", "--mean-torque-nm", "1"]
-                    .iter()
-                    .map(|s| s.to_string())
-                    .chain(spec.controller_cpu.iter().flat_map(|c| ["--cpu".to_string(), c.to_string()]))
-                    .collect(),
-            ),
+    let controller = match &spec.controller_cmd {
+        Some(cmd) => ControllerSpec::Command(cmd.clone()),
+        None => ControllerSpec::Ours {
+            mode: controller::cli::ModeArgs::from_mode(&controller::Mode::Passive { torque_nm: 1.0 }),
+            cpu: spec.controller_cpu,
         },
-        plant_args: if lockstep { vec!["--lockstep".into()] } else { vec![] }
-            .into_iter()
-            .chain(spec.plant_cpu.iter().flat_map(|c| ["--cpu".to_string(), c.to_string()]))
-            .collect(),
-        viz_args: None,
-        relay,
-    })
+    };
+    let namespace = format!("stress-{}-{}", std::process::id(), tag.replace('.', "_"));
+    let mut run = RunSpec::new(&namespace, spec.dir.join(format!("bridge-{tag}")), controller)?;
+    let p = &mut run.plant;
+    (p.rate_hz, p.duration_s, p.loop_args.wait) = (rate_hz, spec.duration_s, spec.wait);
+    (p.lockstep, p.loop_args.cpu) = (lockstep, spec.plant_cpu);
+    run.relay = relay;
+    Ok(run)
 }
 
 pub(super) fn bridge_run(

@@ -63,9 +63,9 @@ pub fn measure_viz_effect(rate_hz: f64, spec: &StressSpec) -> Result<VizEffect> 
     let windows = spec.viz_windows.max(4);
     let tag = format!("{rate_hz}-viz-windows");
     let mut run_spec = bridge_spec(rate_hz, spec, false, false, &tag)?;
-    run_spec.duration_s = windows as f64 * spec.viz_window_s + 2.0;
-    run_spec.plant_args.push("--tick-log".into());
-    let namespace = bridge::Namespace::new(&run_spec.namespace)?;
+    run_spec.plant.duration_s = windows as f64 * spec.viz_window_s + 2.0;
+    run_spec.plant.tick_log = true;
+    let namespace = run_spec.namespace().clone();
     let mut running = session::start(&run_spec)?;
     // The windows start once the controller has subscribed (and the plant's clock with it).
     let probe = bridge::service::SubscriberProbe::new(&namespace)?;
@@ -144,21 +144,11 @@ fn alternate(
 
 /// Starts viz for window `w`, recording to a file.
 fn attach(spec: &StressSpec, dir: &Path, namespace: &bridge::Namespace, w: usize, summary: &Path) -> Result<Proc> {
-    let args: Vec<String> = [
-        "--namespace",
-        namespace.as_str(),
-        "--priority",
-        spec.viz_priority.name(),
-        "--save",
-        &dir.join(format!("viz-{w}.rrd")).display().to_string(),
-        "--summary",
-        &summary.display().to_string(),
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .chain(spec.viz_cpu.iter().flat_map(|c| ["--cpu".to_string(), c.to_string()]))
-    .collect();
-    Proc::spawn("viz", &launch::binary("viz")?, &args, &dir.join(format!("viz-{w}.log")))
+    let mut v = bridge::cli::viz::LiveArgs::defaults()?;
+    (v.namespace, v.priority, v.cpu) = (namespace.clone(), spec.viz_priority, spec.viz_cpu);
+    (v.sink.save, v.summary) = (Some(dir.join(format!("viz-{w}.rrd"))), Some(summary.to_path_buf()));
+    v.domain.domain = bridge::service::domain().clone();
+    Proc::spawn("viz", &launch::binary("viz")?, &v.to_args()?, &dir.join(format!("viz-{w}.log")))
 }
 
 /// The two arms compared, with the noise floor from two halves of the detached windows.
