@@ -183,8 +183,14 @@ pub fn exit(bin: &str, result: anyhow::Result<()>) -> ExitCode {
 /// Parses the command line; a mistake in it is one line on stderr and exit status 2 (help and
 /// version print as clap prints them).
 pub fn parse<T: clap::Parser>(bin: &str) -> T {
+    parse_with_matches(bin).0
+}
+
+/// [`parse`], with clap's matches beside the value (which flags were given on the command line).
+pub fn parse_with_matches<T: clap::Parser>(bin: &str) -> (T, clap::ArgMatches) {
     use clap::error::ErrorKind;
-    match T::try_parse() {
+    let parsed = T::command().try_get_matches().and_then(|m| T::from_arg_matches(&m).map(|t| (t, m)));
+    match parsed {
         Ok(t) => t,
         Err(e) if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) => e.exit(),
         Err(e) if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
@@ -196,7 +202,7 @@ pub fn parse<T: clap::Parser>(bin: &str) -> T {
 }
 
 /// clap's error text without its usage block, tips and blank lines, on one line.
-fn one_line(text: &str) -> String {
+pub fn one_line(text: &str) -> String {
     text.lines()
         .map(str::trim)
         .filter(|l| !l.is_empty() && !l.starts_with("Usage:") && !l.starts_with("For more information"))

@@ -17,6 +17,14 @@ pub enum FileError {
         #[source]
         source: std::io::Error,
     },
+    /// The file is larger than its reader takes.
+    #[error("{path} is larger than {max_bytes} bytes: not a file of this kind")]
+    TooLarge {
+        /// The file.
+        path: String,
+        /// The largest size read.
+        max_bytes: u64,
+    },
     /// The file's text is not what its reader expects.
     #[error("parsing {path}")]
     Parse {
@@ -71,9 +79,25 @@ pub fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), File
     write_atomic(path, text.as_bytes())
 }
 
-/// Reads a JSON file into its typed form.
+/// The largest JSON file [`read_json`] reads (a run's summary is a few tens of kB).
+pub const MAX_JSON_BYTES: u64 = 64 << 20;
+
+/// The text of a file of at most `max_bytes` (a larger one, `/dev/zero` say, is refused after
+/// reading `max_bytes + 1`).
+pub fn read_capped(path: &Path, max_bytes: u64) -> Result<String, FileError> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|e| FileError::io("reading", path, e))?;
+    let mut text = String::new();
+    file.take(max_bytes + 1).read_to_string(&mut text).map_err(|e| FileError::io("reading", path, e))?;
+    if text.len() as u64 > max_bytes {
+        return Err(FileError::TooLarge { path: path.display().to_string(), max_bytes });
+    }
+    Ok(text)
+}
+
+/// Reads a JSON file (at most [`MAX_JSON_BYTES`]) into its typed form.
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, FileError> {
-    let text = std::fs::read_to_string(path).map_err(|e| FileError::io("reading", path, e))?;
+    let text = read_capped(path, MAX_JSON_BYTES)?;
     serde_json::from_str(&text).map_err(|e| FileError::parse(path, e))
 }
 

@@ -140,8 +140,9 @@ pub enum ModeName {
     Adaptive,
 }
 
-/// The controller's mode and its numbers.
+/// The controller's mode and its numbers (a section of a run's spec: an unknown key is refused).
 #[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ModeArgs {
     /// The controller mode (default: passive for `controller run`, adaptive for `hil`).
     #[arg(long, value_enum)]

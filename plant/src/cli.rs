@@ -172,6 +172,7 @@ pub fn within_stroke(amplitude_mm: f64, params: &Params) -> Result<()> {
 /// A fault scenario file, and the common cases as flags: each flag sets its key of the scenario
 /// (of an empty one without `--faults`).
 #[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct FaultArgs {
     /// Inject the faults of this scenario file (TOML; README, "Injected faults"): delays, jitter
     /// and drops of the commands, faulty sensors, stalls of the controller's input.

@@ -10,9 +10,10 @@ use bridge::cli::{
     non_negative_values, positive, positive_values, tick_rate_hz,
 };
 use bridge::pacing::WaitMode;
-use bridge::rt::ObserverPriority;
 use clap::{Parser, Subcommand, ValueEnum};
 use controller::cli::ModeArgs;
+
+pub use crate::spec::{LoopTransport, Placement, RunCommand, VizSink};
 
 /// The HIL test bench.
 #[derive(Parser)]
@@ -32,7 +33,8 @@ pub enum Command {
     /// Plant and controller as separate processes: the paper's 20 Hz, 0.18 mm experiment with
     /// 1 N·m preload at 10 kHz by default, the adaptive controller cancelling the force, with its
     /// summary, histograms and logs in a run folder.
-    Run(Box<RunArgs>),
+    #[command(name = RUN)]
+    Run(Box<RunCommand>),
     /// The closed loop at several rates, with same-run baselines and an optional CPU load.
     Stress(Box<StressArgs>),
     /// The paper's experiments through the bridge (lock-step unless --realtime).
@@ -65,6 +67,8 @@ pub enum Command {
     },
 }
 
+/// The name of `hil run`'s subcommand.
+pub const RUN: &str = "run";
 /// The name of `hil relay`'s subcommand (hil starts its own relays).
 pub const RELAY: &str = "relay";
 /// The name of the stress baselines' ponger subcommand.
@@ -134,19 +138,10 @@ pub enum RelayRole {
 }
 
 /// A Zenoh endpoint: `<protocol>/<address>`, e.g. `tcp/127.0.0.1:7447`.
-fn endpoint(s: &str) -> Result<String, String> {
+pub fn endpoint(s: &str) -> Result<String, String> {
     s.parse::<zenoh::config::EndPoint>()
         .map(|_| s.to_string())
         .map_err(|e| format!("not a Zenoh endpoint (tcp/HOST:PORT): {e}"))
-}
-
-/// What carries a run's loop.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum LoopTransport {
-    /// One iceoryx2 domain: shared memory.
-    Local,
-    /// Two domains joined by two relays over Zenoh.
-    Zenoh,
 }
 
 /// A stress baseline's transport.
@@ -157,112 +152,6 @@ pub enum Transport {
     Iceoryx2,
     /// Raw shared memory.
     Raw,
-}
-
-/// Where viz sends what it sees.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum VizSink {
-    /// recording.rrd in the run folder.
-    Save,
-    /// A local rerun viewer.
-    Spawn,
-    /// A running viewer at --viz-url.
-    Connect,
-    /// The web viewer on localhost:9090.
-    Web,
-    /// No viz.
-    None,
-}
-
-/// `hil run`.
-#[derive(clap::Args)]
-pub struct RunArgs {
-    /// Plant run time, s.
-    #[arg(long, default_value_t = 3.0, value_parser = duration_s)]
-    pub duration_s: f64,
-    /// Tick rate, Hz (1000 to 100000).
-    #[arg(long, default_value_t = 10_000.0, value_parser = tick_rate_hz)]
-    pub rate_hz: f64,
-    /// Wait mode of both processes.
-    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
-    pub wait: WaitMode,
-    /// Run folder (default runs/<UTC time>).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Also write the summary JSON here.
-    #[arg(long)]
-    pub json: Option<PathBuf>,
-    /// Namespace of the run's services (default: hil-<pid>, unique to this run).
-    #[arg(long, value_parser = namespace)]
-    pub namespace: Option<Namespace>,
-    /// The controller's mode and numbers (`--mode` default: adaptive; sine's amplitude and phase
-    /// default to the paper's procedure, searched in process).
-    #[command(flatten)]
-    pub controller: ModeArgs,
-    /// Excitation frequency, Hz.
-    #[arg(long, default_value_t = 20.0, value_parser = positive)]
-    pub freq_hz: f64,
-    /// Excitation amplitude, mm.
-    #[arg(long, default_value_t = 0.18, value_parser = positive)]
-    pub amplitude_mm: f64,
-    /// Lock-step: the plant waits for every command and runs as fast as both processes go; the
-    /// result is checked bit for bit against the same code in one process.
-    #[arg(long)]
-    pub lockstep: bool,
-    /// What carries the loop: local (one iceoryx2 domain), or zenoh (the controller in a domain
-    /// of its own, as on another host, joined to the plant's by two `hil relay`s over TCP).
-    #[arg(long, value_enum, default_value_t = LoopTransport::Local)]
-    pub transport: LoopTransport,
-    /// With `--transport zenoh`: the endpoint the relays meet at (default: a free port on
-    /// 127.0.0.1).
-    #[arg(long, value_parser = endpoint)]
-    pub relay_endpoint: Option<String>,
-    /// Settling time before the net force is measured, s.
-    #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
-    pub settle_s: f64,
-    /// A TOML parameter file for the plant.
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Watch or record with viz as a third process: save (recording.rrd in the run folder),
-    /// spawn, connect (--viz-url), web, or none.
-    #[arg(long, value_enum, default_value_t = VizSink::Save)]
-    pub viz: VizSink,
-    /// --viz connect: the viewer's gRPC URL.
-    #[arg(long, default_value = "rerun+http://127.0.0.1:9876/proxy")]
-    pub viz_url: String,
-    /// Record every sample instead of the decimated view.
-    #[arg(long)]
-    pub viz_full_rate: bool,
-    /// Where the processes run.
-    #[command(flatten)]
-    pub placement: Placement,
-    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with what it
-    /// needs to join the run in its environment: `HIL_NAMESPACE`, `HIL_DOMAIN`, `HIL_WAIT`,
-    /// `HIL_ON_PLANT_END=exit`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, `HIL_RATE_HZ` and
-    /// `HIL_EXCITATION_HZ`.
-    #[arg(long, value_name = "CMD ARGS")]
-    pub controller_cmd: Option<String>,
-    /// Faults the plant injects: a scenario file and the common cases as flags.
-    #[command(flatten)]
-    pub faults: plant::cli::FaultArgs,
-}
-
-/// Where the loop's processes and viz run, for `hil run` and `hil stress`.
-#[derive(clap::Args, Debug, Clone)]
-pub struct Placement {
-    /// viz's CPU priority: normal (it works in the loop's gap between ticks), nice, or idle
-    /// (SCHED_IDLE: starved where the loop keeps every core busy; it loses samples, counted).
-    #[arg(long, value_enum, default_value_t = ObserverPriority::Normal)]
-    pub viz_priority: ObserverPriority,
-    /// Pin the plant to this CPU.
-    #[arg(long)]
-    pub plant_cpu: Option<usize>,
-    /// Pin the controller to this CPU.
-    #[arg(long)]
-    pub controller_cpu: Option<usize>,
-    /// Pin viz to this CPU.
-    #[arg(long)]
-    pub viz_cpu: Option<usize>,
 }
 
 /// A competing load for `hil stress`.

@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Complex;
 use serde::Serialize;
 
-use crate::session::{self, ControllerSpec, RunSpec, RunSummary};
+use crate::session::{self, ControllerSpec, Launch, RunSummary};
 
 /// What every experiment shares.
 #[derive(Debug, Clone)]
@@ -161,7 +161,7 @@ fn point(
     step: Option<(f64, f64)>,
 ) -> Result<RunSummary> {
     let namespace = format!("exp-{}-{}", std::process::id(), tag.replace('.', "_"));
-    let mut run = RunSpec::new(&namespace, spec.dir.join(tag), controller)?;
+    let mut run = Launch::new(&namespace, spec.dir.join(tag), controller)?;
     let p = &mut run.plant;
     (p.rate_hz, p.duration_s, p.settle_s, p.loop_args.wait) = (spec.rate_hz, duration_s, settle_s, spec.wait);
     (p.freq_hz, p.amplitude_mm, p.lockstep) = (freq_hz, spec.amplitude_mm, !spec.realtime);

@@ -1,7 +1,9 @@
 //! The HIL test bench: what the `hil` launcher does, as a library its integration tests share.
 //!
 //! - [`cli`]: `hil`'s command line; [`cmd`]: one module per subcommand.
-//! - [`session`]: one run of the loop's processes, their summaries joined (`hil run`).
+//! - [`spec`]: [`spec::RunSpec`], one run as one typed value (`hil run`'s flags, `--spec F.toml`).
+//! - [`session`]: one run of the loop's processes from a [`session::Launch`], their summaries
+//!   joined.
 //! - [`experiment`]: `hil experiment`, the paper's experiments through the bridge.
 //! - [`stress`]: `hil stress`, the loop at several rates against same-run baselines.
 //! - [`baseline`]: those baselines, bare iceoryx2 and raw shared memory.
@@ -21,4 +23,5 @@ pub mod margin;
 pub mod reference;
 pub mod relay;
 pub mod session;
+pub mod spec;
 pub mod stress;

@@ -11,10 +11,10 @@ use hil::cli::{Cli, Command as Sub, Transport};
 use hil::cmd;
 
 fn main() -> ExitCode {
-    let cli: Cli = bridge::cli::parse("hil");
+    let (cli, matches): (Cli, _) = bridge::cli::parse_with_matches("hil");
     bridge::service::init_logging();
     let result = cli.domain.select().and_then(|()| match &cli.command {
-        Sub::Run(args) => cmd::run::main(args),
+        Sub::Run(args) => cmd::run::main(args, &given_on_the_command_line(&matches, hil::cli::RUN)),
         Sub::Stress(args) => cmd::stress::main(args),
         Sub::Experiment(args) => cmd::experiment::main(args),
         Sub::Chaos(args) => cmd::chaos::main(args),
@@ -28,6 +28,15 @@ fn main() -> ExitCode {
         }
     });
     bridge::cli::exit("hil", result)
+}
+
+/// The clap ids of the flags of subcommand `name` given on the command line (not defaults).
+fn given_on_the_command_line(matches: &clap::ArgMatches, name: &str) -> Vec<String> {
+    let Some(m) = matches.subcommand_matches(name) else { return Vec::new() };
+    m.ids()
+        .filter(|id| m.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine))
+        .map(|id| id.as_str().to_string())
+        .collect()
 }
 
 /// The ponger of a stress baseline, started by `hil stress`.

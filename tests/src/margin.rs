@@ -23,7 +23,7 @@ use plant::sim::{self, SimSpec};
 use serde::Serialize;
 
 use crate::experiment::progress;
-use crate::session::{self, ControllerSpec, RunSpec, RunSummary};
+use crate::session::{self, ControllerSpec, Launch, RunSummary};
 
 /// The fault dimension swept.
 #[derive(Debug, Clone, PartialEq)]
@@ -260,7 +260,7 @@ fn run_one(spec: &MarginSpec, i: usize, value: f64) -> Result<RunSummary> {
         .with_context(|| format!("writing {}", scenario.display()))?;
     let run_s = run_s(spec);
     let settle_s = run_s - f64::from(spec.measure_periods) / spec.freq_hz;
-    let mut run = RunSpec::new(&format!("margin-{}-{i}", std::process::id()), dir, spec.controller.clone())?;
+    let mut run = Launch::new(&format!("margin-{}-{i}", std::process::id()), dir, spec.controller.clone())?;
     let p = &mut run.plant;
     (p.rate_hz, p.duration_s, p.settle_s, p.loop_args.wait) = (spec.rate_hz, run_s, settle_s, spec.wait);
     (p.freq_hz, p.amplitude_mm, p.lockstep) = (spec.freq_hz, spec.amplitude_mm, !spec.realtime);

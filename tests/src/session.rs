@@ -46,10 +46,11 @@ impl ControllerSpec {
     }
 }
 
-/// What `hil run` runs: the plant's flags as `plant run` takes them, the controller, viz, and
-/// the relays of a relayed run.
+/// The processes of one run, each with its own typed arguments: the plant's flags as `plant
+/// run` takes them, the controller, viz, and the relays of a relayed run (a [`crate::spec::RunSpec`]
+/// prepared, or an experiment's, a sweep's or a trial's run).
 #[derive(Debug, Clone)]
-pub struct RunSpec {
+pub struct Launch {
     /// Run folder.
     pub dir: PathBuf,
     /// The plant's flags: its namespace (the run's), wait mode (both processes'), rate,
@@ -66,7 +67,7 @@ pub struct RunSpec {
     pub relay: Option<RelayLink>,
 }
 
-impl RunSpec {
+impl Launch {
     /// A run in `namespace` and `dir` of `controller` against the plant's defaults (10 kHz, the
     /// paper's 20 Hz, 0.18 mm), no viz, no relay.
     pub fn new(namespace: &str, dir: PathBuf, controller: ControllerSpec) -> Result<Self> {
@@ -160,16 +161,18 @@ pub struct RunSummary {
     pub relays: Vec<RelaySummary>,
     /// What does not add up across the relays (part of `accounting.accounted`).
     pub relay_imbalances: Vec<String>,
+    /// The spec the run ran (`hil run`; `hil run --spec` reads it back from its TOML form).
+    pub spec: Option<crate::spec::RunSpec>,
 }
 
 /// Starts both processes, waits for the run, collects and joins their summaries.
-pub fn run(spec: &RunSpec) -> Result<RunSummary> {
+pub fn run(spec: &Launch) -> Result<RunSummary> {
     start(spec)?.finish()
 }
 
 /// A run whose processes are going.
 pub struct Running<'a> {
-    spec: &'a RunSpec,
+    spec: &'a Launch,
     viz: Option<Proc>,
     /// The relays of a relayed run: the plant's, then the controller's.
     relays: Vec<Proc>,
@@ -178,7 +181,7 @@ pub struct Running<'a> {
 }
 
 /// Starts viz (if asked), the controller and the plant; [`Running::finish`] collects them.
-pub fn start(spec: &RunSpec) -> Result<Running<'_>> {
+pub fn start(spec: &Launch) -> Result<Running<'_>> {
     std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
     // viz first, so that it sees the run from its first sample; nobody waits for it after that.
     let viz = start_viz(spec)?;
@@ -189,7 +192,7 @@ pub fn start(spec: &RunSpec) -> Result<Running<'_>> {
 }
 
 /// The two relays of a relayed run (none otherwise), each exiting after the run's end.
-fn start_relays(spec: &RunSpec) -> Result<Vec<Proc>> {
+fn start_relays(spec: &Launch) -> Result<Vec<Proc>> {
     let Some(link) = &spec.relay else { return Ok(Vec::new()) };
     let hil = launch::binary("hil")?;
     let mut relays = Vec::new();
@@ -223,7 +226,7 @@ fn start_relays(spec: &RunSpec) -> Result<Vec<Proc>> {
 }
 
 /// The controller's domain: its own in a relayed run, hil's otherwise.
-fn controller_domain(spec: &RunSpec) -> Domain {
+fn controller_domain(spec: &Launch) -> Domain {
     match &spec.relay {
         Some(link) => link.controller_domain.clone(),
         None => bridge::service::domain().clone(),
@@ -231,7 +234,7 @@ fn controller_domain(spec: &RunSpec) -> Domain {
 }
 
 /// The plant of `spec`, its summary and files in the run folder.
-pub(crate) fn start_plant(spec: &RunSpec) -> Result<Proc> {
+pub(crate) fn start_plant(spec: &Launch) -> Result<Proc> {
     let mut a = spec.plant.clone();
     a.loop_args.domain.domain = bridge::service::domain().clone();
     a.start_timeout_s = 30.0;
@@ -241,7 +244,7 @@ pub(crate) fn start_plant(spec: &RunSpec) -> Result<Proc> {
 }
 
 /// Ours with its flags, or the user's command with the run's environment.
-pub(crate) fn start_controller(spec: &RunSpec, on_plant_end: OnPlantEnd) -> Result<Proc> {
+pub(crate) fn start_controller(spec: &Launch, on_plant_end: OnPlantEnd) -> Result<Proc> {
     let summary = spec.dir.join("controller.json");
     let log = spec.dir.join("controller.log");
     match &spec.controller {
@@ -265,7 +268,7 @@ pub(crate) fn start_controller(spec: &RunSpec, on_plant_end: OnPlantEnd) -> Resu
 
 /// What a controller started by command finds in its environment: everything it needs to join
 /// the run (the README's list).
-pub fn controller_env(spec: &RunSpec, on_plant_end: OnPlantEnd) -> Vec<(&'static str, String)> {
+pub fn controller_env(spec: &Launch, on_plant_end: OnPlantEnd) -> Vec<(&'static str, String)> {
     let end = on_plant_end.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
     vec![
         (bridge::service::NAMESPACE_ENV, spec.namespace().to_string()),
@@ -280,7 +283,7 @@ pub fn controller_env(spec: &RunSpec, on_plant_end: OnPlantEnd) -> Vec<(&'static
 }
 
 /// viz with its sink, once it has subscribed.
-pub(crate) fn start_viz(spec: &RunSpec) -> Result<Option<Proc>> {
+pub(crate) fn start_viz(spec: &Launch) -> Result<Option<Proc>> {
     let Some(viz) = &spec.viz else { return Ok(None) };
     let probe = bridge::service::SubscriberProbe::new(spec.namespace())?;
     let before = probe.sensor_subscribers()?;
@@ -389,7 +392,7 @@ impl Running<'_> {
 
 impl RunSummary {
     fn of(
-        spec: &RunSpec,
+        spec: &Launch,
         p: PlantSummary,
         c: Option<ControllerSummary>,
         viz: Option<VizSummary>,
@@ -436,6 +439,7 @@ impl RunSummary {
             controller: c,
             relays: Vec::new(),
             relay_imbalances: Vec::new(),
+            spec: None,
         }
     }
 }

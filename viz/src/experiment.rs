@@ -71,13 +71,7 @@ pub const MAX_FILE_BYTES: u64 = 64 << 20;
 
 /// Reads one results file as JSON (at most [`MAX_FILE_BYTES`]).
 pub fn read(path: &Path) -> Result<Value> {
-    use std::io::Read;
-    let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut text = String::new();
-    file.take(MAX_FILE_BYTES + 1).read_to_string(&mut text).with_context(|| format!("reading {}", path.display()))?;
-    if text.len() as u64 > MAX_FILE_BYTES {
-        bail!("{}: larger than {} MiB: not a results file", path.display(), MAX_FILE_BYTES >> 20);
-    }
+    let text = bridge::files::read_capped(path, MAX_FILE_BYTES)?;
     serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))
 }
 

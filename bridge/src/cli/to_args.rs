@@ -1,8 +1,9 @@
 //! A child process's command line from the same clap type that parses it. [`to_args`] turns a
 //! value of a clap `Args` type back into the flags that parse to that value, reading each flag's
-//! spelling from the type's own clap definition (a field's serde name is its clap id, flattened
-//! groups are flattened for both), so that no flag is written by hand a second time. A test of
-//! each type checks the round trip, `parse(to_args(v)) == v`, for every field.
+//! spelling from the type's own clap definition (a field's serde name is its clap id; a group
+//! clap flattens is flattened by serde too, or is a section of its own), so that no flag is
+//! written by hand a second time. A test of each type checks the round trip,
+//! `parse(to_args(v)) == v`, for every field.
 
 use serde_json::Value;
 
@@ -15,8 +16,8 @@ pub enum ArgsError {
     /// A field has no clap argument of its name, or one without a long flag.
     #[error("field `{0}` has no long flag in its clap type")]
     NoFlag(String),
-    /// A field's value is not one a flag can carry (a nested table that is not flattened).
-    #[error("field `{0}`: a table is not a flag's value (flatten it)")]
+    /// A field's value is not one a flag can carry (a list of lists or of tables).
+    #[error("field `{0}`: a list of lists or of tables is not a flag's value")]
     Nested(String),
 }
 
@@ -31,8 +32,23 @@ pub fn to_args<T: serde::Serialize + clap::Args>(value: &T) -> Result<Vec<String
         Err(e) => return Err(ArgsError::NotATable(e.to_string())),
     };
     let mut out = Vec::new();
+    flags(&command, fields, &mut out)?;
+    Ok(out)
+}
+
+/// The flags of a table of fields; a field that holds a table is a section (serde nests what
+/// clap flattens) and gives its own fields' flags.
+fn flags(
+    command: &clap::Command,
+    fields: serde_json::Map<String, Value>,
+    out: &mut Vec<String>,
+) -> Result<(), ArgsError> {
     for (name, v) in fields {
         let arg = command.get_arguments().find(|a| a.get_id().as_str() == name);
+        if let Value::Object(section) = v {
+            flags(command, section, out)?;
+            continue;
+        }
         let long = arg.and_then(clap::Arg::get_long).ok_or_else(|| ArgsError::NoFlag(name.clone()))?;
         let flag = format!("--{long}");
         match v {
@@ -46,7 +62,7 @@ pub fn to_args<T: serde::Serialize + clap::Args>(value: &T) -> Result<Vec<String
             other => out.extend([flag, text(&name, &other)?]),
         }
     }
-    Ok(out)
+    Ok(())
 }
 
 /// A scalar value as its flag's text.

@@ -12,7 +12,7 @@ use super::faults::{self, Fault, Hostile};
 use super::watch::{WatchReport, Watcher};
 use super::{ChaosSpec, Rng};
 use crate::launch::Proc;
-use crate::session::{self, ControllerSpec, RunSpec};
+use crate::session::{self, ControllerSpec, Launch};
 use controller::realtime::OnPlantEnd;
 
 /// The torque the plant holds while the controller is away, N·m (not the preload our
@@ -99,12 +99,12 @@ pub struct Outcome {
 }
 
 /// The round's run spec, in `dir`, for `duration_s`.
-pub fn run_spec(spec: &ChaosSpec, dir: &Path, duration_s: f64) -> Result<RunSpec> {
+pub fn run_spec(spec: &ChaosSpec, dir: &Path, duration_s: f64) -> Result<Launch> {
     let controller = match &spec.controller_cmd {
         Some(cmd) => ControllerSpec::Command(cmd.clone()),
         None => ControllerSpec::ours(&controller::Mode::Passive { torque_nm: 1.0 }),
     };
-    let mut run = RunSpec::new(&spec.namespace, dir.to_path_buf(), controller)?;
+    let mut run = Launch::new(&spec.namespace, dir.to_path_buf(), controller)?;
     let p = &mut run.plant;
     (p.rate_hz, p.duration_s, p.loop_args.wait, p.safe_torque_nm) =
         (spec.rate_hz, duration_s, spec.wait, Some(SAFE_TORQUE_NM));
@@ -217,7 +217,7 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Procs, out: 
             let dir = plan.dir.join("second");
             std::fs::create_dir_all(&dir)?;
             // Ours, whoever the controller under test is: the bench must refuse a second one.
-            let rs = RunSpec {
+            let rs = Launch {
                 controller: ControllerSpec::ours(&controller::Mode::Passive { torque_nm: 1.0 }),
                 ..run_spec(spec, &dir, spec.round_s)?
             };

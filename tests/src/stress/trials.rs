@@ -14,7 +14,7 @@ use crate::baseline::iceoryx2::Iceoryx2Side;
 use crate::baseline::raw::RawSide;
 use crate::cli::{self, Transport};
 use crate::launch::Proc;
-use crate::session::{self, ControllerSpec, RelayLink, RunSpec};
+use crate::session::{self, ControllerSpec, Launch, RelayLink};
 
 pub(super) fn machine() -> Machine {
     let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
@@ -110,13 +110,7 @@ pub(super) fn back_to_back(steps: u64, spec: &StressSpec) -> Result<f64> {
 
 /// The bridge's run of one trial; `relayed`: with the controller in a domain of its own, joined
 /// by two relays over TCP on 127.0.0.1.
-pub(super) fn bridge_spec(
-    rate_hz: f64,
-    spec: &StressSpec,
-    lockstep: bool,
-    relayed: bool,
-    tag: &str,
-) -> Result<RunSpec> {
+pub(super) fn bridge_spec(rate_hz: f64, spec: &StressSpec, lockstep: bool, relayed: bool, tag: &str) -> Result<Launch> {
     let relay = match relayed {
         true => Some(RelayLink {
             controller_domain: bridge::service::Domain::new(&format!(
@@ -136,7 +130,7 @@ pub(super) fn bridge_spec(
         },
     };
     let namespace = format!("stress-{}-{}", std::process::id(), tag.replace('.', "_"));
-    let mut run = RunSpec::new(&namespace, spec.dir.join(format!("bridge-{tag}")), controller)?;
+    let mut run = Launch::new(&namespace, spec.dir.join(format!("bridge-{tag}")), controller)?;
     let p = &mut run.plant;
     (p.rate_hz, p.duration_s, p.loop_args.wait) = (rate_hz, spec.duration_s, spec.wait);
     (p.lockstep, p.loop_args.cpu) = (lockstep, spec.plant_cpu);

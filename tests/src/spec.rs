@@ -1,0 +1,337 @@
+//! [`RunSpec`] is the run: one typed value that `hil run`'s flags parse into, that `hil run
+//! --print-spec` prints as TOML and `hil run --spec F.toml` reads back (the flags given beside
+//! it override its keys), and that `summary.json` carries. It is checked once, where it is
+//! turned into the processes' own typed arguments ([`RunSpec::prepare`]).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Result, bail};
+use bridge::Namespace;
+use bridge::cli::viz::LiveArgs;
+use bridge::cli::{bad_input, duration_s, namespace, non_negative, positive, tick_rate_hz};
+use bridge::pacing::WaitMode;
+use bridge::rt::ObserverPriority;
+use clap::ValueEnum;
+use controller::Mode;
+use controller::cli::{ModeArgs, ModeName};
+use serde::{Deserialize, Serialize};
+
+use crate::cli::endpoint;
+use crate::session::{ControllerSpec, Launch, RelayLink};
+
+/// What carries a run's loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LoopTransport {
+    /// One iceoryx2 domain: shared memory.
+    Local,
+    /// Two domains joined by two relays over Zenoh.
+    Zenoh,
+}
+
+/// Where viz sends what it sees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum VizSink {
+    /// recording.rrd in the run folder.
+    Save,
+    /// A local rerun viewer.
+    Spawn,
+    /// A running viewer at --viz-url.
+    Connect,
+    /// The web viewer on localhost:9090.
+    Web,
+    /// No viz.
+    None,
+}
+
+/// `hil run`: a run's spec, and what to do with it.
+#[derive(clap::Args)]
+pub struct RunCommand {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub spec: RunSpec,
+    /// Run the spec in this TOML file (as `--print-spec` writes it; keys it leaves out take
+    /// their defaults); the flags given beside it override its keys.
+    #[arg(long = "spec", value_name = "FILE.toml")]
+    pub spec_file: Option<PathBuf>,
+    /// Print the run's spec as TOML and exit without running it.
+    #[arg(long)]
+    pub print_spec: bool,
+}
+
+/// One run: everything `hil run`'s flags say, as one serde value (`[controller]`,
+/// `[placement]` and `[injected_faults]` are its sections in TOML).
+#[derive(Debug, Clone, PartialEq, clap::Args, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// Plant run time, s.
+    #[arg(long, default_value_t = 3.0, value_parser = duration_s)]
+    pub duration_s: f64,
+    /// Tick rate, Hz (1000 to 100000).
+    #[arg(long, default_value_t = 10_000.0, value_parser = tick_rate_hz)]
+    pub rate_hz: f64,
+    /// Wait mode of both processes.
+    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
+    pub wait: WaitMode,
+    /// Run folder (default runs/<UTC time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the summary JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Namespace of the run's services (default: hil-<pid>, unique to this run).
+    #[arg(long, value_parser = namespace)]
+    pub namespace: Option<Namespace>,
+    /// The controller's mode and numbers (`--mode` default: adaptive; sine's amplitude and phase
+    /// default to the paper's procedure, searched in process).
+    #[command(flatten)]
+    pub controller: ModeArgs,
+    /// Excitation frequency, Hz.
+    #[arg(long, default_value_t = 20.0, value_parser = positive)]
+    pub freq_hz: f64,
+    /// Excitation amplitude, mm.
+    #[arg(long, default_value_t = 0.18, value_parser = positive)]
+    pub amplitude_mm: f64,
+    /// Lock-step: the plant waits for every command and runs as fast as both processes go; the
+    /// result is checked bit for bit against the same code in one process.
+    #[arg(long)]
+    pub lockstep: bool,
+    /// What carries the loop: local (one iceoryx2 domain), or zenoh (the controller in a domain
+    /// of its own, as on another host, joined to the plant's by two `hil relay`s over TCP).
+    #[arg(long, value_enum, default_value_t = LoopTransport::Local)]
+    pub transport: LoopTransport,
+    /// With `--transport zenoh`: the endpoint the relays meet at (default: a free port on
+    /// 127.0.0.1).
+    #[arg(long, value_parser = endpoint)]
+    pub relay_endpoint: Option<String>,
+    /// Settling time before the net force is measured, s.
+    #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
+    pub settle_s: f64,
+    /// A TOML parameter file for the plant.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Watch or record with viz as a third process: save (recording.rrd in the run folder),
+    /// spawn, connect (--viz-url), web, or none.
+    #[arg(long, value_enum, default_value_t = VizSink::Save)]
+    pub viz: VizSink,
+    /// --viz connect: the viewer's gRPC URL.
+    #[arg(long, default_value = bridge::cli::viz::DEFAULT_URL)]
+    pub viz_url: String,
+    /// Record every sample instead of the decimated view.
+    #[arg(long)]
+    pub viz_full_rate: bool,
+    /// Where the processes run.
+    #[command(flatten)]
+    pub placement: Placement,
+    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with what it
+    /// needs to join the run in its environment: `HIL_NAMESPACE`, `HIL_DOMAIN`, `HIL_WAIT`,
+    /// `HIL_ON_PLANT_END=exit`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, `HIL_RATE_HZ` and
+    /// `HIL_EXCITATION_HZ`.
+    #[arg(long, value_name = "CMD ARGS")]
+    pub controller_cmd: Option<String>,
+    /// Faults the plant injects: a scenario file and the common cases as flags (the section
+    /// `[injected_faults]`).
+    #[command(flatten)]
+    #[serde(rename = "injected_faults")]
+    pub faults: plant::cli::FaultArgs,
+}
+
+/// Where the loop's processes and viz run, for `hil run` and `hil stress`.
+#[derive(Debug, Clone, PartialEq, clap::Args, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Placement {
+    /// viz's CPU priority: normal (it works in the loop's gap between ticks), nice, or idle
+    /// (SCHED_IDLE: starved where the loop keeps every core busy; it loses samples, counted).
+    #[arg(long, value_enum, default_value_t = ObserverPriority::Normal)]
+    pub viz_priority: ObserverPriority,
+    /// Pin the plant to this CPU.
+    #[arg(long)]
+    pub plant_cpu: Option<usize>,
+    /// Pin the controller to this CPU.
+    #[arg(long)]
+    pub controller_cpu: Option<usize>,
+    /// Pin viz to this CPU.
+    #[arg(long)]
+    pub viz_cpu: Option<usize>,
+}
+
+/// A spec made ready to run: the processes' arguments, and what the lock-step check needs.
+pub struct Prepared {
+    /// The processes of the run.
+    pub launch: Launch,
+    /// The plant's parameters.
+    pub params: plant::Params,
+    /// Our controller's mode (resolved: sine's searched torque filled in).
+    pub mode: Mode,
+}
+
+impl RunSpec {
+    /// Checks the spec and turns it into the processes' arguments: what the plant would refuse
+    /// is refused here, by the same check, before anything starts (bad input, exit 2).
+    pub fn prepare(&self) -> Result<Prepared> {
+        let params = match &self.config {
+            Some(p) => plant::Params::load(p).map_err(bad_input)?,
+            None => plant::Params::table3(),
+        };
+        let namespace =
+            self.namespace.as_ref().map_or_else(|| format!("hil-{}", std::process::id()), ToString::to_string);
+        let dir = match &self.out {
+            Some(d) => d.clone(),
+            None => crate::launch::fresh_run_dir(Path::new("runs"), "")?,
+        };
+        let plant = self.plant_args(&namespace)?;
+        plant.config(&params)?;
+        let mode = self.mode(&params)?;
+        let controller = match &self.controller_cmd {
+            Some(cmd) => ControllerSpec::Command(cmd.clone()),
+            None => ControllerSpec::Ours { mode: ModeArgs::from_mode(&mode), cpu: self.placement.controller_cpu },
+        };
+        let launch = Launch { viz: self.viz_args(&dir)?, relay: self.relay_link()?, dir, plant, controller };
+        Ok(Prepared { launch, params, mode })
+    }
+
+    /// `plant run`'s flags for this run.
+    fn plant_args(&self, namespace: &str) -> Result<plant::cli::RunArgs> {
+        let mut p = plant::cli::RunArgs::defaults()?;
+        p.loop_args.namespace = Namespace::new(namespace)?;
+        (p.rate_hz, p.duration_s, p.loop_args.wait, p.loop_args.cpu) =
+            (self.rate_hz, self.duration_s, self.wait, self.placement.plant_cpu);
+        (p.freq_hz, p.amplitude_mm, p.settle_s, p.lockstep) =
+            (self.freq_hz, self.amplitude_mm, self.settle_s, self.lockstep);
+        (p.config, p.faults) = (self.config.clone(), self.faults.clone());
+        Ok(p)
+    }
+
+    /// The controller's mode: sine's torque is the paper's procedure, searched in process, unless
+    /// both its amplitude and phase are given.
+    fn mode(&self, params: &plant::Params) -> Result<Mode> {
+        let c = &self.controller;
+        let mut mode = c.mode(ModeName::Adaptive, self.freq_hz).map_err(bad_input)?;
+        if let Mode::Sine { amplitude_nm, phase_deg, .. } = &mut mode {
+            match (c.torque_amplitude_nm, c.torque_phase_deg) {
+                (Some(_), Some(_)) => {}
+                (None, None) => {
+                    let spec = plant::sim::SimSpec {
+                        freq_hz: self.freq_hz,
+                        amplitude_m: self.amplitude_mm * 1e-3,
+                        mean_torque_nm: c.mean_torque_nm,
+                        rate_hz: self.rate_hz,
+                        ..plant::sim::SimSpec::paper(self.freq_hz)
+                    };
+                    spec.validate().map_err(bad_input)?;
+                    let found = plant::sim::search_cancelling_torque(params, &spec, 1e-4);
+                    println!(
+                        "torque for minimum force at {} Hz (in-process search, the paper's procedure): {:.4} N·m at {:.2}°",
+                        self.freq_hz, found.torque_amplitude_nm, found.torque_phase_deg
+                    );
+                    (*amplitude_nm, *phase_deg) = (found.torque_amplitude_nm, found.torque_phase_deg);
+                }
+                _ => bail!(bad_input(anyhow::anyhow!(
+                    "give both --torque-amplitude-nm and --torque-phase-deg, or neither"
+                ))),
+            }
+        }
+        Ok(mode)
+    }
+
+    /// viz's flags for the chosen sink, or `None` for no viz.
+    fn viz_args(&self, dir: &Path) -> Result<Option<LiveArgs>> {
+        let mut v = LiveArgs::defaults()?;
+        match self.viz {
+            VizSink::Save => v.sink.save = Some(dir.join("recording.rrd")),
+            VizSink::Spawn => v.sink.spawn = true,
+            VizSink::Connect => v.sink.connect = Some(self.viz_url.clone()),
+            VizSink::Web => v.sink.serve_web = true,
+            VizSink::None => return Ok(None),
+        }
+        (v.priority, v.cpu, v.full_rate) = (self.placement.viz_priority, self.placement.viz_cpu, self.viz_full_rate);
+        Ok(Some(v))
+    }
+
+    /// `--transport zenoh`: the controller's domain of its own and the relays' endpoint.
+    fn relay_link(&self) -> Result<Option<RelayLink>> {
+        Ok(match self.transport {
+            LoopTransport::Local => None,
+            LoopTransport::Zenoh => Some(RelayLink {
+                controller_domain: bridge::service::Domain::new(&format!("remote-{}", std::process::id()))?,
+                endpoint: match &self.relay_endpoint {
+                    Some(e) => e.clone(),
+                    None => crate::relay::link::free_local_endpoint()?,
+                },
+            }),
+        })
+    }
+
+    /// The spec as TOML.
+    pub fn to_toml(&self) -> Result<String> {
+        Ok(toml::to_string(self)?)
+    }
+}
+
+/// The largest spec file read, bytes.
+pub const MAX_SPEC_BYTES: u64 = 1 << 20;
+
+/// The spec `hil run` runs: the flags' spec, or with `--spec F` the file's keys over the
+/// flags' defaults and the flags given (`explicit`: their clap ids) over both. The result is
+/// checked as the flags are (it goes through the same parser), so a file's value out of its
+/// range is refused as a flag's would be, and a key the spec does not have is named.
+pub fn resolve(flags: &RunSpec, file: Option<&Path>, explicit: &[String]) -> Result<RunSpec> {
+    let Some(path) = file else { return Ok(flags.clone()) };
+    let text = bridge::files::read_capped(path, MAX_SPEC_BYTES).map_err(bad_input)?;
+    let origin = path.display().to_string();
+    let table: toml::Table = plant::config_file::parse(&text, &origin).map_err(bad_input)?;
+    let given = serde_json::to_value(flags)?;
+    let mut merged = given.clone();
+    overlay(&mut merged, serde_json::to_value(&table)?);
+    for id in explicit {
+        take_key(&mut merged, &given, id);
+    }
+    let spec: RunSpec = serde_path_to_error::deserialize(merged).map_err(|e| {
+        let at = e.path().to_string();
+        bad_input(anyhow::anyhow!("{origin}: `{at}`: {}", e.inner()))
+    })?;
+    // Through the flags' own parser: every value checked against its range.
+    let args = bridge::cli::to_args(&spec)?;
+    let parsed = <Checked as clap::Parser>::try_parse_from(std::iter::once("hil run".to_string()).chain(args))
+        .map_err(|e| bad_input(anyhow::anyhow!("{origin}: {}", bridge::cli::one_line(&e.render().to_string()))))?;
+    Ok(parsed.spec)
+}
+
+/// A spec parsed from flags alone, for [`resolve`]'s check.
+#[derive(clap::Parser)]
+struct Checked {
+    #[command(flatten)]
+    spec: RunSpec,
+}
+
+/// `top`'s keys set to `over`'s, table by table.
+fn overlay(top: &mut serde_json::Value, over: serde_json::Value) {
+    match (top, over) {
+        (serde_json::Value::Object(t), serde_json::Value::Object(o)) => {
+            for (k, v) in o {
+                match t.get_mut(&k) {
+                    Some(slot) if slot.is_object() && v.is_object() => overlay(slot, v),
+                    _ => {
+                        t.insert(k, v);
+                    }
+                }
+            }
+        }
+        (t, o) => *t = o,
+    }
+}
+
+/// Sets key `id` wherever `from` has it (in a section or at the top) to `from`'s value.
+fn take_key(to: &mut serde_json::Value, from: &serde_json::Value, id: &str) {
+    let (Some(to), Some(from)) = (to.as_object_mut(), from.as_object()) else { return };
+    if let Some(v) = from.get(id).filter(|v| !v.is_object()) {
+        to.insert(id.to_string(), v.clone());
+        return;
+    }
+    for (k, section) in from.iter().filter(|(_, v)| v.is_object()) {
+        if let Some(slot) = to.get_mut(k) {
+            take_key(slot, section, id);
+        }
+    }
+}
