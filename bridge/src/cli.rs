@@ -14,20 +14,17 @@ pub mod viz;
 pub use to_args::{ArgsError, to_args};
 pub use values::{MAX_VALUES, Values, fraction_or_zero_values, non_negative_values, positive_values};
 
+use crate::env;
 use crate::pacing::{DEFAULT_SPIN_MARGIN_NS, WaitMode};
 use crate::rt::RtOptions;
-use crate::service::{DEFAULT_NAMESPACE, DOMAIN_ENV, Domain, NAMESPACE_ENV, Namespace};
-
-/// The environment variable that gives `--wait` where no flag does (`hil --controller-cmd` sets
-/// it for the controller it starts).
-pub const WAIT_ENV: &str = "HIL_WAIT";
+use crate::service::{DEFAULT_NAMESPACE, Domain, Namespace};
 
 /// The `--domain` flag of every binary that opens the bridge's services, defined once.
 #[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
 pub struct DomainArg {
     /// iceoryx2 domain (its file prefix): processes of different domains share nothing, as on
     /// two hosts; a relay joins them (`hil relay`). Empty: iceoryx2's default.
-    #[arg(long, global = true, env = DOMAIN_ENV, default_value = "", hide_default_value = true, value_parser = domain)]
+    #[arg(long, global = true, env = env::DOMAIN, default_value = "", hide_default_value = true, value_parser = domain)]
     pub domain: Domain,
 }
 
@@ -51,10 +48,10 @@ pub struct LoopArgs {
     #[allow(missing_docs)]
     pub domain: DomainArg,
     /// Namespace of the services (runs with different namespaces coexist).
-    #[arg(long, env = NAMESPACE_ENV, default_value = DEFAULT_NAMESPACE, value_parser = namespace)]
+    #[arg(long, env = env::NAMESPACE, default_value = DEFAULT_NAMESPACE, value_parser = namespace)]
     pub namespace: Namespace,
     /// How to wait: spin (busy-poll), block (events and sleeps), hybrid (sleep, then spin).
-    #[arg(long, value_enum, env = WAIT_ENV, default_value_t = WaitMode::Spin)]
+    #[arg(long, value_enum, env = env::WAIT, default_value_t = WaitMode::Spin)]
     pub wait: WaitMode,
     /// hybrid: stop sleeping this long before the deadline, µs.
     #[arg(long, default_value_t = DEFAULT_SPIN_MARGIN_NS as f64 * 1e-3, value_parser = non_negative)]

@@ -14,6 +14,7 @@
 pub mod cli;
 pub mod clock;
 pub mod drive;
+pub mod env;
 pub mod files;
 pub mod latency;
 pub mod pacing;

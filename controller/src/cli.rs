@@ -14,13 +14,6 @@ use crate::law::ControlLaw;
 use crate::realtime::{OnPlantEnd, RunConfig};
 use crate::{AdaptiveConfig, Mode, ModeError, SecondaryPath};
 
-/// The environment variable that gives `--summary` (set by `hil --controller-cmd`).
-pub const SUMMARY_ENV: &str = "HIL_CONTROLLER_SUMMARY";
-/// The environment variable that gives `--on-plant-end` (`hil` sets `exit`).
-pub const ON_PLANT_END_ENV: &str = "HIL_ON_PLANT_END";
-/// The environment variable that gives `--out`, the folder for the histograms (the run folder).
-pub const OUT_ENV: &str = "HIL_OUT";
-
 /// The name of `controller run`'s subcommand.
 pub const RUN: &str = "run";
 
@@ -63,16 +56,16 @@ pub struct RunnerArgs {
     #[allow(missing_docs)]
     pub loop_args: LoopArgs,
     /// What to do when the plant ends its run.
-    #[arg(long, value_enum, env = ON_PLANT_END_ENV, default_value_t = OnPlantEnd::Wait)]
+    #[arg(long, value_enum, env = bridge::env::ON_PLANT_END, default_value_t = OnPlantEnd::Wait)]
     pub on_plant_end: OnPlantEnd,
     /// After this long without a sample, check whether the plant is still there, s.
     #[arg(long, default_value_t = 0.5, value_parser = positive)]
     pub plant_timeout_s: f64,
     /// Write the run summary as JSON to this file.
-    #[arg(long, env = SUMMARY_ENV)]
+    #[arg(long, env = bridge::env::CONTROLLER_SUMMARY)]
     pub summary: Option<PathBuf>,
     /// Write the latency histograms (.hgrm) into this folder.
-    #[arg(long, env = OUT_ENV)]
+    #[arg(long, env = bridge::env::OUT)]
     pub out: Option<PathBuf>,
 }
 

@@ -1,4 +1,5 @@
-//! The Resonant EHA rig of the paper (`shared/paper/resonant-eha.md`) as a model that a
+//! The Resonant EHA rig of the paper "An electro-hydrostatic actuator for hybrid active-passive
+//! vibration isolation" as a model that a
 //! real-time process ticks: a brushless motor driving a gear pump into a double-ended cylinder in
 //! parallel with a flex plate, shaken by a test machine, with a load cell measuring the
 //! transmitted force.

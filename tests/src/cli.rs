@@ -59,7 +59,7 @@ pub enum Command {
     /// List the live services and nodes of a namespace in a domain (`--domain`).
     Services {
         /// Namespace to list.
-        #[arg(long, env = bridge::service::NAMESPACE_ENV, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = namespace)]
+        #[arg(long, env = bridge::env::NAMESPACE, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = namespace)]
         namespace: Namespace,
         /// Print JSON instead of a table.
         #[arg(long)]
@@ -106,7 +106,7 @@ pub fn self_args<T: serde::Serialize + clap::Args>(name: &str, args: &T) -> anyh
 #[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
 pub struct RelayArgs {
     /// Namespace of the loop.
-    #[arg(long, env = bridge::service::NAMESPACE_ENV, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = namespace)]
+    #[arg(long, env = bridge::env::NAMESPACE, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = namespace)]
     pub namespace: Namespace,
     /// Listen here for the other relay, in Zenoh's form (`tcp/0.0.0.0:7447`).
     #[arg(long, value_parser = endpoint, required_unless_present = "connect", conflicts_with = "connect")]

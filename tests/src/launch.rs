@@ -79,7 +79,7 @@ impl Proc {
     /// Every child lives in hil's domain unless its environment names another.
     fn start(name: &str, mut command: Command, log: &Path) -> Result<Self> {
         use std::os::unix::process::CommandExt as _;
-        let domain_env = std::ffi::OsStr::new(bridge::service::DOMAIN_ENV);
+        let domain_env = std::ffi::OsStr::new(bridge::env::DOMAIN);
         if !command.get_envs().any(|(k, _)| k == domain_env) {
             command.env(domain_env, bridge::service::domain().as_str());
         }

@@ -1,4 +1,6 @@
 //! The HIL test bench: what the `hil` launcher does, as a library its integration tests share.
+//! `tests/` is the bench: this crate (`hil`) and, in `tests/tests/`, the integration tests of
+//! every crate's processes together.
 //!
 //! - [`cli`]: `hil`'s command line; [`cmd`]: one module per subcommand.
 //! - [`spec`]: [`spec::RunSpec`], one run as one typed value (`hil run`'s flags, `--spec F.toml`).

@@ -212,7 +212,7 @@ fn start_relays(spec: &Launch) -> Result<Vec<Proc>> {
             summary: Some(spec.dir.join(format!("relay_{side}.json"))),
             on_plant_end: OnPlantEnd::Exit,
         };
-        let env = [(bridge::service::DOMAIN_ENV, domain.as_str().to_string())];
+        let env = [(bridge::env::DOMAIN, domain.as_str().to_string())];
         let log = spec.dir.join(format!("relay_{side}.log"));
         relays.push(Proc::spawn_env(
             &format!("{side}'s relay"),
@@ -267,19 +267,21 @@ pub(crate) fn start_controller(spec: &Launch, on_plant_end: OnPlantEnd) -> Resul
 }
 
 /// What a controller started by command finds in its environment: everything it needs to join
-/// the run (the README's list).
+/// the run ([`bridge::env::ALL`]).
 pub fn controller_env(spec: &Launch, on_plant_end: OnPlantEnd) -> Vec<(&'static str, String)> {
     let end = on_plant_end.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
-    vec![
-        (bridge::service::NAMESPACE_ENV, spec.namespace().to_string()),
-        (bridge::cli::WAIT_ENV, spec.plant.loop_args.wait.to_string()),
-        (controller::cli::ON_PLANT_END_ENV, end),
-        (controller::cli::SUMMARY_ENV, spec.dir.join("controller.json").display().to_string()),
-        (controller::cli::OUT_ENV, spec.dir.display().to_string()),
-        (RATE_ENV, spec.plant.rate_hz.to_string()),
-        (EXCITATION_ENV, spec.plant.freq_hz.to_string()),
-        (bridge::service::DOMAIN_ENV, controller_domain(spec).as_str().to_string()),
-    ]
+    let (summary, domain) = (spec.dir.join("controller.json"), controller_domain(spec));
+    let env = bridge::env::ForController {
+        namespace: spec.namespace(),
+        domain: &domain,
+        wait: spec.plant.loop_args.wait,
+        on_plant_end: &end,
+        summary: &summary,
+        out: &spec.dir,
+        rate_hz: spec.plant.rate_hz,
+        excitation_hz: spec.plant.freq_hz,
+    };
+    env.vars().to_vec()
 }
 
 /// viz with its sink, once it has subscribed.
@@ -302,12 +304,6 @@ pub(crate) fn start_viz(spec: &Launch) -> Result<Option<Proc>> {
     }
     Ok(Some(p))
 }
-
-/// The environment variable with the run's tick rate, Hz, for a controller started by command.
-pub const RATE_ENV: &str = "HIL_RATE_HZ";
-/// The environment variable with the run's excitation frequency, Hz (the start frequency of a
-/// frequency step), for a controller started by command.
-pub const EXCITATION_ENV: &str = "HIL_EXCITATION_HZ";
 
 /// Waits for the plant's run, at most `budget`; on SIGINT or SIGTERM to hil it stops the plant,
 /// which ends its run cleanly (the controller and viz follow its end-of-run marker).

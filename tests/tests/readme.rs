@@ -183,16 +183,7 @@ fn a_missing_file_is_one_line_and_exit_2_in_every_binary_that_reads_one() {
 
 #[test]
 fn the_controller_cmd_help_names_every_variable_hil_hands_the_command() {
-    let variables = [
-        bridge::service::NAMESPACE_ENV,
-        bridge::service::DOMAIN_ENV,
-        bridge::cli::WAIT_ENV,
-        controller::cli::ON_PLANT_END_ENV,
-        controller::cli::SUMMARY_ENV,
-        controller::cli::OUT_ENV,
-        hil::session::RATE_ENV,
-        hil::session::EXCITATION_ENV,
-    ];
+    let variables = bridge::env::ALL.map(|(name, _)| name);
     let text = readme();
     for path in [&["run"][..], &["experiment", "passive"], &["stress"], &["chaos"], &["margin"]] {
         let h = help("hil", path);

@@ -41,7 +41,7 @@ pub struct SinkArgs {
 #[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
 pub struct LiveArgs {
     /// Namespace of the bridge to watch.
-    #[arg(long, env = crate::service::NAMESPACE_ENV, default_value = crate::service::DEFAULT_NAMESPACE, value_parser = namespace)]
+    #[arg(long, env = crate::env::NAMESPACE, default_value = crate::service::DEFAULT_NAMESPACE, value_parser = namespace)]
     pub namespace: Namespace,
     #[command(flatten)]
     #[serde(flatten)]

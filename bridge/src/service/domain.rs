@@ -8,9 +8,6 @@ use iceoryx2::prelude::*;
 
 use super::{BridgeError, transport};
 
-/// The environment variable that gives the domain when no flag does.
-pub const DOMAIN_ENV: &str = "HIL_DOMAIN";
-
 /// A validated domain name; the empty name is iceoryx2's default domain (file prefix `iox2_`).
 /// Text in serde's formats, checked when read.
 #[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

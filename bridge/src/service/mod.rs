@@ -39,7 +39,7 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use crate::sample::{Command, SensorSample};
 
-pub use domain::{DOMAIN_ENV, Domain, config, domain, select_domain};
+pub use domain::{Domain, config, domain, select_domain};
 pub use ends::{ControllerEnd, Observer, PlantEnd, SubscriberProbe};
 pub use registry::{
     NodeInfo, PeerState, ServiceInfo, list_nodes, list_services, loop_transport, peer_state, remove_dead_nodes,
@@ -47,8 +47,6 @@ pub use registry::{
 
 /// The namespace used when none is given.
 pub const DEFAULT_NAMESPACE: &str = "resonant-eha";
-/// The environment variable that sets the namespace when no flag does.
-pub const NAMESPACE_ENV: &str = "HIL_NAMESPACE";
 
 /// Most subscribers of the sensor service (controller, viz, foreign clients).
 pub const SENSOR_MAX_SUBSCRIBERS: usize = 8;
