@@ -1,0 +1,192 @@
+//! `hil`'s command line: one type per subcommand, in the vocabulary every binary shares (the
+//! loop's wait modes, viz's priorities and the controller's mode flags are the same types as in
+//! `plant`, `viz` and `controller`).
+
+use std::path::PathBuf;
+
+use bridge::Namespace;
+use bridge::cli::{namespace, non_negative};
+use clap::{Parser, Subcommand, ValueEnum};
+
+mod sweeps;
+
+pub use crate::spec::{LoopTransport, Placement, RunCommand, VizSink};
+pub use sweeps::{ChaosArgs, ExperimentArgs, JitterShape, Load, MarginArgs, Method, StressArgs, Which};
+
+/// The HIL test bench.
+#[derive(Parser)]
+#[command(name = "hil", version, about = "HIL test bench for the Resonant EHA: run, measure, list")]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub domain: bridge::cli::DomainArg,
+}
+
+/// `hil`'s subcommands.
+#[derive(Subcommand)]
+pub enum Command {
+    /// Plant and controller as separate processes: the paper's 20 Hz, 0.18 mm experiment with
+    /// 1 N·m preload at 10 kHz by default, the adaptive controller cancelling the force, with its
+    /// summary, histograms and logs in a run folder.
+    #[command(name = RUN)]
+    Run(Box<RunCommand>),
+    /// The closed loop at several rates, with same-run baselines and an optional CPU load.
+    Stress(Box<StressArgs>),
+    /// The paper's experiments through the bridge (lock-step unless --realtime).
+    Experiment(Box<ExperimentArgs>),
+    /// The loop under seeded faults (kill -9, SIGSTOP, restarts, hostile commands, a second
+    /// controller, a stray service), one per round, with the invariants checked after each.
+    Chaos(Box<ChaosArgs>),
+    /// How much injected delay, jitter, loss or sensor noise the controller under test
+    /// survives: one dimension swept, a run per value (lock-step unless --realtime), the margin
+    /// and, for a delay, the margin the adaptive update law predicts.
+    Margin(Box<MarginArgs>),
+    /// Carry a namespace's loop between two domains (two hosts) over Zenoh: one relay in the
+    /// plant's domain, one in the controller's, one listening, one connecting.
+    #[command(name = RELAY)]
+    Relay(Box<RelayArgs>),
+    /// (internal) The ponger of a stress baseline.
+    #[command(name = PONG, hide = true)]
+    Pong(PongArgs),
+    /// (internal) Burn one CPU for a while.
+    #[command(name = BURN, hide = true)]
+    Burn(BurnArgs),
+    /// List the live services and nodes of a namespace in a domain (`--domain`).
+    Services {
+        /// Namespace to list.
+        #[arg(long, env = bridge::env::NAMESPACE, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = namespace)]
+        namespace: Namespace,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// The name of `hil run`'s subcommand.
+pub const RUN: &str = "run";
+/// The name of `hil relay`'s subcommand (hil starts its own relays).
+pub const RELAY: &str = "relay";
+/// The name of the stress baselines' ponger subcommand.
+pub const PONG: &str = "pong";
+/// The name of the CPU burner subcommand (`hil stress --load cpu`).
+pub const BURN: &str = "burn";
+
+/// `hil pong`: the ponger of a stress baseline.
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+pub struct PongArgs {
+    /// The baseline's transport.
+    #[arg(long, value_enum)]
+    pub transport: Transport,
+    /// Namespace of the baseline.
+    #[arg(long, value_parser = namespace)]
+    pub namespace: Namespace,
+}
+
+/// `hil burn`: one CPU busy for a while.
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+pub struct BurnArgs {
+    /// How long, s.
+    #[arg(long, value_parser = non_negative)]
+    pub seconds: f64,
+}
+
+/// The command line that gives `args` to `hil`'s subcommand `name` (hil starting itself).
+pub fn self_args<T: serde::Serialize + clap::Args>(name: &str, args: &T) -> anyhow::Result<Vec<String>> {
+    let mut v = vec![name.to_string()];
+    v.extend(bridge::cli::to_args(args)?);
+    Ok(v)
+}
+
+/// `hil relay`.
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+pub struct RelayArgs {
+    /// Namespace of the loop.
+    #[arg(long, env = bridge::env::NAMESPACE, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = namespace)]
+    pub namespace: Namespace,
+    /// Listen here for the other relay, in Zenoh's form (`tcp/0.0.0.0:7447`).
+    #[arg(long, value_parser = endpoint, required_unless_present = "connect", conflicts_with = "connect")]
+    pub listen: Option<String>,
+    /// Connect here to the other relay (`tcp/HOST:7447`); retried until it answers.
+    #[arg(long, value_parser = endpoint)]
+    pub connect: Option<String>,
+    /// The side this relay serves (default: that of the first plant or controller found in the
+    /// domain).
+    #[arg(long, value_enum)]
+    pub role: Option<RelayRole>,
+    /// Write the relay's summary as JSON here.
+    #[arg(long)]
+    pub summary: Option<PathBuf>,
+    /// What to do when the plant ends its run: exit (after the run's last messages) or wait for
+    /// the next run.
+    #[arg(long, value_enum, default_value_t = controller::realtime::OnPlantEnd::Wait)]
+    pub on_plant_end: controller::realtime::OnPlantEnd,
+}
+
+/// The side a relay serves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RelayRole {
+    /// The plant's domain.
+    Plant,
+    /// The controller's domain.
+    Controller,
+}
+
+/// A Zenoh endpoint: `<protocol>/<address>`, e.g. `tcp/127.0.0.1:7447`.
+pub fn endpoint(s: &str) -> Result<String, String> {
+    s.parse::<zenoh::config::EndPoint>()
+        .map(|_| s.to_string())
+        .map_err(|e| format!("not a Zenoh endpoint (tcp/HOST:PORT): {e}"))
+}
+
+/// A stress baseline's transport.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Transport {
+    /// Bare iceoryx2 publish-subscribe.
+    Iceoryx2,
+    /// Raw shared memory.
+    Raw,
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::panic)]
+
+    use super::*;
+
+    fn parse(args: Vec<String>) -> Command {
+        Cli::try_parse_from(std::iter::once("hil".to_string()).chain(args)).unwrap().command
+    }
+
+    /// hil's own subcommands that hil starts (relays, pongers, burners) parse back from the
+    /// command lines it gives them, every field away from its default and written out.
+    #[test]
+    fn the_subcommands_hil_starts_itself_parse_back_field_for_field() {
+        let relay = RelayArgs {
+            namespace: Namespace::new("relayed").unwrap(),
+            listen: None,
+            connect: Some("tcp/127.0.0.1:7447".into()),
+            role: Some(RelayRole::Controller),
+            summary: Some("relay controller.json".into()),
+            on_plant_end: controller::realtime::OnPlantEnd::Exit,
+        };
+        match parse(self_args(RELAY, &relay).unwrap()) {
+            Command::Relay(back) => assert_eq!(*back, relay),
+            _ => panic!("not a relay"),
+        }
+        let pong = PongArgs { transport: Transport::Raw, namespace: Namespace::new("p").unwrap() };
+        match parse(self_args(PONG, &pong).unwrap()) {
+            Command::Pong(back) => assert_eq!(back, pong),
+            _ => panic!("not a ponger"),
+        }
+        let burn = BurnArgs { seconds: 0.1 + 0.2 };
+        match parse(self_args(BURN, &burn).unwrap()) {
+            Command::Burn(back) => assert_eq!(back, burn),
+            _ => panic!("not a burner"),
+        }
+    }
+}

@@ -1,0 +1,211 @@
+//! One run of the loop's processes (what `hil run` and every experiment and stress trial do):
+//! plant and controller as separate OS processes, viz beside them if asked, their summaries
+//! collected into one.
+//!
+//! - this module: [`Launch`], what a run starts, and [`Running`], a run going;
+//! - [`start`]: starting each process from its typed arguments;
+//! - [`summary`]: [`RunSummary`], the summaries joined (`summary.json`);
+//! - [`print`]: the table `hil run` prints.
+
+mod print;
+mod start;
+mod summary;
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use bridge::Namespace;
+use bridge::cli::viz::LiveArgs;
+use bridge::files::read_json;
+use bridge::pacing::WaitMode;
+use bridge::service::Domain;
+use bridge::summary::{ControllerSummary, PlantSummary};
+use controller::cli::ModeArgs;
+use controller::realtime::OnPlantEnd;
+
+use crate::launch::Proc;
+
+pub use print::print;
+pub use start::controller_env;
+use start::start_relays;
+pub(crate) use start::{start_controller, start_plant, start_viz};
+pub use summary::RunSummary;
+use summary::relay_imbalances;
+
+/// Which controller a run drives.
+#[derive(Debug, Clone)]
+pub enum ControllerSpec {
+    /// Ours (`controller run`) in this mode, on this CPU if one is given.
+    Ours {
+        /// Its mode and numbers.
+        mode: ModeArgs,
+        /// The CPU to pin it to.
+        cpu: Option<usize>,
+    },
+    /// A user's command line, run as `sh -c 'exec CMD'` with the run's namespace, domain, wait
+    /// mode, end-of-run policy, summary path, run folder, tick rate and excitation frequency in
+    /// its environment ([`controller_env`]).
+    Command(String),
+}
+
+impl ControllerSpec {
+    /// Ours in `mode`, on no CPU of its own.
+    pub fn ours(mode: &controller::Mode) -> Self {
+        Self::Ours { mode: ModeArgs::from_mode(mode), cpu: None }
+    }
+}
+
+/// The processes of one run, each with its own typed arguments: the plant's flags as `plant
+/// run` takes them, the controller, viz, and the relays of a relayed run (a [`crate::spec::RunSpec`]
+/// prepared, or an experiment's, a sweep's or a trial's run).
+#[derive(Debug, Clone)]
+pub struct Launch {
+    /// Run folder.
+    pub dir: PathBuf,
+    /// The plant's flags: its namespace (the run's), wait mode (both processes'), rate,
+    /// duration, excitation, lock-step, parameters and faults. The run fills in its domain, its
+    /// summary and output folder, and a start timeout.
+    pub plant: plant::cli::RunArgs,
+    /// The controller under test.
+    pub controller: ControllerSpec,
+    /// Start `viz` as a third process with these flags (its sink, priority, CPU); the run fills
+    /// in its namespace, domain, summary and `--exit-on-end`. It subscribes before the plant
+    /// starts.
+    pub viz: Option<LiveArgs>,
+    /// Put the controller in a domain of its own, joined to the plant's by two relays.
+    pub relay: Option<RelayLink>,
+}
+
+impl Launch {
+    /// A run in `namespace` and `dir` of `controller` against the plant's defaults (10 kHz, the
+    /// paper's 20 Hz, 0.18 mm), no viz, no relay.
+    pub fn new(namespace: &str, dir: PathBuf, controller: ControllerSpec) -> Result<Self> {
+        let mut plant = plant::cli::RunArgs::defaults()?;
+        plant.loop_args.namespace = Namespace::new(namespace)?;
+        plant.loop_args.wait = WaitMode::Spin;
+        Ok(Self { dir, plant, controller, viz: None, relay: None })
+    }
+
+    /// The run's namespace.
+    pub fn namespace(&self) -> &Namespace {
+        &self.plant.loop_args.namespace
+    }
+}
+
+/// A relayed run: the controller in its own domain, as on another host, joined to the plant's
+/// (hil's) by two `hil relay` processes over Zenoh.
+#[derive(Debug, Clone)]
+pub struct RelayLink {
+    /// The controller's domain.
+    pub controller_domain: Domain,
+    /// The Zenoh endpoint the plant's relay listens on and the controller's connects to.
+    pub endpoint: String,
+}
+
+/// Starts both processes, waits for the run, collects and joins their summaries.
+pub fn run(spec: &Launch) -> Result<RunSummary> {
+    start(spec)?.finish()
+}
+
+/// A run whose processes are going.
+pub struct Running<'a> {
+    spec: &'a Launch,
+    viz: Option<Proc>,
+    /// The relays of a relayed run: the plant's, then the controller's.
+    relays: Vec<Proc>,
+    controller: Proc,
+    plant: Proc,
+}
+
+/// Starts viz (if asked), the controller and the plant; [`Running::finish`] collects them.
+pub fn start(spec: &Launch) -> Result<Running<'_>> {
+    std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
+    // viz first, so that it sees the run from its first sample; nobody waits for it after that.
+    let viz = start_viz(spec)?;
+    let relays = start_relays(spec)?;
+    let controller = start_controller(spec, OnPlantEnd::Exit)?;
+    let plant = start_plant(spec)?;
+    Ok(Running { spec, viz, relays, controller, plant })
+}
+
+/// Waits for the plant's run, at most `budget`; on SIGINT or SIGTERM to hil it stops the plant,
+/// which ends its run cleanly (the controller and viz follow its end-of-run marker).
+fn wait_for_plant(plant: &mut Proc, budget: Duration) -> Result<std::process::ExitStatus> {
+    let start = std::time::Instant::now();
+    let mut told = false;
+    loop {
+        if let Some(status) = plant.try_wait()? {
+            return Ok(status);
+        }
+        if bridge::signal::termination_requested() && !told {
+            plant.terminate();
+            told = true;
+        }
+        if start.elapsed() > budget {
+            return plant.stop(Duration::from_secs(2));
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// Waits for `p` up to `timeout`, then stops it (SIGTERM, SIGKILL after `grace`).
+fn wait_or_stop(p: &mut Proc, timeout: Duration, grace: Duration) -> Result<std::process::ExitStatus> {
+    match p.wait_timeout(timeout)? {
+        Some(s) => Ok(s),
+        None => p.stop(grace),
+    }
+}
+
+impl Running<'_> {
+    /// Whether the plant is still running.
+    pub fn plant_running(&mut self) -> bool {
+        matches!(self.plant.child.try_wait(), Ok(None))
+    }
+
+    /// Waits for the run to end, collects and joins the summaries.
+    pub fn finish(self) -> Result<RunSummary> {
+        let Running { spec, mut viz, mut relays, mut controller, mut plant } = self;
+        let (plant_pid, controller_pid) = (plant.pid(), controller.pid());
+        let plant_status = wait_for_plant(&mut plant, Duration::from_secs_f64(spec.plant.duration_s + 40.0))?;
+        let controller_status = wait_or_stop(&mut controller, Duration::from_secs(5), Duration::from_secs(2))?;
+        for r in &mut relays {
+            let status = wait_or_stop(r, Duration::from_secs(5), Duration::from_secs(2))?;
+            if !status.success() {
+                bail!("the {} failed ({status}); see its log in {}", r.name, spec.dir.display());
+            }
+        }
+        let viz_status = match &mut viz {
+            Some(v) => Some(wait_or_stop(v, Duration::from_secs(30), Duration::from_secs(10))?),
+            None => None,
+        };
+        let log = |name: &str| spec.dir.join(format!("{name}.log")).display().to_string();
+        // Nobody waits for viz, so nobody fails for it: what it did goes into the summary.
+        let viz_error = viz_status.filter(|s| !s.success()).map(|s| format!("viz failed ({s}); see {}", log("viz")));
+        if !plant_status.success() {
+            bail!("the plant failed ({plant_status}); see {}", log("plant"));
+        }
+        if !controller_status.success() {
+            bail!("the controller failed ({controller_status}); see {}", log("controller"));
+        }
+        let p: PlantSummary = read_json(&spec.dir.join("plant.json"))?;
+        let c: Option<ControllerSummary> = match &spec.controller {
+            ControllerSpec::Ours { .. } => Some(read_json(&spec.dir.join("controller.json"))?),
+            ControllerSpec::Command(_) => read_json(&spec.dir.join("controller.json")).ok(),
+        };
+        let viz = match (&spec.viz, &viz_error) {
+            (Some(_), None) => Some(read_json(&spec.dir.join("viz.json"))?),
+            _ => None,
+        };
+        let mut summary = RunSummary::of(spec, p, c, viz, plant_pid, controller_pid);
+        summary.viz_error = viz_error;
+        if spec.relay.is_some() {
+            for side in ["plant", "controller"] {
+                summary.relays.push(read_json(&spec.dir.join(format!("relay_{side}.json")))?);
+            }
+            summary.relay_imbalances = relay_imbalances(&summary);
+            summary.accounting.accounted &= summary.relay_imbalances.is_empty();
+        }
+        Ok(summary)
+    }
+}

@@ -1,0 +1,126 @@
+//! Starting each process of a run from its typed arguments.
+
+use std::time::Duration;
+
+use anyhow::{Result, bail};
+use bridge::service::Domain;
+use clap::ValueEnum;
+use controller::realtime::OnPlantEnd;
+
+use super::{ControllerSpec, Launch};
+use crate::cli::{self, RelayArgs, RelayRole};
+use crate::launch::{self, Proc};
+
+/// The two relays of a relayed run (none otherwise), each exiting after the run's end.
+pub(super) fn start_relays(spec: &Launch) -> Result<Vec<Proc>> {
+    let Some(link) = &spec.relay else { return Ok(Vec::new()) };
+    let hil = launch::binary("hil")?;
+    let mut relays = Vec::new();
+    for (role, domain) in
+        [(RelayRole::Plant, bridge::service::domain().clone()), (RelayRole::Controller, link.controller_domain.clone())]
+    {
+        let side = if role == RelayRole::Plant { "plant" } else { "controller" };
+        let (listen, connect) = match role {
+            RelayRole::Plant => (Some(link.endpoint.clone()), None),
+            RelayRole::Controller => (None, Some(link.endpoint.clone())),
+        };
+        let args = RelayArgs {
+            namespace: spec.namespace().clone(),
+            listen,
+            connect,
+            role: Some(role),
+            summary: Some(spec.dir.join(format!("relay_{side}.json"))),
+            on_plant_end: OnPlantEnd::Exit,
+        };
+        let env = [(bridge::env::DOMAIN, domain.as_str().to_string())];
+        let log = spec.dir.join(format!("relay_{side}.log"));
+        relays.push(Proc::spawn_env(
+            &format!("{side}'s relay"),
+            &hil,
+            &cli::self_args(cli::RELAY, &args)?,
+            &env,
+            &log,
+        )?);
+    }
+    Ok(relays)
+}
+
+/// The controller's domain: its own in a relayed run, hil's otherwise.
+fn controller_domain(spec: &Launch) -> Domain {
+    match &spec.relay {
+        Some(link) => link.controller_domain.clone(),
+        None => bridge::service::domain().clone(),
+    }
+}
+
+/// The plant of `spec`, its summary and files in the run folder.
+pub(crate) fn start_plant(spec: &Launch) -> Result<Proc> {
+    let mut a = spec.plant.clone();
+    a.loop_args.domain.domain = bridge::service::domain().clone();
+    a.start_timeout_s = 30.0;
+    a.summary = Some(spec.dir.join("plant.json"));
+    a.out = Some(spec.dir.clone());
+    Proc::spawn("plant", &launch::binary("plant")?, &a.to_args()?, &spec.dir.join("plant.log"))
+}
+
+/// Ours with its flags, or the user's command with the run's environment.
+pub(crate) fn start_controller(spec: &Launch, on_plant_end: OnPlantEnd) -> Result<Proc> {
+    let summary = spec.dir.join("controller.json");
+    let log = spec.dir.join("controller.log");
+    match &spec.controller {
+        ControllerSpec::Ours { mode, cpu } => {
+            let mut a = controller::cli::RunArgs::defaults()?;
+            a.mode = mode.clone();
+            let l = &mut a.runner.loop_args;
+            (l.namespace, l.wait, l.cpu) = (spec.namespace().clone(), spec.plant.loop_args.wait, *cpu);
+            l.domain.domain = controller_domain(spec);
+            a.runner.on_plant_end = on_plant_end;
+            (a.runner.summary, a.runner.out) = (Some(summary), Some(spec.dir.clone()));
+            Proc::spawn("controller", &launch::binary("controller")?, &a.to_args()?, &log)
+        }
+        ControllerSpec::Command(cmd) => {
+            // A summary left by an earlier run in this folder must not pass for this one's.
+            let _ = std::fs::remove_file(&summary);
+            Proc::spawn_shell("controller", cmd, &controller_env(spec, on_plant_end), &log)
+        }
+    }
+}
+
+/// What a controller started by command finds in its environment: everything it needs to join
+/// the run ([`bridge::env::ALL`]).
+pub fn controller_env(spec: &Launch, on_plant_end: OnPlantEnd) -> Vec<(&'static str, String)> {
+    let end = on_plant_end.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
+    let (summary, domain) = (spec.dir.join("controller.json"), controller_domain(spec));
+    let env = bridge::env::ForController {
+        namespace: spec.namespace(),
+        domain: &domain,
+        wait: spec.plant.loop_args.wait,
+        on_plant_end: &end,
+        summary: &summary,
+        out: &spec.dir,
+        rate_hz: spec.plant.rate_hz,
+        excitation_hz: spec.plant.freq_hz,
+    };
+    env.vars().to_vec()
+}
+
+/// viz with its sink, once it has subscribed.
+pub(crate) fn start_viz(spec: &Launch) -> Result<Option<Proc>> {
+    let Some(viz) = &spec.viz else { return Ok(None) };
+    let probe = bridge::service::SubscriberProbe::new(spec.namespace())?;
+    let before = probe.sensor_subscribers()?;
+    let mut a = viz.clone();
+    (a.namespace, a.exit_on_end, a.summary) = (spec.namespace().clone(), true, Some(spec.dir.join("viz.json")));
+    a.domain.domain = bridge::service::domain().clone();
+    let p = Proc::spawn("viz", &launch::binary("viz")?, &a.to_args()?, &spec.dir.join("viz.log"))?;
+    // Subscribed, not only started: a viz starved by a busy machine could otherwise subscribe
+    // after the whole run.
+    let since = std::time::Instant::now();
+    while probe.sensor_subscribers()? <= before {
+        if since.elapsed() > Duration::from_secs(30) {
+            bail!("viz did not subscribe within 30 s; see {}", spec.dir.join("viz.log").display());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    Ok(Some(p))
+}

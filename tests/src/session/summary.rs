@@ -1,0 +1,168 @@
+//! The run's summary (`summary.json`): both sides' summaries joined, and checked.
+
+use bridge::latency::Percentiles;
+use bridge::summary::{
+    Accounting, ControllerSummary, ForceSummary, PlantLatency, PlantSummary, RelaySummary, VizSummary,
+};
+use serde::Serialize;
+
+use super::{ControllerSpec, Launch};
+
+/// The run's summary (`summary.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    /// Run folder.
+    pub dir: String,
+    /// Namespace.
+    pub namespace: String,
+    /// Tick rate, Hz.
+    pub rate_hz: f64,
+    /// Lock-step (waits for every command) or real time.
+    pub lockstep: bool,
+    /// Wait mode.
+    pub wait: String,
+    /// Wall time of the plant's loop, s.
+    pub duration_s: f64,
+    /// Ticks.
+    pub cycles: u64,
+    /// Ticks whose command was not there in time.
+    pub deadline_misses: u64,
+    /// deadline_misses / cycles.
+    pub miss_rate: f64,
+    /// Stalls of the plant's process (it woke more than ten periods late and moved on).
+    pub stalls: u64,
+    /// The tick slots the stalls skipped (not in `cycles`, not in `deadline_misses`).
+    pub stalled_ticks: u64,
+    /// Commands that came after their deadline.
+    pub late_commands: u64,
+    /// Samples and commands lost in transport.
+    pub lost_samples: u64,
+    /// Commands the plant refused.
+    pub rejected_commands: u64,
+    /// Ticks in safe state.
+    pub safe_state_ticks: u64,
+    /// Times the loop was broken (controller silent long enough for the safe torque).
+    pub outages: u64,
+    /// Time the loop was broken in all, s.
+    pub broken_s: f64,
+    /// Lock-step: steps per second across the processes.
+    pub lockstep_steps_per_s: Option<f64>,
+    /// Lock-step: whether the channels are bit-identical to the same code in one process.
+    pub lockstep_identical: Option<bool>,
+    /// Plant process id.
+    pub plant_pid: u32,
+    /// Controller process id.
+    pub controller_pid: u32,
+    /// The user's controller command, when the run drove one (`--controller-cmd`).
+    pub controller_cmd: Option<String>,
+    /// The counts of both sides.
+    pub accounting: Accounting,
+    /// Latency percentiles, ns.
+    pub latency_ns: PlantLatency,
+    /// Controller compute time as the controller measured it, ns.
+    pub controller_compute_ns: Percentiles,
+    /// The transmitted force.
+    pub force: Option<ForceSummary>,
+    /// What viz received, when it ran.
+    pub viz: Option<VizSummary>,
+    /// What became of viz when it did not end cleanly (the run does not fail for it).
+    pub viz_error: Option<String>,
+    /// The plant's whole summary.
+    pub plant: PlantSummary,
+    /// The controller's whole summary (none when a user's controller wrote none: then only the
+    /// plant's own counts are checked).
+    pub controller: Option<ControllerSummary>,
+    /// A relayed run's relays (the plant's, then the controller's); empty otherwise.
+    pub relays: Vec<RelaySummary>,
+    /// What does not add up across the relays (part of `accounting.accounted`).
+    pub relay_imbalances: Vec<String>,
+    /// The spec the run ran (`hil run`; `hil run --spec` reads it back from its TOML form).
+    pub spec: Option<crate::spec::RunSpec>,
+}
+
+impl RunSummary {
+    pub(super) fn of(
+        spec: &Launch,
+        p: PlantSummary,
+        c: Option<ControllerSummary>,
+        viz: Option<VizSummary>,
+        plant_pid: u32,
+        controller_pid: u32,
+    ) -> Self {
+        let accounting = match &c {
+            Some(c) => Accounting::of(&p, c),
+            None => Accounting::plant_only(&p),
+        };
+        Self {
+            dir: spec.dir.display().to_string(),
+            namespace: spec.namespace().to_string(),
+            rate_hz: p.rate_hz,
+            lockstep: p.lockstep,
+            wait: p.wait.clone(),
+            duration_s: p.duration_s,
+            cycles: p.cycles,
+            deadline_misses: p.deadline_misses,
+            miss_rate: if p.cycles > 0 { p.deadline_misses as f64 / p.cycles as f64 } else { 0.0 },
+            stalls: p.stalls,
+            stalled_ticks: p.stalled_ticks,
+            late_commands: p.late_commands,
+            lost_samples: accounting.samples_lost + p.lost_commands,
+            rejected_commands: p.rejected_commands,
+            safe_state_ticks: p.safe_state_ticks,
+            outages: p.outages,
+            broken_s: p.broken_s,
+            lockstep_steps_per_s: p.lockstep_steps_per_s,
+            lockstep_identical: None,
+            plant_pid,
+            controller_pid,
+            controller_cmd: match &spec.controller {
+                ControllerSpec::Ours { .. } => None,
+                ControllerSpec::Command(cmd) => Some(cmd.clone()),
+            },
+            accounting,
+            latency_ns: p.latency_ns.clone(),
+            controller_compute_ns: c.as_ref().map(|c| c.latency_ns.compute).unwrap_or_default(),
+            force: p.force.clone(),
+            viz,
+            viz_error: None,
+            plant: p,
+            controller: c,
+            relays: Vec::new(),
+            relay_imbalances: Vec::new(),
+            spec: None,
+        }
+    }
+}
+
+/// The identities across the relays of a run: each direction of each relay forwards or counts
+/// what it took; the link delivers what was put on it; the plant's relay took every sample the
+/// plant sent (and its end-of-run marker), the controller's every command the controller sent.
+pub(super) fn relay_imbalances(s: &RunSummary) -> Vec<String> {
+    let [rp, rc] = s.relays.as_slice() else { return vec!["a relayed run needs two relay summaries".into()] };
+    let mut out = Vec::new();
+    for (name, r) in [("plant's", rp), ("controller's", rc)] {
+        for (way, d) in [("outbound", &r.outbound), ("inbound", &r.inbound)] {
+            if !d.balanced() {
+                out.push(format!("the {name} relay's {way} messages do not add up: {d:?}"));
+            }
+        }
+    }
+    let mut check = |what: &str, left: u64, right: u64| {
+        if left != right {
+            out.push(format!("{what}: {left} against {right}"));
+        }
+    };
+    check("samples put on the link / arrived", rp.outbound.forwarded, rc.inbound.received);
+    check("commands put on the link / arrived", rc.outbound.forwarded, rp.inbound.received);
+    let marker = u64::from(s.plant.cycles > 0);
+    let taken = |d: &bridge::summary::RelayDirection| d.received - d.handshakes + d.gaps;
+    check(
+        "samples the plant sent (and its marker) / the plant's relay took",
+        s.plant.samples_sent + marker,
+        taken(&rp.outbound),
+    );
+    if let Some(c) = &s.controller {
+        check("commands the controller sent / the controller's relay took", c.commands_sent, taken(&rc.outbound));
+    }
+    out
+}
