@@ -18,6 +18,7 @@ pub mod env;
 pub mod files;
 pub mod latency;
 pub mod pacing;
+pub mod results;
 pub mod rt;
 pub mod sample;
 pub mod sequence;

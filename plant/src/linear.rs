@@ -9,7 +9,7 @@ use serde::Serialize;
 use crate::params::Params;
 
 /// The parameters of the linear model (Table 1 is one such set).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct LinearParams {
     /// Which set this is, for reports.
     pub name: String,
@@ -251,7 +251,7 @@ impl LinearParams {
 }
 
 /// The torque of a loss-free active system at one operating point, against eq 6.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct LossFree {
     /// Excitation frequency, Hz.
     pub freq_hz: f64,
@@ -264,7 +264,7 @@ pub struct LossFree {
 }
 
 /// One frequency of the Bode data.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 #[allow(missing_docs)] // names carry their meaning and unit
 pub struct BodePoint {
     pub freq_hz: f64,
@@ -279,7 +279,7 @@ pub struct BodePoint {
 }
 
 /// Everything `plant linear` reports.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 #[allow(missing_docs)] // names carry their meaning and unit
 pub struct LinearReport {
     pub params: LinearParams,

@@ -12,6 +12,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Complex;
 use serde::Serialize;
 
+pub use bridge::results::{ActiveRecord, ActiveReport, Agreement, PassiveRecord, TrackReport};
+
 use crate::session::{self, ControllerSpec, Launch, RunSummary};
 
 /// What every experiment shares.
@@ -42,100 +44,6 @@ pub struct ExperimentSpec {
     pub controller_cmd: Option<String>,
     /// A fault scenario the plant injects in every run (`plant run --faults`).
     pub faults: Option<PathBuf>,
-}
-
-/// One point of the passive sweep (Figure 20).
-#[derive(Debug, Clone, Serialize)]
-pub struct PassiveRecord {
-    /// Excitation frequency, Hz.
-    pub freq_hz: f64,
-    /// What drove the motor: `open-circuit` (ours, 0 N·m: the paper's passive isolator) or
-    /// `controller-cmd` (the user's command, in its place).
-    pub method: String,
-    /// The user's command line, when it drove the run.
-    pub controller_cmd: Option<String>,
-    /// √2·RMS(F_Ne − mean)/X, kN/mm.
-    pub apparent_stiffness_rms_kn_per_mm: f64,
-    /// |F_Ne at f|/X, kN/mm.
-    pub apparent_stiffness_fundamental_kn_per_mm: f64,
-    /// RMS of the net force, N.
-    pub net_force_rms_n: f64,
-    /// Deadline misses of the run (0 in lock-step).
-    pub deadline_misses: u64,
-}
-
-/// One point of the active experiment (Figure 21, Table 4).
-#[derive(Debug, Clone, Serialize)]
-pub struct ActiveRecord {
-    /// Excitation frequency, Hz.
-    pub freq_hz: f64,
-    /// `search` (the paper's procedure, our sine controller), `adaptive` (our adaptive
-    /// controller's converged torque) or `controller-cmd` (the user's command's).
-    pub method: String,
-    /// The user's command line, on its records.
-    pub controller_cmd: Option<String>,
-    /// Dynamic torque amplitude, N·m.
-    pub torque_amplitude_nm: f64,
-    /// Its phase relative to x, degrees.
-    pub torque_phase_deg: f64,
-    /// √2·RMS(F_Ne − mean)/X, kN/mm.
-    pub apparent_stiffness_rms_kn_per_mm: f64,
-    /// |F_Ne at f|/X, kN/mm.
-    pub apparent_stiffness_fundamental_kn_per_mm: f64,
-    /// Spring alone RMS / net force RMS.
-    pub rms_reduction: f64,
-    /// Spring alone fundamental / net force fundamental.
-    pub fundamental_reduction: f64,
-    /// The same, dB.
-    pub fundamental_reduction_db: f64,
-    /// (D/A)·k·X: the torque of a loss-free purely active system, N·m.
-    pub loss_free_torque_nm: f64,
-    /// torque_amplitude_nm / loss_free_torque_nm.
-    pub torque_over_loss_free: f64,
-    /// Runs (processes pairs) this point took.
-    pub runs: u32,
-}
-
-/// The search against the controller under test (adaptive, or the user's) at one frequency.
-#[derive(Debug, Clone, Serialize)]
-pub struct Agreement {
-    /// Excitation frequency, Hz.
-    pub freq_hz: f64,
-    /// The method compared with the search (`adaptive` or `controller-cmd`).
-    pub method: String,
-    /// (controller − search) / search amplitude, %.
-    pub amplitude_difference_percent: f64,
-    /// controller − search phase, degrees.
-    pub phase_difference_deg: f64,
-}
-
-/// The tracking experiment's result.
-#[derive(Debug, Clone, Serialize)]
-pub struct TrackReport {
-    /// What tracked the step: `adaptive` (ours) or `controller-cmd` (the user's command).
-    pub method: String,
-    /// The user's command line, when it drove the run.
-    pub controller_cmd: Option<String>,
-    /// Frequency before the step, Hz.
-    pub from_hz: f64,
-    /// Frequency after the step, Hz.
-    pub to_hz: f64,
-    /// Time of the step, s.
-    pub step_at_s: f64,
-    /// Fundamental reduction before the step (its last second), dB.
-    pub reduction_before_db: f64,
-    /// Worst fundamental reduction of a period after the step, dB.
-    pub worst_after_db: f64,
-    /// From the step until every later period is at least `threshold_db` below the spring, s.
-    pub reconvergence_s: Option<f64>,
-    /// The threshold, dB.
-    pub threshold_db: f64,
-    /// Fundamental reduction over the last second, dB.
-    pub reduction_after_db: f64,
-    /// Net force RMS reduction at the end of the run.
-    pub rms_reduction_after: f64,
-    /// The run's folder (periods.csv has every period).
-    pub dir: String,
 }
 
 /// The experiments' progress on a terminal, nothing otherwise.

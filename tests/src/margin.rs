@@ -20,7 +20,8 @@ use controller::AdaptiveConfig;
 use nalgebra::Complex;
 use plant::faults::{CommandFaults, Distribution, Scenario, SensorFaults};
 use plant::sim::{self, SimSpec};
-use serde::Serialize;
+
+pub use bridge::results::{DelayTheory, MarginPoint, MarginReport};
 
 use crate::experiment::progress;
 use crate::session::{self, ControllerSpec, Launch, RunSummary};
@@ -101,82 +102,6 @@ pub struct MarginSpec {
     pub config: Option<PathBuf>,
     /// Run folder.
     pub dir: PathBuf,
-}
-
-/// One value of the sweep.
-#[derive(Debug, Clone, Serialize)]
-pub struct MarginPoint {
-    /// The swept value.
-    pub value: f64,
-    /// Spring alone RMS / net force RMS, over the measured periods.
-    pub rms_reduction: f64,
-    /// Spring alone fundamental / net force fundamental, over the measured periods.
-    pub fundamental_reduction: f64,
-    /// Whether the fundamental over the measured periods is below the threshold.
-    pub converged: bool,
-    /// From the start until the mean fundamental of every later window of `measure_periods`
-    /// periods is below the threshold, s (none if it did not converge).
-    pub converge_s: Option<f64>,
-    /// The largest |torque| the drive applied, N·m.
-    pub peak_torque_nm: f64,
-    /// The run's folder.
-    pub dir: String,
-}
-
-/// The sweep's result (`margin.json`).
-#[derive(Debug, Clone, Serialize)]
-pub struct MarginReport {
-    /// `delay_ms`, `jitter_ms`, `drop` or `noise`.
-    pub dimension: String,
-    /// The noise's channel, for `noise`.
-    pub channel: Option<String>,
-    /// Excitation frequency, Hz.
-    pub freq_hz: f64,
-    /// Excitation amplitude, mm.
-    pub amplitude_mm: f64,
-    /// Tick rate, Hz.
-    pub rate_hz: f64,
-    /// Lock-step or on the clock.
-    pub lockstep: bool,
-    /// The convergence threshold, a fraction of k·X.
-    pub threshold: f64,
-    /// Length of each run, s.
-    pub run_s: f64,
-    /// The controller under test: `adaptive` and its flags, or the user's command.
-    pub controller: String,
-    /// The largest swept value before the first that does not converge (none if the first
-    /// does not).
-    pub margin: Option<f64>,
-    /// Whether every value converged (the margin is beyond the sweep).
-    pub margin_beyond_sweep: bool,
-    /// For a delay sweep of our adaptive controller: the margin its update law predicts.
-    pub theory: Option<DelayTheory>,
-    /// Every value.
-    pub points: Vec<MarginPoint>,
-}
-
-/// The delay margin the update law predicts (module docs), from the secondary path measured on
-/// the model in process at the run's operating point.
-#[derive(Debug, Clone, Serialize)]
-pub struct DelayTheory {
-    /// |Ĝ|, the controller's estimate held (identification 0), N/(N·m).
-    pub path_model_amplitude: f64,
-    /// Its phase, degrees.
-    pub path_model_phase_deg: f64,
-    /// |G|, measured on the model about the cancelling torque, N/(N·m).
-    pub path_measured_amplitude: f64,
-    /// Its phase, degrees.
-    pub path_measured_phase_deg: f64,
-    /// ρ = |G/Ĝ|.
-    pub ratio: f64,
-    /// φ0 = arg(G/Ĝ), degrees.
-    pub phase_error_deg: f64,
-    /// The step size μ.
-    pub gain: f64,
-    /// acos(μ·ρ/2), degrees: the phase the delay may add to φ0's side.
-    pub limit_deg: f64,
-    /// (φ0 + acos(μ·ρ/2)) / (360·f), ms: with Ĝ held, converges below it.
-    pub margin_ms: f64,
 }
 
 /// The predicted delay margin of the adaptive controller `cfg` at `freq_hz`, X `amplitude_m`,

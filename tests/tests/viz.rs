@@ -261,4 +261,18 @@ fn viz_experiment_records_the_sweeps_and_the_bode_plots() {
     ] {
         assert!(printed.contains(path), "{path} not in the recording");
     }
+    // A field renamed on the writer's side is an error naming it (exit 2), not an empty plot.
+    for (file, from, to) in
+        [(&passive, "apparent_stiffness_rms_kn_per_mm", "rms_kn_per_mm"), (&margin, "converged", "did_converge")]
+    {
+        let renamed = dir.join("renamed.json");
+        std::fs::write(&renamed, std::fs::read_to_string(file).unwrap().replace(from, to)).unwrap();
+        let out = Command::new(bin("viz"))
+            .args(["experiment", renamed.to_str().unwrap(), "--save", dir.join("r.rrd").to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(from) && err.contains("missing field") && err.trim().lines().count() == 1, "{err}");
+    }
 }

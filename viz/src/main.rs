@@ -81,7 +81,7 @@ fn experiment(files: &[PathBuf], sink: &Sink) -> Result<()> {
     }
     let rec = sink::open("resonant_eha_experiments", sink, viz::layout::experiment_blueprint())?;
     for (f, v) in files.iter().zip(&read) {
-        let what = viz::experiment::log_file(&rec.stream, f, v).map_err(bad_input)?;
+        let what = viz::experiment::log_file(&rec.stream, v)?;
         println!("viz: {}: {what}", f.display());
     }
     rec.stream.flush_blocking().context("flushing the recording")?;

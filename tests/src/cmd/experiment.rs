@@ -4,7 +4,7 @@ use anyhow::{Result, bail};
 use bridge::cli::bad_input;
 
 use crate::cli::{ExperimentArgs, Method, Which};
-use crate::experiment::{self, ActiveRecord, ExperimentSpec, PassiveRecord, TrackReport};
+use crate::experiment::{self, ActiveRecord, ActiveReport, ExperimentSpec, PassiveRecord, TrackReport};
 use crate::launch;
 
 /// Runs the experiment asked for.
@@ -145,7 +145,7 @@ fn active(
     if method == Method::Both && agreement.len() != freqs.len() {
         bail!("search and adaptive were compared at {} of {} frequencies", agreement.len(), freqs.len());
     }
-    Ok(serde_json::json!({ "records": records, "agreement": agreement }))
+    Ok(serde_json::to_value(ActiveReport { records, agreement })?)
 }
 
 fn print_active(records: &[ActiveRecord], mean_torque_nm: f64, amplitude_mm: f64, how: &str) {
