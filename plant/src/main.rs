@@ -349,15 +349,6 @@ fn print_run_summary(s: &bridge::summary::PlantSummary) {
         println!("plant: lock-step {:.0} steps/s; channels digest {}", r, s.channels_digest);
     }
     if let Some(f) = &s.force {
-        println!(
-            "plant: transmitted force over {:.1} s: {:.1} N RMS; as the paper's apparent stiffness (force / X): {:.2} kN/mm RMS, {:.3} kN/mm fundamental (spring alone {:.1}): reduction x{:.2} RMS, x{:.1} fundamental",
-            f.measured_s,
-            f.net.net_force_rms_n,
-            f.net.apparent_stiffness_rms_kn_per_mm,
-            f.net.apparent_stiffness_fundamental_kn_per_mm,
-            f.net.spring_stiffness_kn_per_mm,
-            f.net.rms_reduction,
-            f.net.fundamental_reduction
-        );
+        println!("plant: {}", f.line());
     }
 }

@@ -190,6 +190,25 @@ pub struct ForceSummary {
     pub torque_phase_deg: f64,
 }
 
+impl ForceSummary {
+    /// The force on one line, as the plant and `hil run` print it: the force, and the paper's
+    /// apparent stiffness (force over X) against the spring alone's.
+    pub fn line(&self) -> String {
+        let n = &self.net;
+        format!(
+            "transmitted force over {:.1} s at {} Hz: {:.1} N RMS; as the paper's apparent stiffness (force / X): {:.2} kN/mm RMS, {:.3} kN/mm fundamental; spring alone {:.1} kN/mm: reduction x{:.2} RMS, x{:.0} fundamental",
+            self.measured_s,
+            self.freq_hz,
+            n.net_force_rms_n,
+            n.apparent_stiffness_rms_kn_per_mm,
+            n.apparent_stiffness_fundamental_kn_per_mm,
+            n.spring_stiffness_kn_per_mm,
+            n.rms_reduction,
+            n.fundamental_reduction
+        )
+    }
+}
+
 /// What `plant run` writes.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlantSummary {

@@ -88,17 +88,7 @@ fn print_outcome(s: &RunSummary) {
         );
     }
     if let Some(f) = &s.force {
-        println!(
-            "  transmitted force over {:.1} s at {} Hz: {:.1} N RMS; as the paper's apparent stiffness (force / X): {:.2} kN/mm RMS, {:.3} kN/mm fundamental; spring alone {:.1} kN/mm: reduction x{:.2} RMS, x{:.0} fundamental",
-            f.measured_s,
-            f.freq_hz,
-            f.net.net_force_rms_n,
-            f.net.apparent_stiffness_rms_kn_per_mm,
-            f.net.apparent_stiffness_fundamental_kn_per_mm,
-            f.net.spring_stiffness_kn_per_mm,
-            f.net.rms_reduction,
-            f.net.fundamental_reduction
-        );
+        println!("  {}", f.line());
     }
 }
 
