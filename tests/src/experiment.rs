@@ -2,19 +2,19 @@
 //! bridge, plant and controller as separate processes: lock-step by default (reproducible), or
 //! in real time.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use bridge::summary::PeriodRecord;
 use controller::{AdaptiveConfig, Mode};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use nalgebra::Complex;
 use serde::Serialize;
 
 pub use bridge::results::{ActiveRecord, ActiveReport, Agreement, PassiveRecord, TrackReport};
 
 use crate::session::{self, ControllerSpec, Launch, RunSummary};
+use crate::terminal::progress;
 
 /// What every experiment shares.
 #[derive(Debug, Clone)]
@@ -44,19 +44,6 @@ pub struct ExperimentSpec {
     pub controller_cmd: Option<String>,
     /// A fault scenario the plant injects in every run (`plant run --faults`).
     pub faults: Option<PathBuf>,
-}
-
-/// The experiments' progress on a terminal, nothing otherwise.
-pub fn progress(len: u64, what: &str) -> ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new(len);
-    if let Ok(style) = ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {msg}") {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_prefix(what.to_string());
-    bar
 }
 
 /// One run of an experiment: `step` is a frequency step (to Hz, at s).

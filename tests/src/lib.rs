@@ -8,14 +8,13 @@
 //!   joined.
 //! - [`experiment`]: `hil experiment`, the paper's experiments through the bridge.
 //! - [`stress`]: `hil stress`, the loop at several rates against same-run baselines.
-//! - [`baseline`]: those baselines, bare iceoryx2 and raw shared memory.
 //! - [`chaos`]: `hil chaos`, the loop under seeded faults with its invariants checked.
 //! - [`margin`]: `hil margin`, one injected fault swept against the controller under test.
 //! - [`relay`]: `hil relay`, the loop carried between two domains (two hosts) over Zenoh.
 //! - [`reference`]: the same plant and controller code in one process, for the lock-step check.
 //! - [`launch`]: the workspace's binaries as child processes.
+//! - [`terminal`]: the sweeps' progress bars.
 
-pub mod baseline;
 pub mod chaos;
 pub mod cli;
 pub mod cmd;
@@ -27,3 +26,4 @@ pub mod relay;
 pub mod session;
 pub mod spec;
 pub mod stress;
+pub mod terminal;

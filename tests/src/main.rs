@@ -6,9 +6,9 @@ use std::process::ExitCode;
 use anyhow::Result;
 use bridge::Namespace;
 use bridge::sample::{Command, SensorSample};
-use hil::baseline::{self, iceoryx2::Iceoryx2Side, raw::RawSide};
 use hil::cli::{Cli, Command as Sub, Transport};
 use hil::cmd;
+use hil::stress::baseline::{self, iceoryx2::Iceoryx2Side, raw::RawSide};
 
 fn main() -> ExitCode {
     let (cli, matches): (Cli, _) = bridge::cli::parse_with_matches("hil");

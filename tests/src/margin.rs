@@ -23,8 +23,8 @@ use plant::sim::{self, SimSpec};
 
 pub use bridge::results::{DelayTheory, MarginPoint, MarginReport};
 
-use crate::experiment::progress;
 use crate::session::{self, ControllerSpec, Launch, RunSummary};
+use crate::terminal::progress;
 
 /// The fault dimension swept.
 #[derive(Debug, Clone, PartialEq)]

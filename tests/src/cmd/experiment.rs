@@ -105,7 +105,7 @@ fn active(
 ) -> Result<serde_json::Value> {
     check_freqs(freqs, a.rate_hz)?;
     let per_point = if method == Method::Both { 2 } else { 1 };
-    let bar = experiment::progress((freqs.len() * per_point) as u64, "active");
+    let bar = crate::terminal::progress((freqs.len() * per_point) as u64, "active");
     let mut records = Vec::new();
     for &f in freqs {
         if method != Method::Adaptive {

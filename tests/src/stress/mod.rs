@@ -7,6 +7,7 @@
 //! - [`viz_windows`]: what viz costs the loop, in one run with viz attached and detached.
 //! - [`report`]: the table it prints.
 
+pub mod baseline;
 mod report;
 mod statistics;
 mod trials;

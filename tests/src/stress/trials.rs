@@ -8,10 +8,10 @@ use bridge::latency::Percentiles;
 use bridge::{Command, Namespace, SensorSample};
 use clap::ValueEnum;
 
+use super::baseline as pingpong;
+use super::baseline::iceoryx2::Iceoryx2Side;
+use super::baseline::raw::RawSide;
 use super::{Machine, StressRow, StressSpec};
-use crate::baseline;
-use crate::baseline::iceoryx2::Iceoryx2Side;
-use crate::baseline::raw::RawSide;
 use crate::cli::{self, Transport};
 use crate::launch::Proc;
 use crate::session::{self, ControllerSpec, Launch, RelayLink};
@@ -70,8 +70,8 @@ pub(super) fn baseline(transport: Transport, rate_hz: f64, spec: &StressSpec, ta
     let ticks = (spec.duration_s * rate_hz).round() as u64;
     let timeout = 20_000_000_000;
     let report = match transport {
-        Transport::Raw => baseline::ping(&mut RawSide::open(&ns, true, timeout)?, rate_hz, ticks, timeout)?,
-        Transport::Iceoryx2 => baseline::ping(
+        Transport::Raw => pingpong::ping(&mut RawSide::open(&ns, true, timeout)?, rate_hz, ticks, timeout)?,
+        Transport::Iceoryx2 => pingpong::ping(
             &mut Iceoryx2Side::<SensorSample, Command>::open(&ns, "ping", "ping", "pong")?,
             rate_hz,
             ticks,
@@ -101,7 +101,7 @@ pub(super) fn back_to_back(steps: u64, spec: &StressSpec) -> Result<f64> {
     let mut ponger = ponger(Transport::Iceoryx2, &ns, &spec.dir.join("pong-back-to-back.log"))?;
     let timeout = 20_000_000_000;
     let mut side = Iceoryx2Side::<SensorSample, Command>::open(&ns, "ping", "ping", "pong")?;
-    let rate = baseline::ping_back_to_back(&mut side, steps, timeout)?;
+    let rate = pingpong::ping_back_to_back(&mut side, steps, timeout)?;
     if ponger.wait_timeout(Duration::from_secs(5))?.is_none() {
         ponger.stop(Duration::from_secs(1))?;
     }
