@@ -21,7 +21,7 @@ pub struct LatencyHistogram {
 }
 
 /// Percentiles of a histogram, ns.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[allow(missing_docs)] // the names are the percentiles
 pub struct Percentiles {
     pub count: u64,

@@ -9,7 +9,7 @@ use std::fmt;
 use crate::clock;
 
 /// The wait strategy of a loop (`--wait spin|block|hybrid` on every command line).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum WaitMode {

@@ -7,7 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 /// One point of the passive sweep (Figure 20).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PassiveRecord {
     /// Excitation frequency, Hz.
     pub freq_hz: f64,
@@ -29,7 +29,7 @@ pub struct PassiveRecord {
 }
 
 /// One point of the active experiment (Figure 21, Table 4).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ActiveRecord {
     /// Excitation frequency, Hz.
     pub freq_hz: f64,
@@ -61,7 +61,7 @@ pub struct ActiveRecord {
 }
 
 /// The search against the controller under test (adaptive, or the user's) at one frequency.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Agreement {
     /// Excitation frequency, Hz.
     pub freq_hz: f64,
@@ -76,7 +76,7 @@ pub struct Agreement {
 }
 
 /// The tracking experiment's result.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TrackReport {
     /// What tracked the step: `adaptive` (ours) or `controller-cmd` (the user's command; empty
     /// in an older file).
@@ -107,7 +107,7 @@ pub struct TrackReport {
 }
 
 /// One value of the sweep.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct MarginPoint {
     /// The swept value.
     pub value: f64,
@@ -127,7 +127,7 @@ pub struct MarginPoint {
 }
 
 /// The sweep's result (`margin.json`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct MarginReport {
     /// `delay_ms`, `jitter_ms`, `drop` or `noise`.
     pub dimension: String,
@@ -160,7 +160,7 @@ pub struct MarginReport {
 
 /// The delay margin the update law predicts (module docs), from the secondary path measured on
 /// the model in process at the run's operating point.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct DelayTheory {
     /// |Ĝ|, the controller's estimate held (identification 0), N/(N·m).
     pub path_model_amplitude: f64,
@@ -184,7 +184,7 @@ pub struct DelayTheory {
 
 /// `hil experiment active`'s file: every record, and the search against the controller under
 /// test at each frequency both ran at.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ActiveReport {
     /// The records, search and controller under test.
     pub records: Vec<ActiveRecord>,

@@ -79,7 +79,7 @@ fn pin(cpu: usize) -> Result<(), RtError> {
 }
 
 /// How an observer (viz) shares the CPU with the loop (`--priority` of viz, `--viz-priority` of hil).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum ObserverPriority {

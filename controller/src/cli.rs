@@ -121,7 +121,9 @@ impl RunnerArgs {
 }
 
 /// A mode's name on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum ModeName {
     /// A constant torque (--mean-torque-nm).
@@ -134,7 +136,7 @@ pub enum ModeName {
 }
 
 /// The controller's mode and its numbers (a section of a run's spec: an unknown key is refused).
-#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ModeArgs {
     /// The controller mode (default: passive for `controller run`, adaptive for `hil`).

@@ -171,7 +171,7 @@ pub fn within_stroke(amplitude_mm: f64, params: &Params) -> Result<()> {
 
 /// A fault scenario file, and the common cases as flags: each flag sets its key of the scenario
 /// (of an empty one without `--faults`).
-#[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FaultArgs {
     /// Inject the faults of this scenario file (TOML; README, "Injected faults"): delays, jitter

@@ -20,7 +20,7 @@ use crate::cli::endpoint;
 use crate::session::{ControllerSpec, Launch, RelayLink};
 
 /// What carries a run's loop.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum LoopTransport {
     /// One iceoryx2 domain: shared memory.
@@ -30,7 +30,7 @@ pub enum LoopTransport {
 }
 
 /// Where viz sends what it sees.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
 pub enum VizSink {
     /// recording.rrd in the run folder.
@@ -62,7 +62,7 @@ pub struct RunCommand {
 
 /// One run: everything `hil run`'s flags say, as one serde value (`[controller]`,
 /// `[placement]` and `[injected_faults]` are its sections in TOML).
-#[derive(Debug, Clone, PartialEq, clap::Args, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, clap::Args, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RunSpec {
     /// Plant run time, s.
@@ -138,7 +138,7 @@ pub struct RunSpec {
 }
 
 /// Where the loop's processes and viz run, for `hil run` and `hil stress`.
-#[derive(Debug, Clone, PartialEq, clap::Args, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, clap::Args, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Placement {
     /// viz's CPU priority: normal (it works in the loop's gap between ticks), nice, or idle

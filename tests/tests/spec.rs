@@ -88,3 +88,32 @@ fn an_unknown_key_or_a_value_out_of_range_in_a_spec_is_one_line_naming_it() {
     let (code, out) = hil(&["run", "--spec", dir.join("none.toml").to_str().unwrap()]);
     assert!(code == 2 && out.trim().lines().count() == 1 && out.contains("none.toml"), "{out}");
 }
+
+/// The top-level keys of `file` against its schema: every key written is the schema's, every
+/// key the schema requires is written.
+fn agrees(file: &std::path::Path, schema: &std::path::Path) {
+    let (v, s) = (json(file), json(schema));
+    let written: Vec<&String> = v.as_object().unwrap().keys().collect();
+    let known = s["properties"].as_object().unwrap();
+    let unknown: Vec<&&String> = written.iter().filter(|k| !known.contains_key(k.as_str())).collect();
+    assert!(unknown.is_empty(), "{}: keys not in {}: {unknown:?}", file.display(), schema.display());
+    for r in s["required"].as_array().into_iter().flatten() {
+        assert!(v.get(r.as_str().unwrap()).is_some(), "{}: required {r} missing", file.display());
+    }
+}
+
+#[test]
+fn the_files_a_run_writes_agree_with_the_schemas_hil_schema_writes() {
+    let dir = scratch("spec-schema");
+    let schemas = dir.join("schemas");
+    let (code, text) = hil(&["schema", "--out", schemas.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}");
+    let run = dir.join("run");
+    let (code, text) = hil(&["run", "--lockstep", "--duration-s", "0.5", "--out", run.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}");
+    for name in ["summary", "plant", "controller", "viz"] {
+        agrees(&run.join(format!("{name}.json")), &schemas.join(format!("{name}.schema.json")));
+    }
+    let spec = json(&schemas.join("run-spec.schema.json"));
+    assert!(spec["properties"]["controller"].is_object() && spec["additionalProperties"] == false, "{spec}");
+}

@@ -27,6 +27,16 @@ impl From<Domain> for String {
     }
 }
 
+impl schemars::JsonSchema for Domain {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Domain".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({ "type": "string", "pattern": "^[A-Za-z0-9-]{0,32}$" })
+    }
+}
+
 impl Domain {
     /// Most characters of a domain name.
     pub const MAX_LEN: usize = 32;

@@ -125,6 +125,16 @@ impl From<Namespace> for String {
     }
 }
 
+impl schemars::JsonSchema for Namespace {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Namespace".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({ "type": "string", "pattern": "^[A-Za-z0-9_-]{1,64}$" })
+    }
+}
+
 impl Namespace {
     /// Checks a namespace.
     pub fn new(name: &str) -> Result<Self, BridgeError> {

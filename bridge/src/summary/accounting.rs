@@ -9,7 +9,7 @@ use super::{ControllerSummary, PlantSummary, VizSummary};
 /// `cycles = on_time + deadline_misses`, `commands_received = on_time + late + rejected + duplicate`,
 /// `samples_sent + withheld = controller received + lost + before_join`, `commands_sent = plant
 /// received + lost`.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Accounting {
     /// Samples the plant sent.
     pub samples_sent: u64,

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use crate::latency::Percentiles;
 
 /// The controller's latency figures, ns.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ControllerLatency {
     /// Sample receive to command send.
     pub compute: Percentiles,
@@ -15,7 +15,7 @@ pub struct ControllerLatency {
 
 /// What `controller run` writes (and any controller built on its runner; a controller of the
 /// user's own may leave fields out: they read as 0).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default)]
 pub struct ControllerSummary {
     /// Namespace of the services.

@@ -7,7 +7,7 @@ use super::accounting::sum;
 use crate::latency::Percentiles;
 
 /// The plant's latency figures, ns.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PlantLatency {
     /// From a sample's scheduled tick time to the arrival of the command answering it (on time
     /// or late): stalls of either side show here, nothing is left out (no coordinated omission).
@@ -30,7 +30,7 @@ pub struct PlantLatency {
 
 /// What the injected faults did (`plant run --faults`): every count is the injection's, none is
 /// the transport's (`lost_commands`, `deadline_misses` and `late_commands` stay the bridge's own).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default)]
 pub struct FaultSummary {
     /// The scenario file.
@@ -50,7 +50,7 @@ pub struct FaultSummary {
 /// The injected command path's counts. Every command that entered is delivered, superseded,
 /// dropped or still in flight at the end: `entered - dropped - burst_dropped + duplicated =
 /// delivered + superseded + in_flight`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default)]
 pub struct CommandFaultCounts {
     /// The fixed delay, ticks.
@@ -133,7 +133,7 @@ impl CommandFaultCounts {
 }
 
 /// One sensor channel's injected faults' counts.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default)]
 pub struct SensorFaultCounts {
     /// The channel (as `Channels::NAMES`).
@@ -150,7 +150,7 @@ pub struct SensorFaultCounts {
 
 /// The paper's figures of the net transmitted force F_Ne over whole periods (Section 5), one
 /// definition for the real-time run ([`ForceSummary`]) and the in-process simulation.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct NetForce {
     /// √2·RMS(F_Ne − mean)/X, kN/mm.
     pub apparent_stiffness_rms_kn_per_mm: f64,
@@ -171,7 +171,7 @@ pub struct NetForce {
 }
 
 /// The transmitted force over the run (after settling), the paper's measures.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ForceSummary {
     /// Excitation frequency, Hz.
     pub freq_hz: f64,
@@ -210,7 +210,7 @@ impl ForceSummary {
 }
 
 /// What `plant run` writes.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PlantSummary {
     /// Namespace of the services.
     pub namespace: String,

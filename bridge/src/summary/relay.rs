@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use crate::latency::Percentiles;
 
 /// What `hil relay` writes: what it carried each way, what it dropped and why, and the link.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default)]
 pub struct RelaySummary {
     /// Namespace of the services.
@@ -43,7 +43,7 @@ pub struct RelaySummary {
 
 /// One direction of a relay. Every message it took is forwarded or dropped for one reason:
 /// `received = forwarded + dropped_no_peer + send_errors + malformed`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default)]
 pub struct RelayDirection {
     /// The type carried, with its layout version.

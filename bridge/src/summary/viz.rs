@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 /// What `viz` writes: what the live view received and did.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct VizSummary {
     /// Sensor samples received.
     pub samples_received: u64,

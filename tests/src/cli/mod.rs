@@ -54,6 +54,13 @@ pub enum Command {
     /// (internal) Burn one CPU for a while.
     #[command(name = BURN, hide = true)]
     Burn(BurnArgs),
+    /// Write the JSON Schema of every file the bench writes (summary.json, the processes'
+    /// summaries, the experiments' and margin's results, the run spec) into a folder.
+    Schema {
+        /// The folder.
+        #[arg(long, default_value = "schemas")]
+        out: PathBuf,
+    },
     /// List the live services and nodes of a namespace in a domain (`--domain`).
     Services {
         /// Namespace to list.

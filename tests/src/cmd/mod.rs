@@ -6,5 +6,6 @@ pub mod experiment;
 pub mod margin;
 pub mod relay;
 pub mod run;
+pub mod schema;
 pub mod services;
 pub mod stress;

@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::{ControllerSpec, Launch};
 
 /// The run's summary (`summary.json`).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct RunSummary {
     /// Run folder.
     pub dir: String,

@@ -1,0 +1,38 @@
+//! `hil schema`: the JSON Schema of every file the bench writes and reads back, for the people
+//! who script against them: generated from the serde types that write them, so that the schema
+//! and the files cannot disagree.
+
+use std::path::Path;
+
+use anyhow::Result;
+use bridge::results::{ActiveReport, MarginReport, PassiveRecord, TrackReport};
+use bridge::summary::{ControllerSummary, PlantSummary, RelaySummary, VizSummary};
+
+use crate::session::RunSummary;
+use crate::spec::RunSpec;
+
+/// Each file's name and its schema, by the type that writes it.
+pub fn schemas() -> Vec<(&'static str, schemars::Schema)> {
+    vec![
+        ("summary.json", schemars::schema_for!(RunSummary)),
+        ("plant.json", schemars::schema_for!(PlantSummary)),
+        ("controller.json", schemars::schema_for!(ControllerSummary)),
+        ("viz.json", schemars::schema_for!(VizSummary)),
+        ("relay.json", schemars::schema_for!(RelaySummary)),
+        ("passive.json", schemars::schema_for!(Vec<PassiveRecord>)),
+        ("active.json", schemars::schema_for!(ActiveReport)),
+        ("track.json", schemars::schema_for!(TrackReport)),
+        ("margin.json", schemars::schema_for!(MarginReport)),
+        ("run-spec", schemars::schema_for!(RunSpec)),
+    ]
+}
+
+/// Writes `<file>.schema.json` for each into `out`.
+pub fn main(out: &Path) -> Result<()> {
+    for (file, schema) in schemas() {
+        let path = out.join(format!("{}.schema.json", file.trim_end_matches(".json")));
+        bridge::files::write_json(&path, &schema)?;
+        println!("{}", path.display());
+    }
+    Ok(())
+}
