@@ -114,6 +114,10 @@ fn the_files_a_run_writes_agree_with_the_schemas_hil_schema_writes() {
     for name in ["summary", "plant", "controller", "viz"] {
         agrees(&run.join(format!("{name}.json")), &schemas.join(format!("{name}.schema.json")));
     }
+    let stress = dir.join("stress");
+    let (code, text) = hil(&["stress", "--rates", "1000", "--duration-s", "0.5", "--out", stress.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}");
+    agrees(&stress.join("stress.json"), &schemas.join("stress.schema.json"));
     let spec = json(&schemas.join("run-spec.schema.json"));
     assert!(spec["properties"]["controller"].is_object() && spec["additionalProperties"] == false, "{spec}");
 }

@@ -44,7 +44,7 @@ pub struct ChaosSpec {
 }
 
 /// One invariant that did not hold.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct Failure {
     /// Round, from 0.
     pub round: usize,
@@ -57,7 +57,7 @@ pub struct Failure {
 }
 
 /// One round, as the report lists it.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct RoundReport {
     /// Round, from 0.
     pub round: usize,
@@ -76,7 +76,7 @@ pub struct RoundReport {
 }
 
 /// What `hil chaos` reports (`chaos.json`).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct ChaosReport {
     /// Rounds run.
     pub rounds: usize,

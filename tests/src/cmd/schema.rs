@@ -23,6 +23,8 @@ pub fn schemas() -> Vec<(&'static str, schemars::Schema)> {
         ("active.json", schemars::schema_for!(ActiveReport)),
         ("track.json", schemars::schema_for!(TrackReport)),
         ("margin.json", schemars::schema_for!(MarginReport)),
+        ("chaos.json", schemars::schema_for!(crate::chaos::ChaosReport)),
+        ("stress.json", schemars::schema_for!(crate::stress::StressReport)),
         ("run-spec", schemars::schema_for!(RunSpec)),
     ]
 }

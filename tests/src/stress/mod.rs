@@ -70,7 +70,7 @@ pub struct StressSpec {
 }
 
 /// One measurement.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct StressRow {
     /// Tick rate, Hz.
     pub rate_hz: f64,
@@ -94,7 +94,7 @@ pub struct StressRow {
 }
 
 /// The bridge against the baselines at one rate.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct Ratios {
     /// Tick rate, Hz.
     pub rate_hz: f64,
@@ -109,7 +109,7 @@ pub struct Ratios {
 }
 
 /// The machine the figures were measured on.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct Machine {
     /// CPUs available.
     pub cpus: usize,
@@ -120,7 +120,7 @@ pub struct Machine {
 }
 
 /// What `hil stress` reports.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct StressReport {
     /// The machine.
     pub machine: Machine,

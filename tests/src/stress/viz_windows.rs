@@ -20,7 +20,7 @@ use crate::session;
 /// on, off, ...), and the ticks of the first [`VIZ_SETTLE_S`] after each attach or detach are
 /// left out of both. The off windows split into two halves (alternate ones) give the same
 /// ratios for two sets of windows that differ in nothing: the noise floor of the measurement.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct VizEffect {
     /// Tick rate, Hz.
     pub rate_hz: f64,
