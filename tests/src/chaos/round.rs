@@ -5,14 +5,14 @@ use std::path::{Path, PathBuf};
 use std::process::ExitStatus;
 use std::time::Duration;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use bridge::Namespace;
 
 use super::faults::{self, Fault, Hostile};
 use super::watch::{WatchReport, Watcher};
 use super::{ChaosSpec, Rng};
 use crate::launch::Proc;
-use crate::session::{self, ControllerSpec, Launch};
+use crate::session::{self, ControllerSpec, Launch, Running};
 use controller::realtime::OnPlantEnd;
 
 /// The torque the plant holds while the controller is away, N·m (not the preload our
@@ -114,13 +114,6 @@ pub fn run_spec(spec: &ChaosSpec, dir: &Path, duration_s: f64) -> Result<Launch>
     Ok(run)
 }
 
-/// The processes of a round, by role.
-struct Procs {
-    plant: Proc,
-    controller: Proc,
-    viz: Proc,
-}
-
 /// Runs one round.
 pub fn run(spec: &ChaosSpec, plan: &Plan) -> Result<Outcome> {
     std::fs::create_dir_all(&plan.dir).with_context(|| format!("creating {}", plan.dir.display()))?;
@@ -131,10 +124,10 @@ pub fn run(spec: &ChaosSpec, plan: &Plan) -> Result<Outcome> {
     }
     let watcher = Watcher::start(&ns, SAFE_TORQUE_NM, COMMAND_LIMIT_NM)?;
     let rs = run_spec(spec, &plan.dir, spec.round_s)?;
-    let viz = session::start_viz(&rs)?.context("viz was not asked for")?;
-    let controller = session::start_controller(&rs, OnPlantEnd::Wait)?;
-    let plant = session::start_plant(&rs)?;
-    let mut procs = Procs { plant, controller, viz };
+    let mut procs = session::start_with(&rs, OnPlantEnd::Wait)?;
+    if procs.viz.is_none() {
+        bail!("a chaos round runs viz");
+    }
     if !watcher.wait_for_samples(Duration::from_secs(30)) {
         out.error = Some(format!("the run never started; see {}", plan.dir.display()));
     } else {
@@ -168,7 +161,7 @@ fn controller_expect(spec: &ChaosSpec) -> Expect {
 }
 
 /// Applies the round's fault to the running loop.
-fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Procs, out: &mut Outcome) -> Result<()> {
+fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Running<'_>, out: &mut Outcome) -> Result<()> {
     let away = Duration::from_secs_f64(plan.away_s);
     let pause = |p: &Proc| {
         p.signal(libc::SIGSTOP);
@@ -179,8 +172,8 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Procs, out: 
     match plan.fault {
         Fault::StopPlant => pause(&procs.plant),
         Fault::StopController => pause(&procs.controller),
-        Fault::StopViz => pause(&procs.viz),
-        Fault::KillViz => procs.viz.signal(libc::SIGKILL),
+        Fault::StopViz => procs.viz.iter().for_each(pause),
+        Fault::KillViz => procs.viz.iter().for_each(|v| v.signal(libc::SIGKILL)),
         Fault::KillPlant | Fault::RestartPlant => {
             let (sig, expect) = if plan.fault == Fault::KillPlant {
                 (libc::SIGKILL, Expect::Killed)
@@ -190,9 +183,7 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Procs, out: 
             procs.plant.signal(sig);
             let status = procs.plant.wait_timeout(Duration::from_secs(10))?;
             out.exits.push(Exited { role: "plant".into(), status, expect, log: plan.dir.join("plant.log") });
-            std::fs::create_dir_all(&restart_dir)?;
-            let rs = run_spec(spec, &restart_dir, plan.restart_s(spec))?;
-            procs.plant = session::start_plant(&rs)?;
+            procs.restart_plant(&run_spec(spec, &restart_dir, plan.restart_s(spec))?)?;
         }
         Fault::KillController | Fault::RestartController | Fault::HostileCommands => {
             let (sig, expect) = if plan.fault == Fault::KillController {
@@ -209,9 +200,7 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Procs, out: 
             } else {
                 std::thread::sleep(away);
             }
-            std::fs::create_dir_all(&restart_dir)?;
-            let rs = run_spec(spec, &restart_dir, spec.round_s)?;
-            procs.controller = session::start_controller(&rs, OnPlantEnd::Wait)?;
+            procs.restart_controller(&run_spec(spec, &restart_dir, spec.round_s)?, OnPlantEnd::Wait)?;
         }
         Fault::SecondController => {
             let dir = plan.dir.join("second");
@@ -237,7 +226,7 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Procs, out: 
 }
 
 /// Waits for the plant, then stops the controller and viz; records how each ended.
-fn end(spec: &ChaosSpec, plan: &Plan, mut procs: Procs, out: &mut Outcome) -> Result<()> {
+fn end(spec: &ChaosSpec, plan: &Plan, mut procs: Running<'_>, out: &mut Outcome) -> Result<()> {
     let replaced_plant = plan.fault.replaces_plant() && out.error.is_none();
     let replaced_controller = plan.fault.replaces_controller() && out.error.is_none();
     let prefix = |replaced: bool| if replaced { "restart/" } else { "" };
@@ -251,10 +240,11 @@ fn end(spec: &ChaosSpec, plan: &Plan, mut procs: Procs, out: &mut Outcome) -> Re
     let status = wait_or_stop(&mut procs.controller, Duration::from_secs(10))?;
     let role = format!("{controller_role}controller");
     out.exits.push(Exited { log: log(&role), role, status, expect: controller_expect(spec) });
+    let Some(viz) = procs.viz.as_mut() else { bail!("a chaos round runs viz") };
     if plan.fault != Fault::KillViz {
-        procs.viz.terminate();
+        viz.terminate();
     }
-    let status = wait_or_stop(&mut procs.viz, Duration::from_secs(30))?;
+    let status = wait_or_stop(viz, Duration::from_secs(30))?;
     let expect = if plan.fault == Fault::KillViz { Expect::Killed } else { Expect::Clean };
     out.exits.push(Exited { role: "viz".into(), status, expect, log: log("viz") });
     Ok(())

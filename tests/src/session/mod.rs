@@ -108,23 +108,32 @@ pub fn run(spec: &Launch) -> Result<RunSummary> {
     start(spec)?.finish()
 }
 
-/// A run whose processes are going.
+/// A run whose processes are going, by role.
 pub struct Running<'a> {
     spec: &'a Launch,
-    viz: Option<Proc>,
+    /// viz, when the launch has it.
+    pub viz: Option<Proc>,
     /// The relays of a relayed run: the plant's, then the controller's.
     relays: Vec<Proc>,
-    controller: Proc,
-    plant: Proc,
+    /// The controller.
+    pub controller: Proc,
+    /// The plant.
+    pub plant: Proc,
 }
 
 /// Starts viz (if asked), the controller and the plant; [`Running::finish`] collects them.
 pub fn start(spec: &Launch) -> Result<Running<'_>> {
+    start_with(spec, OnPlantEnd::Exit)
+}
+
+/// [`start`], the controller doing `on_plant_end` at each plant's end of run (`wait`: a run
+/// whose plant is restarted, as `hil chaos` does).
+pub fn start_with(spec: &Launch, on_plant_end: OnPlantEnd) -> Result<Running<'_>> {
     std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
     // viz first, so that it sees the run from its first sample; nobody waits for it after that.
     let viz = start_viz(spec)?;
     let relays = start_relays(spec)?;
-    let controller = start_controller(spec, OnPlantEnd::Exit)?;
+    let controller = start_controller(spec, on_plant_end)?;
     let plant = start_plant(spec)?;
     Ok(Running { spec, viz, relays, controller, plant })
 }
@@ -158,6 +167,20 @@ fn wait_or_stop(p: &mut Proc, timeout: Duration, grace: Duration) -> Result<std:
 }
 
 impl Running<'_> {
+    /// A new plant of `launch` (its folder, its run time) in place of the one that ended.
+    pub fn restart_plant(&mut self, launch: &Launch) -> Result<()> {
+        std::fs::create_dir_all(&launch.dir).with_context(|| format!("creating {}", launch.dir.display()))?;
+        self.plant = start_plant(launch)?;
+        Ok(())
+    }
+
+    /// A new controller of `launch` in place of the one that ended.
+    pub fn restart_controller(&mut self, launch: &Launch, on_plant_end: OnPlantEnd) -> Result<()> {
+        std::fs::create_dir_all(&launch.dir).with_context(|| format!("creating {}", launch.dir.display()))?;
+        self.controller = start_controller(launch, on_plant_end)?;
+        Ok(())
+    }
+
     /// Whether the plant is still running.
     pub fn plant_running(&mut self) -> bool {
         matches!(self.plant.child.try_wait(), Ok(None))
