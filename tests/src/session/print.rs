@@ -83,7 +83,7 @@ fn print_outcome(s: &RunSummary) {
     }
     if s.deadline_misses > 0 && !s.lockstep {
         println!(
-            "  deadline misses are the host's timing as much as the loop's: compare {} with this machine's in tests/MEASUREMENTS.md (\"Wait modes\") or measure it beside bare iceoryx2 with `hil stress --baseline`",
+            "  deadline misses are the host's timing as much as the loop's: compare {} with this machine's in tests/MEASUREMENTS.md (\"The default run\", \"Wait modes\") or measure it beside bare iceoryx2 with `hil stress --baseline`",
             s.wait
         );
     }
