@@ -13,7 +13,8 @@ use serde::Serialize;
 
 pub use bridge::results::{ActiveRecord, ActiveReport, Agreement, PassiveRecord, TrackReport};
 
-use crate::session::{self, ControllerSpec, Launch, RunSummary};
+use crate::session::{self, ControllerSpec, RunSummary};
+use crate::spec::RunSpec;
 use crate::terminal::progress;
 
 /// What every experiment shares.
@@ -56,13 +57,12 @@ fn point(
     step: Option<(f64, f64)>,
 ) -> Result<RunSummary> {
     let namespace = format!("exp-{}-{}", std::process::id(), tag.replace('.', "_"));
-    let mut run = Launch::new(&namespace, spec.dir.join(tag), controller)?;
-    let p = &mut run.plant;
-    (p.rate_hz, p.duration_s, p.settle_s, p.loop_args.wait) = (spec.rate_hz, duration_s, settle_s, spec.wait);
-    (p.freq_hz, p.amplitude_mm, p.lockstep) = (freq_hz, spec.amplitude_mm, !spec.realtime);
-    (p.config, p.faults.faults) = (spec.config.clone(), spec.faults.clone());
-    (p.step_to_hz, p.step_at_s) = (step.map(|s| s.0), step.map(|s| s.1));
-    let s = session::run(&run)?;
+    let mut run = RunSpec::for_sweep(&namespace, spec.dir.join(tag), &controller)?;
+    (run.rate_hz, run.duration_s, run.settle_s, run.wait) = (spec.rate_hz, duration_s, settle_s, spec.wait);
+    (run.freq_hz, run.amplitude_mm, run.lockstep) = (freq_hz, spec.amplitude_mm, !spec.realtime);
+    (run.config, run.faults.faults) = (spec.config.clone(), spec.faults.clone());
+    (run.step_to_hz, run.step_at_s) = (step.map(|s| s.0), step.map(|s| s.1));
+    let s = session::run(&run.prepare()?.launch)?;
     if !s.accounting.accounted {
         bail!("run {} does not account for every sample", s.dir);
     }

@@ -23,7 +23,8 @@ use plant::sim::{self, SimSpec};
 
 pub use bridge::results::{DelayTheory, MarginPoint, MarginReport};
 
-use crate::session::{self, ControllerSpec, Launch, RunSummary};
+use crate::session::{self, ControllerSpec, RunSummary};
+use crate::spec::RunSpec;
 use crate::terminal::progress;
 
 /// The fault dimension swept.
@@ -185,12 +186,11 @@ fn run_one(spec: &MarginSpec, i: usize, value: f64) -> Result<RunSummary> {
         .with_context(|| format!("writing {}", scenario.display()))?;
     let run_s = run_s(spec);
     let settle_s = run_s - f64::from(spec.measure_periods) / spec.freq_hz;
-    let mut run = Launch::new(&format!("margin-{}-{i}", std::process::id()), dir, spec.controller.clone())?;
-    let p = &mut run.plant;
-    (p.rate_hz, p.duration_s, p.settle_s, p.loop_args.wait) = (spec.rate_hz, run_s, settle_s, spec.wait);
-    (p.freq_hz, p.amplitude_mm, p.lockstep) = (spec.freq_hz, spec.amplitude_mm, !spec.realtime);
-    (p.config, p.faults.faults) = (spec.config.clone(), Some(scenario));
-    let s = session::run(&run)?;
+    let mut run = RunSpec::for_sweep(&format!("margin-{}-{i}", std::process::id()), dir, &spec.controller)?;
+    (run.rate_hz, run.duration_s, run.settle_s, run.wait) = (spec.rate_hz, run_s, settle_s, spec.wait);
+    (run.freq_hz, run.amplitude_mm, run.lockstep) = (spec.freq_hz, spec.amplitude_mm, !spec.realtime);
+    (run.config, run.faults.faults) = (spec.config.clone(), Some(scenario));
+    let s = session::run(&run.prepare()?.launch)?;
     if !s.accounting.accounted {
         bail!("run {} does not account for every sample", s.dir);
     }

@@ -93,6 +93,12 @@ pub struct RunSpec {
     /// Excitation amplitude, mm.
     #[arg(long, default_value_t = 0.18, value_parser = positive)]
     pub amplitude_mm: f64,
+    /// Step the excitation frequency to this value (phase-continuous), Hz.
+    #[arg(long, requires = "step_at_s", value_parser = positive)]
+    pub step_to_hz: Option<f64>,
+    /// When the frequency steps, s of simulated time.
+    #[arg(long, requires = "step_to_hz", value_parser = non_negative)]
+    pub step_at_s: Option<f64>,
     /// Lock-step: the plant waits for every command and runs as fast as both processes go; the
     /// result is checked bit for bit against the same code in one process.
     #[arg(long)]
@@ -167,9 +173,39 @@ pub struct Prepared {
 }
 
 impl RunSpec {
+    /// `hil run`'s defaults, as an empty command line gives them.
+    pub fn defaults() -> Result<Self> {
+        Ok(bridge::cli::defaults()?)
+    }
+
+    /// A spec of `hil run`'s defaults in `namespace` and `dir`, driving `controller`, with no viz:
+    /// what an experiment or a sweep sets its numbers on.
+    pub fn for_sweep(namespace: &str, dir: PathBuf, controller: &ControllerSpec) -> Result<Self> {
+        let mut s = Self::defaults()?;
+        (s.namespace, s.out, s.viz) = (Some(Namespace::new(namespace)?), Some(dir), VizSink::None);
+        match controller {
+            ControllerSpec::Ours { mode, cpu } => (s.controller, s.placement.controller_cpu) = (mode.clone(), *cpu),
+            ControllerSpec::Command(cmd) => s.controller_cmd = Some(cmd.clone()),
+        }
+        Ok(s)
+    }
+
+    /// The spec through the flags' own parser: every value checked against its flag's range,
+    /// whichever front door built it (flags, a file, an experiment).
+    pub fn checked(&self) -> Result<RunSpec> {
+        let args = bridge::cli::to_args(self)?;
+        let parsed = <Checked as clap::Parser>::try_parse_from(std::iter::once("hil run".to_string()).chain(args))
+            .map_err(|e| bad_input(anyhow::anyhow!("{}", bridge::cli::one_line(&e.render().to_string()))))?;
+        Ok(parsed.spec)
+    }
+
     /// Checks the spec and turns it into the processes' arguments: what the plant would refuse
     /// is refused here, by the same check, before anything starts (bad input, exit 2).
     pub fn prepare(&self) -> Result<Prepared> {
+        self.checked()?.prepare_checked()
+    }
+
+    fn prepare_checked(&self) -> Result<Prepared> {
         let params = match &self.config {
             Some(p) => plant::Params::load(p).map_err(bad_input)?,
             None => plant::Params::table3(),
@@ -200,6 +236,7 @@ impl RunSpec {
         (p.freq_hz, p.amplitude_mm, p.settle_s, p.lockstep) =
             (self.freq_hz, self.amplitude_mm, self.settle_s, self.lockstep);
         (p.config, p.faults) = (self.config.clone(), self.faults.clone());
+        (p.step_to_hz, p.step_at_s) = (self.step_to_hz, self.step_at_s);
         Ok(p)
     }
 
@@ -291,11 +328,7 @@ pub fn resolve(flags: &RunSpec, file: Option<&Path>, explicit: &[String]) -> Res
         let at = e.path().to_string();
         bad_input(anyhow::anyhow!("{origin}: `{at}`: {}", e.inner()))
     })?;
-    // Through the flags' own parser: every value checked against its range.
-    let args = bridge::cli::to_args(&spec)?;
-    let parsed = <Checked as clap::Parser>::try_parse_from(std::iter::once("hil run".to_string()).chain(args))
-        .map_err(|e| bad_input(anyhow::anyhow!("{origin}: {}", bridge::cli::one_line(&e.render().to_string()))))?;
-    Ok(parsed.spec)
+    spec.checked().map_err(|e| bad_input(anyhow::anyhow!("{origin}: {e:#}")))
 }
 
 /// A spec parsed from flags alone, for [`resolve`]'s check.
@@ -332,6 +365,31 @@ fn take_key(to: &mut serde_json::Value, from: &serde_json::Value, id: &str) {
     for (k, section) in from.iter().filter(|(_, v)| v.is_object()) {
         if let Some(slot) = to.get_mut(k) {
             take_key(slot, section, id);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+
+    /// A spec an experiment builds in code is checked as the flags are: a value out of its
+    /// flag's range is refused naming the flag, a spec in range comes back unchanged.
+    #[test]
+    fn a_spec_built_in_code_is_checked_as_the_flags_are() {
+        let ours = ControllerSpec::ours(&Mode::Passive { torque_nm: 0.0 });
+        let mut s = RunSpec::for_sweep("exp-1", "runs/x".into(), &ours).unwrap();
+        (s.freq_hz, s.step_to_hz, s.step_at_s, s.lockstep) = (17.5, Some(18.0), Some(2.0), true);
+        assert_eq!(s.checked().unwrap(), s);
+        for (bad, flag) in [
+            (RunSpec { rate_hz: 999.0, ..s.clone() }, "--rate-hz"),
+            (RunSpec { duration_s: 1e20, ..s.clone() }, "--duration-s"),
+            (RunSpec { step_at_s: None, ..s.clone() }, "--step-at-s"),
+        ] {
+            let e = format!("{:#}", bad.checked().unwrap_err());
+            assert!(e.contains(flag), "{e}");
         }
     }
 }

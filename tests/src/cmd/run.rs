@@ -19,12 +19,13 @@ pub fn main(cmd: &RunCommand, explicit: &[String]) -> Result<()> {
     }
     bridge::signal::install_termination_handler();
     let Prepared { launch, params, mode } = a.prepare()?;
+    let excitation = launch.plant.excitation();
     let dir = launch.dir.clone();
     let scenario = a.faults.scenario().map_err(bad_input)?;
     let mut summary = session::run(&launch)?;
     summary.spec = Some(a.clone());
     if a.lockstep && a.controller_cmd.is_none() {
-        summary.lockstep_identical = same_as_in_process(&a, &params, mode, scenario.as_ref(), &summary)?;
+        summary.lockstep_identical = same_as_in_process(&a, &params, (excitation, mode), scenario.as_ref(), &summary)?;
     }
     session::print(&summary);
     let path = dir.join("summary.json");
@@ -47,7 +48,7 @@ pub fn main(cmd: &RunCommand, explicit: &[String]) -> Result<()> {
 fn same_as_in_process(
     a: &RunSpec,
     params: &plant::Params,
-    mode: Mode,
+    (excitation, mode): (plant::Excitation, Mode),
     scenario: Option<&(plant::faults::Scenario, String)>,
     summary: &session::RunSummary,
 ) -> Result<Option<bool>> {
@@ -56,7 +57,7 @@ fn same_as_in_process(
         None => None,
     };
     let loop_spec = reference::LoopSpec {
-        excitation: plant::Excitation::Sine { amplitude_m: a.amplitude_mm * 1e-3, freq_hz: a.freq_hz },
+        excitation,
         mode,
         rate_hz: a.rate_hz,
         ticks: summary.cycles,
