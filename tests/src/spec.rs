@@ -114,6 +114,10 @@ pub struct RunSpec {
     /// Settling time before the net force is measured, s.
     #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
     pub settle_s: f64,
+    /// Torque the plant holds when the controller is absent or silent, N·m (default: the mean of
+    /// the recent commands).
+    #[arg(long, allow_negative_numbers = true, value_parser = bridge::cli::finite)]
+    pub safe_torque_nm: Option<f64>,
     /// A TOML parameter file for the plant.
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -236,7 +240,7 @@ impl RunSpec {
         (p.freq_hz, p.amplitude_mm, p.settle_s, p.lockstep) =
             (self.freq_hz, self.amplitude_mm, self.settle_s, self.lockstep);
         (p.config, p.faults) = (self.config.clone(), self.faults.clone());
-        (p.step_to_hz, p.step_at_s) = (self.step_to_hz, self.step_at_s);
+        (p.step_to_hz, p.step_at_s, p.safe_torque_nm) = (self.step_to_hz, self.step_at_s, self.safe_torque_nm);
         Ok(p)
     }
 

@@ -13,6 +13,7 @@ use super::watch::{WatchReport, Watcher};
 use super::{ChaosSpec, Rng};
 use crate::launch::Proc;
 use crate::session::{self, ControllerSpec, Launch, Running};
+use crate::spec::{RunSpec, VizSink};
 use controller::realtime::OnPlantEnd;
 
 /// The torque the plant holds while the controller is away, N·m (not the preload our
@@ -98,20 +99,16 @@ pub struct Outcome {
     pub error: Option<String>,
 }
 
-/// The round's run spec, in `dir`, for `duration_s`.
+/// The round's run, in `dir`, for `duration_s`: a [`RunSpec`] prepared as `hil run`'s are.
 pub fn run_spec(spec: &ChaosSpec, dir: &Path, duration_s: f64) -> Result<Launch> {
     let controller = match &spec.controller_cmd {
         Some(cmd) => ControllerSpec::Command(cmd.clone()),
         None => ControllerSpec::ours(&controller::Mode::Passive { torque_nm: 1.0 }),
     };
-    let mut run = Launch::new(&spec.namespace, dir.to_path_buf(), controller)?;
-    let p = &mut run.plant;
-    (p.rate_hz, p.duration_s, p.loop_args.wait, p.safe_torque_nm) =
-        (spec.rate_hz, duration_s, spec.wait, Some(SAFE_TORQUE_NM));
-    let mut viz = bridge::cli::viz::LiveArgs::defaults()?;
-    viz.sink.save = Some(dir.join("recording.rrd"));
-    run.viz = Some(viz);
-    Ok(run)
+    let mut run = RunSpec::for_sweep(&spec.namespace, dir.to_path_buf(), &controller)?;
+    (run.rate_hz, run.duration_s, run.wait) = (spec.rate_hz, duration_s, spec.wait);
+    (run.safe_torque_nm, run.viz) = (Some(SAFE_TORQUE_NM), VizSink::Save);
+    Ok(run.prepare()?.launch)
 }
 
 /// Runs one round.
