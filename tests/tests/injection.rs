@@ -10,13 +10,14 @@ use std::process::Command;
 
 use common::*;
 
-/// The real-time test runs alone: the others' lock-step runs keep both cores of a small machine
-/// busy, and a real-time loop beside them misses every deadline (nothing would reach the
-/// injected delay it measures). The lock-step tests share the machine.
-static MACHINE: std::sync::RwLock<()> = std::sync::RwLock::new(());
+/// The tests take turns. Each run's plant and controller spin: two runs side by side are four
+/// spinning processes on a small machine's two cores, where a lock-step handoff waits for a
+/// scheduler slice (about 150 steps/s: a 2 s run outlasts hil's budget) and a real-time loop
+/// misses every deadline.
+static MACHINE: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-fn shared() -> std::sync::RwLockReadGuard<'static, ()> {
-    MACHINE.read().unwrap_or_else(std::sync::PoisonError::into_inner)
+fn alone() -> std::sync::MutexGuard<'static, ()> {
+    MACHINE.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// A lock-step `hil run` of `duration_s` at 10 kHz with the scenario `toml`: its summary.
@@ -37,7 +38,7 @@ const SCENARIO: &str = "seed = 5\n[command]\ndelay_ms = 2.0\njitter_ms = 0.5\ndr
 
 #[test]
 fn a_seeded_scenario_gives_the_same_bits_twice_and_another_seed_other_bits() {
-    let _shared = shared();
+    let _alone = alone();
     let dir = scratch("inject-seed");
     let a = run_with(&dir, "a", SCENARIO, "1", &[]);
     let b = run_with(&dir, "b", SCENARIO, "1", &[]);
@@ -59,7 +60,7 @@ fn a_seeded_scenario_gives_the_same_bits_twice_and_another_seed_other_bits() {
 
 #[test]
 fn one_percent_drops_over_1e5_commands_are_the_injections_not_the_transports() {
-    let _shared = shared();
+    let _alone = alone();
     let dir = scratch("inject-drop");
     let s = run_with(&dir, "drop", "seed = 11\n[command]\ndrop = 0.01\n", "10", &["--rate-hz", "10000"]);
     let p = &s["plant"];
@@ -79,7 +80,7 @@ fn one_percent_drops_over_1e5_commands_are_the_injections_not_the_transports() {
 
 #[test]
 fn a_faulty_load_cell_misleads_the_controller_and_an_input_stall_is_withheld_not_lost() {
-    let _shared = shared();
+    let _alone = alone();
     let dir = scratch("inject-sensor");
     // A load cell stuck at 0 N from the start: the controller sees no force and never acts.
     let stuck = run_with(&dir, "stuck", "[sensors.load_cell_force_n]\nstuck_at = 0.0\n", "3", &[]);
@@ -104,7 +105,7 @@ fn a_faulty_load_cell_misleads_the_controller_and_an_input_stall_is_withheld_not
 
 #[test]
 fn a_misspelt_key_or_a_bad_value_exits_2_naming_it() {
-    let _shared = shared();
+    let _alone = alone();
     let dir = scratch("inject-bad");
     let bad = dir.join("bad.toml");
     for (text, named) in [
@@ -129,7 +130,7 @@ fn a_misspelt_key_or_a_bad_value_exits_2_naming_it() {
 
 #[test]
 fn hil_margin_finds_the_delay_margin_the_update_law_predicts_at_two_frequencies() {
-    let _shared = shared();
+    let _alone = alone();
     let dir = scratch("inject-margin");
     for (freq, delays) in [("20", "6,7,8,9,10"), ("10", "17,18,19,20,21")] {
         let json_path = dir.join(format!("margin-{freq}.json"));
@@ -168,7 +169,7 @@ fn hil_margin_finds_the_delay_margin_the_update_law_predicts_at_two_frequencies(
 
 #[test]
 fn on_the_clock_an_added_200_us_is_two_ticks_at_10_khz_kept_apart_from_the_round_trip() {
-    let _alone = MACHINE.write().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let _alone = alone();
     let dir = scratch("inject-realtime");
     let scenario = dir.join("rt.toml");
     std::fs::write(&scenario, "[command]\ndelay_ms = 0.2\n").unwrap();
@@ -201,7 +202,7 @@ fn on_the_clock_an_added_200_us_is_two_ticks_at_10_khz_kept_apart_from_the_round
 
 #[test]
 fn jitter_drawn_from_a_recorded_hgrm_follows_its_distribution() {
-    let _shared = shared();
+    let _alone = alone();
     let dir = scratch("inject-hgrm");
     // A "network" whose latency is uniform from 1 to 2 ms, as an HdrHistogram percentile file.
     let mut h = bridge::latency::LatencyHistogram::new();

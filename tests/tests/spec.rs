@@ -8,6 +8,13 @@ mod common;
 
 use common::*;
 
+/// The tests take turns: two runs side by side are four spinning processes on a small machine's
+/// two cores, where a lock-step handoff waits for a scheduler slice.
+fn alone() -> std::sync::MutexGuard<'static, ()> {
+    static MACHINE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    MACHINE.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 /// The flags of a short lock-step run of ours, not our defaults (a mode, a gain, faults).
 const FLAGS: [&str; 12] = [
     "run",
@@ -26,6 +33,7 @@ const FLAGS: [&str; 12] = [
 
 #[test]
 fn a_printed_spec_runs_the_same_run_bit_for_bit() {
+    let _alone = alone();
     let dir = scratch("spec-same");
     let by_flags = dir.join("flags");
     let (code, text) = hil(&[&FLAGS[..], &["--out", by_flags.to_str().unwrap()]].concat());
@@ -52,6 +60,7 @@ fn a_printed_spec_runs_the_same_run_bit_for_bit() {
 
 #[test]
 fn a_flag_beside_a_spec_overrides_its_key_and_a_key_left_out_takes_its_default() {
+    let _alone = alone();
     let dir = scratch("spec-override");
     let spec = dir.join("s.toml");
     // A partial spec: what it leaves out is the flags' default (3 s, 10 kHz, ...).
@@ -69,6 +78,7 @@ fn a_flag_beside_a_spec_overrides_its_key_and_a_key_left_out_takes_its_default()
 
 #[test]
 fn an_unknown_key_or_a_value_out_of_range_in_a_spec_is_one_line_naming_it() {
+    let _alone = alone();
     let dir = scratch("spec-bad");
     let spec = dir.join("bad.toml");
     for (text, named) in [
@@ -104,6 +114,7 @@ fn agrees(file: &std::path::Path, schema: &std::path::Path) {
 
 #[test]
 fn the_files_a_run_writes_agree_with_the_schemas_hil_schema_writes() {
+    let _alone = alone();
     let dir = scratch("spec-schema");
     let schemas = dir.join("schemas");
     let (code, text) = hil(&["schema", "--out", schemas.to_str().unwrap()]);
