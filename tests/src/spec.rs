@@ -114,6 +114,9 @@ pub struct RunSpec {
     /// Settling time before the net force is measured, s.
     #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
     pub settle_s: f64,
+    /// Also write the plant's tick log (ticks.u32: each tick's round trip) into the run folder.
+    #[arg(long)]
+    pub tick_log: bool,
     /// Torque the plant holds when the controller is absent or silent, N·m (default: the mean of
     /// the recent commands).
     #[arg(long, allow_negative_numbers = true, value_parser = bridge::cli::finite)]
@@ -165,6 +168,9 @@ pub struct Placement {
     #[arg(long)]
     pub viz_cpu: Option<usize>,
 }
+
+/// Relayed runs prepared by this process, for their controllers' domains.
+static RELAYED_RUNS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
 
 /// A spec made ready to run: the processes' arguments, and what the lock-step check needs.
 pub struct Prepared {
@@ -220,7 +226,7 @@ impl RunSpec {
             Some(d) => d.clone(),
             None => crate::launch::fresh_run_dir(Path::new("runs"), "")?,
         };
-        let plant = self.plant_args(&namespace)?;
+        let plant = self.plant_args(&namespace, &dir)?;
         plant.config(&params)?;
         let mode = self.mode(&params)?;
         let controller = match &self.controller_cmd {
@@ -231,9 +237,10 @@ impl RunSpec {
         Ok(Prepared { launch, params, mode })
     }
 
-    /// `plant run`'s flags for this run.
-    fn plant_args(&self, namespace: &str) -> Result<plant::cli::RunArgs> {
+    /// `plant run`'s flags for this run, its files in `dir`.
+    fn plant_args(&self, namespace: &str, dir: &Path) -> Result<plant::cli::RunArgs> {
         let mut p = plant::cli::RunArgs::defaults()?;
+        p.out = Some(dir.to_path_buf());
         p.loop_args.namespace = Namespace::new(namespace)?;
         (p.rate_hz, p.duration_s, p.loop_args.wait, p.loop_args.cpu) =
             (self.rate_hz, self.duration_s, self.wait, self.placement.plant_cpu);
@@ -241,6 +248,7 @@ impl RunSpec {
             (self.freq_hz, self.amplitude_mm, self.settle_s, self.lockstep);
         (p.config, p.faults) = (self.config.clone(), self.faults.clone());
         (p.step_to_hz, p.step_at_s, p.safe_torque_nm) = (self.step_to_hz, self.step_at_s, self.safe_torque_nm);
+        p.tick_log = self.tick_log;
         Ok(p)
     }
 
@@ -295,7 +303,12 @@ impl RunSpec {
         Ok(match self.transport {
             LoopTransport::Local => None,
             LoopTransport::Zenoh => Some(RelayLink {
-                controller_domain: bridge::service::Domain::new(&format!("remote-{}", std::process::id()))?,
+                // A domain of its own for each relayed run of this process (a sweep runs many).
+                controller_domain: bridge::service::Domain::new(&format!(
+                    "remote-{}-{}",
+                    std::process::id(),
+                    RELAYED_RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+                ))?,
                 endpoint: match &self.relay_endpoint {
                     Some(e) => e.clone(),
                     None => crate::relay::link::free_local_endpoint()?,

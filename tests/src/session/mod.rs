@@ -18,7 +18,6 @@ use anyhow::{Context, Result, bail};
 use bridge::Namespace;
 use bridge::cli::viz::LiveArgs;
 use bridge::files::read_json;
-use bridge::pacing::WaitMode;
 use bridge::service::Domain;
 use bridge::summary::{ControllerSummary, PlantSummary};
 use controller::cli::ModeArgs;
@@ -56,9 +55,9 @@ impl ControllerSpec {
     }
 }
 
-/// The processes of one run, each with its own typed arguments: the plant's flags as `plant
-/// run` takes them, the controller, viz, and the relays of a relayed run (a [`crate::spec::RunSpec`]
-/// prepared, or an experiment's, a sweep's or a trial's run).
+/// The processes of one run, each with its own typed arguments: the plant's flags as `plant run`
+/// takes them, the controller, viz, and the relays of a relayed run. Every front door gets one
+/// from [`crate::spec::RunSpec::prepare`].
 #[derive(Debug, Clone)]
 pub struct Launch {
     /// Run folder.
@@ -78,15 +77,6 @@ pub struct Launch {
 }
 
 impl Launch {
-    /// A run in `namespace` and `dir` of `controller` against the plant's defaults (10 kHz, the
-    /// paper's 20 Hz, 0.18 mm), no viz, no relay.
-    pub fn new(namespace: &str, dir: PathBuf, controller: ControllerSpec) -> Result<Self> {
-        let mut plant = plant::cli::RunArgs::defaults()?;
-        plant.loop_args.namespace = Namespace::new(namespace)?;
-        plant.loop_args.wait = WaitMode::Spin;
-        Ok(Self { dir, plant, controller, viz: None, relay: None })
-    }
-
     /// The run's namespace.
     pub fn namespace(&self) -> &Namespace {
         &self.plant.loop_args.namespace

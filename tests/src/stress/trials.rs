@@ -14,7 +14,8 @@ use super::baseline::raw::RawSide;
 use super::{Machine, StressRow, StressSpec};
 use crate::cli::{self, Transport};
 use crate::launch::Proc;
-use crate::session::{self, ControllerSpec, Launch, RelayLink};
+use crate::session::{self, ControllerSpec};
+use crate::spec::{LoopTransport, RunSpec};
 
 pub(super) fn machine() -> Machine {
     let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
@@ -110,18 +111,13 @@ pub(super) fn back_to_back(steps: u64, spec: &StressSpec) -> Result<f64> {
 
 /// The bridge's run of one trial; `relayed`: with the controller in a domain of its own, joined
 /// by two relays over TCP on 127.0.0.1.
-pub(super) fn bridge_spec(rate_hz: f64, spec: &StressSpec, lockstep: bool, relayed: bool, tag: &str) -> Result<Launch> {
-    let relay = match relayed {
-        true => Some(RelayLink {
-            controller_domain: bridge::service::Domain::new(&format!(
-                "stress-{}-{}",
-                std::process::id(),
-                tag.replace('.', "-")
-            ))?,
-            endpoint: crate::relay::link::free_local_endpoint()?,
-        }),
-        false => None,
-    };
+pub(super) fn bridge_spec(
+    rate_hz: f64,
+    spec: &StressSpec,
+    lockstep: bool,
+    relayed: bool,
+    tag: &str,
+) -> Result<RunSpec> {
     let controller = match &spec.controller_cmd {
         Some(cmd) => ControllerSpec::Command(cmd.clone()),
         None => ControllerSpec::Ours {
@@ -130,11 +126,10 @@ pub(super) fn bridge_spec(rate_hz: f64, spec: &StressSpec, lockstep: bool, relay
         },
     };
     let namespace = format!("stress-{}-{}", std::process::id(), tag.replace('.', "_"));
-    let mut run = Launch::new(&namespace, spec.dir.join(format!("bridge-{tag}")), controller)?;
-    let p = &mut run.plant;
-    (p.rate_hz, p.duration_s, p.loop_args.wait) = (rate_hz, spec.duration_s, spec.wait);
-    (p.lockstep, p.loop_args.cpu) = (lockstep, spec.plant_cpu);
-    run.relay = relay;
+    let mut run = RunSpec::for_sweep(&namespace, spec.dir.join(format!("bridge-{tag}")), &controller)?;
+    (run.rate_hz, run.duration_s, run.wait, run.lockstep) = (rate_hz, spec.duration_s, spec.wait, lockstep);
+    run.placement.plant_cpu = spec.plant_cpu;
+    run.transport = if relayed { LoopTransport::Zenoh } else { LoopTransport::Local };
     Ok(run)
 }
 
@@ -150,7 +145,7 @@ pub(super) fn bridge_run(
         (false, false) => format!("{rate_hz}-{trial}"),
         (false, true) => format!("zenoh-{rate_hz}-{trial}"),
     };
-    session::run(&bridge_spec(rate_hz, spec, lockstep, relayed, &tag)?)
+    session::run(&bridge_spec(rate_hz, spec, lockstep, relayed, &tag)?.prepare()?.launch)
 }
 
 /// The element-wise median of trials of one measurement.

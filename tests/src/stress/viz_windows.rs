@@ -62,9 +62,9 @@ pub const VIZ_SETTLE_S: f64 = 1.0;
 pub fn measure_viz_effect(rate_hz: f64, spec: &StressSpec) -> Result<VizEffect> {
     let windows = spec.viz_windows.max(4);
     let tag = format!("{rate_hz}-viz-windows");
-    let mut run_spec = bridge_spec(rate_hz, spec, false, false, &tag)?;
-    run_spec.plant.duration_s = windows as f64 * spec.viz_window_s + 2.0;
-    run_spec.plant.tick_log = true;
+    let mut run = bridge_spec(rate_hz, spec, false, false, &tag)?;
+    (run.duration_s, run.tick_log) = (windows as f64 * spec.viz_window_s + 2.0, true);
+    let run_spec = run.prepare()?.launch;
     let namespace = run_spec.namespace().clone();
     let mut running = session::start(&run_spec)?;
     // The windows start once the controller has subscribed (and the plant's clock with it).
