@@ -80,11 +80,6 @@ fn under_test(spec: &ExperimentSpec, mode: &Mode) -> ControllerSpec {
     }
 }
 
-/// Our controller in `mode` (the search's sine: the paper's procedure, whoever is under test).
-fn ours(mode: &Mode) -> ControllerSpec {
-    ControllerSpec::ours(mode)
-}
-
 /// The method name of the controller under test's records: `ours` (our controller's), or
 /// `controller-cmd`.
 pub fn under_test_name(spec: &ExperimentSpec, ours: &'static str) -> &'static str {
@@ -190,7 +185,8 @@ pub fn active_search(spec: &ExperimentSpec, f: f64, bar: &ProgressBar) -> Result
                 spec,
                 &format!("search-{f}-{n}"),
                 f,
-                ours(&mode),
+                // Our sine, whoever is under test: the search is the paper's procedure.
+                ControllerSpec::ours(&mode),
                 (spec.settle_s + spec.measure_s, spec.settle_s),
                 None,
             )?;

@@ -29,14 +29,7 @@ pub fn main(a: &MarginArgs) -> Result<()> {
         return Err(bad_input(anyhow!("--measure-periods must be below --periods")));
     }
     let mode = a.controller.mode(ModeName::Adaptive, a.freq_hz).map_err(bad_input)?;
-    let (controller, name) = match &a.controller_cmd {
-        Some(cmd) => (ControllerSpec::Command(cmd.clone()), cmd.clone()),
-        None => {
-            let args = ModeArgs::from_mode(&mode);
-            let name = format!("controller run {}", args.to_args()?.join(" "));
-            (ControllerSpec::Ours { mode: args, cpu: None }, name)
-        }
-    };
+    let (controller, name) = under_test(a, &mode)?;
     check_values(&dimension, &values, &base, &params, a.rate_hz)?;
     let dir = match &a.out {
         Some(d) => d.clone(),
@@ -92,6 +85,19 @@ pub fn main(a: &MarginArgs) -> Result<()> {
     }
     println!("results: {}", path.display());
     Ok(())
+}
+
+/// The controller under test and its name in the report: the user's command, or ours in
+/// `mode` (named by its command line).
+fn under_test(a: &MarginArgs, mode: &Mode) -> Result<(ControllerSpec, String)> {
+    Ok(match &a.controller_cmd {
+        Some(cmd) => (ControllerSpec::Command(cmd.clone()), cmd.clone()),
+        None => {
+            let args = ModeArgs::from_mode(mode);
+            let name = format!("controller run {}", args.to_args()?.join(" "));
+            (ControllerSpec::Ours { mode: args, cpu: None }, name)
+        }
+    })
 }
 
 /// Each value's scenario loads as the plant will load it.
