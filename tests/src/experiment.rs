@@ -66,7 +66,7 @@ fn point(
     if !s.accounting.accounted {
         bail!("run {} does not account for every sample", s.dir);
     }
-    if s.force.is_none() {
+    if s.plant.force.is_none() {
         bail!("run {} measured no force (too short?)", s.dir);
     }
     Ok(s)
@@ -95,7 +95,7 @@ pub fn under_test_label(spec: &ExperimentSpec, ours: &str) -> String {
 }
 
 fn force(s: &RunSummary) -> Result<&bridge::summary::ForceSummary> {
-    s.force.as_ref().with_context(|| format!("run {} measured no force", s.dir))
+    s.plant.force.as_ref().with_context(|| format!("run {} measured no force", s.dir))
 }
 
 fn params(spec: &ExperimentSpec) -> Result<plant::Params> {
@@ -127,7 +127,7 @@ pub fn passive(spec: &ExperimentSpec, freqs: &[f64]) -> Result<Vec<PassiveRecord
             apparent_stiffness_rms_kn_per_mm: fs.net.apparent_stiffness_rms_kn_per_mm,
             apparent_stiffness_fundamental_kn_per_mm: fs.net.apparent_stiffness_fundamental_kn_per_mm,
             net_force_rms_n: fs.net.net_force_rms_n,
-            deadline_misses: s.deadline_misses,
+            deadline_misses: s.plant.deadline_misses,
         });
         bar.inc(1);
     }

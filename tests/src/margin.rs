@@ -200,7 +200,7 @@ fn run_one(spec: &MarginSpec, i: usize, value: f64) -> Result<RunSummary> {
 /// A run's figures against the threshold `threshold_n` (N of force fundamental), its
 /// convergence time over windows of `window` periods.
 fn point(s: &RunSummary, value: f64, threshold_n: f64, window: usize) -> Result<MarginPoint> {
-    let Some(f) = &s.force else { bail!("run {} measured no force (too short?)", s.dir) };
+    let Some(f) = &s.plant.force else { bail!("run {} measured no force (too short?)", s.dir) };
     let periods = PeriodRecord::read_csv(&Path::new(&s.dir).join(PeriodRecord::FILE))?;
     let converged = f.net.net_force_fundamental_n < threshold_n;
     let converge_s = converged.then(|| converge_s(&periods, threshold_n, window));

@@ -29,9 +29,9 @@ pub fn main(cmd: &RunCommand, explicit: &[String]) -> Result<()> {
     }
     session::print(&summary);
     let path = dir.join("summary.json");
-    bridge::files::write_json(&path, &summary)?;
+    bridge::files::write_json(&path, &summary.json())?;
     if let Some(p) = &a.json {
-        bridge::files::write_json(p, &summary)?;
+        bridge::files::write_json(p, &summary.json())?;
     }
     println!("  summary: {}", path.display());
     if !summary.accounting.accounted {
@@ -60,7 +60,7 @@ fn same_as_in_process(
         excitation,
         mode,
         rate_hz: a.rate_hz,
-        ticks: summary.cycles,
+        ticks: summary.plant.cycles,
         safe_torque: plant::realtime::SafeTorque::HoldMean,
         faults,
     };

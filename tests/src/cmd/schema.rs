@@ -8,13 +8,13 @@ use anyhow::Result;
 use bridge::results::{ActiveReport, MarginReport, PassiveRecord, TrackReport};
 use bridge::summary::{ControllerSummary, PlantSummary, RelaySummary, VizSummary};
 
-use crate::session::RunSummary;
+use crate::session::SummaryJson;
 use crate::spec::RunSpec;
 
 /// Each file's name and its schema, by the type that writes it.
 pub fn schemas() -> Vec<(&'static str, schemars::Schema)> {
     vec![
-        ("summary.json", schemars::schema_for!(RunSummary)),
+        ("summary.json", schemars::schema_for!(SummaryJson)),
         ("plant.json", schemars::schema_for!(PlantSummary)),
         ("controller.json", schemars::schema_for!(ControllerSummary)),
         ("viz.json", schemars::schema_for!(VizSummary)),

@@ -29,8 +29,8 @@ pub use print::print;
 pub use start::controller_env;
 use start::start_relays;
 pub(crate) use start::{start_controller, start_plant, start_viz};
-pub use summary::RunSummary;
 use summary::relay_imbalances;
+pub use summary::{RunSummary, SummaryJson};
 
 /// Which controller a run drives.
 #[derive(Debug, Clone)]

@@ -16,23 +16,23 @@ pub fn print(s: &RunSummary) {
     );
     println!(
         "  {} Hz, {}{}, {:.2} s: {} cycles, {} deadline misses ({:.3} %), {} late, {} lost, {} rejected, {} in safe state",
-        s.rate_hz,
-        s.wait,
-        if s.lockstep { ", lock-step" } else { "" },
-        s.duration_s,
-        s.cycles,
-        s.deadline_misses,
-        100.0 * s.miss_rate,
-        s.late_commands,
-        s.lost_samples,
-        s.rejected_commands,
-        s.safe_state_ticks
+        s.plant.rate_hz,
+        s.plant.wait,
+        if s.plant.lockstep { ", lock-step" } else { "" },
+        s.plant.duration_s,
+        s.plant.cycles,
+        s.plant.deadline_misses,
+        100.0 * s.miss_rate(),
+        s.plant.late_commands,
+        s.lost_samples(),
+        s.plant.rejected_commands,
+        s.plant.safe_state_ticks
     );
     let a = &s.accounting;
-    if s.stalls > 0 {
+    if s.plant.stalls > 0 {
         println!(
             "  the plant stalled {} times ({} tick slots skipped, {:.3} s): its process was stopped or not run",
-            s.stalls, s.stalled_ticks, s.plant.stall_s
+            s.plant.stalls, s.plant.stalled_ticks, s.plant.stall_s
         );
     }
     if let Some(cmd) = &s.controller_cmd {
@@ -41,7 +41,7 @@ pub fn print(s: &RunSummary) {
     if s.controller.is_none() {
         println!(
             "  accounting: the controller wrote no summary: only the plant's counts are checked ({} ticks, {} commands received, {} lost): {}",
-            s.cycles,
+            s.plant.cycles,
             a.commands_received,
             a.commands_lost,
             if a.accounted { "they add up" } else { "NOT ACCOUNTED" }
@@ -50,11 +50,11 @@ pub fn print(s: &RunSummary) {
         print_accounting(a);
     }
     if let Some(f) = &s.plant.faults {
-        for line in f.lines(&s.latency_ns.injected_delay) {
+        for line in f.lines(&s.plant.latency_ns.injected_delay) {
             println!("  {line}");
         }
     }
-    print_latency(&s.latency_ns);
+    print_latency(&s.plant.latency_ns);
     print_relays(s);
     if let Some(e) = &s.viz_error {
         println!("  {e}: the loop did not wait for it and is unaffected");
@@ -70,7 +70,7 @@ pub fn print(s: &RunSummary) {
 
 /// The lock-step check, the broken loop, the misses and the force.
 fn print_outcome(s: &RunSummary) {
-    if let Some(r) = s.lockstep_steps_per_s {
+    if let Some(r) = s.plant.lockstep_steps_per_s {
         let same = match s.lockstep_identical {
             Some(true) => "bit-identical to the same code in one process",
             Some(false) => "NOT bit-identical to the same code in one process",
@@ -78,16 +78,16 @@ fn print_outcome(s: &RunSummary) {
         };
         println!("  lock-step: {r:.0} steps/s across the processes; channels {same}");
     }
-    if s.outages > 0 {
-        println!("  loop broken {} times, {:.3} s in all", s.outages, s.broken_s);
+    if s.plant.outages > 0 {
+        println!("  loop broken {} times, {:.3} s in all", s.plant.outages, s.plant.broken_s);
     }
-    if s.deadline_misses > 0 && !s.lockstep {
+    if s.plant.deadline_misses > 0 && !s.plant.lockstep {
         println!(
             "  deadline misses are the host's timing as much as the loop's: compare {} with this machine's in tests/MEASUREMENTS.md (\"The default run\", \"Wait modes\") or measure it beside bare iceoryx2 with `hil stress --baseline`",
-            s.wait
+            s.plant.wait
         );
     }
-    if let Some(f) = &s.force {
+    if let Some(f) = &s.plant.force {
         println!("  {}", f.line());
     }
 }

@@ -1,4 +1,8 @@
 //! The run's summary (`summary.json`): both sides' summaries joined, and checked.
+//!
+//! [`RunSummary`] holds the plant's summary whole and only what the run adds to it; the
+//! top-level keys that repeat the plant's headline figures (`rate_hz`, `cycles`, ...) are taken
+//! from it when the file is written ([`SummaryJson`]), so no figure is copied.
 
 use bridge::latency::Percentiles;
 use bridge::summary::{
@@ -8,19 +12,54 @@ use serde::Serialize;
 
 use super::{ControllerSpec, Launch};
 
-/// The run's summary (`summary.json`).
-#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+/// The run's summary (`summary.json`, written as [`SummaryJson`]).
+#[derive(Debug, Clone)]
 pub struct RunSummary {
     /// Run folder.
     pub dir: String,
     /// Namespace.
     pub namespace: String,
+    /// Lock-step: whether the channels are bit-identical to the same code in one process.
+    pub lockstep_identical: Option<bool>,
+    /// Plant process id.
+    pub plant_pid: u32,
+    /// Controller process id.
+    pub controller_pid: u32,
+    /// The user's controller command, when the run drove one (`--controller-cmd`).
+    pub controller_cmd: Option<String>,
+    /// The counts of both sides.
+    pub accounting: Accounting,
+    /// What viz received, when it ran.
+    pub viz: Option<VizSummary>,
+    /// What became of viz when it did not end cleanly (the run does not fail for it).
+    pub viz_error: Option<String>,
+    /// The plant's whole summary.
+    pub plant: PlantSummary,
+    /// The controller's whole summary (none when a user's controller wrote none).
+    pub controller: Option<ControllerSummary>,
+    /// A relayed run's relays (the plant's, then the controller's); empty otherwise.
+    pub relays: Vec<RelaySummary>,
+    /// What does not add up across the relays (part of `accounting.accounted`).
+    pub relay_imbalances: Vec<String>,
+    /// The spec the run ran.
+    pub spec: Option<crate::spec::RunSpec>,
+}
+
+/// `summary.json` as it is written: the run's own fields, the plant's headline figures at the
+/// top level (read from [`RunSummary::plant`]), then the whole summaries.
+#[derive(Debug, Serialize, schemars::JsonSchema)]
+#[schemars(rename = "RunSummary")]
+pub struct SummaryJson<'a> {
+    /// Run folder.
+    pub dir: &'a str,
+    /// Namespace.
+    pub namespace: &'a str,
     /// Tick rate, Hz.
     pub rate_hz: f64,
     /// Lock-step (waits for every command) or real time.
     pub lockstep: bool,
     /// Wait mode.
-    pub wait: String,
+    pub wait: &'a str,
     /// Wall time of the plant's loop, s.
     pub duration_s: f64,
     /// Ticks.
@@ -54,30 +93,30 @@ pub struct RunSummary {
     /// Controller process id.
     pub controller_pid: u32,
     /// The user's controller command, when the run drove one (`--controller-cmd`).
-    pub controller_cmd: Option<String>,
+    pub controller_cmd: Option<&'a str>,
     /// The counts of both sides.
-    pub accounting: Accounting,
+    pub accounting: &'a Accounting,
     /// Latency percentiles, ns.
-    pub latency_ns: PlantLatency,
+    pub latency_ns: &'a PlantLatency,
     /// Controller compute time as the controller measured it, ns.
     pub controller_compute_ns: Percentiles,
     /// The transmitted force.
-    pub force: Option<ForceSummary>,
+    pub force: Option<&'a ForceSummary>,
     /// What viz received, when it ran.
-    pub viz: Option<VizSummary>,
+    pub viz: Option<&'a VizSummary>,
     /// What became of viz when it did not end cleanly (the run does not fail for it).
-    pub viz_error: Option<String>,
+    pub viz_error: Option<&'a str>,
     /// The plant's whole summary.
-    pub plant: PlantSummary,
+    pub plant: &'a PlantSummary,
     /// The controller's whole summary (none when a user's controller wrote none: then only the
     /// plant's own counts are checked).
-    pub controller: Option<ControllerSummary>,
+    pub controller: Option<&'a ControllerSummary>,
     /// A relayed run's relays (the plant's, then the controller's); empty otherwise.
-    pub relays: Vec<RelaySummary>,
+    pub relays: &'a [RelaySummary],
     /// What does not add up across the relays (part of `accounting.accounted`).
-    pub relay_imbalances: Vec<String>,
+    pub relay_imbalances: &'a [String],
     /// The spec the run ran (`hil run`; `hil run --spec` reads it back from its TOML form).
-    pub spec: Option<crate::spec::RunSpec>,
+    pub spec: Option<&'a crate::spec::RunSpec>,
 }
 
 impl RunSummary {
@@ -96,22 +135,6 @@ impl RunSummary {
         Self {
             dir: spec.dir.display().to_string(),
             namespace: spec.namespace().to_string(),
-            rate_hz: p.rate_hz,
-            lockstep: p.lockstep,
-            wait: p.wait.clone(),
-            duration_s: p.duration_s,
-            cycles: p.cycles,
-            deadline_misses: p.deadline_misses,
-            miss_rate: if p.cycles > 0 { p.deadline_misses as f64 / p.cycles as f64 } else { 0.0 },
-            stalls: p.stalls,
-            stalled_ticks: p.stalled_ticks,
-            late_commands: p.late_commands,
-            lost_samples: accounting.samples_lost + p.lost_commands,
-            rejected_commands: p.rejected_commands,
-            safe_state_ticks: p.safe_state_ticks,
-            outages: p.outages,
-            broken_s: p.broken_s,
-            lockstep_steps_per_s: p.lockstep_steps_per_s,
             lockstep_identical: None,
             plant_pid,
             controller_pid,
@@ -120,9 +143,6 @@ impl RunSummary {
                 ControllerSpec::Command(cmd) => Some(cmd.clone()),
             },
             accounting,
-            latency_ns: p.latency_ns.clone(),
-            controller_compute_ns: c.as_ref().map(|c| c.latency_ns.compute).unwrap_or_default(),
-            force: p.force.clone(),
             viz,
             viz_error: None,
             plant: p,
@@ -130,6 +150,57 @@ impl RunSummary {
             relays: Vec::new(),
             relay_imbalances: Vec::new(),
             spec: None,
+        }
+    }
+
+    /// deadline_misses / cycles.
+    pub fn miss_rate(&self) -> f64 {
+        let p = &self.plant;
+        if p.cycles > 0 { p.deadline_misses as f64 / p.cycles as f64 } else { 0.0 }
+    }
+
+    /// Samples and commands lost in transport.
+    pub fn lost_samples(&self) -> u64 {
+        self.accounting.samples_lost + self.plant.lost_commands
+    }
+
+    /// The file's form, `summary.json`.
+    pub fn json(&self) -> SummaryJson<'_> {
+        let p = &self.plant;
+        SummaryJson {
+            dir: &self.dir,
+            namespace: &self.namespace,
+            rate_hz: p.rate_hz,
+            lockstep: p.lockstep,
+            wait: &p.wait,
+            duration_s: p.duration_s,
+            cycles: p.cycles,
+            deadline_misses: p.deadline_misses,
+            miss_rate: self.miss_rate(),
+            stalls: p.stalls,
+            stalled_ticks: p.stalled_ticks,
+            late_commands: p.late_commands,
+            lost_samples: self.lost_samples(),
+            rejected_commands: p.rejected_commands,
+            safe_state_ticks: p.safe_state_ticks,
+            outages: p.outages,
+            broken_s: p.broken_s,
+            lockstep_steps_per_s: p.lockstep_steps_per_s,
+            lockstep_identical: self.lockstep_identical,
+            plant_pid: self.plant_pid,
+            controller_pid: self.controller_pid,
+            controller_cmd: self.controller_cmd.as_deref(),
+            accounting: &self.accounting,
+            latency_ns: &p.latency_ns,
+            controller_compute_ns: self.controller.as_ref().map(|c| c.latency_ns.compute).unwrap_or_default(),
+            force: p.force.as_ref(),
+            viz: self.viz.as_ref(),
+            viz_error: self.viz_error.as_deref(),
+            plant: p,
+            controller: self.controller.as_ref(),
+            relays: &self.relays,
+            relay_imbalances: &self.relay_imbalances,
+            spec: self.spec.as_ref(),
         }
     }
 }

@@ -154,11 +154,11 @@ fn lockstep_and_ceiling(spec: &StressSpec) -> Result<(Option<f64>, Option<f64>)>
     let (mut steps, mut ceilings) = (Vec::new(), Vec::new());
     for trial in 0..spec.repeat.max(1) {
         let s = bridge_run(10_000.0, spec, true, false, trial)?;
-        if let Some(rate) = s.lockstep_steps_per_s {
+        if let Some(rate) = s.plant.lockstep_steps_per_s {
             steps.push(rate);
         }
         if spec.baseline {
-            ceilings.push(back_to_back(s.cycles, spec)?);
+            ceilings.push(back_to_back(s.plant.cycles, spec)?);
         }
     }
     let mid = |mut v: Vec<f64>| {
@@ -174,12 +174,13 @@ fn row(rate_hz: f64, b: &crate::session::RunSummary, transport: &str) -> StressR
         rate_hz,
         transport: transport.into(),
         trials: 1,
-        cycles: b.cycles,
-        misses: b.deadline_misses + b.stalled_ticks,
-        stalled_ticks: b.stalled_ticks,
-        miss_rate: (b.deadline_misses + b.stalled_ticks) as f64 / (b.cycles + b.stalled_ticks).max(1) as f64,
-        late: b.late_commands,
-        round_trip: b.latency_ns.round_trip,
+        cycles: b.plant.cycles,
+        misses: b.plant.deadline_misses + b.plant.stalled_ticks,
+        stalled_ticks: b.plant.stalled_ticks,
+        miss_rate: (b.plant.deadline_misses + b.plant.stalled_ticks) as f64
+            / (b.plant.cycles + b.plant.stalled_ticks).max(1) as f64,
+        late: b.plant.late_commands,
+        round_trip: b.plant.latency_ns.round_trip,
     }
 }
 
