@@ -8,7 +8,8 @@
 //! The shared runtime: sequence tracking ([`sequence`]), real-time set-up ([`rt`]), signal
 //! handling ([`signal`]), latency histograms ([`latency`]), the typed summaries and the one
 //! accounting check ([`summary`]), result files ([`files`]), and, behind the `cli` feature, the
-//! command-line vocabulary and exit statuses of every binary (`cli`).
+//! command-line vocabulary and exit statuses of every binary (`cli`), and behind the `relay`
+//! feature the Zenoh relay that carries a loop between domains or hosts (`relay`).
 
 #[cfg(feature = "cli")]
 pub mod cli;
@@ -18,6 +19,8 @@ pub mod env;
 pub mod files;
 pub mod latency;
 pub mod pacing;
+#[cfg(feature = "relay")]
+pub mod relay;
 pub mod results;
 pub mod rt;
 pub mod sample;

@@ -10,7 +10,6 @@
 //! - [`stress`]: `hil stress`, the loop at several rates against same-run baselines.
 //! - [`chaos`]: `hil chaos`, the loop under seeded faults with its invariants checked.
 //! - [`margin`]: `hil margin`, one injected fault swept against the controller under test.
-//! - [`relay`]: `hil relay`, the loop carried between two domains (two hosts) over Zenoh.
 //! - [`reference`]: the same plant and controller code in one process, for the lock-step check.
 //! - [`launch`]: the workspace's binaries as child processes.
 //! - [`terminal`]: the sweeps' progress bars.
@@ -22,7 +21,6 @@ pub mod experiment;
 pub mod launch;
 pub mod margin;
 pub mod reference;
-pub mod relay;
 pub mod session;
 pub mod spec;
 pub mod stress;

@@ -16,8 +16,8 @@ use controller::Mode;
 use controller::cli::{ModeArgs, ModeName};
 use serde::{Deserialize, Serialize};
 
-use crate::cli::endpoint;
 use crate::session::{ControllerSpec, Launch, RelayLink};
+use bridge::relay::link::endpoint;
 
 /// What carries a run's loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize, schemars::JsonSchema)]
@@ -311,7 +311,7 @@ impl RunSpec {
                 ))?,
                 endpoint: match &self.relay_endpoint {
                     Some(e) => e.clone(),
-                    None => crate::relay::link::free_local_endpoint()?,
+                    None => bridge::relay::link::free_local_endpoint()?,
                 },
             }),
         })

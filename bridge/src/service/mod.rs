@@ -13,20 +13,18 @@
 //! the same ones, and a foreign client that leaves them unset opens it too.
 //!
 //! Nodes are named `<ns>/plant`, `<ns>/controller`, `<ns>/viz`, `<ns>/relay` (a relay stands in
-//! for a remote peer with a node of the peer's name, [`relay`]). Within the loop's processes
-//! nothing outside this module touches iceoryx2, so that the transport can change (a Zenoh relay,
+//! for a remote peer with a node of the peer's name, [`crate::relay`]). Within the loop's
+//! processes nothing outside this module and the relay's local side touches iceoryx2, so that the transport can change (a Zenoh relay,
 //! say) without the plant or the controller noticing; the bench's bare-iceoryx2 baseline
 //! (`hil stress --baseline`) is the one other user, on purpose.
 //!
 //! - [`domain`]: which iceoryx2 world (file prefix) the process lives in.
 //! - [`ends`]: the plant's, the controller's and an observer's end, and a subscriber probe.
-//! - [`relay`]: the local side of a relay between domains (a tap and a stand-in).
 //! - [`registry`]: the services and nodes of a namespace, and the state of a peer's node.
 
 mod domain;
 mod ends;
 mod registry;
-pub mod relay;
 
 use std::borrow::Cow;
 use std::time::Duration;
@@ -47,6 +45,8 @@ pub use registry::{
 
 /// The namespace used when none is given.
 pub const DEFAULT_NAMESPACE: &str = "resonant-eha";
+/// The node name of a relay in its domain, `<ns>/relay` (`hil relay`, [`crate::relay`]).
+pub const RELAY_ROLE: &str = "relay";
 
 /// Most subscribers of the sensor service (controller, viz, foreign clients).
 pub const SENSOR_MAX_SUBSCRIBERS: usize = 8;
@@ -100,7 +100,7 @@ pub enum BridgeError {
 
 /// Maps an iceoryx2 error to ours. Nothing is allocated unless there is an error (the hot path
 /// passes a `&'static str`).
-fn transport<E: std::error::Error + Send + Sync + 'static>(
+pub(crate) fn transport<E: std::error::Error + Send + Sync + 'static>(
     what: impl Into<Cow<'static, str>>,
 ) -> impl FnOnce(E) -> BridgeError {
     move |e| BridgeError::Transport { what: what.into(), source: Box::new(e) }
@@ -169,7 +169,7 @@ pub fn init_logging() {
     set_log_level(LogLevel::Error);
 }
 
-fn node<S: Service>(ns: &Namespace, role: &str) -> Result<Node<S>, BridgeError> {
+pub(crate) fn node<S: Service>(ns: &Namespace, role: &str) -> Result<Node<S>, BridgeError> {
     let name = ns.name(role);
     let node_name = NodeName::new(&name).map_err(transport(format!("node name {name}")))?;
     // Our own SIGINT/SIGTERM handling (crate::signal) stops the loops cleanly.
@@ -189,7 +189,7 @@ fn service_name(ns: &Namespace, leaf: &str) -> Result<ServiceName, BridgeError> 
 type SensorService = publish_subscribe::PortFactory<ipc::Service, SensorSample, ()>;
 type CommandService = publish_subscribe::PortFactory<ipc::Service, Command, ()>;
 
-fn sensor_service<S: Service>(
+pub(crate) fn sensor_service<S: Service>(
     node: &Node<S>,
     ns: &Namespace,
 ) -> Result<publish_subscribe::PortFactory<S, SensorSample, ()>, BridgeError> {
@@ -232,7 +232,7 @@ fn check_pub_sub(
     }
 }
 
-fn command_service<S: Service>(
+pub(crate) fn command_service<S: Service>(
     node: &Node<S>,
     ns: &Namespace,
 ) -> Result<publish_subscribe::PortFactory<S, Command, ()>, BridgeError> {
@@ -250,7 +250,11 @@ fn command_service<S: Service>(
     Ok(service)
 }
 
-fn event_service<S: Service>(node: &Node<S>, ns: &Namespace, leaf: &str) -> Result<event::PortFactory<S>, BridgeError> {
+pub(crate) fn event_service<S: Service>(
+    node: &Node<S>,
+    ns: &Namespace,
+    leaf: &str,
+) -> Result<event::PortFactory<S>, BridgeError> {
     node.service_builder(&service_name(ns, leaf)?)
         .event()
         .max_listeners(EVENT_MAX_PORTS)
@@ -264,7 +268,7 @@ fn event_service<S: Service>(node: &Node<S>, ns: &Namespace, leaf: &str) -> Resu
 /// the count is refreshed at every handshake message and every [`ReadyNotifier::REFRESH`]
 /// calls: a peer that starts blocking later is woken within that many messages (it waits with a
 /// timeout meanwhile).
-struct ReadyNotifier<S: Service = ipc::Service> {
+pub(crate) struct ReadyNotifier<S: Service = ipc::Service> {
     service: event::PortFactory<S>,
     notifier: Notifier<S>,
     calls: std::cell::Cell<u32>,
@@ -274,7 +278,7 @@ struct ReadyNotifier<S: Service = ipc::Service> {
 impl<S: Service> ReadyNotifier<S> {
     const REFRESH: u32 = 64;
 
-    fn new(service: event::PortFactory<S>, what: &'static str) -> Result<Self, BridgeError> {
+    pub(crate) fn new(service: event::PortFactory<S>, what: &'static str) -> Result<Self, BridgeError> {
         let notifier = service.notifier_builder().create().map_err(transport(what))?;
         let listeners = service.dynamic_config().number_of_listeners() > 0;
         Ok(Self { service, notifier, calls: 0.into(), listeners: listeners.into() })
@@ -299,7 +303,7 @@ impl<S: Service> ReadyNotifier<S> {
 /// count them first); returns how many subscribers it reached. The one publish of every end;
 /// `what` names the message in errors (`(loaning, sending)`).
 #[inline]
-fn publish<S: Service, T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
+pub(crate) fn publish<S: Service, T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
     publisher: &iceoryx2::port::publisher::Publisher<S, T, ()>,
     ready: &ReadyNotifier<S>,
     message: &T,
@@ -321,7 +325,7 @@ fn publish<S: Service, T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
 /// interrupts the wait (EINTR, which iceoryx2 reports as an error) is a wake-up: the caller looks
 /// at its stop flag.
 #[inline]
-fn wait_event<S: Service>(listener: &Listener<S>, timeout: Duration) -> Result<(), ListenerWaitError> {
+pub(crate) fn wait_event<S: Service>(listener: &Listener<S>, timeout: Duration) -> Result<(), ListenerWaitError> {
     // Bounded like every sleep: a signal that lands just before the wait is seen within
     // MAX_SLEEP_NS (callers wait again until their deadline).
     let timeout = timeout.min(Duration::from_nanos(crate::pacing::MAX_SLEEP_NS));

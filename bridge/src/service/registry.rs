@@ -139,7 +139,7 @@ pub fn remove_dead_nodes(ns: &Namespace) -> Result<Vec<NodeInfo>, BridgeError> {
 /// What carries the namespace's loop from this domain: `iceoryx2 + zenoh relay` while a relay's
 /// node (`<ns>/relay`) is alive here, `iceoryx2` otherwise (or when the registry cannot be read).
 pub fn loop_transport(ns: &Namespace) -> &'static str {
-    match peer_state(ns, super::relay::RELAY_ROLE) {
+    match peer_state(ns, super::RELAY_ROLE) {
         Ok(PeerState::Alive) => "iceoryx2 + zenoh relay",
         _ => "iceoryx2",
     }

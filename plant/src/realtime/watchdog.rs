@@ -83,7 +83,7 @@ fn controller_gone(ns: &Namespace) -> bool {
         Ok(PeerState::Dead) => {
             match service::remove_dead_nodes(ns) {
                 Ok(removed) => {
-                    let relay = ns.name(service::relay::RELAY_ROLE);
+                    let relay = ns.name(service::RELAY_ROLE);
                     for n in removed {
                         println!("plant: {} (pid {}) is dead; its resources: {}", n.name, n.pid, n.state);
                         if n.name == relay {
@@ -96,7 +96,7 @@ fn controller_gone(ns: &Namespace) -> bool {
             true
         }
         Ok(PeerState::Absent) => {
-            if service::peer_state(ns, service::relay::RELAY_ROLE).is_ok_and(|s| s == PeerState::Alive) {
+            if service::peer_state(ns, service::RELAY_ROLE).is_ok_and(|s| s == PeerState::Alive) {
                 println!("plant: the remote controller is gone (the relay withdrew its stand-in)");
             } else {
                 println!("plant: the controller is gone (no controller node registered)");

@@ -114,10 +114,10 @@ pub struct RelayArgs {
     #[arg(long, env = bridge::env::NAMESPACE, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = namespace)]
     pub namespace: Namespace,
     /// Listen here for the other relay, in Zenoh's form (`tcp/0.0.0.0:7447`).
-    #[arg(long, value_parser = endpoint, required_unless_present = "connect", conflicts_with = "connect")]
+    #[arg(long, value_parser = bridge::relay::link::endpoint, required_unless_present = "connect", conflicts_with = "connect")]
     pub listen: Option<String>,
     /// Connect here to the other relay (`tcp/HOST:7447`); retried until it answers.
-    #[arg(long, value_parser = endpoint)]
+    #[arg(long, value_parser = bridge::relay::link::endpoint)]
     pub connect: Option<String>,
     /// The side this relay serves (default: that of the first plant or controller found in the
     /// domain).
@@ -140,13 +140,6 @@ pub enum RelayRole {
     Plant,
     /// The controller's domain.
     Controller,
-}
-
-/// A Zenoh endpoint: `<protocol>/<address>`, e.g. `tcp/127.0.0.1:7447`.
-pub fn endpoint(s: &str) -> Result<String, String> {
-    s.parse::<zenoh::config::EndPoint>()
-        .map(|_| s.to_string())
-        .map_err(|e| format!("not a Zenoh endpoint (tcp/HOST:PORT): {e}"))
 }
 
 /// A stress baseline's transport.

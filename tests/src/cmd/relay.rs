@@ -1,11 +1,11 @@
 //! `hil relay`: its flags turned into a spec, the relay run until it is stopped.
 
 use anyhow::{Result, anyhow};
-use bridge::service::relay::RelaySide;
+use bridge::relay::link::Endpoint;
+use bridge::relay::local::RelaySide;
+use bridge::relay::{self, RelaySpec};
 
 use crate::cli::{RelayArgs, RelayRole};
-use crate::relay::link::Endpoint;
-use crate::relay::{self, RelaySpec};
 
 /// Runs it; a relay that failed says why (after writing its summary).
 pub fn main(a: &RelayArgs) -> Result<()> {

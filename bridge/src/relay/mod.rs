@@ -3,30 +3,68 @@
 //!
 //! On the plant's side it taps the sensor samples and stands in for the remote controller; on
 //! the controller's side it taps the commands and stands in for the remote plant
-//! ([`bridge::service::relay`]). Bytes travel as they are ([`link`]). This thread carries the
+//! ([`local`]). Bytes travel as they are ([`link`]). This thread carries the
 //! local peer's messages out (blocking on its ready event) and says whether the local peer is
 //! alive; what the other relay sends is published into the domain on the thread Zenoh delivers
 //! it on (no queue, no hand-over between threads: a wake-up less each way); an event thread
 //! makes or drops the stand-in as the remote peer comes and goes.
 
+mod events;
 pub mod link;
+pub mod local;
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use anyhow::{Result, anyhow};
-use bridge::Namespace;
-use bridge::latency::LatencyHistogram;
-use bridge::sample::{Command, SensorSample, from_bytes, to_bytes};
-use bridge::service::relay::{Carried, RelaySide, StandIn, Tap};
-use bridge::service::{PeerState, peer_state};
-use bridge::summary::{RelayDirection, RelaySummary};
 use zenoh::Wait as _;
 
-use link::{Endpoint, Event};
+use crate::Namespace;
+use crate::files::FileError;
+use crate::latency::LatencyHistogram;
+use crate::sample::{Command, SensorSample, from_bytes, to_bytes};
+use crate::service::{BridgeError, PeerState, peer_state};
+use crate::summary::{RelayDirection, RelaySummary, error_chain};
+use events::EventThread;
+use link::Endpoint;
+use local::{Carried, RelaySide, StandIn, Tap};
+
+/// A relay that could not run, said in one line.
+#[derive(Debug, thiserror::Error)]
+pub enum RelayError {
+    /// The local domain's services.
+    #[error(transparent)]
+    Bridge(#[from] BridgeError),
+    /// Zenoh refused something.
+    #[error("{what}: {detail}")]
+    Zenoh {
+        /// What was being done.
+        what: String,
+        /// Zenoh's error.
+        detail: String,
+    },
+    /// The summary file.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// A socket of the machine's.
+    #[error("{what}")]
+    Io {
+        /// What was being done.
+        what: &'static str,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// One of the relay's threads failed.
+    #[error("the relay's {0}")]
+    Thread(&'static str),
+}
+
+/// Maps a Zenoh error to ours.
+fn zenoh_error(what: impl Into<String>) -> impl FnOnce(zenoh::Error) -> RelayError {
+    move |e| RelayError::Zenoh { what: what.into(), detail: e.to_string() }
+}
 
 /// What `hil relay` runs.
 #[derive(Debug, Clone)]
@@ -52,7 +90,7 @@ const PEER_POLL: Duration = Duration::from_millis(100);
 
 /// Runs the relay until SIGINT, SIGTERM or (with `exit_on_end`) the end of a run; returns its
 /// summary (written to `spec.summary` too).
-pub fn run(spec: &RelaySpec) -> Result<RelaySummary> {
+pub fn run(spec: &RelaySpec) -> Result<RelaySummary, RelayError> {
     let start = Instant::now();
     let side = match spec.side {
         Some(s) => Some(s),
@@ -64,7 +102,7 @@ pub fn run(spec: &RelaySpec) -> Result<RelaySummary> {
         // Stopped (SIGINT, SIGTERM) before a peer appeared: a clean stop, with nothing carried.
         None => RelaySummary {
             namespace: spec.namespace.to_string(),
-            domain: bridge::service::domain().as_str().to_string(),
+            domain: crate::service::domain().as_str().to_string(),
             endpoint: spec.endpoint.to_string(),
             pid: std::process::id(),
             ..RelaySummary::default()
@@ -72,15 +110,15 @@ pub fn run(spec: &RelaySpec) -> Result<RelaySummary> {
     };
     summary.duration_s = start.elapsed().as_secs_f64();
     if let Some(p) = &spec.summary {
-        bridge::files::write_json(p, &summary)?;
+        crate::files::write_json(p, &summary)?;
     }
     Ok(summary)
 }
 
 /// Waits for a plant or a controller in the domain: the relay serves its side.
-fn find_side(ns: &Namespace) -> Result<Option<RelaySide>> {
-    println!("relay: waiting for a plant or a controller in namespace {ns}, domain {}", bridge::service::domain());
-    while !bridge::signal::termination_requested() {
+fn find_side(ns: &Namespace) -> Result<Option<RelaySide>, RelayError> {
+    println!("relay: waiting for a plant or a controller in namespace {ns}, domain {}", crate::service::domain());
+    while !crate::signal::termination_requested() {
         for side in [RelaySide::Plant, RelaySide::Controller] {
             if peer_state(ns, side.local_role())? == PeerState::Alive {
                 return Ok(Some(side));
@@ -108,7 +146,7 @@ impl Shared {
     }
 }
 
-fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result<RelaySummary> {
+fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result<RelaySummary, RelayError> {
     let ns = &spec.namespace;
     let tap = Tap::<Out>::open(ns)?;
     let shared =
@@ -133,7 +171,7 @@ fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result
         .priority(zenoh::qos::Priority::RealTime)
         .express(true)
         .wait()
-        .map_err(|e| anyhow!("publishing on {out_key}: {e}"))?;
+        .map_err(zenoh_error(format!("publishing on {out_key}")))?;
     // Zenoh sends nothing while no subscriber matches: what the relay takes then is dropped, and
     // counted as such (`dropped_no_peer`), not as forwarded.
     let matched = Arc::new(AtomicBool::new(false));
@@ -143,11 +181,11 @@ fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result
         .callback(move |m| flag.store(m.matching(), Ordering::Relaxed))
         .background()
         .wait()
-        .map_err(|e| anyhow!("watching who subscribes to {out_key}: {e}"))?;
+        .map_err(zenoh_error(format!("watching who subscribes to {out_key}")))?;
     println!(
         "relay: {} side of namespace {ns}, domain {}, {}; carrying {} out, {} in",
         side.local_role(),
-        bridge::service::domain(),
+        crate::service::domain(),
         spec.endpoint,
         Out::TYPE_NAME,
         In::TYPE_NAME
@@ -163,16 +201,16 @@ fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result
     drop(publisher);
     drop(link);
     shared.stop.store(true, Ordering::Relaxed);
-    let mut s = event_thread.join().map_err(|_| anyhow!("the event thread panicked"))?;
+    let mut s = event_thread.join().map_err(|_| RelayError::Thread("event thread panicked"))?;
     let failure = shared.failure.lock().ok().and_then(|mut f| f.take());
-    let state = inbound.lock().map_err(|_| anyhow!("the inbound state was poisoned"))?;
+    let state = inbound.lock().map_err(|_| RelayError::Thread("inbound state was poisoned"))?;
     s.namespace = ns.to_string();
-    s.domain = bridge::service::domain().as_str().to_string();
+    s.domain = crate::service::domain().as_str().to_string();
     s.side = side.local_role().to_string();
     s.transport = "zenoh".into();
     s.endpoint = spec.endpoint.to_string();
     s.pid = std::process::id();
-    s.error = failure.or_else(|| carried.err().map(|e| format!("{e:#}")));
+    s.error = failure.or_else(|| carried.err().map(|e| error_chain(&e)));
     s.outbound = outbound;
     s.inbound = state.direction.clone();
     s.residence_ns = state.residence.percentiles();
@@ -212,10 +250,10 @@ fn carry_out<Out: Carried>(
     (publisher, matched): (&zenoh::pubsub::Publisher<'_>, &AtomicBool),
     shared: &Shared,
     d: &mut RelayDirection,
-) -> Result<()> {
+) -> Result<(), RelayError> {
     let mut gaps = Gaps::default();
     let mut ended_at: Option<Instant> = None;
-    while !shared.stop.load(Ordering::Relaxed) && !bridge::signal::termination_requested() {
+    while !shared.stop.load(Ordering::Relaxed) && !crate::signal::termination_requested() {
         tap.wait(Duration::from_millis(10))?;
         while let Some(m) = tap.receive()? {
             d.received += 1;
@@ -276,116 +314,9 @@ impl<In: Carried> InboundState<In> {
             Ok(_) => d.forwarded += 1,
             Err(_) => d.send_errors += 1,
         }
-        self.residence.record(bridge::clock::now_ns().saturating_sub(at_ns));
+        self.residence.record(crate::clock::now_ns().saturating_sub(at_ns));
         if m.ends_run() {
             shared.ended.store(true, Ordering::Relaxed);
-        }
-    }
-}
-
-/// The event thread: the link's and the remote peer's comings and goings, and the local peer's
-/// liveliness told to the other side as a token.
-struct EventThread<In: Carried> {
-    ns: Namespace,
-    side: RelaySide,
-    remote_role: &'static str,
-    shared: Arc<Shared>,
-    inbound: Arc<Mutex<InboundState<In>>>,
-    session: zenoh::Session,
-    /// The local peer's token, while its node is alive.
-    peer_token: Option<zenoh::liveliness::LivelinessToken>,
-    last_poll: Option<Instant>,
-    /// The remote peer's token went: the stand-in goes at this time.
-    drop_at: Option<Instant>,
-    summary: RelaySummary,
-}
-
-impl<In: Carried> EventThread<In> {
-    fn new(
-        ns: Namespace,
-        side: RelaySide,
-        shared: Arc<Shared>,
-        inbound: Arc<Mutex<InboundState<In>>>,
-        session: zenoh::Session,
-    ) -> Self {
-        let remote_role = side.other().local_role();
-        let (peer_token, last_poll, drop_at, summary) = (None, None, None, RelaySummary::default());
-        Self { ns, side, remote_role, shared, inbound, session, peer_token, last_poll, drop_at, summary }
-    }
-
-    /// Runs until told to stop; returns the link's counts (in a summary to be completed).
-    fn run(&mut self, events: &Receiver<Event>) -> RelaySummary {
-        loop {
-            if self.last_poll.is_none_or(|t| t.elapsed() >= PEER_POLL) {
-                self.last_poll = Some(Instant::now());
-                if let Err(e) = self.watch_local_peer() {
-                    self.shared.fail(format!("{e:#}"));
-                }
-            }
-            match events.recv_timeout(Duration::from_millis(10)) {
-                Ok(event) => self.handle(event),
-                Err(RecvTimeoutError::Timeout) if !self.shared.stop.load(Ordering::Relaxed) => {}
-                Err(_) => break,
-            }
-            if self.drop_at.is_some_and(|t| Instant::now() >= t) {
-                self.drop_at = None;
-                let dropped = self.inbound.lock().ok().and_then(|mut s| s.stand_in.take());
-                if dropped.is_some() {
-                    self.summary.remote_peer_losses += 1;
-                    println!("relay: the remote {} is gone: its stand-in is withdrawn", self.remote_role);
-                }
-            }
-        }
-        std::mem::take(&mut self.summary)
-    }
-
-    /// Declares the local peer's token while its node is alive, and undeclares it when it goes.
-    fn watch_local_peer(&mut self) -> Result<()> {
-        let role = self.side.local_role();
-        let alive = peer_state(&self.ns, role)? == PeerState::Alive;
-        if alive && self.peer_token.is_none() {
-            self.peer_token = Some(link::declare_peer(&self.session, &self.ns, self.side)?);
-            println!("relay: the local {role} is alive: told the other side");
-        } else if !alive && self.peer_token.is_some() {
-            self.peer_token = None;
-            println!("relay: the local {role} is gone: told the other side");
-        }
-        Ok(())
-    }
-
-    fn handle(&mut self, event: Event) {
-        match event {
-            Event::RemotePeer(true) => {
-                self.drop_at = None;
-                let Ok(mut state) = self.inbound.lock() else { return };
-                if state.stand_in.is_none() {
-                    match StandIn::<In>::open(&self.ns, self.remote_role) {
-                        Ok(s) => {
-                            state.stand_in = Some(s);
-                            self.summary.remote_peer_joins += 1;
-                            println!("relay: the remote {} is alive: standing in for it", self.remote_role);
-                        }
-                        Err(e) => self.shared.fail(format!("cannot stand in for the remote {}: {e}", self.remote_role)),
-                    }
-                }
-            }
-            Event::RemotePeer(false) => {
-                self.drop_at.get_or_insert_with(|| Instant::now() + LINGER);
-            }
-            Event::RemoteRelay(Ok(())) => {
-                self.summary.links += 1;
-                println!("relay: the other relay joined");
-            }
-            Event::RemoteRelay(Err(None)) => {
-                self.summary.link_losses += 1;
-                println!("relay: the link to the other relay is broken");
-                self.drop_at.get_or_insert_with(|| Instant::now() + LINGER);
-            }
-            Event::RemoteRelay(Err(Some(theirs))) => self.shared.fail(format!(
-                "the other relay carries {theirs}, this one {}, {}: refused",
-                SensorSample::TYPE_NAME,
-                Command::TYPE_NAME
-            )),
         }
     }
 }

@@ -15,14 +15,11 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::publish_subscribe;
 
-use super::{
-    BridgeError, COMMAND_MAX_BUFFER, Namespace, ReadyNotifier, SENSOR_MAX_BUFFER, command_service, event_service, node,
-    publish, sensor_service, transport, wait_event,
-};
 use crate::sample::{Command, SensorSample, command_flags, sensor_flags};
-
-/// The node name of a relay in its domain, `<ns>/relay`.
-pub const RELAY_ROLE: &str = "relay";
+use crate::service::{
+    BridgeError, COMMAND_MAX_BUFFER, Namespace, RELAY_ROLE, ReadyNotifier, SENSOR_MAX_BUFFER, command_service,
+    event_service, node, publish, sensor_service, transport, wait_event,
+};
 
 /// The side of a relayed loop a relay serves: the domain that holds the plant, or the
 /// controller.

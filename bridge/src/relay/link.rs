@@ -13,12 +13,13 @@
 
 use std::sync::mpsc::Sender;
 
-use anyhow::{Context, Result, anyhow};
-use bridge::Namespace;
-use bridge::sample::{Command, SensorSample};
-use bridge::service::relay::RelaySide;
 use zenoh::Wait as _;
 use zenoh::sample::SampleKind;
+
+use super::local::RelaySide;
+use super::{RelayError, zenoh_error};
+use crate::Namespace;
+use crate::sample::{Command, SensorSample};
 
 /// Where the relay meets its peer relay, in Zenoh's form (`tcp/127.0.0.1:7447`).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -56,6 +57,13 @@ fn key(ns: &Namespace, parts: &[&str]) -> String {
     k
 }
 
+/// A Zenoh endpoint as a flag gives it: `<protocol>/<address>`, e.g. `tcp/127.0.0.1:7447`.
+pub fn endpoint(s: &str) -> Result<String, String> {
+    s.parse::<zenoh::config::EndPoint>()
+        .map(|_| s.to_string())
+        .map_err(|e| format!("not a Zenoh endpoint (tcp/HOST:PORT): {e}"))
+}
+
 /// The key of a type's samples.
 pub fn data_key(ns: &Namespace, leaf: &str, type_name: &str) -> String {
     key(ns, &[leaf, type_name])
@@ -81,16 +89,17 @@ pub fn open(
     inbound_key: &str,
     events: &Sender<Event>,
     on_message: impl Fn(&[u8], u64) + Send + Sync + 'static,
-) -> Result<Link> {
-    let session =
-        zenoh::open(config(endpoint)?).wait().map_err(|e| anyhow!("opening the Zenoh session ({endpoint}): {e}"))?;
+) -> Result<Link, RelayError> {
+    let session = zenoh::open(config(endpoint)?)
+        .wait()
+        .map_err(zenoh_error(format!("opening the Zenoh session ({endpoint})")))?;
     let types = [SensorSample::TYPE_NAME, Command::TYPE_NAME];
     let own = key(ns, &["relay", side.local_role(), types[0], types[1]]);
     let relay_token = session
         .liveliness()
         .declare_token(&own)
         .wait()
-        .map_err(|e| anyhow!("declaring the relay's token {own}: {e}"))?;
+        .map_err(zenoh_error(format!("declaring the relay's token {own}")))?;
     let other = side.other().local_role();
     let tx = events.clone();
     let relay_watch = session
@@ -108,7 +117,7 @@ pub fn open(
             let _ = tx.send(Event::RemoteRelay(event));
         })
         .wait()
-        .map_err(|e| anyhow!("watching the other relay: {e}"))?;
+        .map_err(zenoh_error("watching the other relay"))?;
     let tx = events.clone();
     let peer_watch = session
         .liveliness()
@@ -118,12 +127,12 @@ pub fn open(
             let _ = tx.send(Event::RemotePeer(s.kind() == SampleKind::Put));
         })
         .wait()
-        .map_err(|e| anyhow!("watching the remote {other}: {e}"))?;
+        .map_err(zenoh_error(format!("watching the remote {other}")))?;
     let data = session
         .declare_subscriber(inbound_key)
-        .callback(move |s| on_message(&s.payload().to_bytes(), bridge::clock::now_ns()))
+        .callback(move |s| on_message(&s.payload().to_bytes(), crate::clock::now_ns()))
         .wait()
-        .map_err(|e| anyhow!("subscribing to {inbound_key}: {e}"))?;
+        .map_err(zenoh_error(format!("subscribing to {inbound_key}")))?;
     Ok(Link { session, _relay_token: relay_token, _relay_watch: relay_watch, _peer_watch: peer_watch, _data: data })
 }
 
@@ -132,25 +141,25 @@ pub fn declare_peer(
     session: &zenoh::Session,
     ns: &Namespace,
     side: RelaySide,
-) -> Result<zenoh::liveliness::LivelinessToken> {
+) -> Result<zenoh::liveliness::LivelinessToken, RelayError> {
     let k = key(ns, &["peer", side.local_role()]);
-    session.liveliness().declare_token(&k).wait().map_err(|e| anyhow!("declaring {k}: {e}"))
+    session.liveliness().declare_token(&k).wait().map_err(zenoh_error(format!("declaring {k}")))
 }
 
 /// The relays' Zenoh configuration: a peer-to-peer session on one explicit link, no scouting
 /// (multicast may not work on the hosts' network, and gossip would open a second link), the
 /// listener or the connection given.
-pub fn config(endpoint: &Endpoint) -> Result<zenoh::Config> {
+pub fn config(endpoint: &Endpoint) -> Result<zenoh::Config, RelayError> {
     let mut c = zenoh::Config::default();
     let (key, value) = match endpoint {
         Endpoint::Listen(e) => ("listen/endpoints", e),
         Endpoint::Connect(e) => ("connect/endpoints", e),
     };
     let set = |c: &mut zenoh::Config, k: &str, v: &str| {
-        c.insert_json5(k, v).map_err(|e| anyhow!("Zenoh setting {k} = {v}: {e}"))
+        c.insert_json5(k, v).map_err(zenoh_error(format!("Zenoh setting {k} = {v}")))
     };
     set(&mut c, "mode", "\"peer\"")?;
-    set(&mut c, key, &serde_json::to_string(&[value]).context("an endpoint")?)?;
+    set(&mut c, key, &serde_json::Value::from(vec![value.as_str()]).to_string())?;
     if matches!(endpoint, Endpoint::Connect(_)) {
         // A peer listens on a random port by default, and the other relay would connect back to
         // it: two links, and messages doubled while both open.
@@ -166,8 +175,9 @@ pub fn config(endpoint: &Endpoint) -> Result<zenoh::Config> {
 }
 
 /// A free TCP port on 127.0.0.1, as an endpoint (for two relays on one machine).
-pub fn free_local_endpoint() -> Result<String> {
-    let socket = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free port on 127.0.0.1")?;
-    let port = socket.local_addr().context("reading the free port")?.port();
+pub fn free_local_endpoint() -> Result<String, RelayError> {
+    let io = |what| move |source| RelayError::Io { what, source };
+    let socket = std::net::TcpListener::bind("127.0.0.1:0").map_err(io("finding a free port on 127.0.0.1"))?;
+    let port = socket.local_addr().map_err(io("reading the free port"))?.port();
     Ok(format!("tcp/127.0.0.1:{port}"))
 }
