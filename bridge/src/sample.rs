@@ -135,6 +135,8 @@ pub mod command_flags {
     pub const OUTPUT_LIMITED: u32 = 1 << 1;
     /// The answer to a handshake sample: no torque, no place in the command sequence.
     pub const HANDSHAKE: u32 = 1 << 2;
+    /// Every bit above; a command with another one is refused where it is checked (the relay).
+    pub const KNOWN: u32 = (1 << 3) - 1;
 }
 
 /// One plant tick, plant -> controller.

@@ -17,7 +17,6 @@ use controller::cli::{ModeArgs, ModeName};
 use serde::{Deserialize, Serialize};
 
 use crate::session::{ControllerSpec, Launch, RelayLink};
-use bridge::relay::link::endpoint;
 
 /// What carries a run's loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize, schemars::JsonSchema)]
@@ -108,8 +107,9 @@ pub struct RunSpec {
     #[arg(long, value_enum, default_value_t = LoopTransport::Local)]
     pub transport: LoopTransport,
     /// With `--transport zenoh`: the endpoint the relays meet at (default: a free port on
-    /// 127.0.0.1).
-    #[arg(long, value_parser = endpoint)]
+    /// 127.0.0.1, plain `tcp/`; `tls/HOST:PORT`: mutual TLS with the run's throw-away
+    /// certificates; `tcp/` is taken on a loopback address only).
+    #[arg(long, value_parser = relay_endpoint)]
     pub relay_endpoint: Option<String>,
     /// Settling time before the net force is measured, s.
     #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
@@ -311,7 +311,7 @@ impl RunSpec {
                 ))?,
                 endpoint: match &self.relay_endpoint {
                     Some(e) => e.clone(),
-                    None => bridge::relay::link::free_local_endpoint()?,
+                    None => bridge::relay::link::free_local_endpoint("tcp")?,
                 },
             }),
         })
@@ -320,6 +320,16 @@ impl RunSpec {
     /// The spec as TOML.
     pub fn to_toml(&self) -> Result<String> {
         Ok(toml::to_string(self)?)
+    }
+}
+
+/// A run's relay endpoint: `tls/` anywhere, `tcp/` (plain) on a loopback address only.
+fn relay_endpoint(s: &str) -> Result<String, String> {
+    let e = bridge::relay::link::endpoint(s)?;
+    if e.starts_with("tls/") || (e.starts_with("tcp/") && bridge::relay::security::is_loopback(&e)) {
+        Ok(e)
+    } else {
+        Err("a run's relays meet at tls/HOST:PORT, or tcp/ on a loopback address (plain)".into())
     }
 }
 

@@ -84,6 +84,19 @@ impl<In: Carried> EventThread<In> {
         Ok(())
     }
 
+    /// Reads the other relay's identity off the link: its certificate's name (TLS) and its id.
+    fn identify_peer(&mut self) {
+        use zenoh::Wait as _;
+        // Zenoh's low-latency transport reads its links on the runtime's handle.
+        let _runtime = zenoh_runtime::ZRuntime::Application.enter();
+        for link in self.session.info().links().wait() {
+            self.summary.peer_zid = Some(link.zid().to_string());
+            if let Some(name) = link.auth_identifier() {
+                self.summary.peer_identity = Some(name.to_string());
+            }
+        }
+    }
+
     fn handle(&mut self, event: Event) {
         match event {
             Event::RemotePeer(true) => {
@@ -105,7 +118,9 @@ impl<In: Carried> EventThread<In> {
             }
             Event::RemoteRelay(Ok(())) => {
                 self.summary.links += 1;
-                println!("relay: the other relay joined");
+                self.identify_peer();
+                let who = self.summary.peer_identity.as_deref().unwrap_or("not authenticated");
+                println!("relay: the other relay joined ({who})");
             }
             Event::RemoteRelay(Err(None)) => {
                 self.summary.link_losses += 1;

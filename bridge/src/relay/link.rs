@@ -17,6 +17,7 @@ use zenoh::Wait as _;
 use zenoh::sample::SampleKind;
 
 use super::local::RelaySide;
+use super::security::{Security, set};
 use super::{RelayError, zenoh_error};
 use crate::Namespace;
 use crate::sample::{Command, SensorSample};
@@ -83,14 +84,13 @@ pub struct Link {
 /// relay and peer (their changes go to `events`); each of the other side's messages
 /// (`inbound_key`) is handed to `on_message` with the time Zenoh delivered it, on Zenoh's thread.
 pub fn open(
-    ns: &Namespace,
-    side: RelaySide,
-    endpoint: &Endpoint,
+    (ns, side): (&Namespace, RelaySide),
+    (endpoint, security): (&Endpoint, &Security),
     inbound_key: &str,
     events: &Sender<Event>,
     on_message: impl Fn(&[u8], u64) + Send + Sync + 'static,
 ) -> Result<Link, RelayError> {
-    let session = zenoh::open(config(endpoint)?)
+    let session = zenoh::open(config(endpoint, security, ns, side)?)
         .wait()
         .map_err(zenoh_error(format!("opening the Zenoh session ({endpoint})")))?;
     let types = [SensorSample::TYPE_NAME, Command::TYPE_NAME];
@@ -148,15 +148,17 @@ pub fn declare_peer(
 
 /// The relays' Zenoh configuration: a peer-to-peer session on one explicit link, no scouting
 /// (multicast may not work on the hosts' network, and gossip would open a second link), the
-/// listener or the connection given.
-pub fn config(endpoint: &Endpoint) -> Result<zenoh::Config, RelayError> {
+/// listener or the connection given, secured as `security` says for `side`'s relay of `ns`.
+pub fn config(
+    endpoint: &Endpoint,
+    security: &Security,
+    ns: &Namespace,
+    side: RelaySide,
+) -> Result<zenoh::Config, RelayError> {
     let mut c = zenoh::Config::default();
     let (key, value) = match endpoint {
         Endpoint::Listen(e) => ("listen/endpoints", e),
         Endpoint::Connect(e) => ("connect/endpoints", e),
-    };
-    let set = |c: &mut zenoh::Config, k: &str, v: &str| {
-        c.insert_json5(k, v).map_err(zenoh_error(format!("Zenoh setting {k} = {v}")))
     };
     set(&mut c, "mode", "\"peer\"")?;
     set(&mut c, key, &serde_json::Value::from(vec![value.as_str()]).to_string())?;
@@ -171,13 +173,15 @@ pub fn config(endpoint: &Endpoint) -> Result<zenoh::Config, RelayError> {
     // batching queue and its task (it needs QoS off: one priority, so order is kept too).
     set(&mut c, "transport/unicast/lowlatency", "true")?;
     set(&mut c, "transport/unicast/qos/enabled", "false")?;
+    security.apply(&mut c, ns, side)?;
     Ok(c)
 }
 
-/// A free TCP port on 127.0.0.1, as an endpoint (for two relays on one machine).
-pub fn free_local_endpoint() -> Result<String, RelayError> {
+/// A free TCP port on 127.0.0.1, as an endpoint of `protocol` (`tls`, `tcp`: two relays on one
+/// machine).
+pub fn free_local_endpoint(protocol: &str) -> Result<String, RelayError> {
     let io = |what| move |source| RelayError::Io { what, source };
     let socket = std::net::TcpListener::bind("127.0.0.1:0").map_err(io("finding a free port on 127.0.0.1"))?;
     let port = socket.local_addr().map_err(io("reading the free port"))?.port();
-    Ok(format!("tcp/127.0.0.1:{port}"))
+    Ok(format!("{protocol}/127.0.0.1:{port}"))
 }

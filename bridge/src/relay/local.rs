@@ -59,6 +59,8 @@ pub trait Carried: Copy + Default + bytemuck::Pod + ZeroCopySend + std::fmt::Deb
     const TYPE_NAME: &'static str;
     /// Largest subscriber buffer of its service.
     const MAX_BUFFER: usize;
+    /// Every flag its type defines: a message with another bit set is refused.
+    const KNOWN_FLAGS: u32;
     /// Opens its service with the contract's settings.
     fn service<S: Service>(
         node: &Node<S>,
@@ -70,6 +72,8 @@ pub trait Carried: Copy + Default + bytemuck::Pod + ZeroCopySend + std::fmt::Deb
     fn ends_run(&self) -> bool;
     /// Its number in the sender's sequence.
     fn seq(&self) -> u64;
+    /// Its flags.
+    fn flags(&self) -> u32;
 }
 
 impl Carried for SensorSample {
@@ -77,6 +81,7 @@ impl Carried for SensorSample {
     const READY_LEAF: &'static str = "sensor_ready";
     const TYPE_NAME: &'static str = SensorSample::TYPE_NAME;
     const MAX_BUFFER: usize = SENSOR_MAX_BUFFER;
+    const KNOWN_FLAGS: u32 = sensor_flags::KNOWN;
     fn service<S: Service>(
         node: &Node<S>,
         ns: &Namespace,
@@ -92,6 +97,9 @@ impl Carried for SensorSample {
     fn seq(&self) -> u64 {
         self.seq
     }
+    fn flags(&self) -> u32 {
+        self.flags
+    }
 }
 
 impl Carried for Command {
@@ -99,6 +107,7 @@ impl Carried for Command {
     const READY_LEAF: &'static str = "command_ready";
     const TYPE_NAME: &'static str = Command::TYPE_NAME;
     const MAX_BUFFER: usize = COMMAND_MAX_BUFFER;
+    const KNOWN_FLAGS: u32 = command_flags::KNOWN;
     fn service<S: Service>(
         node: &Node<S>,
         ns: &Namespace,
@@ -113,6 +122,9 @@ impl Carried for Command {
     }
     fn seq(&self) -> u64 {
         self.seq
+    }
+    fn flags(&self) -> u32 {
+        self.flags
     }
 }
 

@@ -9,9 +9,11 @@
 //! it on (no queue, no hand-over between threads: a wake-up less each way); an event thread
 //! makes or drops the stand-in as the remote peer comes and goes.
 
+pub mod certs;
 mod events;
 pub mod link;
 pub mod local;
+pub mod security;
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -29,6 +31,7 @@ use crate::summary::{RelayDirection, RelaySummary, error_chain};
 use events::EventThread;
 use link::Endpoint;
 use local::{Carried, RelaySide, StandIn, Tap};
+use security::Security;
 
 /// A relay that could not run, said in one line.
 #[derive(Debug, thiserror::Error)]
@@ -56,6 +59,13 @@ pub enum RelayError {
         #[source]
         source: std::io::Error,
     },
+    /// The link's security settings cannot be taken (a plain link off the loopback without
+    /// `--insecure`, a TLS endpoint without its files, a file that is not PEM).
+    #[error("{0}")]
+    Insecure(String),
+    /// The lab's certificates could not be made.
+    #[error("making certificates: {0}")]
+    Certificate(String),
     /// One of the relay's threads failed.
     #[error("the relay's {0}")]
     Thread(&'static str),
@@ -75,6 +85,8 @@ pub struct RelaySpec {
     pub side: Option<RelaySide>,
     /// Where to meet the other relay.
     pub endpoint: Endpoint,
+    /// How the link is secured.
+    pub security: Security,
     /// Where to write the summary.
     pub summary: Option<PathBuf>,
     /// Exit once the plant's end-of-run marker has been carried (and the last answers with it).
@@ -104,6 +116,7 @@ pub fn run(spec: &RelaySpec) -> Result<RelaySummary, RelayError> {
             namespace: spec.namespace.to_string(),
             domain: crate::service::domain().as_str().to_string(),
             endpoint: spec.endpoint.to_string(),
+            security: spec.security.name().to_string(),
             pid: std::process::id(),
             ..RelaySummary::default()
         },
@@ -161,7 +174,8 @@ fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result
             }
         }
     };
-    let link = link::open(ns, side, &spec.endpoint, &link::data_key(ns, In::LEAF, In::TYPE_NAME), &events, on_message)?;
+    let inbound_key = link::data_key(ns, In::LEAF, In::TYPE_NAME);
+    let link = link::open((ns, side), (&spec.endpoint, &spec.security), &inbound_key, &events, on_message)?;
     drop(events);
     let out_key = link::data_key(ns, Out::LEAF, Out::TYPE_NAME);
     let publisher = link
@@ -183,10 +197,11 @@ fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result
         .wait()
         .map_err(zenoh_error(format!("watching who subscribes to {out_key}")))?;
     println!(
-        "relay: {} side of namespace {ns}, domain {}, {}; carrying {} out, {} in",
+        "relay: {} side of namespace {ns}, domain {}, {} ({}); carrying {} out, {} in",
         side.local_role(),
         crate::service::domain(),
         spec.endpoint,
+        spec.security.name(),
         Out::TYPE_NAME,
         In::TYPE_NAME
     );
@@ -209,6 +224,7 @@ fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result
     s.side = side.local_role().to_string();
     s.transport = "zenoh".into();
     s.endpoint = spec.endpoint.to_string();
+    s.security = spec.security.name().to_string();
     s.pid = std::process::id();
     s.error = failure.or_else(|| carried.err().map(|e| error_chain(&e)));
     s.outbound = outbound;
@@ -236,8 +252,9 @@ impl Gaps {
             Some(next) if seq > next => seq - next,
             _ => 0,
         };
-        // The end-of-run marker's number is the run's count: it ends the sequence.
-        self.next = if m.ends_run() { None } else { Some(seq + 1) };
+        // The end-of-run marker's number is the run's count: it ends the sequence (and so does
+        // the last number there is, which a peer may send).
+        self.next = if m.ends_run() { None } else { seq.checked_add(1) };
         skipped
     }
 }
@@ -263,6 +280,7 @@ fn carry_out<Out: Carried>(
                 d.dropped_no_peer += 1;
             } else if publisher.put(to_bytes(&m)).wait().is_ok() {
                 d.forwarded += 1;
+                d.handshakes_forwarded += u64::from(m.is_handshake());
             } else {
                 d.send_errors += 1;
             }
@@ -304,6 +322,10 @@ impl<In: Carried> InboundState<In> {
             d.malformed += 1;
             return;
         };
+        if m.flags() & !In::KNOWN_FLAGS != 0 {
+            d.refused += 1;
+            return;
+        }
         d.handshakes += u64::from(m.is_handshake());
         d.gaps += self.gaps.skipped(&m);
         let Some(stand_in) = &self.stand_in else {
@@ -311,7 +333,10 @@ impl<In: Carried> InboundState<In> {
             return;
         };
         match stand_in.publish(&m) {
-            Ok(_) => d.forwarded += 1,
+            Ok(_) => {
+                d.forwarded += 1;
+                d.handshakes_forwarded += u64::from(m.is_handshake());
+            }
             Err(_) => d.send_errors += 1,
         }
         self.residence.record(crate::clock::now_ns().saturating_sub(at_ns));
@@ -324,7 +349,7 @@ impl<In: Carried> InboundState<In> {
 fn print_summary(s: &RelaySummary) {
     for (name, d) in [("out", &s.outbound), ("in", &s.inbound)] {
         println!(
-            "relay: {name:>3} {}: {} received, {} forwarded, {} handshakes, {} in gaps before the relay; dropped {} no peer, {} send errors, {} malformed: {}",
+            "relay: {name:>3} {}: {} received, {} forwarded, {} handshakes, {} in gaps before the relay; dropped {} no peer, {} send errors, {} malformed, {} refused: {}",
             d.type_name,
             d.received,
             d.forwarded,
@@ -333,6 +358,7 @@ fn print_summary(s: &RelaySummary) {
             d.dropped_no_peer,
             d.send_errors,
             d.malformed,
+            d.refused,
             if d.balanced() { "all accounted" } else { "NOT ACCOUNTED" }
         );
     }
@@ -344,4 +370,41 @@ fn print_summary(s: &RelaySummary) {
         s.links,
         s.link_losses
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shared() -> Shared {
+        Shared { stop: AtomicBool::new(false), ended: AtomicBool::new(false), failure: Default::default() }
+    }
+
+    #[test]
+    fn the_last_sequence_number_a_peer_may_send_ends_the_sequence_without_overflow() {
+        let mut gaps = Gaps::default();
+        let last = Command { seq: u64::MAX, ..Command::default() };
+        assert_eq!(gaps.skipped(&Command { seq: u64::MAX - 2, ..Command::default() }), 0);
+        assert_eq!(gaps.skipped(&last), 1);
+        assert_eq!(gaps.skipped(&Command { seq: 0, ..Command::default() }), 0, "a new run starts");
+        let mut state = InboundState::<Command>::new();
+        state.deliver(bytemuck::bytes_of(&last), 0, &shared());
+        assert_eq!((state.direction.received, state.direction.dropped_no_peer), (1, 1));
+    }
+
+    #[test]
+    fn a_message_with_flags_its_type_does_not_define_is_refused_and_counted() {
+        let mut state = InboundState::<Command>::new();
+        let shared = shared();
+        let bad = Command { flags: 1 << 31, ..Command::default() };
+        state.deliver(bytemuck::bytes_of(&bad), 0, &shared);
+        state.deliver(&[0u8; 7], 0, &shared);
+        let sample = SensorSample { flags: crate::sensor_flags::KNOWN + 1, ..SensorSample::default() };
+        let mut samples = InboundState::<SensorSample>::new();
+        samples.deliver(bytemuck::bytes_of(&sample), 0, &shared);
+        let d = &state.direction;
+        assert_eq!((d.received, d.refused, d.malformed, d.forwarded), (2, 1, 1, 0));
+        assert!(d.balanced() && samples.direction.balanced());
+        assert_eq!(samples.direction.refused, 1);
+    }
 }

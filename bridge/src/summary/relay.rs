@@ -18,6 +18,13 @@ pub struct RelaySummary {
     pub transport: String,
     /// The Zenoh endpoint, with `listen` or `connect`.
     pub endpoint: String,
+    /// How the link was secured: `mtls` (both ends authenticated by the lab's CA, encrypted)
+    /// or `plain` (a loopback address, or `--insecure`).
+    pub security: String,
+    /// The other relay as the link authenticated it: its certificate's name (`mtls`), or none.
+    pub peer_identity: Option<String>,
+    /// The other relay's Zenoh id, once it joined.
+    pub peer_zid: Option<String>,
     /// Process id.
     pub pid: u32,
     /// Wall time, s.
@@ -42,7 +49,7 @@ pub struct RelaySummary {
 }
 
 /// One direction of a relay. Every message it took is forwarded or dropped for one reason:
-/// `received = forwarded + dropped_no_peer + send_errors + malformed`.
+/// `received = forwarded + dropped_no_peer + send_errors + malformed + refused`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default)]
 pub struct RelayDirection {
@@ -54,6 +61,9 @@ pub struct RelayDirection {
     pub forwarded: u64,
     /// Of `received`, handshake messages.
     pub handshakes: u64,
+    /// Of `forwarded`, handshake messages (the link may lose a few of them while it comes up:
+    /// they carry no data, and the plant repeats them until one is answered).
+    pub handshakes_forwarded: u64,
     /// Gaps in the sequence as the relay received it: lost before it (the local subscription
     /// overflowed, or the link lost them), each gap counted by the messages it skips.
     pub gaps: u64,
@@ -63,11 +73,14 @@ pub struct RelayDirection {
     pub send_errors: u64,
     /// Dropped: not the size of the type.
     pub malformed: u64,
+    /// Dropped: the size of the type, but not a message its sender may send (flags the type
+    /// does not define).
+    pub refused: u64,
 }
 
 impl RelayDirection {
     /// Whether every message taken is forwarded or counted as dropped.
     pub fn balanced(&self) -> bool {
-        self.received == self.forwarded + self.dropped_no_peer + self.send_errors + self.malformed
+        self.received == self.forwarded + self.dropped_no_peer + self.send_errors + self.malformed + self.refused
     }
 }

@@ -113,12 +113,33 @@ pub struct RelayArgs {
     /// Namespace of the loop.
     #[arg(long, env = bridge::env::NAMESPACE, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = namespace)]
     pub namespace: Namespace,
-    /// Listen here for the other relay, in Zenoh's form (`tcp/0.0.0.0:7447`).
-    #[arg(long, value_parser = bridge::relay::link::endpoint, required_unless_present = "connect", conflicts_with = "connect")]
+    /// Listen here for the other relay, in Zenoh's form: `tls/0.0.0.0:7447` (with the `--tls-*`
+    /// files), or `tcp/127.0.0.1:7447` (plain, loopback only unless `--insecure`).
+    #[arg(long, value_parser = bridge::relay::link::endpoint, required_unless_present_any = ["connect", "gen_certs"], conflicts_with = "connect")]
     pub listen: Option<String>,
-    /// Connect here to the other relay (`tcp/HOST:7447`); retried until it answers.
+    /// Connect here to the other relay (`tls/HOST:7447`); retried until it answers.
     #[arg(long, value_parser = bridge::relay::link::endpoint)]
     pub connect: Option<String>,
+    /// This relay's certificate (PEM), signed by the lab's CA: TLS with mutual authentication.
+    #[arg(long, requires_all = ["tls_key", "tls_ca"])]
+    pub tls_cert: Option<PathBuf>,
+    /// This relay's private key (PEM).
+    #[arg(long, requires_all = ["tls_cert", "tls_ca"])]
+    pub tls_key: Option<PathBuf>,
+    /// The lab's CA certificate (PEM): the other relay must present a certificate it signed.
+    #[arg(long, requires_all = ["tls_cert", "tls_key"])]
+    pub tls_ca: Option<PathBuf>,
+    /// Accept only the other relay whose certificate has this name (common name), e.g.
+    /// `hil-relay-controller` (default: any the lab's CA signed).
+    #[arg(long, requires = "tls_ca", value_parser = certificate_name)]
+    pub tls_peer_cn: Option<String>,
+    /// Carry the loop over plain TCP off the loopback: nobody is authenticated, anyone who
+    /// reaches the port can read the samples and send commands.
+    #[arg(long, conflicts_with_all = ["tls_cert", "tls_key", "tls_ca"])]
+    pub insecure: bool,
+    /// Make a lab's CA and both sides' certificates in this folder, and exit.
+    #[arg(long, conflicts_with_all = ["listen", "connect"])]
+    pub gen_certs: Option<PathBuf>,
     /// The side this relay serves (default: that of the first plant or controller found in the
     /// domain).
     #[arg(long, value_enum)]
@@ -130,6 +151,15 @@ pub struct RelayArgs {
     /// the next run.
     #[arg(long, value_enum, default_value_t = controller::realtime::OnPlantEnd::Wait)]
     pub on_plant_end: controller::realtime::OnPlantEnd,
+}
+
+/// A certificate's name as a flag gives it: 1 to 64 printable ASCII characters.
+pub fn certificate_name(s: &str) -> Result<String, String> {
+    if (1..=64).contains(&s.len()) && s.bytes().all(|b| b.is_ascii_graphic() || b == b' ') {
+        Ok(s.to_string())
+    } else {
+        Err("a certificate name is 1 to 64 printable ASCII characters".into())
+    }
 }
 
 /// The side a relay serves.
@@ -169,14 +199,32 @@ mod tests {
         let relay = RelayArgs {
             namespace: Namespace::new("relayed").unwrap(),
             listen: None,
-            connect: Some("tcp/127.0.0.1:7447".into()),
+            connect: Some("tls/127.0.0.1:7447".into()),
+            tls_cert: Some("lab/controller.pem".into()),
+            tls_key: Some("lab/controller.key".into()),
+            tls_ca: Some("lab/ca.pem".into()),
+            tls_peer_cn: Some("hil relay plant".into()),
+            insecure: false,
+            gen_certs: None,
             role: Some(RelayRole::Controller),
             summary: Some("relay controller.json".into()),
             on_plant_end: controller::realtime::OnPlantEnd::Exit,
         };
-        match parse(self_args(RELAY, &relay).unwrap()) {
-            Command::Relay(back) => assert_eq!(*back, relay),
-            _ => panic!("not a relay"),
+        let plain = RelayArgs {
+            connect: Some("tcp/10.0.0.2:7447".into()),
+            insecure: true,
+            tls_cert: None,
+            tls_key: None,
+            tls_ca: None,
+            tls_peer_cn: None,
+            ..relay.clone()
+        };
+        let lab = RelayArgs { connect: None, gen_certs: Some("my lab".into()), ..plain.clone() };
+        for r in [relay, plain, lab] {
+            match parse(self_args(RELAY, &r).unwrap()) {
+                Command::Relay(back) => assert_eq!(*back, r),
+                _ => panic!("not a relay"),
+            }
         }
         let pong = PongArgs { transport: Transport::Raw, namespace: Namespace::new("p").unwrap() };
         match parse(self_args(PONG, &pong).unwrap()) {

@@ -129,22 +129,30 @@ fn print_relays(s: &RunSummary) {
     }
     for r in &s.relays {
         println!(
-            "  {} relay ({}, domain {}): out {} of {} forwarded, in {} of {} ({} before its peer was there); residence p50 {:.1} µs, p99 {:.1} µs",
+            "  {} relay ({}, {}, peer {}, domain {}): out {} of {} forwarded, in {} of {} ({} before its peer was there, {} refused); residence p50 {:.1} µs, p99 {:.1} µs",
             r.side,
             r.endpoint,
+            r.security,
+            r.peer_identity.as_deref().unwrap_or("not authenticated"),
             if r.domain.is_empty() { "(default)" } else { &r.domain },
             r.outbound.forwarded,
             r.outbound.received,
             r.inbound.forwarded,
             r.inbound.received,
             r.inbound.dropped_no_peer,
+            r.inbound.refused + r.inbound.malformed,
             us(r.residence_ns.p50),
             us(r.residence_ns.p99)
         );
     }
     if !s.relays.is_empty() {
         match s.relay_imbalances.as_slice() {
-            [] => println!("  across the relays: every sample and command accounted"),
+            [] => match super::summary::handshakes_lost_on_link(&s.relays) {
+                0 => println!("  across the relays: every sample and command accounted"),
+                n => println!(
+                    "  across the relays: every sample and command accounted; {n} handshakes lost as the link came up (the plant repeats them until one is answered)"
+                ),
+            },
             list => list.iter().for_each(|l| println!("  across the relays: NOT ACCOUNTED: {l}")),
         }
     }

@@ -3,6 +3,7 @@
 use std::time::Duration;
 
 use anyhow::{Result, bail};
+use bridge::relay::local::RelaySide;
 use bridge::service::Domain;
 use clap::ValueEnum;
 use controller::realtime::OnPlantEnd;
@@ -15,6 +16,11 @@ use crate::launch::{self, Proc};
 pub(super) fn start_relays(spec: &Launch) -> Result<Vec<Proc>> {
     let Some(link) = &spec.relay else { return Ok(Vec::new()) };
     let hil = launch::binary("hil")?;
+    // A tls/ endpoint: the run's own throw-away lab, in its folder.
+    let certs = link.endpoint.starts_with("tls/").then(|| spec.dir.join("certs"));
+    if let Some(dir) = &certs {
+        bridge::relay::certs::generate(dir)?;
+    }
     let mut relays = Vec::new();
     for (role, domain) in
         [(RelayRole::Plant, bridge::service::domain().clone()), (RelayRole::Controller, link.controller_domain.clone())]
@@ -24,10 +30,21 @@ pub(super) fn start_relays(spec: &Launch) -> Result<Vec<Proc>> {
             RelayRole::Plant => (Some(link.endpoint.clone()), None),
             RelayRole::Controller => (None, Some(link.endpoint.clone())),
         };
+        let (relay_side, peer) = match role {
+            RelayRole::Plant => (RelaySide::Plant, RelaySide::Controller),
+            RelayRole::Controller => (RelaySide::Controller, RelaySide::Plant),
+        };
+        let tls = certs.as_ref().map(|dir| bridge::relay::certs::files(dir, relay_side));
         let args = RelayArgs {
             namespace: spec.namespace().clone(),
             listen,
             connect,
+            tls_cert: tls.as_ref().map(|f| f.cert.clone()),
+            tls_key: tls.as_ref().map(|f| f.key.clone()),
+            tls_ca: tls.as_ref().map(|f| f.ca.clone()),
+            tls_peer_cn: tls.as_ref().map(|_| bridge::relay::certs::common_name(peer)),
+            insecure: false,
+            gen_certs: None,
             role: Some(role),
             summary: Some(spec.dir.join(format!("relay_{side}.json"))),
             on_plant_end: OnPlantEnd::Exit,

@@ -6,7 +6,7 @@
 
 use bridge::latency::Percentiles;
 use bridge::summary::{
-    Accounting, ControllerSummary, ForceSummary, PlantLatency, PlantSummary, RelaySummary, VizSummary,
+    Accounting, ControllerSummary, ForceSummary, PlantLatency, PlantSummary, RelayDirection, RelaySummary, VizSummary,
 };
 use serde::Serialize;
 
@@ -115,6 +115,9 @@ pub struct SummaryJson<'a> {
     pub relays: &'a [RelaySummary],
     /// What does not add up across the relays (part of `accounting.accounted`).
     pub relay_imbalances: &'a [String],
+    /// Handshakes the link lost while it came up (not an imbalance: they carry no data, and the
+    /// plant repeats them until one is answered).
+    pub relay_handshakes_lost: u64,
     /// The spec the run ran (`hil run`; `hil run --spec` reads it back from its TOML form).
     pub spec: Option<&'a crate::spec::RunSpec>,
 }
@@ -200,13 +203,25 @@ impl RunSummary {
             controller: self.controller.as_ref(),
             relays: &self.relays,
             relay_imbalances: &self.relay_imbalances,
+            relay_handshakes_lost: handshakes_lost_on_link(&self.relays),
             spec: self.spec.as_ref(),
         }
     }
 }
 
+/// Handshakes the link lost while it came up (put on it by one relay, never taken by the other):
+/// they carry no data, and the plant repeats them until one is answered, so they are reported
+/// apart, not as an imbalance.
+pub(super) fn handshakes_lost_on_link(relays: &[RelaySummary]) -> u64 {
+    let [rp, rc] = relays else { return 0 };
+    let lost =
+        |put: &RelayDirection, arrived: &RelayDirection| put.handshakes_forwarded.saturating_sub(arrived.handshakes);
+    lost(&rp.outbound, &rc.inbound).saturating_add(lost(&rc.outbound, &rp.inbound))
+}
+
 /// The identities across the relays of a run: each direction of each relay forwards or counts
-/// what it took; the link delivers what was put on it; the plant's relay took every sample the
+/// what it took; the link delivers every data message put on it (handshakes apart: see
+/// [`handshakes_lost_on_link`]); the plant's relay took every sample the
 /// plant sent (and its end-of-run marker), the controller's every command the controller sent.
 pub(super) fn relay_imbalances(s: &RunSummary) -> Vec<String> {
     let [rp, rc] = s.relays.as_slice() else { return vec!["a relayed run needs two relay summaries".into()] };
@@ -223,10 +238,22 @@ pub(super) fn relay_imbalances(s: &RunSummary) -> Vec<String> {
             out.push(format!("{what}: {left} against {right}"));
         }
     };
-    check("samples put on the link / arrived", rp.outbound.forwarded, rc.inbound.received);
-    check("commands put on the link / arrived", rc.outbound.forwarded, rp.inbound.received);
+    let data_out = |d: &RelayDirection| d.forwarded.saturating_sub(d.handshakes_forwarded);
+    let data_in = |d: &RelayDirection| d.received.saturating_sub(d.handshakes);
+    check("samples put on the link / arrived", data_out(&rp.outbound), data_in(&rc.inbound));
+    check("commands put on the link / arrived", data_out(&rc.outbound), data_in(&rp.inbound));
+    check(
+        "sample handshakes arrived beyond those put on the link",
+        0,
+        rc.inbound.handshakes.saturating_sub(rp.outbound.handshakes_forwarded),
+    );
+    check(
+        "command handshakes arrived beyond those put on the link",
+        0,
+        rp.inbound.handshakes.saturating_sub(rc.outbound.handshakes_forwarded),
+    );
     let marker = u64::from(s.plant.cycles > 0);
-    let taken = |d: &bridge::summary::RelayDirection| d.received - d.handshakes + d.gaps;
+    let taken = |d: &RelayDirection| (d.received.saturating_sub(d.handshakes)).saturating_add(d.gaps);
     check(
         "samples the plant sent (and its marker) / the plant's relay took",
         s.plant.samples_sent + marker,
