@@ -12,7 +12,9 @@ mod values;
 pub mod viz;
 
 pub use to_args::{ArgsError, to_args};
-pub use values::{MAX_VALUES, Values, fraction_or_zero_values, non_negative_values, positive_values};
+pub use values::{
+    MAX_VALUES, Values, excitation_values, fraction_or_zero_values, non_negative_values, positive_values,
+};
 
 use crate::env;
 use crate::pacing::{DEFAULT_SPIN_MARGIN_NS, WaitMode};
@@ -138,6 +140,22 @@ pub fn duration_s(s: &str) -> Result<f64, String> {
 pub fn run_time_s(s: &str) -> Result<f64, String> {
     let v = non_negative(s)?;
     if v <= MAX_RUN_S { Ok(v) } else { Err(format!("must be at most {MAX_RUN_S} s")) }
+}
+
+/// A time within a run, s: zero up to [`MAX_RUN_S`] (a settling time, an event's time, a
+/// timeout where 0 means none).
+pub fn time_s(s: &str) -> Result<f64, String> {
+    run_time_s(s)
+}
+
+/// The excitation frequencies any flag may ask for, Hz: a period of at most 1000 s, and below
+/// half the fastest tick rate.
+pub const EXCITATION_HZ: std::ops::RangeInclusive<f64> = 1e-3..=5e4;
+
+/// An excitation frequency within [`EXCITATION_HZ`].
+pub fn excitation_hz(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    if EXCITATION_HZ.contains(&v) { Ok(v) } else { Err("must be within 0.001..=50000 Hz".into()) }
 }
 
 /// The tick rates the plant keeps, Hz.

@@ -5,11 +5,14 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use bridge::cli::{LoopArgs, bad_input, finite, fraction_or_zero, non_negative, positive, run_time_s, tick_rate_hz};
+use bridge::cli::{
+    LoopArgs, bad_input, duration_s, excitation_hz, finite, fraction_or_zero, non_negative, positive, run_time_s,
+    tick_rate_hz, time_s,
+};
 
 use crate::faults::{CommandFaults, FaultError, Scenario};
 use crate::realtime::hold::DEFAULT_SAFE_AFTER_MISSES;
-use crate::realtime::{RunConfig, SafeTorque};
+use crate::realtime::{MAX_TICK_LOG, RunConfig, SafeTorque};
 use crate::{Excitation, Params};
 
 /// The name of `plant run`'s subcommand.
@@ -29,23 +32,23 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 0.0, value_parser = run_time_s)]
     pub duration_s: f64,
     /// Excitation frequency, Hz (x = X·sin(2πft)).
-    #[arg(long, default_value_t = 20.0, value_parser = positive)]
+    #[arg(long, default_value_t = 20.0, value_parser = excitation_hz)]
     pub freq_hz: f64,
     /// Excitation amplitude X, mm.
     #[arg(long, default_value_t = 0.18, value_parser = non_negative)]
     pub amplitude_mm: f64,
     /// Step the excitation frequency to this value (phase-continuous), Hz.
-    #[arg(long, requires = "step_at_s", value_parser = positive)]
+    #[arg(long, requires = "step_at_s", value_parser = excitation_hz)]
     pub step_to_hz: Option<f64>,
     /// When the frequency steps, s of simulated time.
-    #[arg(long, requires = "step_to_hz", value_parser = non_negative)]
+    #[arg(long, requires = "step_to_hz", value_parser = time_s)]
     pub step_at_s: Option<f64>,
     /// Wait for every command instead of keeping time: as fast as both processes go, and
     /// bit-identical to running plant and controller in one process.
     #[arg(long)]
     pub lockstep: bool,
     /// Lock-step: give up when one answer takes longer than this, s.
-    #[arg(long, default_value_t = 2.0, value_parser = positive)]
+    #[arg(long, default_value_t = 2.0, value_parser = duration_s)]
     pub lockstep_timeout_s: f64,
     /// Torque held when the controller is absent or silent, N·m (default: the mean of the recent
     /// commands, i.e. zero dynamic torque with the preload kept).
@@ -58,10 +61,10 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 18.0, value_parser = positive)]
     pub command_limit_nm: f64,
     /// Settling time before the transmitted force is measured, s.
-    #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
+    #[arg(long, default_value_t = 1.0, value_parser = time_s)]
     pub settle_s: f64,
     /// Give up if no controller connects within this time, s (0: wait forever).
-    #[arg(long, default_value_t = 0.0, value_parser = non_negative)]
+    #[arg(long, default_value_t = 0.0, value_parser = time_s)]
     pub start_timeout_s: f64,
     /// A TOML parameter file.
     #[arg(long)]
@@ -130,6 +133,14 @@ impl RunArgs {
         if self.tick_log && (self.out.is_none() || self.duration_s <= 0.0) {
             return Err(bad("--tick-log needs --out (its folder) and --duration-s (its length)".to_string()));
         }
+        let ticks = (self.duration_s > 0.0).then(|| (self.duration_s * self.rate_hz).round() as u64);
+        if self.tick_log && ticks.is_some_and(|n| n > MAX_TICK_LOG) {
+            let most_s = MAX_TICK_LOG as f64 / self.rate_hz;
+            return Err(bad(format!(
+                "--tick-log holds at most {MAX_TICK_LOG} ticks: at most {most_s:.0} s at --rate-hz {}",
+                self.rate_hz
+            )));
+        }
         let faults = match self.faults.scenario().map_err(bad_input)? {
             Some((scenario, origin)) => {
                 Some(crate::faults::Faults::new(&scenario, &origin, params, self.rate_hz).map_err(bad_input)?)
@@ -139,7 +150,7 @@ impl RunArgs {
         let cfg = RunConfig {
             namespace: self.loop_args.namespace.clone(),
             rate_hz: self.rate_hz,
-            ticks: (self.duration_s > 0.0).then(|| (self.duration_s * self.rate_hz).round() as u64),
+            ticks,
             lockstep: self.lockstep,
             wait: self.loop_args.wait,
             spin_margin_ns: self.loop_args.spin_margin_ns(),

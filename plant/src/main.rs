@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use bridge::cli::{bad_input, finite, non_negative, positive};
+use bridge::cli::{bad_input, duration_s, excitation_hz, finite, positive, tick_rate_hz, time_s};
 use clap::{Parser, Subcommand, ValueEnum};
 
 use plant::Params;
@@ -50,7 +50,7 @@ struct LinearArgs {
     #[arg(long)]
     config: Option<PathBuf>,
     /// Frequency of the loss-free torque figure, Hz.
-    #[arg(long, default_value_t = 20.0, value_parser = positive)]
+    #[arg(long, default_value_t = 20.0, value_parser = excitation_hz)]
     freq_hz: f64,
     /// Displacement amplitude of the loss-free torque figure, mm.
     #[arg(long, default_value_t = 0.18, value_parser = positive)]
@@ -63,7 +63,7 @@ struct LinearArgs {
 #[derive(clap::Args)]
 struct SimulateArgs {
     /// Excitation frequency f, Hz.
-    #[arg(long, default_value_t = 20.0, value_parser = positive)]
+    #[arg(long, default_value_t = 20.0, value_parser = excitation_hz)]
     freq_hz: f64,
     /// Displacement amplitude X, mm.
     #[arg(long, default_value_t = 0.18, value_parser = positive)]
@@ -78,13 +78,13 @@ struct SimulateArgs {
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, value_parser = finite)]
     torque_phase_deg: f64,
     /// Settling time before measuring, s.
-    #[arg(long, default_value_t = 1.5, value_parser = non_negative)]
+    #[arg(long, default_value_t = 1.5, value_parser = time_s)]
     settle_s: f64,
     /// Measuring time, s (whole periods).
-    #[arg(long, default_value_t = 1.0, value_parser = positive)]
+    #[arg(long, default_value_t = 1.0, value_parser = duration_s)]
     measure_s: f64,
     /// Plant tick rate, Hz.
-    #[arg(long, default_value_t = 10_000.0, value_parser = positive)]
+    #[arg(long, default_value_t = 10_000.0, value_parser = tick_rate_hz)]
     rate_hz: f64,
     /// Search the torque amplitude and phase that null the fundamental (the paper's
     /// procedure); --torque-amplitude-nm and --torque-phase-deg are then ignored.

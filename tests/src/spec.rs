@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Result, bail};
 use bridge::Namespace;
 use bridge::cli::viz::LiveArgs;
-use bridge::cli::{bad_input, duration_s, namespace, non_negative, positive, tick_rate_hz};
+use bridge::cli::{bad_input, duration_s, excitation_hz, namespace, positive, tick_rate_hz, time_s};
 use bridge::pacing::WaitMode;
 use bridge::rt::ObserverPriority;
 use clap::ValueEnum;
@@ -87,16 +87,16 @@ pub struct RunSpec {
     #[command(flatten)]
     pub controller: ModeArgs,
     /// Excitation frequency, Hz.
-    #[arg(long, default_value_t = 20.0, value_parser = positive)]
+    #[arg(long, default_value_t = 20.0, value_parser = excitation_hz)]
     pub freq_hz: f64,
     /// Excitation amplitude, mm.
     #[arg(long, default_value_t = 0.18, value_parser = positive)]
     pub amplitude_mm: f64,
     /// Step the excitation frequency to this value (phase-continuous), Hz.
-    #[arg(long, requires = "step_at_s", value_parser = positive)]
+    #[arg(long, requires = "step_at_s", value_parser = excitation_hz)]
     pub step_to_hz: Option<f64>,
     /// When the frequency steps, s of simulated time.
-    #[arg(long, requires = "step_to_hz", value_parser = non_negative)]
+    #[arg(long, requires = "step_to_hz", value_parser = time_s)]
     pub step_at_s: Option<f64>,
     /// Lock-step: the plant waits for every command and runs as fast as both processes go; the
     /// result is checked bit for bit against the same code in one process.
@@ -112,7 +112,7 @@ pub struct RunSpec {
     #[arg(long, value_parser = relay_endpoint)]
     pub relay_endpoint: Option<String>,
     /// Settling time before the net force is measured, s.
-    #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
+    #[arg(long, default_value_t = 1.0, value_parser = time_s)]
     pub settle_s: f64,
     /// Also write the plant's tick log (ticks.u32: each tick's round trip) into the run folder.
     #[arg(long)]

@@ -75,6 +75,11 @@ pub fn positive_values(s: &str) -> Result<Values, String> {
     Values::parse(s, positive)
 }
 
+/// A list of excitation frequencies, each within [`super::EXCITATION_HZ`].
+pub fn excitation_values(s: &str) -> Result<Values, String> {
+    Values::parse(s, super::excitation_hz)
+}
+
 /// A list of numbers, each zero or positive and finite.
 pub fn non_negative_values(s: &str) -> Result<Values, String> {
     Values::parse(s, non_negative)

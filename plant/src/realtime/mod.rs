@@ -48,7 +48,11 @@ use crate::{Excitation, Params};
 use accounts::Accounts;
 use plant_loop::PlantLoop;
 
-pub use tick_log::{ROUND_TRIP_HLOG, TICK_LOG, TICK_MISS, TICK_NONE};
+pub use tick_log::{MAX_TICK_LOG, ROUND_TRIP_HLOG, TICK_LOG, TICK_MISS, TICK_NONE};
+
+/// The most periods the period log (`periods.csv`) holds, preallocated; a longer run counts the
+/// rest (`periods_dropped`) instead of logging them.
+pub const MAX_PERIOD_LOG: usize = 1 << 20;
 
 /// The torque the plant holds while the controller is absent or silent.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -72,8 +72,10 @@ impl<'a> PlantLoop<'a> {
         let dt = period as f64 * 1e-9;
         let watchdog = Watchdog::spawn(cfg.namespace.clone(), period, cfg.lockstep);
         // The measures, preallocated for the whole run.
+        // Bounded: a longer run's later periods are counted (`periods_dropped`), not logged.
         let capacity = match cfg.ticks {
-            Some(n) => (n as f64 / cfg.rate_hz * excitation.max_frequency_hz() * 1.2) as usize + 16,
+            Some(n) => ((n as f64 / cfg.rate_hz * excitation.max_frequency_hz() * 1.2) as usize + 16)
+                .min(super::MAX_PERIOD_LOG),
             None => 100_000,
         };
         let recorder = ForceRecorder::new(cfg.settle_s, excitation.frequency_hz(0.0), capacity);

@@ -14,6 +14,8 @@ pub const TICK_LOG: &str = "ticks.u32";
 /// With the tick log: the round trips of the answers applied on time, one histogram per second
 /// of the run (HdrHistogram's interval log).
 pub const ROUND_TRIP_HLOG: &str = "plant_round_trip.hlog";
+/// The most ticks the tick log holds (4 bytes each, preallocated): a longer run is refused.
+pub const MAX_TICK_LOG: u64 = 1 << 27;
 /// In the tick log: no answer was due (tick 0).
 pub const TICK_NONE: u32 = 0;
 /// In the tick log: the answer missed its deadline.

@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use bridge::Namespace;
 use bridge::cli::{
-    Values, duration_s, finite, fraction_or_zero, fraction_or_zero_values, namespace, non_negative_values, positive,
-    positive_values, tick_rate_hz,
+    Values, duration_s, excitation_hz, excitation_values, finite, fraction_or_zero, fraction_or_zero_values, namespace,
+    non_negative_values, positive, tick_rate_hz,
 };
 use bridge::pacing::WaitMode;
 use clap::{Subcommand, ValueEnum};
@@ -95,10 +95,10 @@ pub struct ExperimentArgs {
     #[arg(long, global = true, default_value_t = 10_000.0, value_parser = tick_rate_hz)]
     pub rate_hz: f64,
     /// Settling time of the passive and searched points, s.
-    #[arg(long, global = true, default_value_t = 1.5, value_parser = positive)]
+    #[arg(long, global = true, default_value_t = 1.5, value_parser = duration_s)]
     pub settle_s: f64,
     /// Convergence time given to the adaptive controller, s.
-    #[arg(long, global = true, default_value_t = 3.0, value_parser = positive)]
+    #[arg(long, global = true, default_value_t = 3.0, value_parser = duration_s)]
     pub adaptive_settle_s: f64,
     /// Measuring time, s.
     #[arg(long, global = true, default_value_t = 1.0, value_parser = positive)]
@@ -138,13 +138,13 @@ pub enum Which {
     /// controller under test (--controller-cmd) in its place.
     Passive {
         /// Excitation frequencies, Hz: a list (`5,20`), a range START:STOP:STEP, or both.
-        #[arg(long, default_value = "5:30:2.5", value_parser = positive_values)]
+        #[arg(long, default_value = "5:30:2.5", value_parser = excitation_values)]
         freqs: Values,
     },
     /// The torque that minimises the net force per frequency (Figure 21, Table 4).
     Active {
         /// Excitation frequencies, Hz: a list (`5,20`), a range START:STOP:STEP, or both.
-        #[arg(long, default_value = "5:30:2.5", value_parser = positive_values)]
+        #[arg(long, default_value = "5:30:2.5", value_parser = excitation_values)]
         freqs: Values,
         /// search (the paper's procedure), adaptive (the controller), or both.
         #[arg(long, value_enum, default_value_t = Method::Both)]
@@ -263,7 +263,7 @@ pub struct MarginArgs {
     #[arg(long)]
     pub faults: Option<PathBuf>,
     /// Excitation frequency, Hz.
-    #[arg(long, default_value_t = 20.0, value_parser = positive)]
+    #[arg(long, default_value_t = 20.0, value_parser = excitation_hz)]
     pub freq_hz: f64,
     /// Excitation amplitude, mm.
     #[arg(long, default_value_t = 0.18, value_parser = positive)]

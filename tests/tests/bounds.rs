@@ -1,0 +1,52 @@
+//! Every input bounded (issue #23): a number out of its range is refused where it enters, in
+//! one line with exit status 2, before anything is allocated or waited for.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
+
+mod common;
+
+use std::time::Duration;
+
+use common::*;
+
+/// Runs `bin args`, which must end by itself (bounded: killed and failed after 10 s); its exit
+/// code and output.
+fn refused(bin: &str, args: &[&str]) -> (i32, String) {
+    let dir = scratch(&format!("bounds-{bin}-{}", args.len()));
+    let log = dir.join("out.log");
+    let mut child = spawn(bin, args, &log);
+    let code = wait(&mut child, Duration::from_secs(10), &log);
+    (code, std::fs::read_to_string(&log).unwrap())
+}
+
+#[test]
+fn times_and_frequencies_out_of_range_are_one_line_and_exit_2() {
+    let cases: &[(&str, &[&str], &str)] = &[
+        ("plant", &["run", "--lockstep-timeout-s", "1e11"], "--lockstep-timeout-s"),
+        ("plant", &["run", "--freq-hz", "1e-16"], "--freq-hz"),
+        ("plant", &["run", "--step-to-hz", "21", "--step-at-s", "1e300"], "--step-at-s"),
+        ("plant", &["simulate", "--settle-s", "1e300"], "--settle-s"),
+        ("plant", &["simulate", "--freq-hz", "1e-16"], "--freq-hz"),
+        ("hil", &["experiment", "passive", "--freqs", "20", "--settle-s", "1e20"], "--settle-s"),
+        ("hil", &["experiment", "passive", "--freqs", "1e-9"], "--freqs"),
+        ("hil", &["margin", "--delay-ms", "1", "--freq-hz", "1e-19"], "--freq-hz"),
+        ("hil", &["run", "--settle-s", "1e300"], "--settle-s"),
+    ];
+    for (bin, args, flag) in cases {
+        let (code, text) = refused(bin, args);
+        assert_eq!(code, 2, "{bin} {args:?}: {text}");
+        assert!(text.contains(flag) && text.trim().lines().count() == 1, "{bin} {args:?}: {text}");
+    }
+}
+
+#[test]
+fn a_tick_log_longer_than_its_bound_is_refused_before_it_is_allocated() {
+    let dir = scratch("bounds-tick-log");
+    let out = dir.to_str().unwrap();
+    for duration in ["1e7", "1400"] {
+        let args = ["run", "--duration-s", duration, "--rate-hz", "100000", "--tick-log", "--out", out];
+        let (code, text) = refused("plant", &args);
+        assert_eq!(code, 2, "{text}");
+        assert!(text.contains("--tick-log holds at most") && text.trim().lines().count() == 1, "{text}");
+    }
+}
