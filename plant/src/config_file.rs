@@ -16,6 +16,14 @@ pub enum ConfigError {
         /// The cause.
         source: std::io::Error,
     },
+    /// The file is larger than any file of its kind.
+    #[error("{path} is larger than {max_bytes} bytes: not a parameter, scenario or .hgrm file")]
+    TooLarge {
+        /// The file.
+        path: String,
+        /// The largest size read.
+        max_bytes: u64,
+    },
     /// The text is not valid TOML for this schema (unknown key, wrong type, ...).
     #[error("{path}:{line}: {message}")]
     Parse {
@@ -28,9 +36,20 @@ pub enum ConfigError {
     },
 }
 
-/// The text of a file.
+/// The largest file read, bytes.
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+
+/// The text of a file, at most [`MAX_CONFIG_BYTES`] long.
 pub fn read(path: &Path) -> Result<String, ConfigError> {
-    std::fs::read_to_string(path).map_err(|source| ConfigError::Io { path: path.display().to_string(), source })
+    use std::io::Read as _;
+    let name = || path.display().to_string();
+    let io = |source| ConfigError::Io { path: name(), source };
+    let mut text = String::new();
+    std::fs::File::open(path).map_err(io)?.take(MAX_CONFIG_BYTES + 1).read_to_string(&mut text).map_err(io)?;
+    if text.len() as u64 > MAX_CONFIG_BYTES {
+        return Err(ConfigError::TooLarge { path: name(), max_bytes: MAX_CONFIG_BYTES });
+    }
+    Ok(text)
 }
 
 /// TOML text as a `T`; `origin` names it in errors.

@@ -229,6 +229,12 @@ pub struct Plant {
     load_cell_range_n: f64,
 }
 
+/// The largest step the explicit integration stays stable at for `params`, s (positive
+/// parameters assumed: [`Params::validate`] calls it after checking them).
+pub(crate) fn stable_step_s(params: &Params) -> f64 {
+    Constants::new(params).stable_step()
+}
+
 impl Plant {
     /// The rig at rest at the system pressure, at t = 0. `params` must have been validated
     /// ([`Params::validate`]; loading does it), `excitation` too.

@@ -26,7 +26,18 @@ pub enum ParamError {
         /// The value found.
         value: f64,
     },
+    /// The set is too stiff to integrate within the substep bound.
+    #[error(
+        "the parameters are too stiff to integrate: their stable step is {step_s:e} s, at least {MIN_STABLE_STEP_S:e} s is needed (at most 10^4 substeps a 1 kHz tick): check the bulk moduli, leakages, volumes and the rotor's inertia"
+    )]
+    TooStiff {
+        /// The stable step of the set, s.
+        step_s: f64,
+    },
 }
+
+/// The smallest stable integration step a parameter set may need, s (the substep floor).
+pub const MIN_STABLE_STEP_S: f64 = 1e-7;
 
 /// The flex plate (the strut stiffness in the helicopter), eq 26.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -182,7 +193,7 @@ impl Integration {
     /// The tick is split into substeps of at most `max_substep_s`: bounded so that no tick of
     /// any rate the plant keeps (1 kHz and up) takes more than 10^4 of them.
     fn validate(&self) -> Result<(), ParamError> {
-        if self.max_substep_s < 1e-7 {
+        if self.max_substep_s < MIN_STABLE_STEP_S {
             return Err(ParamError::Invalid {
                 field: "integration.max_substep_s",
                 rule: "must be at least 1e-7 s (at most 10^4 substeps in a 1 kHz tick)",
@@ -408,6 +419,10 @@ impl Params {
                 rule: "must be below fluid.system_pressure_pa",
                 value: self.fluid.min_pressure_pa,
             });
+        }
+        let step_s = crate::model::stable_step_s(self);
+        if step_s.is_nan() || step_s < MIN_STABLE_STEP_S {
+            return Err(ParamError::TooStiff { step_s });
         }
         Ok(())
     }

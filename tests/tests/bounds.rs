@@ -12,7 +12,9 @@ use common::*;
 /// Runs `bin args`, which must end by itself (bounded: killed and failed after 10 s); its exit
 /// code and output.
 fn refused(bin: &str, args: &[&str]) -> (i32, String) {
-    let dir = scratch(&format!("bounds-{bin}-{}", args.len()));
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = scratch(&format!("bounds-{bin}-{n}"));
     let log = dir.join("out.log");
     let mut child = spawn(bin, args, &log);
     let code = wait(&mut child, Duration::from_secs(10), &log);
@@ -48,5 +50,34 @@ fn a_tick_log_longer_than_its_bound_is_refused_before_it_is_allocated() {
         let (code, text) = refused("plant", &args);
         assert_eq!(code, 2, "{text}");
         assert!(text.contains("--tick-log holds at most") && text.trim().lines().count() == 1, "{text}");
+    }
+}
+
+#[test]
+fn files_out_of_their_bounds_are_one_line_and_exit_2() {
+    let dir = scratch("bounds-files");
+    let file = |name: &str, text: String| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path.to_str().unwrap().to_string()
+    };
+    let stiff = file("stiff.toml", "[fluid]\nbulk_modulus_pa = 1e300\n".into());
+    let wide =
+        file("wide.toml", "[sensors.p1_pa]\nquantisation_bits = 12\nquantisation_range = [-1e308, 1e308]\n".into());
+    let stalls = file("stalls.toml", "[[stall]]\nat_s = 1.0\nduration_s = 0.1\n".repeat(65));
+    let jitter = file("jitter.toml", "[command]\njitter_hgrm = \"/dev/zero\"\n".into());
+    let cases: Vec<(&str, Vec<&str>, &str)> = vec![
+        ("plant", vec!["run", "--config", &stiff], "too stiff"),
+        ("plant", vec!["simulate", "--config", &stiff], "too stiff"),
+        ("plant", vec!["run", "--faults", &wide], "quantisation_range"),
+        ("plant", vec!["run", "--faults", &stalls], "at most 64 entries"),
+        ("plant", vec!["run", "--faults", &jitter], "larger than"),
+        ("plant", vec!["run", "--config", "/dev/zero"], "larger than"),
+        ("hil", vec!["run", "--faults", &stalls], "at most 64 entries"),
+    ];
+    for (bin, args, what) in cases {
+        let (code, text) = refused(bin, &args);
+        assert_eq!(code, 2, "{bin} {args:?}: {text}");
+        assert!(text.contains(what) && text.trim().lines().count() == 1, "{bin} {args:?}: {text}");
     }
 }

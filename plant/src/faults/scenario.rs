@@ -232,6 +232,8 @@ impl Scenario {
             }
             s.validate(name)?;
         }
+        // The plant scans the stalls every tick.
+        check("stall".into(), self.stall.len() as f64, self.stall.len() <= MAX_STALLS, "at most 64 entries")?;
         for (i, st) in self.stall.iter().enumerate() {
             let field = |f: &str| format!("stall[{i}].{f}");
             check(field("at_s"), st.at_s, non_negative(st.at_s), "zero or positive")?;
@@ -240,6 +242,9 @@ impl Scenario {
         Ok(())
     }
 }
+
+/// The most `[[stall]]` entries a scenario holds.
+pub const MAX_STALLS: usize = 64;
 
 impl CommandFaults {
     fn validate(&self) -> Result<(), FaultError> {
@@ -301,7 +306,13 @@ impl SensorFaults {
         check(f("dropout"), self.dropout, probability(self.dropout), "a probability within [0, 1]")?;
         for (name, range) in [("saturation", self.saturation), ("quantisation_range", self.quantisation_range)] {
             if let Some([lo, hi]) = range {
-                check(f(name), hi - lo, lo.is_finite() && hi.is_finite() && hi > lo, "[min, max] with min < max")?;
+                let width = hi - lo;
+                check(
+                    f(name),
+                    width,
+                    width.is_finite() && width > 0.0,
+                    "[min, max] with min < max, finite and its width too",
+                )?;
             }
         }
         if let Some(bits) = self.quantisation_bits {
