@@ -69,12 +69,13 @@ fn a_stranger_cannot_join_read_or_command_a_tls_relayed_loop() {
     let (out, ns) = (dir.join("run"), namespace("stranger"));
     let endpoint = link::free_local_endpoint("tls").unwrap();
     let log = dir.join("hil.log");
-    // Lock-step: a command from anyone but the controller would break the bit-for-bit check.
+    // Lock-step: a command from anyone but the controller would break the bit-for-bit check. The
+    // stranger that gets a session goes first, while the run surely lasts.
     let mut run = spawn(
         "hil",
         &["run", "--transport", "zenoh", "--relay-endpoint", &endpoint, "--namespace", &ns, "--lockstep"]
             .into_iter()
-            .chain(["--wait", "block", "--rate-hz", "1000", "--duration-s", "6", "--viz", "none"])
+            .chain(["--wait", "block", "--rate-hz", "1000", "--duration-s", "10", "--viz", "none"])
             .chain(["--out", out.to_str().unwrap()])
             .collect::<Vec<_>>(),
         &log,
@@ -85,13 +86,6 @@ fn a_stranger_cannot_join_read_or_command_a_tls_relayed_loop() {
         assert!(started.elapsed() < Duration::from_secs(60), "the relays never met");
         std::thread::sleep(Duration::from_millis(50));
     }
-    // Plain TCP to the TLS port, and TLS with another lab's certificate: no session.
-    assert!(stranger(&endpoint.replace("tls/", "tcp/"), &Security::Plain, &ns).is_err());
-    let other_lab = dir.join("other-lab");
-    bridge::relay::certs::generate(&other_lab).unwrap();
-    let foreign = bridge::relay::certs::files(&other_lab, RelaySide::Controller);
-    let foreign = Security::Tls { pem: TlsPem::load(&foreign).unwrap(), peer_cn: None };
-    assert!(stranger(&endpoint, &foreign, &ns).is_err());
     // The run's own plant certificate (not the controller's, which the plant's relay pins): a
     // session, but nothing read and nothing taken.
     let lab = out.join("certs");
@@ -116,12 +110,26 @@ fn a_stranger_cannot_join_read_or_command_a_tls_relayed_loop() {
     let _token = session.liveliness().declare_token(token).wait().unwrap();
     std::thread::sleep(Duration::from_secs(1));
     assert_eq!(heard.load(std::sync::atomic::Ordering::Relaxed), 0, "a stranger read the loop");
+    // Plain TCP to the TLS port, and TLS with another lab's certificate: no session (while the
+    // relay still listens).
+    assert!(run.try_wait().unwrap().is_none(), "the run ended before the strangers were done");
+    assert!(stranger(&endpoint.replace("tls/", "tcp/"), &Security::Plain, &ns).is_err());
+    let other_lab = dir.join("other-lab");
+    bridge::relay::certs::generate(&other_lab).unwrap();
+    let foreign = bridge::relay::certs::files(&other_lab, RelaySide::Controller);
+    let foreign = Security::Tls { pem: TlsPem::load(&foreign).unwrap(), peer_cn: None };
+    assert!(stranger(&endpoint, &foreign, &ns).is_err());
     assert_eq!(wait(&mut run, Duration::from_secs(120), &log), 0, "{}", std::fs::read_to_string(&log).unwrap());
     let s = json(&out.join("summary.json"));
     assert_eq!(s["lockstep_identical"], true, "{s}");
     assert_eq!(s["plant"]["on_time_commands"], s["controller"]["commands_sent"], "{s}");
     let relays = s["relays"].as_array().unwrap();
-    assert_eq!(relays[0]["inbound"]["received"], relays[1]["outbound"]["forwarded"], "{s}");
+    // Every data message the plant's relay took came from the controller's (handshakes apart:
+    // the link may lose a few while it comes up).
+    let data =
+        |d: &serde_json::Value, all: &str, handshakes: &str| d[all].as_u64().unwrap() - d[handshakes].as_u64().unwrap();
+    let (inbound, outbound) = (&relays[0]["inbound"], &relays[1]["outbound"]);
+    assert_eq!(data(inbound, "received", "handshakes"), data(outbound, "forwarded", "handshakes_forwarded"), "{s}");
     for (r, peer) in relays.iter().zip(["hil-relay-controller", "hil-relay-plant"]) {
         assert_eq!((r["security"].as_str(), r["peer_identity"].as_str()), (Some("mtls"), Some(peer)), "{r}");
         assert_eq!(r["error"], serde_json::Value::Null, "{r}");
