@@ -65,11 +65,38 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(format!(".tmp-{}", std::process::id()));
     let tmp = std::path::PathBuf::from(tmp);
-    std::fs::write(&tmp, bytes).map_err(|e| FileError::io("writing", &tmp, e))?;
+    std::fs::write(&tmp, bytes).map_err(|e| {
+        // A full disk: no half-written temporary file is left behind.
+        let _ = std::fs::remove_file(&tmp);
+        FileError::io("writing", path, e)
+    })?;
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         FileError::io("writing", path, e)
     })
+}
+
+/// Writes a process's summary as [`write_json`] does; when it cannot be written, the summary
+/// goes to stderr instead (what the run counted is not lost), and the error is returned.
+pub fn write_summary(path: &Path, value: &impl serde::Serialize) -> Result<(), FileError> {
+    write_json(path, value).inspect_err(|e| {
+        let text = serde_json::to_string_pretty(value).unwrap_or_default();
+        eprintln!("the summary could not be written ({e}); here it is:\n{text}");
+    })
+}
+
+/// Checks, before a run, that its results can be written: `dir` (created if need be) takes a
+/// file, and so does the folder of each of `files`.
+pub fn check_writable(dir: Option<&Path>, files: &[&Path]) -> Result<(), FileError> {
+    let folders = dir.into_iter().chain(files.iter().map(|f| f.parent().unwrap_or(Path::new(""))));
+    for folder in folders {
+        let folder = if folder.as_os_str().is_empty() { Path::new(".") } else { folder };
+        std::fs::create_dir_all(folder).map_err(|e| FileError::io("creating", folder, e))?;
+        let probe = folder.join(format!(".hil-probe-{}", std::process::id()));
+        std::fs::write(&probe, b"").map_err(|e| FileError::io("writing into", folder, e))?;
+        let _ = std::fs::remove_file(&probe);
+    }
+    Ok(())
 }
 
 /// Writes a value as pretty JSON (with a final newline), whole.

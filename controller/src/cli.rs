@@ -7,7 +7,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use bridge::cli::{LoopArgs, finite, fraction, fraction_or_zero, non_negative, positive};
 
 use crate::law::ControlLaw;
@@ -73,12 +73,9 @@ impl RunnerArgs {
     /// Runs `law` behind the bridge with these flags: set-up, the loop, the summary line on
     /// stdout, the summary file. `bin` names the program in its messages.
     pub fn run(&self, bin: &str, law: impl ControlLaw) -> Result<()> {
-        if let Some(p) = &self.summary {
-            bridge::files::ensure_parent(p)?;
-        }
-        if let Some(dir) = &self.out {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        }
+        // An unwritable --out or --summary is found now, not after the run.
+        let files: Vec<&std::path::Path> = self.summary.iter().map(std::path::PathBuf::as_path).collect();
+        bridge::files::check_writable(self.out.as_deref(), &files).map_err(bridge::cli::bad_input)?;
         let cfg = RunConfig {
             namespace: self.loop_args.namespace.clone(),
             wait: self.loop_args.wait,
@@ -111,7 +108,7 @@ impl RunnerArgs {
         );
         // A failed run's summary is written too (with its `error`): what it counted is kept.
         if let Some(path) = &self.summary {
-            bridge::files::write_json(path, &s)?;
+            bridge::files::write_summary(path, &s)?;
         }
         match failure {
             Some(e) => Err(e.into()),

@@ -282,12 +282,9 @@ fn print_report(r: &sim::SimReport) {
 fn run_realtime(a: &RunArgs) -> Result<()> {
     let params = load(a.config.as_deref())?;
     let (cfg, excitation) = a.config(&params)?;
-    if let Some(path) = &a.summary {
-        bridge::files::ensure_parent(path)?;
-    }
-    if let Some(dir) = &a.out {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
+    // An unwritable --out or --summary is found now, not after the run.
+    bridge::files::check_writable(a.out.as_deref(), &a.summary.iter().map(PathBuf::as_path).collect::<Vec<_>>())
+        .map_err(bad_input)?;
     a.loop_args.domain.select()?;
     bridge::service::init_logging();
     bridge::signal::install_termination_handler();
@@ -302,7 +299,7 @@ fn run_realtime(a: &RunArgs) -> Result<()> {
     };
     print_run_summary(&summary);
     if let Some(path) = &a.summary {
-        bridge::files::write_json(path, &summary)?;
+        bridge::files::write_summary(path, &summary)?;
     }
     match failure {
         Some(e) => Err(e.into()),

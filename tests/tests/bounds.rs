@@ -81,3 +81,25 @@ fn files_out_of_their_bounds_are_one_line_and_exit_2() {
         assert!(text.contains(what) && text.trim().lines().count() == 1, "{bin} {args:?}: {text}");
     }
 }
+
+#[test]
+fn an_unwritable_out_or_summary_is_found_before_the_run() {
+    let dir = scratch("bounds-out");
+    // A file where a folder must be: even root cannot write under it.
+    let file = dir.join("a-file");
+    std::fs::write(&file, "").unwrap();
+    let under = |name: &str| file.join(name).to_str().unwrap().to_string();
+    let (out, summary) = (under("run"), under("summary.json"));
+    let cases: Vec<(&str, Vec<&str>)> = vec![
+        ("plant", vec!["run", "--out", &out]),
+        ("plant", vec!["run", "--summary", &summary]),
+        ("controller", vec!["run", "--summary", &summary]),
+        ("controller", vec!["run", "--out", &out]),
+        ("viz", vec!["--summary", &summary, "--save", &out]),
+    ];
+    for (bin, args) in cases {
+        let (code, text) = refused(bin, &args);
+        assert_eq!(code, 2, "{bin} {args:?}: {text}");
+        assert!(text.contains(file.to_str().unwrap()) && text.trim().lines().count() == 1, "{bin} {args:?}: {text}");
+    }
+}

@@ -44,6 +44,9 @@ fn main() -> ExitCode {
 
 fn live(a: &LiveArgs) -> Result<()> {
     a.domain.select()?;
+    // An unwritable --summary or --save is found now, not after the run.
+    let files: Vec<&std::path::Path> = a.summary.iter().chain(a.sink.save.iter()).map(PathBuf::as_path).collect();
+    bridge::files::check_writable(None, &files).map_err(bridge::cli::bad_input)?;
     bridge::signal::install_termination_handler();
     // A timer slack of 1 ns, so that wake-ups land in the loop's gap; a CPU of its own if given.
     for note in bridge::rt::apply(&bridge::rt::RtOptions { cpu: a.cpu, ..bridge::rt::RtOptions::default() }) {
@@ -68,7 +71,7 @@ fn live(a: &LiveArgs) -> Result<()> {
     rec.stream.flush_blocking().context("flushing the recording")?;
     println!("{}", summary.line());
     if let Some(path) = &a.summary {
-        bridge::files::write_json(path, &summary)?;
+        bridge::files::write_summary(path, &summary)?;
     }
     Ok(())
 }

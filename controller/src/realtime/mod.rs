@@ -2,6 +2,8 @@
 //! the newest sensor sample with one command, stamped with its receive and send times, and
 //! accounts for every sample.
 
+mod timing;
+
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -15,6 +17,7 @@ use bridge::summary::{ControllerLatency, ControllerSummary};
 use bridge::{BridgeError, ControllerEnd, Namespace};
 
 use crate::law::{ControlLaw, Guard};
+use timing::Timing;
 
 /// What to do when the plant ends its run (`--on-plant-end`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
@@ -136,49 +139,6 @@ impl SampleAccounts {
 enum Flow {
     Continue,
     Exit,
-}
-
-/// When samples come: the plant's period and the least transport delay seen, on this clock.
-#[derive(Default)]
-struct Timing {
-    previous: Option<SensorSample>,
-    period_ns: u64,
-    least_offset_ns: Option<i64>,
-}
-
-impl Timing {
-    /// Learns from a sample received at `rx`.
-    fn observe(&mut self, s: &SensorSample, rx: u64) {
-        if let Some(p) = self.previous
-            && s.seq > p.seq
-        {
-            self.period_ns = s.tick_time_ns.saturating_sub(p.tick_time_ns) / (s.seq - p.seq);
-        }
-        self.previous = Some(*s);
-        let offset = rx as i64 - s.tick_time_ns as i64;
-        self.least_offset_ns = Some(self.least_offset_ns.map_or(offset, |o| o.min(offset)));
-    }
-
-    /// When the next sample is due here: the plant's schedule (tick time + period) moved onto
-    /// this clock by the least delay seen, so a late wake-up does not push the next one later
-    /// (and no shared clock is assumed).
-    fn next_expected(&self) -> Option<u64> {
-        match (self.previous, self.least_offset_ns) {
-            (Some(p), Some(o)) if self.period_ns > 0 => {
-                Some((p.tick_time_ns as i64 + self.period_ns as i64 + o).max(0) as u64)
-            }
-            _ => None,
-        }
-    }
-
-    /// Whether a sample received at `rx` came on schedule (within half a period), so no older
-    /// one can be waiting behind it: it is answered at once, without draining the buffer first.
-    fn fresh(&self, s: &SensorSample, rx: u64) -> bool {
-        match self.least_offset_ns {
-            Some(o) if self.period_ns > 0 => rx as i64 - s.tick_time_ns as i64 - o < (self.period_ns / 2) as i64,
-            _ => false,
-        }
-    }
 }
 
 /// The controller's loop: wait, drain the samples that came, answer the newest, watch for a
@@ -314,7 +274,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
         self.end.send(&command)?;
         self.accounts.sent += 1;
         self.accounts.run_sent += 1;
-        self.compute.record(command.send_time_ns - rx);
+        self.compute.record(command.send_time_ns.saturating_sub(rx));
         self.sensor_leg.record(rx.saturating_sub(sample.send_time_ns));
         Ok(())
     }

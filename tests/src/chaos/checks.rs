@@ -191,7 +191,7 @@ fn effects(plan: &Plan, out: &Outcome, s: &Summaries, broken: &mut Vec<(&'static
             p.map(|p| (p.controller_deaths >= 1, format!("{} controller deaths", p.controller_deaths)))
         }
         Fault::HostileCommands => p.map(|p| {
-            let refused = p.rejected_commands + p.duplicate_commands;
+            let refused = p.rejected_commands.saturating_add(p.duplicate_commands);
             let sent = out.hostile.map_or(0, |h| h.sent);
             (refused >= 1 && sent >= 1, format!("{sent} hostile commands sent, {refused} refused"))
         }),

@@ -164,7 +164,7 @@ impl RunSummary {
 
     /// Samples and commands lost in transport.
     pub fn lost_samples(&self) -> u64 {
-        self.accounting.samples_lost + self.plant.lost_commands
+        self.accounting.samples_lost.saturating_add(self.plant.lost_commands)
     }
 
     /// The file's form, `summary.json`.

@@ -93,7 +93,7 @@ pub fn measure_viz_effect(rate_hz: f64, spec: &StressSpec) -> Result<VizEffect> 
     for path in &viz_summaries {
         let v: VizSummary = bridge::files::read_json(path)?;
         effect.viz_samples_received += v.samples_received;
-        effect.viz_samples_lost += v.samples_lost;
+        effect.viz_samples_lost = effect.viz_samples_lost.saturating_add(v.samples_lost);
     }
     Ok(effect)
 }
