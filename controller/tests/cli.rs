@@ -31,13 +31,14 @@ fn bad_flags_give_one_line_and_status_2() {
 }
 
 #[test]
-fn a_runtime_failure_gives_status_1() {
-    // The histogram folder cannot be made (its parent is a file).
+fn an_unwritable_out_is_bad_input_found_before_the_run() {
+    // The histogram folder cannot be made (its parent is a file): refused at once (it used to
+    // be found after the run, as a runtime failure with status 1).
     let file = std::env::temp_dir().join(format!("controller-cli-{}", std::process::id()));
     std::fs::write(&file, "not a folder").unwrap();
     let out = file.join("hgrm");
     let (code, stderr) = controller(&["run", "--out", out.to_str().unwrap()]);
     let _ = std::fs::remove_file(&file);
-    assert_eq!(code, 1, "{stderr}");
+    assert_eq!(code, 2, "{stderr}");
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
 }

@@ -28,13 +28,14 @@ fn bad_flags_give_one_line_and_status_2() {
 }
 
 #[test]
-fn a_runtime_failure_gives_status_1() {
-    // The recording cannot be created (its folder is a file).
+fn an_unwritable_recording_is_bad_input_found_before_the_run() {
+    // The recording cannot be created (its folder is a file): refused at once (it used to be
+    // found when the recording was opened, as a runtime failure with status 1).
     let file = std::env::temp_dir().join(format!("viz-cli-{}", std::process::id()));
     std::fs::write(&file, "not a folder").unwrap();
     let rrd = file.join("x.rrd");
     let (code, stderr) = viz(&["--save", rrd.to_str().unwrap(), "--duration-s", "0.1"]);
     let _ = std::fs::remove_file(&file);
-    assert_eq!(code, 1, "{stderr}");
+    assert_eq!(code, 2, "{stderr}");
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
 }
