@@ -37,6 +37,9 @@ mod tests {
         sleep_until_ns(a + 2_000_000);
         let b = now_ns();
         assert!(b >= a + 2_000_000);
-        sleep_until_ns(a); // in the past: returns at once
+        // A deadline in the past returns at once (not after `a` ns, were it read as a duration).
+        sleep_until_ns(a);
+        let c = now_ns();
+        assert!(c >= b && c - b < 1_000_000_000, "slept {} ns for a deadline in the past", c - b);
     }
 }

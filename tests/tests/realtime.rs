@@ -33,7 +33,13 @@ fn hil_run_exchanges_samples_and_accounts_for_all_of_them() {
         "plant_pid",
         "controller_pid",
     ] {
-        assert!(!s[key].is_null(), "{key} missing: {s}");
+        let typed = match key {
+            "lockstep" => s[key].is_boolean(),
+            "rate_hz" | "duration_s" | "miss_rate" => s[key].is_f64(),
+            "namespace" | "dir" | "wait" => s[key].is_string(),
+            _ => s[key].is_u64(),
+        };
+        assert!(typed, "{key} missing or of another type: {s}");
     }
     assert_eq!(s["cycles"], 10_000);
     assert_eq!(s["rate_hz"], 10_000.0);

@@ -33,10 +33,17 @@ fn a_short_stress_run_produces_its_table_with_baselines() {
         assert_eq!(row["transport"], transport);
         let cycles = row["cycles"].as_u64().unwrap();
         assert_eq!(cycles, (0.3 * rate) as u64, "{row}");
-        // A bridge row's misses include the tick slots its plant's stalls skipped.
-        let stalled = row["stalled_ticks"].as_u64().unwrap();
-        assert!(row["misses"].as_u64().unwrap() <= cycles + stalled, "{row}");
         assert!(row["round_trip"]["count"].as_u64().unwrap() > 0, "{row}");
+        // A bridge row is its run's plant summary: its misses are the plant's deadline misses
+        // and the tick slots its stalls skipped, its round trips the plant's.
+        if transport == "bridge" {
+            let p = json(&dir.join(format!("bridge-{}-0", rate as u64)).join("plant.json"));
+            let (misses, stalled) = (p["deadline_misses"].as_u64().unwrap(), p["stalled_ticks"].as_u64().unwrap());
+            assert_eq!(row["misses"].as_u64(), Some(misses + stalled), "{row}\n{p}");
+            assert_eq!(row["stalled_ticks"].as_u64(), Some(stalled), "{row}");
+            assert_eq!(row["cycles"], p["cycles"], "{row}");
+            assert_eq!(row["round_trip"], p["latency_ns"]["round_trip"], "{row}");
+        }
     }
     assert_eq!(r["ratios"].as_array().unwrap().len(), 2);
     // Lock-step against its ceiling, a bare iceoryx2 back-to-back ping-pong in the same run.

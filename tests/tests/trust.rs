@@ -272,8 +272,11 @@ fn samples_that_repeat_or_carry_an_unknown_flag_land_in_their_own_bucket_at_cont
     assert_eq!(c.inputs_rejected, 1, "{c:?}");
     assert_eq!(c.samples_received, c.commands_sent + c.samples_skipped + c.samples_duplicate, "{c:?}");
     assert_eq!(answers.iter().filter(|a| a.answers_seq == 50).count(), 1);
-    if let Some(a) = answers.iter().find(|a| a.answers_seq == 100) {
-        assert_ne!(a.flags & command_flags::INPUT_REJECTED, 0, "{a:?}");
+    // The sample with the unknown flag is answered as rejected, unless a newer one was waiting
+    // (then it was skipped, and counted so).
+    match answers.iter().find(|a| a.answers_seq == 100) {
+        Some(a) => assert_ne!(a.flags & command_flags::INPUT_REJECTED, 0, "{a:?}"),
+        None => assert!(c.samples_skipped > 0, "sample 100 was neither answered nor skipped: {c:?}"),
     }
     let v: bridge::summary::VizSummary = bridge::files::read_json(&vj).unwrap();
     assert_eq!((v.samples_duplicate, v.samples_rejected, v.plant_runs), (1, 1, 1), "{v:?}");
