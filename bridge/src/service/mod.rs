@@ -255,12 +255,24 @@ pub(crate) fn event_service<S: Service>(
     ns: &Namespace,
     leaf: &str,
 ) -> Result<event::PortFactory<S>, BridgeError> {
-    node.service_builder(&service_name(ns, leaf)?)
+    let service = node
+        .service_builder(&service_name(ns, leaf)?)
         .event()
         .max_listeners(EVENT_MAX_PORTS)
         .max_notifiers(EVENT_MAX_PORTS)
         .open_or_create()
-        .map_err(transport(format!("opening service {}", ns.name(leaf))))
+        .map_err(transport(format!("opening service {}", ns.name(leaf))))?;
+    let found = service.static_config();
+    let settings = [("max_listeners", found.max_listeners()), ("max_notifiers", found.max_notifiers())];
+    match settings.into_iter().find(|(_, value)| *value != EVENT_MAX_PORTS) {
+        Some((setting, value)) => Err(BridgeError::Contract {
+            service: ns.name(leaf),
+            setting,
+            expected: EVENT_MAX_PORTS.to_string(),
+            found: value.to_string(),
+        }),
+        None => Ok(service),
+    }
 }
 
 /// The notifier of a ready event (`sensor_ready`, `command_ready`): wakes blocked listeners.
