@@ -47,6 +47,19 @@ impl Channels {
         "motor_current_a",
     ];
 
+    /// Each channel's byte offset in the struct, in the order of [`Self::NAMES`] (read from the
+    /// type, for the layout tests of the Python and C mirrors).
+    pub const OFFSETS: [usize; 8] = [
+        std::mem::offset_of!(Channels, load_cell_force_n),
+        std::mem::offset_of!(Channels, p1_pa),
+        std::mem::offset_of!(Channels, p2_pa),
+        std::mem::offset_of!(Channels, resolver_angle_rad),
+        std::mem::offset_of!(Channels, test_machine_position_m),
+        std::mem::offset_of!(Channels, cylinder_extension_m),
+        std::mem::offset_of!(Channels, motor_speed_rad_per_s),
+        std::mem::offset_of!(Channels, motor_current_a),
+    ];
+
     /// The channels in field order (as [`Self::NAMES`]).
     #[inline]
     pub fn as_array(&self) -> [f64; 8] {
@@ -237,17 +250,7 @@ mod tests {
         assert_eq!(offset_of!(SensorSample, flags), 104);
         assert_eq!(offset_of!(SensorSample, round_trip_ns), 108);
         assert_eq!(size_of::<Channels>(), 64);
-        let ch = [
-            offset_of!(Channels, load_cell_force_n),
-            offset_of!(Channels, p1_pa),
-            offset_of!(Channels, p2_pa),
-            offset_of!(Channels, resolver_angle_rad),
-            offset_of!(Channels, test_machine_position_m),
-            offset_of!(Channels, cylinder_extension_m),
-            offset_of!(Channels, motor_speed_rad_per_s),
-            offset_of!(Channels, motor_current_a),
-        ];
-        assert_eq!(ch, [0, 8, 16, 24, 32, 40, 48, 56]);
+        assert_eq!(Channels::OFFSETS, [0, 8, 16, 24, 32, 40, 48, 56]);
         assert_eq!((size_of::<Command>(), align_of::<Command>()), (48, 8));
         assert_eq!(offset_of!(Command, answers_seq), 0);
         assert_eq!(offset_of!(Command, seq), 8);

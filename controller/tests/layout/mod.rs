@@ -28,18 +28,8 @@ pub fn rust_layout() -> BTreeMap<String, String> {
         put(&format!("SensorSample.{field}"), offset.to_string());
     }
     put("Channels.size", size_of::<Channels>().to_string());
-    // Read from the type, not assumed (8·i): a field inserted, reordered or widened shows here.
-    let channel_offsets = [
-        offset_of!(Channels, load_cell_force_n),
-        offset_of!(Channels, p1_pa),
-        offset_of!(Channels, p2_pa),
-        offset_of!(Channels, resolver_angle_rad),
-        offset_of!(Channels, test_machine_position_m),
-        offset_of!(Channels, cylinder_extension_m),
-        offset_of!(Channels, motor_speed_rad_per_s),
-        offset_of!(Channels, motor_current_a),
-    ];
-    for (name, offset) in Channels::NAMES.iter().zip(channel_offsets) {
+    // Read from the type (`offset_of!`), not assumed as 8·i.
+    for (name, offset) in Channels::NAMES.iter().zip(Channels::OFFSETS) {
         put(&format!("Channels.{name}"), offset.to_string());
     }
     put("Command.size", size_of::<Command>().to_string());
