@@ -187,9 +187,11 @@ fn repo() -> PathBuf {
 }
 
 /// The Python example through `hil run` at 1 kHz (real time, or lock-step), checked: every
-/// sample and command accounted, none lost or rejected. Returns how many samples the
-/// zero-order hold was checked on, bit for bit (sample k carries the torque of the command
-/// answering sample k-1 wherever that command was applied as sent: no miss, safe state or limit).
+/// sample and command accounted, no command lost or rejected, and in lock-step no sample lost
+/// (in real time a Python process descheduled for longer than its buffer loses samples, which
+/// the accounting counts). Returns how many samples the zero-order hold was checked on, bit for
+/// bit (sample k carries the torque of the command answering sample k-1 wherever that command
+/// was applied as sent: no miss, safe state or limit).
 fn python_run(test: &str, lockstep: bool, extra: &[&str]) -> usize {
     let dir = scratch(test);
     let record = dir.join("record.csv");
@@ -210,12 +212,18 @@ fn python_run(test: &str, lockstep: bool, extra: &[&str]) -> usize {
     assert_accounted(&s["plant"], &s["controller"]);
     assert_eq!(s["plant"]["lost_commands"], 0, "{s}");
     assert_eq!(s["plant"]["rejected_commands"], 0, "{s}");
-    assert_eq!(s["controller"]["samples_lost"], 0, "{s}");
-    zero_order_hold(&std::fs::read_to_string(&record).unwrap())
+    if lockstep {
+        assert_eq!(s["controller"]["samples_lost"], 0, "{s}");
+    }
+    let (checked, answered) = zero_order_hold(&std::fs::read_to_string(&record).unwrap());
+    // The record holds exactly the samples the controller answered: one command each.
+    assert_eq!(Some(answered as u64), s["controller"]["commands_sent"].as_u64(), "{s}");
+    checked
 }
 
-/// Checks the hold on every sample of a record file; returns how many were checked.
-fn zero_order_hold(text: &str) -> usize {
+/// Checks the hold on every sample of a record file; returns how many were checked, and how many
+/// samples were answered (recorded with their command).
+fn zero_order_hold(text: &str) -> (usize, usize) {
     let mut demands = std::collections::HashMap::new();
     let mut samples = Vec::new();
     for line in text.lines() {
@@ -241,7 +249,8 @@ fn zero_order_hold(text: &str) -> usize {
         let demand = demands.get(&(k - 1)).unwrap_or_else(|| panic!("no command recorded for sample {}", k - 1));
         assert_eq!(applied.to_bits(), demand.to_bits(), "sample {k}: applied {applied}, commanded {demand}");
     }
-    checked.len()
+    assert_eq!(samples.len(), demands.len(), "each answered sample is recorded with its command");
+    (checked.len(), samples.len())
 }
 
 #[test]
@@ -249,8 +258,10 @@ fn the_python_example_closes_the_loop_at_1_khz_with_every_command_accounted() {
     let _turn = one_at_a_time();
     // In real time, how many samples a Python loop answers on time depends on how busy the
     // machine is (it answers the newest and skips the others, counted): the hold is checked on
-    // every one that was applied, and the accounting on all of them.
-    python_run("own-python", false, &[]);
+    // every one that was applied, and the accounting on all of them. None checked would make
+    // the check empty: it would mean no command of 2000 ticks came on time.
+    let checked = python_run("own-python", false, &[]);
+    assert!(checked > 0, "no sample's hold was checked");
 }
 
 #[test]

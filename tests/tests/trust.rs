@@ -100,7 +100,11 @@ fn commands_with_a_wrong_flag_or_a_repeated_number_land_in_their_own_bucket() {
     let ns = namespace("wrong");
     let end = ControllerEnd::open(&Namespace::new(&ns).unwrap(), WaitMode::Spin).unwrap();
     let (log, pj) = (dir.join("plant.log"), dir.join("plant.json"));
-    let args = ["run", "--namespace", &ns, "--rate-hz", "1000", "--duration-s", "1", "--summary", pj.to_str().unwrap()];
+    // Lock-step: the plant waits for each answer, so the controller never has a backlog to send
+    // in a burst larger than the plant's command buffer (which a loaded machine could make in
+    // real time, and the plant would rightly count as lost).
+    let pj_arg = pj.to_str().unwrap();
+    let args = ["run", "--namespace", &ns, "--lockstep", "--rate-hz", "1000", "--duration-s", "1", "--summary", pj_arg];
     let mut plant = spawn("plant", &args, &log);
     let (mut seq, mut wrong, mut repeated) = (0u64, 0u64, 0u64);
     let deadline = Instant::now() + Duration::from_secs(30);
@@ -133,7 +137,7 @@ fn commands_with_a_wrong_flag_or_a_repeated_number_land_in_their_own_bucket() {
     assert_eq!(wait(&mut plant, Duration::from_secs(10), &log), 0);
     let p: bridge::summary::PlantSummary = bridge::files::read_json(&pj).unwrap();
     assert!(wrong >= 30 && repeated >= 10, "{wrong} wrong, {repeated} repeated");
-    // Nothing was lost on the way at 1 kHz, so every command is in exactly one bucket: the wrong
+    // Nothing can be lost on the way in lock-step, so every command is in exactly one bucket: the wrong
     // ones rejected (the handshake-flagged one was counted as lost before), the repeats as
     // duplicates, and the identity of the plant's books holds.
     assert_eq!(p.lost_commands, 0, "{p:?}");
