@@ -107,8 +107,8 @@ pub struct RunSpec {
     #[arg(long, value_enum, default_value_t = LoopTransport::Local)]
     pub transport: LoopTransport,
     /// With `--transport zenoh`: the endpoint the relays meet at (default: a free port on
-    /// 127.0.0.1, plain `tcp/`; `tls/HOST:PORT`: mutual TLS with the run's throw-away
-    /// certificates; `tcp/` is taken on a loopback address only).
+    /// 127.0.0.1 over `tls/`: mutual TLS with the run's throw-away certificates; plain `tcp/`
+    /// is taken on a loopback address only).
     #[arg(long, value_parser = relay_endpoint)]
     pub relay_endpoint: Option<String>,
     /// Settling time before the net force is measured, s.
@@ -311,7 +311,7 @@ impl RunSpec {
                 ))?,
                 endpoint: match &self.relay_endpoint {
                     Some(e) => e.clone(),
-                    None => bridge::relay::link::free_local_endpoint("tcp")?,
+                    None => bridge::relay::link::free_local_endpoint("tls")?,
                 },
             }),
         })
