@@ -134,4 +134,7 @@ fn a_stranger_cannot_join_read_or_command_a_tls_relayed_loop() {
         assert_eq!((r["security"].as_str(), r["peer_identity"].as_str()), (Some("mtls"), Some(peer)), "{r}");
         assert_eq!(r["error"], serde_json::Value::Null, "{r}");
     }
+    // Each names the other relay's own session as its peer, not the stranger's.
+    assert!(relays[0]["zid"].is_string() && relays[1]["zid"].is_string(), "{s}");
+    assert_eq!((&relays[0]["peer_zid"], &relays[1]["peer_zid"]), (&relays[1]["zid"], &relays[0]["zid"]), "{s}");
 }

@@ -84,17 +84,22 @@ impl<In: Carried> EventThread<In> {
         Ok(())
     }
 
-    /// Reads the other relay's identity off the link: its certificate's name (TLS) and its id.
-    fn identify_peer(&mut self) {
+    /// Reads the other relay's identity off its own link (the one of the Zenoh id its token
+    /// names): its certificate's name (TLS). Another session the link let in (a lab's other
+    /// certificate, which the access control keeps out of the loop) is not taken for it. A
+    /// token that names no id (an earlier release's relay) is matched only when one link is up.
+    fn identify_peer(&mut self, zid: Option<&str>) {
         use zenoh::Wait as _;
         // Zenoh's low-latency transport reads its links on the runtime's handle.
         let _runtime = zenoh_runtime::ZRuntime::Application.enter();
-        for link in self.session.info().links().wait() {
-            self.summary.peer_zid = Some(link.zid().to_string());
-            if let Some(name) = link.auth_identifier() {
-                self.summary.peer_identity = Some(name.to_string());
-            }
-        }
+        let links: Vec<_> = self.session.info().links().wait().collect();
+        let theirs = match zid {
+            Some(z) => links.iter().find(|l| l.zid().to_string() == z),
+            None if links.len() == 1 => links.first(),
+            None => None,
+        };
+        self.summary.peer_zid = zid.map(str::to_string).or_else(|| theirs.map(|l| l.zid().to_string()));
+        self.summary.peer_identity = theirs.and_then(|l| l.auth_identifier()).map(str::to_string);
     }
 
     fn handle(&mut self, event: Event) {
@@ -116,9 +121,9 @@ impl<In: Carried> EventThread<In> {
             Event::RemotePeer(false) => {
                 self.drop_at.get_or_insert_with(|| Instant::now() + LINGER);
             }
-            Event::RemoteRelay(Ok(())) => {
+            Event::RemoteRelay(Ok(zid)) => {
                 self.summary.links += 1;
-                self.identify_peer();
+                self.identify_peer(zid.as_deref());
                 let who = self.summary.peer_identity.as_deref().unwrap_or("not authenticated");
                 println!("relay: the other relay joined ({who})");
             }

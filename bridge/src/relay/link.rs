@@ -5,7 +5,7 @@
 //! |---|---|
 //! | `hil/<ns>/sensor/<type name>` | sensor samples, their bytes as they are |
 //! | `hil/<ns>/command/<type name>` | commands, likewise |
-//! | `hil/<ns>/relay/<side>/<sensor type>/<command type>` | a relay's token, while it runs |
+//! | `hil/<ns>/relay/<side>/<sensor type>/<command type>/<zid>` | a relay's token, while it runs (`zid`: its Zenoh id) |
 //! | `hil/<ns>/peer/<role>` | a relay's token while its domain's peer (`plant`, `controller`) is alive |
 //!
 //! The type names carry the layout version (`resonant_eha::SensorSample::v1`): relays of two
@@ -45,8 +45,9 @@ impl std::fmt::Display for Endpoint {
 pub enum Event {
     /// The remote peer is alive (`true`) or gone.
     RemotePeer(bool),
-    /// The remote relay joined (`Ok`), left (`Err(None)`), or carries other types (`Err(Some)`).
-    RemoteRelay(Result<(), Option<String>>),
+    /// The remote relay joined (`Ok`, with the Zenoh id its token names: a relay of an earlier
+    /// release names none), left (`Err(None)`), or carries other types (`Err(Some)`).
+    RemoteRelay(Result<Option<String>, Option<String>>),
 }
 
 fn key(ns: &Namespace, parts: &[&str]) -> String {
@@ -94,7 +95,9 @@ pub fn open(
         .wait()
         .map_err(zenoh_error(format!("opening the Zenoh session ({endpoint})")))?;
     let types = [SensorSample::TYPE_NAME, Command::TYPE_NAME];
-    let own = key(ns, &["relay", side.local_role(), types[0], types[1]]);
+    // The token names this session: the other relay reads the identity off the link of that id.
+    let zid = session.zid().to_string();
+    let own = key(ns, &["relay", side.local_role(), types[0], types[1], &zid]);
     let relay_token = session
         .liveliness()
         .declare_token(&own)
@@ -108,10 +111,12 @@ pub fn open(
         .history(true)
         .callback(move |s| {
             let theirs = s.key_expr().as_str().split('/').skip(4).collect::<Vec<_>>();
-            let event = match s.kind() {
-                SampleKind::Put if theirs == types => Ok(()),
-                SampleKind::Put => Err(Some(theirs.join(", "))),
-                SampleKind::Delete => Err(None),
+            let event = match (s.kind(), theirs.as_slice()) {
+                (SampleKind::Put, [sensor, command, zid @ ..]) if [*sensor, *command] == types && zid.len() <= 1 => {
+                    Ok(zid.first().map(|z| (*z).to_string()))
+                }
+                (SampleKind::Put, _) => Err(Some(theirs.join(", "))),
+                (SampleKind::Delete, _) => Err(None),
             };
             // A send fails only once the relay is ending: nobody listens any more.
             let _ = tx.send(Event::RemoteRelay(event));

@@ -177,6 +177,7 @@ fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result
     let inbound_key = link::data_key(ns, In::LEAF, In::TYPE_NAME);
     let link = link::open((ns, side), (&spec.endpoint, &spec.security), &inbound_key, &events, on_message)?;
     drop(events);
+    let zid = link.session.zid().to_string();
     let out_key = link::data_key(ns, Out::LEAF, Out::TYPE_NAME);
     let publisher = link
         .session
@@ -225,6 +226,7 @@ fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result
     s.transport = "zenoh".into();
     s.endpoint = spec.endpoint.to_string();
     s.security = spec.security.name().to_string();
+    s.zid = Some(zid);
     s.pid = std::process::id();
     s.error = failure.or_else(|| carried.err().map(|e| error_chain(&e)));
     s.outbound = outbound;

@@ -23,8 +23,10 @@ pub struct RelaySummary {
     pub security: String,
     /// The other relay as the link authenticated it: its certificate's name (`mtls`), or none.
     pub peer_identity: Option<String>,
-    /// The other relay's Zenoh id, once it joined.
+    /// The other relay's Zenoh id, once it joined (as its token names it).
     pub peer_zid: Option<String>,
+    /// This relay's own Zenoh id (its session's), once the link was opened.
+    pub zid: Option<String>,
     /// Process id.
     pub pid: u32,
     /// Wall time, s.
