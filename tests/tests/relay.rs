@@ -148,39 +148,39 @@ fn a_killed_remote_controller_and_a_killed_relay_are_reported_and_replaced() {
     let _controller_relay = relay("controller", "kc", "--connect", "relay_controller.log");
     let plant_log = dir.join("plant.log");
     let summary = dir.join("plant.json");
+    // The plant runs until it is stopped: each step below waits for what the last one caused
+    // (bounded, however long Zenoh's reconnect takes), not for a fixed time.
     let mut plant = spawn(
         "plant",
-        &["run", "--domain", "kp", "--namespace", &ns, "--rate-hz", "1000", "--duration-s", "10", "--wait", "block"]
+        &["run", "--domain", "kp", "--namespace", &ns, "--rate-hz", "1000", "--duration-s", "0", "--wait", "block"]
             .into_iter()
             .chain(["--start-timeout-s", "30", "--summary", summary.to_str().unwrap()])
             .collect::<Vec<_>>(),
         &plant_log,
     );
+    let limit = Duration::from_secs(60);
     let mut first = controller("controller_1.log");
-    std::thread::sleep(Duration::from_secs(3));
+    wait_for_text(&plant_log, "a controller answered", 0, limit);
     first.kill().unwrap();
     first.wait().unwrap();
-    std::thread::sleep(Duration::from_secs(2));
+    // The remote controller's death, told apart from silence, then a new one serving the loop.
+    let gone = wait_for_text(&plant_log, "the remote controller is gone (the relay withdrew its stand-in)", 0, limit);
     let _second = controller("controller_2.log");
-    std::thread::sleep(Duration::from_secs(2));
+    let served = wait_for_text(&plant_log, "controller answering again", gone, limit);
     plant_relay.kill().unwrap();
     plant_relay.wait().unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
+    let broken = wait_for_text(&plant_log, "the relay died: the link to the controller is broken", served, limit);
     let _new_relay = relay("plant", "kp", "--listen", "relay_plant_2.log");
-    assert_eq!(wait(&mut plant, Duration::from_secs(40), &plant_log), 0);
-    let text = std::fs::read_to_string(&plant_log).unwrap();
-    let at = |needle: &str| text.find(needle).unwrap_or_else(|| panic!("`{needle}` not in\n{text}"));
-    // The remote controller's death, told apart from silence, then a new one serving the loop.
-    let gone = at("the remote controller is gone (the relay withdrew its stand-in)");
-    let broken = at("the relay died: the link to the controller is broken");
-    assert!(gone < broken, "{text}");
-    assert!(text[gone..broken].contains("controller answering again"), "the second controller never served:\n{text}");
-    assert!(text[broken..].contains("controller answering again"), "the new relay never carried the loop:\n{text}");
+    wait_for_text(&plant_log, "controller answering again", broken, limit);
+    plant.signal(libc::SIGTERM);
+    assert_eq!(wait(&mut plant, limit, &plant_log), 0);
     let s = json(&summary);
     assert_eq!(s["controller_deaths"], 2, "{s}");
-    let other = std::fs::read_to_string(dir.join("relay_controller.log")).unwrap();
-    assert!(other.contains("the link to the other relay is broken"), "{other}");
-    assert!(other.matches("the other relay joined").count() >= 2, "{other}");
+    // The controller's relay saw the link break and the new relay join.
+    let other = dir.join("relay_controller.log");
+    let joined = wait_for_text(&other, "the other relay joined", 0, limit);
+    let lost = wait_for_text(&other, "the link to the other relay is broken", joined, limit);
+    wait_for_text(&other, "the other relay joined", lost, limit);
 }
 
 #[test]

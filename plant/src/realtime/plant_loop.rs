@@ -405,6 +405,7 @@ fn wait_for_controller(end: &PlantEnd, cfg: &RunConfig) -> Result<bool, RunError
         }
         end.publish(&SensorSample { send_time_ns: clock::now_ns(), ..hello })?;
         if handshake_answered(end)? {
+            println!("plant: a controller answered in namespace {}: running", cfg.namespace);
             return Ok(true);
         }
     }

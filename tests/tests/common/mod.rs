@@ -52,6 +52,20 @@ pub fn wait(child: &mut Child, timeout: Duration, log: &Path) -> i32 {
     }
 }
 
+/// Waits until `log` holds `needle` at byte `from` or later, at most `timeout`; returns where it
+/// starts. Fails with the log after that.
+pub fn wait_for_text(log: &Path, needle: &str, from: usize, timeout: Duration) -> usize {
+    let start = Instant::now();
+    loop {
+        let text = std::fs::read_to_string(log).unwrap_or_default();
+        if let Some(i) = text.get(from..).and_then(|t| t.find(needle)) {
+            return from + i;
+        }
+        assert!(start.elapsed() < timeout, "`{needle}` not in {} after {timeout:?}:\n{text}", log.display());
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 /// `hil ARGS`, its exit code and output (stdout, then stderr).
 pub fn hil(args: &[&str]) -> (i32, String) {
     let out = std::process::Command::new(bin("hil")).args(args).output().unwrap();
