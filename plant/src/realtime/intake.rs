@@ -52,11 +52,26 @@ fn is_handshake_answer(c: &Command) -> bool {
     c.flags == command_flags::HANDSHAKE && c.seq == 0 && c.torque_demand_nm == 0.0 && c.reserved == 0
 }
 
-/// The loop's transport side: the bridge end, the accounts and the command awaited.
-pub(super) struct CommandIntake<'a> {
-    pub end: &'a PlantEnd,
+/// Where a received command went.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Bucket {
+    /// A spare answer to a handshake sample: not a command, not counted.
+    HandshakeAnswer,
+    /// The number of the command before it again: never applied twice.
+    Duplicate,
+    /// Refused: a torque not finite or over the limit, an answer to a sample not sent, an
+    /// unknown flag or a non-zero `reserved`.
+    Rejected,
+    /// The on-time answer to the awaited sample: it is `pending`, for the next tick.
+    OnTime,
+    /// Valid, but not the on-time answer to the awaited sample.
+    Late,
+}
+
+/// The intake's books: the accounts, the schedule and the command awaited. Pure: no I/O, so
+/// that every command a peer can send is tested against them (`intake_properties`).
+pub(super) struct Books {
     pub accounts: Accounts,
-    pub pacer: Pacer,
     pub schedule: Schedule,
     pub limit_nm: f64,
     /// The on-time answer to the awaited sample, once it has come.
@@ -66,36 +81,76 @@ pub(super) struct CommandIntake<'a> {
     pub refused: bool,
 }
 
+/// The loop's transport side: the bridge end, the pacer and the books.
+pub(super) struct CommandIntake<'a> {
+    pub end: &'a PlantEnd,
+    pub pacer: Pacer,
+    pub books: Books,
+}
+
 impl CommandIntake<'_> {
     /// Takes every waiting command. `awaited` is the sample whose answer is due at `deadline`;
     /// `sent` how many samples exist.
     #[inline]
     pub fn poll(&mut self, awaited: Option<u64>, deadline: u64, sent: u64) -> Result<(), BridgeError> {
         while let Some(c) = self.end.receive_command()? {
-            let now = clock::now_ns();
-            if is_handshake_answer(&c) {
-                continue; // a spare answer to a handshake sample: not a command
-            }
-            if self.count(&c, sent) == Step::Repeat {
-                // The same number again: never applied twice, counted on its own.
-                self.accounts.duplicates += 1;
-                self.accounts.carry_flags |= sensor_flags::COMMAND_REJECTED;
-                continue;
-            }
-            let valid = c.torque_demand_nm.is_finite()
-                && c.torque_demand_nm.abs() <= self.limit_nm
-                && c.answers_seq < sent
-                && c.flags & !KNOWN_COMMAND_FLAGS == 0
-                && c.reserved == 0;
-            if !valid {
-                self.accounts.rejected += 1;
-                self.accounts.carry_flags |= sensor_flags::COMMAND_REJECTED;
-                self.refused |= Some(c.answers_seq) == awaited;
-                continue;
-            }
-            self.take(c, now, awaited, deadline, sent);
+            self.books.sort(c, clock::now_ns(), (awaited, deadline), sent);
         }
         Ok(())
+    }
+
+    /// Waits in the pacer's mode until `deadline`, polling for the answer to `awaited`; with
+    /// `until_answer`, returns as soon as that answer is there. Returns the time it returned.
+    #[inline]
+    pub fn wait(
+        &mut self,
+        awaited: Option<u64>,
+        deadline: u64,
+        sent: u64,
+        until_answer: bool,
+    ) -> Result<u64, BridgeError> {
+        loop {
+            let now = clock::now_ns();
+            self.poll(awaited, deadline, sent)?;
+            let answered = awaited.is_none() || self.books.pending.is_some() || self.books.refused;
+            if now >= deadline || (until_answer && answered) || bridge::signal::termination_requested() {
+                return Ok(now);
+            }
+            match self.pacer.mode {
+                WaitMode::Spin => std::hint::spin_loop(),
+                WaitMode::Hybrid | WaitMode::Block if answered => self.pacer.idle_towards(deadline, now),
+                WaitMode::Hybrid => std::hint::spin_loop(),
+                WaitMode::Block => self.end.wait_for_command(std::time::Duration::from_nanos(deadline - now))?,
+            }
+        }
+    }
+}
+
+impl Books {
+    /// Puts a command received at `now` in its bucket. `awaited` is the sample whose answer is
+    /// due at its deadline; `sent` how many samples exist.
+    #[inline]
+    pub fn sort(&mut self, c: Command, now: u64, (awaited, deadline): (Option<u64>, u64), sent: u64) -> Bucket {
+        if is_handshake_answer(&c) {
+            return Bucket::HandshakeAnswer;
+        }
+        if self.count(&c, sent) == Step::Repeat {
+            self.accounts.duplicates += 1;
+            self.accounts.carry_flags |= sensor_flags::COMMAND_REJECTED;
+            return Bucket::Duplicate;
+        }
+        let valid = c.torque_demand_nm.is_finite()
+            && c.torque_demand_nm.abs() <= self.limit_nm
+            && c.answers_seq < sent
+            && c.flags & !KNOWN_COMMAND_FLAGS == 0
+            && c.reserved == 0;
+        if !valid {
+            self.accounts.rejected += 1;
+            self.accounts.carry_flags |= sensor_flags::COMMAND_REJECTED;
+            self.refused |= Some(c.answers_seq) == awaited;
+            return Bucket::Rejected;
+        }
+        self.take(c, now, awaited, deadline, sent)
     }
 
     /// Counts a received command and the gaps in the numbering before it; returns the step.
@@ -118,7 +173,7 @@ impl CommandIntake<'_> {
 
     /// A valid command arrived at `now`: its latencies, and on time or late.
     #[inline]
-    fn take(&mut self, c: Command, now: u64, awaited: Option<u64>, deadline: u64, sent: u64) {
+    fn take(&mut self, c: Command, now: u64, awaited: Option<u64>, deadline: u64, sent: u64) -> Bucket {
         let a = &mut self.accounts;
         let j = c.answers_seq;
         let recent = sent - j <= RING as u64;
@@ -137,35 +192,11 @@ impl CommandIntake<'_> {
         if Some(j) == awaited && now <= deadline && self.pending.is_none() {
             a.last_on_time_round_trip_ns = now.saturating_sub(tick_time);
             self.pending = Some(c);
+            Bucket::OnTime
         } else {
             a.late += 1;
             a.carry_flags |= sensor_flags::COMMAND_LATE;
-        }
-    }
-
-    /// Waits in the pacer's mode until `deadline`, polling for the answer to `awaited`; with
-    /// `until_answer`, returns as soon as that answer is there. Returns the time it returned.
-    #[inline]
-    pub fn wait(
-        &mut self,
-        awaited: Option<u64>,
-        deadline: u64,
-        sent: u64,
-        until_answer: bool,
-    ) -> Result<u64, BridgeError> {
-        loop {
-            let now = clock::now_ns();
-            self.poll(awaited, deadline, sent)?;
-            let answered = awaited.is_none() || self.pending.is_some() || self.refused;
-            if now >= deadline || (until_answer && answered) || bridge::signal::termination_requested() {
-                return Ok(now);
-            }
-            match self.pacer.mode {
-                WaitMode::Spin => std::hint::spin_loop(),
-                WaitMode::Hybrid | WaitMode::Block if answered => self.pacer.idle_towards(deadline, now),
-                WaitMode::Hybrid => std::hint::spin_loop(),
-                WaitMode::Block => self.end.wait_for_command(std::time::Duration::from_nanos(deadline - now))?,
-            }
+            Bucket::Late
         }
     }
 }

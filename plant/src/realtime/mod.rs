@@ -32,6 +32,8 @@
 mod accounts;
 pub mod hold;
 mod intake;
+#[cfg(test)]
+mod intake_properties;
 mod plant_loop;
 mod recorder;
 mod tick_log;

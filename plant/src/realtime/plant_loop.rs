@@ -12,7 +12,7 @@ use bridge::{BridgeError, PlantEnd};
 
 use super::accounts::{Accounts, RING};
 use super::hold::DriveHold;
-use super::intake::{CommandIntake, Schedule};
+use super::intake::{Books, CommandIntake, Schedule};
 use super::recorder::ForceRecorder;
 use super::tick_log::TickLog;
 use super::watchdog::Watchdog;
@@ -89,12 +89,14 @@ impl<'a> PlantLoop<'a> {
             excitation,
             intake: CommandIntake {
                 end,
-                accounts: Accounts::new(),
                 pacer: Pacer { mode: cfg.wait, margin_ns: cfg.spin_margin_ns },
-                schedule,
-                limit_nm: cfg.command_limit_nm,
-                pending: None,
-                refused: false,
+                books: Books {
+                    accounts: Accounts::new(),
+                    schedule,
+                    limit_nm: cfg.command_limit_nm,
+                    pending: None,
+                    refused: false,
+                },
             },
             tick_log,
             digest: ChannelDigest::default(),
@@ -125,7 +127,7 @@ impl<'a> PlantLoop<'a> {
         let applied = self.apply_answer();
         let step_start = clock::now_ns();
         let out = self.plant.step(applied.demand_nm, self.dt);
-        let accounts = &mut self.intake.accounts;
+        let accounts = &mut self.intake.books.accounts;
         accounts.histograms.step.record(clock::now_ns() - step_start);
         if out.flags & (sensor_flags::PEAK_LIMIT | sensor_flags::CONTINUOUS_LIMIT) != 0 {
             accounts.saturated_ticks += 1;
@@ -144,13 +146,13 @@ impl<'a> PlantLoop<'a> {
     /// the skipped slots are counted, and the sample flagged `STALLED`.
     #[inline]
     fn schedule_tick(&mut self) -> u64 {
-        if let Some(skipped) = self.intake.schedule.skip_stall(self.k, clock::now_ns()) {
-            let accounts = &mut self.intake.accounts;
+        if let Some(skipped) = self.intake.books.schedule.skip_stall(self.k, clock::now_ns()) {
+            let accounts = &mut self.intake.books.accounts;
             accounts.stalls += 1;
             accounts.stalled_ticks += skipped;
             accounts.carry_flags |= sensor_flags::STALLED;
         }
-        self.intake.schedule.tick(self.k)
+        self.intake.books.schedule.tick(self.k)
     }
 
     /// Waits for the answer to sample k-1: until t_k, or in lock-step until it comes (a silent
@@ -164,7 +166,7 @@ impl<'a> PlantLoop<'a> {
         }
         let timeout = self.cfg.lockstep_timeout_ns;
         let t = self.intake.wait(awaited, clock::now_ns() + timeout, k, true)?;
-        if awaited.is_some() && self.intake.pending.is_none() && !self.intake.refused {
+        if awaited.is_some() && self.intake.books.pending.is_none() && !self.intake.books.refused {
             if bridge::signal::termination_requested() {
                 return Err(RunError::Interrupted);
             }
@@ -179,11 +181,11 @@ impl<'a> PlantLoop<'a> {
     fn apply_answer(&mut self) -> Applied {
         let k = self.k;
         let due = k > 0;
-        self.intake.refused = false;
+        self.intake.books.refused = false;
         let mut applied = Applied { demand_nm: 0.0, flags: 0, round_trip_ns: 0 };
-        let (hold, accounts, watch) = (&mut self.hold, &mut self.intake.accounts, &self.watchdog.flags);
+        let (hold, accounts, watch) = (&mut self.hold, &mut self.intake.books.accounts, &self.watchdog.flags);
         if due {
-            let arriving = self.intake.pending.take();
+            let arriving = self.intake.books.pending.take();
             match arriving {
                 Some(_) => {
                     accounts.on_time += 1;
@@ -247,7 +249,7 @@ impl<'a> PlantLoop<'a> {
         if !self.cfg.lockstep && wake < t_k {
             wake = self.intake.wait(None, t_k, k, false)?;
         }
-        let accounts = &mut self.intake.accounts;
+        let accounts = &mut self.intake.books.accounts;
         let send_time = clock::now_ns();
         let tick_time = if self.cfg.lockstep { send_time } else { t_k };
         let flags = flags | std::mem::take(&mut accounts.carry_flags);
@@ -291,18 +293,18 @@ impl<'a> PlantLoop<'a> {
             let deadline = if self.cfg.lockstep {
                 clock::now_ns() + self.cfg.lockstep_timeout_ns
             } else {
-                self.intake.schedule.tick(k)
+                self.intake.books.schedule.tick(k)
             };
             self.intake.wait(Some(k - 1), deadline, k, true)?;
-            if self.intake.pending.take().is_some() {
-                self.intake.accounts.on_time += 1;
+            if self.intake.books.pending.take().is_some() {
+                self.intake.books.accounts.on_time += 1;
             } else {
-                self.intake.accounts.misses += 1;
+                self.intake.books.accounts.misses += 1;
                 // Asked to stop: the grace is short, so that the process ends within 100 ms.
                 let drain_ns = if bridge::signal::termination_requested() { 50_000_000 } else { self.cfg.drain_ns };
                 let grace = clock::now_ns() + drain_ns;
                 while clock::now_ns() < grace
-                    && self.intake.accounts.highest_answer < Some(k - 1)
+                    && self.intake.books.accounts.highest_answer < Some(k - 1)
                     && self.intake.end.controller_present()
                 {
                     self.intake.poll(None, 0, k)?;
@@ -318,7 +320,7 @@ impl<'a> PlantLoop<'a> {
     pub fn end_of_run(&mut self) -> Result<(), RunError> {
         let k = self.k;
         if let Some(start) = self.outage_start.take() {
-            self.intake.accounts.close_outage(start, k);
+            self.intake.books.accounts.close_outage(start, k);
         }
         if k > 0 {
             let now = clock::now_ns();
@@ -344,8 +346,8 @@ impl<'a> PlantLoop<'a> {
             0
         });
         let cfg = self.cfg;
-        let accounts = &self.intake.accounts;
-        let schedule = self.intake.schedule;
+        let accounts = &self.intake.books.accounts;
+        let schedule = self.intake.books.schedule;
         let duration_s = loop_end.saturating_sub(self.loop_start_ns) as f64 * 1e-9;
         let force =
             self.recorder.force_summary(self.excitation.amplitude_m(), self.params.flex_plate.stiffness_n_per_m);
@@ -376,10 +378,10 @@ impl<'a> PlantLoop<'a> {
     /// The histograms, the periods and the tick log, into the run folder.
     fn write_files(&self) -> Result<(), bridge::files::FileError> {
         let Some(dir) = &self.cfg.out_dir else { return Ok(()) };
-        bridge::latency::write_hgrm_files(dir, &self.intake.accounts.histograms.files())?;
+        bridge::latency::write_hgrm_files(dir, &self.intake.books.accounts.histograms.files())?;
         bridge::summary::PeriodRecord::write_csv(&dir.join(bridge::summary::PeriodRecord::FILE), &self.recorder.log)?;
         if self.cfg.tick_log {
-            self.tick_log.write(dir, self.k, self.intake.schedule.period)?;
+            self.tick_log.write(dir, self.k, self.intake.books.schedule.period)?;
         }
         Ok(())
     }
