@@ -13,6 +13,8 @@ pub mod certs;
 mod events;
 pub mod link;
 pub mod local;
+#[cfg(test)]
+mod properties;
 pub mod security;
 
 use std::path::PathBuf;
@@ -277,7 +279,7 @@ fn carry_out<Out: Carried>(
         while let Some(m) = tap.receive()? {
             d.received += 1;
             d.handshakes += u64::from(m.is_handshake());
-            d.gaps += gaps.skipped(&m);
+            d.gaps = d.gaps.saturating_add(gaps.skipped(&m));
             if !matched.load(Ordering::Relaxed) {
                 d.dropped_no_peer += 1;
             } else if publisher.put(to_bytes(&m)).wait().is_ok() {
@@ -329,7 +331,7 @@ impl<In: Carried> InboundState<In> {
             return;
         }
         d.handshakes += u64::from(m.is_handshake());
-        d.gaps += self.gaps.skipped(&m);
+        d.gaps = d.gaps.saturating_add(self.gaps.skipped(&m));
         let Some(stand_in) = &self.stand_in else {
             d.dropped_no_peer += 1;
             return;
