@@ -27,16 +27,17 @@ impl Gap {
         self.anchor = Some((seq, tick_ns));
     }
 
-    /// The first gap that starts at least `after_ns` from `now_ns`: (start, end), ns.
+    /// The first gap that starts at least `after_ns` from `now_ns`: (start, end), ns. None where
+    /// the stamps (a peer's) put it beyond the clock's range.
     pub fn next(&self, now_ns: u64, after_ns: u64) -> Option<(u64, u64)> {
         let ((_, t0), period) = (self.anchor?, self.period_ns?);
         if period < Self::OFFSET_NS + Self::GUARD_NS + Self::MIN_NS {
             return None; // above ~30 kHz, or lock-step (stamped as fast as it goes)
         }
-        let target = now_ns + after_ns;
-        let k = target.saturating_sub(t0 + Self::OFFSET_NS).div_ceil(period);
-        let tick = t0 + k * period;
-        Some((tick + Self::OFFSET_NS, tick + period - Self::GUARD_NS))
+        let target = now_ns.checked_add(after_ns)?;
+        let k = target.saturating_sub(t0.checked_add(Self::OFFSET_NS)?).div_ceil(period);
+        let tick = t0.checked_add(k.checked_mul(period)?)?;
+        Some((tick.checked_add(Self::OFFSET_NS)?, tick.checked_add(period - Self::GUARD_NS)?))
     }
 }
 
@@ -61,6 +62,33 @@ mod tests {
         // A new run (sequence restarts) forgets the period until it is seen again.
         gap.observe(0, 5_000_000_000);
         assert_eq!(gap.next(now, 0), None);
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig {
+            cases: std::env::var("PROPTEST_CASES").ok().and_then(|c| c.parse().ok()).unwrap_or(10_000),
+            failure_persistence: None,
+            ..Default::default()
+        })]
+
+        /// Issue #23: stamps of any value (a relay's peer sends them) give a gap inside one
+        /// period after the time asked for, or none; never an overflow.
+        #[test]
+        fn any_stamps_give_a_gap_after_the_time_asked_or_none(
+            stamps in proptest::collection::vec((0u64..=8, proptest::prelude::any::<u64>()), 1..16),
+            now in proptest::prelude::any::<u64>(),
+            after in 0u64..=u64::MAX / 2,
+        ) {
+            let mut gap = Gap::default();
+            let mut seq = 0u64;
+            for (step, tick) in stamps {
+                seq = seq.saturating_add(step);
+                gap.observe(seq, tick);
+                if let Some((start, end)) = gap.next(now, after) {
+                    proptest::prop_assert!(start < end && start >= now.saturating_add(after), "{start} {end}");
+                }
+            }
+        }
     }
 
     #[test]
