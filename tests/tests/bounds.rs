@@ -103,3 +103,43 @@ fn an_unwritable_out_or_summary_is_found_before_the_run() {
         assert!(text.contains(file.to_str().unwrap()) && text.trim().lines().count() == 1, "{bin} {args:?}: {text}");
     }
 }
+
+#[test]
+fn a_summary_that_cannot_be_written_at_the_end_goes_to_stderr_and_leaves_no_temporary_file() {
+    let dir = scratch("bounds-late");
+    let ns = namespace("late");
+    let path = |name: &str| dir.join(format!("{name}.json"));
+    let arg = |name: &str| path(name).to_str().unwrap().to_string();
+    let (p, c, v) = (arg("plant"), arg("controller"), arg("viz"));
+    let rrd = dir.join("viz.rrd");
+    let plant_log = dir.join("plant.log");
+    let mut plant = spawn(
+        "plant",
+        &["run", "--namespace", &ns, "--rate-hz", "1000", "--duration-s", "4", "--summary", &p],
+        &plant_log,
+    );
+    let mut controller = spawn(
+        "controller",
+        &["run", "--namespace", &ns, "--on-plant-end", "exit", "--summary", &c],
+        &dir.join("c.log"),
+    );
+    let vargs = ["--namespace", &ns, "--exit-on-end", "--save", rrd.to_str().unwrap(), "--summary", &v];
+    let mut viz = spawn("viz", &vargs, &dir.join("v.log"));
+    wait_for_text(&plant_log, "a controller answered", 0, Duration::from_secs(60));
+    // The folders were writable at the start (checked); now a folder, not empty, stands where each
+    // summary goes: its temporary file is written, its rename fails.
+    for name in ["plant", "controller", "viz"] {
+        std::fs::create_dir(path(name)).unwrap();
+        std::fs::write(path(name).join("in-the-way"), "").unwrap();
+    }
+    let runs = [(&mut plant, "plant.log", "\"cycles\""), (&mut controller, "c.log", "\"samples_received\"")];
+    for (child, log, key) in runs.into_iter().chain([(&mut viz, "v.log", "\"samples_received\"")]) {
+        let log = dir.join(log);
+        assert_eq!(wait(child, Duration::from_secs(60), &log), 1, "{}", std::fs::read_to_string(&log).unwrap());
+        let text = std::fs::read_to_string(&log).unwrap();
+        let told = text.find("the summary could not be written").unwrap_or_else(|| panic!("{text}"));
+        assert!(text[told..].contains(key), "the summary is not on stderr:\n{text}");
+    }
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).map(|e| e.file_name()).collect();
+    assert!(!left.iter().any(|f| f.to_string_lossy().contains(".tmp-")), "{left:?}");
+}
