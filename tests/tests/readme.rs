@@ -18,8 +18,10 @@ const BINARIES: [&str; 4] = ["plant", "controller", "viz", "hil"];
 
 /// Flags the README names that are other tools' (cargo, cmake, pip, python, the rerun viewer,
 /// openssl), each with the tool.
-const OTHER_TOOLS: [(&str, &str); 13] = [
+const OTHER_TOOLS: [(&str, &str); 15] = [
     ("--release", "cargo"),
+    ("--test", "cargo"),
+    ("--lib", "cargo"),
     ("--profile", "cargo"),
     ("--bins", "cargo"),
     ("--examples", "cargo"),

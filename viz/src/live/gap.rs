@@ -64,6 +64,23 @@ mod tests {
         assert_eq!(gap.next(now, 0), None);
     }
 
+    #[test]
+    fn no_gap_where_the_period_is_too_short_or_in_lock_step() {
+        let mut gap = Gap::default();
+        gap.observe(0, 1_000_000);
+        gap.observe(1, 1_010_000); // 100 kHz
+        assert_eq!(gap.next(2_000_000, 0), None);
+        let mut lockstep = Gap::default();
+        lockstep.observe(0, 1_000_000);
+        lockstep.observe(1, 1_002_000); // stamped as fast as it runs
+        assert_eq!(lockstep.next(2_000_000, 0), None);
+    }
+}
+
+#[cfg(test)]
+mod properties {
+    use super::Gap;
+
     proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig {
             cases: std::env::var("PROPTEST_CASES").ok().and_then(|c| c.parse().ok()).unwrap_or(10_000),
@@ -89,17 +106,5 @@ mod tests {
                 }
             }
         }
-    }
-
-    #[test]
-    fn no_gap_where_the_period_is_too_short_or_in_lock_step() {
-        let mut gap = Gap::default();
-        gap.observe(0, 1_000_000);
-        gap.observe(1, 1_010_000); // 100 kHz
-        assert_eq!(gap.next(2_000_000, 0), None);
-        let mut lockstep = Gap::default();
-        lockstep.observe(0, 1_000_000);
-        lockstep.observe(1, 1_002_000); // stamped as fast as it runs
-        assert_eq!(lockstep.next(2_000_000, 0), None);
     }
 }
