@@ -103,7 +103,7 @@ pub struct RunSpec {
     #[arg(long)]
     pub lockstep: bool,
     /// What carries the loop: local (one iceoryx2 domain), or zenoh (the controller in a domain
-    /// of its own, as on another host, joined to the plant's by two `hil relay`s over TCP).
+    /// of its own, as on another host, joined to the plant's by two `hil relay`s over mutual TLS).
     #[arg(long, value_enum, default_value_t = LoopTransport::Local)]
     pub transport: LoopTransport,
     /// With `--transport zenoh`: the endpoint the relays meet at (default: a free port on

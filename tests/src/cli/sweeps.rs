@@ -29,7 +29,7 @@ pub struct StressArgs {
     #[arg(long, value_delimiter = ',', default_value = "1000,10000,50000,100000", value_parser = tick_rate_hz)]
     pub rates: Vec<f64>,
     /// The loops measured, comma-separated: local (one domain, shared memory) and zenoh (the
-    /// controller in a domain of its own, joined by two relays over TCP on 127.0.0.1), each row
+    /// controller in a domain of its own, joined by two relays over mutual TLS on 127.0.0.1), each row
     /// beside the other in the same run.
     #[arg(long, value_delimiter = ',', value_enum, default_value = "local")]
     pub transport: Vec<LoopTransport>,

@@ -110,7 +110,7 @@ pub(super) fn back_to_back(steps: u64, spec: &StressSpec) -> Result<f64> {
 }
 
 /// The bridge's run of one trial; `relayed`: with the controller in a domain of its own, joined
-/// by two relays over TCP on 127.0.0.1.
+/// by two relays over mutual TLS on 127.0.0.1.
 pub(super) fn bridge_spec(
     rate_hz: f64,
     spec: &StressSpec,
