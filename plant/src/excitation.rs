@@ -4,6 +4,8 @@ use std::f64::consts::TAU;
 
 use serde::{Deserialize, Serialize};
 
+use crate::timeline;
+
 /// One sinusoidal component of a multi-sine.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Tone {
@@ -57,6 +59,12 @@ pub enum Excitation {
         /// Time of the step, s.
         at_s: f64,
     },
+    /// A sine whose frequency and amplitude change as a timeline says, with continuous phase,
+    /// each change from a tick boundary ([`crate::timeline`]).
+    Timeline {
+        /// The built segments, the first from t = 0.
+        segments: Vec<timeline::Segment>,
+    },
 }
 
 /// Why an excitation cannot be used.
@@ -107,6 +115,10 @@ impl Excitation {
                 check("then_hz", *then_hz, true)?;
                 check("at_s", *at_s, false)
             }
+            Excitation::Timeline { segments } if segments.is_empty() => {
+                Err(ExcitationError { field: "segments", rule: "at least one", value: 0.0 })
+            }
+            Excitation::Timeline { .. } => Ok(()), // checked as it was built
         }
     }
 
@@ -146,6 +158,7 @@ impl Excitation {
                 let (s, c) = phase.sin_cos();
                 (amplitude_m * s, amplitude_m * TAU * freq * c)
             }
+            Excitation::Timeline { segments } => timeline::eval(segments, t),
         }
     }
 
@@ -173,6 +186,7 @@ impl Excitation {
             | Excitation::Chirp { amplitude_m, .. }
             | Excitation::SineStep { amplitude_m, .. } => *amplitude_m,
             Excitation::MultiSine { tones } => tones.iter().map(|t| t.amplitude_m).fold(0.0, f64::max),
+            Excitation::Timeline { segments } => segments.iter().flat_map(|s| s.amplitude_m).fold(0.0, f64::max),
         }
     }
 
@@ -184,6 +198,7 @@ impl Excitation {
             Excitation::MultiSine { tones } => tones.iter().map(|t| t.freq_hz).fold(0.0, f64::max),
             Excitation::Chirp { start_hz, end_hz, .. } => start_hz.max(*end_hz),
             Excitation::SineStep { freq_hz, then_hz, .. } => freq_hz.max(*then_hz),
+            Excitation::Timeline { segments } => segments.iter().flat_map(|s| s.freq_hz).fold(0.0, f64::max),
         }
     }
 
@@ -203,6 +218,7 @@ impl Excitation {
                     *then_hz
                 }
             }
+            Excitation::Timeline { segments } => timeline::frequency_hz(segments, t),
         }
     }
 }

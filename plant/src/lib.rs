@@ -29,6 +29,7 @@ pub mod params;
 pub mod random;
 pub mod realtime;
 pub mod sim;
+pub mod timeline;
 
 pub use excitation::Excitation;
 pub use model::{Output, Plant};
