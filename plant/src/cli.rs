@@ -43,6 +43,11 @@ pub struct RunArgs {
     /// When the frequency steps, s of simulated time.
     #[arg(long, requires = "step_to_hz", value_parser = time_s)]
     pub step_at_s: Option<f64>,
+    /// A TOML timeline of the excitation: `[[change]]` tables with `at_s` and a new `freq_hz`
+    /// and/or `amplitude_mm`, at once or over `ramp_s`; each from a tick boundary.
+    #[arg(long, conflicts_with = "step_to_hz")]
+    #[serde(default)]
+    pub timeline: Option<PathBuf>,
     /// Wait for every command instead of keeping time: as fast as both processes go, and
     /// bit-identical to running plant and controller in one process.
     #[arg(long)]
@@ -103,13 +108,19 @@ impl RunArgs {
         Ok(args)
     }
 
-    /// The excitation these flags ask for.
-    pub fn excitation(&self) -> Excitation {
+    /// The excitation these flags ask for (a timeline file is read and checked here: bad input).
+    pub fn excitation(&self) -> Result<Excitation> {
         let amplitude_m = self.amplitude_mm * 1e-3;
-        match (self.step_to_hz, self.step_at_s) {
+        if let Some(path) = &self.timeline {
+            let file = crate::timeline::TimelineFile::load(path).map_err(bad_input)?;
+            let segments = crate::timeline::build(self.freq_hz, amplitude_m, &file.change, 1.0 / self.rate_hz)
+                .map_err(bad_input)?;
+            return Ok(Excitation::Timeline { segments });
+        }
+        Ok(match (self.step_to_hz, self.step_at_s) {
             (Some(then_hz), Some(at_s)) => Excitation::SineStep { amplitude_m, freq_hz: self.freq_hz, then_hz, at_s },
             _ => Excitation::Sine { amplitude_m, freq_hz: self.freq_hz },
-        }
+        })
     }
 
     /// The run these flags ask for, checked against the parameters: what no single flag can
@@ -117,7 +128,8 @@ impl RunArgs {
     /// the tick log's needs, the fault scenario) is bad input here, the one place it is checked.
     pub fn config(&self, params: &Params) -> Result<(RunConfig, Excitation)> {
         let bad = |m: String| bad_input(anyhow::anyhow!(m));
-        within_stroke(self.amplitude_mm, params)?;
+        let excitation = self.excitation()?;
+        within_stroke(excitation.amplitude_m() * 1e3, params)?;
         let safe_torque = match self.safe_torque_nm {
             Some(t) if t.abs() > self.command_limit_nm => {
                 return Err(bad(format!("--safe-torque-nm must be within --command-limit-nm, got {t}")));
@@ -125,7 +137,6 @@ impl RunArgs {
             Some(t) => SafeTorque::Fixed(t),
             None => SafeTorque::HoldMean,
         };
-        let excitation = self.excitation();
         excitation.validate().map_err(bad_input)?;
         if excitation.max_frequency_hz() * 2.0 >= self.rate_hz {
             return Err(bad(format!("the excitation frequency must be below half of --rate-hz {}", self.rate_hz)));
@@ -302,6 +313,7 @@ mod tests {
             amplitude_mm: 0.0,
             step_to_hz: Some(18.0),
             step_at_s: Some(2.5),
+            timeline: None, // conflicts with the step: set in the second round below
             lockstep: true,
             lockstep_timeout_s: 7.0,
             safe_torque_nm: Some(-0.5),
@@ -323,12 +335,16 @@ mod tests {
                 fault_seed: Some(u64::MAX),
             },
         };
-        let args = a.to_args().unwrap();
-        let back = match Plant::try_parse_from(std::iter::once("plant".to_string()).chain(args.clone())) {
-            Ok(Plant { command: Command::Run(b) }) => *b,
-            Err(e) => panic!("{args:?}: {e}"),
-        };
-        assert_eq!(back, a, "{args:?}");
+        let with_timeline =
+            RunArgs { step_to_hz: None, step_at_s: None, timeline: Some("t l.toml".into()), ..a.clone() };
+        for a in [a, with_timeline] {
+            let args = a.to_args().unwrap();
+            let back = match Plant::try_parse_from(std::iter::once("plant".to_string()).chain(args.clone())) {
+                Ok(Plant { command: Command::Run(b) }) => *b,
+                Err(e) => panic!("{args:?}: {e}"),
+            };
+            assert_eq!(back, a, "{args:?}");
+        }
         // The defaults come from the same definition.
         let d = RunArgs::defaults().unwrap();
         assert_eq!(

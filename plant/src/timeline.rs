@@ -7,8 +7,31 @@ use std::f64::consts::TAU;
 
 use serde::{Deserialize, Serialize};
 
+use crate::config_file::{self, ConfigError};
+
 /// Most changes a timeline holds (a tick's substeps search them).
 pub const MAX_CHANGES: usize = 256;
+
+/// A timeline file (`plant run --timeline F`): its changes in the order they happen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimelineFile {
+    /// The changes (`[[change]]` tables).
+    #[serde(default)]
+    pub change: Vec<Change>,
+}
+
+impl TimelineFile {
+    /// Reads a timeline file (at most [`config_file::MAX_CONFIG_BYTES`], [`MAX_CHANGES`] changes).
+    pub fn load(path: &std::path::Path) -> Result<Self, TimelineError> {
+        let text = config_file::read(path)?;
+        let file: Self = config_file::parse(&text, &path.display().to_string())?;
+        if file.change.len() > MAX_CHANGES {
+            return Err(TimelineError::TooMany(file.change.len()));
+        }
+        Ok(file)
+    }
+}
 
 /// One change, as a timeline file gives it: from `at_s`, the frequency and the amplitude go to
 /// the values given (the others stay), at once (`ramp_s = 0`) or linearly over `ramp_s` (a
@@ -79,6 +102,9 @@ pub enum TimelineError {
     /// More changes than [`MAX_CHANGES`].
     #[error("a timeline holds at most {MAX_CHANGES} changes, got {0}")]
     TooMany(usize),
+    /// The file could not be read or parsed.
+    #[error(transparent)]
+    File(#[from] ConfigError),
 }
 
 fn check(index: usize, field: &'static str, value: f64, positive: bool) -> Result<f64, TimelineError> {

@@ -205,3 +205,27 @@ fn the_models_envelope_is_kept_beyond_the_stroke_refused_and_left_flagged() {
     assert!(v["envelope_ticks"].as_u64().unwrap() > 0, "{v}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn bad_timelines_give_one_line_and_status_2_before_the_run() {
+    let dir = std::env::temp_dir().join(format!("plant-cli-{}-timeline", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = [
+        ("[[change]]\nat_s = 0.5\nfrequency = 18.0\n", "unknown field `frequency`"),
+        ("[[change]]\nat_s = -0.5\n", "change 1: `at_s`"),
+        ("[[change]]\nat_s = 1.0\nfreq_hz = 0.0\n", "change 1: `freq_hz`"),
+        ("[[change]]\nat_s = 1.0\nramp_s = 1.0\n[[change]]\nat_s = 1.5\n", "change 2: starts at 1.5"),
+        ("[[change]]\nat_s = 1.0\namplitude_mm = 50.0\n", "stroke"),
+    ];
+    for (i, (text, needle)) in cases.into_iter().enumerate() {
+        let path = dir.join(format!("t{i}.toml"));
+        std::fs::write(&path, text).unwrap();
+        // No controller: a timeline that passed would wait 1 s for one, then fail with status 1.
+        let ns = format!("timeline-{}", std::process::id());
+        let args = ["run", "--namespace", &ns, "--lockstep", "--duration-s", "1", "--start-timeout-s", "1"];
+        let args = [&args[..], &["--timeline", path.to_str().unwrap()]].concat();
+        let (code, _, stderr) = plant(&args);
+        assert_eq!((code, stderr.trim_end().lines().count()), (2, 1), "{text:?}: {stderr}");
+        assert!(stderr.contains(needle), "{text:?}: {stderr}");
+    }
+}

@@ -19,7 +19,7 @@ pub fn main(cmd: &RunCommand, explicit: &[String]) -> Result<()> {
     }
     bridge::signal::install_termination_handler();
     let Prepared { launch, params, mode } = a.prepare()?;
-    let excitation = launch.plant.excitation();
+    let excitation = launch.plant.excitation()?;
     let dir = launch.dir.clone();
     let scenario = a.faults.scenario().map_err(bad_input)?;
     let mut summary = session::run(&launch)?;
