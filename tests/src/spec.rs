@@ -98,6 +98,10 @@ pub struct RunSpec {
     /// When the frequency steps, s of simulated time.
     #[arg(long, requires = "step_to_hz", value_parser = time_s)]
     pub step_at_s: Option<f64>,
+    /// A TOML timeline of the excitation (`plant run --timeline`: `[[change]]` tables).
+    #[arg(long, conflicts_with = "step_to_hz")]
+    #[serde(default)]
+    pub timeline: Option<PathBuf>,
     /// Lock-step: the plant waits for every command and runs as fast as both processes go; the
     /// result is checked bit for bit against the same code in one process.
     #[arg(long)]
@@ -248,6 +252,7 @@ impl RunSpec {
             (self.freq_hz, self.amplitude_mm, self.settle_s, self.lockstep);
         (p.config, p.faults) = (self.config.clone(), self.faults.clone());
         (p.step_to_hz, p.step_at_s, p.safe_torque_nm) = (self.step_to_hz, self.step_at_s, self.safe_torque_nm);
+        p.timeline = self.timeline.clone();
         p.tick_log = self.tick_log;
         Ok(p)
     }
