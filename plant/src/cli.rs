@@ -115,7 +115,8 @@ impl RunArgs {
             let file = crate::timeline::TimelineFile::load(path).map_err(bad_input)?;
             let segments = crate::timeline::build(self.freq_hz, amplitude_m, &file.change, 1.0 / self.rate_hz)
                 .map_err(bad_input)?;
-            return Ok(Excitation::Timeline { segments });
+            let names = file.change.into_iter().map(|c| c.name).collect();
+            return Ok(Excitation::Timeline { segments, names });
         }
         Ok(match (self.step_to_hz, self.step_at_s) {
             (Some(then_hz), Some(at_s)) => Excitation::SineStep { amplitude_m, freq_hz: self.freq_hz, then_hz, at_s },

@@ -62,8 +62,10 @@ pub enum Excitation {
     /// A sine whose frequency and amplitude change as a timeline says, with continuous phase,
     /// each change from a tick boundary ([`crate::timeline`]).
     Timeline {
-        /// The built segments, the first from t = 0.
+        /// The built segments, the first from t = 0, then one per change.
         segments: Vec<timeline::Segment>,
+        /// The changes' names (for the segments after the first), as the file gives them.
+        names: Vec<Option<String>>,
     },
 }
 
@@ -115,7 +117,7 @@ impl Excitation {
                 check("then_hz", *then_hz, true)?;
                 check("at_s", *at_s, false)
             }
-            Excitation::Timeline { segments } if segments.is_empty() => {
+            Excitation::Timeline { segments, .. } if segments.is_empty() => {
                 Err(ExcitationError { field: "segments", rule: "at least one", value: 0.0 })
             }
             Excitation::Timeline { .. } => Ok(()), // checked as it was built
@@ -158,7 +160,7 @@ impl Excitation {
                 let (s, c) = phase.sin_cos();
                 (amplitude_m * s, amplitude_m * TAU * freq * c)
             }
-            Excitation::Timeline { segments } => timeline::eval(segments, t),
+            Excitation::Timeline { segments, .. } => timeline::eval(segments, t),
         }
     }
 
@@ -186,7 +188,15 @@ impl Excitation {
             | Excitation::Chirp { amplitude_m, .. }
             | Excitation::SineStep { amplitude_m, .. } => *amplitude_m,
             Excitation::MultiSine { tones } => tones.iter().map(|t| t.amplitude_m).fold(0.0, f64::max),
-            Excitation::Timeline { segments } => segments.iter().flat_map(|s| s.amplitude_m).fold(0.0, f64::max),
+            Excitation::Timeline { segments, .. } => segments.iter().flat_map(|s| s.amplitude_m).fold(0.0, f64::max),
+        }
+    }
+
+    /// The displacement amplitude at time `t`, m (the largest tone's of a multi-sine).
+    pub fn amplitude_at_m(&self, t: f64) -> f64 {
+        match self {
+            Excitation::Timeline { segments, .. } => timeline::amplitude_m(segments, t),
+            _ => self.amplitude_m(),
         }
     }
 
@@ -198,7 +208,7 @@ impl Excitation {
             Excitation::MultiSine { tones } => tones.iter().map(|t| t.freq_hz).fold(0.0, f64::max),
             Excitation::Chirp { start_hz, end_hz, .. } => start_hz.max(*end_hz),
             Excitation::SineStep { freq_hz, then_hz, .. } => freq_hz.max(*then_hz),
-            Excitation::Timeline { segments } => segments.iter().flat_map(|s| s.freq_hz).fold(0.0, f64::max),
+            Excitation::Timeline { segments, .. } => segments.iter().flat_map(|s| s.freq_hz).fold(0.0, f64::max),
         }
     }
 
@@ -218,7 +228,7 @@ impl Excitation {
                     *then_hz
                 }
             }
-            Excitation::Timeline { segments } => timeline::frequency_hz(segments, t),
+            Excitation::Timeline { segments, .. } => timeline::frequency_hz(segments, t),
         }
     }
 }

@@ -72,6 +72,8 @@ pub struct Segment {
     pub ramp_s: f64,
     /// Phase at its start, rad (the last segment's phase there: continuous).
     pub phase_rad: f64,
+    /// The tick period it was built on, s.
+    pub period_s: f64,
 }
 
 /// Why a timeline cannot be used: the change (its place in the file, from 1) and the rule.
@@ -148,6 +150,7 @@ pub fn build(freq_hz: f64, amplitude_m: f64, changes: &[Change], period_s: f64) 
         amplitude_m: [check(0, "amplitude_mm", amplitude_m, false)?; 2],
         ramp_s: 0.0,
         phase_rad: 0.0,
+        period_s,
     };
     let mut segments = Vec::with_capacity(changes.len() + 1);
     segments.push(first);
@@ -173,15 +176,19 @@ pub fn build(freq_hz: f64, amplitude_m: f64, changes: &[Change], period_s: f64) 
             amplitude_m: [last.amplitude_m[1], to_amp.unwrap_or(last.amplitude_m[1])],
             ramp_s,
             phase_rad: phase_rad % TAU,
+            period_s,
         });
     }
     Ok(segments)
 }
 
-/// The segment `t` is in.
+/// The segment `t` is in. A segment holds from just after its start: the boundary itself (the
+/// end of tick `start_tick - 1`, so that tick's sample) is the last segment's, and a time within
+/// a thousandth of a tick of it counts as on it (the simulated time is a sum of ticks, a
+/// rounding error off the boundary). So the change shows first in sample `start_tick`.
 #[inline]
 fn at(segments: &[Segment], t: f64) -> &Segment {
-    let i = segments.partition_point(|s| s.start_s <= t);
+    let i = segments.partition_point(|s| s.start_s + 1e-3 * s.period_s < t);
     &segments[i.saturating_sub(1).min(segments.len() - 1)]
 }
 
@@ -196,6 +203,11 @@ pub fn eval(segments: &[Segment], t: f64) -> (f64, f64) {
 /// The frequency at `t`, Hz.
 pub fn frequency_hz(segments: &[Segment], t: f64) -> f64 {
     at(segments, t).state(t).1
+}
+
+/// The amplitude at `t`, m.
+pub fn amplitude_m(segments: &[Segment], t: f64) -> f64 {
+    at(segments, t).state(t).2
 }
 
 #[cfg(test)]
@@ -229,8 +241,9 @@ mod tests {
         ];
         let s = build(20.0, 0.18e-3, &changes, 1e-4).unwrap();
         for at in [s[1].start_s, s[2].start_s, s[2].start_s + 1.9, s[3].start_s] {
-            let (before, after) = (eval(&s, at - 1e-9).0, eval(&s, at + 1e-9).0);
-            assert!((before - after).abs() < 1e-9, "at {at}: {before} vs {after}");
+            // Either side of the boundary, beyond the thousandth of a tick that counts as on it.
+            let (before, after) = (eval(&s, at - 1e-6).0, eval(&s, at + 1e-6).0);
+            assert!((before - after).abs() < 1e-7, "at {at}: {before} vs {after}");
         }
         for t in [0.2, 0.7, 1.3, 2.9, 3.2, 4.0] {
             let h = 1e-7;

@@ -20,6 +20,7 @@ pub use controller::{ControllerLatency, ControllerSummary};
 pub use periods::PeriodRecord;
 pub use plant::{
     CommandFaultCounts, FaultSummary, ForceSummary, NetForce, PlantLatency, PlantSummary, SensorFaultCounts,
+    TimelineChange,
 };
 pub use relay::{RelayDirection, RelaySummary};
 pub use viz::VizSummary;

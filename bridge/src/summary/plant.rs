@@ -209,6 +209,20 @@ impl ForceSummary {
     }
 }
 
+/// A change of the excitation timeline, as the plant applied it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct TimelineChange {
+    /// Its place in the timeline file, from 1.
+    pub change: usize,
+    /// Its name in the file, if it has one.
+    pub name: Option<String>,
+    /// The tick it took effect at: the first whose step follows it (sample `tick` is the first
+    /// to show it).
+    pub tick: u64,
+    /// When that tick's step starts, s of simulated time: `tick` periods.
+    pub at_s: f64,
+}
+
 /// What `plant run` writes.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct PlantSummary {
@@ -313,6 +327,9 @@ pub struct PlantSummary {
     pub periods_recorded: u64,
     /// Periods not recorded because the preallocated log was full.
     pub periods_dropped: u64,
+    /// The excitation timeline's changes (`--timeline`), each with the tick it took effect at.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub timeline: Vec<TimelineChange>,
     /// Scheduled time of tick 0, CLOCK_MONOTONIC ns (real time only): tick k is due at
     /// `first_tick_ns + k·period_ns`, plus the stall time before it.
     #[serde(default)]

@@ -30,6 +30,8 @@
 //! - [`tick_log`]: the per-tick log and its interval log.
 
 mod accounts;
+mod changes;
+mod handshake;
 pub mod hold;
 mod intake;
 #[cfg(test)]
@@ -257,6 +259,7 @@ fn summary(
         force: None,
         periods_recorded: 0,
         periods_dropped: 0,
+        timeline: Vec::new(),
         first_tick_ns: None,
         period_ns: None,
         notes,

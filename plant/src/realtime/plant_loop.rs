@@ -4,16 +4,18 @@
 
 use std::sync::atomic::Ordering;
 
+use bridge::PlantEnd;
 use bridge::clock;
 use bridge::pacing::Pacer;
-use bridge::sample::{ChannelDigest, SensorSample, command_flags, sensor_flags};
+use bridge::sample::{ChannelDigest, SensorSample, sensor_flags};
 use bridge::summary::PlantSummary;
-use bridge::{BridgeError, PlantEnd};
 
 use super::accounts::{Accounts, RING};
+use super::changes::ChangeLog;
+use super::handshake::wait_for_controller;
 use super::hold::DriveHold;
 use super::intake::{Books, CommandIntake, Schedule};
-use super::recorder::ForceRecorder;
+use super::recorder::{ForceRecorder, Tally, TickRecord};
 use super::tick_log::TickLog;
 use super::watchdog::Watchdog;
 use super::{RunConfig, RunError, RunFailure};
@@ -35,6 +37,7 @@ pub(super) struct PlantLoop<'a> {
     plant: Plant,
     intake: CommandIntake<'a>,
     recorder: ForceRecorder,
+    changes: ChangeLog,
     tick_log: TickLog,
     digest: ChannelDigest,
     hold: DriveHold,
@@ -86,6 +89,7 @@ impl<'a> PlantLoop<'a> {
             params,
             plant: Plant::new(params, excitation.clone()),
             recorder,
+            changes: ChangeLog::new(&excitation),
             excitation,
             intake: CommandIntake {
                 end,
@@ -125,6 +129,7 @@ impl<'a> PlantLoop<'a> {
         let t_k = if self.cfg.lockstep { 0 } else { self.schedule_tick() };
         let wake = self.await_answer(t_k)?;
         let applied = self.apply_answer();
+        self.changes.tick(self.k, self.plant.time_s());
         let step_start = clock::now_ns();
         let out = self.plant.step(applied.demand_nm, self.dt);
         let accounts = &mut self.intake.books.accounts;
@@ -274,9 +279,21 @@ impl<'a> PlantLoop<'a> {
         accounts.send_times[(k as usize) % RING] = send_time;
         accounts.histograms.wake_lateness.record(wake.saturating_sub(tick_time));
         let t = out.sim_time_s;
-        let x = out.channels.test_machine_position_m;
-        let (force, torque) = (out.channels.load_cell_force_n, out.applied_torque_nm);
-        self.recorder.push(t, self.dt, x, self.excitation.frequency_hz(t), force, torque);
+        self.recorder.push(&TickRecord {
+            t,
+            dt: self.dt,
+            x: out.channels.test_machine_position_m,
+            freq_hz: self.excitation.frequency_hz(t),
+            amplitude_m: self.excitation.amplitude_at_m(t),
+            force: out.channels.load_cell_force_n,
+            torque: out.applied_torque_nm,
+            tally: Tally {
+                safe: accounts.safe_ticks,
+                missed: accounts.misses,
+                rejected: accounts.rejected,
+                envelope: accounts.envelope_ticks,
+            },
+        });
         self.k += 1;
         self.watchdog.flags.tick.store(self.k, Ordering::Relaxed);
         Ok(())
@@ -349,8 +366,7 @@ impl<'a> PlantLoop<'a> {
         let accounts = &self.intake.books.accounts;
         let schedule = self.intake.books.schedule;
         let duration_s = loop_end.saturating_sub(self.loop_start_ns) as f64 * 1e-9;
-        let force =
-            self.recorder.force_summary(self.excitation.amplitude_m(), self.params.flex_plate.stiffness_n_per_m);
+        let force = self.recorder.force_summary(self.params.flex_plate.stiffness_n_per_m);
         let mut summary = super::summary(cfg, self.plant.time_s(), accounts, self.k, duration_s, notes);
         summary.force = force;
         summary.channels_digest = format!("{:016x}", self.digest.0);
@@ -359,6 +375,7 @@ impl<'a> PlantLoop<'a> {
         summary.legs_left_out = accounts.legs_left_out;
         summary.periods_recorded = self.recorder.log.len() as u64;
         summary.periods_dropped = self.recorder.dropped;
+        summary.timeline = self.changes.take();
         if let Some(f) = &self.faults {
             summary.samples_withheld = f.withheld();
             summary.samples_sent = self.k - f.withheld();
@@ -385,44 +402,4 @@ impl<'a> PlantLoop<'a> {
         }
         Ok(())
     }
-}
-
-/// Sends handshake samples until a controller answers one: `false` if a signal came first.
-fn wait_for_controller(end: &PlantEnd, cfg: &RunConfig) -> Result<bool, RunError> {
-    let waiting_since = clock::now_ns();
-    let mut told = false;
-    let hello = SensorSample { flags: sensor_flags::HANDSHAKE, ..SensorSample::default() };
-    loop {
-        if bridge::signal::termination_requested() {
-            return Ok(false);
-        }
-        if let Some(limit) = cfg.start_timeout_s
-            && (clock::now_ns() - waiting_since) as f64 * 1e-9 > limit
-        {
-            return Err(RunError::NoController { namespace: cfg.namespace.to_string(), seconds: limit });
-        }
-        if !told && !end.controller_present() {
-            println!("plant: waiting for a controller in namespace {}", cfg.namespace);
-            told = true;
-        }
-        end.publish(&SensorSample { send_time_ns: clock::now_ns(), ..hello })?;
-        if handshake_answered(end)? {
-            println!("plant: a controller answered in namespace {}: running", cfg.namespace);
-            return Ok(true);
-        }
-    }
-}
-
-/// Watches the commands for 1 ms for an answer to a handshake sample.
-fn handshake_answered(end: &PlantEnd) -> Result<bool, BridgeError> {
-    let until = clock::now_ns() + 1_000_000;
-    while clock::now_ns() < until {
-        while let Some(c) = end.receive_command()? {
-            if c.flags & command_flags::HANDSHAKE != 0 {
-                return Ok(true);
-            }
-        }
-        clock::sleep_until_ns(clock::now_ns() + 50_000);
-    }
-    Ok(false)
 }
