@@ -10,6 +10,7 @@
 //! - [`stress`]: `hil stress`, the loop at several rates against same-run baselines.
 //! - [`chaos`]: `hil chaos`, the loop under seeded faults with its invariants checked.
 //! - [`margin`]: `hil margin`, one injected fault swept against the controller under test.
+//! - [`scenario`]: `hil test`'s scenario files, their runs and verdicts, JUnit XML.
 //! - [`reference`]: the same plant and controller code in one process, for the lock-step check.
 //! - [`launch`]: the workspace's binaries as child processes.
 //! - [`terminal`]: the sweeps' progress bars.
@@ -21,6 +22,7 @@ pub mod experiment;
 pub mod launch;
 pub mod margin;
 pub mod reference;
+pub mod scenario;
 pub mod session;
 pub mod spec;
 pub mod stress;

@@ -350,7 +350,13 @@ pub fn resolve(flags: &RunSpec, file: Option<&Path>, explicit: &[String]) -> Res
     let text = bridge::files::read_capped(path, MAX_SPEC_BYTES).map_err(bad_input)?;
     let origin = path.display().to_string();
     let table: toml::Table = plant::config_file::parse(&text, &origin).map_err(bad_input)?;
-    let given = serde_json::to_value(flags)?;
+    over(flags, table, explicit, &origin)
+}
+
+/// `table`'s keys over `base` (as [`resolve`] lays a file over the flags), checked as the flags
+/// are; a bad key or value is bad input naming `origin` and the key.
+pub fn over(base: &RunSpec, table: toml::Table, explicit: &[String], origin: &str) -> Result<RunSpec> {
+    let given = serde_json::to_value(base)?;
     let mut merged = given.clone();
     overlay(&mut merged, serde_json::to_value(&table)?);
     for id in explicit {

@@ -44,6 +44,11 @@ pub enum Command {
     /// survives: one dimension swept, a run per value (lock-step unless --realtime), the margin
     /// and, for a delay, the margin the adaptive update law predicts.
     Margin(Box<MarginArgs>),
+    /// Run scenario files (TOML: a run spec, a timeline, faults and `[[expect]]` checks; lock-step
+    /// and seeded unless a scenario says `realtime = true`): one line per check, exit 0 when all
+    /// pass, 1 when one fails, 2 on a bad scenario; JUnit XML with --junit.
+    #[command(name = TEST)]
+    Test(Box<TestArgs>),
     /// Carry a namespace's loop between two domains (two hosts) over Zenoh: one relay in the
     /// plant's domain, one in the controller's, one listening, one connecting.
     #[command(name = RELAY)]
@@ -74,12 +79,41 @@ pub enum Command {
 
 /// The name of `hil run`'s subcommand.
 pub const RUN: &str = "run";
+/// The name of `hil test`'s subcommand.
+pub const TEST: &str = "test";
 /// The name of `hil relay`'s subcommand (hil starts its own relays).
 pub const RELAY: &str = "relay";
 /// The name of the stress baselines' ponger subcommand.
 pub const PONG: &str = "pong";
 /// The name of the CPU burner subcommand (`hil stress --load cpu`).
 pub const BURN: &str = "burn";
+
+/// `hil test`.
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+pub struct TestArgs {
+    /// Scenario files, or folders of them (their `*.toml`, sorted).
+    #[arg(required = true, value_name = "PATH")]
+    pub paths: Vec<PathBuf>,
+    /// Run only the scenarios whose name or file holds this text (case-insensitive).
+    #[arg(short = 'k', value_name = "PATTERN")]
+    pub pattern: Option<String>,
+    /// Put this controller under every scenario (as `hil run --controller-cmd`).
+    #[arg(long, value_name = "CMD ARGS")]
+    pub controller_cmd: Option<String>,
+    /// Run lock-step scenarios in real time, at their tick rate.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Folder of the runs, one per scenario (default runs/test-<UTC time>); the report is
+    /// `report.json` in it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the report JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write a JUnit XML report here: a testsuite per scenario, a testcase per expectation.
+    #[arg(long)]
+    pub junit: Option<PathBuf>,
+}
 
 /// `hil pong`: the ponger of a stress baseline.
 #[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]

@@ -9,3 +9,4 @@ pub mod run;
 pub mod schema;
 pub mod services;
 pub mod stress;
+pub mod test;

@@ -18,18 +18,9 @@ pub fn main(cmd: &RunCommand, explicit: &[String]) -> Result<()> {
         return Ok(());
     }
     bridge::signal::install_termination_handler();
-    let Prepared { launch, params, mode } = a.prepare()?;
-    let excitation = launch.plant.excitation()?;
-    let dir = launch.dir.clone();
-    let scenario = a.faults.scenario().map_err(bad_input)?;
-    let mut summary = session::run(&launch)?;
-    summary.spec = Some(a.clone());
-    if a.lockstep && a.controller_cmd.is_none() {
-        summary.lockstep_identical = same_as_in_process(&a, &params, (excitation, mode), scenario.as_ref(), &summary)?;
-    }
+    let summary = execute(&a)?;
     session::print(&summary);
-    let path = dir.join("summary.json");
-    bridge::files::write_json(&path, &summary.json())?;
+    let path = std::path::Path::new(&summary.dir).join(SUMMARY_FILE);
     if let Some(p) = &a.json {
         bridge::files::write_json(p, &summary.json())?;
     }
@@ -41,6 +32,25 @@ pub fn main(cmd: &RunCommand, explicit: &[String]) -> Result<()> {
         bail!("the lock-step run is not bit-identical to the same code in one process; see {}", path.display());
     }
     Ok(())
+}
+
+/// The run's summary in its folder.
+pub const SUMMARY_FILE: &str = "summary.json";
+
+/// Runs the spec (in lock-step, checked against the same code in one process) and writes its
+/// summary into its folder ([`SUMMARY_FILE`]).
+pub fn execute(a: &RunSpec) -> Result<session::RunSummary> {
+    let Prepared { launch, params, mode } = a.prepare()?;
+    let excitation = launch.plant.excitation()?;
+    let dir = launch.dir.clone();
+    let scenario = a.faults.scenario().map_err(bad_input)?;
+    let mut summary = session::run(&launch)?;
+    summary.spec = Some(a.clone());
+    if a.lockstep && a.controller_cmd.is_none() {
+        summary.lockstep_identical = same_as_in_process(a, &params, (excitation, mode), scenario.as_ref(), &summary)?;
+    }
+    bridge::files::write_json(&dir.join(SUMMARY_FILE), &summary.json())?;
+    Ok(summary)
 }
 
 /// Whether the lock-step run's channels are those of the same plant and controller code in one

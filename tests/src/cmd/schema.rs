@@ -25,6 +25,7 @@ pub fn schemas() -> Vec<(&'static str, schemars::Schema)> {
         ("margin.json", schemars::schema_for!(MarginReport)),
         ("chaos.json", schemars::schema_for!(crate::chaos::ChaosReport)),
         ("stress.json", schemars::schema_for!(crate::stress::StressReport)),
+        ("report.json", schemars::schema_for!(crate::scenario::TestReport)),
         ("run-spec", schemars::schema_for!(RunSpec)),
     ]
 }

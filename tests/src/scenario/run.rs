@@ -1,0 +1,116 @@
+//! One scenario run: its spec run as `hil run` runs it, then each expectation measured over
+//! its window (the windows placed at the ticks the plant logged its changes at), and evidence
+//! written for each check that fails.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::Result;
+use bridge::cli::BadInput;
+use bridge::summary::PeriodRecord;
+
+use super::measure::Evidence;
+use super::report::{CheckResult, ScenarioResult};
+use super::{Scenario, evidence};
+use crate::session::RunSummary;
+
+impl Scenario {
+    /// Runs it in `dir` (namespace `namespace`) and measures its expectations. A bad spec is an
+    /// error (bad input); a run that fails gives a result whose `error` says why.
+    pub fn run_in(&self, dir: &Path, namespace: &str) -> Result<ScenarioResult> {
+        let start = Instant::now();
+        let spec = self.spec_in(dir, namespace)?;
+        let mut result = ScenarioResult {
+            file: self.file.display().to_string(),
+            name: self.name.clone(),
+            dir: dir.display().to_string(),
+            realtime: self.realtime,
+            wall_s: 0.0,
+            error: None,
+            checks: Vec::new(),
+        };
+        match crate::cmd::run::execute(&spec) {
+            Ok(summary) => match self.verdicts(&summary, dir) {
+                Ok(checks) => result.checks = checks,
+                Err(e) => result.error = Some(format!("{e:#}")),
+            },
+            Err(e) if e.chain().any(|c| c.is::<BadInput>()) => return Err(e),
+            Err(e) => result.error = Some(format!("{e:#}")),
+        }
+        if result.error.is_some() {
+            result.checks = self.expect.iter().map(|e| self.unmeasured(e)).collect();
+        }
+        result.wall_s = start.elapsed().as_secs_f64();
+        Ok(result)
+    }
+
+    /// Runs it in a fresh folder under `runs/`.
+    pub fn run(&self) -> Result<ScenarioResult> {
+        let dir = crate::launch::fresh_run_dir(Path::new("runs"), "test-")?;
+        self.run_in(&dir, &format!("hil-test-{}", std::process::id()))
+    }
+
+    /// The checks of a run, or why it gave none.
+    fn verdicts(&self, summary: &RunSummary, dir: &Path) -> Result<Vec<CheckResult>> {
+        if summary.lockstep_identical == Some(false) {
+            anyhow::bail!("the lock-step run is not bit-identical to the same code in one process");
+        }
+        let periods = PeriodRecord::read_csv(&dir.join(PeriodRecord::FILE))?;
+        let run = Evidence {
+            summary,
+            periods: &periods,
+            spring_n_per_m: self.params.flex_plate.stiffness_n_per_m,
+            rate_hz: self.spec.rate_hz,
+        };
+        // The windows start where the plant took the changes, not where the file put them.
+        let events: Vec<(String, f64)> =
+            summary.plant.timeline.iter().filter_map(|c| Some((c.name.clone()?, c.at_s))).collect();
+        let mut checks = Vec::with_capacity(self.expect.len());
+        for e in &self.expect {
+            let window = self.window(&e.window, &events).map_err(anyhow::Error::msg)?;
+            let measured = run.measure(&e.check, window, e.window.given());
+            let (bound, relation, unit) = e.check.bound();
+            let passed = match (&measured, relation) {
+                (Ok(m), super::expect::Relation::AtLeast) => *m >= bound,
+                (Ok(m), super::expect::Relation::AtMost) => *m <= bound,
+                (Err(_), _) => false,
+            };
+            let mut c = CheckResult {
+                name: e.name.clone(),
+                check: e.check.kind().into(),
+                from_s: window.0,
+                to_s: window.1,
+                measured: measured.as_ref().ok().copied(),
+                bound,
+                relation,
+                unit: unit.into(),
+                passed,
+                note: measured.err(),
+                evidence: None,
+            };
+            if !passed && !e.check.whole_run_only() {
+                c.evidence = Some(evidence::write(dir, &c, &run)?);
+            }
+            checks.push(c);
+        }
+        Ok(checks)
+    }
+
+    /// An expectation of a run that gave no verdicts.
+    fn unmeasured(&self, e: &super::Expect) -> CheckResult {
+        let (bound, relation, unit) = e.check.bound();
+        CheckResult {
+            name: e.name.clone(),
+            check: e.check.kind().into(),
+            from_s: 0.0,
+            to_s: self.spec.duration_s,
+            measured: None,
+            bound,
+            relation,
+            unit: unit.into(),
+            passed: false,
+            note: Some("the run gave no verdict".into()),
+            evidence: None,
+        }
+    }
+}
