@@ -67,6 +67,26 @@ fn a_constant_torque_fails_the_reduction_checks_each_with_its_value_and_evidence
 }
 
 #[test]
+fn the_rust_example_controller_keeps_the_drive_limits_through_controller_cmd() {
+    // controller/examples/friction_compensation.rs (cargo test builds it).
+    let example = bin("hil").parent().unwrap().join("examples").join("friction_compensation");
+    let dir = scratch("example");
+    let (code, text) = hil(&[
+        "test",
+        suite().join("drive-limits.toml").to_str().unwrap(),
+        "--controller-cmd",
+        example.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{text}");
+    let r = report(&dir.join("report.json"));
+    assert!(r.passed() && r.checks == 8 && r.scenarios[0].dir.contains("drive-limits"), "{r:?}");
+    let summary = json(&dir.join("01-drive-limits/summary.json"));
+    assert_eq!(summary["controller_cmd"].as_str(), example.to_str(), "{summary}");
+}
+
+#[test]
 fn the_library_gives_the_clis_verdicts_and_values_to_the_last_digit() {
     let dir = scratch("same");
     let file = suite().join("step-20-to-18.toml");
@@ -94,6 +114,7 @@ fn bad_scenarios_exit_2_before_anything_runs_with_one_line_naming_the_key() {
     let dir = scratch("bad-scenarios");
     let run = "[run]\nduration_s = 4.0\n[[change]]\nname = \"step1\"\nat_s = 2.0\nfreq_hz = 18.0\n";
     let expect = |body: &str| format!("{run}[[expect]]\nname = \"e\"\n{body}\n");
+    let kill = "[[event]]\nat_s = 1.0\naction = \"kill\"\ntarget = \"controller\"\n";
     let cases = [
         ("unknown-key", format!("speed = 3\n{run}"), "unknown field `speed`"),
         ("unknown-check", expect("check = \"pressure_peak_bar\"\nat_most = 1"), "unknown variant `pressure_peak_bar`"),
@@ -111,6 +132,8 @@ fn bad_scenarios_exit_2_before_anything_runs_with_one_line_naming_the_key() {
         ("no-event", expect("check = \"converge_s\"\nafter = \"step2\"\nthreshold_db = 20\nat_most_s = 1"), "`step2`"),
         ("lockstep-latency", expect("check = \"round_trip_us\"\npercentile = \"p99\"\nat_most_us = 500"), "real time"),
         ("run-key", "[run]\nlockstep = false\n".to_string(), "`run.lockstep`"),
+        ("event-in-lockstep", format!("{run}{kill}restart_after_s = 0.5\n"), "set `realtime = true`"),
+        ("kill-for-good", format!("realtime = true\n{run}{kill}"), "needs `restart_after_s`"),
         ("run-range", "[run]\nrate_hz = 5\n".to_string(), "--rate-hz"),
     ];
     for (name, text, said) in cases {

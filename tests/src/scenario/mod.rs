@@ -4,6 +4,7 @@
 //!
 //! - [`expect`]: the `[[expect]]` checks and their windows.
 //! - [`measure`]: what a check measures from the run's summary and period log.
+//! - [`events`]: a real-time scenario's process events (kill, restart, stop).
 //! - [`report`]: the verdicts, printed, as JSON and as JUnit XML.
 
 use std::path::{Path, PathBuf};
@@ -15,12 +16,14 @@ use serde::Deserialize;
 
 use crate::spec::{RunSpec, VizSink};
 
+pub mod events;
 mod evidence;
 pub mod expect;
 pub mod measure;
 pub mod report;
 mod run;
 
+pub use events::{Event, EventTaken};
 pub use expect::{Check, Expect, WindowSpec};
 pub use report::{CheckResult, ScenarioResult, TestReport};
 
@@ -41,6 +44,8 @@ struct ScenarioFile {
     run: toml::Table,
     #[serde(default)]
     change: Vec<Change>,
+    #[serde(default)]
+    event: Vec<Event>,
     faults: Option<toml::Table>,
     #[serde(default)]
     expect: Vec<toml::Table>,
@@ -62,6 +67,8 @@ pub struct Scenario {
     pub spec: RunSpec,
     /// The excitation's changes (`[[change]]`, as `plant run --timeline` reads them).
     pub timeline: Vec<Change>,
+    /// The process events (`[[event]]`, real time only).
+    pub events: Vec<Event>,
     /// The injected faults (`[faults]`, as `--faults F` reads them).
     pub faults: Option<plant::faults::Scenario>,
     /// The expectations, in the file's order.
@@ -124,6 +131,7 @@ impl Scenario {
             realtime,
             spec,
             timeline: file.change,
+            events: file.event,
             faults,
             expect: Vec::new(),
             params,
@@ -131,6 +139,7 @@ impl Scenario {
         if file.expect.len() > MAX_EXPECTATIONS {
             return Err(refuse(format!("at most {MAX_EXPECTATIONS} expectations, got {}", file.expect.len())));
         }
+        s.check_events().map_err(refuse)?;
         let events = s.planned_events(&segments);
         for (i, table) in file.expect.into_iter().enumerate() {
             let e = Expect::from_table(table).map_err(|e| refuse(format!("expect {}: {e}", i + 1)))?;
@@ -140,10 +149,39 @@ impl Scenario {
         Ok(s)
     }
 
-    /// The named changes and the times they start at, as built on the tick grid.
+    /// The named changes and events and the times they start at (the changes' on the tick grid).
     fn planned_events(&self, segments: &[plant::timeline::Segment]) -> Vec<(String, f64)> {
         let starts = segments.iter().skip(1).map(|s| s.start_s);
-        self.timeline.iter().zip(starts).filter_map(|(c, at)| Some((c.name.clone()?, at))).collect()
+        let changes = self.timeline.iter().zip(starts).filter_map(|(c, at)| Some((c.name.clone()?, at)));
+        changes.chain(self.events.iter().filter_map(|e| Some((e.name.clone()?, e.at_s)))).collect()
+    }
+
+    fn check_events(&self) -> Result<(), String> {
+        if self.events.is_empty() {
+            return Ok(());
+        }
+        if !self.realtime {
+            return Err("process events (`[[event]]`) run in real time: set `realtime = true`".into());
+        }
+        if self.events.len() > events::MAX_EVENTS {
+            return Err(format!("at most {} events, got {}", events::MAX_EVENTS, self.events.len()));
+        }
+        for (i, e) in self.events.iter().enumerate() {
+            let before = i.checked_sub(1).map(|j| &self.events[j]);
+            e.check(self.spec.duration_s, before).map_err(|m| format!("event {}: {m}", i + 1))?;
+        }
+        let names = self
+            .timeline
+            .iter()
+            .filter_map(|c| c.name.as_ref())
+            .chain(self.events.iter().filter_map(|e| e.name.as_ref()));
+        let mut seen = std::collections::BTreeSet::new();
+        for n in names {
+            if !seen.insert(n) {
+                return Err(format!("two changes or events are named `{n}`"));
+            }
+        }
+        Ok(())
     }
 
     fn check_expectation(&self, e: &Expect, events: &[(String, f64)]) -> Result<(), String> {

@@ -79,6 +79,9 @@ pub struct ScenarioResult {
     /// Why the run gave no verdicts (it failed, or its lock-step channels were not those of the
     /// same code in one process): every check then counts as an error.
     pub error: Option<String>,
+    /// The process events, as applied.
+    #[serde(default)]
+    pub events: Vec<super::EventTaken>,
     /// The checks, in the file's order.
     pub checks: Vec<CheckResult>,
 }
@@ -257,6 +260,7 @@ mod tests {
             realtime: false,
             wall_s: 2.0,
             error: None,
+            events: Vec::new(),
             checks: vec![check("settles", Some(0.5), true), check("holds", None, false)],
         };
         let r = TestReport::new(vec![s], 2.5);

@@ -9,10 +9,12 @@ use anyhow::Result;
 use bridge::cli::BadInput;
 use bridge::summary::PeriodRecord;
 
+use super::events::{self, EventTaken};
 use super::measure::Evidence;
 use super::report::{CheckResult, ScenarioResult};
 use super::{Scenario, evidence};
 use crate::session::RunSummary;
+use crate::spec::{Prepared, RunSpec};
 
 impl Scenario {
     /// Runs it in `dir` (namespace `namespace`) and measures its expectations. A bad spec is an
@@ -27,10 +29,13 @@ impl Scenario {
             realtime: self.realtime,
             wall_s: 0.0,
             error: None,
+            events: Vec::new(),
             checks: Vec::new(),
         };
-        match crate::cmd::run::execute(&spec) {
-            Ok(summary) => match self.verdicts(&summary, dir) {
+        let ran =
+            if self.events.is_empty() { crate::cmd::run::execute(&spec) } else { self.with_events(&spec, &mut result) };
+        match ran {
+            Ok(summary) => match self.verdicts(&summary, dir, &result.events) {
                 Ok(checks) => result.checks = checks,
                 Err(e) => result.error = Some(format!("{e:#}")),
             },
@@ -51,7 +56,7 @@ impl Scenario {
     }
 
     /// The checks of a run, or why it gave none.
-    fn verdicts(&self, summary: &RunSummary, dir: &Path) -> Result<Vec<CheckResult>> {
+    fn verdicts(&self, summary: &RunSummary, dir: &Path, taken: &[EventTaken]) -> Result<Vec<CheckResult>> {
         if summary.lockstep_identical == Some(false) {
             anyhow::bail!("the lock-step run is not bit-identical to the same code in one process");
         }
@@ -63,8 +68,9 @@ impl Scenario {
             rate_hz: self.spec.rate_hz,
         };
         // The windows start where the plant took the changes, not where the file put them.
+        let changes = summary.plant.timeline.iter().filter_map(|c| Some((c.name.clone()?, c.at_s)));
         let events: Vec<(String, f64)> =
-            summary.plant.timeline.iter().filter_map(|c| Some((c.name.clone()?, c.at_s))).collect();
+            changes.chain(taken.iter().filter_map(|e| Some((e.name.clone()?, e.sim_time_s)))).collect();
         let mut checks = Vec::with_capacity(self.expect.len());
         for e in &self.expect {
             let window = self.window(&e.window, &events).map_err(anyhow::Error::msg)?;
@@ -94,6 +100,22 @@ impl Scenario {
             checks.push(c);
         }
         Ok(checks)
+    }
+
+    /// Runs `spec` in real time with the scenario's process events applied; its summary is
+    /// written as `hil run` writes it.
+    fn with_events(&self, spec: &RunSpec, result: &mut ScenarioResult) -> Result<RunSummary> {
+        let Prepared { launch, .. } = spec.prepare()?;
+        let mut running = crate::session::start(&launch)?;
+        let mut applied = events::apply(&self.events, &mut running, &launch)?;
+        let mut summary = if applied.replaced { running.finish_replaced()? } else { running.finish()? };
+        if let (Some(t0), Some(period)) = (summary.plant.first_tick_ns, summary.plant.period_ns) {
+            applied.place(t0, period);
+        }
+        result.events = applied.taken;
+        summary.spec = Some(spec.clone());
+        bridge::files::write_json(&launch.dir.join(crate::cmd::run::SUMMARY_FILE), &summary.json())?;
+        Ok(summary)
     }
 
     /// An expectation of a run that gave no verdicts.

@@ -178,6 +178,17 @@ impl Running<'_> {
 
     /// Waits for the run to end, collects and joins the summaries.
     pub fn finish(self) -> Result<RunSummary> {
+        self.finish_as(false)
+    }
+
+    /// [`Running::finish`] of a run whose controller was replaced mid-run: no one controller
+    /// saw the whole run, so the accounting is the plant's own and no controller summary is
+    /// joined (each controller's is in its own folder).
+    pub fn finish_replaced(self) -> Result<RunSummary> {
+        self.finish_as(true)
+    }
+
+    fn finish_as(self, replaced: bool) -> Result<RunSummary> {
         let Running { spec, mut viz, mut relays, mut controller, mut plant } = self;
         let (plant_pid, controller_pid) = (plant.pid(), controller.pid());
         let plant_status = wait_for_plant(&mut plant, Duration::from_secs_f64(spec.plant.duration_s + 40.0))?;
@@ -203,6 +214,7 @@ impl Running<'_> {
         }
         let p: PlantSummary = read_json(&spec.dir.join("plant.json"))?;
         let c: Option<ControllerSummary> = match &spec.controller {
+            _ if replaced => None,
             ControllerSpec::Ours { .. } => Some(read_json(&spec.dir.join("controller.json"))?),
             ControllerSpec::Command(_) => read_json(&spec.dir.join("controller.json")).ok(),
         };

@@ -1,0 +1,196 @@
+//! A real-time scenario's process events (`[[event]]`), as `hil chaos` applies them: the
+//! controller killed (`kill -9`) and restarted after a while, restarted (SIGTERM, then a new
+//! one), or the controller or the plant stopped (SIGSTOP) for a span. Each is applied at its
+//! time after the plant's first tick and logged with the simulated time of the tick then due.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use anyhow::{Result, bail};
+use serde::{Deserialize, Serialize};
+
+use crate::launch::Proc;
+use crate::session::{Launch, Running};
+
+/// Most events a scenario holds.
+pub const MAX_EVENTS: usize = 64;
+
+/// What an event does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Action {
+    /// SIGKILL, and a new controller `restart_after_s` later.
+    Kill,
+    /// SIGTERM, and a new controller at once.
+    Restart,
+    /// SIGSTOP for `duration_s`, then SIGCONT.
+    Stop,
+}
+
+/// Whom.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Target {
+    /// The controller under test.
+    Controller,
+    /// The plant (`stop` only: a killed plant takes the run's summary with it).
+    Plant,
+}
+
+/// One event, as the file gives it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Event {
+    /// A name the expectations refer to (`after = "kill1"`).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// When, s after the plant's first tick.
+    pub at_s: f64,
+    /// What.
+    pub action: Action,
+    /// Whom.
+    pub target: Target,
+    /// `kill`: the new controller starts this long after, s.
+    #[serde(default)]
+    pub restart_after_s: Option<f64>,
+    /// `stop`: how long, s.
+    #[serde(default)]
+    pub duration_s: Option<f64>,
+}
+
+/// An event as it was applied.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct EventTaken {
+    /// Its name, if it has one.
+    pub name: Option<String>,
+    /// What.
+    pub action: Action,
+    /// Whom.
+    pub target: Target,
+    /// When the file put it, s.
+    pub at_s: f64,
+    /// The simulated time of the tick due when it was applied, s.
+    pub sim_time_s: f64,
+}
+
+impl Event {
+    /// How long it lasts, s (till the new controller starts, or the stop ends).
+    pub fn span_s(&self) -> f64 {
+        match self.action {
+            Action::Kill => self.restart_after_s.unwrap_or(0.0),
+            Action::Stop => self.duration_s.unwrap_or(0.0),
+            Action::Restart => 0.0,
+        }
+    }
+
+    /// Checks it against the run's length and the event before it.
+    pub fn check(&self, duration_s: f64, before: Option<&Event>) -> Result<(), String> {
+        let positive = |key: &str, v: Option<f64>| match v {
+            Some(v) if v.is_finite() && v > 0.0 => Ok(()),
+            Some(v) => Err(format!("`{key}` must be positive and finite, got {v}")),
+            None => Err(format!("`{:?}` needs `{key}`", self.action).to_lowercase()),
+        };
+        match (self.action, self.target) {
+            (Action::Kill, Target::Controller) => positive("restart_after_s", self.restart_after_s)?,
+            (Action::Stop, _) => positive("duration_s", self.duration_s)?,
+            (Action::Restart, Target::Controller) => {}
+            (_, Target::Plant) => return Err("a plant can only be stopped (`action = \"stop\"`)".into()),
+        }
+        let extra = |key: &str, v: Option<f64>, wanted: bool| match (v, wanted) {
+            (Some(_), false) => {
+                Err(format!("`{key}` does not go with `action = \"{:?}\"`", self.action).to_lowercase())
+            }
+            _ => Ok(()),
+        };
+        extra("restart_after_s", self.restart_after_s, self.action == Action::Kill)?;
+        extra("duration_s", self.duration_s, self.action == Action::Stop)?;
+        if !(self.at_s.is_finite() && self.at_s >= 0.0 && self.at_s + self.span_s() < duration_s) {
+            return Err(format!("`at_s` = {} s: the event must end before the run does ({duration_s} s)", self.at_s));
+        }
+        if let Some(b) = before
+            && self.at_s < b.at_s + b.span_s()
+        {
+            return Err(format!("`at_s` = {} s is before the event before it ends", self.at_s));
+        }
+        Ok(())
+    }
+}
+
+/// The events applied to a run.
+pub struct Applied {
+    /// Each as taken (`sim_time_s` once [`Applied::place`] placed it).
+    pub taken: Vec<EventTaken>,
+    /// When each was applied, CLOCK_MONOTONIC ns.
+    pub applied_ns: Vec<u64>,
+    /// Whether the controller was replaced.
+    pub replaced: bool,
+}
+
+impl Applied {
+    /// The events' simulated times: the tick due when each was applied, from the plant's
+    /// schedule (tick 0 due at `first_tick_ns`, a tick every `period_ns`).
+    pub fn place(&mut self, first_tick_ns: u64, period_ns: u64) {
+        for (e, ns) in self.taken.iter_mut().zip(&self.applied_ns) {
+            let ticks = ns.saturating_sub(first_tick_ns) / period_ns.max(1);
+            e.sim_time_s = (ticks * period_ns) as f64 * 1e-9;
+        }
+    }
+}
+
+/// Applies `events` to the run, in order; `launch` is the run's (a new controller runs in a
+/// folder `restart-N` of its own).
+pub fn apply(events: &[Event], running: &mut Running<'_>, launch: &Launch) -> Result<Applied> {
+    let started = wait_for_first_tick(&launch.dir.join("plant.log"), Duration::from_secs(30))?;
+    let mut out = Applied { taken: Vec::with_capacity(events.len()), applied_ns: Vec::new(), replaced: false };
+    for (i, e) in events.iter().enumerate() {
+        sleep_until(started + Duration::from_secs_f64(e.at_s));
+        let applied_ns = bridge::clock::now_ns();
+        let proc: &Proc = match e.target {
+            Target::Controller => &running.controller,
+            Target::Plant => &running.plant,
+        };
+        match e.action {
+            Action::Stop => {
+                proc.signal(libc::SIGSTOP);
+                std::thread::sleep(Duration::from_secs_f64(e.span_s()));
+                proc.signal(libc::SIGCONT);
+            }
+            Action::Kill | Action::Restart => {
+                proc.signal(if e.action == Action::Kill { libc::SIGKILL } else { libc::SIGTERM });
+                running.controller.wait_timeout(Duration::from_secs(10))?;
+                std::thread::sleep(Duration::from_secs_f64(e.span_s()));
+                let again = Launch { dir: launch.dir.join(format!("restart-{}", i + 1)), ..launch.clone() };
+                running.restart_controller(&again, controller::realtime::OnPlantEnd::Exit)?;
+                out.replaced = true;
+            }
+        }
+        out.taken.push(EventTaken {
+            name: e.name.clone(),
+            action: e.action,
+            target: e.target,
+            at_s: e.at_s,
+            sim_time_s: 0.0,
+        });
+        out.applied_ns.push(applied_ns);
+    }
+    Ok(out)
+}
+
+/// Waits until the plant's log says it is running: its first tick is then due within 1 ms.
+fn wait_for_first_tick(log: &Path, timeout: Duration) -> Result<Instant> {
+    let start = Instant::now();
+    while start.elapsed() < timeout {
+        let text = bridge::files::read_capped(log, 1 << 20).unwrap_or_default();
+        if text.contains(": running") {
+            return Ok(Instant::now());
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    bail!("the plant did not start within {timeout:?}; see {}", log.display())
+}
+
+fn sleep_until(t: Instant) {
+    if let Some(d) = t.checked_duration_since(Instant::now()) {
+        std::thread::sleep(d);
+    }
+}
