@@ -26,7 +26,13 @@ pub const RATE_HZ: &str = "HIL_RATE_HZ";
 /// The run's excitation frequency, Hz (the first of a frequency step), for the same.
 pub const EXCITATION_HZ: &str = "HIL_EXCITATION_HZ";
 
-/// Every variable, with what it holds, in the order the README lists them.
+/// The folder of the bench's binaries (`hil`, `plant`, `controller`, `viz`), for a program
+/// that drives the bench without being one of them: the `hil` library in a user's `cargo test`,
+/// the Python bench (`resonant_eha.bench`). Not handed to controllers.
+pub const BIN_DIR: &str = "HIL_BIN_DIR";
+
+/// Every variable a controller is handed, with what it holds, in the order the README lists
+/// them.
 pub const ALL: [(&str, &str); 8] = [
     (NAMESPACE, "the run's services"),
     (DOMAIN, "its domain"),

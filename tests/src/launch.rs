@@ -6,8 +6,16 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 
-/// The folder that holds the workspace's binaries: the one `hil` itself runs from.
+/// The folder that holds the workspace's binaries: `HIL_BIN_DIR` when set (the `hil` library in
+/// another crate's tests), else the one `hil` itself runs from.
 pub fn binary(name: &str) -> Result<PathBuf> {
+    if let Some(dir) = std::env::var_os(bridge::env::BIN_DIR) {
+        let path = Path::new(&dir).join(name);
+        if path.is_file() {
+            return Ok(path);
+        }
+        bail!("the `{name}` binary is not in {}={}", bridge::env::BIN_DIR, path.display());
+    }
     let exe = std::env::current_exe().context("locating the hil executable")?;
     let dir = exe.parent().context("the hil executable has no folder")?;
     // `cargo test` runs test executables from target/<profile>/deps.

@@ -6,9 +6,8 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
-use std::sync::OnceLock;
 
 use common::*;
 
@@ -134,56 +133,6 @@ fn hil_chaos_takes_the_users_controller_and_restarts_it_after_its_faults() {
     let faults: Vec<&str> =
         r["round_reports"].as_array().unwrap().iter().map(|x| x["fault"].as_str().unwrap()).collect();
     assert_eq!(faults, ["restart_controller", "kill9_controller", "kill9_plant"]);
-}
-
-/// The Python package installed the README's way (`pip install ./controller/python`, which
-/// brings the official `iceoryx2` bindings from PyPI) into a venv made once under target/tmp,
-/// and reinstalled from the current sources at every test run: from a copy under target/tmp, so
-/// that pip's `build/` and `egg-info` folders are not written into the source tree.
-fn python() -> PathBuf {
-    static PYTHON: OnceLock<PathBuf> = OnceLock::new();
-    PYTHON
-        .get_or_init(|| {
-            let venv = Path::new(env!("CARGO_TARGET_TMPDIR")).join("python-venv");
-            let python = venv.join("bin").join("python");
-            if !python.is_file() {
-                let out = Command::new("python3").args(["-m", "venv"]).arg(&venv).output().expect("python3");
-                assert!(out.status.success(), "python3 -m venv: {}", String::from_utf8_lossy(&out.stderr));
-            }
-            let copy = Path::new(env!("CARGO_TARGET_TMPDIR")).join("python-src");
-            let _ = std::fs::remove_dir_all(&copy);
-            copy_sources(&repo().join("controller/python"), &copy);
-            let out = Command::new(&python)
-                .args(["-m", "pip", "install", "--quiet", "--force-reinstall"])
-                .arg(&copy)
-                .output()
-                .unwrap();
-            assert!(out.status.success(), "pip install ./controller/python: {}", String::from_utf8_lossy(&out.stderr));
-            python
-        })
-        .clone()
-}
-
-/// Copies a source folder (without pip's and Python's own output) to `to`.
-fn copy_sources(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for entry in std::fs::read_dir(from).unwrap() {
-        let entry = entry.unwrap();
-        let name = entry.file_name();
-        let name_text = name.to_string_lossy();
-        if name_text == "build" || name_text == "__pycache__" || name_text.ends_with(".egg-info") {
-            continue;
-        }
-        if entry.file_type().unwrap().is_dir() {
-            copy_sources(&entry.path(), &to.join(&name));
-        } else {
-            std::fs::copy(entry.path(), to.join(&name)).unwrap();
-        }
-    }
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
 }
 
 /// The Python example through `hil run` at 1 kHz (real time, or lock-step), checked: every

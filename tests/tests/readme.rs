@@ -16,9 +16,9 @@ use common::*;
 /// The workspace's binaries, whose flags the README documents.
 const BINARIES: [&str; 4] = ["plant", "controller", "viz", "hil"];
 
-/// Flags the README names that are other tools' (cargo, cmake, pip, python, the rerun viewer,
-/// openssl), each with the tool.
-const OTHER_TOOLS: [(&str, &str); 15] = [
+/// Flags the README names that are other tools' (cargo, cmake, pip, python, pytest and its
+/// plugin, the rerun viewer, openssl), each with the tool.
+const OTHER_TOOLS: [(&str, &str); 17] = [
     ("--release", "cargo"),
     ("--test", "cargo"),
     ("--lib", "cargo"),
@@ -34,6 +34,8 @@ const OTHER_TOOLS: [(&str, &str); 15] = [
     ("--port", "rerun"),
     ("--web-viewer-port", "rerun"),
     ("--bind", "rerun"),
+    ("--hil-scenarios", "pytest (resonant_eha's plugin)"),
+    ("--junitxml", "pytest"),
 ];
 
 fn readme() -> String {

@@ -2,7 +2,8 @@
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)] // shared by several test crates
 
 use std::path::{Path, PathBuf};
-use std::process::Child;
+use std::process::{Child, Command};
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 /// A built binary of the workspace (cargo builds them before running integration tests).
@@ -86,4 +87,59 @@ pub fn assert_accounted(plant: &serde_json::Value, controller: &serde_json::Valu
     let c: bridge::summary::ControllerSummary = serde_json::from_value(controller.clone()).unwrap();
     let broken: Vec<String> = bridge::summary::Accounting::imbalances(&p, &c).iter().map(ToString::to_string).collect();
     assert!(broken.is_empty(), "{broken:?}\n{plant}\n{controller}");
+}
+
+/// The Python package installed the README's way (`pip install ./controller/python`, which
+/// brings the official `iceoryx2` bindings from PyPI) into a venv made once under target/tmp,
+/// and reinstalled from the current sources at every test run: from a copy under target/tmp, so
+/// that pip's `build/` and `egg-info` folders are not written into the source tree. Its `pytest`
+/// extra comes with it (the bench's plugin).
+pub fn python() -> PathBuf {
+    static PYTHON: OnceLock<PathBuf> = OnceLock::new();
+    PYTHON
+        .get_or_init(|| {
+            let venv = Path::new(env!("CARGO_TARGET_TMPDIR")).join("python-venv");
+            let python = venv.join("bin").join("python");
+            if !python.is_file() {
+                let out = Command::new("python3").args(["-m", "venv"]).arg(&venv).output().expect("python3");
+                assert!(out.status.success(), "python3 -m venv: {}", String::from_utf8_lossy(&out.stderr));
+            }
+            let copy = Path::new(env!("CARGO_TARGET_TMPDIR")).join("python-src");
+            let _ = std::fs::remove_dir_all(&copy);
+            copy_sources(&repo().join("controller/python"), &copy);
+            // With its `pytest` extra (the bench's plugin); pytest itself is installed once.
+            let out = Command::new(&python)
+                .args(["-m", "pip", "install", "--quiet", "--force-reinstall", "--no-deps"])
+                .arg(&copy)
+                .output()
+                .unwrap();
+            assert!(out.status.success(), "pip install ./controller/python: {}", String::from_utf8_lossy(&out.stderr));
+            let spec = format!("{}[pytest]", copy.display());
+            let out = Command::new(&python).args(["-m", "pip", "install", "--quiet"]).arg(&spec).output().unwrap();
+            assert!(out.status.success(), "pip install ./controller/python: {}", String::from_utf8_lossy(&out.stderr));
+            python
+        })
+        .clone()
+}
+
+/// Copies a source folder (without pip's and Python's own output) to `to`.
+pub fn copy_sources(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        let name = entry.file_name();
+        let name_text = name.to_string_lossy();
+        if name_text == "build" || name_text == "__pycache__" || name_text.ends_with(".egg-info") {
+            continue;
+        }
+        if entry.file_type().unwrap().is_dir() {
+            copy_sources(&entry.path(), &to.join(&name));
+        } else {
+            std::fs::copy(entry.path(), to.join(&name)).unwrap();
+        }
+    }
+}
+
+pub fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
 }
