@@ -62,6 +62,10 @@ fn a_constant_torque_fails_the_reduction_checks_each_with_its_value_and_evidence
         assert!(m < c.bound, "{c:?}");
         let svg = std::fs::read_to_string(c.evidence.as_deref().unwrap()).unwrap();
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>") && svg.contains("<polyline"), "{svg}");
+        // The Rerun recording of the same periods (tests/tests/viz.rs has the viewer verify
+        // viz's recordings): an .rrd stream, by its magic bytes.
+        let rrd = std::fs::read(c.recording.as_deref().unwrap()).unwrap();
+        assert!(rrd.starts_with(b"RRF2") && rrd.len() > 1000, "{} bytes", rrd.len());
         assert!(text.contains(&format!("FAIL   {}: ", c.name)), "{text}");
     }
 }

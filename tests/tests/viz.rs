@@ -276,3 +276,34 @@ fn viz_experiment_records_the_sweeps_and_the_bode_plots() {
         assert!(err.contains(from) && err.contains("missing field") && err.trim().lines().count() == 1, "{err}");
     }
 }
+
+#[test]
+fn viz_periods_records_a_window_of_the_period_log_in_an_rrd_rerun_accepts() {
+    let dir = scratch("viz-periods");
+    let (code, text) =
+        hil(&["run", "--lockstep", "--duration-s", "1", "--viz", "none", "--out", dir.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}");
+    let rrd = dir.join("window.rrd");
+    let args = bridge::cli::viz::PeriodsArgs {
+        periods: dir.join(bridge::summary::PeriodRecord::FILE),
+        from_s: Some(0.2),
+        to_s: Some(0.8),
+        spring_n_per_m: plant::Params::table3().flex_plate.stiffness_n_per_m,
+        sink: bridge::cli::viz::SinkArgs { save: Some(rrd.clone()), ..bridge::cli::viz::SinkArgs::default() },
+    };
+    let out = Command::new(bin("viz")).args(args.to_args().unwrap()).output().unwrap();
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{said}{}", String::from_utf8_lossy(&out.stderr));
+    // 20 Hz: the periods ending in 0.2 s to 0.8 s.
+    assert!(said.contains("viz: 12 periods of"), "{said}");
+    verify(&rrd);
+    let e = entities(&rrd);
+    for path in [
+        "periods/force/plate_kX_N",
+        "periods/force/net_fundamental_N",
+        "periods/torque/peak_Nm",
+        "periods/ticks/safe_state",
+    ] {
+        assert!(e.contains(path), "{path} not in:\n{e}");
+    }
+}

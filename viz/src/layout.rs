@@ -89,3 +89,14 @@ pub fn experiment_blueprint() -> Blueprint {
         .into(),
     ]))
 }
+
+/// The period log's layout: force, torque and ticks, one above the other.
+pub fn periods_blueprint() -> Blueprint {
+    let series = |name: &str, contents: &str| TimeSeriesView::new(name).with_contents([format!("+ {contents}")]);
+    Blueprint::new(Vertical::new([
+        series("Force per period (N): the net force's fundamental and RMS, the plate alone (k·X)", "periods/force/**")
+            .into(),
+        series("Applied torque per period (N·m): peak, RMS, mean", "periods/torque/**").into(),
+        series("Ticks per period: safe state, missed, commands refused", "periods/ticks/**").into(),
+    ]))
+}

@@ -5,10 +5,12 @@
 //! - [`layout`]: entity paths and blueprints.
 //! - [`sink`]: spawn, connect, serve the web viewer, or save `.rrd`.
 //! - [`experiment`]: the experiments' sweeps and the Bode plots as a recording.
+//! - [`periods`]: a run's period log as a recording (a failing check's evidence).
 //!
 //! Only this crate depends on rerun.
 
 pub mod experiment;
 pub mod layout;
 pub mod live;
+pub mod periods;
 pub mod sink;

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use bridge::cli::bad_input;
-use bridge::cli::viz::{LiveArgs, SinkArgs};
+use bridge::cli::viz::{LiveArgs, PeriodsArgs, SinkArgs};
 use clap::{Parser, Subcommand};
 use viz::sink::{self, Sink};
 
@@ -30,6 +30,10 @@ enum Command {
         #[command(flatten)]
         sink: SinkArgs,
     },
+    /// A run's period log (periods.csv) as a recording on simulated time, all of it or a window
+    /// (hil test's evidence for a failing check).
+    #[command(name = bridge::cli::viz::PERIODS)]
+    Periods(PeriodsArgs),
 }
 
 fn main() -> ExitCode {
@@ -37,6 +41,7 @@ fn main() -> ExitCode {
     bridge::service::init_logging();
     let result = match &cli.command {
         Some(Command::Experiment { files, sink }) => experiment(files, &Sink::of(sink)),
+        Some(Command::Periods(a)) => periods(a),
         None => live(&cli.live),
     };
     bridge::cli::exit("viz", result)
@@ -89,5 +94,14 @@ fn experiment(files: &[PathBuf], sink: &Sink) -> Result<()> {
     }
     rec.stream.flush_blocking().context("flushing the recording")?;
     println!("viz: see {}", rec.where_to_look);
+    Ok(())
+}
+
+fn periods(a: &PeriodsArgs) -> Result<()> {
+    let periods = viz::periods::read(a).map_err(bad_input)?;
+    let rec = sink::open("resonant_eha_periods", &Sink::of(&a.sink), viz::layout::periods_blueprint())?;
+    viz::periods::log(&rec.stream, &periods, a.spring_n_per_m)?;
+    rec.stream.flush_blocking().context("flushing the recording")?;
+    println!("viz: {} periods of {}; see {}", periods.len(), a.periods.display(), rec.where_to_look);
     Ok(())
 }

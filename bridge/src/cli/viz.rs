@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use crate::Namespace;
 use crate::rt::ObserverPriority;
 
-use super::{DomainArg, namespace, positive};
+use super::{DomainArg, namespace, positive, time_s};
 
 /// The gRPC address a viewer started by hand (`rerun`) listens on.
 pub const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
@@ -99,12 +99,64 @@ impl LiveArgs {
     }
 }
 
+/// The name of `viz periods`' subcommand.
+pub const PERIODS: &str = "periods";
+
+/// `viz periods`: a run's period log (`periods.csv`) as a recording on simulated time, all of
+/// it or a window (a failing `hil test` check's evidence).
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+pub struct PeriodsArgs {
+    /// The period log (a run folder's `periods.csv`).
+    #[arg(long, value_name = "FILE")]
+    pub periods: PathBuf,
+    /// Only the periods that end at or after this, s of simulated time.
+    #[arg(long, value_parser = time_s)]
+    pub from_s: Option<f64>,
+    /// Only the periods that end at or before this, s.
+    #[arg(long, value_parser = time_s)]
+    pub to_s: Option<f64>,
+    /// The flex plate's stiffness k, N/m: k·X is drawn beside the net force.
+    #[arg(long, value_parser = positive)]
+    pub spring_n_per_m: f64,
+    /// Where the recording goes.
+    #[command(flatten)]
+    pub sink: SinkArgs,
+}
+
+impl PeriodsArgs {
+    /// The command line that gives these values to `viz`: `periods` and its flags.
+    pub fn to_args(&self) -> Result<Vec<String>, super::ArgsError> {
+        let mut args = vec![PERIODS.to_string()];
+        args.extend(super::to_args(self)?);
+        Ok(args)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use clap::Parser;
 
     use super::*;
     use crate::service::Domain;
+
+    #[derive(Parser)]
+    enum Sub {
+        Periods(PeriodsArgs),
+    }
+
+    #[test]
+    fn periods_args_parse_back_from_their_own_command_line() {
+        let a = PeriodsArgs {
+            periods: "runs/a b/periods.csv".into(),
+            from_s: Some(0.1 + 0.2),
+            to_s: Some(4.0),
+            spring_n_per_m: 1.46e7,
+            sink: SinkArgs { save: Some("evidence/x.rrd".into()), ..SinkArgs::default() },
+        };
+        let args = a.to_args().unwrap();
+        let Sub::Periods(back) = Sub::try_parse_from(std::iter::once("viz".to_string()).chain(args.clone())).unwrap();
+        assert_eq!(back, a, "{args:?}");
+    }
 
     #[derive(Parser)]
     struct Viz {

@@ -48,7 +48,8 @@ class CheckResult:
     unit: str
     passed: bool
     note: object
-    evidence: object  # path of the failing check's plot, or None
+    evidence: object  # path of the failing check's plot (SVG), or None
+    recording: object = None  # the same periods as a Rerun recording (.rrd), or None
 
 
 @dataclasses.dataclass(frozen=True)

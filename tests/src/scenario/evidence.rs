@@ -1,7 +1,8 @@
 //! A failing check's evidence: its window's signals, period by period, as an SVG plot (any
 //! browser opens it): the net force's fundamental and RMS beside the flex plate's k·X, the
 //! applied torque's peak, RMS and mean, and the safe-state and missed ticks, the window shaded
-//! and a second either side of it shown.
+//! and a second either side of it shown; and the same periods as a Rerun recording (`viz
+//! periods`).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -75,10 +76,36 @@ pub fn write(dir: &Path, c: &CheckResult, run: &Evidence) -> Result<String> {
         let _ = writeln!(svg, "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{t}</text>", x(t), height - 8.0);
     }
     svg.push_str("</svg>\n");
-    let slug: String = c.name.chars().map(|ch| if ch.is_ascii_alphanumeric() { ch } else { '-' }).collect();
-    let path = dir.join("evidence").join(format!("{slug}.svg"));
+    let path = dir.join("evidence").join(format!("{}.svg", slug(&c.name)));
     bridge::files::write_atomic(&path, svg.as_bytes())?;
     Ok(path.display().to_string())
+}
+
+/// The check's file name: its name with anything but ASCII letters and digits as `-`.
+fn slug(name: &str) -> String {
+    name.chars().map(|ch| if ch.is_ascii_alphanumeric() { ch } else { '-' }).collect()
+}
+
+/// `dir/evidence/<check name>.rrd`: the periods a second either side of the window as a Rerun
+/// recording, by `viz periods`; its path, or why there is none.
+pub fn record(dir: &Path, c: &CheckResult, spring_n_per_m: f64) -> Result<String> {
+    let path = dir.join("evidence").join(format!("{}.rrd", slug(&c.name)));
+    let args = bridge::cli::viz::PeriodsArgs {
+        periods: dir.join(PeriodRecord::FILE),
+        from_s: Some((c.from_s - 1.0).max(0.0)),
+        to_s: Some(c.to_s + 1.0),
+        spring_n_per_m,
+        sink: bridge::cli::viz::SinkArgs { save: Some(path.clone()), ..bridge::cli::viz::SinkArgs::default() },
+    };
+    let log = dir.join("evidence").join(format!("{}.log", slug(&c.name)));
+    let mut viz = crate::launch::Proc::spawn("viz", &crate::launch::binary("viz")?, &args.to_args()?, &log)?;
+    match viz.wait_timeout(std::time::Duration::from_secs(60))? {
+        Some(s) if s.success() => Ok(path.display().to_string()),
+        _ => {
+            viz.stop(std::time::Duration::from_secs(1)).ok();
+            anyhow::bail!("viz periods failed; see {}", log.display())
+        }
+    }
 }
 
 /// One panel: its frame and label, the window shaded, a polyline per series with its legend.

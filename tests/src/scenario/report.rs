@@ -32,8 +32,11 @@ pub struct CheckResult {
     pub passed: bool,
     /// Why nothing was measured, when nothing was.
     pub note: Option<String>,
-    /// A failing check's evidence: a plot of the window's periods (a file in the run folder).
+    /// A failing check's evidence: a plot of the window's periods (an SVG in the run folder).
     pub evidence: Option<String>,
+    /// The same periods as a Rerun recording (`.rrd`), when viz could write it.
+    #[serde(default)]
+    pub recording: Option<String>,
 }
 
 impl CheckResult {
@@ -179,7 +182,10 @@ fn suite(x: &mut String, s: &ScenarioResult) {
         if let Some(e) = &s.error {
             let _ = writeln!(x, "      <error message=\"{}\" type=\"run\"/>", esc(e));
         } else if !c.passed {
-            let evidence = c.evidence.as_deref().map(|e| format!("\nevidence: {e}")).unwrap_or_default();
+            let evidence = [("evidence", &c.evidence), ("recording", &c.recording)]
+                .iter()
+                .filter_map(|(k, v)| v.as_deref().map(|v| format!("\n{k}: {v}")))
+                .collect::<String>();
             let _ = writeln!(
                 x,
                 "      <failure message=\"{}\" type=\"{}\">{}{}</failure>",
@@ -226,7 +232,8 @@ pub fn print(s: &ScenarioResult) {
         } else {
             "FAIL "
         };
-        let evidence = c.evidence.as_deref().map(|e| format!("  [{e}]")).unwrap_or_default();
+        let evidence = [&c.evidence, &c.recording].iter().filter_map(|v| v.as_deref()).collect::<Vec<_>>();
+        let evidence = if evidence.is_empty() { String::new() } else { format!("  [{}]", evidence.join(", ")) };
         println!("  {verdict}  {}: {}{evidence}", c.name, c.describe());
     }
 }
@@ -248,6 +255,7 @@ mod tests {
             passed,
             note: measured.is_none().then(|| "not converged".into()),
             evidence: (!passed).then(|| "runs/x/evidence/a.svg".into()),
+            recording: None,
         }
     }
 

@@ -93,9 +93,15 @@ impl Scenario {
                 passed,
                 note: measured.err(),
                 evidence: None,
+                recording: None,
             };
             if !passed && !e.check.whole_run_only() {
                 c.evidence = Some(evidence::write(dir, &c, &run)?);
+                // The recording is a second view of the same periods: its failure is noted, not fatal.
+                match evidence::record(dir, &c, run.spring_n_per_m) {
+                    Ok(path) => c.recording = Some(path),
+                    Err(e) => println!("  (no recording of `{}`'s window: {e:#})", c.name),
+                }
             }
             checks.push(c);
         }
@@ -133,6 +139,7 @@ impl Scenario {
             passed: false,
             note: Some("the run gave no verdict".into()),
             evidence: None,
+            recording: None,
         }
     }
 }
