@@ -38,16 +38,30 @@ fn python_gives_the_clis_verdicts_and_lock_step_values_to_the_last_digit() {
     let dir = scratch("bench-python-same");
     let file = suite().join("step-20-to-18.toml");
     let json = dir.join("cli.json");
+    let junit = dir.join("r.xml");
     let (code, text) = hil(&[
         "test",
         file.to_str().unwrap(),
         "--json",
         json.to_str().unwrap(),
+        "--junit",
+        junit.to_str().unwrap(),
         "--out",
         dir.join("cli").to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{text}");
     let cli: TestReport = bridge::files::read_json(&json).unwrap();
+    // A JUnit reader of PyPI's reads the CLI's report: a case per expectation, named as its.
+    let out = Command::new(python()).args(["-m", "pip", "install", "--quiet", "junitparser"]).output().unwrap();
+    assert!(out.status.success(), "pip install junitparser: {}", String::from_utf8_lossy(&out.stderr));
+    let script = "import sys, junitparser\nfor suite in junitparser.JUnitXml.fromfile(sys.argv[1]):\n    for case in suite:\n        print(suite.name, '|', case.classname, '|', case.name, '|', case.is_passed)";
+    let cases = python_script(script, &[junit.to_str().unwrap()], &dir);
+    let names: Vec<String> = cli.scenarios[0]
+        .checks
+        .iter()
+        .map(|c| format!("20 to 18 Hz step | 20 to 18 Hz step | {} | True", c.name))
+        .collect();
+    assert_eq!(cases.lines().collect::<Vec<_>>(), names, "{cases}");
     // The same scenario as a dict of its keys, written back as TOML by the bench.
     let script = r#"
 import sys, tomllib
