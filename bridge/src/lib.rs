@@ -7,7 +7,8 @@
 //!
 //! The shared runtime: sequence tracking ([`sequence`]), real-time set-up ([`rt`]), signal
 //! handling ([`signal`]), latency histograms ([`latency`]), the typed summaries and the one
-//! accounting check ([`summary`]), result files ([`files`]), and, behind the `cli` feature, the
+//! accounting check ([`summary`]), result files ([`files`]), a run's recording as its readers
+//! see it ([`record`]), and, behind the `cli` feature, the
 //! command-line vocabulary and exit statuses of every binary (`cli`), and behind the `relay`
 //! feature the Zenoh relay that carries a loop between domains or hosts (`relay`).
 
@@ -19,6 +20,7 @@ pub mod env;
 pub mod files;
 pub mod latency;
 pub mod pacing;
+pub mod record;
 #[cfg(feature = "relay")]
 pub mod relay;
 pub mod results;

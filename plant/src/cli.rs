@@ -12,6 +12,7 @@ use bridge::cli::{
 
 use crate::faults::{CommandFaults, FaultError, Scenario};
 use crate::realtime::hold::DEFAULT_SAFE_AFTER_MISSES;
+use crate::realtime::record::{MAX_ATTACHMENT_BYTES, RecordConfig};
 use crate::realtime::{MAX_TICK_LOG, RunConfig, SafeTorque};
 use crate::{Excitation, Params};
 
@@ -89,6 +90,16 @@ pub struct RunArgs {
     /// state) instead of flagging it.
     #[arg(long)]
     pub stop_outside_envelope: bool,
+    /// Record every sample sent, every command received and the loop's events, at the loop's
+    /// full rate, into this MCAP file (README, "Recordings"), with the run's arguments,
+    /// parameters, timeline and faults attached.
+    #[arg(long, value_name = "FILE.mcap")]
+    #[serde(default)]
+    pub record: Option<PathBuf>,
+    /// With --record: attach this file too, as it is (a run spec, say; repeatable).
+    #[arg(long, requires = "record", value_name = "FILE")]
+    #[serde(default)]
+    pub record_attach: Vec<PathBuf>,
     #[command(flatten)]
     #[serde(flatten)]
     #[allow(missing_docs)]
@@ -177,9 +188,48 @@ impl RunArgs {
             tick_log: self.tick_log,
             stop_outside_envelope: self.stop_outside_envelope,
             faults,
+            record: self.record_config(params)?,
         };
         Ok((cfg, excitation))
     }
+
+    /// `--record`'s file and what it holds beside the loop's messages: the run's metadata and
+    /// attachments (these arguments, the parameters, the timeline and fault files, and those of
+    /// `--record-attach`), each file read here (at most 1 MiB: bad input beyond).
+    fn record_config(&self, params: &Params) -> Result<Option<RecordConfig>> {
+        let Some(path) = &self.record else { return Ok(None) };
+        let mut attachments = vec![
+            ("plant-run.json".to_string(), "application/json".to_string(), json(self)?),
+            ("params.json".to_string(), "application/json".to_string(), json(params)?),
+        ];
+        let files = self.timeline.iter().chain(&self.faults.faults).chain(&self.record_attach);
+        for f in files {
+            let data = bridge::files::read_capped(f, MAX_ATTACHMENT_BYTES).map_err(bad_input)?;
+            let name = f.file_name().map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into_owned());
+            let media = match f.extension().and_then(|e| e.to_str()) {
+                Some("json") => "application/json",
+                Some("toml") => "application/toml",
+                _ => "text/plain",
+            };
+            attachments.push((name, media.to_string(), data.into_bytes()));
+        }
+        let metadata = [
+            ("namespace", self.loop_args.namespace.to_string()),
+            ("rate_hz", self.rate_hz.to_string()),
+            ("duration_s", self.duration_s.to_string()),
+            ("lockstep", self.lockstep.to_string()),
+            ("wait", self.loop_args.wait.to_string()),
+            ("freq_hz", self.freq_hz.to_string()),
+            ("amplitude_mm", self.amplitude_mm.to_string()),
+        ];
+        let metadata = metadata.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+        Ok(Some(RecordConfig { path: path.clone(), metadata, attachments }))
+    }
+}
+
+/// A value a recording attaches, as JSON.
+fn json<T: serde::Serialize>(v: &T) -> Result<Vec<u8>> {
+    Ok(serde_json::to_vec_pretty(v)?)
 }
 
 /// The excitation amplitude within the cylinder's stroke (bad input beyond it).
@@ -327,6 +377,8 @@ mod tests {
             tick_log: true,
             out: Some("runs/x".into()),
             stop_outside_envelope: true,
+            record: Some("a run.mcap".into()),
+            record_attach: vec!["spec.toml".into(), "notes a.txt".into()],
             faults: FaultArgs {
                 faults: Some("f.toml".into()),
                 fault_delay_ms: Some(1.5),

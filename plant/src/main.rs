@@ -283,8 +283,8 @@ fn run_realtime(a: &RunArgs) -> Result<()> {
     let params = load(a.config.as_deref())?;
     let (cfg, excitation) = a.config(&params)?;
     // An unwritable --out or --summary is found now, not after the run.
-    bridge::files::check_writable(a.out.as_deref(), &a.summary.iter().map(PathBuf::as_path).collect::<Vec<_>>())
-        .map_err(bad_input)?;
+    let files: Vec<&std::path::Path> = a.summary.iter().chain(&a.record).map(PathBuf::as_path).collect();
+    bridge::files::check_writable(a.out.as_deref(), &files).map_err(bad_input)?;
     a.loop_args.domain.select()?;
     bridge::service::init_logging();
     bridge::signal::install_termination_handler();

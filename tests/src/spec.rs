@@ -121,6 +121,11 @@ pub struct RunSpec {
     /// Also write the plant's tick log (ticks.u32: each tick's round trip) into the run folder.
     #[arg(long)]
     pub tick_log: bool,
+    /// Record every sample, command and loop event at the loop's full rate into this MCAP file
+    /// (`plant run --record`), the spec attached.
+    #[arg(long, value_name = "FILE.mcap")]
+    #[serde(default)]
+    pub record: Option<PathBuf>,
     /// Torque the plant holds when the controller is absent or silent, N·m (default: the mean of
     /// the recent commands).
     #[arg(long, allow_negative_numbers = true, value_parser = bridge::cli::finite)]
@@ -254,6 +259,12 @@ impl RunSpec {
         (p.step_to_hz, p.step_at_s, p.safe_torque_nm) = (self.step_to_hz, self.step_at_s, self.safe_torque_nm);
         p.timeline = self.timeline.clone();
         p.tick_log = self.tick_log;
+        if let Some(record) = &self.record {
+            // The recording explains itself: the spec that ran rides along.
+            let spec = dir.join("spec.toml");
+            bridge::files::write_atomic(&spec, self.to_toml()?.as_bytes())?;
+            (p.record, p.record_attach) = (Some(record.clone()), vec![spec]);
+        }
         Ok(p)
     }
 

@@ -19,8 +19,8 @@ pub use accounting::{Accounting, Imbalance};
 pub use controller::{ControllerLatency, ControllerSummary};
 pub use periods::PeriodRecord;
 pub use plant::{
-    CommandFaultCounts, FaultSummary, ForceSummary, NetForce, PlantLatency, PlantSummary, SensorFaultCounts,
-    TimelineChange,
+    CommandFaultCounts, FaultSummary, ForceSummary, NetForce, PlantLatency, PlantSummary, RecordingSummary,
+    SensorFaultCounts, TimelineChange,
 };
 pub use relay::{RelayDirection, RelaySummary};
 pub use viz::VizSummary;

@@ -209,6 +209,23 @@ impl ForceSummary {
     }
 }
 
+/// A run's recording (`--record F.mcap`): what it holds, and what it could not take.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct RecordingSummary {
+    /// The file.
+    pub path: String,
+    /// Samples written (every sample sent, unless `lost`).
+    pub samples: u64,
+    /// Commands written (every command received, unless `lost`).
+    pub commands: u64,
+    /// Loop events written.
+    pub events: u64,
+    /// Entries the recorder's full queue could not take (0 in a complete recording).
+    pub lost: u64,
+    /// Why the file is not complete, if it is not.
+    pub error: Option<String>,
+}
+
 /// A change of the excitation timeline, as the plant applied it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TimelineChange {
@@ -330,6 +347,9 @@ pub struct PlantSummary {
     /// The excitation timeline's changes (`--timeline`), each with the tick it took effect at.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub timeline: Vec<TimelineChange>,
+    /// The run's recording (`--record`), when it had one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recording: Option<RecordingSummary>,
     /// Scheduled time of tick 0, CLOCK_MONOTONIC ns (real time only): tick k is due at
     /// `first_tick_ns + k·period_ns`, plus the stall time before it.
     #[serde(default)]

@@ -35,15 +35,18 @@ impl ChangeLog {
         Self { starts, next: 0, taken }
     }
 
-    /// Tick `k`, whose step starts at `t0_s`: the changes starting at it are taken.
+    /// Tick `k`, whose step starts at `t0_s`: the changes starting at it are taken. Returns
+    /// their places in the file, from 1.
     #[inline]
-    pub fn tick(&mut self, k: u64, t0_s: f64) {
+    pub fn tick(&mut self, k: u64, t0_s: f64) -> std::ops::Range<u64> {
+        let first = self.next;
         while self.next < self.starts.len() && self.starts[self.next] <= k {
             if let Some(c) = self.taken.get_mut(self.next) {
                 (c.tick, c.at_s) = (k, t0_s);
             }
             self.next += 1;
         }
+        first as u64 + 1..self.next as u64 + 1
     }
 
     /// The changes taken, moved out (those past the run's end are left out).

@@ -9,6 +9,7 @@ use bridge::sequence::Step;
 use bridge::{BridgeError, PlantEnd};
 
 use super::accounts::{Accounts, RING};
+use super::record::{Event, Tap};
 
 /// The schedule: t_k = t0 + k·period.
 #[derive(Clone, Copy)]
@@ -81,11 +82,12 @@ pub(super) struct Books {
     pub refused: bool,
 }
 
-/// The loop's transport side: the bridge end, the pacer and the books.
+/// The loop's transport side: the bridge end, the pacer, the books, and the recording's tap.
 pub(super) struct CommandIntake<'a> {
     pub end: &'a PlantEnd,
     pub pacer: Pacer,
     pub books: Books,
+    pub tap: Option<Tap>,
 }
 
 impl CommandIntake<'_> {
@@ -94,7 +96,21 @@ impl CommandIntake<'_> {
     #[inline]
     pub fn poll(&mut self, awaited: Option<u64>, deadline: u64, sent: u64) -> Result<(), BridgeError> {
         while let Some(c) = self.end.receive_command()? {
-            self.books.sort(c, clock::now_ns(), (awaited, deadline), sent);
+            let now = clock::now_ns();
+            let bucket = self.books.sort(c, now, (awaited, deadline), sent);
+            // A spare handshake answer is not a command: neither counted nor recorded.
+            if let Some(tap) = self.tap.as_mut().filter(|_| bucket != Bucket::HandshakeAnswer) {
+                tap.command(&c, now);
+                let refused = match bucket {
+                    Bucket::Rejected => Some(Event::CommandRejected(c.seq)),
+                    Bucket::Duplicate => Some(Event::CommandDuplicate(c.seq)),
+                    Bucket::Late => Some(Event::CommandLate(c.seq)),
+                    Bucket::HandshakeAnswer | Bucket::OnTime => None,
+                };
+                if let Some(e) = refused {
+                    tap.event(e, sent);
+                }
+            }
         }
         Ok(())
     }

@@ -37,6 +37,7 @@ mod intake;
 #[cfg(test)]
 mod intake_properties;
 mod plant_loop;
+pub mod record;
 mod recorder;
 mod tick_log;
 mod watchdog;
@@ -105,6 +106,8 @@ pub struct RunConfig {
     pub stop_outside_envelope: bool,
     /// Faults to inject ([`crate::faults`]).
     pub faults: Option<crate::faults::Faults>,
+    /// Record the run into an MCAP file ([`record`]).
+    pub record: Option<record::RecordConfig>,
 }
 
 /// Why a run failed.
@@ -116,6 +119,9 @@ pub enum RunError {
     /// A result file could not be written.
     #[error(transparent)]
     File(#[from] bridge::files::FileError),
+    /// The recording could not start.
+    #[error(transparent)]
+    Record(#[from] record::RecordError),
     /// No controller came.
     #[error("no controller connected in namespace {namespace} within {seconds} s")]
     NoController {
@@ -260,6 +266,7 @@ fn summary(
         periods_recorded: 0,
         periods_dropped: 0,
         timeline: Vec::new(),
+        recording: None,
         first_tick_ns: None,
         period_ns: None,
         notes,

@@ -15,6 +15,7 @@ use super::changes::ChangeLog;
 use super::handshake::wait_for_controller;
 use super::hold::DriveHold;
 use super::intake::{Books, CommandIntake, Schedule};
+use super::record::{Event, Recording};
 use super::recorder::{ForceRecorder, Tally, TickRecord};
 use super::tick_log::TickLog;
 use super::watchdog::Watchdog;
@@ -56,6 +57,10 @@ pub(super) struct PlantLoop<'a> {
     loop_end_ns: Option<u64>,
     /// What carried the loop, as found at the handshake.
     transport: &'static str,
+    /// The recording's writer (`--record`); the loop's tap is the intake's.
+    recording: Option<Recording>,
+    /// Whether the last tick held the safe torque (for the recording's events).
+    was_safe: bool,
 }
 
 impl<'a> PlantLoop<'a> {
@@ -83,6 +88,13 @@ impl<'a> PlantLoop<'a> {
         };
         let recorder = ForceRecorder::new(cfg.settle_s, excitation.frequency_hz(0.0), capacity);
         let tick_log = TickLog::new(cfg.ticks.filter(|_| cfg.tick_log));
+        let (tap, recording) = match &cfg.record {
+            Some(r) => {
+                let (tap, recording) = Recording::start(r, &cfg.namespace.to_string(), dt)?;
+                (Some(tap), Some(recording))
+            }
+            None => (None, None),
+        };
         let schedule = Schedule { t0: clock::now_ns() + 1_000_000, period };
         Ok(Some(Self {
             cfg,
@@ -101,6 +113,7 @@ impl<'a> PlantLoop<'a> {
                     pending: None,
                     refused: false,
                 },
+                tap,
             },
             tick_log,
             digest: ChannelDigest::default(),
@@ -114,6 +127,8 @@ impl<'a> PlantLoop<'a> {
             loop_start_ns: clock::now_ns(),
             loop_end_ns: None,
             transport,
+            recording,
+            was_safe: false,
         }))
     }
 
@@ -129,7 +144,9 @@ impl<'a> PlantLoop<'a> {
         let t_k = if self.cfg.lockstep { 0 } else { self.schedule_tick() };
         let wake = self.await_answer(t_k)?;
         let applied = self.apply_answer();
-        self.changes.tick(self.k, self.plant.time_s());
+        for change in self.changes.tick(self.k, self.plant.time_s()) {
+            self.note(Event::TimelineChange(change));
+        }
         let step_start = clock::now_ns();
         let out = self.plant.step(applied.demand_nm, self.dt);
         let accounts = &mut self.intake.books.accounts;
@@ -156,6 +173,7 @@ impl<'a> PlantLoop<'a> {
             accounts.stalls += 1;
             accounts.stalled_ticks += skipped;
             accounts.carry_flags |= sensor_flags::STALLED;
+            self.note(Event::Stall(skipped));
         }
         self.intake.books.schedule.tick(self.k)
     }
@@ -231,7 +249,19 @@ impl<'a> PlantLoop<'a> {
             accounts.safe_ticks += 1;
         }
         applied.demand_nm = demand_nm;
+        if safe != self.was_safe {
+            self.was_safe = safe;
+            self.note(if safe { Event::SafeStateEntered } else { Event::SafeStateLeft });
+        }
         applied
+    }
+
+    /// An event of tick k, for the recording.
+    #[inline]
+    fn note(&mut self, e: Event) {
+        if let Some(tap) = &mut self.intake.tap {
+            tap.event(e, self.k);
+        }
     }
 
     /// Releases sample k at t_k (in lock-step: now), stamped with that time, and records it.
@@ -273,6 +303,12 @@ impl<'a> PlantLoop<'a> {
                 accounts.undelivered += 1;
             }
             self.digest.add(&sample);
+            if let Some(tap) = &mut self.intake.tap {
+                if k == 0 {
+                    tap.event(Event::RunStarted, 0);
+                }
+                tap.sample(&sample);
+            }
         }
         // What the answer will need, after the publish: nothing is received before the next poll.
         accounts.tick_times[(k as usize) % RING] = tick_time;
@@ -339,6 +375,7 @@ impl<'a> PlantLoop<'a> {
         if let Some(start) = self.outage_start.take() {
             self.intake.books.accounts.close_outage(start, k);
         }
+        self.note(Event::RunEnded);
         if k > 0 {
             let now = clock::now_ns();
             let marker = SensorSample {
@@ -385,6 +422,10 @@ impl<'a> PlantLoop<'a> {
             // The schedule moved on by every stall's skipped slots.
             summary.first_tick_ns = Some(schedule.t0 - accounts.stalled_ticks * schedule.period);
             summary.period_ns = Some(schedule.period);
+        }
+        if let (Some(recording), Some(tap)) = (self.recording.take(), self.intake.tap.take()) {
+            let json = serde_json::to_string_pretty(&summary).unwrap_or_default();
+            summary.recording = Some(recording.finish(tap, json));
         }
         match self.write_files() {
             Ok(()) => Ok(summary),

@@ -103,6 +103,10 @@ pub struct TestArgs {
     /// Run lock-step scenarios in real time, at their tick rate.
     #[arg(long)]
     pub realtime: bool,
+    /// Record each scenario's run at full rate: `recording.mcap` in its folder (as `hil run
+    /// --record`).
+    #[arg(long)]
+    pub record: bool,
     /// Folder of the runs, one per scenario (default runs/test-<UTC time>); the report is
     /// `report.json` in it.
     #[arg(long)]

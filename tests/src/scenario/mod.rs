@@ -75,6 +75,8 @@ pub struct Scenario {
     pub expect: Vec<Expect>,
     /// The plant's parameters (the flex plate's stiffness is the reductions' reference).
     pub params: plant::Params,
+    /// Whether its run is recorded (`recording.mcap` in its folder).
+    pub record: bool,
 }
 
 /// How `hil test` runs every scenario, over what the files say.
@@ -84,6 +86,8 @@ pub struct Overrides {
     pub realtime: bool,
     /// Put this controller under every scenario.
     pub controller_cmd: Option<String>,
+    /// Record each run (`recording.mcap` in its folder).
+    pub record: bool,
 }
 
 impl Scenario {
@@ -99,7 +103,7 @@ impl Scenario {
         let text = bridge::files::read_capped(path, MAX_SCENARIO_BYTES).map_err(bad_input)?;
         let file: ScenarioFile = plant::config_file::parse(&text, &origin).map_err(bad_input)?;
         let refuse = |what: String| bad_input(anyhow!("{origin}: {what}"));
-        for key in ["lockstep", "timeline", "out", "json", "namespace"] {
+        for key in ["lockstep", "timeline", "out", "json", "namespace", "record"] {
             if file.run.contains_key(key) {
                 return Err(refuse(format!("`run.{key}` is set by hil test ({})", instead(key))));
             }
@@ -135,6 +139,7 @@ impl Scenario {
             faults,
             expect: Vec::new(),
             params,
+            record: o.record,
         };
         if file.expect.len() > MAX_EXPECTATIONS {
             return Err(refuse(format!("at most {MAX_EXPECTATIONS} expectations, got {}", file.expect.len())));
@@ -232,6 +237,7 @@ impl Scenario {
         std::fs::create_dir_all(dir).map_err(|e| anyhow!("creating {}: {e}", dir.display()))?;
         let mut spec = self.spec.clone();
         (spec.out, spec.json) = (Some(dir.to_path_buf()), None);
+        spec.record = self.record.then(|| dir.join(RECORDING));
         spec.namespace = Some(bridge::Namespace::new(namespace)?);
         if !self.timeline.is_empty() {
             let path = dir.join("timeline.toml");
@@ -250,11 +256,15 @@ impl Scenario {
     }
 }
 
+/// A recorded scenario's recording, in its run folder.
+pub const RECORDING: &str = "recording.mcap";
+
 /// What to use instead of a `[run]` key `hil test` sets.
 fn instead(key: &str) -> &'static str {
     match key {
         "lockstep" => "lock-step unless `realtime = true`",
         "timeline" => "give the changes as `[[change]]` tables",
+        "record" => "hil test --record records each scenario",
         _ => "per scenario, under hil test's --out",
     }
 }

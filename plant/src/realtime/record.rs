@@ -1,0 +1,263 @@
+//! The run's recording (`plant run --record F.mcap`): every sample sent, every command received
+//! and the loop's events, at the loop's full rate, in MCAP ([`bridge::record`] names its
+//! channels and schemas). The loop hands each entry to a preallocated bounded queue
+//! ([`Tap::push`]: a copy, no allocation, lock or I/O; a full queue counts the entry lost); a
+//! thread of its own writes the file, closing a chunk every [`FLUSH_EVERY`] so that the file is
+//! readable up to there if the process is killed.
+
+use std::collections::BTreeMap;
+use std::io::BufWriter;
+use std::path::PathBuf;
+use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, sync_channel};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use bridge::record::{EventKind, LoopEvent, Topic, command_cdr, sensor_cdr};
+use bridge::sample::{Command, SensorSample};
+use bridge::summary::RecordingSummary;
+
+/// Entries the queue holds: at 100 kHz, 0.2 s of samples and commands.
+pub const QUEUE: usize = 1 << 16;
+/// How often the writer closes a chunk (the most a `kill -9` loses).
+pub const FLUSH_EVERY: Duration = Duration::from_millis(500);
+/// The largest file attached (a spec, a parameter file, a fault scenario), bytes.
+pub const MAX_ATTACHMENT_BYTES: u64 = 1 << 20;
+
+/// What to record and what to attach.
+#[derive(Debug, Clone)]
+pub struct RecordConfig {
+    /// The MCAP file.
+    pub path: PathBuf,
+    /// Metadata of the run (`run`: rate, namespace, lock-step...).
+    pub metadata: BTreeMap<String, String>,
+    /// What is attached: the run's arguments, parameters, timeline, faults, spec (name, media
+    /// type, bytes).
+    pub attachments: Vec<(String, String, Vec<u8>)>,
+}
+
+/// An event as the loop hands it over: plain data, no allocation.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Event {
+    RunStarted,
+    SafeStateEntered,
+    SafeStateLeft,
+    Stall(u64),
+    TimelineChange(u64),
+    CommandRejected(u64),
+    CommandDuplicate(u64),
+    CommandLate(u64),
+    RunEnded,
+}
+
+/// One entry of the queue.
+#[derive(Debug, Clone, Copy)]
+enum Entry {
+    Sample(SensorSample),
+    /// A command and when it was received (CLOCK_MONOTONIC ns).
+    Command(Command, u64),
+    /// An event at a tick, its simulated time and when it happened (CLOCK_MONOTONIC ns).
+    Event(Event, u64, f64, u64),
+}
+
+/// The loop's end of the queue.
+pub(super) struct Tap {
+    tx: SyncSender<Entry>,
+    /// The tick period, s (an event's simulated time is its tick's start).
+    dt: f64,
+    /// Entries the full queue could not take.
+    pub lost: u64,
+}
+
+impl Tap {
+    #[inline]
+    fn push(&mut self, e: Entry) {
+        if self.tx.try_send(e).is_err() {
+            self.lost += 1;
+        }
+    }
+
+    /// A sample sent.
+    #[inline]
+    pub fn sample(&mut self, s: &SensorSample) {
+        self.push(Entry::Sample(*s));
+    }
+
+    /// A command received at `at_ns`.
+    #[inline]
+    pub fn command(&mut self, c: &Command, at_ns: u64) {
+        self.push(Entry::Command(*c, at_ns));
+    }
+
+    /// An event at tick `tick`, now.
+    #[inline]
+    pub fn event(&mut self, e: Event, tick: u64) {
+        self.push(Entry::Event(e, tick, tick as f64 * self.dt, bridge::clock::now_ns()));
+    }
+}
+
+/// The recording's writer side: the thread, and how to give it the run's last words.
+pub(super) struct Recording {
+    /// The run's summary JSON, attached before the file is finished.
+    last: SyncSender<String>,
+    writer: JoinHandle<Result<RecordingSummary, String>>,
+    path: PathBuf,
+}
+
+/// Why a recording could not start.
+#[derive(Debug, thiserror::Error)]
+#[error("recording {path}: {message}")]
+pub struct RecordError {
+    path: String,
+    message: String,
+}
+
+impl Recording {
+    /// Creates the file (its schemas, channels, metadata and attachments written) and starts
+    /// the writer, for the services of namespace `ns`; the loop gets the [`Tap`].
+    pub fn start(cfg: &RecordConfig, ns: &str, dt: f64) -> Result<(Tap, Self), RecordError> {
+        let fail = |message: String| RecordError { path: cfg.path.display().to_string(), message };
+        let mut file = open(cfg, ns).map_err(|e| fail(e.to_string()))?;
+        let (tx, rx) = sync_channel(QUEUE);
+        let (last, last_rx) = sync_channel(1);
+        let path = cfg.path.clone();
+        let writer = std::thread::Builder::new()
+            .name("recorder".into())
+            .spawn(move || write(&mut file, &rx, &last_rx))
+            .map_err(|e| fail(e.to_string()))?;
+        Ok((Tap { tx, dt, lost: 0 }, Self { last, writer, path }))
+    }
+
+    /// Ends the recording: the loop's tap closed, the queue drained, `summary_json` attached,
+    /// the file finished.
+    pub fn finish(self, tap: Tap, summary_json: String) -> RecordingSummary {
+        let Recording { last, writer, path } = self;
+        let _ = last.try_send(summary_json);
+        let lost = tap.lost;
+        drop(tap);
+        let mut summary = match writer.join() {
+            Ok(Ok(s)) => s,
+            Ok(Err(e)) => RecordingSummary { error: Some(e), ..RecordingSummary::default() },
+            Err(_) => {
+                RecordingSummary { error: Some("the writer thread panicked".into()), ..RecordingSummary::default() }
+            }
+        };
+        (summary.path, summary.lost) = (path.display().to_string(), lost);
+        summary
+    }
+}
+
+/// The open file and its channels' ids, in [`Topic::ALL`]'s order.
+struct File {
+    mcap: mcap::Writer<BufWriter<std::fs::File>>,
+    channels: [u16; 3],
+}
+
+fn open(cfg: &RecordConfig, ns: &str) -> Result<File, Box<dyn std::error::Error>> {
+    if let Some(dir) = cfg.path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
+    let out = BufWriter::new(std::fs::File::create(&cfg.path)?);
+    let options = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .chunk_size(Some(4 << 20))
+        .profile("")
+        .library(concat!("resonant-eha-plant ", env!("CARGO_PKG_VERSION")));
+    let mut mcap = options.create(out)?;
+    let mut channels = [0u16; 3];
+    for (slot, topic) in channels.iter_mut().zip(Topic::ALL) {
+        let (name, encoding, text, message_encoding) = topic.schema();
+        let schema = mcap.add_schema(name, encoding, text.as_bytes())?;
+        *slot = mcap.add_channel(schema, &topic.name(ns), message_encoding, &BTreeMap::new())?;
+    }
+    mcap.write_metadata(&mcap::records::Metadata { name: "run".into(), metadata: cfg.metadata.clone() })?;
+    for (name, media_type, data) in &cfg.attachments {
+        let now = bridge::clock::now_ns();
+        let a = mcap::Attachment {
+            log_time: now,
+            create_time: now,
+            name: name.clone(),
+            media_type: media_type.clone(),
+            data: std::borrow::Cow::Borrowed(data),
+        };
+        mcap.attach(&a)?;
+    }
+    mcap.flush()?;
+    Ok(File { mcap, channels })
+}
+
+/// The writer thread: entries until the loop's end closes the queue, a chunk closed every
+/// [`FLUSH_EVERY`], then the summary attached and the file finished.
+fn write(f: &mut File, rx: &Receiver<Entry>, last: &Receiver<String>) -> Result<RecordingSummary, String> {
+    let mut s = RecordingSummary::default();
+    let mut flushed = Instant::now();
+    let mut sequence = [0u32; 3];
+    loop {
+        match rx.try_recv() {
+            Ok(e) => one(f, e, &mut s, &mut sequence).map_err(|e| e.to_string())?,
+            Err(TryRecvError::Empty) => std::thread::sleep(Duration::from_millis(1)),
+            Err(TryRecvError::Disconnected) => break,
+        }
+        if flushed.elapsed() >= FLUSH_EVERY {
+            f.mcap.flush().map_err(|e| e.to_string())?;
+            flushed = Instant::now();
+        }
+    }
+    if let Ok(json) = last.try_recv() {
+        let now = bridge::clock::now_ns();
+        let a = mcap::Attachment {
+            log_time: now,
+            create_time: now,
+            name: "plant.json".into(),
+            media_type: "application/json".into(),
+            data: std::borrow::Cow::Owned(json.into_bytes()),
+        };
+        f.mcap.attach(&a).map_err(|e| e.to_string())?;
+    }
+    f.mcap.finish().map_err(|e| e.to_string())?;
+    Ok(s)
+}
+
+/// Writes one entry on its channel, stamped with its tick's time (a command with its arrival,
+/// an event with when it happened).
+fn one(f: &mut File, e: Entry, s: &mut RecordingSummary, sequence: &mut [u32; 3]) -> mcap::McapResult<()> {
+    match e {
+        Entry::Sample(x) => {
+            s.samples += 1;
+            put(f, 0, x.tick_time_ns, &sensor_cdr(&x), sequence)
+        }
+        Entry::Command(c, at) => {
+            s.commands += 1;
+            put(f, 1, at, &command_cdr(&c), sequence)
+        }
+        Entry::Event(ev, tick, sim_time_s, at) => {
+            s.events += 1;
+            let event = LoopEvent { tick, sim_time_s, kind: kind(ev) };
+            put(f, 2, at, &serde_json::to_vec(&event).unwrap_or_default(), sequence)
+        }
+    }
+}
+
+fn put(f: &mut File, i: usize, time: u64, bytes: &[u8], sequence: &mut [u32; 3]) -> mcap::McapResult<()> {
+    let header = mcap::records::MessageHeader {
+        channel_id: f.channels[i],
+        sequence: sequence[i],
+        log_time: time,
+        publish_time: time,
+    };
+    sequence[i] = sequence[i].wrapping_add(1);
+    f.mcap.write_to_known_channel(&header, bytes)
+}
+
+fn kind(e: Event) -> EventKind {
+    match e {
+        Event::RunStarted => EventKind::RunStarted,
+        Event::SafeStateEntered => EventKind::SafeStateEntered,
+        Event::SafeStateLeft => EventKind::SafeStateLeft,
+        Event::Stall(skipped) => EventKind::Stall { skipped },
+        Event::TimelineChange(change) => EventKind::TimelineChange { change },
+        Event::CommandRejected(seq) => EventKind::CommandRejected { seq },
+        Event::CommandDuplicate(seq) => EventKind::CommandDuplicate { seq },
+        Event::CommandLate(seq) => EventKind::CommandLate { seq },
+        Event::RunEnded => EventKind::RunEnded,
+    }
+}
