@@ -11,6 +11,7 @@
 //! - [`chaos`]: `hil chaos`, the loop under seeded faults with its invariants checked.
 //! - [`margin`]: `hil margin`, one injected fault swept against the controller under test.
 //! - [`scenario`]: `hil test`'s scenario files, their runs and verdicts, JUnit XML.
+//! - [`recording`]: a run's MCAP recording read back (`hil inspect`, `hil replay`).
 //! - [`reference`]: the same plant and controller code in one process, for the lock-step check.
 //! - [`launch`]: the workspace's binaries as child processes.
 //! - [`terminal`]: the sweeps' progress bars.
@@ -21,6 +22,7 @@ pub mod cmd;
 pub mod experiment;
 pub mod launch;
 pub mod margin;
+pub mod recording;
 pub mod reference;
 pub mod scenario;
 pub mod session;

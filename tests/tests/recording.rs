@@ -107,6 +107,30 @@ fn a_lock_step_recording_holds_every_sample_and_command_bit_exact_for_pythons_re
     assert_eq!(kinds, ["run_ended", "run_started", "safe_state_entered", "safe_state_left"], "{v}");
     let attached: Vec<&str> = v["attachments"].as_array().unwrap().iter().map(|a| a.as_str().unwrap()).collect();
     assert_eq!(attached, ["params.json", "plant-run.json", "plant.json", "spec.toml"], "{v}");
+    // hil inspect says the same, and exports a window for pandas.
+    let (json, csv) = (dir.join("inspect.json"), dir.join("window.csv"));
+    let (code, text) = hil(&[
+        "inspect",
+        mcap.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--from-s",
+        "0.5",
+        "--to-s",
+        "0.6",
+    ]);
+    assert_eq!(code, 0, "{text}");
+    let i: hil::cmd::inspect::InspectReport = bridge::files::read_json(&json).unwrap();
+    let counts: Vec<(u64, u64)> = i.channels.iter().map(|c| (c.messages, c.gap_count)).collect();
+    assert_eq!(counts, [(10_000, 0), (p.commands_received, 0), (r.events, 0)], "{text}");
+    assert!(i.truncated.is_none() && i.foreign == 0 && i.metadata["run"]["rate_hz"] == "10000", "{text}");
+    // 0.5 s to 0.6 s at 10 kHz: sample k is at (k + 1) ticks, a sum of ticks that falls a
+    // rounding error short of 0.5 s at sample 4999: samples 5000 to 5999.
+    let rows = std::fs::read_to_string(&csv).unwrap();
+    let seqs: Vec<&str> = rows.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
+    assert_eq!((seqs.len(), seqs[0], seqs[seqs.len() - 1]), (1000, "5000", "5999"), "{text}");
 }
 
 #[test]
@@ -146,4 +170,7 @@ print(n, "whole" if footer else f"cut {error}")
     // 2.5 s at 1 kHz: at least the first 1.5 s of samples and commands, and the file cut.
     assert!(n >= 3000 && how.starts_with("cut"), "{said}");
     assert!(Path::new(&mcap).metadata().unwrap().len() > 10_000);
+    // hil inspect reads as much, says it is truncated, and exits 1.
+    let (code, text) = hil(&["inspect", mcap.to_str().unwrap()]);
+    assert!(code == 1 && text.contains("TRUNCATED") && text.contains("no gap"), "{text}");
 }

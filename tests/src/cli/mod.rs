@@ -49,6 +49,9 @@ pub enum Command {
     /// pass, 1 when one fails, 2 on a bad scenario; JUnit XML with --junit.
     #[command(name = TEST)]
     Test(Box<TestArgs>),
+    /// What a recording (`--record F.mcap`) holds: its channels and counts, gaps, events,
+    /// attachments; a window of it as CSV with --csv. Exit 1 when it is cut short.
+    Inspect(Box<InspectArgs>),
     /// Carry a namespace's loop between two domains (two hosts) over Zenoh: one relay in the
     /// plant's domain, one in the controller's, one listening, one connecting.
     #[command(name = RELAY)]
@@ -117,6 +120,26 @@ pub struct TestArgs {
     /// Write a JUnit XML report here: a testsuite per scenario, a testcase per expectation.
     #[arg(long)]
     pub junit: Option<PathBuf>,
+}
+
+/// `hil inspect`.
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+pub struct InspectArgs {
+    /// The recording.
+    #[arg(value_name = "FILE.mcap")]
+    pub recording: PathBuf,
+    /// Also write the report as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write the samples (each with the command that answered it) as CSV here.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// With --csv: from this simulated time, s.
+    #[arg(long, requires = "csv", value_parser = bridge::cli::time_s)]
+    pub from_s: Option<f64>,
+    /// With --csv: to this simulated time, s.
+    #[arg(long, requires = "csv", value_parser = bridge::cli::time_s)]
+    pub to_s: Option<f64>,
 }
 
 /// `hil pong`: the ponger of a stress baseline.

@@ -3,6 +3,7 @@
 
 pub mod chaos;
 pub mod experiment;
+pub mod inspect;
 pub mod margin;
 pub mod relay;
 pub mod run;

@@ -26,6 +26,7 @@ pub fn schemas() -> Vec<(&'static str, schemars::Schema)> {
         ("chaos.json", schemars::schema_for!(crate::chaos::ChaosReport)),
         ("stress.json", schemars::schema_for!(crate::stress::StressReport)),
         ("report.json", schemars::schema_for!(crate::scenario::TestReport)),
+        ("inspect.json", schemars::schema_for!(crate::cmd::inspect::InspectReport)),
         ("run-spec", schemars::schema_for!(RunSpec)),
     ]
 }
