@@ -12,6 +12,7 @@
 //! - [`margin`]: `hil margin`, one injected fault swept against the controller under test.
 //! - [`scenario`]: `hil test`'s scenario files, their runs and verdicts, JUnit XML.
 //! - [`recording`]: a run's MCAP recording read back (`hil inspect`, `hil replay`).
+//! - [`replay`]: `hil replay`, a recording played back open loop or resimulated.
 //! - [`reference`]: the same plant and controller code in one process, for the lock-step check.
 //! - [`launch`]: the workspace's binaries as child processes.
 //! - [`terminal`]: the sweeps' progress bars.
@@ -24,6 +25,7 @@ pub mod launch;
 pub mod margin;
 pub mod recording;
 pub mod reference;
+pub mod replay;
 pub mod scenario;
 pub mod session;
 pub mod spec;

@@ -22,6 +22,7 @@ fn main() -> ExitCode {
         Sub::Relay(args) => cmd::relay::main(args),
         Sub::Test(args) => cmd::test::main(args),
         Sub::Inspect(args) => cmd::inspect::main(args),
+        Sub::Replay(args) => cmd::replay::main(args),
         Sub::Services { namespace, json } => cmd::services::main(namespace, *json),
         Sub::Schema { out } => cmd::schema::main(out),
         Sub::Pong(a) => pong(a.transport, &a.namespace),

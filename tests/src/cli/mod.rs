@@ -52,6 +52,11 @@ pub enum Command {
     /// What a recording (`--record F.mcap`) holds: its channels and counts, gaps, events,
     /// attachments; a window of it as CSV with --csv. Exit 1 when it is cut short.
     Inspect(Box<InspectArgs>),
+    /// Play a recording back: open loop (its samples fed to the controller under test, its
+    /// commands compared with the recorded ones) or resimulated from its spec (the streams
+    /// hashed). Exit 0 when they agree, 1 when they diverge.
+    #[command(name = REPLAY)]
+    Replay(Box<ReplayArgs>),
     /// Carry a namespace's loop between two domains (two hosts) over Zenoh: one relay in the
     /// plant's domain, one in the controller's, one listening, one connecting.
     #[command(name = RELAY)]
@@ -82,6 +87,8 @@ pub enum Command {
 
 /// The name of `hil run`'s subcommand.
 pub const RUN: &str = "run";
+/// The name of `hil replay`'s subcommand.
+pub const REPLAY: &str = "replay";
 /// The name of `hil test`'s subcommand.
 pub const TEST: &str = "test";
 /// The name of `hil relay`'s subcommand (hil starts its own relays).
@@ -140,6 +147,50 @@ pub struct InspectArgs {
     /// With --csv: to this simulated time, s.
     #[arg(long, requires = "csv", value_parser = bridge::cli::time_s)]
     pub to_s: Option<f64>,
+}
+
+/// How `hil replay` plays a recording back.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReplayMode {
+    /// The recorded samples fed, in lock-step, to the controller under test; its commands
+    /// compared with the recorded ones.
+    OpenLoop,
+    /// The recorded lock-step run re-run from its spec; the streams compared, hashed.
+    Resim,
+}
+
+/// `hil replay`.
+#[derive(clap::Args)]
+pub struct ReplayArgs {
+    /// The recording (`hil run --record`).
+    #[arg(value_name = "FILE.mcap")]
+    pub recording: PathBuf,
+    /// open-loop or resim.
+    #[arg(long, value_enum, default_value_t = ReplayMode::OpenLoop)]
+    pub mode: ReplayMode,
+    /// open-loop: our controller with the recorded spec's flags, these of its flags over them
+    /// (`"--gain 0.5 --identification 0"`: the controller's mode flags, as `hil run` takes them).
+    #[arg(long, value_name = "FLAGS", allow_hyphen_values = true)]
+    pub controller_flags: Option<String>,
+    /// open-loop: this controller instead (as `hil run --controller-cmd`).
+    #[arg(long, value_name = "CMD ARGS")]
+    pub controller_cmd: Option<String>,
+    /// open-loop: how far a torque may differ from the recorded one, N·m (0: bit for bit).
+    #[arg(long, default_value_t = 0.0, value_parser = non_negative)]
+    pub tolerance_nm: f64,
+    /// open-loop: how long one answer may take, s.
+    #[arg(long, default_value_t = 2.0, value_parser = bridge::cli::duration_s)]
+    pub timeout_s: f64,
+    /// The replay's folder (default runs/replay-<UTC time>); the report is `replay.json` in it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the report JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write a JUnit XML report here.
+    #[arg(long)]
+    pub junit: Option<PathBuf>,
 }
 
 /// `hil pong`: the ponger of a stress baseline.

@@ -6,6 +6,7 @@ pub mod experiment;
 pub mod inspect;
 pub mod margin;
 pub mod relay;
+pub mod replay;
 pub mod run;
 pub mod schema;
 pub mod services;

@@ -27,6 +27,7 @@ pub fn schemas() -> Vec<(&'static str, schemars::Schema)> {
         ("stress.json", schemars::schema_for!(crate::stress::StressReport)),
         ("report.json", schemars::schema_for!(crate::scenario::TestReport)),
         ("inspect.json", schemars::schema_for!(crate::cmd::inspect::InspectReport)),
+        ("replay.json", schemars::schema_for!(crate::cmd::replay::ReplayReport)),
         ("run-spec", schemars::schema_for!(RunSpec)),
     ]
 }

@@ -1,0 +1,217 @@
+//! `hil replay F.mcap`: a recording played back, open loop against the controller under test or
+//! resimulated from its spec; a report (`--json`, `--junit`) and exit 0 when the streams agree,
+//! 1 when they diverge.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use anyhow::{Result, anyhow, bail};
+use bridge::cli::bad_input;
+use serde::{Deserialize, Serialize};
+
+use crate::cli::{ReplayArgs, ReplayMode};
+use crate::recording::Recording;
+use crate::replay::{self, OpenLoopReport, ResimReport};
+use crate::scenario::expect::Relation;
+use crate::scenario::{CheckResult, ScenarioResult, TestReport};
+use crate::spec::{RunSpec, VizSink};
+
+/// What `hil replay` found (`--json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct ReplayReport {
+    /// The recording.
+    pub recording: String,
+    /// `open-loop` or `resim`.
+    pub mode: String,
+    /// Whether the streams agree.
+    pub passed: bool,
+    /// The open-loop comparison.
+    pub open_loop: Option<OpenLoopReport>,
+    /// The resimulation's.
+    pub resim: Option<ResimReport>,
+}
+
+/// Replays.
+pub fn main(a: &ReplayArgs) -> Result<()> {
+    let start = Instant::now();
+    let rec = Recording::read(&a.recording).map_err(bad_input)?;
+    let spec = recorded_spec(&rec)?;
+    let out = match &a.out {
+        Some(d) => d.clone(),
+        None => crate::launch::fresh_run_dir(Path::new("runs"), "replay-")?,
+    };
+    std::fs::create_dir_all(&out).map_err(|e| anyhow!("creating {}: {e}", out.display()))?;
+    let mut spec = RunSpec { out: Some(out.clone()), json: None, viz: VizSink::None, record: None, ..spec };
+    spec.namespace = Some(bridge::Namespace::new(&format!("hil-replay-{}", std::process::id()))?);
+    let report = match a.mode {
+        ReplayMode::OpenLoop => {
+            if let Some(flags) = &a.controller_flags {
+                spec.controller = controller_over(&spec.controller, flags)?;
+            }
+            if a.controller_cmd.is_some() {
+                spec.controller_cmd.clone_from(&a.controller_cmd);
+            }
+            let launch = spec.prepare()?.launch;
+            let r = replay::open_loop(&rec, &launch, a.tolerance_nm, Duration::from_secs_f64(a.timeout_s))?;
+            println!(
+                "open loop: {} samples, {} answers compared, {} outside ±{} N·m ({:.3e}); first divergent tick {}; largest difference {:.3e} N·m at tick {}",
+                r.samples,
+                r.compared,
+                r.outside,
+                r.tolerance_nm,
+                r.share_outside,
+                r.first_divergent_tick.map_or("none".into(), |t| t.to_string()),
+                r.max_abs_diff_nm,
+                r.max_at_tick.map_or("-".into(), |t| t.to_string())
+            );
+            ReplayReport {
+                recording: a.recording.display().to_string(),
+                mode: "open-loop".into(),
+                passed: r.outside == 0,
+                open_loop: Some(r),
+                resim: None,
+            }
+        }
+        ReplayMode::Resim => {
+            let r = resim(&rec, spec, &out)?;
+            println!(
+                "resim: samples {} (sha256 {} / {}), commands {} (sha256 {} / {})",
+                r.sensor_first_divergent.map_or("identical".into(), |t| format!("diverge at {t}")),
+                &r.sensor_sha256[0][..16],
+                &r.sensor_sha256[1][..16],
+                r.command_first_divergent.map_or("identical".into(), |t| format!("diverge at {t}")),
+                &r.command_sha256[0][..16],
+                &r.command_sha256[1][..16]
+            );
+            let passed = r.sensor_first_divergent.is_none() && r.command_first_divergent.is_none();
+            ReplayReport {
+                recording: a.recording.display().to_string(),
+                mode: "resim".into(),
+                passed,
+                open_loop: None,
+                resim: Some(r),
+            }
+        }
+    };
+    bridge::files::write_json(&out.join("replay.json"), &report)?;
+    if let Some(p) = &a.json {
+        bridge::files::write_json(p, &report)?;
+    }
+    if let Some(p) = &a.junit {
+        let junit = TestReport::new(
+            vec![as_scenario(&report, &out, start.elapsed().as_secs_f64())],
+            start.elapsed().as_secs_f64(),
+        );
+        bridge::files::write_atomic(p, junit.junit().as_bytes())?;
+    }
+    if !report.passed {
+        bail!("the replayed streams diverge from the recording's; see {}", out.join("replay.json").display());
+    }
+    Ok(())
+}
+
+/// The recording's run spec (`hil run --record` attaches it).
+fn recorded_spec(rec: &Recording) -> Result<RunSpec> {
+    let text = rec
+        .attachment("spec.toml")
+        .ok_or_else(|| bad_input(anyhow!("the recording has no run spec (spec.toml): record with hil run --record")))?;
+    let table: toml::Table = toml::from_str(text).map_err(|e| bad_input(anyhow!("the recording's spec.toml: {e}")))?;
+    crate::spec::over(&RunSpec::defaults()?, table, &[], "the recording's spec.toml")
+}
+
+/// The controller's mode flags, as `--controller-flags` gives them.
+#[derive(clap::Parser)]
+#[command(name = "--controller-flags")]
+struct ControllerFlags {
+    #[command(flatten)]
+    mode: controller::cli::ModeArgs,
+}
+
+/// The recorded controller's flags, the given ones (parsed by the controller's own flags' type,
+/// bad input if they do not parse) over them.
+fn controller_over(recorded: &controller::cli::ModeArgs, flags: &str) -> Result<controller::cli::ModeArgs> {
+    use clap::{CommandFactory, FromArgMatches};
+    let words = std::iter::once("--controller-flags").chain(flags.split_whitespace());
+    let matches = ControllerFlags::command()
+        .try_get_matches_from(words)
+        .map_err(|e| bad_input(anyhow!("--controller-flags: {}", bridge::cli::one_line(&e.render().to_string()))))?;
+    let given = serde_json::to_value(ControllerFlags::from_arg_matches(&matches)?.mode)?;
+    let mut merged = serde_json::to_value(recorded)?;
+    for id in
+        matches.ids().filter(|id| matches.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine))
+    {
+        if let (Some(v), Some(slot)) = (given.get(id.as_str()), merged.get_mut(id.as_str())) {
+            *slot = v.clone();
+        }
+    }
+    Ok(serde_json::from_value(merged)?)
+}
+
+/// Re-runs a lock-step recording from its spec, its files restored from the attachments, and
+/// compares the streams.
+fn resim(rec: &Recording, mut spec: RunSpec, out: &Path) -> Result<ResimReport> {
+    if !spec.lockstep {
+        return Err(bad_input(anyhow!("--mode resim re-runs a lock-step recording; this one ran in real time")));
+    }
+    let restore = |path: &Option<std::path::PathBuf>| -> Result<Option<std::path::PathBuf>> {
+        let Some(p) = path else { return Ok(None) };
+        let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let text = rec.attachment(&name).ok_or_else(|| bad_input(anyhow!("the recording does not hold {name}")))?;
+        let to = out.join(format!("recorded-{name}"));
+        bridge::files::write_atomic(&to, text.as_bytes())?;
+        Ok(Some(to))
+    };
+    (spec.timeline, spec.faults.faults, spec.config) =
+        (restore(&spec.timeline)?, restore(&spec.faults.faults)?, restore(&spec.config)?);
+    let again = out.join("resim.mcap");
+    spec.record = Some(again.clone());
+    let summary = crate::cmd::run::execute(&spec)?;
+    let new = Recording::read(&again)?;
+    Ok(replay::compare_streams(rec, &new, summary.dir))
+}
+
+/// The replay as a scenario's result, for JUnit: one check per stream compared.
+fn as_scenario(r: &ReplayReport, out: &Path, wall_s: f64) -> ScenarioResult {
+    let check = |name: &str, kind: &str, measured: f64, passed: bool| CheckResult {
+        name: name.into(),
+        check: kind.into(),
+        from_s: 0.0,
+        to_s: 0.0,
+        measured: Some(measured),
+        bound: 0.0,
+        relation: Relation::AtMost,
+        unit: String::new(),
+        passed,
+        note: None,
+        evidence: None,
+        recording: None,
+    };
+    let mut checks = Vec::new();
+    if let Some(o) = &r.open_loop {
+        checks.push(check("commands as recorded", "replay_open_loop", o.outside as f64, o.outside == 0));
+    }
+    if let Some(s) = &r.resim {
+        checks.push(check(
+            "samples as recorded",
+            "replay_resim",
+            f64::from(u8::from(s.sensor_first_divergent.is_some())),
+            s.sensor_first_divergent.is_none(),
+        ));
+        checks.push(check(
+            "commands as recorded",
+            "replay_resim",
+            f64::from(u8::from(s.command_first_divergent.is_some())),
+            s.command_first_divergent.is_none(),
+        ));
+    }
+    ScenarioResult {
+        file: r.recording.clone(),
+        name: format!("replay {} ({})", r.recording, r.mode),
+        dir: out.display().to_string(),
+        realtime: false,
+        wall_s,
+        error: None,
+        events: Vec::new(),
+        checks,
+    }
+}

@@ -1,0 +1,72 @@
+//! `hil replay` (issue #22) with the real processes: a lock-step recording resimulated from its
+//! spec gives the same streams (their hashes equal); played back open loop to our controller
+//! with the same flags, every answer is as recorded; with another gain, the first answer that
+//! differs is the first update of the torque phasor, and the replay exits 1.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
+
+mod common;
+
+use common::*;
+use hil::cmd::replay::ReplayReport;
+use hil::recording::Recording;
+
+#[test]
+fn a_recording_replays_as_recorded_and_another_gain_diverges_at_the_first_update() {
+    let dir = scratch("replay");
+    let rec = dir.join("rec.mcap");
+    let (code, text) = hil(&[
+        "run",
+        "--lockstep",
+        "--duration-s",
+        "1",
+        "--viz",
+        "none",
+        "--out",
+        dir.join("run").to_str().unwrap(),
+        "--record",
+        rec.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{text}");
+    let replay = |name: &str, extra: &[&str]| {
+        let (out, json, junit) = (dir.join(name), dir.join(format!("{name}.json")), dir.join(format!("{name}.xml")));
+        let mut args = vec![
+            "replay",
+            rec.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+            json.to_str().unwrap(),
+            "--junit",
+            junit.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let (code, text) = hil(&args);
+        let report: ReplayReport = bridge::files::read_json(&json).unwrap();
+        (code, text, report, std::fs::read_to_string(&junit).unwrap())
+    };
+    // Resimulated: the same streams, bit for bit.
+    let (code, text, r, xml) = replay("resim", &["--mode", "resim"]);
+    let s = r.resim.unwrap();
+    assert_eq!(code, 0, "{text}");
+    assert!(s.sensor_sha256[0] == s.sensor_sha256[1] && s.command_sha256[0] == s.command_sha256[1], "{s:?}");
+    assert_eq!(xml.matches("<testcase ").count(), 2, "{xml}");
+    // Open loop with the recorded flags: every answer as recorded.
+    let (code, text, r, _) = replay("same", &[]);
+    let o = r.open_loop.unwrap();
+    assert_eq!(
+        (code, o.samples, o.compared, o.outside, o.first_divergent_tick),
+        (0, 10_000, 10_000, 0, None),
+        "{text}"
+    );
+    // Another gain: the answers agree until the first update of the phasor, where the two gains'
+    // steps differ. Before it, the recorded torque is the preload (1 N·m after its 0.1 s ramp).
+    let (code, text, r, xml) = replay("gain", &["--controller-flags", "--gain 0.5"]);
+    let o = r.open_loop.unwrap();
+    let recorded = Recording::read(&rec).unwrap();
+    let first_update =
+        recorded.commands.iter().map(|c| c.1).find(|c| c.answers_seq > 1000 && c.torque_demand_nm != 1.0);
+    assert_eq!(code, 1, "{text}");
+    assert_eq!(o.first_divergent_tick, first_update.map(|c| c.answers_seq), "{text}");
+    assert!(o.outside > 0 && o.max_abs_diff_nm > 0.0 && xml.contains("<failure"), "{text}");
+}
