@@ -45,6 +45,8 @@ pub struct ExperimentSpec {
     pub controller_cmd: Option<String>,
     /// A fault scenario the plant injects in every run (`plant run --faults`).
     pub faults: Option<PathBuf>,
+    /// Record each run (`recording.mcap` in its folder).
+    pub record: bool,
 }
 
 /// One run of an experiment: `step` is a frequency step (to Hz, at s).
@@ -62,6 +64,7 @@ fn point(
     (run.freq_hz, run.amplitude_mm, run.lockstep) = (freq_hz, spec.amplitude_mm, !spec.realtime);
     (run.config, run.faults.faults) = (spec.config.clone(), spec.faults.clone());
     (run.step_to_hz, run.step_at_s) = (step.map(|s| s.0), step.map(|s| s.1));
+    run.record = spec.record.then(|| spec.dir.join(tag).join(crate::scenario::RECORDING));
     let s = session::run(&run.prepare()?.launch)?;
     if !s.accounting.accounted {
         bail!("run {} does not account for every sample", s.dir);

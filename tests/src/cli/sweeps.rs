@@ -129,6 +129,9 @@ pub struct ExperimentArgs {
     /// "Injected faults"); the search's in-process model has none.
     #[arg(long, global = true)]
     pub faults: Option<PathBuf>,
+    /// Record each run at full rate: `recording.mcap` in its folder (as `hil run --record`).
+    #[arg(long, global = true)]
+    pub record: bool,
 }
 
 /// The experiments.

@@ -30,6 +30,7 @@ pub fn main(a: &ExperimentArgs) -> Result<()> {
         config: a.config.clone(),
         controller_cmd: a.controller_cmd.clone(),
         faults: a.faults.clone(),
+        record: a.record,
     };
     let how = if a.realtime { format!("real time, {}", a.wait) } else { "lock-step".to_string() };
     let json = match &a.which {
