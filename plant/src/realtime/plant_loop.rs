@@ -90,7 +90,7 @@ impl<'a> PlantLoop<'a> {
         let tick_log = TickLog::new(cfg.ticks.filter(|_| cfg.tick_log));
         let (tap, recording) = match &cfg.record {
             Some(r) => {
-                let (tap, recording) = Recording::start(r, &cfg.namespace.to_string(), dt)?;
+                let (tap, recording) = Recording::start(r, &cfg.namespace.to_string(), dt, cfg.lockstep)?;
                 (Some(tap), Some(recording))
             }
             None => (None, None),

@@ -1,9 +1,10 @@
 //! The run's recording (`plant run --record F.mcap`): every sample sent, every command received
 //! and the loop's events, at the loop's full rate, in MCAP ([`bridge::record`] names its
 //! channels and schemas). The loop hands each entry to a preallocated bounded queue
-//! ([`Tap::push`]: a copy, no allocation, lock or I/O; a full queue counts the entry lost); a
-//! thread of its own writes the file, closing a chunk every [`FLUSH_EVERY`] so that the file is
-//! readable up to there if the process is killed.
+//! ([`Tap::push`]: a copy, no allocation, lock or I/O in real time, where a full queue counts
+//! the entry lost; in lock-step a full queue is waited for); a thread of its own writes the
+//! file, closing a chunk every [`FLUSH_EVERY`] so that the file is readable up to there if the
+//! process is killed.
 
 use std::collections::BTreeMap;
 use std::io::BufWriter;
@@ -62,6 +63,9 @@ enum Entry {
 /// The loop's end of the queue.
 pub(super) struct Tap {
     tx: SyncSender<Entry>,
+    /// Lock-step: a full queue is waited for (the loop keeps no time, so nothing need be lost);
+    /// in real time it is never waited for, and what it cannot take is counted lost.
+    wait_when_full: bool,
     /// The tick period, s (an event's simulated time is its tick's start).
     dt: f64,
     /// Entries the full queue could not take.
@@ -71,9 +75,8 @@ pub(super) struct Tap {
 impl Tap {
     #[inline]
     fn push(&mut self, e: Entry) {
-        if self.tx.try_send(e).is_err() {
-            self.lost += 1;
-        }
+        let taken = if self.wait_when_full { self.tx.send(e).is_ok() } else { self.tx.try_send(e).is_ok() };
+        self.lost += u64::from(!taken);
     }
 
     /// A sample sent.
@@ -113,8 +116,9 @@ pub struct RecordError {
 
 impl Recording {
     /// Creates the file (its schemas, channels, metadata and attachments written) and starts
-    /// the writer, for the services of namespace `ns`; the loop gets the [`Tap`].
-    pub fn start(cfg: &RecordConfig, ns: &str, dt: f64) -> Result<(Tap, Self), RecordError> {
+    /// the writer, for the services of namespace `ns`; the loop gets the [`Tap`] (which waits
+    /// for a full queue when `lockstep`).
+    pub fn start(cfg: &RecordConfig, ns: &str, dt: f64, lockstep: bool) -> Result<(Tap, Self), RecordError> {
         let fail = |message: String| RecordError { path: cfg.path.display().to_string(), message };
         let mut file = open(cfg, ns).map_err(|e| fail(e.to_string()))?;
         let (tx, rx) = sync_channel(QUEUE);
@@ -124,7 +128,7 @@ impl Recording {
             .name("recorder".into())
             .spawn(move || write(&mut file, &rx, &last_rx))
             .map_err(|e| fail(e.to_string()))?;
-        Ok((Tap { tx, dt, lost: 0 }, Self { last, writer, path }))
+        Ok((Tap { tx, wait_when_full: lockstep, dt, lost: 0 }, Self { last, writer, path }))
     }
 
     /// Ends the recording: the loop's tap closed, the queue drained, `summary_json` attached,
@@ -158,7 +162,7 @@ fn open(cfg: &RecordConfig, ns: &str) -> Result<File, Box<dyn std::error::Error>
     }
     let out = BufWriter::new(std::fs::File::create(&cfg.path)?);
     let options = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
+        .compression(Some(mcap::Compression::Lz4))
         .chunk_size(Some(4 << 20))
         .profile("")
         .library(concat!("resonant-eha-plant ", env!("CARGO_PKG_VERSION")));
