@@ -135,21 +135,9 @@ fn await_answer(end: &PlantEnd, seq: u64, timeout: Duration) -> Result<Command> 
 
 /// A sample's part that lock-step determines (its wall-clock stamps left out), as bytes.
 fn sample_key(s: &SensorSample) -> Vec<u8> {
-    let c = &s.channels;
-    let values = [
-        s.sim_time_s,
-        c.load_cell_force_n,
-        c.p1_pa,
-        c.p2_pa,
-        c.resolver_angle_rad,
-        c.test_machine_position_m,
-        c.cylinder_extension_m,
-        c.motor_speed_rad_per_s,
-        c.motor_current_a,
-        s.applied_torque_nm,
-    ];
+    let values = std::iter::once(s.sim_time_s).chain(s.channels.as_array()).chain([s.applied_torque_nm]);
     let mut out = s.seq.to_le_bytes().to_vec();
-    values.iter().for_each(|v| out.extend(v.to_le_bytes()));
+    values.for_each(|v| out.extend(v.to_le_bytes()));
     out.extend(s.flags.to_le_bytes());
     out
 }

@@ -147,19 +147,8 @@ fn write_csv(path: &std::path::Path, r: &Recording, (from_s, to_s): (Option<f64>
     for s in
         r.samples.iter().filter(|s| from_s.is_none_or(|f| s.sim_time_s >= f) && to_s.is_none_or(|t| s.sim_time_s <= t))
     {
-        let c = &s.channels;
-        let ch = [
-            c.load_cell_force_n,
-            c.p1_pa,
-            c.p2_pa,
-            c.resolver_angle_rad,
-            c.test_machine_position_m,
-            c.cylinder_extension_m,
-            c.motor_speed_rad_per_s,
-            c.motor_current_a,
-        ];
         let _ = write!(text, "{},{},{},{}", s.seq, s.tick_time_ns, s.send_time_ns, s.sim_time_s);
-        for v in ch {
+        for v in s.channels.as_array() {
             let _ = write!(text, ",{v}");
         }
         let _ = write!(text, ",{},{},{}", s.applied_torque_nm, s.flags, s.round_trip_ns);

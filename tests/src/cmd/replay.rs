@@ -44,54 +44,8 @@ pub fn main(a: &ReplayArgs) -> Result<()> {
     let mut spec = RunSpec { out: Some(out.clone()), json: None, viz: VizSink::None, record: None, ..spec };
     spec.namespace = Some(bridge::Namespace::new(&format!("hil-replay-{}", std::process::id()))?);
     let report = match a.mode {
-        ReplayMode::OpenLoop => {
-            if let Some(flags) = &a.controller_flags {
-                spec.controller = controller_over(&spec.controller, flags)?;
-            }
-            if a.controller_cmd.is_some() {
-                spec.controller_cmd.clone_from(&a.controller_cmd);
-            }
-            let launch = spec.prepare()?.launch;
-            let r = replay::open_loop(&rec, &launch, a.tolerance_nm, Duration::from_secs_f64(a.timeout_s))?;
-            println!(
-                "open loop: {} samples, {} answers compared, {} outside ±{} N·m ({:.3e}); first divergent tick {}; largest difference {:.3e} N·m at tick {}",
-                r.samples,
-                r.compared,
-                r.outside,
-                r.tolerance_nm,
-                r.share_outside,
-                r.first_divergent_tick.map_or("none".into(), |t| t.to_string()),
-                r.max_abs_diff_nm,
-                r.max_at_tick.map_or("-".into(), |t| t.to_string())
-            );
-            ReplayReport {
-                recording: a.recording.display().to_string(),
-                mode: "open-loop".into(),
-                passed: r.outside == 0,
-                open_loop: Some(r),
-                resim: None,
-            }
-        }
-        ReplayMode::Resim => {
-            let r = resim(&rec, spec, &out)?;
-            println!(
-                "resim: samples {} (sha256 {} / {}), commands {} (sha256 {} / {})",
-                r.sensor_first_divergent.map_or("identical".into(), |t| format!("diverge at {t}")),
-                &r.sensor_sha256[0][..16],
-                &r.sensor_sha256[1][..16],
-                r.command_first_divergent.map_or("identical".into(), |t| format!("diverge at {t}")),
-                &r.command_sha256[0][..16],
-                &r.command_sha256[1][..16]
-            );
-            let passed = r.sensor_first_divergent.is_none() && r.command_first_divergent.is_none();
-            ReplayReport {
-                recording: a.recording.display().to_string(),
-                mode: "resim".into(),
-                passed,
-                open_loop: None,
-                resim: Some(r),
-            }
-        }
+        ReplayMode::OpenLoop => open_loop(a, &rec, spec)?,
+        ReplayMode::Resim => resim(a, &rec, spec, &out)?,
     };
     bridge::files::write_json(&out.join("replay.json"), &report)?;
     if let Some(p) = &a.json {
@@ -108,6 +62,52 @@ pub fn main(a: &ReplayArgs) -> Result<()> {
         bail!("the replayed streams diverge from the recording's; see {}", out.join("replay.json").display());
     }
     Ok(())
+}
+
+/// The open-loop replay against our controller (the recorded flags, `--controller-flags` over
+/// them) or `--controller-cmd`.
+fn open_loop(a: &ReplayArgs, rec: &Recording, mut spec: RunSpec) -> Result<ReplayReport> {
+    // The replay is the plant, in this domain: the controller joins it here.
+    (spec.transport, spec.relay_endpoint) = (crate::spec::LoopTransport::Local, None);
+    if let Some(flags) = &a.controller_flags {
+        spec.controller = controller_over(&spec.controller, flags)?;
+    }
+    if a.controller_cmd.is_some() {
+        spec.controller_cmd.clone_from(&a.controller_cmd);
+    }
+    let launch = spec.prepare()?.launch;
+    let r = replay::open_loop(rec, &launch, a.tolerance_nm, Duration::from_secs_f64(a.timeout_s))?;
+    println!(
+        "open loop: {} samples, {} answers compared, {} outside ±{} N·m ({:.3e}); first divergent tick {}; largest difference {:.3e} N·m at tick {}",
+        r.samples,
+        r.compared,
+        r.outside,
+        r.tolerance_nm,
+        r.share_outside,
+        r.first_divergent_tick.map_or("none".into(), |t| t.to_string()),
+        r.max_abs_diff_nm,
+        r.max_at_tick.map_or("-".into(), |t| t.to_string())
+    );
+    let recording = a.recording.display().to_string();
+    Ok(ReplayReport { recording, mode: "open-loop".into(), passed: r.outside == 0, open_loop: Some(r), resim: None })
+}
+
+/// The resimulation, printed.
+fn resim(a: &ReplayArgs, rec: &Recording, spec: RunSpec, out: &Path) -> Result<ReplayReport> {
+    let r = rerun(rec, spec, out)?;
+    let said = |first: Option<u64>| first.map_or("identical".into(), |t| format!("diverge at {t}"));
+    println!(
+        "resim: samples {} (sha256 {} / {}), commands {} (sha256 {} / {})",
+        said(r.sensor_first_divergent),
+        &r.sensor_sha256[0][..16],
+        &r.sensor_sha256[1][..16],
+        said(r.command_first_divergent),
+        &r.command_sha256[0][..16],
+        &r.command_sha256[1][..16]
+    );
+    let passed = r.sensor_first_divergent.is_none() && r.command_first_divergent.is_none();
+    let recording = a.recording.display().to_string();
+    Ok(ReplayReport { recording, mode: "resim".into(), passed, open_loop: None, resim: Some(r) })
 }
 
 /// The recording's run spec (`hil run --record` attaches it).
@@ -149,7 +149,7 @@ fn controller_over(recorded: &controller::cli::ModeArgs, flags: &str) -> Result<
 
 /// Re-runs a lock-step recording from its spec, its files restored from the attachments, and
 /// compares the streams.
-fn resim(rec: &Recording, mut spec: RunSpec, out: &Path) -> Result<ResimReport> {
+fn rerun(rec: &Recording, mut spec: RunSpec, out: &Path) -> Result<ResimReport> {
     if !spec.lockstep {
         return Err(bad_input(anyhow!("--mode resim re-runs a lock-step recording; this one ran in real time")));
     }
