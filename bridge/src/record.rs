@@ -147,6 +147,10 @@ pub enum EventKind {
         /// Slots skipped.
         skipped: u64,
     },
+    /// An injected input stall began: from this tick no sample reaches the controller.
+    InputStallStarted,
+    /// The input stall ended: this tick's sample is the first the controller sees again.
+    InputStallEnded,
     /// A timeline change took effect.
     TimelineChange {
         /// Its place in the timeline file, from 1.

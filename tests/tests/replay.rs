@@ -70,3 +70,40 @@ fn a_recording_replays_as_recorded_and_another_gain_diverges_at_the_first_update
     assert_eq!(o.first_divergent_tick, first_update.map(|c| c.answers_seq), "{text}");
     assert!(o.outside > 0 && o.max_abs_diff_nm > 0.0 && xml.contains("<failure"), "{text}");
 }
+
+#[test]
+fn a_recording_with_faults_and_a_timeline_resimulates_from_its_own_attachments() {
+    let dir = scratch("replay-files");
+    let (faults, timeline, rec) = (dir.join("stall.toml"), dir.join("step.toml"), dir.join("rec.mcap"));
+    std::fs::write(&faults, "seed = 3\n[[stall]]\nat_s = 0.3\nduration_s = 0.2\n").unwrap();
+    std::fs::write(&timeline, "[[change]]\nat_s = 0.5\nfreq_hz = 18.0\n").unwrap();
+    let (code, text) = hil(&[
+        "run",
+        "--lockstep",
+        "--duration-s",
+        "1",
+        "--viz",
+        "none",
+        "--out",
+        dir.join("run").to_str().unwrap(),
+        "--faults",
+        faults.to_str().unwrap(),
+        "--timeline",
+        timeline.to_str().unwrap(),
+        "--record",
+        rec.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{text}");
+    // The files are gone: the recording must carry what the re-run needs.
+    std::fs::remove_file(&faults).unwrap();
+    std::fs::remove_file(&timeline).unwrap();
+    let r = Recording::read(&rec).unwrap();
+    let kinds: Vec<String> =
+        r.events.iter().map(|e| serde_json::to_value(&e.kind).unwrap()["event"].to_string()).collect();
+    for kind in ["input_stall_started", "input_stall_ended", "timeline_change"] {
+        assert!(kinds.iter().any(|k| k.contains(kind)), "{kind} not in {kinds:?}");
+    }
+    let (code, text) =
+        hil(&["replay", rec.to_str().unwrap(), "--mode", "resim", "--out", dir.join("resim").to_str().unwrap()]);
+    assert!(code == 0 && text.contains("samples identical") && text.contains("commands identical"), "{text}");
+}
