@@ -191,14 +191,16 @@ def run(spec, *, hil=None, out=None, controller_cmd=None):
         return RunResult(json.loads((pathlib.Path(tmp) / "summary.json").read_text()))
 
 
-def test(scenario, *, hil=None, out=None, controller_cmd=None, realtime=False):
+def test(scenario, *, hil=None, out=None, controller_cmd=None, realtime=False, record=False):
     """`hil test SCENARIO`: its ScenarioResult (a failed check is a result, not an exception;
-    `assert_passed()` raises). A bad scenario raises BenchError with the bench's line."""
-    report = test_all([scenario], hil=hil, out=out, controller_cmd=controller_cmd, realtime=realtime)
+    `assert_passed()` raises). A bad scenario raises BenchError with the bench's line. With
+    `record`, its run is recorded (`recording.mcap` in its folder, `result.dir`)."""
+    report = test_all([scenario], hil=hil, out=out, controller_cmd=controller_cmd, realtime=realtime, record=record)
     return report.scenarios[0]
 
 
-def test_all(scenarios, *, hil=None, out=None, controller_cmd=None, realtime=False, pattern=None, junit=None):
+def test_all(scenarios, *, hil=None, out=None, controller_cmd=None, realtime=False, pattern=None, junit=None,
+             record=False):
     """`hil test PATH...` (files, folders or dicts): the whole TestReport."""
     with tempfile.TemporaryDirectory(prefix="hil-bench-") as tmp:
         paths = [_as_file(s, tmp, f"scenario-{i}") for i, s in enumerate(scenarios)]
@@ -209,6 +211,8 @@ def test_all(scenarios, *, hil=None, out=None, controller_cmd=None, realtime=Fal
                 args += [flag, str(value)]
         if realtime:
             args.append("--realtime")
+        if record:
+            args.append("--record")
         result = _call(args, hil)
         if not report_path.is_file():
             lines = [line for line in result.stderr.splitlines() if line.strip()]

@@ -18,6 +18,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::session::{ControllerSpec, Launch, RelayLink};
 
+mod file;
+
+pub use file::{MAX_SPEC_BYTES, over, resolve};
+
 /// What carries a run's loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "kebab-case")]
@@ -349,73 +353,11 @@ fn relay_endpoint(s: &str) -> Result<String, String> {
     }
 }
 
-/// The largest spec file read, bytes.
-pub const MAX_SPEC_BYTES: u64 = 1 << 20;
-
-/// The spec `hil run` runs: the flags' spec, or with `--spec F` the file's keys over the
-/// flags' defaults and the flags given (`explicit`: their clap ids) over both. The result is
-/// checked as the flags are (it goes through the same parser), so a file's value out of its
-/// range is refused as a flag's would be, and a key the spec does not have is named.
-pub fn resolve(flags: &RunSpec, file: Option<&Path>, explicit: &[String]) -> Result<RunSpec> {
-    let Some(path) = file else { return Ok(flags.clone()) };
-    let text = bridge::files::read_capped(path, MAX_SPEC_BYTES).map_err(bad_input)?;
-    let origin = path.display().to_string();
-    let table: toml::Table = plant::config_file::parse(&text, &origin).map_err(bad_input)?;
-    over(flags, table, explicit, &origin)
-}
-
-/// `table`'s keys over `base` (as [`resolve`] lays a file over the flags), checked as the flags
-/// are; a bad key or value is bad input naming `origin` and the key.
-pub fn over(base: &RunSpec, table: toml::Table, explicit: &[String], origin: &str) -> Result<RunSpec> {
-    let given = serde_json::to_value(base)?;
-    let mut merged = given.clone();
-    overlay(&mut merged, serde_json::to_value(&table)?);
-    for id in explicit {
-        take_key(&mut merged, &given, id);
-    }
-    let spec: RunSpec = serde_path_to_error::deserialize(merged).map_err(|e| {
-        let at = e.path().to_string();
-        bad_input(anyhow::anyhow!("{origin}: `{at}`: {}", e.inner()))
-    })?;
-    spec.checked().map_err(|e| bad_input(anyhow::anyhow!("{origin}: {e:#}")))
-}
-
 /// A spec parsed from flags alone, for [`resolve`]'s check.
 #[derive(clap::Parser)]
 struct Checked {
     #[command(flatten)]
     spec: RunSpec,
-}
-
-/// `top`'s keys set to `over`'s, table by table.
-fn overlay(top: &mut serde_json::Value, over: serde_json::Value) {
-    match (top, over) {
-        (serde_json::Value::Object(t), serde_json::Value::Object(o)) => {
-            for (k, v) in o {
-                match t.get_mut(&k) {
-                    Some(slot) if slot.is_object() && v.is_object() => overlay(slot, v),
-                    _ => {
-                        t.insert(k, v);
-                    }
-                }
-            }
-        }
-        (t, o) => *t = o,
-    }
-}
-
-/// Sets key `id` wherever `from` has it (in a section or at the top) to `from`'s value.
-fn take_key(to: &mut serde_json::Value, from: &serde_json::Value, id: &str) {
-    let (Some(to), Some(from)) = (to.as_object_mut(), from.as_object()) else { return };
-    if let Some(v) = from.get(id).filter(|v| !v.is_object()) {
-        to.insert(id.to_string(), v.clone());
-        return;
-    }
-    for (k, section) in from.iter().filter(|(_, v)| v.is_object()) {
-        if let Some(slot) = to.get_mut(k) {
-            take_key(slot, section, id);
-        }
-    }
 }
 
 #[cfg(test)]
