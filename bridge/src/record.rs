@@ -151,6 +151,10 @@ pub enum EventKind {
     InputStallStarted,
     /// The input stall ended: this tick's sample is the first the controller sees again.
     InputStallEnded,
+    /// The controller's process is gone (dead, or cleaned away): found by the plant's watchdog
+    /// while the controller was silent, within a fraction of a second of its death. A new
+    /// controller's first answer is the next `safe_state_left`.
+    ControllerGone,
     /// A timeline change took effect.
     TimelineChange {
         /// Its place in the timeline file, from 1.

@@ -174,3 +174,26 @@ print(n, "whole" if footer else f"cut {error}")
     let (code, text) = hil(&["inspect", mcap.to_str().unwrap()]);
     assert!(code == 1 && text.contains("TRUNCATED") && text.contains("no gap"), "{text}");
 }
+
+#[test]
+fn a_controller_killed_mid_run_is_an_event_of_the_recording_and_its_successor_takes_over() {
+    let dir = scratch("record-kill-event");
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/controller-killed.toml");
+    let (code, text) = hil(&["test", scenario.to_str().unwrap(), "--record", "--out", dir.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}");
+    let json = dir.join("inspect.json");
+    let mcap = dir.join("01-controller-killed").join(hil::scenario::RECORDING);
+    let (code, text) = hil(&["inspect", mcap.to_str().unwrap(), "--json", json.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}");
+    let i: hil::cmd::inspect::InspectReport = bridge::files::read_json(&json).unwrap();
+    assert_eq!((i.events.get("controller_gone"), i.channels[0].gap_count), (Some(&1), 0), "{text}");
+    // The death is found while the plant holds the safe torque, and the new controller's first
+    // answer ends it (a burst of misses in real time may add safe states of its own).
+    let r = hil::recording::Recording::read(&mcap).unwrap();
+    let kinds: Vec<bridge::record::EventKind> = r.events.iter().map(|e| e.kind.clone()).collect();
+    let gone = kinds.iter().position(|k| *k == bridge::record::EventKind::ControllerGone).unwrap();
+    let entered = kinds[..gone].iter().rposition(|k| *k == bridge::record::EventKind::SafeStateEntered);
+    let left = kinds[..gone].iter().rposition(|k| *k == bridge::record::EventKind::SafeStateLeft);
+    assert!(entered > left, "the death was found outside the safe state: {kinds:?}");
+    assert!(kinds[gone..].contains(&bridge::record::EventKind::SafeStateLeft), "{kinds:?}");
+}

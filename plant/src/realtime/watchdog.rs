@@ -16,6 +16,8 @@ pub(super) struct WatchdogFlags {
     pub in_outage: AtomicBool,
     pub outage_started_tick: AtomicU64,
     pub done: AtomicBool,
+    /// Dead or gone controllers found so far (the loop's recording reads it).
+    pub deaths: AtomicU64,
 }
 
 /// The running watchdog.
@@ -66,6 +68,7 @@ fn watch(ns: &Namespace, flags: &WatchdogFlags, period_ns: u64, lockstep: bool) 
             last_check = Instant::now();
             reported_gone = controller_gone(ns);
             deaths += u64::from(reported_gone);
+            flags.deaths.store(deaths, Ordering::Relaxed);
         }
         if !in_outage {
             reported_gone = false;

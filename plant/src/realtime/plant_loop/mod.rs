@@ -62,6 +62,8 @@ pub(super) struct PlantLoop<'a> {
     recording: Option<Recording>,
     /// Whether the last tick held the safe torque (for the recording's events).
     was_safe: bool,
+    /// The dead controllers the watchdog had found at the last tick (for the same).
+    deaths_seen: u64,
 }
 
 impl<'a> PlantLoop<'a> {
@@ -130,6 +132,7 @@ impl<'a> PlantLoop<'a> {
             transport,
             recording,
             was_safe: false,
+            deaths_seen: 0,
         }))
     }
 
@@ -253,6 +256,13 @@ impl<'a> PlantLoop<'a> {
         if safe != self.was_safe {
             self.was_safe = safe;
             self.note(if safe { Event::SafeStateEntered } else { Event::SafeStateLeft });
+        }
+        if self.intake.tap.is_some() {
+            let deaths = self.watchdog.flags.deaths.load(Ordering::Relaxed);
+            if deaths > self.deaths_seen {
+                self.deaths_seen = deaths;
+                self.note(Event::ControllerGone);
+            }
         }
         applied
     }
