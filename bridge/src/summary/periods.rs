@@ -36,17 +36,19 @@ pub struct PeriodRecord {
     pub rejected_commands: u64,
     /// Ticks outside the model's envelope.
     pub envelope_ticks: u64,
+    /// Ticks the period held (fewer than its length in ticks where the plant's process stalled).
+    pub ticks: u64,
 }
 
 /// Columns of `periods.csv`.
-const COLUMNS: usize = 13;
+const COLUMNS: usize = 14;
 
 impl PeriodRecord {
     /// The file's name in a run folder.
     pub const FILE: &'static str = "periods.csv";
     /// Its header line: the field names, in order.
     pub const HEADER: &'static str = "end_s,freq_hz,force_fundamental_n,force_rms_n,torque_mean_nm,torque_amplitude_nm,\
-        amplitude_mm,torque_rms_nm,torque_peak_nm,safe_ticks,missed_ticks,rejected_commands,envelope_ticks";
+        amplitude_mm,torque_rms_nm,torque_peak_nm,safe_ticks,missed_ticks,rejected_commands,envelope_ticks,ticks";
     /// The largest file read, bytes (the plant logs at most 2^20 periods of under 400 bytes).
     pub const MAX_BYTES: u64 = 400 << 20;
 
@@ -65,6 +67,7 @@ impl PeriodRecord {
             self.missed_ticks as f64,
             self.rejected_commands as f64,
             self.envelope_ticks as f64,
+            self.ticks as f64,
         ]
     }
 
@@ -126,6 +129,7 @@ impl PeriodRecord {
             missed_ticks: count(v[10])?,
             rejected_commands: count(v[11])?,
             envelope_ticks: count(v[12])?,
+            ticks: count(v[13])?,
         })
     }
 }
@@ -152,6 +156,7 @@ mod tests {
             missed_ticks: 4,
             rejected_commands: 1,
             envelope_ticks: 0,
+            ticks: 500,
         };
         PeriodRecord::write_csv(&path, &[r, r]).unwrap();
         assert_eq!(PeriodRecord::read_csv(&path).unwrap(), vec![r, r]);

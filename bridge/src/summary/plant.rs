@@ -357,6 +357,11 @@ pub struct PlantSummary {
     /// The tick period, ns (real time only).
     #[serde(default)]
     pub period_ns: Option<u64>,
+    /// The first 4096 stalls of the plant's process (real time): the tick after each, and the
+    /// tick slots it skipped (tick k was due at `first_tick_ns + (k + the slots skipped before
+    /// it)·period_ns`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stall_log: Vec<[u64; 2]>,
     /// Notes on the set-up (pinning, priorities, fall-backs).
     pub notes: Vec<String>,
     /// Why the run failed, when it did (the counts are those until then).

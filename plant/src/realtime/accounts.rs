@@ -7,6 +7,8 @@ use bridge::sequence::SequenceTracker;
 
 /// Per-sample times kept for the answers, by sequence number modulo this.
 pub(super) const RING: usize = 4096;
+/// Stalls logged with their ticks (the rest are counted only).
+pub(super) const STALL_LOG: usize = 4096;
 
 /// The loop's accounting, all preallocated.
 pub(super) struct Accounts {
@@ -28,6 +30,8 @@ pub(super) struct Accounts {
     /// Stalls of the plant's own process, and the tick slots they skipped.
     pub stalls: u64,
     pub stalled_ticks: u64,
+    /// The first [`STALL_LOG`] stalls: the tick after each, and the slots it skipped.
+    pub stall_log: Vec<[u64; 2]>,
     pub outages: u64,
     pub broken_ticks: u64,
     pub longest_outage_ticks: u64,
@@ -105,6 +109,7 @@ impl Accounts {
             envelope_ticks: 0,
             stalls: 0,
             stalled_ticks: 0,
+            stall_log: Vec::with_capacity(STALL_LOG),
             outages: 0,
             broken_ticks: 0,
             longest_outage_ticks: 0,

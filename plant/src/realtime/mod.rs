@@ -269,6 +269,7 @@ fn summary(
         recording: None,
         first_tick_ns: None,
         period_ns: None,
+        stall_log: Vec::new(),
         notes,
         error: None,
     }

@@ -97,6 +97,7 @@ impl PeriodAccumulator {
             missed_ticks: tally.missed - self.tally.missed,
             rejected_commands: tally.rejected - self.tally.rejected,
             envelope_ticks: tally.envelope - self.tally.envelope,
+            ticks: self.ticks,
         }
     }
 }

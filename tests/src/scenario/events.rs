@@ -128,13 +128,30 @@ pub struct Applied {
 
 impl Applied {
     /// The events' simulated times: the tick due when each was applied, from the plant's
-    /// schedule (tick 0 due at `first_tick_ns`, a tick every `period_ns`).
-    pub fn place(&mut self, first_tick_ns: u64, period_ns: u64) {
+    /// schedule (tick 0 due at `first_tick_ns`, a tick every `period_ns`, the slots its stalls
+    /// skipped, `stall_log`, not simulated).
+    pub fn place(&mut self, first_tick_ns: u64, period_ns: u64, stall_log: &[[u64; 2]]) {
         for (e, ns) in self.taken.iter_mut().zip(&self.applied_ns) {
-            let ticks = ns.saturating_sub(first_tick_ns) / period_ns.max(1);
-            e.sim_time_s = (ticks * period_ns) as f64 * 1e-9;
+            let slot = ns.saturating_sub(first_tick_ns) / period_ns.max(1);
+            e.sim_time_s = (tick_of_slot(slot, stall_log) * period_ns) as f64 * 1e-9;
         }
     }
+}
+
+/// The tick due at schedule slot `slot`: each stall (the tick after it, the slots it skipped)
+/// moved the ticks after it on by its slots; a slot inside a stall is the tick after it.
+fn tick_of_slot(slot: u64, stall_log: &[[u64; 2]]) -> u64 {
+    let mut skipped = 0;
+    for &[tick, slots] in stall_log {
+        if tick + skipped > slot {
+            break;
+        }
+        if tick + skipped + slots > slot {
+            return tick;
+        }
+        skipped += slots;
+    }
+    slot - skipped
 }
 
 /// Applies `events` to the run, in order; `launch` is the run's (a new controller runs in a
@@ -192,5 +209,19 @@ fn wait_for_first_tick(log: &Path, timeout: Duration) -> Result<Instant> {
 fn sleep_until(t: Instant) {
     if let Some(d) = t.checked_duration_since(Instant::now()) {
         std::thread::sleep(d);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_slot_maps_to_its_tick_past_the_stalls_before_it() {
+        // A stall before tick 10 skipped 5 slots, one before tick 20 skipped 3.
+        let log = [[10, 5], [20, 3]];
+        let ticks: Vec<u64> = [0, 9, 10, 14, 15, 24, 25, 27, 28, 40].iter().map(|&s| tick_of_slot(s, &log)).collect();
+        assert_eq!(ticks, [0, 9, 10, 10, 10, 19, 20, 20, 20, 32]);
+        assert_eq!(tick_of_slot(7, &[]), 7);
     }
 }

@@ -82,9 +82,9 @@ impl Evidence<'_> {
         self.spring_n_per_m * p.amplitude_mm * 1e-3
     }
 
-    /// A period's ticks.
+    /// A period's ticks, as the plant ran them (a stall of its process skips some).
     fn ticks(&self, p: &PeriodRecord) -> f64 {
-        (self.rate_hz / p.freq_hz).round()
+        p.ticks as f64
     }
 
     /// 20·log10(k·X / |F₁|) over periods, their squares summed.

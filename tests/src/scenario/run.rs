@@ -116,7 +116,7 @@ impl Scenario {
         let mut applied = events::apply(&self.events, &mut running, &launch)?;
         let mut summary = if applied.replaced { running.finish_replaced()? } else { running.finish()? };
         if let (Some(t0), Some(period)) = (summary.plant.first_tick_ns, summary.plant.period_ns) {
-            applied.place(t0, period);
+            applied.place(t0, period, &summary.plant.stall_log);
         }
         result.events = applied.taken;
         summary.spec = Some(spec.clone());

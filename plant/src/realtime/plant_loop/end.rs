@@ -96,6 +96,7 @@ impl PlantLoop<'_> {
         if !cfg.lockstep {
             // The schedule moved on by every stall's skipped slots.
             summary.first_tick_ns = Some(schedule.t0 - accounts.stalled_ticks * schedule.period);
+            summary.stall_log.clone_from(&accounts.stall_log);
             summary.period_ns = Some(schedule.period);
         }
         if let (Some(recording), Some(tap)) = (self.recording.take(), self.intake.tap.take()) {

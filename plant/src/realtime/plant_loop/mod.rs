@@ -176,6 +176,9 @@ impl<'a> PlantLoop<'a> {
             let accounts = &mut self.intake.books.accounts;
             accounts.stalls += 1;
             accounts.stalled_ticks += skipped;
+            if accounts.stall_log.len() < accounts.stall_log.capacity() {
+                accounts.stall_log.push([self.k, skipped]);
+            }
             accounts.carry_flags |= sensor_flags::STALLED;
             self.note(Event::Stall(skipped));
         }
