@@ -27,6 +27,9 @@ pub mod recording;
 pub mod reference;
 pub mod replay;
 pub mod scenario;
+
+/// A scenario, as `hil::Scenario::load(path)?.run()?.assert_passed()` spells it in a user's tests.
+pub use scenario::Scenario;
 pub mod session;
 pub mod spec;
 pub mod stress;

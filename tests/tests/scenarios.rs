@@ -11,7 +11,8 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::*;
-use hil::scenario::{Scenario, TestReport};
+use hil::Scenario;
+use hil::scenario::TestReport;
 
 fn suite() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")

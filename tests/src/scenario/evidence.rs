@@ -11,7 +11,7 @@ use anyhow::Result;
 use bridge::summary::PeriodRecord;
 
 use super::measure::Evidence;
-use super::report::CheckResult;
+use super::report::{CheckResult, esc};
 
 const WIDTH: f64 = 900.0;
 const PANEL: f64 = 180.0;
@@ -154,8 +154,4 @@ fn ticks(t0: f64, t1: f64) -> Vec<f64> {
 
 fn num(v: f64) -> String {
     format!("{v:.3}")
-}
-
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }

@@ -201,8 +201,8 @@ fn suite(x: &mut String, s: &ScenarioResult) {
     x.push_str("  </testsuite>\n");
 }
 
-/// Text escaped for XML attributes and content.
-fn esc(s: &str) -> String {
+/// Text escaped for XML attributes and content (the JUnit report's, the evidence's SVG).
+pub(super) fn esc(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for ch in s.chars() {
         match ch {
