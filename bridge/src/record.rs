@@ -175,6 +175,22 @@ pub enum EventKind {
         /// The command's number.
         seq: u64,
     },
+    /// An injected fault dropped a command that came on time (its `seq`).
+    CommandDropped {
+        /// The command's number.
+        seq: u64,
+    },
+    /// A fault scenario's section came into its window (`start_s`): `command`, or
+    /// `sensors.<channel>`.
+    FaultStarted {
+        /// The section.
+        fault: String,
+    },
+    /// The section's window closed (`stop_s`).
+    FaultEnded {
+        /// The section.
+        fault: String,
+    },
     /// The last tick was done.
     RunEnded,
 }

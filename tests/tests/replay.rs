@@ -75,7 +75,10 @@ fn a_recording_replays_as_recorded_and_another_gain_diverges_at_the_first_update
 fn a_recording_with_faults_and_a_timeline_resimulates_from_its_own_attachments() {
     let dir = scratch("replay-files");
     let (faults, timeline, rec) = (dir.join("stall.toml"), dir.join("step.toml"), dir.join("rec.mcap"));
-    std::fs::write(&faults, "seed = 3\n[[stall]]\nat_s = 0.3\nduration_s = 0.2\n").unwrap();
+    let scenario = "seed = 3\n[[stall]]\nat_s = 0.3\nduration_s = 0.2\n\
+        [command]\ndrop = 0.05\nstart_s = 0.6\nstop_s = 0.8\n\
+        [sensors.load_cell_force_n]\nnoise = 1.0\nstart_s = 0.1\n";
+    std::fs::write(&faults, scenario).unwrap();
     std::fs::write(&timeline, "[[change]]\nat_s = 0.5\nfreq_hz = 18.0\n").unwrap();
     let (code, text) = hil(&[
         "run",
@@ -103,6 +106,31 @@ fn a_recording_with_faults_and_a_timeline_resimulates_from_its_own_attachments()
     for kind in ["input_stall_started", "input_stall_ended", "timeline_change"] {
         assert!(kinds.iter().any(|k| k.contains(kind)), "{kind} not in {kinds:?}");
     }
+    // Each fault window's opening and closing, at its tick, and every dropped command.
+    let at = |kind: &str, fault: &str| {
+        let found = r.events.iter().find(|e| {
+            let v = serde_json::to_value(&e.kind).unwrap();
+            v["event"] == kind && v["fault"] == fault
+        });
+        found.map(|e| e.tick)
+    };
+    // The command path's window is in the plant's accumulated simulated time: its edge may
+    // fall a tick after 0.6 s.
+    let (opened, closed) = (at("fault_started", "command").unwrap(), at("fault_ended", "command").unwrap());
+    assert!((6000..=6001).contains(&opened) && (8000..=8001).contains(&closed), "{opened} {closed}");
+    let drops: Vec<u64> = r
+        .events
+        .iter()
+        .filter(|e| serde_json::to_value(&e.kind).unwrap()["event"] == "command_dropped")
+        .map(|e| e.tick)
+        .collect();
+    assert!(drops.iter().all(|t| (opened..closed).contains(t)), "{drops:?} outside {opened}..{closed}");
+    assert_eq!(at("fault_started", "sensors.load_cell_force_n"), Some(999), "{kinds:?}");
+    assert_eq!(at("fault_ended", "sensors.load_cell_force_n"), None, "{kinds:?}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run/summary.json")).unwrap()).unwrap();
+    let dropped = summary["plant"]["faults"]["command"]["dropped"].as_u64().unwrap();
+    assert!(dropped > 50 && drops.len() as u64 == dropped, "{} events, {dropped} dropped", drops.len());
     let (code, text) =
         hil(&["replay", rec.to_str().unwrap(), "--mode", "resim", "--out", dir.join("resim").to_str().unwrap()]);
     assert!(code == 0 && text.contains("samples identical") && text.contains("commands identical"), "{text}");

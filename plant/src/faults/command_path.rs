@@ -33,6 +33,8 @@ pub(super) struct CommandPath {
     rng: Random,
     in_burst: bool,
     counts: CommandFaultCounts,
+    /// The number of the last command dropped, until [`CommandPath::take_dropped`].
+    dropped: Option<u64>,
 }
 
 impl CommandPath {
@@ -57,6 +59,7 @@ impl CommandPath {
             rng: Random::new(seed),
             in_burst: false,
             counts,
+            dropped: None,
         }
     }
 
@@ -88,6 +91,7 @@ impl CommandPath {
 
     fn inject(&mut self, k: u64, c: Command, delays: &mut LatencyHistogram) {
         if self.lost() {
+            self.dropped = Some(c.seq);
             return;
         }
         let d = self.draw_delay_ticks();
@@ -168,6 +172,18 @@ impl CommandPath {
             self.counts.empty_ticks += 1;
             None
         }
+    }
+
+    /// Whether simulated time `t` is in the faults' window.
+    #[inline]
+    pub fn window_open(&self, t: f64) -> bool {
+        self.window.contains(t)
+    }
+
+    /// The number of the command dropped since the last call, if one was.
+    #[inline]
+    pub fn take_dropped(&mut self) -> Option<u64> {
+        self.dropped.take()
     }
 
     /// The counts, with what is still in flight.

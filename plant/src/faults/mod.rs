@@ -184,6 +184,22 @@ impl Faults {
         self.withheld
     }
 
+    /// Which faults are in their window: bit 0 the command path's at simulated time
+    /// `t_command`, bit 1 + i channel `Channels::NAMES[i]`'s at `t_sensors` (the times the loop
+    /// applies them at). [`fault_name`] names a bit.
+    #[inline]
+    pub fn windows_open(&self, t_command: f64, t_sensors: f64) -> u32 {
+        let command = self.command.as_ref().is_some_and(|c| c.window_open(t_command));
+        let sensors = self.sensors.as_ref().map_or(0, |s| s.windows_open(t_sensors));
+        u32::from(command) | sensors << 1
+    }
+
+    /// The number of the command the path dropped since the last call, if it dropped one.
+    #[inline]
+    pub fn take_dropped(&mut self) -> Option<u64> {
+        self.command.as_mut().and_then(CommandPath::take_dropped)
+    }
+
     /// What was injected.
     pub fn summary(&self) -> FaultSummary {
         FaultSummary {
@@ -194,6 +210,15 @@ impl Faults {
             sensors: self.sensors.as_ref().map(SensorPath::counts).unwrap_or_default(),
             samples_withheld: self.withheld,
         }
+    }
+}
+
+/// The scenario section of bit `bit` of [`Faults::windows_open`]: `command` or
+/// `sensors.<channel>`.
+pub fn fault_name(bit: u32) -> String {
+    match bit.checked_sub(1) {
+        None => "command".to_string(),
+        Some(i) => format!("sensors.{}", Channels::NAMES.get(i as usize).copied().unwrap_or("?")),
     }
 }
 

@@ -123,6 +123,13 @@ impl SensorPath {
         Self { channels, rng: Random::new(seed) }
     }
 
+    /// The channels whose faults are in their window at simulated time `t`: bit i for
+    /// `Channels::NAMES[i]`.
+    #[inline]
+    pub fn windows_open(&self, t: f64) -> u32 {
+        self.channels.iter().filter(|c| c.window.contains(t)).fold(0, |m, c| m | 1 << c.index)
+    }
+
     /// The readings of a sample at simulated time `t`, with the faults applied.
     #[inline]
     pub fn apply(&mut self, channels: &Channels, t: f64) -> Channels {

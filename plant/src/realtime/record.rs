@@ -50,6 +50,9 @@ pub(super) enum Event {
     CommandRejected(u64),
     CommandDuplicate(u64),
     CommandLate(u64),
+    CommandDropped(u64),
+    FaultStarted(u32),
+    FaultEnded(u32),
     RunEnded,
 }
 
@@ -268,6 +271,9 @@ fn kind(e: Event) -> EventKind {
         Event::CommandRejected(seq) => EventKind::CommandRejected { seq },
         Event::CommandDuplicate(seq) => EventKind::CommandDuplicate { seq },
         Event::CommandLate(seq) => EventKind::CommandLate { seq },
+        Event::CommandDropped(seq) => EventKind::CommandDropped { seq },
+        Event::FaultStarted(bit) => EventKind::FaultStarted { fault: crate::faults::fault_name(bit) },
+        Event::FaultEnded(bit) => EventKind::FaultEnded { fault: crate::faults::fault_name(bit) },
         Event::RunEnded => EventKind::RunEnded,
     }
 }

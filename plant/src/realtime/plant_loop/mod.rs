@@ -50,6 +50,10 @@ pub(super) struct PlantLoop<'a> {
     faults: Option<Faults>,
     /// Whether the last sample was withheld from the controller (an injected input stall).
     withheld_last: bool,
+    /// The simulated time the command path was last passed at.
+    command_t: f64,
+    /// The fault windows open at the last tick ([`Faults::windows_open`]).
+    fault_windows: u32,
     dt: f64,
     /// The next tick.
     k: u64,
@@ -125,6 +129,8 @@ impl<'a> PlantLoop<'a> {
             watchdog,
             faults: cfg.faults.clone(),
             withheld_last: false,
+            command_t: 0.0,
+            fault_windows: 0,
             dt,
             k: 0,
             loop_start_ns: clock::now_ns(),
@@ -213,6 +219,7 @@ impl<'a> PlantLoop<'a> {
         let due = k > 0;
         self.intake.books.refused = false;
         let mut applied = Applied { demand_nm: 0.0, flags: 0, round_trip_ns: 0 };
+        let mut dropped = None;
         let (hold, accounts, watch) = (&mut self.hold, &mut self.intake.books.accounts, &self.watchdog.flags);
         if due {
             let arriving = self.intake.books.pending.take();
@@ -241,12 +248,13 @@ impl<'a> PlantLoop<'a> {
             // What reaches the drive: the command that came, or what the injected path lets out.
             let (delivered, missing) = match &mut self.faults {
                 Some(f) => {
-                    let t = self.plant.time_s();
-                    (f.command(k, arriving, t, &mut accounts.histograms.injected_delay), f.missing())
+                    self.command_t = self.plant.time_s();
+                    (f.command(k, arriving, self.command_t, &mut accounts.histograms.injected_delay), f.missing())
                 }
                 None => (arriving, Missing::Hold),
             };
             hold.deliver(delivered.map(|c| c.torque_demand_nm), missing);
+            dropped = self.faults.as_mut().and_then(Faults::take_dropped);
         }
         let missed = applied.flags & sensor_flags::COMMAND_MISSING != 0;
         self.tick_log.set(k, due, (!missed).then_some(applied.round_trip_ns));
@@ -256,6 +264,9 @@ impl<'a> PlantLoop<'a> {
             accounts.safe_ticks += 1;
         }
         applied.demand_nm = demand_nm;
+        if let Some(seq) = dropped {
+            self.note(Event::CommandDropped(seq));
+        }
         if safe != self.was_safe {
             self.was_safe = safe;
             self.note(if safe { Event::SafeStateEntered } else { Event::SafeStateLeft });
@@ -268,6 +279,18 @@ impl<'a> PlantLoop<'a> {
             }
         }
         applied
+    }
+
+    /// A fault window's opening or closing, for the recording.
+    #[inline]
+    fn note_fault_windows(&mut self, open: u32) {
+        let mut changed = open ^ self.fault_windows;
+        self.fault_windows = open;
+        while changed != 0 {
+            let bit = changed.trailing_zeros();
+            changed &= changed - 1;
+            self.note(if open & (1 << bit) != 0 { Event::FaultStarted(bit) } else { Event::FaultEnded(bit) });
+        }
     }
 
     /// An event of tick k, for the recording.
@@ -290,13 +313,18 @@ impl<'a> PlantLoop<'a> {
     ) -> Result<(), RunError> {
         let k = self.k;
         // The readings are ready before t_k; only the stamps and the flags wait for it.
-        let (channels, withheld) = match &mut self.faults {
-            Some(f) => (f.sensors(&out.channels, out.sim_time_s), f.withhold(out.sim_time_s)),
-            None => (out.channels, false),
+        let (channels, withheld, windows) = match &mut self.faults {
+            Some(f) => (
+                f.sensors(&out.channels, out.sim_time_s),
+                f.withhold(out.sim_time_s),
+                f.windows_open(self.command_t, out.sim_time_s),
+            ),
+            None => (out.channels, false, 0),
         };
         if withheld != self.withheld_last {
             self.note(if withheld { Event::InputStallStarted } else { Event::InputStallEnded });
         }
+        self.note_fault_windows(windows);
         self.withheld_last = withheld;
         if !self.cfg.lockstep && wake < t_k {
             wake = self.intake.wait(None, t_k, k, false)?;
