@@ -180,6 +180,10 @@ pub enum EventKind {
         /// The command's number.
         seq: u64,
     },
+    /// `--record-windows-s`: from this tick, samples and commands are not recorded.
+    RecordingPaused,
+    /// From this tick they are recorded again.
+    RecordingResumed,
     /// A fault scenario's section came into its window (`start_s`): `command`, or
     /// `sensors.<channel>`.
     FaultStarted {

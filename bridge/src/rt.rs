@@ -78,6 +78,31 @@ fn pin(cpu: usize) -> Result<(), RtError> {
     check("CPU affinity", rc.into())
 }
 
+/// Makes the calling thread a helper of the loop's process that keeps off the loop's core: normal
+/// scheduling (a thread inherits SCHED_FIFO from the one that made it) and, when the process is
+/// pinned to `loop_cpu` (threads inherit the pin), every other online CPU, so that the helper
+/// runs beside the loop when a core is free. Returns one note per step.
+pub fn helper_thread(loop_cpu: Option<usize>) -> Vec<String> {
+    let mut notes = Vec::new();
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: a valid sched_param for the calling thread (pid 0).
+    let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_OTHER, &param) };
+    notes.push(check("SCHED_OTHER", rc.into()).map_or_else(|e| e.note(), |()| "normal scheduling".into()));
+    // SAFETY: sysconf takes a name only.
+    let online = usize::try_from(unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) }).unwrap_or(1);
+    let width = 8 * std::mem::size_of::<libc::cpu_set_t>();
+    let Some(cpu) = loop_cpu.filter(|_| online > 1) else { return notes };
+    // SAFETY: `set` is a zeroed cpu_set_t and every CPU set is below its width.
+    let rc = unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        (0..online.min(width)).filter(|&c| c != cpu).for_each(|c| libc::CPU_SET(c, &mut set));
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
+    };
+    let done = format!("on every CPU but {cpu}");
+    notes.push(check("CPU affinity", rc.into()).map_or_else(|e| e.note(), |()| done));
+    notes
+}
+
 /// How an observer (viz) shares the CPU with the loop (`--priority` of viz, `--viz-priority` of hil).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
@@ -153,4 +178,30 @@ pub fn request_slice(slice_ns: u64) -> Result<(), RtError> {
     // calling thread; flags 0.
     let rc = unsafe { libc::syscall(libc::SYS_sched_setattr, 0, &attr as *const SchedAttr, 0) };
     check("time slice", rc)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_helper_thread_of_a_pinned_process_runs_on_the_other_cpus() {
+        let affinity = std::thread::spawn(|| {
+            let notes = super::helper_thread(Some(0));
+            // SAFETY: `set` is a zeroed cpu_set_t the kernel fills for the calling thread.
+            let set = unsafe {
+                let mut set: libc::cpu_set_t = std::mem::zeroed();
+                libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set);
+                set
+            };
+            // SAFETY: CPU_ISSET reads the set within its width.
+            let on: Vec<usize> = (0..64).filter(|&c| unsafe { libc::CPU_ISSET(c, &set) }).collect();
+            (notes, on)
+        })
+        .join();
+        let Ok((notes, on)) = affinity else { panic!("the thread panicked") };
+        assert_eq!(notes[0], "normal scheduling");
+        // SAFETY: sysconf takes a name only.
+        if unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) } > 1 {
+            assert!(!on.contains(&0) && !on.is_empty(), "{on:?} {notes:?}");
+        }
+    }
 }

@@ -100,6 +100,13 @@ pub struct RunArgs {
     #[arg(long, requires = "record", value_name = "FILE")]
     #[serde(default)]
     pub record_attach: Vec<PathBuf>,
+    /// With --record: record the samples and commands of every other window of this many
+    /// seconds of the run's ticks only, from the second window (the events all): the windows
+    /// `hil stress --record` compares to measure what recording costs the loop. Each pause and
+    /// resumption is an event.
+    #[arg(long, requires = "record", value_parser = duration_s, value_name = "S")]
+    #[serde(default)]
+    pub record_windows_s: Option<f64>,
     #[command(flatten)]
     #[serde(flatten)]
     #[allow(missing_docs)]
@@ -223,7 +230,9 @@ impl RunArgs {
             ("amplitude_mm", self.amplitude_mm.to_string()),
         ];
         let metadata = metadata.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
-        Ok(Some(RecordConfig { path: path.clone(), metadata, attachments }))
+        let window_ticks = self.record_windows_s.map(|w| ((w * self.rate_hz).round() as u64).max(1));
+        let loop_cpu = self.loop_args.cpu;
+        Ok(Some(RecordConfig { path: path.clone(), metadata, attachments, window_ticks, loop_cpu }))
     }
 }
 
@@ -379,6 +388,7 @@ mod tests {
             stop_outside_envelope: true,
             record: Some("a run.mcap".into()),
             record_attach: vec!["spec.toml".into(), "notes a.txt".into()],
+            record_windows_s: Some(2.5),
             faults: FaultArgs {
                 faults: Some("f.toml".into()),
                 fault_delay_ms: Some(1.5),

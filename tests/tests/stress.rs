@@ -5,6 +5,7 @@
 mod common;
 
 use common::*;
+use hil::recording::Recording;
 
 #[test]
 fn a_short_stress_run_produces_its_table_with_baselines() {
@@ -64,7 +65,7 @@ fn viz_windows_alternate_in_one_run_and_every_tick_lands_in_one_arm() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
-    assert!(stdout.contains("attached / detached") && stdout.contains("noise floor"), "{stdout}");
+    assert!(stdout.contains("on / off") && stdout.contains("noise floor"), "{stdout}");
     let r = json(&dir.join("stress.json"));
     let v = &r["viz_effect"][0];
     assert_eq!(v["rate_hz"], 1000.0, "{v}");
@@ -102,12 +103,52 @@ fn viz_windows_alternate_in_one_run_and_every_tick_lands_in_one_arm() {
 }
 
 #[test]
+fn record_windows_alternate_in_one_run_and_the_file_holds_the_recorded_ones_only() {
+    let dir = scratch("stress-record");
+    let out = std::process::Command::new(bin("hil"))
+        .args(["stress", "--rates", "1000", "--duration-s", "0.3", "--record", "--windows", "4"])
+        .args(["--window-s", "2", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("recorded in 2 windows") && stdout.contains("noise floor"), "{stdout}");
+    let r = json(&dir.join("stress.json"));
+    let v = &r["record_effect"][0];
+    assert_eq!((v["windows_off"].as_u64(), v["windows_on"].as_u64()), (Some(2), Some(2)), "{v}");
+    let (off, on) = (v["off"]["cycles"].as_u64().unwrap(), v["on"]["cycles"].as_u64().unwrap());
+    assert!(off > 0 && off <= 2 * 1000 && on > 0 && on <= 2 * 1000, "{v}");
+    // The plant's windows are ticks 0-1999 (paused), 2000-3999 (recorded), and so on.
+    let plant = json(&dir.join("bridge-1000-record-windows").join("plant.json"));
+    let stalled = plant["stalled_ticks"].as_u64().unwrap();
+    let rec = Recording::read(&dir.join("record-windows-1000.mcap")).unwrap();
+    let recorded = |k: u64| (k / 2000) % 2 == 1;
+    assert!(rec.samples.iter().all(|s| recorded(s.seq)), "a sample of a paused window was recorded");
+    assert_eq!(v["recorded_samples"].as_u64(), Some(rec.samples.len() as u64), "{v}");
+    assert!(rec.samples.len() as u64 + stalled >= 4000, "{} samples, {stalled} skipped", rec.samples.len());
+    assert!(v["recording_paused"].as_u64().unwrap() + stalled >= 4000, "{v}");
+    assert_eq!(v["recording_lost"].as_u64(), Some(0), "{v}");
+    let switches: Vec<(String, u64)> = rec
+        .events
+        .iter()
+        .filter_map(|e| {
+            let kind = serde_json::to_value(&e.kind).unwrap()["event"].as_str().unwrap().to_string();
+            kind.starts_with("recording_").then_some((kind, e.tick))
+        })
+        .collect();
+    let expected = [("recording_paused", 0), ("recording_resumed", 2000), ("recording_paused", 4000)];
+    let expected: Vec<(String, u64)> = expected.iter().map(|(k, t)| (k.to_string(), *t)).collect();
+    assert_eq!(switches[..3], expected[..], "{switches:?}");
+}
+
+#[test]
 fn stress_refuses_bad_flags() {
     for args in [
         &["stress", "--rates", "5"][..],
         &["stress", "--load", "gpu"][..],
         &["stress", "--wait", "nap"][..],
         &["stress", "--viz", "--viz-windows", "2"][..],
+        &["stress", "--record", "--window-s", "1"][..],
         &["stress", "--viz", "--viz-priority", "high"][..],
         &["stress", "--bogus"][..],
         &["run", "--mode", "psychic"][..],

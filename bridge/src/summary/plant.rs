@@ -222,6 +222,10 @@ pub struct RecordingSummary {
     pub events: u64,
     /// Entries the recorder's full queue could not take (0 in a complete recording).
     pub lost: u64,
+    /// Samples and commands not recorded on purpose: the paused windows of
+    /// `--record-windows-s` (0 without).
+    #[serde(default)]
+    pub paused: u64,
     /// Why the file is not complete, if it is not.
     pub error: Option<String>,
 }

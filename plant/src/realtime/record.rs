@@ -34,6 +34,11 @@ pub struct RecordConfig {
     /// What is attached: the run's arguments, parameters, timeline, faults, spec (name, media
     /// type, bytes).
     pub attachments: Vec<(String, String, Vec<u8>)>,
+    /// `--record-windows-s` in ticks: the samples and commands of every other window of this
+    /// many ticks are not recorded, the first window's first.
+    pub window_ticks: Option<u64>,
+    /// The CPU the loop is pinned to: the writer keeps off it ([`bridge::rt::helper_thread`]).
+    pub loop_cpu: Option<usize>,
 }
 
 /// An event as the loop hands it over: plain data, no allocation.
@@ -51,6 +56,8 @@ pub(super) enum Event {
     CommandDuplicate(u64),
     CommandLate(u64),
     CommandDropped(u64),
+    RecordingPaused,
+    RecordingResumed,
     FaultStarted(u32),
     FaultEnded(u32),
     RunEnded,
@@ -76,6 +83,12 @@ pub(super) struct Tap {
     dt: f64,
     /// Entries the full queue could not take.
     pub lost: u64,
+    /// [`RecordConfig::window_ticks`].
+    window_ticks: Option<u64>,
+    /// Whether samples and commands are not recorded now (a paused window).
+    paused: bool,
+    /// Samples and commands not recorded in paused windows.
+    pub paused_entries: u64,
 }
 
 impl Tap {
@@ -88,13 +101,33 @@ impl Tap {
     /// A sample sent.
     #[inline]
     pub fn sample(&mut self, s: &SensorSample) {
-        self.push(Entry::Sample(*s));
+        if self.paused {
+            self.paused_entries += 1;
+        } else {
+            self.push(Entry::Sample(*s));
+        }
     }
 
     /// A command received at `at_ns`.
     #[inline]
     pub fn command(&mut self, c: &Command, at_ns: u64) {
-        self.push(Entry::Command(*c, at_ns));
+        if self.paused {
+            self.paused_entries += 1;
+        } else {
+            self.push(Entry::Command(*c, at_ns));
+        }
+    }
+
+    /// At tick k, before its sample: with windows, pauses or resumes at a window's first tick
+    /// and records that as an event.
+    #[inline]
+    pub fn window(&mut self, k: u64) {
+        let Some(w) = self.window_ticks.filter(|w| k.is_multiple_of(*w)) else { return };
+        let pause = (k / w).is_multiple_of(2);
+        if pause != self.paused {
+            self.paused = pause;
+            self.event(if pause { Event::RecordingPaused } else { Event::RecordingResumed }, k);
+        }
     }
 
     /// An event at tick `tick`, now.
@@ -129,12 +162,26 @@ impl Recording {
         let mut file = open(cfg, ns).map_err(|e| fail(e.to_string()))?;
         let (tx, rx) = sync_channel(QUEUE);
         let (last, last_rx) = sync_channel(1);
-        let path = cfg.path.clone();
+        let (path, loop_cpu) = (cfg.path.clone(), cfg.loop_cpu);
         let writer = std::thread::Builder::new()
             .name("recorder".into())
-            .spawn(move || write(&mut file, &rx, &last_rx))
+            .spawn(move || {
+                for note in bridge::rt::helper_thread(loop_cpu) {
+                    println!("recorder: {note}");
+                }
+                write(&mut file, &rx, &last_rx)
+            })
             .map_err(|e| fail(e.to_string()))?;
-        Ok((Tap { tx, wait_when_full: lockstep, dt, lost: 0 }, Self { last, writer, path }))
+        let tap = Tap {
+            tx,
+            wait_when_full: lockstep,
+            dt,
+            lost: 0,
+            window_ticks: cfg.window_ticks,
+            paused: false,
+            paused_entries: 0,
+        };
+        Ok((tap, Self { last, writer, path }))
     }
 
     /// Ends the recording: the loop's tap closed, the queue drained, `summary_json` attached,
@@ -142,7 +189,7 @@ impl Recording {
     pub fn finish(self, tap: Tap, summary_json: String) -> RecordingSummary {
         let Recording { last, writer, path } = self;
         let _ = last.try_send(summary_json);
-        let lost = tap.lost;
+        let (lost, paused) = (tap.lost, tap.paused_entries);
         drop(tap);
         let mut summary = match writer.join() {
             Ok(Ok(s)) => s,
@@ -151,7 +198,7 @@ impl Recording {
                 RecordingSummary { error: Some("the writer thread panicked".into()), ..RecordingSummary::default() }
             }
         };
-        (summary.path, summary.lost) = (path.display().to_string(), lost);
+        (summary.path, summary.lost, summary.paused) = (path.display().to_string(), lost, paused);
         summary
     }
 }
@@ -272,6 +319,8 @@ fn kind(e: Event) -> EventKind {
         Event::CommandDuplicate(seq) => EventKind::CommandDuplicate { seq },
         Event::CommandLate(seq) => EventKind::CommandLate { seq },
         Event::CommandDropped(seq) => EventKind::CommandDropped { seq },
+        Event::RecordingPaused => EventKind::RecordingPaused,
+        Event::RecordingResumed => EventKind::RecordingResumed,
         Event::FaultStarted(bit) => EventKind::FaultStarted { fault: crate::faults::fault_name(bit) },
         Event::FaultEnded(bit) => EventKind::FaultEnded { fault: crate::faults::fault_name(bit) },
         Event::RunEnded => EventKind::RunEnded,

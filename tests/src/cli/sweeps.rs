@@ -52,12 +52,17 @@ pub struct StressArgs {
     /// detached in alternating windows, compared window against window.
     #[arg(long)]
     pub viz: bool,
-    /// --viz: windows of that run, 4 to 1000 (half of them with viz attached; the noise floor
-    /// compares the detached ones in two halves).
-    #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u64).range(4..=1000))]
+    /// Also show what recording costs: per rate, one run recorded (`--record`) in every other
+    /// window and not in the others, compared window against window.
+    #[arg(long)]
+    pub record: bool,
+    /// --viz, --record: windows of that run, 4 to 1000 (half of them with viz attached, or
+    /// recorded; the noise floor compares the others in two halves).
+    #[arg(long = "windows", visible_alias = "viz-windows", default_value_t = 12,
+          value_parser = clap::value_parser!(u64).range(4..=1000))]
     pub viz_windows: u64,
-    /// --viz: length of a window, s (at least 2 s).
-    #[arg(long, default_value_t = 5.0, value_parser = positive)]
+    /// --viz, --record: length of a window, s (at least 2 s).
+    #[arg(long = "window-s", visible_alias = "viz-window-s", default_value_t = 5.0, value_parser = positive)]
     pub viz_window_s: f64,
     /// Where the bridge's processes and viz run (the baselines are not pinned).
     #[command(flatten)]

@@ -9,7 +9,7 @@ use crate::stress::{self, StressSpec, VIZ_SETTLE_S};
 /// Runs it.
 pub fn main(a: &StressArgs) -> Result<()> {
     if a.viz_window_s < 2.0 * VIZ_SETTLE_S {
-        let m = format!("--viz-window-s must be at least {} s, got {}", 2.0 * VIZ_SETTLE_S, a.viz_window_s);
+        let m = format!("--window-s must be at least {} s, got {}", 2.0 * VIZ_SETTLE_S, a.viz_window_s);
         return Err(bad_input(anyhow::anyhow!(m)));
     }
     let spec = StressSpec {
@@ -21,6 +21,7 @@ pub fn main(a: &StressArgs) -> Result<()> {
         baseline: a.baseline,
         load_cpu: a.load == Load::Cpu,
         with_viz: a.viz,
+        with_record: a.record,
         viz_windows: a.viz_windows as usize,
         viz_window_s: a.viz_window_s,
         viz_priority: a.placement.viz_priority,

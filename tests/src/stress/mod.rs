@@ -5,9 +5,11 @@
 //! - [`trials`]: one trial of each loop (the bridge, the baselines), the load, their medians.
 //! - [`statistics`]: quantiles, ratios and bootstrap intervals over tick-log windows.
 //! - [`viz_windows`]: what viz costs the loop, in one run with viz attached and detached.
+//! - [`record_windows`]: what recording costs it, in one run recorded in every other window.
 //! - [`report`]: the table it prints.
 
 pub mod baseline;
+mod record_windows;
 mod report;
 mod statistics;
 mod trials;
@@ -25,7 +27,9 @@ use trials::{Load, back_to_back, baseline, bridge_run, machine, median};
 
 use crate::cli::Transport;
 
+pub use record_windows::{RecordEffect, measure_record_effect};
 pub use report::print;
+pub use statistics::WindowedEffect;
 pub use viz_windows::{VIZ_SETTLE_S, VizEffect, measure_viz_effect};
 
 /// What `hil stress` runs.
@@ -48,7 +52,10 @@ pub struct StressSpec {
     /// Also measure what viz costs the loop: one long run per rate with viz attached and
     /// detached in alternating windows ([`measure_viz_effect`]).
     pub with_viz: bool,
-    /// Windows of that run (half with viz attached).
+    /// Also measure what recording (`--record`) costs the loop: one long run per rate recorded
+    /// in every other window ([`measure_record_effect`]).
+    pub with_record: bool,
+    /// Windows of those runs (half with viz attached, or recorded).
     pub viz_windows: usize,
     /// Length of a window, s.
     pub viz_window_s: f64,
@@ -136,6 +143,8 @@ pub struct StressReport {
     pub ratios: Vec<Ratios>,
     /// viz attached against detached, where measured.
     pub viz_effect: Vec<VizEffect>,
+    /// Recording against not, where measured.
+    pub record_effect: Vec<RecordEffect>,
     /// Lock-step across the processes (10 kHz model step), steps/s (median of the trials).
     pub lockstep_steps_per_s: Option<f64>,
     /// With `--baseline`: the lock-step ceiling, a bare iceoryx2 back-to-back ping-pong of the
@@ -189,7 +198,7 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
     std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
     let mut rows = Vec::new();
     let mut ratios = Vec::new();
-    let mut viz_effect = Vec::new();
+    let (mut viz_effect, mut record_effect) = (Vec::new(), Vec::new());
     for &rate in &spec.rates {
         let tag = format!("{rate}").replace('.', "_");
         let _load = if spec.load_cpu {
@@ -223,6 +232,9 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
         if spec.with_viz {
             viz_effect.push(measure_viz_effect(rate, spec)?);
         }
+        if spec.with_record {
+            record_effect.push(measure_record_effect(rate, spec)?);
+        }
         if spec.baseline {
             let (iox, raw) = (median(&ioxs), median(&raws));
             let r = |a: u64, b: u64| if b > 0 { a as f64 / b as f64 } else { f64::NAN };
@@ -252,6 +264,7 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
         rows,
         ratios,
         viz_effect,
+        record_effect,
         lockstep_steps_per_s: lockstep,
         lockstep_ceiling_per_s: ceiling,
         lockstep_over_ceiling: lockstep.zip(ceiling).map(|(l, c)| l / c),

@@ -63,6 +63,9 @@ pub fn print(r: &StressReport) {
     for v in &r.viz_effect {
         print_viz_effect(v);
     }
+    for v in &r.record_effect {
+        print_record_effect(v);
+    }
     match (r.lockstep_steps_per_s, r.lockstep_ceiling_per_s) {
         (Some(s), Some(c)) => println!(
             "lock-step across the processes: {s:.0} steps/s, {:.0} % of a bare iceoryx2 back-to-back ping-pong of the same payloads ({c:.0} round trips/s)",
@@ -73,17 +76,37 @@ pub fn print(r: &StressReport) {
     }
 }
 
-/// One rate's viz windows: both arms, their ratios and the noise floor.
+/// One rate's viz windows.
 fn print_viz_effect(v: &super::VizEffect) {
-    let us = |ns: u64| ns as f64 * 1e-3;
-    let (off, on) = (&v.off, &v.on);
+    let w = &v.windows;
     println!(
         "{:>8} Hz, one run, viz ({}) attached in {} windows of {} s and detached in {} (first {VIZ_SETTLE_S} s after each switch not counted):",
-        v.rate_hz, v.viz_priority, v.windows_on, v.window_s, v.windows_off
+        v.rate_hz, v.viz_priority, w.windows_on, w.window_s, w.windows_off
     );
-    for row in [off, on] {
+    let tail = format!("viz received {} samples, lost {}", v.viz_samples_received, v.viz_samples_lost);
+    print_windows(w, &tail);
+}
+
+/// One rate's recorded windows.
+fn print_record_effect(v: &super::RecordEffect) {
+    let w = &v.windows;
+    println!(
+        "{:>8} Hz, one run, recorded in {} windows of {} s and not in {} (first {VIZ_SETTLE_S} s after each switch not counted):",
+        v.rate_hz, w.windows_on, w.window_s, w.windows_off
+    );
+    let tail = format!(
+        "recorded {} samples and {} commands, lost {}",
+        v.recorded_samples, v.recorded_commands, v.recording_lost
+    );
+    print_windows(w, &tail);
+}
+
+/// Both arms, their ratios and the noise floor, then `tail`.
+fn print_windows(w: &super::WindowedEffect, tail: &str) {
+    let us = |ns: u64| ns as f64 * 1e-3;
+    for row in [&w.off, &w.on] {
         println!(
-            "           {:<8} {:>8} ticks {:>6} misses ({:.2e}), round trip p50 {:.2} µs, p99 {:.2} µs, p99.9 {:.2} µs",
+            "           {:<10} {:>8} ticks {:>6} misses ({:.2e}), round trip p50 {:.2} µs, p99 {:.2} µs, p99.9 {:.2} µs",
             row.transport,
             row.cycles,
             row.misses,
@@ -94,16 +117,14 @@ fn print_viz_effect(v: &super::VizEffect) {
         );
     }
     println!(
-        "           attached / detached: miss rate x{:.2} (90 % interval {:.2}-{:.2}), p99 x{:.2} ({:.2}-{:.2}); noise floor (detached / detached): x{:.2}, x{:.2}; viz received {} samples, lost {}",
-        v.miss_rate_ratio,
-        v.miss_rate_ratio_ci90[0],
-        v.miss_rate_ratio_ci90[1],
-        v.p99_ratio,
-        v.p99_ratio_ci90[0],
-        v.p99_ratio_ci90[1],
-        v.noise_floor_miss_rate_ratio,
-        v.noise_floor_p99_ratio,
-        v.viz_samples_received,
-        v.viz_samples_lost
+        "           on / off: miss rate x{:.2} (90 % interval {:.2}-{:.2}), p99 x{:.2} ({:.2}-{:.2}); noise floor (off / off): x{:.2}, x{:.2}; {tail}",
+        w.miss_rate_ratio,
+        w.miss_rate_ratio_ci90[0],
+        w.miss_rate_ratio_ci90[1],
+        w.p99_ratio,
+        w.p99_ratio_ci90[0],
+        w.p99_ratio_ci90[1],
+        w.noise_floor_miss_rate_ratio,
+        w.noise_floor_p99_ratio,
     );
 }

@@ -1,7 +1,8 @@
-//! The statistics of `hil stress --viz`: a tick log sorted into windows, pooled miss rates,
-//! quantiles, ratios of two arms and their bootstrap intervals.
+//! The statistics of `hil stress --viz` and `--record`: a tick log sorted into windows, pooled
+//! miss rates, quantiles, ratios of two arms and their bootstrap intervals, the noise floor.
 
 use bridge::latency::Percentiles;
+use serde::Serialize;
 
 use super::StressRow;
 
@@ -82,8 +83,63 @@ pub(super) fn bootstrap(a: &Windows, b: &Windows, iterations: usize) -> ([f64; 2
     (interval(miss), interval(p99))
 }
 
+/// An observer attached against detached, in one run: the run's windows alternate (off, on,
+/// off, ...), and the ticks of the first [`super::VIZ_SETTLE_S`] after each switch are left out
+/// of both. The off windows split into two halves (alternate ones) give the same ratios for two
+/// sets of windows that differ in nothing: the noise floor of the measurement.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct WindowedEffect {
+    /// Windows with it detached.
+    pub windows_off: usize,
+    /// Windows with it attached.
+    pub windows_on: usize,
+    /// Length of a window, s.
+    pub window_s: f64,
+    /// The ticks counted with it detached (from the tick log, which does not know late
+    /// answers: `late` is 0 in both arms).
+    pub off: StressRow,
+    /// The ticks counted with it attached.
+    pub on: StressRow,
+    /// Miss rate attached / detached.
+    pub miss_rate_ratio: f64,
+    /// Its 90 % bootstrap interval (windows resampled).
+    pub miss_rate_ratio_ci90: [f64; 2],
+    /// Round-trip p99 attached / detached.
+    pub p99_ratio: f64,
+    /// Its 90 % bootstrap interval.
+    pub p99_ratio_ci90: [f64; 2],
+    /// Miss rate of one half of the off windows / the other half (detached in both).
+    pub noise_floor_miss_rate_ratio: f64,
+    /// Round-trip p99 of one half of the off windows / the other half.
+    pub noise_floor_p99_ratio: f64,
+}
+
+/// The two arms compared, with the noise floor from two halves of the detached windows; the
+/// arms' rows are named `<what> off` and `<what> on`.
+pub(super) fn compare(rate_hz: f64, what: &str, window_s: f64, off: &Windows, on: &Windows) -> WindowedEffect {
+    let (miss_rate_ratio, p99_ratio) = ratios(on, off);
+    let (miss_ci, p99_ci) = bootstrap(on, off, 400);
+    let halves =
+        |parity: usize| off.iter().enumerate().filter(|(i, _)| i % 2 == parity).map(|(_, w)| w.clone()).collect();
+    let (a, b): (Windows, Windows) = (halves(0), halves(1));
+    let (noise_miss, noise_p99) = ratios(&a, &b);
+    WindowedEffect {
+        windows_off: off.len(),
+        windows_on: on.len(),
+        window_s,
+        off: arm_row(rate_hz, &format!("{what} off"), off),
+        on: arm_row(rate_hz, &format!("{what} on"), on),
+        miss_rate_ratio,
+        miss_rate_ratio_ci90: miss_ci,
+        p99_ratio,
+        p99_ratio_ci90: p99_ci,
+        noise_floor_miss_rate_ratio: noise_miss,
+        noise_floor_p99_ratio: noise_p99,
+    }
+}
+
 /// A table row for one arm.
-pub(super) fn arm_row(rate_hz: f64, what: &str, windows: &Windows) -> StressRow {
+fn arm_row(rate_hz: f64, what: &str, windows: &Windows) -> StressRow {
     let (rate, mut trips) = pooled(&windows.iter().collect::<Vec<_>>());
     let cycles: u64 = windows.iter().map(|w| w.0).sum();
     let misses: u64 = windows.iter().map(|w| w.1).sum();

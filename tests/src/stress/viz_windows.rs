@@ -9,53 +9,29 @@ use anyhow::{Context, Result};
 use bridge::summary::VizSummary;
 use serde::Serialize;
 
-use super::StressRow;
 use super::StressSpec;
-use super::statistics::{Windows, arm_row, bootstrap, ratios, split_ticks};
+use super::statistics::{WindowedEffect, compare, split_ticks};
 use super::trials::bridge_spec;
 use crate::launch::{self, Proc};
 use crate::session;
 
-/// The loop with viz attached against detached, in one run: the run's windows alternate (off,
-/// on, off, ...), and the ticks of the first [`VIZ_SETTLE_S`] after each attach or detach are
-/// left out of both. The off windows split into two halves (alternate ones) give the same
-/// ratios for two sets of windows that differ in nothing: the noise floor of the measurement.
+/// The loop with viz attached against detached, in one run ([`WindowedEffect`]).
 #[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
 pub struct VizEffect {
     /// Tick rate, Hz.
     pub rate_hz: f64,
     /// viz's priority.
     pub viz_priority: String,
-    /// Windows with viz detached.
-    pub windows_off: usize,
-    /// Windows with viz attached.
-    pub windows_on: usize,
-    /// Length of a window, s.
-    pub window_s: f64,
-    /// The ticks counted with viz detached (from the tick log, which does not know late
-    /// answers: `late` is 0 in both arms).
-    pub off: StressRow,
-    /// The ticks counted with viz attached.
-    pub on: StressRow,
-    /// Miss rate attached / detached.
-    pub miss_rate_ratio: f64,
-    /// Its 90 % bootstrap interval (windows resampled).
-    pub miss_rate_ratio_ci90: [f64; 2],
-    /// Round-trip p99 attached / detached.
-    pub p99_ratio: f64,
-    /// Its 90 % bootstrap interval.
-    pub p99_ratio_ci90: [f64; 2],
-    /// Miss rate of one half of the off windows / the other half (no viz in either).
-    pub noise_floor_miss_rate_ratio: f64,
-    /// Round-trip p99 of one half of the off windows / the other half.
-    pub noise_floor_p99_ratio: f64,
+    /// The windows compared.
+    #[serde(flatten)]
+    pub windows: WindowedEffect,
     /// Samples viz received, over its attached windows.
     pub viz_samples_received: u64,
     /// Samples viz lost (fell behind), over its attached windows.
     pub viz_samples_lost: u64,
 }
 
-/// Ticks within this long after viz is attached or detached are not counted.
+/// Ticks within this long after viz (or the recording) is attached or detached are not counted.
 pub const VIZ_SETTLE_S: f64 = 1.0;
 
 /// Runs the loop once with viz attached in every other window, and compares the windows.
@@ -85,17 +61,28 @@ pub fn measure_viz_effect(rate_hz: f64, spec: &StressSpec) -> Result<VizEffect> 
     let (Some(first), Some(period)) = (summary.plant.first_tick_ns, summary.plant.period_ns) else {
         anyhow::bail!("the plant reported no schedule; see {}", summary.dir);
     };
-    let path = run_spec.dir.join(plant::realtime::TICK_LOG);
-    let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
-    let ticks: Vec<u32> = bytes.chunks_exact(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+    let ticks = tick_log(&run_spec.dir)?;
     let (off, on) = split_ticks(&ticks, first, period, &spans);
-    let mut effect = compare(rate_hz, spec, &off, &on);
+    let mut effect = VizEffect {
+        rate_hz,
+        viz_priority: spec.viz_priority.name().to_string(),
+        windows: compare(rate_hz, "viz", spec.viz_window_s, &off, &on),
+        viz_samples_received: 0,
+        viz_samples_lost: 0,
+    };
     for path in &viz_summaries {
         let v: VizSummary = bridge::files::read_json(path)?;
         effect.viz_samples_received += v.samples_received;
         effect.viz_samples_lost = effect.viz_samples_lost.saturating_add(v.samples_lost);
     }
     Ok(effect)
+}
+
+/// The plant's tick log of the run in `dir`.
+pub(super) fn tick_log(dir: &Path) -> Result<Vec<u32>> {
+    let path = dir.join(plant::realtime::TICK_LOG);
+    let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+    Ok(bytes.chunks_exact(4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect())
 }
 
 /// (viz attached, first counted ns, end ns) of each window.
@@ -149,33 +136,6 @@ fn attach(spec: &StressSpec, dir: &Path, namespace: &bridge::Namespace, w: usize
     (v.sink.save, v.summary) = (Some(dir.join(format!("viz-{w}.rrd"))), Some(summary.to_path_buf()));
     v.domain.domain = bridge::service::domain().clone();
     Proc::spawn("viz", &launch::binary("viz")?, &v.to_args()?, &dir.join(format!("viz-{w}.log")))
-}
-
-/// The two arms compared, with the noise floor from two halves of the detached windows.
-fn compare(rate_hz: f64, spec: &StressSpec, off: &Windows, on: &Windows) -> VizEffect {
-    let (miss_rate_ratio, p99_ratio) = ratios(on, off);
-    let (miss_ci, p99_ci) = bootstrap(on, off, 400);
-    let halves =
-        |parity: usize| off.iter().enumerate().filter(|(i, _)| i % 2 == parity).map(|(_, w)| w.clone()).collect();
-    let (a, b): (Windows, Windows) = (halves(0), halves(1));
-    let (noise_miss, noise_p99) = ratios(&a, &b);
-    VizEffect {
-        rate_hz,
-        viz_priority: spec.viz_priority.name().to_string(),
-        windows_off: off.len(),
-        windows_on: on.len(),
-        window_s: spec.viz_window_s,
-        off: arm_row(rate_hz, "viz off", off),
-        on: arm_row(rate_hz, "viz on", on),
-        miss_rate_ratio,
-        miss_rate_ratio_ci90: miss_ci,
-        p99_ratio,
-        p99_ratio_ci90: p99_ci,
-        noise_floor_miss_rate_ratio: noise_miss,
-        noise_floor_p99_ratio: noise_p99,
-        viz_samples_received: 0,
-        viz_samples_lost: 0,
-    }
 }
 
 /// Detaches viz: SIGTERM, and it must exit cleanly (its summary and recording written).

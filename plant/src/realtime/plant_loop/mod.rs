@@ -343,15 +343,18 @@ impl<'a> PlantLoop<'a> {
             flags,
             round_trip_ns,
         };
+        if let Some(tap) = &mut self.intake.tap {
+            if k == 0 {
+                tap.event(Event::RunStarted, 0);
+            }
+            tap.window(k);
+        }
         if !withheld {
             if self.intake.end.publish(&sample)? == 0 {
                 accounts.undelivered += 1;
             }
             self.digest.add(&sample);
             if let Some(tap) = &mut self.intake.tap {
-                if k == 0 {
-                    tap.event(Event::RunStarted, 0);
-                }
                 tap.sample(&sample);
             }
         }
