@@ -12,6 +12,7 @@
 //! - [`margin`]: `hil margin`, one injected fault swept against the controller under test.
 //! - [`scenario`]: `hil test`'s scenario files, their runs and verdicts, JUnit XML.
 //! - [`recording`]: a run's MCAP recording read back (`hil inspect`, `hil replay`).
+//! - [`export`]: a window of a recording as CSV or Parquet (`hil inspect --csv`, `--parquet`).
 //! - [`replay`]: `hil replay`, a recording played back open loop or resimulated.
 //! - [`reference`]: the same plant and controller code in one process, for the lock-step check.
 //! - [`launch`]: the workspace's binaries as child processes.
@@ -21,6 +22,7 @@ pub mod chaos;
 pub mod cli;
 pub mod cmd;
 pub mod experiment;
+pub mod export;
 pub mod launch;
 pub mod margin;
 pub mod recording;

@@ -24,6 +24,30 @@ fn python_with_mcap() -> std::path::PathBuf {
     python
 }
 
+/// pandas, with pyarrow for its Parquet reader, in the test venv.
+fn python_with_pandas() -> std::path::PathBuf {
+    let python = python();
+    let out = Command::new(&python)
+        .args(["-m", "pip", "install", "--quiet", "pandas==2.2.3", "pyarrow==22.0.0"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "pip install pandas: {}", String::from_utf8_lossy(&out.stderr));
+    python
+}
+
+/// Reads `hil inspect`'s Parquet and CSV of one window with pandas, checks that they are the
+/// same table to the bit, and prints its rows, first and last numbers and column types.
+const PANDAS: &str = r#"
+import json, sys
+import pandas as pd
+p = pd.read_parquet(sys.argv[1])
+c = pd.read_csv(sys.argv[2], float_precision="round_trip")
+assert list(p.columns) == list(c.columns), (list(p.columns), list(c.columns))
+pd.testing.assert_frame_equal(p, c, check_dtype=False, check_exact=True)
+print(json.dumps({"rows": len(p), "seq": [int(p.seq.iloc[0]), int(p.seq.iloc[-1])],
+                  "dtypes": {k: str(v) for k, v in p.dtypes.items()}}))
+"#;
+
 /// Reads a recording with `mcap` and `mcap-ros2-support`; each sample and command decoded by
 /// the ROS 2 decoder is compared, field by field and bit for bit, with its bytes read as the
 /// package's ctypes mirror of the Rust types. Prints counts, gaps and attachments.
@@ -108,7 +132,7 @@ fn a_lock_step_recording_holds_every_sample_and_command_bit_exact_for_pythons_re
     let attached: Vec<&str> = v["attachments"].as_array().unwrap().iter().map(|a| a.as_str().unwrap()).collect();
     assert_eq!(attached, ["params.json", "plant-run.json", "plant.json", "spec.toml"], "{v}");
     // hil inspect says the same, and exports a window for pandas.
-    let (json, csv) = (dir.join("inspect.json"), dir.join("window.csv"));
+    let (json, csv, parquet) = (dir.join("inspect.json"), dir.join("window.csv"), dir.join("window.parquet"));
     let (code, text) = hil(&[
         "inspect",
         mcap.to_str().unwrap(),
@@ -116,6 +140,8 @@ fn a_lock_step_recording_holds_every_sample_and_command_bit_exact_for_pythons_re
         json.to_str().unwrap(),
         "--csv",
         csv.to_str().unwrap(),
+        "--parquet",
+        parquet.to_str().unwrap(),
         "--from-s",
         "0.5",
         "--to-s",
@@ -131,6 +157,13 @@ fn a_lock_step_recording_holds_every_sample_and_command_bit_exact_for_pythons_re
     let rows = std::fs::read_to_string(&csv).unwrap();
     let seqs: Vec<&str> = rows.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();
     assert_eq!((seqs.len(), seqs[0], seqs[seqs.len() - 1]), (1000, "5000", "5999"), "{text}");
+    // pandas reads the Parquet as the same table, its numbers unsigned.
+    let out = Command::new(python_with_pandas()).arg("-c").arg(PANDAS).arg(&parquet).arg(&csv).output().unwrap();
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{said}{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(said.trim()).unwrap();
+    assert_eq!((v["rows"].as_u64(), &v["seq"]), (Some(1000), &serde_json::json!([5000, 5999])), "{v}");
+    assert_eq!((v["dtypes"]["seq"].as_str(), v["dtypes"]["sim_time_s"].as_str()), (Some("uint64"), Some("float64")));
 }
 
 #[test]

@@ -50,7 +50,8 @@ pub enum Command {
     #[command(name = TEST)]
     Test(Box<TestArgs>),
     /// What a recording (`--record F.mcap`) holds: its channels and counts, gaps, events,
-    /// attachments; a window of it as CSV with --csv. Exit 1 when it is cut short.
+    /// attachments; a window of it as CSV (--csv) or Parquet (--parquet). Exit 1 when it is cut
+    /// short.
     Inspect(Box<InspectArgs>),
     /// Play a recording back: open loop (its samples fed to the controller under test, its
     /// commands compared with the recorded ones) or resimulated from its spec (the streams
@@ -131,6 +132,7 @@ pub struct TestArgs {
 
 /// `hil inspect`.
 #[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+#[command(group(clap::ArgGroup::new("export").multiple(true)))]
 pub struct InspectArgs {
     /// The recording.
     #[arg(value_name = "FILE.mcap")]
@@ -139,13 +141,17 @@ pub struct InspectArgs {
     #[arg(long)]
     pub json: Option<PathBuf>,
     /// Write the samples (each with the command that answered it) as CSV here.
-    #[arg(long)]
+    #[arg(long, group = "export")]
     pub csv: Option<PathBuf>,
-    /// With --csv: from this simulated time, s.
-    #[arg(long, requires = "csv", value_parser = bridge::cli::time_s)]
+    /// Write the same table as Parquet here (`pandas.read_parquet`).
+    #[arg(long, group = "export", value_name = "FILE.parquet")]
+    #[serde(default)]
+    pub parquet: Option<PathBuf>,
+    /// With --csv or --parquet: from this simulated time, s.
+    #[arg(long, requires = "export", value_parser = bridge::cli::time_s)]
     pub from_s: Option<f64>,
-    /// With --csv: to this simulated time, s.
-    #[arg(long, requires = "csv", value_parser = bridge::cli::time_s)]
+    /// With --csv or --parquet: to this simulated time, s.
+    #[arg(long, requires = "export", value_parser = bridge::cli::time_s)]
     pub to_s: Option<f64>,
 }
 

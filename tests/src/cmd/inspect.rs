@@ -1,9 +1,8 @@
 //! `hil inspect F.mcap`: what a recording holds (its channels and their counts, gaps in the
-//! numbering, the loop's events, the attachments and the spec), and a window of it as CSV for
-//! pandas (one row a sample, with the command that answered it).
+//! numbering, the loop's events, the attachments and the spec), and a window of it as CSV or
+//! Parquet for pandas ([`crate::export`]).
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 
 use anyhow::{Result, bail};
 use bridge::cli::bad_input;
@@ -59,8 +58,12 @@ pub fn main(a: &InspectArgs) -> Result<()> {
         bridge::files::write_json(p, &report)?;
     }
     if let Some(p) = &a.csv {
-        let rows = write_csv(p, &r, (a.from_s, a.to_s))?;
+        let rows = crate::export::write_csv(p, &r, (a.from_s, a.to_s))?;
         println!("  csv: {rows} samples to {}", p.display());
+    }
+    if let Some(p) = &a.parquet {
+        let rows = crate::export::write_parquet(p, &r, (a.from_s, a.to_s))?;
+        println!("  parquet: {rows} samples to {}", p.display());
     }
     if let Some(t) = &report.truncated {
         bail!("{} is truncated: {t}", a.recording.display());
@@ -130,35 +133,4 @@ fn print(r: &InspectReport) {
     if r.foreign > 0 {
         println!("  {} messages not ours or not decoded", r.foreign);
     }
-}
-
-/// The samples between `from_s` and `to_s` (simulated time), each with the command that
-/// answered it, as CSV; returns the rows written.
-fn write_csv(path: &std::path::Path, r: &Recording, (from_s, to_s): (Option<f64>, Option<f64>)) -> Result<usize> {
-    let answers: BTreeMap<u64, &bridge::sample::Command> = r.commands.iter().map(|(_, c)| (c.answers_seq, c)).collect();
-    let mut text = String::from("seq,tick_time_ns,send_time_ns,sim_time_s");
-    for name in bridge::sample::Channels::NAMES {
-        let _ = write!(text, ",{name}");
-    }
-    text.push_str(
-        ",applied_torque_nm,flags,round_trip_ns,command_seq,torque_demand_nm,command_flags,receive_time_ns\n",
-    );
-    let mut rows = 0;
-    for s in
-        r.samples.iter().filter(|s| from_s.is_none_or(|f| s.sim_time_s >= f) && to_s.is_none_or(|t| s.sim_time_s <= t))
-    {
-        let _ = write!(text, "{},{},{},{}", s.seq, s.tick_time_ns, s.send_time_ns, s.sim_time_s);
-        for v in s.channels.as_array() {
-            let _ = write!(text, ",{v}");
-        }
-        let _ = write!(text, ",{},{},{}", s.applied_torque_nm, s.flags, s.round_trip_ns);
-        match answers.get(&s.seq) {
-            Some(a) => writeln!(text, ",{},{},{},{}", a.seq, a.torque_demand_nm, a.flags, a.receive_time_ns),
-            None => writeln!(text, ",,,,"),
-        }
-        .ok();
-        rows += 1;
-    }
-    bridge::files::write_atomic(path, text.as_bytes())?;
-    Ok(rows)
 }
