@@ -190,9 +190,14 @@ pub fn exit(bin: &str, result: anyhow::Result<()>) -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("{bin}: error: {e:#}");
-            ExitCode::from(if e.chain().any(|c| c.is::<BadInput>()) { 2 } else { 1 })
+            ExitCode::from(status(&e))
         }
     }
+}
+
+/// The exit status of an error: 2 for bad input ([`BadInput`] anywhere in its chain), else 1.
+pub fn status(e: &anyhow::Error) -> u8 {
+    if e.chain().any(|c| c.is::<BadInput>()) { 2 } else { 1 }
 }
 
 /// Parses the command line; a mistake in it is one line on stderr and exit status 2 (help and

@@ -36,6 +36,14 @@ pub trait ControlLaw {
     fn name(&self) -> &str {
         "custom"
     }
+
+    /// A plant run begins: its first handshake came (before its first sample). A law that keeps
+    /// state across samples may reset it here.
+    fn run_started(&mut self) {}
+
+    /// The plant run ended: its end-of-run marker came, or the runner stops within a run (a
+    /// signal, the plant found gone).
+    fn run_ended(&mut self) {}
 }
 
 /// The runner's guard around a law: the input and output checks every law gets.
@@ -44,6 +52,8 @@ pub(crate) struct Guard {
     last_torque_nm: f64,
     /// Samples refused (a non-finite channel, an unknown flag bit), never shown to the law.
     pub inputs_rejected: u64,
+    /// Non-finite demands refused (the last torque sent instead).
+    pub demands_refused: u64,
 }
 
 impl Guard {
@@ -60,6 +70,7 @@ impl Guard {
             self.last_torque_nm = d.torque_nm;
             Demand { torque_nm: d.torque_nm, flags }
         } else {
+            self.demands_refused += 1;
             Demand { torque_nm: self.last_torque_nm, flags: flags | command_flags::OUTPUT_LIMITED }
         }
     }
@@ -98,6 +109,7 @@ mod tests {
         assert_eq!(d.torque_nm, 0.5, "the last torque is held");
         assert_ne!(d.flags & command_flags::OUTPUT_LIMITED, 0);
         assert_eq!(d.flags & command_flags::HANDSHAKE, 0, "the runner's bits are cleared");
+        assert_eq!(g.demands_refused, 1);
         let mut bad = good;
         bad.channels.p1_pa = f64::INFINITY;
         assert_eq!(g.answer(&mut Wild(3.0), &bad), Demand { torque_nm: 0.5, flags: command_flags::INPUT_REJECTED });

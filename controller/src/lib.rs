@@ -19,6 +19,7 @@
 pub mod adaptive;
 pub mod cli;
 pub mod law;
+pub mod program;
 pub mod realtime;
 
 use std::f64::consts::TAU;
@@ -27,21 +28,7 @@ use bridge::{Command, SensorSample, command_flags};
 
 pub use adaptive::{Adaptive, AdaptiveConfig, AdaptiveState, SecondaryPath};
 pub use law::{ControlLaw, Demand};
-
-/// A whole controller program around a control law: parses the runner's flags ([`cli::RunnerArgs`],
-/// also from the environment `hil --controller-cmd` sets), runs `law` behind the bridge until a
-/// signal or the plant's end of run, writes its summary, and returns the exit status (0 clean,
-/// 1 failure, 2 bad flags). A user's controller is then `fn main() -> ExitCode { serve("name", law) }`.
-pub fn serve(bin: &str, law: impl ControlLaw) -> std::process::ExitCode {
-    #[derive(clap::Parser)]
-    #[command(about = "A controller under test behind the Resonant EHA HIL bridge")]
-    struct Cli {
-        #[command(flatten)]
-        runner: cli::RunnerArgs,
-    }
-    let cli: Cli = bridge::cli::parse(bin);
-    bridge::cli::exit(bin, cli.runner.run(bin, law))
-}
+pub use program::{Served, serve, serve_args};
 
 /// What the controller does.
 #[derive(Debug, Clone, PartialEq)]

@@ -45,6 +45,10 @@ pub struct ControllerSummary {
     pub inputs_rejected: u64,
     /// Commands the controller limited itself.
     pub outputs_limited: u64,
+    /// Non-finite demands of the control law the runner refused: the last torque went instead,
+    /// flagged output-limited (so these are among `outputs_limited` too).
+    #[serde(default)]
+    pub demands_refused: u64,
     /// Plant runs seen (a restarted plant starts a new one).
     pub plant_runs: u64,
     /// End-of-run markers received.

@@ -156,9 +156,19 @@ struct ControllerLoop<'a, L: ControlLaw> {
     last_arrival: u64,
     /// When the node registry was last asked about a silent plant (none: not silent).
     silence_checked_at: Option<u64>,
+    /// Whether the law was told a run started ([`ControlLaw::run_started`]) and not yet that
+    /// it ended.
+    in_run: bool,
 }
 
 impl<L: ControlLaw> ControllerLoop<'_, L> {
+    /// Tells the law its run ended, once.
+    fn end_law_run(&mut self) {
+        if std::mem::take(&mut self.in_run) {
+            self.law.run_ended();
+        }
+    }
+
     /// Idles in the wait mode until a sample may be there.
     #[inline]
     fn idle(&self) -> Result<(), BridgeError> {
@@ -184,6 +194,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             if s.flags & sensor_flags::END_OF_RUN != 0 {
                 self.accounts.end_of_run(s.seq);
                 self.timing = Timing::default();
+                self.end_law_run();
                 // The run is over: an answer now would reach a plant no longer listening.
                 if newest.take().is_some() {
                     self.accounts.skipped += 1;
@@ -196,6 +207,13 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             if s.flags & sensor_flags::HANDSHAKE != 0 {
                 // The plant waits for us before its clock starts: say we are here.
                 self.end.send(&Command { flags: command_flags::HANDSHAKE, ..Command::default() })?;
+                // A plant restarted without its end marker: the old run is over.
+                if self.accounts.run_sent > 0 {
+                    self.end_law_run();
+                }
+                if !std::mem::replace(&mut self.in_run, true) {
+                    self.law.run_started();
+                }
                 self.accounts.handshaken = true;
                 self.accounts.run_sent = 0;
                 self.accounts.samples.reset(); // a new run, whatever became of the last
@@ -237,6 +255,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
         println!("controller: the plant {how} after sample {seq} (no end of run)");
         self.accounts.plant_losses += 1;
         self.accounts.samples.reset();
+        self.end_law_run();
         self.timing = Timing::default();
         if self.cfg.on_plant_end == OnPlantEnd::Exit {
             return Ok(Flow::Exit);
@@ -314,6 +333,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             commands_sent: a.sent,
             inputs_rejected: self.guard.inputs_rejected,
             outputs_limited: a.limited,
+            demands_refused: self.guard.demands_refused,
             plant_runs: a.plant_runs,
             end_markers: a.end_markers,
             plant_losses: a.plant_losses,
@@ -366,8 +386,10 @@ pub fn run<L: ControlLaw>(law: L, cfg: &RunConfig, notes: Vec<String>) -> Result
         timing: Timing::default(),
         last_arrival: clock::now_ns(),
         silence_checked_at: None,
+        in_run: false,
     };
     let failure = serve(&mut l).err().map(RunError::from);
+    l.end_law_run();
     l.finish(notes, failure)
 }
 
