@@ -6,14 +6,17 @@
  * All numbers are little-endian, all fields naturally aligned, no hidden padding. Times are
  * CLOCK_MONOTONIC nanoseconds. Physical quantities are SI.
  *
- * With iceoryx2's C or C++ bindings, open the publish-subscribe services with these structs as
- * payload and the type names below (C: iox2_service_builder_pub_sub_set_payload_type_details
- * with iox2_type_variant_e_FIXED_SIZE, the name, sizeof and alignof; C++: a payload struct with
+ * The runner (below, "The runner behind a C ABI"): link libresonant_eha (controller/ffi) and
+ * give resonant_eha_serve a step function; it runs the whole protocol. A controller that cannot
+ * link it opens the services itself with iceoryx2's C or C++ bindings, these structs as payload
+ * and the type names below (C: iox2_service_builder_pub_sub_set_payload_type_details with
+ * iox2_type_variant_e_FIXED_SIZE, the name, sizeof and alignof; C++: a payload struct with
  * `static constexpr const char* IOX2_TYPE_NAME`).
  */
 #ifndef RESONANT_EHA_H
 #define RESONANT_EHA_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #ifdef __cplusplus
@@ -87,6 +90,48 @@ typedef struct resonant_eha_command {
     uint32_t flags;            /* RESONANT_EHA_COMMAND_* */
     uint32_t reserved;         /* 0 */
 } resonant_eha_command;
+
+/*
+ * The runner behind a C ABI (libresonant_eha.so or libresonant_eha.a, built by
+ * `cargo build --release -p controller-ffi` into target/release; link with -lresonant_eha, and
+ * for the static library also -lgcc_s -lutil -lrt -lpthread -lm -ldl). The runner does what
+ * the Rust runner does: the runner's flags and HIL_* environment (--help lists them),
+ * handshake, numbering, stamps, the input and output checks, end of run, signals, histograms
+ * and summary.
+ */
+
+/* A step function's answer to one sample. */
+typedef struct resonant_eha_demand {
+    double torque_nm;  /* N m; a non-finite one is refused: the last torque is sent instead,
+                          flagged OUTPUT_LIMITED, and counted (the summary's demands_refused) */
+    uint32_t flags;    /* RESONANT_EHA_COMMAND_INPUT_REJECTED | _OUTPUT_LIMITED (others cleared) */
+    uint32_t reserved; /* 0 */
+} resonant_eha_demand;
+
+/* The law's answer to `sample`, with its own `state`. Called for every sample answered, in
+ * order, only with finite samples of known flags (the runner refuses the others and holds the
+ * last torque). It must return, and must not throw (C++: catch inside, return a NaN torque). */
+typedef resonant_eha_demand (*resonant_eha_step_fn)(void *state, const resonant_eha_sensor_sample *sample);
+
+/* A plant run's start (before its first sample) or end (its end-of-run marker, or the runner
+ * stopping within it). */
+typedef void (*resonant_eha_run_fn)(void *state);
+
+/* The control law handed to the runner. */
+typedef struct resonant_eha_law {
+    const char *name;                 /* the summary's `mode`; NULL: "custom" */
+    void *state;                      /* handed back to each function */
+    resonant_eha_step_fn step;        /* required */
+    resonant_eha_run_fn on_run_start; /* may be NULL */
+    resonant_eha_run_fn on_run_end;   /* may be NULL */
+} resonant_eha_law;
+
+/* Runs the controller program `bin` around `law` with main's `argc` and `argv` until a signal or
+ * the plant's end of run. Returns the exit status: 0 clean (or --help printed), 1 a failed run, 2
+ * bad flags, files or arguments. An error is printed on stderr as "bin: error: ..." and, when
+ * `error` is not NULL, copied into it (at most error_len bytes with the NUL). */
+int resonant_eha_serve(const char *bin, int argc, char *const *argv, const resonant_eha_law *law,
+                       char *error, size_t error_len);
 
 #ifdef __cplusplus
 }

@@ -1,0 +1,249 @@
+//! The controller runner behind a C ABI: `libresonant_eha.so` and `libresonant_eha.a`, declared
+//! in `controller/include/resonant_eha.h` (the one header, with the sample layout). A C or C++
+//! program supplies a step function (a sample in, a torque demand and flags out, a `void*` of
+//! its own state) and calls [`resonant_eha_serve`], which runs the whole protocol as the Rust
+//! runner does ([`controller::serve`]): the runner's flags and `HIL_*` environment, handshake,
+//! numbering, stamps, input and output checks, end of run, signals, histograms and summary. It
+//! returns the exit status; no panic crosses the boundary.
+
+use std::ffi::{CStr, OsString, c_char, c_int, c_void};
+use std::os::unix::ffi::OsStringExt;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use bridge::SensorSample;
+use controller::{ControlLaw, Demand, Served};
+
+/// A step function's answer (`resonant_eha_demand`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ResonantEhaDemand {
+    /// Torque demand to the drive, N·m. A non-finite one is refused: the last torque is sent
+    /// instead, flagged output-limited, and counted (`demands_refused`).
+    pub torque_nm: f64,
+    /// `RESONANT_EHA_COMMAND_INPUT_REJECTED` and `RESONANT_EHA_COMMAND_OUTPUT_LIMITED` bits;
+    /// others are the runner's and are cleared.
+    pub flags: u32,
+    /// 0.
+    pub reserved: u32,
+}
+
+/// `resonant_eha_step_fn`: the law's answer to one sample, with its state.
+pub type StepFn = unsafe extern "C" fn(state: *mut c_void, sample: *const SensorSample) -> ResonantEhaDemand;
+
+/// `resonant_eha_run_fn`: a plant run's start or end, with the law's state.
+pub type RunFn = unsafe extern "C" fn(state: *mut c_void);
+
+/// `resonant_eha_law`: the control law a C program hands the runner.
+#[repr(C)]
+#[derive(Debug)]
+pub struct ResonantEhaLaw {
+    /// Its name, as the summary's `mode` gives it (NULL: `custom`).
+    pub name: *const c_char,
+    /// Its state, handed back to each function.
+    pub state: *mut c_void,
+    /// Its step (required).
+    pub step: Option<StepFn>,
+    /// Called when a plant run begins, before its first sample (may be NULL).
+    pub on_run_start: Option<RunFn>,
+    /// Called when the plant run ends, or the runner stops within one (may be NULL).
+    pub on_run_end: Option<RunFn>,
+}
+
+/// The C law as a [`ControlLaw`].
+struct CLaw {
+    name: String,
+    state: *mut c_void,
+    step: StepFn,
+    start: Option<RunFn>,
+    end: Option<RunFn>,
+}
+
+impl ControlLaw for CLaw {
+    fn step(&mut self, sample: &SensorSample) -> Demand {
+        // SAFETY: resonant_eha_serve's caller promised a step callable with its state and a
+        // sample valid for the call, from this thread.
+        let d = unsafe { (self.step)(self.state, sample) };
+        Demand { torque_nm: d.torque_nm, flags: d.flags }
+    }
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn run_started(&mut self) {
+        if let Some(f) = self.start {
+            // SAFETY: as for `step`.
+            unsafe { f(self.state) }
+        }
+    }
+
+    fn run_ended(&mut self) {
+        if let Some(f) = self.end {
+            // SAFETY: as for `step`.
+            unsafe { f(self.state) }
+        }
+    }
+}
+
+/// Runs the controller program `bin` around `law`: parses `argv` (the runner's flags: `--help`
+/// lists them) and the `HIL_*` environment, serves the law until a signal or the plant's end of
+/// run, writes the summary. Returns the exit status: 0 clean (or help printed), 1 a failed run,
+/// 2 bad flags, files or arguments. An error is printed on stderr as `bin: error: ...` and, when
+/// `error` is not NULL, copied into it (at most `error_len` bytes with the NUL, cut short).
+///
+/// # Safety
+/// `bin` is NULL or a NUL-terminated string; `argv` holds `argc` pointers, each NULL or a
+/// NUL-terminated string (`main`'s own arguments, `argv[0]` the program); `law` is NULL or a
+/// valid law whose functions may be called with its state from the calling thread until this
+/// returns; `error` is NULL or points to `error_len` writable bytes.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn resonant_eha_serve(
+    bin: *const c_char,
+    argc: c_int,
+    argv: *const *const c_char,
+    law: *const ResonantEhaLaw,
+    error: *mut c_char,
+    error_len: usize,
+) -> c_int {
+    // SAFETY: the caller's promises, passed on.
+    let outcome = catch_unwind(AssertUnwindSafe(|| unsafe { serve(bin, argc, argv, law) }));
+    let served = outcome.unwrap_or_else(|_| {
+        let message = "the runner panicked (a bug of the runner: please report it)".to_string();
+        eprintln!("controller: error: {message}");
+        Served { status: 1, error: Some(message) }
+    });
+    if let Some(message) = &served.error {
+        // SAFETY: the caller's promise on `error`.
+        unsafe { copy_message(message, error, error_len) };
+    }
+    c_int::from(served.status)
+}
+
+/// A C string, lossily: NULL gives `None`.
+///
+/// # Safety
+/// `s` is NULL or NUL-terminated.
+unsafe fn text(s: *const c_char) -> Option<String> {
+    // SAFETY: the caller's promise.
+    (!s.is_null()).then(|| unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned())
+}
+
+/// # Safety
+/// As [`resonant_eha_serve`].
+unsafe fn serve(bin: *const c_char, argc: c_int, argv: *const *const c_char, law: *const ResonantEhaLaw) -> Served {
+    // SAFETY: the caller's promise on `bin`.
+    let bin = unsafe { text(bin) }.unwrap_or_else(|| "controller".into());
+    let refuse = |message: &str| {
+        eprintln!("{bin}: error: {message}");
+        Served { status: 2, error: Some(message.to_string()) }
+    };
+    // SAFETY: the caller's promise on `law`.
+    let Some(law) = (unsafe { law.as_ref() }) else { return refuse("no law given (law is NULL)") };
+    let Some(step) = law.step else { return refuse("the law has no step function (step is NULL)") };
+    let count = usize::try_from(argc).unwrap_or(0);
+    let mut args: Vec<OsString> = Vec::with_capacity(count.max(1));
+    for i in 0..count {
+        // SAFETY: `argv` holds `argc` pointers, each NULL or NUL-terminated.
+        let arg = unsafe { *argv.add(i) };
+        if !arg.is_null() {
+            // SAFETY: as above.
+            args.push(OsString::from_vec(unsafe { CStr::from_ptr(arg) }.to_bytes().to_vec()));
+        }
+    }
+    if args.is_empty() {
+        args.push(OsString::from(&bin));
+    }
+    // SAFETY: the caller's promise on `law`'s name.
+    let name = unsafe { text(law.name) }.unwrap_or_else(|| "custom".into());
+    let law = CLaw { name, state: law.state, step, start: law.on_run_start, end: law.on_run_end };
+    controller::serve_args(&bin, args, law)
+}
+
+/// Copies `message` into `error`, cut short to `len - 1` bytes (at a character boundary) and
+/// NUL-terminated.
+///
+/// # Safety
+/// `error` is NULL or points to `len` writable bytes.
+unsafe fn copy_message(message: &str, error: *mut c_char, len: usize) {
+    if error.is_null() || len == 0 {
+        return;
+    }
+    let mut n = message.len().min(len - 1);
+    while !message.is_char_boundary(n) {
+        n -= 1;
+    }
+    // SAFETY: `error` has `len` > n bytes; the source is `n` bytes of `message`.
+    unsafe {
+        std::ptr::copy_nonoverlapping(message.as_ptr().cast::<c_char>(), error, n);
+        *error.add(n) = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    unsafe extern "C" fn zero(_: *mut c_void, _: *const SensorSample) -> ResonantEhaDemand {
+        ResonantEhaDemand::default()
+    }
+
+    /// Calls the ABI as a C program would, with `args` after the program's name.
+    fn call(args: &[&CStr], law: Option<&ResonantEhaLaw>, buffer: &mut [c_char]) -> c_int {
+        let mut argv: Vec<*const c_char> = vec![c"test".as_ptr()];
+        argv.extend(args.iter().map(|a| a.as_ptr()));
+        let law = law.map_or(std::ptr::null(), |l| l as *const ResonantEhaLaw);
+        // SAFETY: every pointer is valid for the call, the buffer's length is its own.
+        unsafe {
+            resonant_eha_serve(
+                c"test".as_ptr(),
+                argv.len() as c_int,
+                argv.as_ptr(),
+                law,
+                buffer.as_mut_ptr(),
+                buffer.len(),
+            )
+        }
+    }
+
+    fn message(buffer: &[c_char]) -> String {
+        let bytes: Vec<u8> = buffer.iter().take_while(|&&c| c != 0).map(|&c| c as u8).collect();
+        String::from_utf8_lossy(&bytes).into_owned()
+    }
+
+    #[test]
+    fn bad_calls_come_back_as_status_2_with_their_message() {
+        let law = ResonantEhaLaw {
+            name: std::ptr::null(),
+            state: std::ptr::null_mut(),
+            step: Some(zero),
+            on_run_start: None,
+            on_run_end: None,
+        };
+        let mut buffer = [0 as c_char; 256];
+        assert_eq!(call(&[c"--bogus"], Some(&law), &mut buffer), 2);
+        assert!(message(&buffer).contains("--bogus"), "{}", message(&buffer));
+        assert_eq!(call(&[c"--wait", c"nap"], Some(&law), &mut buffer), 2);
+        assert_eq!(call(&[], None, &mut buffer), 2);
+        assert_eq!(message(&buffer), "no law given (law is NULL)");
+        let stepless = ResonantEhaLaw { step: None, ..law };
+        assert_eq!(call(&[], Some(&stepless), &mut buffer), 2);
+        assert!(message(&buffer).contains("step is NULL"));
+        // A short buffer holds the start of the message, NUL-terminated.
+        let mut short = [1 as c_char; 8];
+        assert_eq!(call(&[], None, &mut short), 2);
+        assert_eq!(message(&short), "no law ");
+        assert_eq!(call(&[c"--help"], Some(&stepless), &mut buffer), 2, "a law without a step is refused first");
+    }
+
+    #[test]
+    fn help_is_status_0() {
+        let law = ResonantEhaLaw {
+            name: c"zero".as_ptr(),
+            state: std::ptr::null_mut(),
+            step: Some(zero),
+            on_run_start: None,
+            on_run_end: None,
+        };
+        assert_eq!(call(&[c"--help"], Some(&law), &mut [0; 4]), 0);
+    }
+}
