@@ -16,11 +16,12 @@ use hil::recording::Recording;
 /// What a Rust static library needs of the system when a C program links it.
 const STATIC_LIBS: [&str; 6] = ["-lgcc_s", "-lutil", "-lrt", "-lpthread", "-lm", "-ldl"];
 
-/// The runner's libraries (`cargo test --workspace` builds controller/ffi beside the binaries).
+/// The runner's libraries: `cargo build` puts them beside the binaries, `cargo test --workspace`
+/// (which builds controller/ffi for its own tests) leaves them in `deps/` there.
 fn library(file: &str) -> PathBuf {
-    let path = bin("hil").parent().unwrap().join(file);
-    assert!(path.is_file(), "{} is not built (cargo test --workspace builds controller/ffi)", path.display());
-    path
+    let dir = bin("hil").parent().unwrap().to_path_buf();
+    let found = [dir.join(file), dir.join("deps").join(file)].into_iter().find(|p| p.is_file());
+    found.unwrap_or_else(|| panic!("{file} is not built in {} (cargo test --workspace builds it)", dir.display()))
 }
 
 /// Compiles `source` with `compiler` and `flags` into `out`, warnings as errors.

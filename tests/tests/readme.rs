@@ -18,7 +18,7 @@ const BINARIES: [&str; 4] = ["plant", "controller", "viz", "hil"];
 
 /// Flags the README names that are other tools' (cargo, cmake, pip, python, pytest and its
 /// plugin, the rerun viewer, openssl), each with the tool.
-const OTHER_TOOLS: [(&str, &str); 21] = [
+const OTHER_TOOLS: [(&str, &str); 20] = [
     ("--release", "cargo"),
     ("--test", "cargo"),
     ("--lib", "cargo"),
@@ -38,7 +38,6 @@ const OTHER_TOOLS: [(&str, &str); 21] = [
     ("--junitxml", "pytest"),
     ("--cflags", "pkg-config"),
     ("--libs", "pkg-config"),
-    ("--static", "pkg-config"),
     ("--help", "clap, in every binary and the C runner (not listed in its own help)"),
 ];
 
