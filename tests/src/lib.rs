@@ -9,6 +9,7 @@
 //! - [`experiment`]: `hil experiment`, the paper's experiments through the bridge.
 //! - [`stress`]: `hil stress`, the loop at several rates against same-run baselines.
 //! - [`chaos`]: `hil chaos`, the loop under seeded faults with its invariants checked.
+//! - [`doctor`]: `hil doctor`, whether this machine is fit for a loop at a rate.
 //! - [`margin`]: `hil margin`, one injected fault swept against the controller under test.
 //! - [`scenario`]: `hil test`'s scenario files, their runs and verdicts, JUnit XML.
 //! - [`recording`]: a run's MCAP recording read back (`hil inspect`, `hil replay`).
@@ -21,6 +22,7 @@
 pub mod chaos;
 pub mod cli;
 pub mod cmd;
+pub mod doctor;
 pub mod experiment;
 pub mod export;
 pub mod launch;

@@ -40,7 +40,8 @@ use crate::sample::{Command, SensorSample};
 pub use domain::{Domain, config, domain, select_domain};
 pub use ends::{ControllerEnd, Observer, PlantEnd, SubscriberProbe};
 pub use registry::{
-    NodeInfo, PeerState, ServiceInfo, list_nodes, list_services, loop_transport, peer_state, remove_dead_nodes,
+    NodeInfo, PeerState, ServiceInfo, list_domain_nodes, list_nodes, list_services, loop_transport, peer_state,
+    remove_dead_nodes,
 };
 
 /// The namespace used when none is given.

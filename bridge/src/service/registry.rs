@@ -62,7 +62,17 @@ pub fn list_services(ns: &Namespace) -> Result<Vec<ServiceInfo>, BridgeError> {
 
 /// The nodes of a namespace.
 pub fn list_nodes(ns: &Namespace) -> Result<Vec<NodeInfo>, BridgeError> {
-    let prefix = ns.name("");
+    nodes_named(&ns.name(""))
+}
+
+/// Every node of this domain, of every namespace (and the bench's others: `hil stress`'s
+/// pongers).
+pub fn list_domain_nodes() -> Result<Vec<NodeInfo>, BridgeError> {
+    nodes_named("")
+}
+
+/// The nodes of this domain whose names start with `prefix`.
+fn nodes_named(prefix: &str) -> Result<Vec<NodeInfo>, BridgeError> {
     let mut out = Vec::new();
     Node::<ipc::Service>::list(super::config(), |state| {
         let (details, label) = match &state {
@@ -73,7 +83,7 @@ pub fn list_nodes(ns: &Namespace) -> Result<Vec<NodeInfo>, BridgeError> {
         };
         if let Some(d) = details {
             let name = d.name().as_str().to_string();
-            if name.starts_with(&prefix) {
+            if name.starts_with(prefix) {
                 out.push(NodeInfo { name, pid: d.process_id().value(), state: label.to_string() });
             }
         }

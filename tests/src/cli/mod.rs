@@ -75,6 +75,10 @@ pub enum Command {
         #[arg(long, default_value = "schemas")]
         out: PathBuf,
     },
+    /// Is this machine fit for a loop at --rate-hz: the kernel's and system's knobs checked with
+    /// their fixes, other loops in the domain, and the bench's pacing probed. Exit 0 when fit,
+    /// 1 when not.
+    Doctor(Box<DoctorArgs>),
     /// List the live services and nodes of a namespace in a domain (`--domain`).
     Services {
         /// Namespace to list.
@@ -126,6 +130,33 @@ pub struct TestArgs {
     #[arg(long)]
     pub json: Option<PathBuf>,
     /// Write a JUnit XML report here: a testsuite per scenario, a testcase per expectation.
+    #[arg(long)]
+    pub junit: Option<PathBuf>,
+}
+
+/// `hil doctor`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct DoctorArgs {
+    /// The loop's rate to judge the machine for, Hz.
+    #[arg(long, default_value_t = 10_000.0, value_parser = bridge::cli::tick_rate_hz)]
+    pub rate_hz: f64,
+    /// How long the timing probe wakes at that rate, s.
+    #[arg(long, default_value_t = 10.0, value_parser = bridge::cli::duration_s)]
+    pub duration_s: f64,
+    /// The wait mode probed, as the loop's `--wait` (spin: the plant and controller each take a
+    /// CPU).
+    #[arg(long, value_enum, default_value_t = bridge::pacing::WaitMode::Spin)]
+    pub wait: bridge::pacing::WaitMode,
+    /// Pin the probe to this CPU, as `--plant-cpu` pins the plant.
+    #[arg(long)]
+    pub cpu: Option<usize>,
+    /// Probe under SCHED_FIFO at this priority, 1 to 99, as `--rt-priority`.
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
+    pub rt_priority: Option<i32>,
+    /// Also write the report as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Also write it as JUnit XML here (a testcase per check and one for the verdict).
     #[arg(long)]
     pub junit: Option<PathBuf>,
 }

@@ -2,6 +2,7 @@
 //! report printed and written.
 
 pub mod chaos;
+pub mod doctor;
 pub mod experiment;
 pub mod inspect;
 pub mod margin;

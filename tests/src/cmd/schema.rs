@@ -28,6 +28,7 @@ pub fn schemas() -> Vec<(&'static str, schemars::Schema)> {
         ("report.json", schemars::schema_for!(crate::scenario::TestReport)),
         ("inspect.json", schemars::schema_for!(crate::cmd::inspect::InspectReport)),
         ("replay.json", schemars::schema_for!(crate::cmd::replay::ReplayReport)),
+        ("doctor.json", schemars::schema_for!(crate::doctor::DoctorReport)),
         ("run-spec", schemars::schema_for!(RunSpec)),
     ]
 }

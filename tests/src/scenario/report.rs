@@ -202,7 +202,7 @@ fn suite(x: &mut String, s: &ScenarioResult) {
 }
 
 /// Text escaped for XML attributes and content (the JUnit report's, the evidence's SVG).
-pub(super) fn esc(s: &str) -> String {
+pub(crate) fn esc(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for ch in s.chars() {
         match ch {

@@ -1,0 +1,53 @@
+//! `hil doctor`: the checks and the probe run, the report printed and written; exit 1 when the
+//! machine is not fit for the rate.
+
+use anyhow::{Result, bail};
+use bridge::pacing::WaitMode;
+use bridge::rt::RtOptions;
+
+use crate::cli::DoctorArgs;
+use crate::doctor::{self, DoctorReport, Readings, status_name};
+
+/// Runs it.
+pub fn main(a: &DoctorArgs) -> Result<()> {
+    // With spin, the plant and the controller each keep a CPU busy.
+    let spinning = if a.wait == WaitMode::Spin { 2 } else { 0 };
+    let mut checks = doctor::checks::checks(&Readings::read(), a.rate_hz, spinning);
+    checks.push(doctor::bench_check());
+    let period_ns = (1e9 / a.rate_hz).round() as u64;
+    let periods = (a.duration_s * a.rate_hz).round().max(1.0) as u64;
+    println!("probing the bench's pacing ({}) at {} Hz for {} s ...", a.wait, a.rate_hz, a.duration_s);
+    let rt = RtOptions { cpu: a.cpu, rt_priority: a.rt_priority, lock_memory: false };
+    let (probe, notes) = doctor::probe::probe(period_ns, periods, a.wait, &rt);
+    let (fit, verdict) = doctor::verdict(a.rate_hz, &checks, &probe);
+    let report = DoctorReport { rate_hz: a.rate_hz, checks, probe, cyclictest: None, verdict, fit, notes };
+    print(&report);
+    if let Some(p) = &a.json {
+        bridge::files::write_json(p, &report)?;
+    }
+    if let Some(p) = &a.junit {
+        bridge::files::write_atomic(p, report.junit().as_bytes())?;
+    }
+    if !report.fit {
+        bail!("{}", report.verdict);
+    }
+    Ok(())
+}
+
+fn print(r: &DoctorReport) {
+    for c in &r.checks {
+        println!("{:<5} {:<22} {}", status_name(c.status), c.name, c.detail);
+        if let Some(fix) = c.fix.as_ref().filter(|_| c.status != doctor::Status::Pass) {
+            println!("{:<28} fix: {fix}", "");
+        }
+    }
+    for n in &r.notes {
+        println!("      probe: {n}");
+    }
+    let p = &r.probe;
+    println!(
+        "probe ({}, {} periods): wake-up late by p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; {:.2e} of the periods missed",
+        p.wait, p.periods, p.p50_us, p.p99_us, p.p999_us, p.max_us, p.miss_share
+    );
+    println!("verdict: {}", r.verdict);
+}
