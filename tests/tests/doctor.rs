@@ -75,7 +75,10 @@ fn a_loop_left_running_is_named_and_the_verdict_is_the_exit_status() {
     assert!(r.checks.iter().filter(|c| matches!(c.status, Status::Warn | Status::Fail)).all(|c| c.fix.is_some()));
     assert_eq!((r.probe.periods, r.probe.wait.as_str()), (300, "block"), "{text}");
     assert!(r.probe.p50_us <= r.probe.p99_us && r.probe.p99_us <= r.probe.p999_us && r.probe.p999_us <= r.probe.max_us);
-    assert!(r.cyclictest.is_none());
+    // cyclictest where it is installed (rt-tests), with the probe's interval and count.
+    if let Some(c) = &r.cyclictest {
+        assert_eq!(c.periods, 300, "{c:?}");
+    }
     plant.signal(libc::SIGTERM);
     controller.signal(libc::SIGTERM);
     plant.wait().unwrap();

@@ -20,7 +20,12 @@ pub fn main(a: &DoctorArgs) -> Result<()> {
     let rt = RtOptions { cpu: a.cpu, rt_priority: a.rt_priority, lock_memory: false };
     let (probe, notes) = doctor::probe::probe(period_ns, periods, a.wait, &rt);
     let (fit, verdict) = doctor::verdict(a.rate_hz, &checks, &probe);
-    let report = DoctorReport { rate_hz: a.rate_hz, checks, probe, cyclictest: None, verdict, fit, notes };
+    println!("and cyclictest beside it, where it is installed ...");
+    let cyclictest = doctor::cyclictest::run(period_ns, periods, a.cpu, a.rt_priority).unwrap_or_else(|e| {
+        println!("      cyclictest: {e}");
+        None
+    });
+    let report = DoctorReport { rate_hz: a.rate_hz, checks, probe, cyclictest, verdict, fit, notes };
     print(&report);
     if let Some(p) = &a.json {
         bridge::files::write_json(p, &report)?;
@@ -49,5 +54,12 @@ fn print(r: &DoctorReport) {
         "probe ({}, {} periods): wake-up late by p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; {:.2e} of the periods missed",
         p.wait, p.periods, p.p50_us, p.p99_us, p.p999_us, p.max_us, p.miss_share
     );
+    match &r.cyclictest {
+        Some(c) => println!(
+            "cyclictest (same interval, priority and CPU): p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; {:.2e} of the periods missed",
+            c.p50_us, c.p99_us, c.p999_us, c.max_us, c.miss_share
+        ),
+        None => println!("cyclictest: not installed (Debian: apt install rt-tests)"),
+    }
     println!("verdict: {}", r.verdict);
 }

@@ -2,11 +2,13 @@
 //!
 //! - [`checks`]: the kernel's and the system's knobs, each judged with its fix.
 //! - [`probe`]: the bench's own pacing at the rate, its wake-up latency.
+//! - [`cyclictest`]: rt-tests' cyclictest with the same interval, priority and CPU, beside it.
 //!
 //! The bench's own state is checked here: other loops' processes alive in this domain (their
 //! spinning takes this loop's CPUs), and dead nodes whose shared memory is left.
 
 pub mod checks;
+pub mod cyclictest;
 pub mod probe;
 
 use std::collections::BTreeSet;
@@ -30,8 +32,8 @@ pub struct DoctorReport {
     pub checks: Vec<Check>,
     /// The bench's pacing at the rate.
     pub probe: Probe,
-    /// cyclictest's figures with matching interval and CPU, where it is installed and was run
-    /// (not yet: always null).
+    /// cyclictest's figures with the probe's interval, priority and CPU, where it is installed
+    /// (null where it is not).
     pub cyclictest: Option<Probe>,
     /// `fit for R Hz`, or `not fit for R Hz: ...` with the reasons.
     pub verdict: String,
