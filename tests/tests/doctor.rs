@@ -1,5 +1,6 @@
 //! `hil doctor` (issue #24): every check has a status, the probe its figures, the verdict its
-//! exit status; a loop left running in another terminal is named, and makes the machine unfit.
+//! exit status; a loop left running in another terminal is named, makes the machine unfit, and
+//! is the preflight's warning of a run started meanwhile, in its summary.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
 
@@ -79,6 +80,17 @@ fn a_loop_left_running_is_named_and_the_verdict_is_the_exit_status() {
     if let Some(c) = &r.cyclictest {
         assert_eq!(c.periods, 300, "{c:?}");
     }
+    // A run meanwhile says so before it starts, and records it.
+    let run = dir.join("run");
+    let (code, text) =
+        hil(&["run", "--rate-hz", "100000", "--duration-s", "0.2", "--viz", "none", "--out", run.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}");
+    let (warned, started) = (text.find("preflight: fail other_loops").unwrap_or(usize::MAX), text.find("cycles"));
+    assert!(started.is_some_and(|s| warned < s), "no preflight line before the run:\n{text}");
+    let pre = json(&run.join("summary.json"))["preflight"].clone();
+    let other = pre.as_array().unwrap().iter().find(|c| c["name"] == "other_loops").unwrap().clone();
+    assert_eq!(other["status"], "fail", "{pre}");
+    assert!(other["detail"].as_str().unwrap().contains(&format!("{ns}/plant (pid")), "{pre}");
     plant.signal(libc::SIGTERM);
     controller.signal(libc::SIGTERM);
     plant.wait().unwrap();

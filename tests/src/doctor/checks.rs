@@ -129,7 +129,7 @@ pub fn checks(r: &Readings, rate_hz: f64, spinning: usize) -> Vec<Check> {
     } else {
         Check::new("cpu_dma_latency", Status::Skip, "no /dev/cpu_dma_latency".into(), None)
     });
-    c.push(cpus(r, rate_hz, spinning));
+    c.push(cpus(r.cpus, rate_hz, spinning));
     c
 }
 
@@ -237,8 +237,8 @@ fn irqbalance(r: &Readings) -> Check {
     Check::new("irqbalance", Status::Warn, detail, Some(fix))
 }
 
-fn cpus(r: &Readings, rate_hz: f64, spinning: usize) -> Check {
-    let n = r.cpus;
+/// `cpus` CPUs online for `spinning` processes that spin, at `rate_hz`.
+pub fn cpus(n: usize, rate_hz: f64, spinning: usize) -> Check {
     let detail = format!("{n} CPUs online for {spinning} spinning processes at {rate_hz} Hz");
     if n < spinning {
         let fix = "fewer spinning processes (--wait block) or a machine with more CPUs";

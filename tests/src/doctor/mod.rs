@@ -90,6 +90,19 @@ pub fn bench_check() -> Check {
     }
 }
 
+/// The cheap checks every real-time run makes first (`hil run`, `stress`, `test`, `margin
+/// --realtime`, `chaos`): other loops alive in the domain, and CPUs against the processes that
+/// spin. Each problem is printed on one line; all are returned for the run's summary.
+pub fn preflight(rate_hz: f64, spinning: usize) -> Vec<Check> {
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let checks = vec![bench_check(), checks::cpus(cpus, rate_hz, spinning)];
+    for c in checks.iter().filter(|c| matches!(c.status, Status::Warn | Status::Fail)) {
+        let fix = c.fix.as_deref().map(|f| format!(" (fix: {f})")).unwrap_or_default();
+        println!("preflight: {} {}: {}{fix}", status_name(c.status), c.name, c.detail);
+    }
+    checks
+}
+
 /// The verdict on `checks` and `probe` for a loop at `rate_hz`: fit where no check fails and
 /// the probe's p99.9 stays within [`FIT_SHARE_OF_PERIOD`] of the period.
 pub fn verdict(rate_hz: f64, checks: &[Check], probe: &Probe) -> (bool, String) {

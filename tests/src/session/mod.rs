@@ -101,6 +101,8 @@ pub fn run(spec: &Launch) -> Result<RunSummary> {
 /// A run whose processes are going, by role.
 pub struct Running<'a> {
     spec: &'a Launch,
+    /// The preflight's checks (none in lock-step, which keeps no time).
+    preflight: Option<Vec<crate::doctor::Check>>,
     /// viz, when the launch has it.
     pub viz: Option<Proc>,
     /// The relays of a relayed run: the plant's, then the controller's.
@@ -120,12 +122,15 @@ pub fn start(spec: &Launch) -> Result<Running<'_>> {
 /// whose plant is restarted, as `hil chaos` does).
 pub fn start_with(spec: &Launch, on_plant_end: OnPlantEnd) -> Result<Running<'_>> {
     std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
+    let p = &spec.plant;
+    let spinning = if p.loop_args.wait == bridge::pacing::WaitMode::Spin { 2 } else { 0 };
+    let preflight = (!p.lockstep).then(|| crate::doctor::preflight(p.rate_hz, spinning));
     // viz first, so that it sees the run from its first sample; nobody waits for it after that.
     let viz = start_viz(spec)?;
     let relays = start_relays(spec)?;
     let controller = start_controller(spec, on_plant_end)?;
     let plant = start_plant(spec)?;
-    Ok(Running { spec, viz, relays, controller, plant })
+    Ok(Running { spec, preflight, viz, relays, controller, plant })
 }
 
 /// Waits for the plant's run, at most `budget`; on SIGINT or SIGTERM to hil it stops the plant,
@@ -189,7 +194,7 @@ impl Running<'_> {
     }
 
     fn finish_as(self, replaced: bool) -> Result<RunSummary> {
-        let Running { spec, mut viz, mut relays, mut controller, mut plant } = self;
+        let Running { spec, preflight, mut viz, mut relays, mut controller, mut plant } = self;
         let (plant_pid, controller_pid) = (plant.pid(), controller.pid());
         let plant_status = wait_for_plant(&mut plant, Duration::from_secs_f64(spec.plant.duration_s + 40.0))?;
         let controller_status = wait_or_stop(&mut controller, Duration::from_secs(5), Duration::from_secs(2))?;
@@ -223,7 +228,7 @@ impl Running<'_> {
             _ => None,
         };
         let mut summary = RunSummary::of(spec, p, c, viz, plant_pid, controller_pid);
-        summary.viz_error = viz_error;
+        (summary.viz_error, summary.preflight) = (viz_error, preflight);
         if spec.relay.is_some() {
             for side in ["plant", "controller"] {
                 summary.relays.push(read_json(&spec.dir.join(format!("relay_{side}.json")))?);

@@ -43,6 +43,8 @@ pub struct RunSummary {
     pub relay_imbalances: Vec<String>,
     /// The spec the run ran.
     pub spec: Option<crate::spec::RunSpec>,
+    /// The preflight's checks before the run (none in lock-step).
+    pub preflight: Option<Vec<crate::doctor::Check>>,
 }
 
 /// `summary.json` as it is written: the run's own fields, the plant's headline figures at the
@@ -120,6 +122,9 @@ pub struct SummaryJson<'a> {
     pub relay_handshakes_lost: u64,
     /// The spec the run ran (`hil run`; `hil run --spec` reads it back from its TOML form).
     pub spec: Option<&'a crate::spec::RunSpec>,
+    /// The cheap checks made before a real-time run (other loops alive, CPUs against the
+    /// spinning processes; `hil doctor`'s `checks`), each with its status; null in lock-step.
+    pub preflight: Option<&'a [crate::doctor::Check]>,
 }
 
 impl RunSummary {
@@ -153,6 +158,7 @@ impl RunSummary {
             relays: Vec::new(),
             relay_imbalances: Vec::new(),
             spec: None,
+            preflight: None,
         }
     }
 
@@ -205,6 +211,7 @@ impl RunSummary {
             relay_imbalances: &self.relay_imbalances,
             relay_handshakes_lost: handshakes_lost_on_link(&self.relays),
             spec: self.spec.as_ref(),
+            preflight: self.preflight.as_deref(),
         }
     }
 }
