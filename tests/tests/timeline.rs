@@ -7,10 +7,10 @@
 mod common;
 
 use std::f64::consts::TAU;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use bridge::pacing::WaitMode;
-use bridge::sample::{Command, command_flags, sensor_flags};
+use bridge::sample::Command;
 use bridge::summary::{PeriodRecord, PlantSummary};
 use bridge::{ControllerEnd, Namespace};
 use common::*;
@@ -54,22 +54,11 @@ fn an_amplitude_step_shows_first_in_the_sample_of_the_tick_the_timeline_names() 
     ];
     let mut plant = spawn("plant", &args, &log);
     let mut x = Vec::new();
-    let deadline = Instant::now() + Duration::from_secs(30);
-    'run: while Instant::now() < deadline {
-        while let Some(s) = end.receive_sample().unwrap() {
-            if s.flags & sensor_flags::END_OF_RUN != 0 {
-                break 'run;
-            }
-            if s.flags & sensor_flags::HANDSHAKE != 0 {
-                end.send(&Command { flags: command_flags::HANDSHAKE, ..Command::default() }).unwrap();
-                continue;
-            }
-            assert_eq!(s.seq, x.len() as u64, "samples in order, none missing");
-            x.push((s.sim_time_s, s.channels.test_machine_position_m));
-            end.send(&Command { answers_seq: s.seq, seq: s.seq, torque_demand_nm: 1.0, ..Command::default() }).unwrap();
-        }
-        std::hint::spin_loop();
-    }
+    serve_lockstep(&end, Duration::from_secs(30), |s| {
+        assert_eq!(s.seq, x.len() as u64, "samples in order, none missing");
+        x.push((s.sim_time_s, s.channels.test_machine_position_m));
+        vec![Command { answers_seq: s.seq, seq: s.seq, torque_demand_nm: 1.0, ..Command::default() }]
+    });
     assert_eq!(wait(&mut plant, Duration::from_secs(10), &log), 0);
     assert_eq!(x.len(), 600);
     // Where the samples leave the sine they started on, and join the one they end on.

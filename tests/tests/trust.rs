@@ -107,33 +107,21 @@ fn commands_with_a_wrong_flag_or_a_repeated_number_land_in_their_own_bucket() {
     let args = ["run", "--namespace", &ns, "--lockstep", "--rate-hz", "1000", "--duration-s", "1", "--summary", pj_arg];
     let mut plant = spawn("plant", &args, &log);
     let (mut seq, mut wrong, mut repeated) = (0u64, 0u64, 0u64);
-    let deadline = Instant::now() + Duration::from_secs(30);
-    'run: while Instant::now() < deadline {
-        while let Some(s) = end.receive_sample().unwrap() {
-            if s.flags & sensor_flags::END_OF_RUN != 0 {
-                break 'run;
-            }
-            if s.flags & sensor_flags::HANDSHAKE != 0 {
-                end.send(&Command { flags: command_flags::HANDSHAKE, ..Command::default() }).unwrap();
-                continue;
-            }
-            let mut c = Command { answers_seq: s.seq, seq, torque_demand_nm: 1.0, ..Command::default() };
-            match s.seq % 50 {
-                10 => c.flags = command_flags::HANDSHAKE,
-                20 => c.flags = 1 << 7,
-                30 => c.reserved = 7,
-                _ => {}
-            }
-            wrong += u64::from(matches!(s.seq % 50, 10 | 20 | 30));
-            end.send(&c).unwrap();
-            if s.seq % 50 == 40 {
-                end.send(&c).unwrap();
-                repeated += 1;
-            }
-            seq += 1;
+    serve_lockstep(&end, Duration::from_secs(30), |s| {
+        let mut c = Command { answers_seq: s.seq, seq, torque_demand_nm: 1.0, ..Command::default() };
+        match s.seq % 50 {
+            10 => c.flags = command_flags::HANDSHAKE,
+            20 => c.flags = 1 << 7,
+            30 => c.reserved = 7,
+            _ => {}
         }
-        std::hint::spin_loop();
-    }
+        wrong += u64::from(matches!(s.seq % 50, 10 | 20 | 30));
+        seq += 1;
+        // One in fifty is sent twice.
+        let twice = s.seq % 50 == 40;
+        repeated += u64::from(twice);
+        if twice { vec![c, c] } else { vec![c] }
+    });
     assert_eq!(wait(&mut plant, Duration::from_secs(10), &log), 0);
     let p: bridge::summary::PlantSummary = bridge::files::read_json(&pj).unwrap();
     assert!(wrong >= 30 && repeated >= 10, "{wrong} wrong, {repeated} repeated");

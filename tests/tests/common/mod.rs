@@ -143,3 +143,31 @@ pub fn copy_sources(from: &Path, to: &Path) {
 pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
 }
+
+/// The test as the controller of a lock-step plant, on `end` (opened before the plant starts):
+/// answers each handshake, hands every other sample to `answer` and sends the commands it
+/// returns, until the plant's end of run (or `timeout`, which fails).
+pub fn serve_lockstep(
+    end: &bridge::ControllerEnd,
+    timeout: Duration,
+    mut answer: impl FnMut(&bridge::sample::SensorSample) -> Vec<bridge::sample::Command>,
+) {
+    use bridge::sample::{Command, command_flags, sensor_flags};
+    let deadline = Instant::now() + timeout;
+    while Instant::now() < deadline {
+        while let Some(s) = end.receive_sample().unwrap() {
+            if s.flags & sensor_flags::END_OF_RUN != 0 {
+                return;
+            }
+            if s.flags & sensor_flags::HANDSHAKE != 0 {
+                end.send(&Command { flags: command_flags::HANDSHAKE, ..Command::default() }).unwrap();
+                continue;
+            }
+            for c in answer(&s) {
+                end.send(&c).unwrap();
+            }
+        }
+        std::hint::spin_loop();
+    }
+    panic!("the plant did not end its run within {timeout:?}");
+}
