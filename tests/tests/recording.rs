@@ -24,6 +24,13 @@ fn python_with_mcap() -> std::path::PathBuf {
     python
 }
 
+/// The tests here take turns: the real-time scenario's outage is timed, and a pip install or
+/// another loop beside it on a 2-core machine delays the kill it times.
+fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    TURN.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 /// pandas, with pyarrow for its Parquet reader, in the test venv.
 fn python_with_pandas() -> std::path::PathBuf {
     let python = python();
@@ -100,6 +107,7 @@ print(json.dumps({"counts": counts, "gaps": gaps, "attachments": attachments, "k
 
 #[test]
 fn a_lock_step_recording_holds_every_sample_and_command_bit_exact_for_pythons_readers() {
+    let _turn = one_at_a_time();
     let dir = scratch("record-lockstep");
     let mcap = dir.join("run.mcap");
     let (code, text) = hil(&[
@@ -168,6 +176,7 @@ fn a_lock_step_recording_holds_every_sample_and_command_bit_exact_for_pythons_re
 
 #[test]
 fn a_recording_cut_by_kill_9_reads_up_to_its_last_chunk() {
+    let _turn = one_at_a_time();
     let dir = scratch("record-killed");
     let (ns, mcap) = (namespace("record-killed"), dir.join("cut.mcap"));
     let (plog, clog) = (dir.join("plant.log"), dir.join("controller.log"));
@@ -210,6 +219,7 @@ print(n, "whole" if footer else f"cut {error}")
 
 #[test]
 fn a_controller_killed_mid_run_is_an_event_of_the_recording_and_its_successor_takes_over() {
+    let _turn = one_at_a_time();
     let dir = scratch("record-kill-event");
     let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/controller-killed.toml");
     let (code, text) = hil(&["test", scenario.to_str().unwrap(), "--record", "--out", dir.to_str().unwrap()]);
