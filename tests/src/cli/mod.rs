@@ -103,6 +103,39 @@ pub const PONG: &str = "pong";
 /// The name of the CPU burner subcommand (`hil stress --load cpu`).
 pub const BURN: &str = "burn";
 
+/// Where a verdict's report is written besides its run folder (`hil test`, `hil replay`,
+/// `hil doctor`): the report's JSON and JUnit XML (for `hil test`, a testsuite per scenario and
+/// a testcase per expectation; for `hil doctor`, a testcase per check and one for the verdict).
+#[derive(Debug, Clone, PartialEq, Default, clap::Args, serde::Serialize, serde::Deserialize)]
+pub struct ReportFiles {
+    /// Also write the report JSON here.
+    #[arg(long)]
+    #[serde(default)]
+    pub json: Option<PathBuf>,
+    /// Write a JUnit XML report here.
+    #[arg(long)]
+    #[serde(default)]
+    pub junit: Option<PathBuf>,
+}
+
+impl ReportFiles {
+    /// The files asked for (to check that they can be written before the run).
+    pub fn paths(&self) -> Vec<&std::path::Path> {
+        [self.json.as_deref(), self.junit.as_deref()].into_iter().flatten().collect()
+    }
+
+    /// Writes `report` as JSON and, when asked, the JUnit XML `junit` makes.
+    pub fn write(&self, report: &impl serde::Serialize, junit: impl FnOnce() -> String) -> anyhow::Result<()> {
+        if let Some(p) = &self.json {
+            bridge::files::write_json(p, report)?;
+        }
+        if let Some(p) = &self.junit {
+            bridge::files::write_atomic(p, junit().as_bytes())?;
+        }
+        Ok(())
+    }
+}
+
 /// `hil test`.
 #[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
 pub struct TestArgs {
@@ -126,12 +159,10 @@ pub struct TestArgs {
     /// `report.json` in it.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Also write the report JSON here.
-    #[arg(long)]
-    pub json: Option<PathBuf>,
-    /// Write a JUnit XML report here: a testsuite per scenario, a testcase per expectation.
-    #[arg(long)]
-    pub junit: Option<PathBuf>,
+    #[command(flatten)]
+    #[serde(flatten)]
+    #[allow(missing_docs)]
+    pub report: ReportFiles,
 }
 
 /// `hil doctor`.
@@ -153,12 +184,9 @@ pub struct DoctorArgs {
     /// Probe under SCHED_FIFO at this priority, 1 to 99, as `--rt-priority`.
     #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
     pub rt_priority: Option<i32>,
-    /// Also write the report as JSON here.
-    #[arg(long)]
-    pub json: Option<PathBuf>,
-    /// Also write it as JUnit XML here (a testcase per check and one for the verdict).
-    #[arg(long)]
-    pub junit: Option<PathBuf>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub report: ReportFiles,
 }
 
 /// `hil inspect`.
@@ -222,12 +250,9 @@ pub struct ReplayArgs {
     /// The replay's folder (default runs/replay-<UTC time>); the report is `replay.json` in it.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Also write the report JSON here.
-    #[arg(long)]
-    pub json: Option<PathBuf>,
-    /// Write a JUnit XML report here.
-    #[arg(long)]
-    pub junit: Option<PathBuf>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub report: ReportFiles,
 }
 
 /// `hil pong`: the ponger of a stress baseline.

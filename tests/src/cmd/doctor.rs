@@ -27,12 +27,7 @@ pub fn main(a: &DoctorArgs) -> Result<()> {
     });
     let report = DoctorReport { rate_hz: a.rate_hz, checks, probe, cyclictest, verdict, fit, notes };
     print(&report);
-    if let Some(p) = &a.json {
-        bridge::files::write_json(p, &report)?;
-    }
-    if let Some(p) = &a.junit {
-        bridge::files::write_atomic(p, report.junit().as_bytes())?;
-    }
+    a.report.write(&report, || report.junit())?;
     if !report.fit {
         bail!("{}", report.verdict);
     }

@@ -48,16 +48,10 @@ pub fn main(a: &ReplayArgs) -> Result<()> {
         ReplayMode::Resim => resim(a, &rec, spec, &out)?,
     };
     bridge::files::write_json(&out.join("replay.json"), &report)?;
-    if let Some(p) = &a.json {
-        bridge::files::write_json(p, &report)?;
-    }
-    if let Some(p) = &a.junit {
-        let junit = TestReport::new(
-            vec![as_scenario(&report, &out, start.elapsed().as_secs_f64())],
-            start.elapsed().as_secs_f64(),
-        );
-        bridge::files::write_atomic(p, junit.junit().as_bytes())?;
-    }
+    a.report.write(&report, || {
+        let wall_s = start.elapsed().as_secs_f64();
+        TestReport::new(vec![as_scenario(&report, &out, wall_s)], wall_s).junit()
+    })?;
     if !report.passed {
         bail!("the replayed streams diverge from the recording's; see {}", out.join("replay.json").display());
     }

@@ -29,11 +29,7 @@ pub fn main(a: &TestArgs) -> Result<()> {
     if scenarios.is_empty() {
         return Err(bad_input(anyhow!("no scenario matches -k {}", a.pattern.as_deref().unwrap_or(""))));
     }
-    bridge::files::check_writable(
-        a.out.as_deref(),
-        &[a.json.as_deref(), a.junit.as_deref()].into_iter().flatten().collect::<Vec<_>>(),
-    )
-    .map_err(bad_input)?;
+    bridge::files::check_writable(a.out.as_deref(), &a.report.paths()).map_err(bad_input)?;
     let out = match &a.out {
         Some(d) => d.clone(),
         None => crate::launch::fresh_run_dir(Path::new("runs"), "test-")?,
@@ -52,12 +48,7 @@ pub fn main(a: &TestArgs) -> Result<()> {
     let r = TestReport::new(results, start.elapsed().as_secs_f64());
     let path = out.join("report.json");
     bridge::files::write_json(&path, &r)?;
-    if let Some(p) = &a.json {
-        bridge::files::write_json(p, &r)?;
-    }
-    if let Some(p) = &a.junit {
-        bridge::files::write_atomic(p, r.junit().as_bytes())?;
-    }
+    a.report.write(&r, || r.junit())?;
     println!(
         "hil test: {} scenarios, {} checks: {} passed, {} failed, {} scenarios without verdict ({:.1} s); report {}",
         r.scenarios.len(),
