@@ -13,7 +13,7 @@ pub fn main(a: &DoctorArgs) -> Result<()> {
     // With spin, the plant and the controller each keep a CPU busy.
     let spinning = if a.wait == WaitMode::Spin { 2 } else { 0 };
     let mut checks = doctor::checks::checks(&Readings::read(), a.rate_hz, spinning);
-    checks.push(doctor::bench_check());
+    checks.push(doctor::bench_check(None));
     let period_ns = (1e9 / a.rate_hz).round() as u64;
     let periods = (a.duration_s * a.rate_hz).round().max(1.0) as u64;
     println!("probing the bench's pacing ({}) at {} Hz for {} s ...", a.wait, a.rate_hz, a.duration_s);

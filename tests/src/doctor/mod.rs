@@ -43,8 +43,9 @@ pub struct DoctorReport {
     pub notes: Vec<String>,
 }
 
-/// The bench's state in this domain: other loops alive, dead nodes left.
-pub fn bench_check() -> Check {
+/// The bench's state in this domain: other loops alive, dead nodes left; the nodes of `own`, the
+/// run's own namespace (hil's own watcher in `hil chaos`, say), are not others.
+pub fn bench_check(own: Option<&bridge::Namespace>) -> Check {
     let nodes = match bridge::service::list_domain_nodes() {
         Ok(n) => n,
         Err(e) => {
@@ -56,6 +57,9 @@ pub fn bench_check() -> Check {
             };
         }
     };
+    let own = own.map(|ns| ns.name(""));
+    let nodes: Vec<_> =
+        nodes.into_iter().filter(|n| own.as_ref().is_none_or(|p| !n.name.starts_with(p.as_str()))).collect();
     let alive: Vec<String> =
         nodes.iter().filter(|n| n.state == "alive").map(|n| format!("{} (pid {})", n.name, n.pid)).collect();
     let dead: BTreeSet<&str> = nodes.iter().filter(|n| n.state == "dead").map(|n| n.name.as_str()).collect();
@@ -93,9 +97,9 @@ pub fn bench_check() -> Check {
 /// The cheap checks every real-time run makes first (`hil run`, `stress`, `test`, `margin
 /// --realtime`, `chaos`): other loops alive in the domain, and CPUs against the processes that
 /// spin. Each problem is printed on one line; all are returned for the run's summary.
-pub fn preflight(rate_hz: f64, spinning: usize) -> Vec<Check> {
+pub fn preflight(namespace: &bridge::Namespace, rate_hz: f64, spinning: usize) -> Vec<Check> {
     let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let checks = vec![bench_check(), checks::cpus(cpus, rate_hz, spinning)];
+    let checks = vec![bench_check(Some(namespace)), checks::cpus(cpus, rate_hz, spinning)];
     for c in checks.iter().filter(|c| matches!(c.status, Status::Warn | Status::Fail)) {
         let fix = c.fix.as_deref().map(|f| format!(" (fix: {f})")).unwrap_or_default();
         println!("preflight: {} {}: {}{fix}", status_name(c.status), c.name, c.detail);

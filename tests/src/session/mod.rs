@@ -124,7 +124,7 @@ pub fn start_with(spec: &Launch, on_plant_end: OnPlantEnd) -> Result<Running<'_>
     std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
     let p = &spec.plant;
     let spinning = if p.loop_args.wait == bridge::pacing::WaitMode::Spin { 2 } else { 0 };
-    let preflight = (!p.lockstep).then(|| crate::doctor::preflight(p.rate_hz, spinning));
+    let preflight = (!p.lockstep).then(|| crate::doctor::preflight(&p.loop_args.namespace, p.rate_hz, spinning));
     // viz first, so that it sees the run from its first sample; nobody waits for it after that.
     let viz = start_viz(spec)?;
     let relays = start_relays(spec)?;
