@@ -35,6 +35,7 @@ fn python_script(script: &str, args: &[&str], cwd: &Path) -> String {
 
 #[test]
 fn python_gives_the_clis_verdicts_and_lock_step_values_to_the_last_digit() {
+    let _turn = one_at_a_time();
     let dir = scratch("bench-python-same");
     let file = suite().join("step-20-to-18.toml");
     let json = dir.join("cli.json");
@@ -87,6 +88,7 @@ for c in r.checks:
 
 #[test]
 fn pytest_collects_a_test_per_expectation_and_a_bad_scenario_is_the_benchs_one_line() {
+    let _turn = one_at_a_time();
     let dir = scratch("bench-pytest");
     let junit = dir.join("r.xml");
     let out = Command::new(python())

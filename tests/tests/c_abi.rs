@@ -48,12 +48,6 @@ fn c_program(source: &Path, out: &Path) -> PathBuf {
     compile("cc", &["-std=c11"], source, &link, out)
 }
 
-/// The runs take turns: each loop spins on both cores.
-fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
-    static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    TURN.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
 /// `hil run` with `args` and the controller `program`, its run folder `dir`; the summary.
 fn run(program: &Path, dir: &Path, args: &[&str]) -> serde_json::Value {
     let cmd = program.display().to_string();

@@ -18,13 +18,6 @@ fn example() -> PathBuf {
     path
 }
 
-/// The runs here take turns: each loop spins on both cores of a small machine, and a Python
-/// controller starved by three other loops answers one sample in ten.
-fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
-    static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    TURN.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
 fn hil(args: &[&str]) -> (std::process::Output, String) {
     let out = Command::new(bin("hil")).args(args).output().unwrap();
     let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));

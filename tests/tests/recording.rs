@@ -24,13 +24,6 @@ fn python_with_mcap() -> std::path::PathBuf {
     python
 }
 
-/// The tests here take turns: the real-time scenario's outage is timed, and a pip install or
-/// another loop beside it on a 2-core machine delays the kill it times.
-fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
-    static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    TURN.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
 /// pandas, with pyarrow for its Parquet reader, in the test venv.
 fn python_with_pandas() -> std::path::PathBuf {
     let python = python();

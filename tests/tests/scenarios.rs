@@ -24,6 +24,7 @@ fn report(path: &Path) -> TestReport {
 
 #[test]
 fn the_shipped_suite_passes_and_its_junit_report_has_a_testcase_per_expectation() {
+    let _turn = one_at_a_time();
     let dir = scratch("suite");
     let (junit, out) = (dir.join("r.xml"), dir.join("runs"));
     let (code, text) =
@@ -40,6 +41,7 @@ fn the_shipped_suite_passes_and_its_junit_report_has_a_testcase_per_expectation(
 
 #[test]
 fn a_constant_torque_fails_the_reduction_checks_each_with_its_value_and_evidence() {
+    let _turn = one_at_a_time();
     let dir = scratch("constant");
     let (json, out) = (dir.join("r.json"), dir.join("runs"));
     let controller = format!("{} run --mode passive --mean-torque-nm 1", bin("controller").display());
@@ -73,6 +75,7 @@ fn a_constant_torque_fails_the_reduction_checks_each_with_its_value_and_evidence
 
 #[test]
 fn the_rust_example_controller_keeps_the_drive_limits_through_controller_cmd() {
+    let _turn = one_at_a_time();
     // controller/examples/friction_compensation.rs (cargo test builds it).
     let example = bin("hil").parent().unwrap().join("examples").join("friction_compensation");
     let dir = scratch("example");
@@ -93,6 +96,7 @@ fn the_rust_example_controller_keeps_the_drive_limits_through_controller_cmd() {
 
 #[test]
 fn the_library_gives_the_clis_verdicts_and_values_to_the_last_digit() {
+    let _turn = one_at_a_time();
     let dir = scratch("same");
     let file = suite().join("step-20-to-18.toml");
     let json = dir.join("cli.json");

@@ -17,6 +17,14 @@ pub fn bin(name: &str) -> PathBuf {
     path
 }
 
+/// A turn of this test binary: the tests that take one run one at a time. Each loop spins on
+/// both cores of a small machine, and a real-time run's verdict is timed: another loop, a pip
+/// install or a compile beside it delays the kill it times, or starves a controller.
+pub fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    TURN.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 /// A namespace no other test uses.
 pub fn namespace(test: &str) -> String {
     format!("t-{}-{}", std::process::id(), test)
