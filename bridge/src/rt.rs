@@ -103,6 +103,22 @@ pub fn helper_thread(loop_cpu: Option<usize>) -> Vec<String> {
     notes
 }
 
+/// The CPUs the calling thread may run on (its affinity mask; children inherit it), in order.
+pub fn allowed_cpus() -> Vec<usize> {
+    let width = 8 * std::mem::size_of::<libc::cpu_set_t>();
+    // SAFETY: `set` is a zeroed cpu_set_t the kernel fills for the calling thread (pid 0).
+    let (rc, set) = unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        let rc = libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set);
+        (rc, set)
+    };
+    if rc != 0 {
+        return Vec::new();
+    }
+    // SAFETY: CPU_ISSET reads the set within its width.
+    (0..width).filter(|&c| unsafe { libc::CPU_ISSET(c, &set) }).collect()
+}
+
 /// How an observer (viz) shares the CPU with the loop (`--priority` of viz, `--viz-priority` of hil).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
@@ -186,15 +202,7 @@ mod tests {
     fn a_helper_thread_of_a_pinned_process_runs_on_the_other_cpus() {
         let affinity = std::thread::spawn(|| {
             let notes = super::helper_thread(Some(0));
-            // SAFETY: `set` is a zeroed cpu_set_t the kernel fills for the calling thread.
-            let set = unsafe {
-                let mut set: libc::cpu_set_t = std::mem::zeroed();
-                libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set);
-                set
-            };
-            // SAFETY: CPU_ISSET reads the set within its width.
-            let on: Vec<usize> = (0..64).filter(|&c| unsafe { libc::CPU_ISSET(c, &set) }).collect();
-            (notes, on)
+            (notes, super::allowed_cpus())
         })
         .join();
         let Ok((notes, on)) = affinity else { panic!("the thread panicked") };

@@ -6,7 +6,7 @@
 
 mod common;
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use common::*;
 use hil::doctor::{DoctorReport, Status};
@@ -38,22 +38,21 @@ fn check<'a>(r: &'a DoctorReport, name: &str) -> &'a hil::doctor::Check {
 #[test]
 fn a_loop_left_running_is_named_and_the_verdict_is_the_exit_status() {
     let (dir, ns) = (scratch("doctor"), namespace("doctor"));
-    let mut plant =
-        spawn("plant", &["run", "--namespace", &ns, "--wait", "block", "--duration-s", "60"], &dir.join("p.log"));
-    let mut controller = spawn("controller", &["run", "--namespace", &ns, "--wait", "block"], &dir.join("c.log"));
-    let namespace = bridge::Namespace::new(&ns).unwrap();
-    let since = Instant::now();
-    while bridge::service::peer_state(&namespace, "controller").unwrap() != bridge::service::PeerState::Alive
-        || bridge::service::peer_state(&namespace, "plant").unwrap() != bridge::service::PeerState::Alive
-    {
-        assert!(since.elapsed() < Duration::from_secs(20), "the loop did not start");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    // In a domain of its own: the doctor (in the default one) looks in every domain.
+    let domain = format!("dr{}", std::process::id());
+    let args = ["run", "--namespace", &ns, "--domain", &domain, "--wait", "block"];
+    let mut plant = spawn("plant", &[&args[..], &["--duration-s", "60"]].concat(), &dir.join("p.log"));
+    let mut controller = spawn("controller", &args, &dir.join("c.log"));
+    wait_for_text(&dir.join("p.log"), ": running", 0, Duration::from_secs(20));
     let (code, r, xml, text) = doctor(&dir, "busy");
     let other = check(&r, "other_loops");
     assert_eq!(other.status, Status::Fail, "{text}");
     for role in ["plant", "controller"] {
-        assert!(other.detail.contains(&format!("{ns}/{role} (pid")), "{role} not named: {}", other.detail);
+        let named = format!(
+            "{ns}/{role} (pid {}, domain {domain})",
+            [plant.pid(), controller.pid()][usize::from(role == "controller")]
+        );
+        assert!(other.detail.contains(&named), "{named} not named: {}", other.detail);
     }
     assert!(!r.fit && r.verdict.contains("other_loops") && code == 1, "{code}\n{text}");
     assert!(xml.contains("name=\"other_loops\"><failure") && xml.contains("name=\"verdict\"><failure"), "{xml}");
@@ -71,6 +70,9 @@ fn a_loop_left_running_is_named_and_the_verdict_is_the_exit_status() {
         "cpu_dma_latency",
         "cpus",
         "other_loops",
+        "stale_files",
+        "iceoryx2_config",
+        "loop_cpus",
     ];
     assert_eq!(names, expected, "{text}");
     assert!(r.checks.iter().filter(|c| matches!(c.status, Status::Warn | Status::Fail)).all(|c| c.fix.is_some()));
@@ -99,4 +101,60 @@ fn a_loop_left_running_is_named_and_the_verdict_is_the_exit_status() {
     let (code, r, _, text) = doctor(&dir, "quiet");
     assert!(!check(&r, "other_loops").detail.contains(&format!("{ns}/plant (pid")), "{text}");
     assert_eq!(code == 0, r.fit, "{code}: {}\n{text}", r.verdict);
+}
+
+#[test]
+fn a_killed_loops_files_are_stale_until_doctor_cleans_them() {
+    let (dir, ns) = (scratch("doctor-stale"), namespace("stale"));
+    let domain = format!("st{}", std::process::id());
+    let log = dir.join("p.log");
+    let mut plant = spawn("plant", &["run", "--namespace", &ns, "--domain", &domain, "--wait", "block"], &log);
+    wait_for_text(&log, "waiting for a controller", 0, Duration::from_secs(20));
+    plant.signal(libc::SIGKILL);
+    plant.wait().unwrap();
+    let stale = |args: &[&str]| {
+        let (_, text) = hil(&[&["doctor", "--duration-s", "0.1", "--wait", "block"], args].concat());
+        let line = text.lines().find(|l| l.contains("stale_files")).unwrap_or_default().to_string();
+        (line, text)
+    };
+    let (line, text) = stale(&[]);
+    assert!(line.starts_with("warn") && line.contains(&format!("{domain} (1 dead nodes")), "{text}");
+    let (line, text) = stale(&["--clean"]);
+    assert!(text.contains(&format!("clean: {ns}/plant (pid {}, domain {domain}): removed", plant.pid())), "{text}");
+    assert!(!line.contains(&domain), "{text}");
+}
+
+/// `hil run` in lock-step with `args`, under `taskset -c CPUS`; the summary.
+fn auto_run(dir: &std::path::Path, cpus: &str, args: &[&str]) -> (serde_json::Value, String) {
+    let out = std::process::Command::new("taskset")
+        .args(["-c", cpus])
+        .arg(bin("hil"))
+        .args(["run", "--lockstep", "--duration-s", "0.2", "--rate-hz", "1000"])
+        .args(["--out", dir.to_str().unwrap()])
+        .args(args)
+        .output()
+        .unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "{text}");
+    (json(&dir.join("summary.json")), text)
+}
+
+#[test]
+fn wait_auto_spins_only_where_each_process_has_a_cpu_and_says_which_it_chose() {
+    let dir = scratch("doctor-auto");
+    // Two CPUs, the plant and the controller: a CPU each.
+    let (s, text) = auto_run(&dir.join("two"), "0-1", &["--viz", "none", "--wait", "auto"]);
+    assert_eq!((s["wait"].as_str(), s["wait_choice"]["chosen"].as_str()), (Some("spin"), Some("spin")), "{text}");
+    assert!(text.contains("wait: auto chose spin: plant and controller have a CPU each (2 of 2)"), "{text}");
+    assert_eq!(s["spec"]["wait"], "auto", "{s}");
+    // One CPU, or viz as a third process on two: they would take turns, so both block.
+    let (s, text) = auto_run(&dir.join("one"), "0", &["--viz", "none"]);
+    assert_eq!((s["wait"].as_str(), s["controller"]["wait"].as_str()), (Some("block"), Some("block")), "{text}");
+    assert_eq!(s["wait_choice"]["reason"], "plant and controller need 2 CPUs; the run may use 1", "{s}");
+    let (s, text) = auto_run(&dir.join("viz"), "0-1", &["--viz", "save", "--wait", "auto"]);
+    assert_eq!(s["wait_choice"]["processes"], serde_json::json!(["plant", "controller", "viz"]), "{text}");
+    assert_eq!(s["wait"], "block", "{text}");
+    // A mode asked for is that mode, and nothing was chosen.
+    let (s, _) = auto_run(&dir.join("asked"), "0", &["--viz", "none", "--wait", "spin"]);
+    assert_eq!((s["wait"].as_str(), &s["wait_choice"]), (Some("spin"), &serde_json::Value::Null), "{s}");
 }

@@ -65,7 +65,8 @@ impl Domain {
         if self.0.is_empty() { "iox2_".into() } else { format!("hil_{}_", self.0) }
     }
 
-    fn config(&self) -> Result<Config, BridgeError> {
+    /// iceoryx2's defaults with this domain's prefix.
+    pub(super) fn config(&self) -> Result<Config, BridgeError> {
         let mut config = Config::default();
         let prefix = self.prefix();
         config.global.prefix =

@@ -24,6 +24,7 @@
 
 mod domain;
 mod ends;
+mod machine;
 mod registry;
 
 use std::borrow::Cow;
@@ -39,6 +40,7 @@ use crate::sample::{Command, SensorSample};
 
 pub use domain::{Domain, config, domain, select_domain};
 pub use ends::{ControllerEnd, Observer, PlantEnd, SubscriberProbe};
+pub use machine::{DomainState, clean_domain, domains_on_machine};
 pub use registry::{
     NodeInfo, PeerState, ServiceInfo, list_domain_nodes, list_nodes, list_services, loop_transport, peer_state,
     remove_dead_nodes,

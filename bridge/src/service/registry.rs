@@ -73,8 +73,13 @@ pub fn list_domain_nodes() -> Result<Vec<NodeInfo>, BridgeError> {
 
 /// The nodes of this domain whose names start with `prefix`.
 fn nodes_named(prefix: &str) -> Result<Vec<NodeInfo>, BridgeError> {
+    nodes_in(super::config(), prefix)
+}
+
+/// The nodes of the domain of `config` whose names start with `prefix`.
+pub(super) fn nodes_in(config: &Config, prefix: &str) -> Result<Vec<NodeInfo>, BridgeError> {
     let mut out = Vec::new();
-    Node::<ipc::Service>::list(super::config(), |state| {
+    Node::<ipc::Service>::list(config, |state| {
         let (details, label) = match &state {
             NodeState::Alive(v) => (v.details().clone(), "alive"),
             NodeState::Dead(v) => (v.details().clone(), "dead"),
@@ -125,14 +130,18 @@ pub fn peer_state(ns: &Namespace, role: &str) -> Result<PeerState, BridgeError> 
 /// node would at its creation. Returns the dead nodes found, each with state `removed`, or
 /// `not removed: <why>` where iceoryx2 could not clean it.
 pub fn remove_dead_nodes(ns: &Namespace) -> Result<Vec<NodeInfo>, BridgeError> {
-    let prefix = ns.name("");
+    remove_dead_in(super::config(), &ns.name(""))
+}
+
+/// [`remove_dead_nodes`] of the domain of `config`, whose names start with `prefix`.
+pub(super) fn remove_dead_in(config: &Config, prefix: &str) -> Result<Vec<NodeInfo>, BridgeError> {
     let mut removed = Vec::new();
-    Node::<ipc::Service>::list(super::config(), |state| {
+    Node::<ipc::Service>::list(config, |state| {
         if let NodeState::Dead(view) = state
             && let Some(d) = view.details().clone()
         {
             let name = d.name().as_str().to_string();
-            if name.starts_with(&prefix) {
+            if name.starts_with(prefix) {
                 let state = match view.try_remove_stale_resources() {
                     Ok(()) => "removed".to_string(),
                     Err(e) => format!("not removed: {e}"),

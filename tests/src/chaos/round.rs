@@ -106,7 +106,7 @@ pub fn run_spec(spec: &ChaosSpec, dir: &Path, duration_s: f64) -> Result<Launch>
         None => ControllerSpec::ours(&controller::Mode::Passive { torque_nm: 1.0 }),
     };
     let mut run = RunSpec::for_sweep(&spec.namespace, dir.to_path_buf(), &controller)?;
-    (run.rate_hz, run.duration_s, run.wait) = (spec.rate_hz, duration_s, spec.wait);
+    (run.rate_hz, run.duration_s, run.wait) = (spec.rate_hz, duration_s, spec.wait.into());
     (run.safe_torque_nm, run.viz) = (Some(SAFE_TORQUE_NM), VizSink::Save);
     Ok(run.prepare()?.launch)
 }

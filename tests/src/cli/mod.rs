@@ -184,6 +184,10 @@ pub struct DoctorArgs {
     /// Probe under SCHED_FIFO at this priority, 1 to 99, as `--rt-priority`.
     #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
     pub rt_priority: Option<i32>,
+    /// First remove what dead nodes left in shared memory, in every domain (as each domain's
+    /// next node would).
+    #[arg(long)]
+    pub clean: bool,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub report: ReportFiles,

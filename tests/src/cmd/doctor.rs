@@ -13,7 +13,13 @@ pub fn main(a: &DoctorArgs) -> Result<()> {
     // With spin, the plant and the controller each keep a CPU busy.
     let spinning = if a.wait == WaitMode::Spin { 2 } else { 0 };
     let mut checks = doctor::checks::checks(&Readings::read(), a.rate_hz, spinning);
-    checks.push(doctor::bench_check(None));
+    if a.clean {
+        clean();
+    }
+    let domains = bridge::service::domains_on_machine();
+    checks.extend([doctor::bench::other_loops(&domains, None), doctor::bench::stale_files(&domains)]);
+    checks.push(doctor::bench::iceoryx2_config());
+    checks.push(doctor::bench::loop_cpus(&bridge::rt::allowed_cpus(), a.cpu));
     let period_ns = (1e9 / a.rate_hz).round() as u64;
     let periods = (a.duration_s * a.rate_hz).round().max(1.0) as u64;
     println!("probing the bench's pacing ({}) at {} Hz for {} s ...", a.wait, a.rate_hz, a.duration_s);
@@ -32,6 +38,20 @@ pub fn main(a: &DoctorArgs) -> Result<()> {
         bail!("{}", report.verdict);
     }
     Ok(())
+}
+
+/// `--clean`: what dead nodes left in every domain, removed as each domain's next node would.
+fn clean() {
+    for d in bridge::service::domains_on_machine() {
+        match bridge::service::clean_domain(&d.domain) {
+            Ok(nodes) => {
+                for n in nodes {
+                    println!("clean: {} (pid {}, domain {}): {}", n.name, n.pid, d.domain, n.state);
+                }
+            }
+            Err(e) => println!("clean: domain {}: {e}", d.domain),
+        }
+    }
 }
 
 fn print(r: &DoctorReport) {

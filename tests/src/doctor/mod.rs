@@ -4,14 +4,14 @@
 //! - [`probe`]: the bench's own pacing at the rate, its wake-up latency.
 //! - [`cyclictest`]: rt-tests' cyclictest with the same interval, priority and CPU, beside it.
 //!
-//! The bench's own state is checked here: other loops' processes alive in this domain (their
-//! spinning takes this loop's CPUs), and dead nodes whose shared memory is left.
+//! - [`bench`]: the bench's own state in every domain: other loops alive, stale files, the
+//!   iceoryx2 configuration, the loop's CPUs and what else runs on them.
 
+pub mod bench;
 pub mod checks;
 pub mod cyclictest;
 pub mod probe;
 
-use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
 use serde::{Deserialize, Serialize};
@@ -43,63 +43,13 @@ pub struct DoctorReport {
     pub notes: Vec<String>,
 }
 
-/// The bench's state in this domain: other loops alive, dead nodes left; the nodes of `own`, the
-/// run's own namespace (hil's own watcher in `hil chaos`, say), are not others.
-pub fn bench_check(own: Option<&bridge::Namespace>) -> Check {
-    let nodes = match bridge::service::list_domain_nodes() {
-        Ok(n) => n,
-        Err(e) => {
-            return Check {
-                name: "other_loops".into(),
-                status: Status::Skip,
-                detail: format!("the node registry could not be read: {e}"),
-                fix: None,
-            };
-        }
-    };
-    let own = own.map(|ns| ns.name(""));
-    let nodes: Vec<_> =
-        nodes.into_iter().filter(|n| own.as_ref().is_none_or(|p| !n.name.starts_with(p.as_str()))).collect();
-    let alive: Vec<String> =
-        nodes.iter().filter(|n| n.state == "alive").map(|n| format!("{} (pid {})", n.name, n.pid)).collect();
-    let dead: BTreeSet<&str> = nodes.iter().filter(|n| n.state == "dead").map(|n| n.name.as_str()).collect();
-    let domain = match bridge::service::domain().as_str() {
-        "" => "(the default)",
-        d => d,
-    };
-    if !alive.is_empty() {
-        return Check {
-            name: "other_loops".into(),
-            status: Status::Fail,
-            detail: format!("alive in domain {domain}: {}; their processes spin on this loop's CPUs", alive.join(", ")),
-            fix: Some("stop them (SIGTERM the pids) before taking figures".into()),
-        };
-    }
-    if !dead.is_empty() {
-        return Check {
-            name: "other_loops".into(),
-            status: Status::Warn,
-            detail: format!(
-                "no loop alive in domain {domain}; dead nodes left: {}",
-                dead.into_iter().collect::<Vec<_>>().join(", ")
-            ),
-            fix: Some("the next node of their namespace cleans them; `hil services --namespace NS` lists them".into()),
-        };
-    }
-    Check {
-        name: "other_loops".into(),
-        status: Status::Pass,
-        detail: format!("no other loop in domain {domain}"),
-        fix: None,
-    }
-}
-
 /// The cheap checks every real-time run makes first (`hil run`, `stress`, `test`, `margin
 /// --realtime`, `chaos`): other loops alive in the domain, and CPUs against the processes that
 /// spin. Each problem is printed on one line; all are returned for the run's summary.
 pub fn preflight(namespace: &bridge::Namespace, rate_hz: f64, spinning: usize) -> Vec<Check> {
     let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let checks = vec![bench_check(Some(namespace)), checks::cpus(cpus, rate_hz, spinning)];
+    let domains = bridge::service::domains_on_machine();
+    let checks = vec![bench::other_loops(&domains, Some(namespace)), checks::cpus(cpus, rate_hz, spinning)];
     for c in checks.iter().filter(|c| matches!(c.status, Status::Warn | Status::Fail)) {
         let fix = c.fix.as_deref().map(|f| format!(" (fix: {f})")).unwrap_or_default();
         println!("preflight: {} {}: {}{fix}", status_name(c.status), c.name, c.detail);

@@ -74,6 +74,8 @@ pub struct Launch {
     pub viz: Option<LiveArgs>,
     /// Put the controller in a domain of its own, joined to the plant's by two relays.
     pub relay: Option<RelayLink>,
+    /// What `--wait auto` chose for the plant's (and the controller's) wait mode, if it was asked.
+    pub wait_choice: Option<crate::spec::WaitChoice>,
 }
 
 impl Launch {
@@ -124,6 +126,9 @@ pub fn start_with(spec: &Launch, on_plant_end: OnPlantEnd) -> Result<Running<'_>
     std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
     let p = &spec.plant;
     let spinning = if p.loop_args.wait == bridge::pacing::WaitMode::Spin { 2 } else { 0 };
+    if let Some(c) = &spec.wait_choice {
+        println!("wait: auto chose {}: {}", c.chosen, c.reason);
+    }
     let preflight = (!p.lockstep).then(|| crate::doctor::preflight(&p.loop_args.namespace, p.rate_hz, spinning));
     // viz first, so that it sees the run from its first sample; nobody waits for it after that.
     let viz = start_viz(spec)?;
@@ -228,7 +233,7 @@ impl Running<'_> {
             _ => None,
         };
         let mut summary = RunSummary::of(spec, p, c, viz, plant_pid, controller_pid);
-        (summary.viz_error, summary.preflight) = (viz_error, preflight);
+        (summary.viz_error, summary.preflight, summary.wait_choice) = (viz_error, preflight, spec.wait_choice.clone());
         if spec.relay.is_some() {
             for side in ["plant", "controller"] {
                 summary.relays.push(read_json(&spec.dir.join(format!("relay_{side}.json")))?);

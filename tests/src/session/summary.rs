@@ -45,6 +45,8 @@ pub struct RunSummary {
     pub spec: Option<crate::spec::RunSpec>,
     /// The preflight's checks before the run (none in lock-step).
     pub preflight: Option<Vec<crate::doctor::Check>>,
+    /// What `--wait auto` chose, if it was asked.
+    pub wait_choice: Option<crate::spec::WaitChoice>,
 }
 
 /// `summary.json` as it is written: the run's own fields, the plant's headline figures at the
@@ -125,6 +127,9 @@ pub struct SummaryJson<'a> {
     /// The cheap checks made before a real-time run (other loops alive, CPUs against the
     /// spinning processes; `hil doctor`'s `checks`), each with its status; null in lock-step.
     pub preflight: Option<&'a [crate::doctor::Check]>,
+    /// `--wait auto`'s choice: the mode both processes ran in (the top-level `wait`), the CPUs
+    /// the run could use, the processes that needed one, and why; null where a mode was given.
+    pub wait_choice: Option<&'a crate::spec::WaitChoice>,
 }
 
 impl RunSummary {
@@ -159,6 +164,7 @@ impl RunSummary {
             relay_imbalances: Vec::new(),
             spec: None,
             preflight: None,
+            wait_choice: None,
         }
     }
 
@@ -212,6 +218,7 @@ impl RunSummary {
             relay_handshakes_lost: handshakes_lost_on_link(&self.relays),
             spec: self.spec.as_ref(),
             preflight: self.preflight.as_deref(),
+            wait_choice: self.wait_choice.as_ref(),
         }
     }
 }

@@ -9,7 +9,6 @@ use anyhow::{Result, bail};
 use bridge::Namespace;
 use bridge::cli::viz::LiveArgs;
 use bridge::cli::{bad_input, duration_s, excitation_hz, namespace, positive, tick_rate_hz, time_s};
-use bridge::pacing::WaitMode;
 use bridge::rt::ObserverPriority;
 use clap::ValueEnum;
 use controller::Mode;
@@ -19,8 +18,10 @@ use serde::{Deserialize, Serialize};
 use crate::session::{ControllerSpec, Launch, RelayLink};
 
 mod file;
+pub mod wait;
 
 pub use file::{MAX_SPEC_BYTES, over, resolve};
+pub use wait::{Wait, WaitChoice};
 
 /// What carries a run's loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize, schemars::JsonSchema)]
@@ -74,9 +75,11 @@ pub struct RunSpec {
     /// Tick rate, Hz (1000 to 100000).
     #[arg(long, default_value_t = 10_000.0, value_parser = tick_rate_hz)]
     pub rate_hz: f64,
-    /// Wait mode of both processes.
-    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
-    pub wait: WaitMode,
+    /// Wait mode of both processes: auto spins where each process of the run has a CPU of its
+    /// own and blocks otherwise, but spins above 5 kHz where only viz has none (printed, and
+    /// summary.json's `wait_choice`).
+    #[arg(long, value_enum, default_value_t = Wait::Auto)]
+    pub wait: Wait,
     /// Run folder (default runs/<UTC time>).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -239,24 +242,51 @@ impl RunSpec {
             Some(d) => d.clone(),
             None => crate::launch::fresh_run_dir(Path::new("runs"), "")?,
         };
-        let plant = self.plant_args(&namespace, &dir)?;
+        let (wait, wait_choice) = self.wait_mode();
+        let plant = self.plant_args(&namespace, &dir, wait)?;
         plant.config(&params)?;
         let mode = self.mode(&params)?;
         let controller = match &self.controller_cmd {
             Some(cmd) => ControllerSpec::Command(cmd.clone()),
             None => ControllerSpec::Ours { mode: ModeArgs::from_mode(&mode), cpu: self.placement.controller_cpu },
         };
-        let launch = Launch { viz: self.viz_args(&dir)?, relay: self.relay_link()?, dir, plant, controller };
+        let (viz, relay) = (self.viz_args(&dir)?, self.relay_link()?);
+        let launch = Launch { viz, relay, dir, plant, controller, wait_choice };
         Ok(Prepared { launch, params, mode })
     }
 
-    /// `plant run`'s flags for this run, its files in `dir`.
-    fn plant_args(&self, namespace: &str, dir: &Path) -> Result<plant::cli::RunArgs> {
+    /// Both processes' wait mode, and `auto`'s choice where it was asked for.
+    fn wait_mode(&self) -> (bridge::pacing::WaitMode, Option<WaitChoice>) {
+        if let Some(m) = self.wait.mode() {
+            return (m, None);
+        }
+        let p = &self.placement;
+        use wait::{Need, Role};
+        let mut needs = vec![
+            Need { name: "plant", role: Role::Loop, cpu: p.plant_cpu },
+            Need { name: "controller", role: Role::Loop, cpu: p.controller_cpu },
+        ];
+        if self.viz != VizSink::None {
+            needs.push(Need { name: "viz", role: Role::Viz, cpu: p.viz_cpu });
+        }
+        if self.transport == LoopTransport::Zenoh {
+            needs.extend(["plant's relay", "controller's relay"].map(|name| Need {
+                name,
+                role: Role::Relay,
+                cpu: None,
+            }));
+        }
+        let choice = wait::choose(&bridge::rt::allowed_cpus(), &needs, self.rate_hz);
+        (choice.chosen, Some(choice))
+    }
+
+    /// `plant run`'s flags for this run, its files in `dir`, both processes waiting in `wait`.
+    fn plant_args(&self, namespace: &str, dir: &Path, wait: bridge::pacing::WaitMode) -> Result<plant::cli::RunArgs> {
         let mut p = plant::cli::RunArgs::defaults()?;
         p.out = Some(dir.to_path_buf());
         p.loop_args.namespace = Namespace::new(namespace)?;
         (p.rate_hz, p.duration_s, p.loop_args.wait, p.loop_args.cpu) =
-            (self.rate_hz, self.duration_s, self.wait, self.placement.plant_cpu);
+            (self.rate_hz, self.duration_s, wait, self.placement.plant_cpu);
         (p.freq_hz, p.amplitude_mm, p.settle_s, p.lockstep) =
             (self.freq_hz, self.amplitude_mm, self.settle_s, self.lockstep);
         (p.config, p.faults) = (self.config.clone(), self.faults.clone());

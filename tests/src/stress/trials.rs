@@ -127,7 +127,7 @@ pub(super) fn bridge_spec(
     };
     let namespace = format!("stress-{}-{}", std::process::id(), tag.replace('.', "_"));
     let mut run = RunSpec::for_sweep(&namespace, spec.dir.join(format!("bridge-{tag}")), &controller)?;
-    (run.rate_hz, run.duration_s, run.wait, run.lockstep) = (rate_hz, spec.duration_s, spec.wait, lockstep);
+    (run.rate_hz, run.duration_s, run.wait, run.lockstep) = (rate_hz, spec.duration_s, spec.wait.into(), lockstep);
     run.placement.plant_cpu = spec.plant_cpu;
     run.transport = if relayed { LoopTransport::Zenoh } else { LoopTransport::Local };
     Ok(run)
