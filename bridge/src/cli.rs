@@ -18,6 +18,7 @@ pub use values::{
 
 use crate::env;
 use crate::pacing::{DEFAULT_SPIN_MARGIN_NS, WaitMode};
+use crate::params::Range;
 use crate::rt::RtOptions;
 use crate::service::{DEFAULT_NAMESPACE, Domain, Namespace};
 
@@ -105,26 +106,22 @@ pub fn finite(s: &str) -> Result<f64, String> {
 
 /// A positive, finite number.
 pub fn positive(s: &str) -> Result<f64, String> {
-    let v = number(s)?;
-    if v.is_finite() && v > 0.0 { Ok(v) } else { Err("must be positive and finite".into()) }
+    Range::Positive.check(number(s)?)
 }
 
 /// Zero or a positive, finite number.
 pub fn non_negative(s: &str) -> Result<f64, String> {
-    let v = number(s)?;
-    if v.is_finite() && v >= 0.0 { Ok(v) } else { Err("must be zero or positive, and finite".into()) }
+    Range::NonNegative.check(number(s)?)
 }
 
 /// A number within (0, 1].
 pub fn fraction(s: &str) -> Result<f64, String> {
-    let v = number(s)?;
-    if v > 0.0 && v <= 1.0 { Ok(v) } else { Err("must be within (0, 1]".into()) }
+    Range::Fraction.check(number(s)?)
 }
 
 /// A number within [0, 1].
 pub fn fraction_or_zero(s: &str) -> Result<f64, String> {
-    let v = number(s)?;
-    if (0.0..=1.0).contains(&v) { Ok(v) } else { Err("must be within [0, 1]".into()) }
+    Range::FractionOrZero.check(number(s)?)
 }
 
 /// The longest run any flag may ask for, s (about 116 days).

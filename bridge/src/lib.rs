@@ -20,6 +20,7 @@ pub mod env;
 pub mod files;
 pub mod latency;
 pub mod pacing;
+pub mod params;
 pub mod record;
 #[cfg(feature = "relay")]
 pub mod relay;

@@ -43,6 +43,7 @@ use nalgebra::Complex;
 
 use crate::ModeError;
 use bridge::SensorSample;
+use bridge::params::{ParamSpec, Range};
 
 /// The linear model of the torque-to-force path (eq 5), in the plant's sign convention (a
 /// positive torque pumps into line 1 and lowers the net force).
@@ -274,7 +275,33 @@ pub struct Adaptive {
     start_s: Option<f64>,
 }
 
+/// What live tuning may change of the adaptive law: its flags' names (`--gain`,
+/// `--identification`) and the ranges they parse with.
+pub const TUNABLE: [ParamSpec; 2] = [
+    ParamSpec { name: "gain", unit: "1", range: Range::Fraction },
+    ParamSpec { name: "identification", unit: "1", range: Range::FractionOrZero },
+];
+
 impl Adaptive {
+    /// A [`TUNABLE`] parameter's value.
+    pub fn parameter(&self, name: &str) -> Option<f64> {
+        match name {
+            "gain" => Some(self.cfg.gain),
+            "identification" => Some(self.cfg.identification),
+            _ => None,
+        }
+    }
+
+    /// Sets a [`TUNABLE`] parameter (checked against its range by the caller): the next update
+    /// uses it.
+    pub fn set_parameter(&mut self, name: &str, value: f64) {
+        match name {
+            "gain" => self.cfg.gain = value,
+            "identification" => self.cfg.identification = value,
+            _ => {}
+        }
+    }
+
     /// A cold controller.
     pub fn new(cfg: AdaptiveConfig) -> Self {
         let path = cfg.initial_path();

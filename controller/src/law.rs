@@ -3,6 +3,7 @@
 //! [`crate::serve`] for a whole program) does everything else: handshake, numbering, stamps,
 //! accounting, signals, summary and histograms.
 
+use bridge::params::ParamSpec;
 use bridge::{SensorSample, command_flags, sensor_flags};
 
 /// What a control law answers to one sample.
@@ -44,6 +45,21 @@ pub trait ControlLaw {
     /// The plant run ended: its end-of-run marker came, or the runner stops within a run (a
     /// signal, the plant found gone).
     fn run_ended(&mut self) {}
+
+    /// The parameters live tuning may change (`hil tune`), each with its unit and range; none
+    /// by default.
+    fn parameters(&self) -> &[ParamSpec] {
+        &[]
+    }
+
+    /// A parameter's value now.
+    fn parameter(&self, _name: &str) -> Option<f64> {
+        None
+    }
+
+    /// Sets a parameter to `value`, which the runner has checked against its range; called
+    /// between two samples, never within a step.
+    fn set_parameter(&mut self, _name: &str, _value: f64) {}
 }
 
 /// The runner's guard around a law: the input and output checks every law gets.
@@ -84,6 +100,20 @@ impl ControlLaw for crate::Controller {
 
     fn name(&self) -> &str {
         self.mode().name()
+    }
+
+    fn parameters(&self) -> &[ParamSpec] {
+        if self.adaptive_state().is_some() { &crate::adaptive::TUNABLE } else { &[] }
+    }
+
+    fn parameter(&self, name: &str) -> Option<f64> {
+        self.adaptive().and_then(|a| a.parameter(name))
+    }
+
+    fn set_parameter(&mut self, name: &str, value: f64) {
+        if let Some(a) = self.adaptive_mut() {
+            a.set_parameter(name, value);
+        }
     }
 }
 

@@ -126,6 +126,16 @@ impl Controller {
         self.adaptive.as_ref().map(Adaptive::state)
     }
 
+    /// The adaptive law, in adaptive mode.
+    pub(crate) fn adaptive(&self) -> Option<&Adaptive> {
+        self.adaptive.as_ref()
+    }
+
+    /// The adaptive law, in adaptive mode, to tune.
+    pub(crate) fn adaptive_mut(&mut self) -> Option<&mut Adaptive> {
+        self.adaptive.as_mut()
+    }
+
     /// The mode.
     pub fn mode(&self) -> &Mode {
         &self.mode

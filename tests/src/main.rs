@@ -24,6 +24,7 @@ fn main() -> ExitCode {
         Sub::Inspect(args) => cmd::inspect::main(args),
         Sub::Replay(args) => cmd::replay::main(args),
         Sub::Doctor(args) => cmd::doctor::main(args),
+        Sub::Tune(args) => cmd::tune::main(args),
         Sub::Services { namespace, json } => cmd::services::main(namespace, *json),
         Sub::Schema { out } => cmd::schema::main(out),
         Sub::Pong(a) => pong(a.transport, &a.namespace),

@@ -125,6 +125,11 @@ impl ControllerEnd {
         Ok(Self { _node: node, sensor_service, subscriber, publisher, ready, listener })
     }
 
+    /// Serves the law's parameters on `<ns>/parameters/controller` (live tuning).
+    pub fn serve_parameters(&self, ns: &Namespace) -> Result<super::ParamServer, BridgeError> {
+        super::ParamServer::open(&self._node, ns, "controller")
+    }
+
     /// Whether a plant is connected (it publishes samples).
     pub fn plant_present(&self) -> bool {
         self.sensor_service.dynamic_config().number_of_publishers() > 0

@@ -60,6 +60,15 @@ pub struct ControllerSummary {
     pub transport: String,
     /// Latency percentiles, ns.
     pub latency_ns: ControllerLatency,
+    /// Each live change of a parameter (`hil tune set`), with the tick it applied from, in
+    /// order; the first [`crate::params::MAX_CHANGES_LISTED`].
+    pub parameter_changes: Vec<crate::params::ParameterChange>,
+    /// Changes applied beyond those listed.
+    pub parameter_changes_not_listed: u64,
+    /// Parameter requests refused (an unknown name, a value out of range, a tick passed).
+    pub parameter_requests_refused: u64,
+    /// Parameter replies that could not be sent (the asker gone, or its buffer full).
+    pub parameter_replies_lost: u64,
     /// Notes on the set-up.
     pub notes: Vec<String>,
     /// Why the run failed, when it did (the counts are those until then).

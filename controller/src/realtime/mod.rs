@@ -3,6 +3,7 @@
 //! accounts for every sample.
 
 mod timing;
+mod tuning;
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -18,6 +19,10 @@ use bridge::{BridgeError, ControllerEnd, Namespace};
 
 use crate::law::{ControlLaw, Guard};
 use timing::Timing;
+use tuning::Tuning;
+
+/// How often the loop looks for parameter requests, ns (between samples).
+const TUNING_LOOK_NS: u64 = 50_000;
 
 /// What to do when the plant ends its run (`--on-plant-end`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
@@ -159,6 +164,10 @@ struct ControllerLoop<'a, L: ControlLaw> {
     /// Whether the law was told a run started ([`ControlLaw::run_started`]) and not yet that
     /// it ended.
     in_run: bool,
+    /// Live tuning: the parameter service and the changes applied.
+    tuning: Tuning,
+    /// When the loop last looked for parameter requests, CLOCK_MONOTONIC ns.
+    tuning_looked_at: u64,
 }
 
 impl<L: ControlLaw> ControllerLoop<'_, L> {
@@ -264,6 +273,18 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
         Ok(Flow::Continue)
     }
 
+    /// Between samples, now and then: takes the parameter requests waiting.
+    #[inline]
+    fn look_for_tuning(&mut self) {
+        let now = clock::now_ns();
+        if now.saturating_sub(self.tuning_looked_at) < TUNING_LOOK_NS {
+            return;
+        }
+        self.tuning_looked_at = now;
+        let next_tick = self.accounts.samples.last().map_or(0, |s| s + 1);
+        self.tuning.look(&self.law, next_tick);
+    }
+
     /// Answers a sample received at `rx` and learns its timing.
     #[inline]
     fn answer_on_time(&mut self, s: &SensorSample, rx: u64) -> Result<(), BridgeError> {
@@ -277,6 +298,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
     /// One command for one sample, numbered and stamped.
     #[inline]
     fn answer(&mut self, sample: &SensorSample, rx: u64) -> Result<(), BridgeError> {
+        self.tuning.apply_due(&mut self.law, sample.seq);
         let demand = self.guard.answer(&mut self.law, sample);
         if demand.flags & command_flags::OUTPUT_LIMITED != 0 {
             self.accounts.limited += 1;
@@ -291,6 +313,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             reserved: 0,
         };
         self.end.send(&command)?;
+        self.tuning.answer_applied();
         self.accounts.sent += 1;
         self.accounts.run_sent += 1;
         self.compute.record(command.send_time_ns.saturating_sub(rx));
@@ -337,6 +360,10 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             plant_runs: a.plant_runs,
             end_markers: a.end_markers,
             plant_losses: a.plant_losses,
+            parameter_changes: self.tuning.changes(&self.law),
+            parameter_changes_not_listed: self.tuning.not_listed,
+            parameter_requests_refused: self.tuning.refused,
+            parameter_replies_lost: self.tuning.replies_lost,
             // The node registry, read once at the end (the relay outlives the run's last
             // message by a few hundred ms).
             transport: bridge::service::loop_transport(&self.cfg.namespace).to_string(),
@@ -355,8 +382,10 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
 ///
 /// A failed run still has its summary: what was counted until then, with `error` set.
 pub fn run<L: ControlLaw>(law: L, cfg: &RunConfig, notes: Vec<String>) -> Result<ControllerSummary, Box<RunFailure>> {
-    let end = match ControllerEnd::open(&cfg.namespace, cfg.wait) {
-        Ok(end) => end,
+    let opened =
+        ControllerEnd::open(&cfg.namespace, cfg.wait).and_then(|end| Ok((end.serve_parameters(&cfg.namespace)?, end)));
+    let (server, end) = match opened {
+        Ok(both) => both,
         Err(e) => {
             let error = RunError::from(e);
             let summary = ControllerSummary {
@@ -387,6 +416,8 @@ pub fn run<L: ControlLaw>(law: L, cfg: &RunConfig, notes: Vec<String>) -> Result
         last_arrival: clock::now_ns(),
         silence_checked_at: None,
         in_run: false,
+        tuning: Tuning::new(server),
+        tuning_looked_at: 0,
     };
     let failure = serve(&mut l).err().map(RunError::from);
     l.end_law_run();
@@ -406,6 +437,7 @@ fn serve<L: ControlLaw>(l: &mut ControllerLoop<'_, L>) -> Result<(), BridgeError
             None if l.check_silence()? == Flow::Exit => break,
             None => {}
         }
+        l.look_for_tuning();
     }
     Ok(())
 }

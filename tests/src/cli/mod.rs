@@ -9,9 +9,11 @@ use bridge::cli::{namespace, non_negative};
 use clap::{Parser, Subcommand, ValueEnum};
 
 mod sweeps;
+mod tune;
 
 pub use crate::spec::{LoopTransport, Placement, RunCommand, VizSink};
 pub use sweeps::{ChaosArgs, ExperimentArgs, JitterShape, Load, MarginArgs, Method, StressArgs, Which};
+pub use tune::{TuneArgs, TuneCommand};
 
 /// The HIL test bench.
 #[derive(Parser)]
@@ -79,6 +81,8 @@ pub enum Command {
     /// their fixes, other loops in the domain, and the bench's pacing probed. Exit 0 when fit,
     /// 1 when not.
     Doctor(Box<DoctorArgs>),
+    /// List, read or change the parameters of a running loop (live tuning).
+    Tune(Box<TuneArgs>),
     /// List the live services and nodes of a namespace in a domain (`--domain`).
     Services {
         /// Namespace to list.

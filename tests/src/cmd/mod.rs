@@ -13,3 +13,4 @@ pub mod schema;
 pub mod services;
 pub mod stress;
 pub mod test;
+pub mod tune;

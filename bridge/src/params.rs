@@ -1,0 +1,237 @@
+//! Live tuning's contract: a parameter's spec (name, unit, range: the range its flag parses
+//! with), the request and the reply that carry it over iceoryx2's request-response pattern
+//! (`<ns>/parameters/<owner>`, [`crate::service::ParamServer`]), and the record of a change.
+
+use iceoryx2::prelude::ZeroCopySend;
+use serde::{Deserialize, Serialize};
+
+/// Longest parameter name, bytes (ASCII, NUL-padded in the payloads).
+pub const NAME_LEN: usize = 32;
+/// Longest unit, bytes.
+pub const UNIT_LEN: usize = 16;
+/// Most changes a summary lists (the rest are counted).
+pub const MAX_CHANGES_LISTED: usize = 1024;
+/// `at_tick` of a request that applies at the next tick boundary.
+pub const NEXT_TICK: u64 = u64::MAX;
+
+/// The range of a number: one definition for a flag's parser and the live parameter it sets.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Range {
+    /// (0, 1].
+    Fraction,
+    /// [0, 1].
+    FractionOrZero,
+    /// (0, ∞), finite.
+    Positive,
+    /// [0, ∞), finite.
+    NonNegative,
+}
+
+impl Range {
+    /// `v`, or what it must be.
+    pub fn check(self, v: f64) -> Result<f64, String> {
+        let ok = match self {
+            Self::Fraction => v > 0.0 && v <= 1.0,
+            Self::FractionOrZero => (0.0..=1.0).contains(&v),
+            Self::Positive => v.is_finite() && v > 0.0,
+            Self::NonNegative => v.is_finite() && v >= 0.0,
+        };
+        if ok { Ok(v) } else { Err(format!("must be {}", self.said())) }
+    }
+
+    /// What a value must be, in words.
+    fn said(self) -> &'static str {
+        match self {
+            Self::Fraction => "within (0, 1]",
+            Self::FractionOrZero => "within [0, 1]",
+            Self::Positive => "positive and finite",
+            Self::NonNegative => "zero or positive, and finite",
+        }
+    }
+
+    /// The range as interval text: `(0, 1]`.
+    pub fn text(self) -> &'static str {
+        match self {
+            Self::Fraction => "(0, 1]",
+            Self::FractionOrZero => "[0, 1]",
+            Self::Positive => "(0, inf)",
+            Self::NonNegative => "[0, inf)",
+        }
+    }
+
+    /// Its ends (open or closed: see [`Range::text`]).
+    pub fn bounds(self) -> (f64, f64) {
+        match self {
+            Self::Fraction | Self::FractionOrZero => (0.0, 1.0),
+            Self::Positive | Self::NonNegative => (0.0, f64::INFINITY),
+        }
+    }
+}
+
+/// A parameter an owner (a control law, the plant) lets a user change during a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamSpec {
+    /// Its name, as `hil tune set NAME=VALUE` gives it (the flag's, without `--`).
+    pub name: &'static str,
+    /// Its unit (`1` for a number without one).
+    pub unit: &'static str,
+    /// Its range.
+    pub range: Range,
+}
+
+/// What a [`ParamRequest`] asks.
+pub mod param_ops {
+    /// Every parameter, a reply each.
+    pub const LIST: u32 = 0;
+    /// One parameter's value.
+    pub const GET: u32 = 1;
+    /// A new value, from a tick on.
+    pub const SET: u32 = 2;
+}
+
+/// A [`ParamReply`]'s status.
+pub mod param_status {
+    /// A parameter listed or read, or an owner with none (`count` 0).
+    pub const OK: u32 = 0;
+    /// Set: its new value applies from `tick` on.
+    pub const APPLIED: u32 = 1;
+    /// No parameter of that name here.
+    pub const UNKNOWN: u32 = 2;
+    /// The value is outside the range (`range`); nothing changed.
+    pub const OUT_OF_RANGE: u32 = 3;
+    /// Refused for another reason (the tick asked has passed, too many changes waiting).
+    pub const REFUSED: u32 = 4;
+}
+
+/// A request to a parameter's owner.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+#[type_name("resonant_eha::ParamRequest::v1")]
+pub struct ParamRequest {
+    /// [`param_ops`].
+    pub op: u32,
+    /// Explicit padding, always zero.
+    pub reserved: u32,
+    /// The parameter (GET, SET), ASCII, NUL-padded.
+    pub name: [u8; NAME_LEN],
+    /// SET: the new value, in the parameter's unit.
+    pub value: f64,
+    /// SET: the tick it applies from ([`NEXT_TICK`]: the next boundary; lock-step runs name one,
+    /// so that a tuned run repeats).
+    pub at_tick: u64,
+}
+
+impl Default for ParamRequest {
+    fn default() -> Self {
+        Self { op: param_ops::LIST, reserved: 0, name: [0; NAME_LEN], value: 0.0, at_tick: NEXT_TICK }
+    }
+}
+
+/// One reply (a LIST gets `count` of them, `index` 0 to `count - 1`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+#[type_name("resonant_eha::ParamReply::v1")]
+pub struct ParamReply {
+    /// [`param_status`].
+    pub status: u32,
+    /// This reply's place among the request's replies.
+    pub index: u32,
+    /// How many replies the request gets.
+    pub count: u32,
+    /// Explicit padding, always zero.
+    pub reserved: u32,
+    /// The parameter, ASCII, NUL-padded.
+    pub name: [u8; NAME_LEN],
+    /// Its unit.
+    pub unit: [u8; UNIT_LEN],
+    /// Its range as text (`(0, 1]`).
+    pub range: [u8; UNIT_LEN],
+    /// Its value (after a SET: the new one).
+    pub value: f64,
+    /// After a SET: the value before.
+    pub previous: f64,
+    /// Its range's ends.
+    pub min: f64,
+    /// Its range's upper end.
+    pub max: f64,
+    /// After a SET: the first tick the new value applies to.
+    pub tick: u64,
+}
+
+/// `s` as a NUL-padded field (cut at `N` bytes).
+pub fn field<const N: usize>(s: &str) -> [u8; N] {
+    let mut out = [0; N];
+    let n = s.len().min(N);
+    out[..n].copy_from_slice(&s.as_bytes()[..n]);
+    out
+}
+
+/// A NUL-padded field as text (None: not ASCII).
+pub fn text(f: &[u8]) -> Option<&str> {
+    let end = f.iter().position(|&b| b == 0).unwrap_or(f.len());
+    let s = std::str::from_utf8(&f[..end]).ok()?;
+    s.is_ascii().then_some(s)
+}
+
+impl ParamReply {
+    /// A reply about `spec` whose value is `value`.
+    pub fn about(spec: &ParamSpec, value: f64) -> Self {
+        let (min, max) = spec.range.bounds();
+        Self {
+            name: field(spec.name),
+            unit: field(spec.unit),
+            range: field(spec.range.text()),
+            value,
+            min,
+            max,
+            count: 1,
+            ..Self::default()
+        }
+    }
+}
+
+/// A change an owner applied (`parameter_changes` of its summary).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct ParameterChange {
+    /// The parameter.
+    pub name: String,
+    /// Its new value.
+    pub value: f64,
+    /// Its value before.
+    pub previous: f64,
+    /// The first tick (sample `seq`) the new value applied to.
+    pub tick: u64,
+    /// The tick the request named, if it named one.
+    pub at_tick: Option<u64>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::mem::{offset_of, size_of};
+
+    #[test]
+    fn the_payloads_have_the_layout_the_readme_gives() {
+        assert_eq!(size_of::<ParamRequest>(), 56);
+        assert_eq!((offset_of!(ParamRequest, name), offset_of!(ParamRequest, value)), (8, 40));
+        assert_eq!(offset_of!(ParamRequest, at_tick), 48);
+        assert_eq!(size_of::<ParamReply>(), 120);
+        assert_eq!((offset_of!(ParamReply, name), offset_of!(ParamReply, unit)), (16, 48));
+        assert_eq!((offset_of!(ParamReply, range), offset_of!(ParamReply, value)), (64, 80));
+        assert_eq!(offset_of!(ParamReply, tick), 112);
+        // SAFETY: type_name only returns the static name given in #[type_name].
+        assert_eq!(unsafe { ParamRequest::type_name() }, "resonant_eha::ParamRequest::v1");
+        // SAFETY: as above.
+        assert_eq!(unsafe { ParamReply::type_name() }, "resonant_eha::ParamReply::v1");
+    }
+
+    #[test]
+    fn a_range_checks_as_its_flag_does_and_names_itself() {
+        assert_eq!(Range::Fraction.check(1.0), Ok(1.0));
+        assert_eq!(Range::Fraction.check(0.0), Err("must be within (0, 1]".into()));
+        assert!(Range::FractionOrZero.check(f64::NAN).is_err() && Range::Positive.check(f64::INFINITY).is_err());
+        assert_eq!(text(&field::<8>("gain")), Some("gain"));
+        assert_eq!(text(&field::<4>("identification")), Some("iden"));
+        assert_eq!(text(&[0xff, 0]), None);
+    }
+}

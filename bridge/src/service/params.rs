@@ -1,0 +1,146 @@
+//! The parameter services: `<ns>/parameters/<owner>` (request-response, [`ParamRequest`] to a
+//! stream of [`ParamReply`]), served by each owner ([`ParamServer`]: the controller for its
+//! law's parameters, the plant for the excitation's) and asked by `hil tune` ([`ParamClient`]).
+
+use std::time::{Duration, Instant};
+
+use iceoryx2::active_request::ActiveRequest;
+use iceoryx2::port::client::Client;
+use iceoryx2::port::server::Server;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::PortFactory as _;
+use iceoryx2::service::port_factory::request_response::PortFactory;
+
+use super::{BridgeError, Namespace, node, service_name, transport};
+use crate::params::{ParamReply, ParamRequest};
+
+/// Most clients of a parameter service at once (`hil tune`s, a scenario, Python).
+pub const PARAM_MAX_CLIENTS: usize = 8;
+/// Most requests a client has waiting for their replies.
+pub const PARAM_MAX_ACTIVE_REQUESTS: usize = 4;
+/// Most replies a request's client buffers: a LIST's, one per parameter.
+pub const PARAM_MAX_REPLIES: usize = 64;
+/// The owners that serve parameters (the leaf of each service's name).
+pub const PARAM_OWNERS: [&str; 2] = ["controller", "plant"];
+
+type ParamService = PortFactory<ipc::Service, ParamRequest, (), ParamReply, ()>;
+type Asker = Client<ipc::Service, ParamRequest, (), ParamReply, ()>;
+
+fn param_service(
+    node: &Node<ipc::Service>,
+    ns: &Namespace,
+    owner: &str,
+    create: bool,
+) -> Result<ParamService, BridgeError> {
+    let leaf = format!("parameters/{owner}");
+    let builder = node
+        .service_builder(&service_name(ns, &leaf)?)
+        .request_response::<ParamRequest, ParamReply>()
+        .max_servers(1)
+        .max_clients(PARAM_MAX_CLIENTS)
+        .max_active_requests_per_client(PARAM_MAX_ACTIVE_REQUESTS)
+        .max_response_buffer_size(PARAM_MAX_REPLIES);
+    let what = format!("opening service {}", ns.name(&leaf));
+    if create { builder.open_or_create().map_err(transport(what)) } else { builder.open().map_err(transport(what)) }
+}
+
+/// A request taken from a client, to be answered (now, or when its change applies).
+pub struct ParamCall(ActiveRequest<ipc::Service, ParamRequest, (), ParamReply, ()>);
+
+impl ParamCall {
+    /// What it asks.
+    pub fn request(&self) -> &ParamRequest {
+        self.0.payload()
+    }
+
+    /// Sends one reply. A client gone or full is its own affair: the error is returned for the
+    /// owner to count, never to stop on.
+    pub fn reply(&self, r: ParamReply) -> Result<(), BridgeError> {
+        self.0.send_copy(r).map_err(transport("replying to a parameter request"))
+    }
+}
+
+/// An owner's end of its parameter service.
+pub struct ParamServer {
+    _service: ParamService,
+    server: Server<ipc::Service, ParamRequest, (), ParamReply, ()>,
+}
+
+impl ParamServer {
+    /// Serves `<ns>/parameters/<owner>` on `node` (one server per service: a second owner of the
+    /// same name is refused).
+    pub fn open(node: &Node<ipc::Service>, ns: &Namespace, owner: &str) -> Result<Self, BridgeError> {
+        let service = param_service(node, ns, owner, true)?;
+        let server = service.server_builder().create().map_err(transport(format!(
+            "serving {} (is another {owner} running in namespace {ns}?)",
+            ns.name(&format!("parameters/{owner}"))
+        )))?;
+        Ok(Self { _service: service, server })
+    }
+
+    /// The next request waiting, if any (shared memory only: no system call, no allocation).
+    #[inline]
+    pub fn receive(&self) -> Result<Option<ParamCall>, BridgeError> {
+        Ok(self.server.receive().map_err(transport("receiving a parameter request"))?.map(ParamCall))
+    }
+}
+
+/// A tuner's end: asks every owner of a namespace that serves parameters.
+pub struct ParamClient {
+    _node: Node<ipc::Service>,
+    clients: Vec<(&'static str, ParamService, Asker)>,
+}
+
+impl ParamClient {
+    /// Opens the namespace's parameter services that exist, as the node `<ns>/tune-<pid>`.
+    pub fn open(ns: &Namespace) -> Result<Self, BridgeError> {
+        let node = node(ns, &format!("tune-{}", std::process::id()))?;
+        let mut clients = Vec::new();
+        for owner in PARAM_OWNERS {
+            let Ok(service) = param_service(&node, ns, owner, false) else { continue };
+            if service.dynamic_config().number_of_servers() == 0 {
+                continue;
+            }
+            let client = service.client_builder().create().map_err(transport("creating a parameter client"))?;
+            clients.push((owner, service, client));
+        }
+        Ok(Self { _node: node, clients })
+    }
+
+    /// The owners found.
+    pub fn owners(&self) -> Vec<&'static str> {
+        self.clients.iter().map(|(o, _, _)| *o).collect()
+    }
+
+    /// Sends `request` to every owner and gathers their replies: each owner's until it sent
+    /// `count` of them, or `timeout` passed (an owner that gave fewer is returned with those).
+    pub fn ask(
+        &self,
+        request: ParamRequest,
+        timeout: Duration,
+    ) -> Result<Vec<(&'static str, Vec<ParamReply>)>, BridgeError> {
+        let mut pending = Vec::with_capacity(self.clients.len());
+        for (owner, _, client) in &self.clients {
+            let p = client.send_copy(request).map_err(transport(format!("asking the {owner}")))?;
+            pending.push((*owner, p, Vec::new()));
+        }
+        let start = Instant::now();
+        loop {
+            for (_, p, got) in &mut pending {
+                while got.len() < PARAM_MAX_REPLIES {
+                    let Some(r) = p.receive().map_err(transport("receiving a parameter reply"))? else { break };
+                    got.push(*r.payload());
+                }
+            }
+            let done = pending.iter().all(|(_, _, got): &(_, _, Vec<ParamReply>)| {
+                got.first().is_some_and(|first| got.len() >= first.count.max(1) as usize)
+            });
+            if done || start.elapsed() >= timeout {
+                return Ok(pending.into_iter().map(|(o, _, got)| (o, got)).collect());
+            }
+            // Looked at every millisecond: the asker is a process beside a loop that may keep
+            // every CPU busy, and wakes it no more than it must.
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+}

@@ -1,0 +1,144 @@
+//! `hil tune`: lists, reads or changes the parameters of a running loop through its owners'
+//! parameter services. A change names a parameter one owner has and a value in its range, or
+//! nothing is sent (exit 2).
+
+use std::time::Duration;
+
+use anyhow::{Result, anyhow, bail};
+use bridge::cli::bad_input;
+use bridge::params::{self, NEXT_TICK, ParamReply, ParamRequest, param_ops, param_status};
+use bridge::service::ParamClient;
+
+use crate::cli::{TuneArgs, TuneCommand};
+
+/// A parameter as its owner listed it.
+struct Listed {
+    owner: &'static str,
+    reply: ParamReply,
+}
+
+impl Listed {
+    fn name(&self) -> &str {
+        params::text(&self.reply.name).unwrap_or("?")
+    }
+
+    /// Whether `v` is within the listed range (its text says which ends are open).
+    fn admits(&self, v: f64) -> bool {
+        let range = params::text(&self.reply.range).unwrap_or("");
+        let (lo, hi) = (self.reply.min, self.reply.max);
+        let above = if range.starts_with('(') { v > lo } else { v >= lo };
+        let below = if range.ends_with(')') { v < hi } else { v <= hi };
+        v.is_finite() && above && below
+    }
+}
+
+/// Runs it.
+pub fn main(a: &TuneArgs) -> Result<()> {
+    let client = ParamClient::open(&a.namespace)?;
+    if client.owners().is_empty() {
+        bail!(
+            "nothing serves parameters in namespace {} (domain {}): is the loop running there?",
+            a.namespace,
+            bridge::service::domain()
+        );
+    }
+    let timeout = Duration::from_secs_f64(a.timeout_s.min(60.0));
+    let listed = list(&client, timeout)?;
+    match &a.what {
+        TuneCommand::List => {
+            for p in &listed {
+                let r = &p.reply;
+                let (unit, range) = (params::text(&r.unit).unwrap_or(""), params::text(&r.range).unwrap_or(""));
+                println!("{:<11} {:<24} {:<12} {:<6} {range}", p.owner, p.name(), r.value, unit);
+            }
+            Ok(())
+        }
+        TuneCommand::Get { names } => {
+            for n in names {
+                let p = find(&listed, n)?;
+                let r = one(
+                    &client,
+                    p,
+                    ParamRequest { op: param_ops::GET, name: p.reply.name, ..ParamRequest::default() },
+                    timeout,
+                )?;
+                println!("{n} = {} {} ({})", r.value, params::text(&r.unit).unwrap_or(""), p.owner);
+            }
+            Ok(())
+        }
+        TuneCommand::Set { changes, at_tick } => set(&client, &listed, changes, *at_tick, timeout),
+    }
+}
+
+/// Every owner's parameters.
+fn list(client: &ParamClient, timeout: Duration) -> Result<Vec<Listed>> {
+    let mut out = Vec::new();
+    for (owner, replies) in client.ask(ParamRequest::default(), timeout)? {
+        let expected = replies.first().map_or(1, |r| r.count as usize);
+        if replies.len() < expected || (replies.is_empty() && expected > 0) {
+            bail!("the {owner} did not list its parameters within {timeout:?}");
+        }
+        out.extend(replies.into_iter().filter(|r| r.count > 0).map(|reply| Listed { owner, reply }));
+    }
+    Ok(out)
+}
+
+fn find<'a>(listed: &'a [Listed], name: &str) -> Result<&'a Listed> {
+    listed.iter().find(|p| p.name() == name).ok_or_else(|| {
+        let names: Vec<&str> = listed.iter().map(Listed::name).collect();
+        bad_input(anyhow!("no parameter `{name}` in this loop (it has: {})", names.join(", ")))
+    })
+}
+
+/// `request`'s reply from `p`'s owner.
+fn one(client: &ParamClient, p: &Listed, request: ParamRequest, timeout: Duration) -> Result<ParamReply> {
+    let replies = client.ask(request, timeout)?;
+    let mine = replies.into_iter().find(|(o, _)| *o == p.owner).and_then(|(_, r)| r.into_iter().next());
+    mine.ok_or_else(|| anyhow!("the {} did not answer within {timeout:?}", p.owner))
+}
+
+/// Checks every change against the listing first (nothing is sent unless all are good), then
+/// sends them in order, each answered with its tick.
+fn set(
+    client: &ParamClient,
+    listed: &[Listed],
+    changes: &[(String, f64)],
+    at_tick: Option<u64>,
+    timeout: Duration,
+) -> Result<()> {
+    let mut checked = Vec::with_capacity(changes.len());
+    for (name, value) in changes {
+        let p = find(listed, name)?;
+        if !p.admits(*value) {
+            let range = params::text(&p.reply.range).unwrap_or("?");
+            bail!(bad_input(anyhow!("{name} = {value}: must be within {range}; nothing changed")));
+        }
+        checked.push((p, *value));
+    }
+    for (p, value) in checked {
+        let request = ParamRequest {
+            op: param_ops::SET,
+            name: p.reply.name,
+            value,
+            at_tick: at_tick.unwrap_or(NEXT_TICK),
+            ..ParamRequest::default()
+        };
+        let r = one(client, p, request, timeout)?;
+        let name = p.name();
+        match r.status {
+            param_status::APPLIED => {
+                println!("{name} = {} (was {}) from tick {} ({})", r.value, r.previous, r.tick, p.owner)
+            }
+            param_status::OUT_OF_RANGE => {
+                bail!(bad_input(anyhow!("{name} = {value}: refused by the {}, out of range", p.owner)))
+            }
+            param_status::UNKNOWN => bail!(bad_input(anyhow!("{name}: the {} no longer has it", p.owner))),
+            _ => bail!(
+                "{name} = {value}: refused by the {} (tick {} has passed, or too many changes wait)",
+                p.owner,
+                r.tick
+            ),
+        }
+    }
+    Ok(())
+}

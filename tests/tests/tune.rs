@@ -1,0 +1,149 @@
+//! Live tuning (issue #25): `hil tune` lists the controller's parameters of a running loop,
+//! changes one with the tick it took effect at, in the controller's summary; a value out of
+//! range or an unknown name is one line, exit 2, and changes nothing; in lock-step a change at a
+//! named tick repeats bit for bit, and a smaller gain converges slower.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
+
+mod common;
+
+use std::path::Path;
+use std::time::Duration;
+
+use common::*;
+
+fn tune(ns: &str, args: &[&str]) -> (i32, String) {
+    hil(&[&["tune", "--namespace", ns], args].concat())
+}
+
+/// The tick of `gain = V (was W) from tick N (controller)`.
+fn tick_of(line: &str) -> u64 {
+    let after = line.split("from tick ").nth(1).unwrap_or_else(|| panic!("no tick in {line}"));
+    after.split_whitespace().next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn a_gain_changed_during_a_run_is_answered_with_its_tick_and_listed_in_the_summary() {
+    let _turn = one_at_a_time();
+    let (dir, ns) = (scratch("tune-live"), namespace("tune-live"));
+    let run = dir.join("run");
+    let args = ["run", "--duration-s", "6", "--rate-hz", "1000", "--wait", "block", "--viz", "none"];
+    let mut hil_run = spawn(
+        "hil",
+        &[&args[..], &["--namespace", &ns, "--out", run.to_str().unwrap()]].concat(),
+        &dir.join("hil.log"),
+    );
+    wait_for_text(&run.join("plant.log"), ": running", 0, Duration::from_secs(30));
+    let (code, list) = tune(&ns, &["list"]);
+    assert_eq!(code, 0, "{list}");
+    let gain = list.lines().find(|l| l.contains(" gain ")).unwrap_or_else(|| panic!("{list}"));
+    let fields: Vec<&str> = gain.split_whitespace().collect();
+    assert_eq!(fields, ["controller", "gain", "0.7", "1", "(0,", "1]"], "{list}");
+    assert!(list.contains("identification"), "{list}");
+    let (code, first) = tune(&ns, &["set", "gain=0.3"]);
+    assert_eq!(code, 0, "{first}");
+    assert!(first.starts_with("gain = 0.3 (was 0.7) from tick "), "{first}");
+    std::thread::sleep(Duration::from_millis(500));
+    // Refused with one line, exit 2, and nothing sent: not the unknown name, nor the good
+    // change beside it.
+    for (bad, says) in [
+        (&["set", "gain=1.5"][..], "gain = 1.5: must be within (0, 1]; nothing changed"),
+        (
+            &["set", "identification=0.2", "nope=1"][..],
+            "no parameter `nope` in this loop (it has: gain, identification)",
+        ),
+    ] {
+        let (code, text) = tune(&ns, bad);
+        assert_eq!((code, text.lines().count()), (2, 1), "{text}");
+        assert!(text.contains(says), "{text}");
+    }
+    let (code, got) = tune(&ns, &["get", "gain", "identification"]);
+    assert_eq!((code, got.as_str()), (0, "gain = 0.3 1 (controller)\nidentification = 0.5 1 (controller)\n"));
+    let (code, second) = tune(&ns, &["set", "gain=0.7"]);
+    assert_eq!(code, 0, "{second}");
+    assert!(second.starts_with("gain = 0.7 (was 0.3) from tick "), "{second}");
+    assert_eq!(hil_run.wait().unwrap().code(), Some(0));
+    let summary = json(&run.join("summary.json"));
+    let c = &summary["controller"];
+    let changes = serde_json::json!([
+        {"name": "gain", "value": 0.3, "previous": 0.7, "tick": tick_of(&first), "at_tick": null},
+        {"name": "gain", "value": 0.7, "previous": 0.3, "tick": tick_of(&second), "at_tick": null},
+    ]);
+    assert_eq!(c["parameter_changes"], changes, "{c}");
+    assert_eq!((c["parameter_requests_refused"].as_u64(), c["parameter_replies_lost"].as_u64()), (Some(0), Some(0)));
+    assert!(tick_of(&first) > 0 && tick_of(&second) > tick_of(&first) + 400, "{first}{second}");
+}
+
+/// A lock-step run of 4 s at 1 kHz whose controller, started first, takes `set` (if any) before
+/// the plant starts; the plant's summary.
+fn lockstep_tuned(dir: &Path, ns: &str, set: Option<&str>) -> serde_json::Value {
+    std::fs::create_dir_all(dir).unwrap();
+    let summary = dir.join("controller.json");
+    let mut controller = spawn(
+        "controller",
+        &[
+            "run",
+            "--namespace",
+            ns,
+            "--mode",
+            "adaptive",
+            "--on-plant-end",
+            "exit",
+            "--summary",
+            summary.to_str().unwrap(),
+        ],
+        &dir.join("c.log"),
+    );
+    wait_for_text(&dir.join("c.log"), "waiting for a plant", 0, Duration::from_secs(20));
+    // The change waits in the controller for its tick; hil tune waits for the answer.
+    let tuner = set.map(|s| {
+        let args = ["tune", "--namespace", ns, "--timeout-s", "30", "set", s, "--at-tick", "100"];
+        spawn("hil", &args, &dir.join("tune.log"))
+    });
+    if tuner.is_some() {
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    let plant_json = dir.join("plant.json");
+    let mut plant = spawn(
+        "plant",
+        &[
+            "run",
+            "--namespace",
+            ns,
+            "--lockstep",
+            "--duration-s",
+            "4",
+            "--rate-hz",
+            "1000",
+            "--summary",
+            plant_json.to_str().unwrap(),
+        ],
+        &dir.join("p.log"),
+    );
+    assert_eq!(plant.wait().unwrap().code(), Some(0));
+    assert_eq!(controller.wait().unwrap().code(), Some(0));
+    if let Some(mut t) = tuner {
+        assert_eq!(t.wait().unwrap().code(), Some(0));
+        let said = std::fs::read_to_string(dir.join("tune.log")).unwrap();
+        assert!(said.contains("from tick 100 (controller)"), "{said}");
+        let c = json(&summary);
+        assert_eq!(c["parameter_changes"][0]["tick"], 100, "{c}");
+        assert_eq!(c["parameter_changes"][0]["at_tick"], 100, "{c}");
+    }
+    json(&plant_json)
+}
+
+#[test]
+fn a_change_at_a_named_tick_repeats_bit_for_bit_in_lock_step() {
+    let _turn = one_at_a_time();
+    let dir = scratch("tune-lockstep");
+    let ns = namespace("tune-ls");
+    let untuned = lockstep_tuned(&dir.join("untuned"), &ns, None);
+    let a = lockstep_tuned(&dir.join("a"), &ns, Some("gain=0.1"));
+    let b = lockstep_tuned(&dir.join("b"), &ns, Some("gain=0.1"));
+    assert_eq!(a["channels_digest"], b["channels_digest"], "two tuned runs differ");
+    assert_ne!(a["channels_digest"], untuned["channels_digest"], "the change changed nothing");
+    // A tenth of the gain from tick 100: the fundamental is still far from cancelled.
+    let reduction = |s: &serde_json::Value| s["force"]["fundamental_reduction"].as_f64().unwrap();
+    assert!(reduction(&a) * 10.0 < reduction(&untuned), "{} against {}", reduction(&a), reduction(&untuned));
+}
