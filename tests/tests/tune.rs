@@ -79,21 +79,8 @@ fn a_gain_changed_during_a_run_is_answered_with_its_tick_and_listed_in_the_summa
 fn lockstep_tuned(dir: &Path, ns: &str, set: Option<&str>) -> serde_json::Value {
     std::fs::create_dir_all(dir).unwrap();
     let summary = dir.join("controller.json");
-    let mut controller = spawn(
-        "controller",
-        &[
-            "run",
-            "--namespace",
-            ns,
-            "--mode",
-            "adaptive",
-            "--on-plant-end",
-            "exit",
-            "--summary",
-            summary.to_str().unwrap(),
-        ],
-        &dir.join("c.log"),
-    );
+    let args = format!("run --namespace {ns} --mode adaptive --on-plant-end exit --summary {}", summary.display());
+    let mut controller = spawn("controller", &args.split_whitespace().collect::<Vec<_>>(), &dir.join("c.log"));
     wait_for_text(&dir.join("c.log"), "waiting for a plant", 0, Duration::from_secs(20));
     // The change waits in the controller for its tick; hil tune waits for the answer.
     let tuner = set.map(|s| {
@@ -104,22 +91,9 @@ fn lockstep_tuned(dir: &Path, ns: &str, set: Option<&str>) -> serde_json::Value 
         std::thread::sleep(Duration::from_millis(300));
     }
     let plant_json = dir.join("plant.json");
-    let mut plant = spawn(
-        "plant",
-        &[
-            "run",
-            "--namespace",
-            ns,
-            "--lockstep",
-            "--duration-s",
-            "4",
-            "--rate-hz",
-            "1000",
-            "--summary",
-            plant_json.to_str().unwrap(),
-        ],
-        &dir.join("p.log"),
-    );
+    let args =
+        format!("run --namespace {ns} --lockstep --duration-s 4 --rate-hz 1000 --summary {}", plant_json.display());
+    let mut plant = spawn("plant", &args.split_whitespace().collect::<Vec<_>>(), &dir.join("p.log"));
     assert_eq!(plant.wait().unwrap().code(), Some(0));
     assert_eq!(controller.wait().unwrap().code(), Some(0));
     if let Some(mut t) = tuner {

@@ -46,6 +46,13 @@ pub fn main(a: &TuneArgs) -> Result<()> {
     let listed = list(&client, timeout)?;
     match &a.what {
         TuneCommand::List => {
+            if listed.is_empty() {
+                println!(
+                    "no parameter to tune in namespace {}: the {} lists none",
+                    a.namespace,
+                    client.owners().join(" and the ")
+                );
+            }
             for p in &listed {
                 let r = &p.reply;
                 let (unit, range) = (params::text(&r.unit).unwrap_or(""), params::text(&r.range).unwrap_or(""));
@@ -86,7 +93,8 @@ fn list(client: &ParamClient, timeout: Duration) -> Result<Vec<Listed>> {
 fn find<'a>(listed: &'a [Listed], name: &str) -> Result<&'a Listed> {
     listed.iter().find(|p| p.name() == name).ok_or_else(|| {
         let names: Vec<&str> = listed.iter().map(Listed::name).collect();
-        bad_input(anyhow!("no parameter `{name}` in this loop (it has: {})", names.join(", ")))
+        let has = if names.is_empty() { "none".to_string() } else { names.join(", ") };
+        bad_input(anyhow!("no parameter `{name}` in this loop (it has: {has})"))
     })
 }
 

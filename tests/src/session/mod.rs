@@ -129,6 +129,10 @@ pub fn start_with(spec: &Launch, on_plant_end: OnPlantEnd) -> Result<Running<'_>
     if let Some(c) = &spec.wait_choice {
         println!("wait: auto chose {}: {}", c.chosen, c.reason);
     }
+    if matches!(spec.controller, ControllerSpec::Ours { .. }) && !p.lockstep {
+        let ns = &p.loop_args.namespace;
+        println!("namespace {ns}: its controller's parameters change live with `hil tune --namespace {ns} list`");
+    }
     let preflight = (!p.lockstep).then(|| crate::doctor::preflight(&p.loop_args.namespace, p.rate_hz, spinning));
     // viz first, so that it sees the run from its first sample; nobody waits for it after that.
     let viz = start_viz(spec)?;
