@@ -144,6 +144,16 @@ fn bad_scenarios_exit_2_before_anything_runs_with_one_line_naming_the_key() {
         ("event-in-lockstep", format!("{run}{kill}restart_after_s = 0.5\n"), "set `realtime = true`"),
         ("kill-for-good", format!("realtime = true\n{run}{kill}"), "needs `restart_after_s`"),
         ("run-range", "[run]\nrate_hz = 5\n".to_string(), "--rate-hz"),
+        (
+            "set-no-value",
+            format!("realtime = true\n{run}{}", kill.replace("kill", "set") + "parameter = \"gain\"\n"),
+            "`set` needs `parameter` and `value`",
+        ),
+        (
+            "value-on-a-kill",
+            format!("realtime = true\n{run}{kill}restart_after_s = 0.5\nvalue = 1.0\n"),
+            "go with `action = \"set\"` only",
+        ),
     ];
     for (name, text, said) in cases {
         let path = dir.join(format!("{name}.toml"));

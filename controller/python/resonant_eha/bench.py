@@ -20,7 +20,10 @@ import shutil
 import subprocess
 import tempfile
 
-__all__ = ["BenchError", "CheckResult", "EventTaken", "RunResult", "ScenarioResult", "TestReport", "run", "test"]
+__all__ = [
+    "BenchError", "Change", "CheckResult", "EventTaken", "Parameter", "RunResult", "ScenarioResult", "TestReport",
+    "run", "test", "tune",
+]
 
 #: How long a run may take before the bench is given up on, s (beside its own timeouts).
 TIMEOUT_S = 3600
@@ -61,6 +64,29 @@ class EventTaken:
     target: str
     at_s: float
     sim_time_s: float
+    tick: object = None  # a `set`: the tick its owner applied it at
+
+
+@dataclasses.dataclass(frozen=True)
+class Parameter:
+    """A parameter of a running loop (`hil tune list`)."""
+
+    owner: str
+    name: str
+    value: float
+    unit: str
+    range: str
+
+
+@dataclasses.dataclass(frozen=True)
+class Change:
+    """A change applied (`hil tune set`): from `tick` on."""
+
+    owner: str
+    name: str
+    value: float
+    previous: float
+    tick: int
 
 
 @dataclasses.dataclass(frozen=True)
@@ -220,11 +246,37 @@ def test_all(scenarios, *, hil=None, out=None, controller_cmd=None, realtime=Fal
         return _report(json.loads(report_path.read_text()))
 
 
+def _known(cls, doc):
+    """`cls` from the keys of `doc` it has: a key the bench added later is left out, not an error."""
+    names = {f.name for f in dataclasses.fields(cls)}
+    return cls(**{k: v for k, v in doc.items() if k in names})
+
+
+def tune(namespace, *, set=None, at_tick=None, hil=None, timeout_s=2.0):
+    """`hil tune` of the loop running in `namespace`. With `set` (a dict of NAME: VALUE), the
+    changes, each applied at the next tick (or at `at_tick`), as a list of Change; without, every
+    parameter as a list of Parameter. An unknown name or a value out of range raises BenchError
+    (status 2) and changes nothing."""
+    args = ["tune", "--namespace", namespace, "--json", "--timeout-s", str(timeout_s)]
+    if set is None:
+        args.append("list")
+    else:
+        args += ["set", *[f"{k}={v!r}" for k, v in set.items()]]
+        if at_tick is not None:
+            args += ["--at-tick", str(int(at_tick))]
+    result = _call(args, hil)
+    if result.returncode != 0:
+        lines = [line for line in result.stderr.splitlines() if line.strip()]
+        raise BenchError(lines[-1] if lines else "hil tune failed", result.returncode)
+    cls = Parameter if set is None else Change
+    return [_known(cls, d) for d in json.loads(result.stdout)]
+
+
 def _report(doc):
     scenarios = []
     for s in doc["scenarios"]:
-        checks = [CheckResult(**c) for c in s["checks"]]
-        events = [EventTaken(**e) for e in s.get("events", [])]
+        checks = [_known(CheckResult, c) for c in s["checks"]]
+        events = [_known(EventTaken, e) for e in s.get("events", [])]
         fields = {k: v for k, v in s.items() if k not in ("checks", "events")}
         scenarios.append(ScenarioResult(**fields, events=events, checks=checks))
     return TestReport(scenarios=scenarios, checks=doc["checks"], failed=doc["failed"], errors=doc["errors"], wall_s=doc["wall_s"])

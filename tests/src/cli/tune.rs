@@ -12,6 +12,10 @@ pub struct TuneArgs {
     /// How long to wait for the owners' replies, s.
     #[arg(long, global = true, default_value_t = 2.0, value_parser = positive)]
     pub timeout_s: f64,
+    /// Print JSON instead of text: a list of parameters (`owner`, `name`, `value`, `unit`,
+    /// `range`), or of changes (`owner`, `name`, `value`, `previous`, `tick`).
+    #[arg(long, global = true)]
+    pub json: bool,
     /// What to do.
     #[command(subcommand)]
     pub what: TuneCommand,

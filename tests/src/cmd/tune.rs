@@ -11,6 +11,36 @@ use bridge::service::ParamClient;
 
 use crate::cli::{TuneArgs, TuneCommand};
 
+/// A parameter, as `--json` prints it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Parameter {
+    /// Whose: `controller` or `plant`.
+    pub owner: String,
+    /// Its name.
+    pub name: String,
+    /// Its value.
+    pub value: f64,
+    /// Its unit.
+    pub unit: String,
+    /// Its range, as `(0, 1]`.
+    pub range: String,
+}
+
+/// A change applied, as `--json` prints it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Change {
+    /// Whose.
+    pub owner: String,
+    /// The parameter.
+    pub name: String,
+    /// Its new value.
+    pub value: f64,
+    /// Its value before.
+    pub previous: f64,
+    /// The first tick it applied to.
+    pub tick: u64,
+}
+
 /// A parameter as its owner listed it.
 struct Listed {
     owner: &'static str,
@@ -20,6 +50,16 @@ struct Listed {
 impl Listed {
     fn name(&self) -> &str {
         params::text(&self.reply.name).unwrap_or("?")
+    }
+
+    fn parameter(&self, r: &ParamReply) -> Parameter {
+        Parameter {
+            owner: self.owner.to_string(),
+            name: self.name().to_string(),
+            value: r.value,
+            unit: params::text(&r.unit).unwrap_or("").to_string(),
+            range: params::text(&r.range).unwrap_or("").to_string(),
+        }
     }
 
     /// Whether `v` is within the listed range (its text says which ends are open).
@@ -46,35 +86,47 @@ pub fn main(a: &TuneArgs) -> Result<()> {
     let listed = list(&client, timeout)?;
     match &a.what {
         TuneCommand::List => {
-            if listed.is_empty() {
+            let all: Vec<Parameter> = listed.iter().map(|p| p.parameter(&p.reply)).collect();
+            if a.json {
+                return print_json(&all);
+            }
+            if all.is_empty() {
                 println!(
                     "no parameter to tune in namespace {}: the {} lists none",
                     a.namespace,
                     client.owners().join(" and the ")
                 );
             }
-            for p in &listed {
-                let r = &p.reply;
-                let (unit, range) = (params::text(&r.unit).unwrap_or(""), params::text(&r.range).unwrap_or(""));
-                println!("{:<11} {:<24} {:<12} {:<6} {range}", p.owner, p.name(), r.value, unit);
+            for p in &all {
+                println!("{:<11} {:<24} {:<12} {:<6} {}", p.owner, p.name, p.value, p.unit, p.range);
             }
             Ok(())
         }
         TuneCommand::Get { names } => {
+            let mut got = Vec::with_capacity(names.len());
             for n in names {
                 let p = find(&listed, n)?;
-                let r = one(
-                    &client,
-                    p,
-                    ParamRequest { op: param_ops::GET, name: p.reply.name, ..ParamRequest::default() },
-                    timeout,
-                )?;
-                println!("{n} = {} {} ({})", r.value, params::text(&r.unit).unwrap_or(""), p.owner);
+                let request = ParamRequest { op: param_ops::GET, name: p.reply.name, ..ParamRequest::default() };
+                got.push(p.parameter(&one(&client, p, request, timeout)?));
+            }
+            if a.json {
+                return print_json(&got);
+            }
+            for p in &got {
+                println!("{} = {} {} ({})", p.name, p.value, p.unit, p.owner);
             }
             Ok(())
         }
-        TuneCommand::Set { changes, at_tick } => set(&client, &listed, changes, *at_tick, timeout),
+        TuneCommand::Set { changes, at_tick } => {
+            let done = set(&client, &listed, changes, *at_tick, timeout, a.json)?;
+            if a.json { print_json(&done) } else { Ok(()) }
+        }
     }
+}
+
+fn print_json<T: serde::Serialize>(v: &T) -> Result<()> {
+    println!("{}", serde_json::to_string_pretty(v)?);
+    Ok(())
 }
 
 /// Every owner's parameters.
@@ -113,7 +165,8 @@ fn set(
     changes: &[(String, f64)],
     at_tick: Option<u64>,
     timeout: Duration,
-) -> Result<()> {
+    quiet: bool,
+) -> Result<Vec<Change>> {
     let mut checked = Vec::with_capacity(changes.len());
     for (name, value) in changes {
         let p = find(listed, name)?;
@@ -123,6 +176,7 @@ fn set(
         }
         checked.push((p, *value));
     }
+    let mut done = Vec::with_capacity(checked.len());
     for (p, value) in checked {
         let request = ParamRequest {
             op: param_ops::SET,
@@ -135,7 +189,11 @@ fn set(
         let name = p.name();
         match r.status {
             param_status::APPLIED => {
-                println!("{name} = {} (was {}) from tick {} ({})", r.value, r.previous, r.tick, p.owner)
+                if !quiet {
+                    println!("{name} = {} (was {}) from tick {} ({})", r.value, r.previous, r.tick, p.owner);
+                }
+                let (owner, name) = (p.owner.to_string(), name.to_string());
+                done.push(Change { owner, name, value: r.value, previous: r.previous, tick: r.tick });
             }
             param_status::OUT_OF_RANGE => {
                 bail!(bad_input(anyhow!("{name} = {value}: refused by the {}, out of range", p.owner)))
@@ -148,5 +206,5 @@ fn set(
             ),
         }
     }
-    Ok(())
+    Ok(done)
 }

@@ -1,6 +1,7 @@
 //! A real-time scenario's process events (`[[event]]`), as `hil chaos` applies them: the
 //! controller killed (`kill -9`) and restarted after a while, restarted (SIGTERM, then a new
-//! one), or the controller or the plant stopped (SIGSTOP) for a span. Each is applied at its
+//! one), the controller or the plant stopped (SIGSTOP) for a span, or one of the controller's
+//! parameters set (live tuning, as `hil tune set`). Each is applied at its
 //! time after the plant's first tick and logged with the simulated time of the tick then due.
 
 use std::path::Path;
@@ -25,6 +26,9 @@ pub enum Action {
     Restart,
     /// SIGSTOP for `duration_s`, then SIGCONT.
     Stop,
+    /// Sets `parameter` to `value` through the controller's parameter service, as `hil tune
+    /// set` does.
+    Set,
 }
 
 /// Whom.
@@ -56,6 +60,12 @@ pub struct Event {
     /// `stop`: how long, s.
     #[serde(default)]
     pub duration_s: Option<f64>,
+    /// `set`: the parameter (`hil tune list` names them).
+    #[serde(default)]
+    pub parameter: Option<String>,
+    /// `set`: its new value, in its unit.
+    #[serde(default)]
+    pub value: Option<f64>,
 }
 
 /// An event as it was applied.
@@ -69,8 +79,12 @@ pub struct EventTaken {
     pub target: Target,
     /// When the file put it, s.
     pub at_s: f64,
-    /// The simulated time of the tick due when it was applied, s.
+    /// The simulated time of the tick due when it was applied, s (a `set`: of the tick its
+    /// owner applied it at).
     pub sim_time_s: f64,
+    /// A `set`: the tick its owner applied it at.
+    #[serde(default)]
+    pub tick: Option<u64>,
 }
 
 impl Event {
@@ -79,7 +93,22 @@ impl Event {
         match self.action {
             Action::Kill => self.restart_after_s.unwrap_or(0.0),
             Action::Stop => self.duration_s.unwrap_or(0.0),
-            Action::Restart => 0.0,
+            Action::Restart | Action::Set => 0.0,
+        }
+    }
+
+    /// A `set`'s parameter and value.
+    fn check_set(&self) -> Result<(), String> {
+        match (&self.parameter, self.value) {
+            (Some(p), Some(v))
+                if !p.is_empty() && p.len() <= bridge::params::NAME_LEN && p.is_ascii() && v.is_finite() =>
+            {
+                Ok(())
+            }
+            (Some(p), Some(v)) => {
+                Err(format!("`set` of `{p}` = {v}: a name of at most 32 ASCII characters, a finite value"))
+            }
+            _ => Err("`set` needs `parameter` and `value`".into()),
         }
     }
 
@@ -94,7 +123,11 @@ impl Event {
             (Action::Kill, Target::Controller) => positive("restart_after_s", self.restart_after_s)?,
             (Action::Stop, _) => positive("duration_s", self.duration_s)?,
             (Action::Restart, Target::Controller) => {}
+            (Action::Set, Target::Controller) => self.check_set()?,
             (_, Target::Plant) => return Err("a plant can only be stopped (`action = \"stop\"`)".into()),
+        }
+        if self.action != Action::Set && (self.parameter.is_some() || self.value.is_some()) {
+            return Err("`parameter` and `value` go with `action = \"set\"` only".into());
         }
         let extra = |key: &str, v: Option<f64>, wanted: bool| match (v, wanted) {
             (Some(_), false) => {
@@ -133,7 +166,8 @@ impl Applied {
     pub fn place(&mut self, first_tick_ns: u64, period_ns: u64, stall_log: &[[u64; 2]]) {
         for (e, ns) in self.taken.iter_mut().zip(&self.applied_ns) {
             let slot = ns.saturating_sub(first_tick_ns) / period_ns.max(1);
-            e.sim_time_s = (tick_of_slot(slot, stall_log) * period_ns) as f64 * 1e-9;
+            let tick = e.tick.unwrap_or_else(|| tick_of_slot(slot, stall_log));
+            e.sim_time_s = (tick * period_ns) as f64 * 1e-9;
         }
     }
 }
@@ -162,6 +196,7 @@ pub fn apply(events: &[Event], running: &mut Running<'_>, launch: &Launch) -> Re
     for (i, e) in events.iter().enumerate() {
         sleep_until(started + Duration::from_secs_f64(e.at_s));
         let applied_ns = bridge::clock::now_ns();
+        let mut tick = None;
         let proc: &Proc = match e.target {
             Target::Controller => &running.controller,
             Target::Plant => &running.plant,
@@ -172,6 +207,7 @@ pub fn apply(events: &[Event], running: &mut Running<'_>, launch: &Launch) -> Re
                 std::thread::sleep(Duration::from_secs_f64(e.span_s()));
                 proc.signal(libc::SIGCONT);
             }
+            Action::Set => tick = Some(set(e, launch)?),
             Action::Kill | Action::Restart => {
                 proc.signal(if e.action == Action::Kill { libc::SIGKILL } else { libc::SIGTERM });
                 running.controller.wait_timeout(Duration::from_secs(10))?;
@@ -187,10 +223,30 @@ pub fn apply(events: &[Event], running: &mut Running<'_>, launch: &Launch) -> Re
             target: e.target,
             at_s: e.at_s,
             sim_time_s: 0.0,
+            tick,
         });
         out.applied_ns.push(applied_ns);
     }
     Ok(out)
+}
+
+/// A `set` event, through the controller's parameter service: the tick it applied at.
+fn set(e: &Event, launch: &Launch) -> Result<u64> {
+    let (Some(name), Some(value)) = (&e.parameter, e.value) else { bail!("`set` needs `parameter` and `value`") };
+    let client = bridge::service::ParamClient::open(launch.namespace())?;
+    let request = bridge::params::ParamRequest {
+        op: bridge::params::param_ops::SET,
+        name: bridge::params::field(name),
+        value,
+        ..Default::default()
+    };
+    let replies = client.ask(request, Duration::from_secs(2))?;
+    let reply = replies.iter().flat_map(|(_, r)| r).find(|r| r.status != bridge::params::param_status::UNKNOWN);
+    match reply {
+        Some(r) if r.status == bridge::params::param_status::APPLIED => Ok(r.tick),
+        Some(r) => bail!("`set` of `{name}` = {value} refused (status {}: out of range or refused)", r.status),
+        None => bail!("`set`: nothing in namespace {} has a parameter `{name}`", launch.namespace()),
+    }
 }
 
 /// Waits until the plant's log says it is running: its first tick is then due within 1 ms.

@@ -4,7 +4,7 @@
 //!
 //! - [`expect`]: the `[[expect]]` checks and their windows.
 //! - [`measure`]: what a check measures from the run's summary and period log.
-//! - [`events`]: a real-time scenario's process events (kill, restart, stop).
+//! - [`events`]: a real-time scenario's process events (kill, restart, stop, set).
 //! - [`report`]: the verdicts, printed, as JSON and as JUnit XML.
 
 use std::path::{Path, PathBuf};
