@@ -195,6 +195,16 @@ pub enum EventKind {
         /// The section.
         fault: String,
     },
+    /// A live change of a parameter (`hil tune set`) took effect at this tick, as its owner
+    /// announced it on `<ns>/parameter_changes`.
+    ParameterChanged {
+        /// The parameter.
+        name: String,
+        /// Its new value.
+        value: f64,
+        /// Its value before.
+        previous: f64,
+    },
     /// The last tick was done.
     RunEnded,
 }

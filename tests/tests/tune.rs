@@ -1,5 +1,6 @@
 //! Live tuning (issue #25): `hil tune` lists the controller's parameters of a running loop,
-//! changes one with the tick it took effect at, in the controller's summary; a value out of
+//! changes one with the tick it took effect at, in the controller's summary, the recording and
+//! viz; a value out of
 //! range or an unknown name is one line, exit 2, and changes nothing; in lock-step a change at a
 //! named tick repeats bit for bit, and a smaller gain converges slower.
 
@@ -26,8 +27,22 @@ fn tick_of(line: &str) -> u64 {
 fn a_gain_changed_during_a_run_is_answered_with_its_tick_and_listed_in_the_summary() {
     let _turn = one_at_a_time();
     let (dir, ns) = (scratch("tune-live"), namespace("tune-live"));
+    let python = python(); // installed before the run: a pip install takes seconds
     let run = dir.join("run");
-    let args = ["run", "--duration-s", "6", "--rate-hz", "1000", "--wait", "block", "--viz", "none"];
+    let rec = run.join("rec.mcap");
+    let args = [
+        "run",
+        "--duration-s",
+        "6",
+        "--rate-hz",
+        "1000",
+        "--wait",
+        "block",
+        "--viz",
+        "save",
+        "--record",
+        rec.to_str().unwrap(),
+    ];
     let mut hil_run = spawn(
         "hil",
         &[&args[..], &["--namespace", &ns, "--out", run.to_str().unwrap()]].concat(),
@@ -57,6 +72,7 @@ fn a_gain_changed_during_a_run_is_answered_with_its_tick_and_listed_in_the_summa
         assert_eq!((code, text.lines().count()), (2, 1), "{text}");
         assert!(text.contains(says), "{text}");
     }
+    python_tunes_the_same(&python, &ns);
     let (code, got) = tune(&ns, &["get", "gain", "identification"]);
     assert_eq!((code, got.as_str()), (0, "gain = 0.3 1 (controller)\nidentification = 0.5 1 (controller)\n"));
     let (code, second) = tune(&ns, &["set", "gain=0.7"]);
@@ -72,6 +88,52 @@ fn a_gain_changed_during_a_run_is_answered_with_its_tick_and_listed_in_the_summa
     assert_eq!(c["parameter_changes"], changes, "{c}");
     assert_eq!((c["parameter_requests_refused"].as_u64(), c["parameter_replies_lost"].as_u64()), (Some(0), Some(0)));
     assert!(tick_of(&first) > 0 && tick_of(&second) > tick_of(&first) + 400, "{first}{second}");
+    assert_eq!(recorded_changes(&rec), [(tick_of(&first), 0.3, 0.7), (tick_of(&second), 0.7, 0.3)]);
+    assert_eq!(summary["viz"]["parameter_changes"], 2, "{}", summary["viz"]);
+}
+
+/// The bench's tune() from Python, through `hil tune --json`: the parameters listed, and a
+/// value out of range refused with status 2.
+fn python_tunes_the_same(python: &Path, ns: &str) {
+    let script = r#"
+import sys
+from resonant_eha import bench
+ns, hil = sys.argv[1], sys.argv[2]
+print([(p.owner, p.name, p.value, p.range) for p in bench.tune(ns, hil=hil)])
+try:
+    bench.tune(ns, set={"gain": 2.0}, hil=hil)
+except bench.BenchError as e:
+    print(e.status, e)
+"#;
+    let out = std::process::Command::new(python)
+        .arg("-c")
+        .arg(script)
+        .args([ns, bin("hil").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&out.stdout);
+    let mut lines = said.lines();
+    assert_eq!(
+        lines.next(),
+        Some("[('controller', 'gain', 0.3, '(0, 1]'), ('controller', 'identification', 0.5, '[0, 1]')]"),
+        "{said}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(lines.next(), Some("2 hil: error: gain = 2: must be within (0, 1]; nothing changed"), "{said}");
+}
+
+/// The `parameter_changed` events of a recording: tick, value and previous value of `gain`.
+fn recorded_changes(rec: &Path) -> Vec<(u64, f64, f64)> {
+    let events = hil::recording::Recording::read(rec).unwrap().events;
+    events
+        .into_iter()
+        .filter_map(|e| match e.kind {
+            bridge::record::EventKind::ParameterChanged { name, value, previous } if name == "gain" => {
+                Some((e.tick, value, previous))
+            }
+            _ => None,
+        })
+        .collect()
 }
 
 /// A lock-step run of 4 s at 1 kHz whose controller, started first, takes `set` (if any) before
@@ -120,4 +182,31 @@ fn a_change_at_a_named_tick_repeats_bit_for_bit_in_lock_step() {
     // A tenth of the gain from tick 100: the fundamental is still far from cancelled.
     let reduction = |s: &serde_json::Value| s["force"]["fundamental_reduction"].as_f64().unwrap();
     assert!(reduction(&a) * 10.0 < reduction(&untuned), "{} against {}", reduction(&a), reduction(&untuned));
+}
+
+#[test]
+fn a_scenarios_set_event_takes_the_same_service_and_says_its_tick() {
+    let _turn = one_at_a_time();
+    let dir = scratch("tune-scenario");
+    let file = dir.join("slower.toml");
+    let scenario = "name = \"slower\"\nrealtime = true\n[run]\nduration_s = 4.0\nrate_hz = 1000\nwait = \"block\"\n\
+        [[event]]\nname = \"slower\"\nat_s = 2.0\naction = \"set\"\ntarget = \"controller\"\nparameter = \"gain\"\nvalue = 0.3\n\
+        [[expect]]\nname = \"books\"\ncheck = \"accounted\"\n";
+    std::fs::write(&file, scenario).unwrap();
+    let (json_path, out) = (dir.join("r.json"), dir.join("runs"));
+    let (code, text) =
+        hil(&["test", file.to_str().unwrap(), "--json", json_path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}");
+    let report = json(&json_path);
+    let event = &report["scenarios"][0]["events"][0];
+    let tick = event["tick"].as_u64().unwrap_or_else(|| panic!("{event}"));
+    assert!((1900..2500).contains(&tick), "{event}");
+    let sim_time_s = event["sim_time_s"].as_f64().unwrap();
+    assert!((sim_time_s - tick as f64 * 1e-3).abs() < 1e-9, "{event}");
+    let controller = json(&out.join("01-slower").join("controller.json"));
+    let change = &controller["parameter_changes"][0];
+    assert_eq!(
+        (change["name"].as_str(), change["value"].as_f64(), change["tick"].as_u64()),
+        (Some("gain"), Some(0.3), Some(tick))
+    );
 }

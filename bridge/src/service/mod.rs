@@ -6,6 +6,7 @@
 //! | `<ns>/command` | publish-subscribe | [`Command`] | 1 (the controller) | 4 | up to 4096 (the plant's: 64) | safe overflow (the plant counts the gaps in `seq`) |
 //! | `<ns>/sensor_ready` | event | | the plant notifies after each sample | 4 listeners | | |
 //! | `<ns>/command_ready` | event | | the controller notifies after each command | 4 listeners | | |
+//! | `<ns>/parameter_changes` | publish-subscribe | [`crate::params::ParamReply`] (each change applied) | 2 (the owners) | 4 | 256 | safe overflow |
 //! | `<ns>/parameters/controller`, `<ns>/parameters/plant` | request-response | [`crate::params::ParamRequest`] to [`crate::params::ParamReply`]s | 1 server (the owner) | 8 clients | 64 replies per request | |
 //!
 //! History is 0 on both: a late joiner sees only samples sent after it connected. The plant does
@@ -43,7 +44,9 @@ use crate::sample::{Command, SensorSample};
 pub use domain::{Domain, config, domain, select_domain};
 pub use ends::{ControllerEnd, Observer, PlantEnd, SubscriberProbe};
 pub use machine::{DomainState, clean_domain, domains_on_machine};
-pub use params::{PARAM_MAX_CLIENTS, PARAM_MAX_REPLIES, PARAM_OWNERS, ParamCall, ParamClient, ParamServer};
+pub use params::{
+    PARAM_MAX_CLIENTS, PARAM_MAX_REPLIES, PARAM_OWNERS, ParamCall, ParamChanges, ParamClient, ParamServer,
+};
 pub use registry::{
     NodeInfo, PeerState, ServiceInfo, list_domain_nodes, list_nodes, list_services, loop_transport, peer_state,
     remove_dead_nodes,

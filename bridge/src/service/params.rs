@@ -6,7 +6,9 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::active_request::ActiveRequest;
 use iceoryx2::port::client::Client;
+use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::server::Server;
+use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::request_response::PortFactory;
@@ -20,6 +22,10 @@ pub const PARAM_MAX_CLIENTS: usize = 8;
 pub const PARAM_MAX_ACTIVE_REQUESTS: usize = 4;
 /// Most replies a request's client buffers: a LIST's, one per parameter.
 pub const PARAM_MAX_REPLIES: usize = 64;
+/// Most subscribers of `<ns>/parameter_changes` (the plant's recorder, viz, ...).
+pub const PARAM_CHANGES_MAX_SUBSCRIBERS: usize = 4;
+/// The subscriber buffer of `<ns>/parameter_changes`, changes.
+pub const PARAM_CHANGES_BUFFER: usize = 256;
 /// The owners that serve parameters (the leaf of each service's name).
 pub const PARAM_OWNERS: [&str; 2] = ["controller", "plant"];
 
@@ -44,6 +50,21 @@ fn param_service(
     if create { builder.open_or_create().map_err(transport(what)) } else { builder.open().map_err(transport(what)) }
 }
 
+type ChangesService = iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, ParamReply, ()>;
+
+/// `<ns>/parameter_changes`: each change an owner applied, announced as its [`ParamReply`].
+fn changes_service(node: &Node<ipc::Service>, ns: &Namespace) -> Result<ChangesService, BridgeError> {
+    node.service_builder(&service_name(ns, "parameter_changes")?)
+        .publish_subscribe::<ParamReply>()
+        .max_publishers(PARAM_OWNERS.len())
+        .max_subscribers(PARAM_CHANGES_MAX_SUBSCRIBERS)
+        .history_size(0)
+        .subscriber_max_buffer_size(PARAM_CHANGES_BUFFER)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(transport(format!("opening service {}", ns.name("parameter_changes"))))
+}
+
 /// A request taken from a client, to be answered (now, or when its change applies).
 pub struct ParamCall(ActiveRequest<ipc::Service, ParamRequest, (), ParamReply, ()>);
 
@@ -64,6 +85,8 @@ impl ParamCall {
 pub struct ParamServer {
     _service: ParamService,
     server: Server<ipc::Service, ParamRequest, (), ParamReply, ()>,
+    _changes_service: ChangesService,
+    changes: Publisher<ipc::Service, ParamReply, ()>,
 }
 
 impl ParamServer {
@@ -75,7 +98,16 @@ impl ParamServer {
             "serving {} (is another {owner} running in namespace {ns}?)",
             ns.name(&format!("parameters/{owner}"))
         )))?;
-        Ok(Self { _service: service, server })
+        let changes_service = changes_service(node, ns)?;
+        let changes =
+            changes_service.publisher_builder().create().map_err(transport("announcing parameter changes"))?;
+        Ok(Self { _service: service, server, _changes_service: changes_service, changes })
+    }
+
+    /// Announces a change applied (its APPLIED reply) to the recorders and viewers.
+    #[inline]
+    pub fn announce(&self, r: &ParamReply) -> Result<(), BridgeError> {
+        self.changes.send_copy(*r).map(|_| ()).map_err(transport("announcing a parameter change"))
     }
 
     /// The next request waiting, if any (shared memory only: no system call, no allocation).
@@ -142,5 +174,31 @@ impl ParamClient {
             // every CPU busy, and wakes it no more than it must.
             std::thread::sleep(Duration::from_millis(1));
         }
+    }
+}
+
+/// A listener to `<ns>/parameter_changes` (the plant's recorder, viz), with a node of its own.
+pub struct ParamChanges {
+    _node: Node<ipc::Service>,
+    _service: ChangesService,
+    subscriber: Subscriber<ipc::Service, ParamReply, ()>,
+}
+
+impl ParamChanges {
+    /// Listens as the node `<ns>/<role>`.
+    pub fn open(ns: &Namespace, role: &str) -> Result<Self, BridgeError> {
+        let node = node(ns, role)?;
+        let service = changes_service(&node, ns)?;
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(PARAM_CHANGES_BUFFER)
+            .create()
+            .map_err(transport("listening to parameter changes"))?;
+        Ok(Self { _node: node, _service: service, subscriber })
+    }
+
+    /// The next change announced, if one is waiting.
+    pub fn receive(&self) -> Result<Option<ParamReply>, BridgeError> {
+        Ok(self.subscriber.receive().map_err(transport("receiving a parameter change"))?.map(|s| *s.payload()))
     }
 }

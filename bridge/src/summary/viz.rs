@@ -46,6 +46,9 @@ pub struct VizSummary {
     pub overran_wakes: u64,
     /// The longest work of one wake, µs.
     pub longest_wake_us: f64,
+    /// Live parameter changes announced by the loop's owners and marked on the timeline.
+    #[serde(default)]
+    pub parameter_changes: u64,
 }
 
 impl VizSummary {

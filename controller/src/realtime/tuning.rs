@@ -45,7 +45,8 @@ pub(crate) struct Tuning {
     pub not_listed: u64,
     /// Requests refused: an unknown name, a value out of range, a tick passed, a full queue.
     pub refused: u64,
-    /// Replies that could not be sent (the asker gone, or its buffer full).
+    /// Replies (or announcements of a change) that could not be sent: the asker gone, or its
+    /// buffer full.
     pub replies_lost: u64,
 }
 
@@ -175,6 +176,9 @@ impl Tuning {
             if let Some(w) = self.waiting[slot].take() {
                 self.to_answer -= 1;
                 self.send(&w.call, reply);
+                if reply.status == param_status::APPLIED && self.server.announce(&reply).is_err() {
+                    self.replies_lost += 1;
+                }
             }
         }
     }

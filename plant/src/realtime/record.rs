@@ -163,13 +163,18 @@ impl Recording {
         let (tx, rx) = sync_channel(QUEUE);
         let (last, last_rx) = sync_channel(1);
         let (path, loop_cpu) = (cfg.path.clone(), cfg.loop_cpu);
+        let namespace = bridge::Namespace::new(ns).map_err(|e| fail(e.to_string()))?;
         let writer = std::thread::Builder::new()
             .name("recorder".into())
             .spawn(move || {
                 for note in bridge::rt::helper_thread(loop_cpu) {
                     println!("recorder: {note}");
                 }
-                write(&mut file, &rx, &last_rx)
+                // The owners' announcements of live changes: the writer's own, off the loop.
+                let changes = bridge::service::ParamChanges::open(&namespace, "recorder")
+                    .inspect_err(|e| println!("recorder: no parameter changes recorded: {e}"))
+                    .ok();
+                write(&mut file, &rx, &last_rx, changes.as_ref().map(|c| (c, dt)))
             })
             .map_err(|e| fail(e.to_string()))?;
         let tap = Tap {
@@ -244,11 +249,21 @@ fn open(cfg: &RecordConfig, ns: &str) -> Result<File, Box<dyn std::error::Error>
 
 /// The writer thread: entries until the loop's end closes the queue, a chunk closed every
 /// [`FLUSH_EVERY`], then the summary attached and the file finished.
-fn write(f: &mut File, rx: &Receiver<Entry>, last: &Receiver<String>) -> Result<RecordingSummary, String> {
+fn write(
+    f: &mut File,
+    rx: &Receiver<Entry>,
+    last: &Receiver<String>,
+    changes: Option<(&bridge::service::ParamChanges, f64)>,
+) -> Result<RecordingSummary, String> {
     let mut s = RecordingSummary::default();
     let mut flushed = Instant::now();
     let mut sequence = [0u32; 3];
     loop {
+        if let Some((c, dt)) = changes {
+            while let Ok(Some(r)) = c.receive() {
+                changed(f, &r, dt, &mut s, &mut sequence).map_err(|e| e.to_string())?;
+            }
+        }
         match rx.try_recv() {
             Ok(e) => one(f, e, &mut s, &mut sequence).map_err(|e| e.to_string())?,
             Err(TryRecvError::Empty) => std::thread::sleep(Duration::from_millis(1)),
@@ -292,6 +307,21 @@ fn one(f: &mut File, e: Entry, s: &mut RecordingSummary, sequence: &mut [u32; 3]
             put(f, 2, at, &serde_json::to_vec(&event).unwrap_or_default(), sequence)
         }
     }
+}
+
+/// A live parameter change, as an event at the tick it took effect (stamped when it was heard).
+fn changed(
+    f: &mut File,
+    r: &bridge::params::ParamReply,
+    dt: f64,
+    s: &mut RecordingSummary,
+    sequence: &mut [u32; 3],
+) -> mcap::McapResult<()> {
+    s.events += 1;
+    let name = bridge::params::text(&r.name).unwrap_or("?").to_string();
+    let kind = EventKind::ParameterChanged { name, value: r.value, previous: r.previous };
+    let event = LoopEvent { tick: r.tick, sim_time_s: r.tick as f64 * dt, kind };
+    put(f, 2, bridge::clock::now_ns(), &serde_json::to_vec(&event).unwrap_or_default(), sequence)
 }
 
 fn put(f: &mut File, i: usize, time: u64, bytes: &[u8], sequence: &mut [u32; 3]) -> mcap::McapResult<()> {

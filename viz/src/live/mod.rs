@@ -66,6 +66,10 @@ struct LiveView<'a> {
     cfg: &'a LiveConfig,
     rec: &'a RecordingStream,
     observer: Observer,
+    /// The owners' announcements of live parameter changes (none where they cannot be heard).
+    changes: Option<bridge::service::ParamChanges>,
+    /// The tick period, s, as the samples give it (for a change's simulated time).
+    tick_s: f64,
     summary: VizSummary,
     columns: Columns,
     batches: VecDeque<Batch>,
@@ -101,6 +105,7 @@ pub fn run(cfg: &LiveConfig, rec: &RecordingStream) -> Result<VizSummary> {
             batch.send(rec)?;
         }
         let drained = view.drain(stop)?;
+        view.mark_changes()?;
         view.flush_if_due(drained.ended)?;
         if stop || (drained.ended && cfg.exit_on_end) {
             break;
@@ -127,10 +132,15 @@ impl<'a> LiveView<'a> {
                 rec.log_static(path, &rerun::SeriesLines::new().with_names(["min", "max"]))?;
             }
         }
+        let changes = bridge::service::ParamChanges::open(&cfg.namespace, "viz-tuning")
+            .inspect_err(|e| println!("viz: parameter changes not marked: {e}"))
+            .ok();
         Ok(Self {
             cfg,
             rec,
             observer,
+            changes,
+            tick_s: 0.0,
             summary: VizSummary { full_rate: cfg.full_rate, display_hz: cfg.display_hz, ..VizSummary::default() },
             columns: Columns::new(if cfg.full_rate { 1 } else { 2 }),
             batches: VecDeque::new(),
@@ -211,6 +221,20 @@ impl<'a> LiveView<'a> {
         self.event(s, &format!("end of the plant's run after {} ticks", s.seq), "INFO")
     }
 
+    /// Marks each live parameter change announced, on the timelines at its tick.
+    fn mark_changes(&mut self) -> Result<()> {
+        let Some(c) = &self.changes else { return Ok(()) };
+        while let Some(r) = c.receive()? {
+            self.summary.parameter_changes += 1;
+            let name = bridge::params::text(&r.name).unwrap_or("?");
+            self.rec.set_time_sequence("tick", r.tick as i64);
+            self.rec.set_duration_secs("sim_time", (r.tick + 1) as f64 * self.tick_s);
+            let text = format!("{name} = {} (was {}) from tick {}", r.value, r.previous, r.tick);
+            self.rec.log(entity::EVENTS, &rerun::TextLog::new(text).with_level("INFO"))?;
+        }
+        Ok(())
+    }
+
     /// Logs a text event at the sample's time.
     fn event(&self, s: &SensorSample, text: &str, level: &str) -> Result<()> {
         self.rec.set_time_sequence("tick", s.seq as i64);
@@ -222,6 +246,7 @@ impl<'a> LiveView<'a> {
     /// Counts a sample, its gaps and its events, and adds it to the rows.
     fn take_sample(&mut self, s: &SensorSample) -> Result<()> {
         self.summary.samples_received += 1;
+        self.tick_s = s.sim_time_s / (s.seq + 1) as f64;
         match self.samples.observe(s.seq) {
             Step::First { skipped } | Step::Restart { skipped } => {
                 self.summary.plant_runs += 1;
