@@ -210,3 +210,30 @@ fn a_scenarios_set_event_takes_the_same_service_and_says_its_tick() {
         (Some("gain"), Some(0.3), Some(tick))
     );
 }
+
+#[test]
+fn a_lock_step_scenarios_set_is_taken_at_its_tick_and_repeats_bit_for_bit() {
+    let _turn = one_at_a_time();
+    let dir = scratch("tune-scenario-ls");
+    let file = dir.join("slower-ls.toml");
+    let scenario = "name = \"slower in lock-step\"\n[run]\nduration_s = 3.0\nrate_hz = 1000\n\
+        [[event]]\nname = \"slower\"\nat_s = 1.5\naction = \"set\"\ntarget = \"controller\"\nparameter = \"gain\"\nvalue = 0.1\n\
+        [[expect]]\nname = \"books\"\ncheck = \"accounted\"\n";
+    std::fs::write(&file, scenario).unwrap();
+    let run = |tag: &str| {
+        let (json_path, out) = (dir.join(format!("{tag}.json")), dir.join(tag));
+        let args =
+            ["test", file.to_str().unwrap(), "--json", json_path.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        let (code, text) = hil(&args);
+        assert_eq!(code, 0, "{text}");
+        let event = json(&json_path)["scenarios"][0]["events"][0].clone();
+        let summary = json(&out.join("01-slower-ls").join("summary.json"));
+        (event, summary["plant"]["channels_digest"].clone(), summary["controller"]["parameter_changes"].clone())
+    };
+    let (event, digest, changes) = run("a");
+    assert_eq!((event["tick"].as_u64(), event["sim_time_s"].as_f64()), (Some(1500), Some(1.5)), "{event}");
+    assert_eq!(changes[0]["tick"], 1500, "{changes}");
+    assert_eq!(changes[0]["at_tick"], 1500, "{changes}");
+    let (_, again, _) = run("b");
+    assert_eq!(digest, again, "two lock-step runs of the same scenario differ");
+}

@@ -45,7 +45,8 @@ pub use domain::{Domain, config, domain, select_domain};
 pub use ends::{ControllerEnd, Observer, PlantEnd, SubscriberProbe};
 pub use machine::{DomainState, clean_domain, domains_on_machine};
 pub use params::{
-    PARAM_MAX_CLIENTS, PARAM_MAX_REPLIES, PARAM_OWNERS, ParamCall, ParamChanges, ParamClient, ParamServer,
+    PARAM_MAX_CLIENTS, PARAM_MAX_REPLIES, PARAM_OWNERS, ParamCall, ParamChanges, ParamClient, ParamPending,
+    ParamServer, collect_replies,
 };
 pub use registry::{
     NodeInfo, PeerState, ServiceInfo, list_domain_nodes, list_nodes, list_services, loop_transport, peer_state,

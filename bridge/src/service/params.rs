@@ -5,6 +5,7 @@
 use std::time::{Duration, Instant};
 
 use iceoryx2::active_request::ActiveRequest;
+use iceoryx2::pending_response::PendingResponse;
 use iceoryx2::port::client::Client;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::server::Server;
@@ -19,7 +20,7 @@ use crate::params::{ParamReply, ParamRequest};
 /// Most clients of a parameter service at once (`hil tune`s, a scenario, Python).
 pub const PARAM_MAX_CLIENTS: usize = 8;
 /// Most requests a client has waiting for their replies.
-pub const PARAM_MAX_ACTIVE_REQUESTS: usize = 4;
+pub const PARAM_MAX_ACTIVE_REQUESTS: usize = 16;
 /// Most replies a request's client buffers: a LIST's, one per parameter.
 pub const PARAM_MAX_REPLIES: usize = 64;
 /// Most subscribers of `<ns>/parameter_changes` (the plant's recorder, viz, ...).
@@ -144,36 +145,55 @@ impl ParamClient {
         self.clients.iter().map(|(o, _, _)| *o).collect()
     }
 
-    /// Sends `request` to every owner and gathers their replies: each owner's until it sent
-    /// `count` of them, or `timeout` passed (an owner that gave fewer is returned with those).
+    /// Sends `request` to every owner: the replies to come, each owner's.
+    pub fn send(&self, request: ParamRequest) -> Result<Vec<ParamPending>, BridgeError> {
+        let mut pending = Vec::with_capacity(self.clients.len());
+        for (owner, _, client) in &self.clients {
+            let p = client.send_copy(request).map_err(transport(format!("asking the {owner}")))?;
+            pending.push(ParamPending { owner, pending: p, got: Vec::new() });
+        }
+        Ok(pending)
+    }
+
+    /// Sends `request` to every owner and gathers their replies ([`collect_replies`]).
     pub fn ask(
         &self,
         request: ParamRequest,
         timeout: Duration,
     ) -> Result<Vec<(&'static str, Vec<ParamReply>)>, BridgeError> {
-        let mut pending = Vec::with_capacity(self.clients.len());
-        for (owner, _, client) in &self.clients {
-            let p = client.send_copy(request).map_err(transport(format!("asking the {owner}")))?;
-            pending.push((*owner, p, Vec::new()));
-        }
-        let start = Instant::now();
-        loop {
-            for (_, p, got) in &mut pending {
-                while got.len() < PARAM_MAX_REPLIES {
-                    let Some(r) = p.receive().map_err(transport("receiving a parameter reply"))? else { break };
-                    got.push(*r.payload());
-                }
+        collect_replies(self.send(request)?, timeout)
+    }
+}
+
+/// A request sent to one owner, its replies to come.
+pub struct ParamPending {
+    owner: &'static str,
+    pending: PendingResponse<ipc::Service, ParamRequest, (), ParamReply, ()>,
+    got: Vec<ParamReply>,
+}
+
+/// Each owner's replies to the requests `pending`: until it sent `count` of them, or `timeout`
+/// passed (an owner that gave fewer is returned with those).
+pub fn collect_replies(
+    mut pending: Vec<ParamPending>,
+    timeout: Duration,
+) -> Result<Vec<(&'static str, Vec<ParamReply>)>, BridgeError> {
+    let start = Instant::now();
+    loop {
+        for p in &mut pending {
+            while p.got.len() < PARAM_MAX_REPLIES {
+                let Some(r) = p.pending.receive().map_err(transport("receiving a parameter reply"))? else { break };
+                p.got.push(*r.payload());
             }
-            let done = pending.iter().all(|(_, _, got): &(_, _, Vec<ParamReply>)| {
-                got.first().is_some_and(|first| got.len() >= first.count.max(1) as usize)
-            });
-            if done || start.elapsed() >= timeout {
-                return Ok(pending.into_iter().map(|(o, _, got)| (o, got)).collect());
-            }
-            // Looked at every millisecond: the asker is a process beside a loop that may keep
-            // every CPU busy, and wakes it no more than it must.
-            std::thread::sleep(Duration::from_millis(1));
         }
+        let done =
+            pending.iter().all(|p| p.got.first().is_some_and(|first| p.got.len() >= first.count.max(1) as usize));
+        if done || start.elapsed() >= timeout {
+            return Ok(pending.into_iter().map(|p| (p.owner, p.got)).collect());
+        }
+        // Looked at every millisecond: the asker is a process beside a loop that may keep
+        // every CPU busy, and wakes it no more than it must.
+        std::thread::sleep(Duration::from_millis(1));
     }
 }
 

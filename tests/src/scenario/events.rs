@@ -241,11 +241,67 @@ fn set(e: &Event, launch: &Launch) -> Result<u64> {
         ..Default::default()
     };
     let replies = client.ask(request, Duration::from_secs(2))?;
-    let reply = replies.iter().flat_map(|(_, r)| r).find(|r| r.status != bridge::params::param_status::UNKNOWN);
-    match reply {
+    applied_tick(e, replies.iter().flat_map(|(_, r)| r))
+}
+
+/// A lock-step run's `set` events, sent before its plant starts, and the client they wait on.
+pub struct Presets {
+    _client: bridge::service::ParamClient,
+    pending: Vec<Vec<bridge::service::ParamPending>>,
+}
+
+/// Lock-step: each `set` event sent, once the controller serves its parameters, for the tick of
+/// its `at_s` (`at_s`·rate), so that the run repeats bit for bit; each is answered when its tick
+/// comes ([`taken_presets`]).
+pub fn preset(events: &[Event], launch: &Launch) -> Result<Presets> {
+    let started = Instant::now();
+    let client = loop {
+        let c = bridge::service::ParamClient::open(launch.namespace())?;
+        if c.owners().contains(&"controller") {
+            break c;
+        }
+        if started.elapsed() > Duration::from_secs(20) {
+            bail!("the controller did not serve its parameters within 20 s");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let mut pending = Vec::with_capacity(events.len());
+    for e in events {
+        let (Some(name), Some(value)) = (&e.parameter, e.value) else { bail!("`set` needs `parameter` and `value`") };
+        let at_tick = (e.at_s * launch.plant.rate_hz).round() as u64;
+        let request = bridge::params::ParamRequest {
+            op: bridge::params::param_ops::SET,
+            name: bridge::params::field(name),
+            value,
+            at_tick,
+            ..Default::default()
+        };
+        pending.push(client.send(request)?);
+    }
+    Ok(Presets { _client: client, pending })
+}
+
+/// The lock-step `set` events as taken: each at the tick its owner applied it at (a tick
+/// every `period_ns`).
+pub fn taken_presets(events: &[Event], presets: Presets, period_ns: u64) -> Result<Vec<EventTaken>> {
+    let mut out = Vec::with_capacity(events.len());
+    for (e, pending) in events.iter().zip(presets.pending) {
+        let replies = bridge::service::collect_replies(pending, Duration::from_secs(2))?;
+        let tick = applied_tick(e, replies.iter().flat_map(|(_, r)| r))?;
+        let sim_time_s = (tick * period_ns) as f64 * 1e-9;
+        let (name, action, target, at_s) = (e.name.clone(), e.action, e.target, e.at_s);
+        out.push(EventTaken { name, action, target, at_s, sim_time_s, tick: Some(tick) });
+    }
+    Ok(out)
+}
+
+/// The tick a `set` applied at, from its owners' replies.
+fn applied_tick<'a>(e: &Event, mut replies: impl Iterator<Item = &'a bridge::params::ParamReply>) -> Result<u64> {
+    let name = e.parameter.as_deref().unwrap_or("?");
+    match replies.find(|r| r.status != bridge::params::param_status::UNKNOWN) {
         Some(r) if r.status == bridge::params::param_status::APPLIED => Ok(r.tick),
-        Some(r) => bail!("`set` of `{name}` = {value} refused (status {}: out of range or refused)", r.status),
-        None => bail!("`set`: nothing in namespace {} has a parameter `{name}`", launch.namespace()),
+        Some(r) => bail!("`set` of `{name}` = {:?} refused (status {}: out of range or refused)", e.value, r.status),
+        None => bail!("`set`: no owner has a parameter `{name}`, or none answered"),
     }
 }
 

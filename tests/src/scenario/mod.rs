@@ -165,8 +165,11 @@ impl Scenario {
         if self.events.is_empty() {
             return Ok(());
         }
-        if !self.realtime {
-            return Err("process events (`[[event]]`) run in real time: set `realtime = true`".into());
+        if !self.realtime && self.events.iter().any(|e| e.action != events::Action::Set) {
+            return Err(
+                "process events (`[[event]]`) run in real time: set `realtime = true` (only `set` runs in lock-step)"
+                    .into(),
+            );
         }
         if self.events.len() > events::MAX_EVENTS {
             return Err(format!("at most {} events, got {}", events::MAX_EVENTS, self.events.len()));

@@ -13,7 +13,7 @@ use super::events::{self, EventTaken};
 use super::measure::Evidence;
 use super::report::{CheckResult, ScenarioResult};
 use super::{Scenario, evidence};
-use crate::session::RunSummary;
+use crate::session::{Launch, RunSummary};
 use crate::spec::{Prepared, RunSpec};
 
 impl Scenario {
@@ -112,16 +112,32 @@ impl Scenario {
     /// written as `hil run` writes it.
     fn with_events(&self, spec: &RunSpec, result: &mut ScenarioResult) -> Result<RunSummary> {
         let Prepared { launch, .. } = spec.prepare()?;
+        if !self.realtime {
+            return self.with_presets(spec, &launch, result);
+        }
         let mut running = crate::session::start(&launch)?;
         let mut applied = events::apply(&self.events, &mut running, &launch)?;
-        let mut summary = if applied.replaced { running.finish_replaced()? } else { running.finish()? };
+        let summary = if applied.replaced { running.finish_replaced()? } else { running.finish()? };
         if let (Some(t0), Some(period)) = (summary.plant.first_tick_ns, summary.plant.period_ns) {
             applied.place(t0, period, &summary.plant.stall_log);
         }
         result.events = applied.taken;
-        summary.spec = Some(spec.clone());
-        bridge::files::write_json(&launch.dir.join(crate::cmd::run::SUMMARY_FILE), &summary.json())?;
-        Ok(summary)
+        written(summary, spec, &launch)
+    }
+
+    /// A lock-step run whose `set` events are sent for their ticks before its plant starts.
+    fn with_presets(&self, spec: &RunSpec, launch: &Launch, result: &mut ScenarioResult) -> Result<RunSummary> {
+        let mut presets = None;
+        let running = crate::session::start_then(launch, &mut || {
+            presets = Some(events::preset(&self.events, launch)?);
+            Ok(())
+        })?;
+        let summary = running.finish()?;
+        let period_ns = summary.plant.period_ns.unwrap_or_else(|| (1e9 / self.spec.rate_hz).round() as u64);
+        if let Some(p) = presets {
+            result.events = events::taken_presets(&self.events, p, period_ns)?;
+        }
+        written(summary, spec, launch)
     }
 
     /// An expectation of a run that gave no verdicts.
@@ -142,4 +158,11 @@ impl Scenario {
             recording: None,
         }
     }
+}
+
+/// `summary` with the spec it ran, written as `hil run` writes it.
+fn written(mut summary: RunSummary, spec: &RunSpec, launch: &Launch) -> Result<RunSummary> {
+    summary.spec = Some(spec.clone());
+    bridge::files::write_json(&launch.dir.join(crate::cmd::run::SUMMARY_FILE), &summary.json())?;
+    Ok(summary)
 }

@@ -123,6 +123,20 @@ pub fn start(spec: &Launch) -> Result<Running<'_>> {
 /// [`start`], the controller doing `on_plant_end` at each plant's end of run (`wait`: a run
 /// whose plant is restarted, as `hil chaos` does).
 pub fn start_with(spec: &Launch, on_plant_end: OnPlantEnd) -> Result<Running<'_>> {
+    start_hooked(spec, on_plant_end, &mut || Ok(()))
+}
+
+/// [`start`], with `before_plant` done once the controller started and before the plant does
+/// (a lock-step scenario's changes sent for their ticks).
+pub fn start_then<'a>(spec: &'a Launch, before_plant: &mut dyn FnMut() -> Result<()>) -> Result<Running<'a>> {
+    start_hooked(spec, OnPlantEnd::Exit, before_plant)
+}
+
+fn start_hooked<'a>(
+    spec: &'a Launch,
+    on_plant_end: OnPlantEnd,
+    before_plant: &mut dyn FnMut() -> Result<()>,
+) -> Result<Running<'a>> {
     std::fs::create_dir_all(&spec.dir).with_context(|| format!("creating {}", spec.dir.display()))?;
     let p = &spec.plant;
     let spinning = if p.loop_args.wait == bridge::pacing::WaitMode::Spin { 2 } else { 0 };
@@ -137,7 +151,11 @@ pub fn start_with(spec: &Launch, on_plant_end: OnPlantEnd) -> Result<Running<'_>
     // viz first, so that it sees the run from its first sample; nobody waits for it after that.
     let viz = start_viz(spec)?;
     let relays = start_relays(spec)?;
-    let controller = start_controller(spec, on_plant_end)?;
+    let mut controller = start_controller(spec, on_plant_end)?;
+    if let Err(e) = before_plant() {
+        let _ = controller.stop(Duration::from_secs(2));
+        return Err(e);
+    }
     let plant = start_plant(spec)?;
     Ok(Running { spec, preflight, viz, relays, controller, plant })
 }
