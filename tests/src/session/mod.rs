@@ -143,7 +143,10 @@ fn start_hooked<'a>(
     if let Some(c) = &spec.wait_choice {
         println!("wait: auto chose {}: {}", c.chosen, c.reason);
     }
-    if matches!(spec.controller, ControllerSpec::Ours { .. }) && !p.lockstep {
+    // Our adaptive law has parameters to tune (a sweep's passive controller has none).
+    let tunable = matches!(&spec.controller, ControllerSpec::Ours { mode, .. }
+        if matches!(mode.mode, None | Some(controller::cli::ModeName::Adaptive)));
+    if tunable && !p.lockstep {
         let ns = &p.loop_args.namespace;
         println!("namespace {ns}: its controller's parameters change live with `hil tune --namespace {ns} list`");
     }
