@@ -3,14 +3,18 @@
 use bridge::Namespace;
 use bridge::cli::{namespace, positive};
 
+/// The longest `--timeout-s`, s.
+const MAX_TIMEOUT_S: f64 = 3600.0;
+
 /// `hil tune`.
 #[derive(Debug, Clone, PartialEq, clap::Args)]
 pub struct TuneArgs {
     /// The loop's namespace (`hil run` prints it; its default is hil-<pid>).
     #[arg(long, global = true, env = bridge::env::NAMESPACE, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = namespace)]
     pub namespace: Namespace,
-    /// How long to wait for the owners' replies, s.
-    #[arg(long, global = true, default_value_t = 2.0, value_parser = positive)]
+    /// How long to wait for the owners' replies, s (at most 3600: a change `--at-tick` far
+    /// ahead is answered when its tick comes).
+    #[arg(long, global = true, default_value_t = 2.0, value_parser = timeout_s)]
     pub timeout_s: f64,
     /// Print JSON instead of text: a list of parameters (`owner`, `name`, `value`, `unit`,
     /// `range`), or of changes (`owner`, `name`, `value`, `previous`, `tick`).
@@ -53,4 +57,10 @@ fn assignment(s: &str) -> Result<(String, f64), String> {
         return Err(format!("`{name}` is not a parameter name"));
     }
     Ok((name.to_string(), v))
+}
+
+/// A positive timeout of at most [`MAX_TIMEOUT_S`].
+fn timeout_s(s: &str) -> Result<f64, String> {
+    let v = positive(s)?;
+    if v <= MAX_TIMEOUT_S { Ok(v) } else { Err(format!("must be at most {MAX_TIMEOUT_S} s")) }
 }

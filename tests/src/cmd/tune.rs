@@ -82,7 +82,7 @@ pub fn main(a: &TuneArgs) -> Result<()> {
             bridge::service::domain()
         );
     }
-    let timeout = Duration::from_secs_f64(a.timeout_s.min(60.0));
+    let timeout = Duration::from_secs_f64(a.timeout_s);
     let listed = list(&client, timeout)?;
     match &a.what {
         TuneCommand::List => {
