@@ -59,6 +59,14 @@ impl Range {
         }
     }
 
+    /// Every range.
+    pub const ALL: [Range; 4] = [Self::Fraction, Self::FractionOrZero, Self::Positive, Self::NonNegative];
+
+    /// The range whose [`Range::text`] is `text` (as a reply carries it).
+    pub fn from_text(text: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|r| r.text() == text)
+    }
+
     /// Its ends (open or closed: see [`Range::text`]).
     pub fn bounds(self) -> (f64, f64) {
         match self {
@@ -119,6 +127,18 @@ pub struct ParamRequest {
     /// SET: the tick it applies from ([`NEXT_TICK`]: the next boundary; lock-step runs name one,
     /// so that a tuned run repeats).
     pub at_tick: u64,
+}
+
+impl ParamRequest {
+    /// A read of `name`.
+    pub fn get(name: &str) -> Self {
+        Self { op: param_ops::GET, name: field(name), ..Self::default() }
+    }
+
+    /// A change of `name` to `value` from `at_tick` on (None: the next tick).
+    pub fn set(name: &str, value: f64, at_tick: Option<u64>) -> Self {
+        Self { op: param_ops::SET, name: field(name), value, at_tick: at_tick.unwrap_or(NEXT_TICK), reserved: 0 }
+    }
 }
 
 impl Default for ParamRequest {
@@ -233,5 +253,8 @@ mod tests {
         assert_eq!(text(&field::<8>("gain")), Some("gain"));
         assert_eq!(text(&field::<4>("identification")), Some("iden"));
         assert_eq!(text(&[0xff, 0]), None);
+        for r in Range::ALL {
+            assert_eq!(Range::from_text(r.text()), Some(r));
+        }
     }
 }

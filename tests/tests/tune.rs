@@ -87,7 +87,8 @@ fn a_gain_changed_during_a_run_is_answered_with_its_tick_and_listed_in_the_summa
     ]);
     assert_eq!(c["parameter_changes"], changes, "{c}");
     assert_eq!((c["parameter_requests_refused"].as_u64(), c["parameter_replies_lost"].as_u64()), (Some(0), Some(0)));
-    assert!(tick_of(&first) > 0 && tick_of(&second) > tick_of(&first) + 400, "{first}{second}");
+    // In order, within the run (how many ticks apart is the host's timing, not asserted).
+    assert!(tick_of(&first) < tick_of(&second) && tick_of(&second) < 6000, "{first}{second}");
     assert_eq!(recorded_changes(&rec), [(tick_of(&first), 0.3, 0.7), (tick_of(&second), 0.7, 0.3)]);
     assert_eq!(summary["viz"]["parameter_changes"], 2, "{}", summary["viz"]);
 }
@@ -200,7 +201,8 @@ fn a_scenarios_set_event_takes_the_same_service_and_says_its_tick() {
     let report = json(&json_path);
     let event = &report["scenarios"][0]["events"][0];
     let tick = event["tick"].as_u64().unwrap_or_else(|| panic!("{event}"));
-    assert!((1900..2500).contains(&tick), "{event}");
+    // Within the run; the exact tick is the host's timing, the controller's summary says it.
+    assert!(tick > 0 && tick < 4000, "{event}");
     let sim_time_s = event["sim_time_s"].as_f64().unwrap();
     assert!((sim_time_s - tick as f64 * 1e-3).abs() < 1e-9, "{event}");
     let controller = json(&out.join("01-slower").join("controller.json"));

@@ -67,7 +67,8 @@ pub struct ControllerSummary {
     pub parameter_changes_not_listed: u64,
     /// Parameter requests refused (an unknown name, a value out of range, a tick passed).
     pub parameter_requests_refused: u64,
-    /// Parameter replies that could not be sent (the asker gone, or its buffer full).
+    /// Parameter replies or change announcements that could not be sent (the asker gone, or its
+    /// buffer full), and requests that could not be read.
     pub parameter_replies_lost: u64,
     /// Notes on the set-up.
     pub notes: Vec<String>,

@@ -45,8 +45,8 @@ pub(crate) struct Tuning {
     pub not_listed: u64,
     /// Requests refused: an unknown name, a value out of range, a tick passed, a full queue.
     pub refused: u64,
-    /// Replies (or announcements of a change) that could not be sent: the asker gone, or its
-    /// buffer full.
+    /// Replies (or announcements of a change) that could not be sent, the asker gone or its
+    /// buffer full, and requests that could not be read.
     pub replies_lost: u64,
 }
 

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use anyhow::{Result, anyhow, bail};
 use bridge::cli::bad_input;
-use bridge::params::{self, NEXT_TICK, ParamReply, ParamRequest, param_ops, param_status};
+use bridge::params::{self, ParamReply, ParamRequest, Range, param_status};
 use bridge::service::ParamClient;
 
 use crate::cli::{TuneArgs, TuneCommand};
@@ -62,13 +62,10 @@ impl Listed {
         }
     }
 
-    /// Whether `v` is within the listed range (its text says which ends are open).
+    /// Whether `v` is within the listed range (checked as the owner will, by its [`Range`]).
     fn admits(&self, v: f64) -> bool {
-        let range = params::text(&self.reply.range).unwrap_or("");
-        let (lo, hi) = (self.reply.min, self.reply.max);
-        let above = if range.starts_with('(') { v > lo } else { v >= lo };
-        let below = if range.ends_with(')') { v < hi } else { v <= hi };
-        v.is_finite() && above && below
+        let range = params::text(&self.reply.range).and_then(Range::from_text);
+        range.is_some_and(|r| r.check(v).is_ok())
     }
 }
 
@@ -106,7 +103,7 @@ pub fn main(a: &TuneArgs) -> Result<()> {
             let mut got = Vec::with_capacity(names.len());
             for n in names {
                 let p = find(&listed, n)?;
-                let request = ParamRequest { op: param_ops::GET, name: p.reply.name, ..ParamRequest::default() };
+                let request = ParamRequest::get(p.name());
                 got.push(p.parameter(&one(&client, p, request, timeout)?));
             }
             if a.json {
@@ -178,14 +175,7 @@ fn set(
     }
     let mut done = Vec::with_capacity(checked.len());
     for (p, value) in checked {
-        let request = ParamRequest {
-            op: param_ops::SET,
-            name: p.reply.name,
-            value,
-            at_tick: at_tick.unwrap_or(NEXT_TICK),
-            ..ParamRequest::default()
-        };
-        let r = one(client, p, request, timeout)?;
+        let r = one(client, p, ParamRequest::set(p.name(), value, at_tick), timeout)?;
         let name = p.name();
         match r.status {
             param_status::APPLIED => {

@@ -234,12 +234,7 @@ pub fn apply(events: &[Event], running: &mut Running<'_>, launch: &Launch) -> Re
 fn set(e: &Event, launch: &Launch) -> Result<u64> {
     let (Some(name), Some(value)) = (&e.parameter, e.value) else { bail!("`set` needs `parameter` and `value`") };
     let client = bridge::service::ParamClient::open(launch.namespace())?;
-    let request = bridge::params::ParamRequest {
-        op: bridge::params::param_ops::SET,
-        name: bridge::params::field(name),
-        value,
-        ..Default::default()
-    };
+    let request = bridge::params::ParamRequest::set(name, value, None);
     let replies = client.ask(request, Duration::from_secs(2))?;
     applied_tick(e, replies.iter().flat_map(|(_, r)| r))
 }
@@ -269,14 +264,7 @@ pub fn preset(events: &[Event], launch: &Launch) -> Result<Presets> {
     for e in events {
         let (Some(name), Some(value)) = (&e.parameter, e.value) else { bail!("`set` needs `parameter` and `value`") };
         let at_tick = (e.at_s * launch.plant.rate_hz).round() as u64;
-        let request = bridge::params::ParamRequest {
-            op: bridge::params::param_ops::SET,
-            name: bridge::params::field(name),
-            value,
-            at_tick,
-            ..Default::default()
-        };
-        pending.push(client.send(request)?);
+        pending.push(client.send(bridge::params::ParamRequest::set(name, value, Some(at_tick)))?);
     }
     Ok(Presets { _client: client, pending })
 }
