@@ -11,6 +11,7 @@ use common::*;
 
 #[test]
 fn a_relayed_run_carries_the_loop_between_two_domains_with_every_message_accounted() {
+    let _turn = one_at_a_time();
     let dir = scratch("relay-run");
     let out = dir.join("run");
     // Lock-step: the result does not hang on how fast this machine runs the relays (on two
@@ -58,6 +59,7 @@ fn a_relayed_run_carries_the_loop_between_two_domains_with_every_message_account
 
 #[test]
 fn domains_share_nothing() {
+    let _turn = one_at_a_time();
     let dir = scratch("relay-domains");
     let ns = format!("dom-{}", std::process::id());
     // A plant waiting for its controller in one domain...
@@ -87,6 +89,7 @@ fn domains_share_nothing() {
 
 #[test]
 fn a_bad_domain_or_endpoint_is_refused_with_exit_2() {
+    let _turn = one_at_a_time();
     let (code, text) = hil(&["services", "--domain", "a_b"]);
     assert_eq!(code, 2, "{text}");
     assert!(text.contains("domain") && text.lines().count() == 1, "{text}");
@@ -98,6 +101,7 @@ fn a_bad_domain_or_endpoint_is_refused_with_exit_2() {
 
 #[test]
 fn stress_measures_the_relayed_loop_beside_the_local_one_in_one_run() {
+    let _turn = one_at_a_time();
     let dir = scratch("relay-stress");
     let (code, text) = hil(&[
         "stress",
@@ -132,6 +136,7 @@ fn stress_measures_the_relayed_loop_beside_the_local_one_in_one_run() {
 
 #[test]
 fn a_killed_remote_controller_and_a_killed_relay_are_reported_and_replaced() {
+    let _turn = one_at_a_time();
     use std::time::Duration;
     let dir = scratch("relay-kill");
     let ns = namespace("relay-kill");
@@ -185,6 +190,7 @@ fn a_killed_remote_controller_and_a_killed_relay_are_reported_and_replaced() {
 
 #[test]
 fn a_relay_refuses_a_peer_relay_of_another_layout() {
+    let _turn = one_at_a_time();
     use zenoh::Wait as _;
     let dir = scratch("relay-refuse");
     let ns = namespace("relay-refuse");
