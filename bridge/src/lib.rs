@@ -7,7 +7,8 @@
 //!
 //! The shared runtime: sequence tracking ([`sequence`]), real-time set-up ([`rt`]), signal
 //! handling ([`signal`]), latency histograms ([`latency`]), the typed summaries and the one
-//! accounting check ([`summary`]), result files ([`files`]), a run's recording as its readers
+//! accounting check ([`summary`]), live tuning's contract ([`params`]) and an owner's side of it
+//! ([`tuning`]), result files ([`files`]), a run's recording as its readers
 //! see it ([`record`]), and, behind the `cli` feature, the
 //! command-line vocabulary and exit statuses of every binary (`cli`), and behind the `relay`
 //! feature the Zenoh relay that carries a loop between domains or hosts (`relay`).
@@ -31,6 +32,7 @@ pub mod sequence;
 pub mod service;
 pub mod signal;
 pub mod summary;
+pub mod tuning;
 
 pub use sample::{ChannelDigest, Channels, Command, SensorSample, command_flags, sensor_flags};
 pub use service::{BridgeError, ControllerEnd, Namespace, Observer, PlantEnd};

@@ -25,6 +25,10 @@ pub enum Range {
     Positive,
     /// [0, ∞), finite.
     NonNegative,
+    /// [min, max]: a bound the run sets (the stroke, the command limit).
+    Closed(f64, f64),
+    /// [min, max): below a bound the run sets (half the tick rate).
+    Below(f64, f64),
 }
 
 impl Range {
@@ -35,43 +39,67 @@ impl Range {
             Self::FractionOrZero => (0.0..=1.0).contains(&v),
             Self::Positive => v.is_finite() && v > 0.0,
             Self::NonNegative => v.is_finite() && v >= 0.0,
+            Self::Closed(min, max) => v.is_finite() && (min..=max).contains(&v),
+            Self::Below(min, max) => v.is_finite() && v >= min && v < max,
         };
         if ok { Ok(v) } else { Err(format!("must be {}", self.said())) }
     }
 
     /// What a value must be, in words.
-    fn said(self) -> &'static str {
+    fn said(self) -> String {
         match self {
-            Self::Fraction => "within (0, 1]",
-            Self::FractionOrZero => "within [0, 1]",
-            Self::Positive => "positive and finite",
-            Self::NonNegative => "zero or positive, and finite",
+            Self::Fraction | Self::FractionOrZero => format!("within {self}"),
+            Self::Positive => "positive and finite".into(),
+            Self::NonNegative => "zero or positive, and finite".into(),
+            Self::Closed(..) | Self::Below(..) => format!("within {self}"),
         }
     }
 
-    /// The range as interval text: `(0, 1]`.
-    pub fn text(self) -> &'static str {
-        match self {
-            Self::Fraction => "(0, 1]",
-            Self::FractionOrZero => "[0, 1]",
-            Self::Positive => "(0, inf)",
-            Self::NonNegative => "[0, inf)",
+    /// The ranges of fixed ends.
+    pub const FIXED: [Range; 4] = [Self::Fraction, Self::FractionOrZero, Self::Positive, Self::NonNegative];
+
+    /// The range a reply gives: its text (`(0, 1]`) and its ends. None: text of another shape.
+    pub fn of_reply(text: &str, min: f64, max: f64) -> Option<Self> {
+        if let Some(r) = Self::FIXED.into_iter().find(|r| r.to_string() == text) {
+            return Some(r);
+        }
+        match (text.as_bytes().first(), text.as_bytes().last()) {
+            (Some(b'['), Some(b')')) => Some(Self::Below(min, max)),
+            // A text cut at its field's length has lost its closing bracket: the ends say.
+            (Some(b'['), _) => Some(Self::Closed(min, max)),
+            _ => None,
         }
     }
 
-    /// Every range.
-    pub const ALL: [Range; 4] = [Self::Fraction, Self::FractionOrZero, Self::Positive, Self::NonNegative];
-
-    /// The range whose [`Range::text`] is `text` (as a reply carries it).
-    pub fn from_text(text: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|r| r.text() == text)
-    }
-
-    /// Its ends (open or closed: see [`Range::text`]).
+    /// Its ends (open or closed: see its text).
     pub fn bounds(self) -> (f64, f64) {
         match self {
             Self::Fraction | Self::FractionOrZero => (0.0, 1.0),
             Self::Positive | Self::NonNegative => (0.0, f64::INFINITY),
+            Self::Closed(min, max) | Self::Below(min, max) => (min, max),
+        }
+    }
+
+    /// Its text as a NUL-padded field (cut at `N` bytes), written without allocating.
+    pub fn field<const N: usize>(self) -> [u8; N] {
+        use std::io::Write as _;
+        let mut out = [0; N];
+        // A text longer than the field is cut there (the reply's ends are exact).
+        let _ = write!(&mut out[..], "{self}");
+        out
+    }
+}
+
+/// The range as interval text: `(0, 1]`, `[-18, 18]`.
+impl std::fmt::Display for Range {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Fraction => f.write_str("(0, 1]"),
+            Self::FractionOrZero => f.write_str("[0, 1]"),
+            Self::Positive => f.write_str("(0, inf)"),
+            Self::NonNegative => f.write_str("[0, inf)"),
+            Self::Closed(min, max) => write!(f, "[{min}, {max}]"),
+            Self::Below(min, max) => write!(f, "[{min}, {max})"),
         }
     }
 }
@@ -200,7 +228,7 @@ impl ParamReply {
         Self {
             name: field(spec.name),
             unit: field(spec.unit),
-            range: field(spec.range.text()),
+            range: spec.range.field(),
             value,
             min,
             max,
@@ -245,6 +273,10 @@ mod tests {
         assert_eq!(unsafe { ParamReply::type_name() }, "resonant_eha::ParamReply::v1");
     }
 
+    fn params_text(f: &[u8]) -> &str {
+        text(f).unwrap_or("")
+    }
+
     #[test]
     fn a_range_checks_as_its_flag_does_and_names_itself() {
         assert_eq!(Range::Fraction.check(1.0), Ok(1.0));
@@ -253,8 +285,14 @@ mod tests {
         assert_eq!(text(&field::<8>("gain")), Some("gain"));
         assert_eq!(text(&field::<4>("identification")), Some("iden"));
         assert_eq!(text(&[0xff, 0]), None);
-        for r in Range::ALL {
-            assert_eq!(Range::from_text(r.text()), Some(r));
+        for r in Range::FIXED.into_iter().chain([Range::Closed(-18.0, 18.0), Range::Below(0.001, 5000.0)]) {
+            let (min, max) = r.bounds();
+            assert_eq!(Range::of_reply(params_text(&r.field::<UNIT_LEN>()), min, max), Some(r));
         }
+        assert_eq!(Range::Closed(-18.0, 18.0).check(18.5), Err("must be within [-18, 18]".into()));
+        assert_eq!(Range::Below(0.001, 5000.0).check(5000.0), Err("must be within [0.001, 5000)".into()));
+        assert_eq!(Range::Below(0.001, 5000.0).check(4999.0), Ok(4999.0));
+        // Cut at the field's end: the ends still say.
+        assert_eq!(Range::of_reply("[0.00123456, 1.2", 0.00123456, 1.23456), Some(Range::Closed(0.00123456, 1.23456)));
     }
 }

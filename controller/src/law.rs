@@ -62,6 +62,24 @@ pub trait ControlLaw {
     fn set_parameter(&mut self, _name: &str, _value: f64) {}
 }
 
+/// A law as live tuning sees it (its parameters; the tick is the sample's, the law's to ignore).
+pub(crate) struct LawParams<'a, L: ?Sized>(pub &'a mut L);
+
+impl<L: ControlLaw + ?Sized> bridge::tuning::Tunable for LawParams<'_, L> {
+    fn parameters(&self) -> &[ParamSpec] {
+        self.0.parameters()
+    }
+
+    fn parameter(&self, name: &str) -> Option<f64> {
+        self.0.parameter(name)
+    }
+
+    fn set_parameter(&mut self, name: &str, value: f64, _tick: u64) -> bool {
+        self.0.set_parameter(name, value);
+        true
+    }
+}
+
 /// The runner's guard around a law: the input and output checks every law gets.
 #[derive(Debug, Default)]
 pub(crate) struct Guard {

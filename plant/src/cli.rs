@@ -196,6 +196,7 @@ impl RunArgs {
             stop_outside_envelope: self.stop_outside_envelope,
             faults,
             record: self.record_config(params)?,
+            parameters: crate::realtime::knobs::specs(&excitation, self.rate_hz, params, self.command_limit_nm),
         };
         Ok((cfg, excitation))
     }

@@ -277,6 +277,11 @@ impl Plant {
         &self.excitation
     }
 
+    /// The imposed displacement, to change between ticks (live tuning).
+    pub fn excitation_mut(&mut self) -> &mut Excitation {
+        &mut self.excitation
+    }
+
     /// Advances the rig by one tick of `dt` seconds with the drive's torque demand held over it
     /// (zero-order hold), and returns the sensors at the end of the tick.
     pub fn step(&mut self, torque_demand_nm: f64, dt: f64) -> Output {

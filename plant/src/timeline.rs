@@ -182,6 +182,41 @@ pub fn build(freq_hz: f64, amplitude_m: f64, changes: &[Change], period_s: f64) 
     Ok(segments)
 }
 
+/// A live change from tick `tick` (`hil tune`): the frequency and the amplitude go at once to
+/// those given (the others stay), phase-continuous. The timeline's later changes go on from it
+/// to their own targets, as built. The vector is never grown (the loop allocates nothing): when
+/// it is full, the segments wholly past are dropped; false when there is still no room.
+pub fn cut_in(segments: &mut Vec<Segment>, tick: u64, freq_hz: Option<f64>, amplitude_m: Option<f64>) -> bool {
+    let Some(first) = segments.first().copied() else { return false };
+    let mut i = segments.partition_point(|s| s.start_tick <= tick);
+    if segments.len() == segments.capacity() && i > 1 {
+        segments.drain(..i - 1);
+        i = 1;
+    }
+    if segments.len() == segments.capacity() || i == 0 {
+        return false;
+    }
+    let start_s = tick as f64 * first.period_s;
+    let (phase, f, a, _) = segments[i - 1].state(start_s);
+    let (to_f, to_a) = (freq_hz.unwrap_or(f), amplitude_m.unwrap_or(a));
+    let live = Segment {
+        start_tick: tick,
+        start_s,
+        freq_hz: [to_f; 2],
+        amplitude_m: [to_a; 2],
+        ramp_s: 0.0,
+        phase_rad: phase % TAU,
+        period_s: first.period_s,
+    };
+    segments.insert(i, live);
+    for j in i + 1..segments.len() {
+        let (phase, f, a, _) = segments[j - 1].state(segments[j].start_s);
+        let s = &mut segments[j];
+        (s.freq_hz[0], s.amplitude_m[0], s.phase_rad) = (f, a, phase % TAU);
+    }
+    true
+}
+
 /// The segment `t` is in. A segment holds from just after its start: the boundary itself (the
 /// end of tick `start_tick - 1`, so that tick's sample) is the last segment's, and a time within
 /// a thousandth of a tick of it counts as on it (the simulated time is a sum of ticks, a
@@ -253,6 +288,30 @@ mod tests {
         }
         let mid = s[2].start_s + 0.95;
         assert!((frequency_hz(&s, mid) - 21.5).abs() < 1e-12 && frequency_hz(&s, 3.2) == 25.0);
+    }
+
+    #[test]
+    fn a_live_change_cuts_in_phase_continuous_and_later_changes_go_on_from_it() {
+        let mut s = build(20.0, 0.18e-3, &[change(2.0, None, Some(0.1), 1.0)], 1e-4).unwrap();
+        s.reserve_exact(1);
+        assert!(cut_in(&mut s, 5_137, Some(25.0), None));
+        let at = s[1].start_s;
+        assert_eq!((s[1].start_tick, s[1].freq_hz, s[1].amplitude_m), (5_137, [25.0; 2], [0.18e-3; 2]));
+        let (before, after) = (eval(&s, at - 1e-6).0, eval(&s, at + 1e-6).0);
+        assert!((before - after).abs() < 1e-7, "{before} vs {after}");
+        // The file's ramp goes on from the live frequency to its own amplitude.
+        assert_eq!((s[2].freq_hz[0], s[2].amplitude_m), (25.0, [0.18e-3, 0.1e-3]));
+        let (before, after) = (eval(&s, 2.0 - 1e-6).0, eval(&s, 2.0 + 1e-6).0);
+        assert!((before - after).abs() < 1e-7, "{before} vs {after}");
+        // Full: the segments wholly past go; one still in effect stays.
+        let cap = s.capacity();
+        while s.len() < cap {
+            let last = s[s.len() - 1].start_tick;
+            assert!(cut_in(&mut s, last + 1, None, Some(0.05e-3)));
+        }
+        let now = s[s.len() - 1].start_tick + 10;
+        assert!(cut_in(&mut s, now, Some(18.0), None), "room made by the past segments");
+        assert_eq!((s.len() <= cap, frequency_hz(&s, now as f64 * 1e-4 + 1e-3)), (true, 18.0));
     }
 
     #[test]

@@ -150,6 +150,19 @@ fn bad_scenarios_exit_2_before_anything_runs_with_one_line_naming_the_key() {
             "`set` needs `parameter` and `value`",
         ),
         (
+            "set-of-the-plants-on-the-controller",
+            format!("realtime = true\n{run}{}", kill.replace("kill", "set") + "parameter = \"freq-hz\"\nvalue = 22\n"),
+            "it is the plant's parameter (`target = \"plant\"`)",
+        ),
+        (
+            "plant-set-in-lockstep",
+            format!(
+                "{run}{}",
+                kill.replace("kill", "set").replace("controller", "plant") + "parameter = \"freq-hz\"\nvalue = 22\n"
+            ),
+            "runs in real time (`realtime = true`)",
+        ),
+        (
             "value-on-a-kill",
             format!("realtime = true\n{run}{kill}restart_after_s = 0.5\nvalue = 1.0\n"),
             "go with `action = \"set\"` only",

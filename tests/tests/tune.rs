@@ -1,8 +1,8 @@
-//! Live tuning (issue #25): `hil tune` lists the controller's parameters of a running loop,
-//! changes one with the tick it took effect at, in the controller's summary, the recording and
-//! viz; a value out of
-//! range or an unknown name is one line, exit 2, and changes nothing; in lock-step a change at a
-//! named tick repeats bit for bit, and a smaller gain converges slower.
+//! Live tuning (issue #25): `hil tune` lists the parameters of a running loop, the controller's
+//! and the plant's, changes one with the tick it took effect at, in its owner's summary, the
+//! recording and viz; a value out of range or an unknown name is one line, exit 2, and changes
+//! nothing; in lock-step a change at a named tick repeats bit for bit, and a smaller gain
+//! converges slower.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
 
@@ -58,6 +58,11 @@ fn a_gain_changed_during_a_run_is_answered_with_its_tick_and_listed_in_the_summa
     let (code, first) = tune(&ns, &["set", "gain=0.3"]);
     assert_eq!(code, 0, "{first}");
     assert!(first.starts_with("gain = 0.3 (was 0.7) from tick "), "{first}");
+    plant_listed(&list);
+    let (code, excitation) = tune(&ns, &["set", "freq-hz=22", "safe-torque-nm=0.5"]);
+    assert_eq!(code, 0, "{excitation}");
+    let plant_ticks: Vec<u64> = excitation.lines().map(tick_of).collect();
+    assert!(excitation.starts_with("freq-hz = 22 (was 20) from tick "), "{excitation}");
     std::thread::sleep(Duration::from_millis(500));
     // Refused with one line, exit 2, and nothing sent: not the unknown name, nor the good
     // change beside it.
@@ -65,7 +70,7 @@ fn a_gain_changed_during_a_run_is_answered_with_its_tick_and_listed_in_the_summa
         (&["set", "gain=1.5"][..], "gain = 1.5: must be within (0, 1]; nothing changed"),
         (
             &["set", "identification=0.2", "nope=1"][..],
-            "no parameter `nope` in this loop (it has: gain, identification)",
+            "no parameter `nope` in this loop (it has: gain, identification, freq-hz, amplitude-mm, safe-torque-nm)",
         ),
     ] {
         let (code, text) = tune(&ns, bad);
@@ -90,7 +95,44 @@ fn a_gain_changed_during_a_run_is_answered_with_its_tick_and_listed_in_the_summa
     // In order, within the run (how many ticks apart is the host's timing, not asserted).
     assert!(tick_of(&first) < tick_of(&second) && tick_of(&second) < 6000, "{first}{second}");
     assert_eq!(recorded_changes(&rec), [(tick_of(&first), 0.3, 0.7), (tick_of(&second), 0.7, 0.3)]);
-    assert_eq!(summary["viz"]["parameter_changes"], 2, "{}", summary["viz"]);
+    plant_followed(&run, &summary["plant"], &plant_ticks);
+    assert_eq!(summary["viz"]["parameter_changes"], 4, "{}", summary["viz"]);
+}
+
+/// The plant's rows of `hil tune list` at 1 kHz: each with its unit and the range of its flag.
+fn plant_listed(list: &str) {
+    let rows: Vec<Vec<&str>> =
+        list.lines().filter(|l| l.starts_with("plant ")).map(|l| l.split_whitespace().collect()).collect();
+    assert_eq!(rows[0], ["plant", "freq-hz", "20", "Hz", "[0.001,", "500)"], "{list}");
+    assert_eq!(rows[1], ["plant", "amplitude-mm", "0.18", "mm", "[0,", "5]"], "{list}");
+    assert_eq!((rows[2][1], &rows[2][3..]), ("safe-torque-nm", &["N*m", "[-18,", "18]"][..]), "{list}");
+}
+
+/// The plant's summary `p` lists the changes `freq-hz=22 safe-torque-nm=0.5` at their `ticks`,
+/// and the run's period table follows the frequency from the first.
+fn plant_followed(run: &Path, p: &serde_json::Value, ticks: &[u64]) {
+    assert_eq!(p["parameter_changes"][0]["name"], "freq-hz", "{p}");
+    assert_eq!(p["parameter_changes"][0]["tick"], ticks[0], "{p}");
+    assert_eq!(p["parameter_changes"][1]["value"], 0.5, "{p}");
+    assert_eq!(p["parameter_changes"][1]["tick"], ticks[1], "{p}");
+    assert_eq!(p["parameter_requests_refused"], 0, "{p}");
+    // The period table follows the excitation from the change's tick (1 kHz: a tick a ms).
+    let periods = std::fs::read_to_string(run.join("periods.csv")).unwrap();
+    let change_s = ticks[0] as f64 * 1e-3;
+    // A period is measured in whole ticks (at 22 Hz: 45 or 46 of them), their mean closely.
+    let (mut before, mut after) = (Vec::new(), Vec::new());
+    for row in periods.lines().skip(1) {
+        let v: Vec<f64> = row.split(',').take(2).map(|v| v.parse().unwrap()).collect();
+        let (end_s, freq_hz) = (v[0], v[1]);
+        if end_s < change_s {
+            before.push(freq_hz);
+        } else if end_s > change_s + 0.1 {
+            after.push(freq_hz);
+        }
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    assert!(before.iter().all(|f| (f - 20.0).abs() < 0.6) && (mean(&before) - 20.0).abs() < 0.1, "{periods}");
+    assert!(after.iter().all(|f| (f - 22.0).abs() < 0.6) && (mean(&after) - 22.0).abs() < 0.1, "{periods}");
 }
 
 /// The bench's tune() from Python, through `hil tune --json`: the parameters listed, and a
@@ -100,7 +142,9 @@ fn python_tunes_the_same(python: &Path, ns: &str) {
 import sys
 from resonant_eha import bench
 ns, hil = sys.argv[1], sys.argv[2]
-print([(p.owner, p.name, p.value, p.range) for p in bench.tune(ns, hil=hil)])
+listed = bench.tune(ns, hil=hil)
+print([(p.owner, p.name, p.value, p.range) for p in listed if p.owner == "controller"])
+print([(p.name, p.value, p.unit) for p in listed if p.owner == "plant"])
 try:
     bench.tune(ns, set={"gain": 2.0}, hil=hil)
 except bench.BenchError as e:
@@ -119,6 +163,10 @@ except bench.BenchError as e:
         Some("[('controller', 'gain', 0.3, '(0, 1]'), ('controller', 'identification', 0.5, '[0, 1]')]"),
         "{said}{}",
         String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        lines.next(),
+        Some("[('freq-hz', 22.0, 'Hz'), ('amplitude-mm', 0.18, 'mm'), ('safe-torque-nm', 0.5, 'N*m')]")
     );
     assert_eq!(lines.next(), Some("2 hil: error: gain = 2: must be within (0, 1]; nothing changed"), "{said}");
 }
@@ -183,6 +231,52 @@ fn a_change_at_a_named_tick_repeats_bit_for_bit_in_lock_step() {
     // A tenth of the gain from tick 100: the fundamental is still far from cancelled.
     let reduction = |s: &serde_json::Value| s["force"]["fundamental_reduction"].as_f64().unwrap();
     assert!(reduction(&a) * 10.0 < reduction(&untuned), "{} against {}", reduction(&a), reduction(&untuned));
+}
+
+/// A lock-step run of 2 s at 1 kHz whose plant, started first, takes `set` (if any) for tick
+/// 500 while it waits for its controller; its summary.
+fn lockstep_plant_tuned(dir: &Path, ns: &str, set: Option<&str>) -> serde_json::Value {
+    std::fs::create_dir_all(dir).unwrap();
+    let plant_json = dir.join("plant.json");
+    let args =
+        format!("run --namespace {ns} --lockstep --duration-s 2 --rate-hz 1000 --summary {}", plant_json.display());
+    let mut plant = spawn("plant", &args.split_whitespace().collect::<Vec<_>>(), &dir.join("p.log"));
+    wait_for_text(&dir.join("p.log"), "waiting for a controller", 0, Duration::from_secs(20));
+    let tuner = set.map(|s| {
+        let args = ["tune", "--namespace", ns, "--timeout-s", "30", "set", s, "--at-tick", "500"];
+        spawn("hil", &args, &dir.join("tune.log"))
+    });
+    if tuner.is_some() {
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    let args = format!("run --namespace {ns} --mode adaptive --on-plant-end exit");
+    let mut controller = spawn("controller", &args.split_whitespace().collect::<Vec<_>>(), &dir.join("c.log"));
+    assert_eq!(plant.wait().unwrap().code(), Some(0));
+    assert_eq!(controller.wait().unwrap().code(), Some(0));
+    let p = json(&plant_json);
+    if let Some(mut t) = tuner {
+        assert_eq!(t.wait().unwrap().code(), Some(0));
+        let said = std::fs::read_to_string(dir.join("tune.log")).unwrap();
+        assert!(said.contains("from tick 500 (plant)"), "{said}");
+        assert_eq!(
+            (&p["parameter_changes"][0]["tick"], &p["parameter_changes"][0]["at_tick"]),
+            (&500.into(), &500.into())
+        );
+    }
+    p
+}
+
+#[test]
+fn the_plants_excitation_changed_at_a_named_tick_repeats_bit_for_bit_in_lock_step() {
+    let _turn = one_at_a_time();
+    let (dir, ns) = (scratch("tune-plant-ls"), namespace("tune-pls"));
+    let untuned = lockstep_plant_tuned(&dir.join("untuned"), &ns, None);
+    let a = lockstep_plant_tuned(&dir.join("a"), &ns, Some("freq-hz=23"));
+    let b = lockstep_plant_tuned(&dir.join("b"), &ns, Some("freq-hz=23"));
+    assert_eq!(a["channels_digest"], b["channels_digest"], "two tuned runs differ");
+    assert_ne!(a["channels_digest"], untuned["channels_digest"], "the change changed nothing");
+    // The force is measured at the frequency of the run's end.
+    assert_eq!((untuned["force"]["freq_hz"].as_f64(), a["force"]["freq_hz"].as_f64()), (Some(20.0), Some(23.0)));
 }
 
 #[test]

@@ -56,6 +56,11 @@ impl PlantEnd {
         Ok(Self { _node: node, command_service, publisher, subscriber, ready, listener })
     }
 
+    /// Serves the plant's parameters on `<ns>/parameters/plant` (live tuning).
+    pub fn serve_parameters(&self, ns: &Namespace) -> Result<super::ParamServer, BridgeError> {
+        super::ParamServer::open(&self._node, ns, "plant")
+    }
+
     /// Whether a controller is connected (it publishes commands).
     pub fn controller_present(&self) -> bool {
         self.command_service.dynamic_config().number_of_publishers() > 0

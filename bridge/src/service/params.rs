@@ -155,6 +155,16 @@ impl ParamClient {
         Ok(pending)
     }
 
+    /// Sends `request` to `owner` alone (none of that name found: no request sent, none pending).
+    pub fn send_to(&self, owner: &str, request: ParamRequest) -> Result<Vec<ParamPending>, BridgeError> {
+        let mut pending = Vec::with_capacity(1);
+        for (o, _, client) in self.clients.iter().filter(|(o, _, _)| *o == owner) {
+            let p = client.send_copy(request).map_err(transport(format!("asking the {o}")))?;
+            pending.push(ParamPending { owner: o, pending: p, got: Vec::new() });
+        }
+        Ok(pending)
+    }
+
     /// Sends `request` to every owner and gathers their replies ([`collect_replies`]).
     pub fn ask(
         &self,

@@ -351,6 +351,22 @@ pub struct PlantSummary {
     /// The excitation timeline's changes (`--timeline`), each with the tick it took effect at.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub timeline: Vec<TimelineChange>,
+    /// Each live change of the plant's parameters (`hil tune set`: the excitation's frequency
+    /// and amplitude, the safe torque), with the tick it applied from, in order; the first
+    /// [`crate::params::MAX_CHANGES_LISTED`].
+    #[serde(default)]
+    pub parameter_changes: Vec<crate::params::ParameterChange>,
+    /// Changes applied beyond those listed.
+    #[serde(default)]
+    pub parameter_changes_not_listed: u64,
+    /// Parameter requests refused (an unknown name, a value out of range, a tick passed, an
+    /// excitation that cannot change).
+    #[serde(default)]
+    pub parameter_requests_refused: u64,
+    /// Parameter replies or change announcements that could not be sent, and requests that
+    /// could not be read.
+    #[serde(default)]
+    pub parameter_replies_lost: u64,
     /// The run's recording (`--record`), when it had one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub recording: Option<RecordingSummary>,

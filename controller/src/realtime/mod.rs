@@ -3,7 +3,6 @@
 //! accounts for every sample.
 
 mod timing;
-mod tuning;
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -18,11 +17,10 @@ use bridge::summary::{ControllerLatency, ControllerSummary};
 use bridge::{BridgeError, ControllerEnd, Namespace};
 
 use crate::law::{ControlLaw, Guard};
+use bridge::tuning::Tuning;
 use timing::Timing;
-use tuning::Tuning;
 
-/// How often the loop looks for parameter requests, ns (between samples).
-const TUNING_LOOK_NS: u64 = 50_000;
+use crate::law::LawParams;
 
 /// What to do when the plant ends its run (`--on-plant-end`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
@@ -166,8 +164,6 @@ struct ControllerLoop<'a, L: ControlLaw> {
     in_run: bool,
     /// Live tuning: the parameter service and the changes applied.
     tuning: Tuning,
-    /// When the loop last looked for parameter requests, CLOCK_MONOTONIC ns.
-    tuning_looked_at: u64,
 }
 
 impl<L: ControlLaw> ControllerLoop<'_, L> {
@@ -276,13 +272,8 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
     /// Between samples, now and then: takes the parameter requests waiting.
     #[inline]
     fn look_for_tuning(&mut self) {
-        let now = clock::now_ns();
-        if now.saturating_sub(self.tuning_looked_at) < TUNING_LOOK_NS {
-            return;
-        }
-        self.tuning_looked_at = now;
         let next_tick = self.accounts.samples.last().map_or(0, |s| s + 1);
-        self.tuning.look(&self.law, next_tick);
+        self.tuning.look_if_due(&LawParams(&mut self.law), next_tick, clock::now_ns());
     }
 
     /// Answers a sample received at `rx` and learns its timing.
@@ -298,7 +289,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
     /// One command for one sample, numbered and stamped.
     #[inline]
     fn answer(&mut self, sample: &SensorSample, rx: u64) -> Result<(), BridgeError> {
-        self.tuning.apply_due(&mut self.law, sample.seq);
+        self.tuning.apply_due(&mut LawParams(&mut self.law), sample.seq);
         let demand = self.guard.answer(&mut self.law, sample);
         if demand.flags & command_flags::OUTPUT_LIMITED != 0 {
             self.accounts.limited += 1;
@@ -360,7 +351,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             plant_runs: a.plant_runs,
             end_markers: a.end_markers,
             plant_losses: a.plant_losses,
-            parameter_changes: self.tuning.changes(&self.law),
+            parameter_changes: self.tuning.changes(self.law.parameters()),
             parameter_changes_not_listed: self.tuning.not_listed,
             parameter_requests_refused: self.tuning.refused,
             parameter_replies_lost: self.tuning.replies_lost,
@@ -417,7 +408,6 @@ pub fn run<L: ControlLaw>(law: L, cfg: &RunConfig, notes: Vec<String>) -> Result
         silence_checked_at: None,
         in_run: false,
         tuning: Tuning::new(server),
-        tuning_looked_at: 0,
     };
     let failure = serve(&mut l).err().map(RunError::from);
     l.end_law_run();

@@ -71,16 +71,25 @@ impl DriveHold {
         }
     }
 
+    /// The safe torque now: the fixed one, or the mean it would hold, N·m.
+    pub fn safe_torque_nm(&self) -> f64 {
+        match self.safe {
+            SafeTorque::Fixed(t) => t,
+            SafeTorque::HoldMean => self.command_mean_nm,
+        }
+    }
+
+    /// From now on, holds `safe` (a live change).
+    pub fn set_safe(&mut self, safe: SafeTorque) {
+        self.safe = safe;
+    }
+
     /// The demand applied at this tick, and whether it is the safe torque: at the first tick
     /// (`due` false: no answer is due yet) and in an outage.
     #[inline]
     pub fn demand(&self, due: bool) -> (f64, bool) {
         if !due || self.misses_in_row >= self.safe_after_misses {
-            let safe = match self.safe {
-                SafeTorque::Fixed(t) => t,
-                SafeTorque::HoldMean => self.command_mean_nm,
-            };
-            (safe, true)
+            (self.safe_torque_nm(), true)
         } else {
             (self.torque_nm, false)
         }

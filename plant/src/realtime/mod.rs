@@ -28,6 +28,7 @@
 //! - [`recorder`]: the force and torque measures, whole run and period by period.
 //! - [`watchdog`]: the thread that reports outages and dead controllers.
 //! - [`tick_log`]: the per-tick log and its interval log.
+//! - [`knobs`]: the parameters live tuning changes (`hil tune`), applied at a tick boundary.
 
 mod accounts;
 mod changes;
@@ -36,6 +37,7 @@ pub mod hold;
 mod intake;
 #[cfg(test)]
 mod intake_properties;
+pub mod knobs;
 mod plant_loop;
 pub mod record;
 mod recorder;
@@ -108,6 +110,8 @@ pub struct RunConfig {
     pub faults: Option<crate::faults::Faults>,
     /// Record the run into an MCAP file ([`record`]).
     pub record: Option<record::RecordConfig>,
+    /// The parameters live tuning may change in this run ([`knobs::specs`]).
+    pub parameters: Vec<bridge::params::ParamSpec>,
 }
 
 /// Why a run failed.
@@ -266,6 +270,10 @@ fn summary(
         periods_recorded: 0,
         periods_dropped: 0,
         timeline: Vec::new(),
+        parameter_changes: Vec::new(),
+        parameter_changes_not_listed: 0,
+        parameter_requests_refused: 0,
+        parameter_replies_lost: 0,
         recording: None,
         first_tick_ns: None,
         period_ns: None,

@@ -64,7 +64,8 @@ impl Listed {
 
     /// Whether `v` is within the listed range (checked as the owner will, by its [`Range`]).
     fn admits(&self, v: f64) -> bool {
-        let range = params::text(&self.reply.range).and_then(Range::from_text);
+        let (text, r) = (params::text(&self.reply.range), &self.reply);
+        let range = text.and_then(|t| Range::of_reply(t, r.min, r.max));
         range.is_some_and(|r| r.check(v).is_ok())
     }
 }
@@ -95,7 +96,7 @@ pub fn main(a: &TuneArgs) -> Result<()> {
                 );
             }
             for p in &all {
-                println!("{:<11} {:<24} {:<12} {:<6} {}", p.owner, p.name, p.value, p.unit, p.range);
+                println!("{:<11} {:<24} {:<12} {:<6} {}", p.owner, p.name, shown(p.value), p.unit, p.range);
             }
             Ok(())
         }
@@ -119,6 +120,13 @@ pub fn main(a: &TuneArgs) -> Result<()> {
             if a.json { print_json(&done) } else { Ok(()) }
         }
     }
+}
+
+/// A value for the listing's column: as it is, or to 6 decimals when that is longer (`--json`
+/// has it whole).
+fn shown(v: f64) -> String {
+    let whole = v.to_string();
+    if whole.len() <= 12 { whole } else { format!("{v:.6}") }
 }
 
 fn print_json<T: serde::Serialize>(v: &T) -> Result<()> {
@@ -149,8 +157,8 @@ fn find<'a>(listed: &'a [Listed], name: &str) -> Result<&'a Listed> {
 
 /// `request`'s reply from `p`'s owner.
 fn one(client: &ParamClient, p: &Listed, request: ParamRequest, timeout: Duration) -> Result<ParamReply> {
-    let replies = client.ask(request, timeout)?;
-    let mine = replies.into_iter().find(|(o, _)| *o == p.owner).and_then(|(_, r)| r.into_iter().next());
+    let replies = bridge::service::collect_replies(client.send_to(p.owner, request)?, timeout)?;
+    let mine = replies.into_iter().next().and_then(|(_, r)| r.into_iter().next());
     mine.ok_or_else(|| anyhow!("the {} did not answer within {timeout:?}", p.owner))
 }
 

@@ -26,8 +26,8 @@ pub enum Action {
     Restart,
     /// SIGSTOP for `duration_s`, then SIGCONT.
     Stop,
-    /// Sets `parameter` to `value` through the controller's parameter service, as `hil tune
-    /// set` does.
+    /// Sets `parameter` to `value` through its owner's parameter service (the target's: the
+    /// controller's law, the plant's excitation and safe torque), as `hil tune set` does.
     Set,
 }
 
@@ -37,8 +37,18 @@ pub enum Action {
 pub enum Target {
     /// The controller under test.
     Controller,
-    /// The plant (`stop` only: a killed plant takes the run's summary with it).
+    /// The plant (`stop` and `set` only: a killed plant takes the run's summary with it).
     Plant,
+}
+
+impl Target {
+    /// Its parameter service's owner ([`bridge::service::PARAM_OWNERS`]).
+    pub fn owner(self) -> &'static str {
+        match self {
+            Self::Controller => "controller",
+            Self::Plant => "plant",
+        }
+    }
 }
 
 /// One event, as the file gives it.
@@ -97,8 +107,13 @@ impl Event {
         }
     }
 
-    /// A `set`'s parameter and value.
-    fn check_set(&self) -> Result<(), String> {
+    /// A `set`'s parameter and value, and its owner the target.
+    fn check_set(&self, target: Target) -> Result<(), String> {
+        let plants = self.parameter.as_deref().is_some_and(|p| plant::realtime::knobs::NAMES.contains(&p));
+        if plants != (target == Target::Plant) {
+            let (p, whose) = (self.parameter.as_deref().unwrap_or(""), if plants { "plant" } else { "controller" });
+            return Err(format!("`set` of `{p}`: it is the {whose}'s parameter (`target = \"{whose}\"`)"));
+        }
         match (&self.parameter, self.value) {
             (Some(p), Some(v))
                 if !p.is_empty() && p.len() <= bridge::params::NAME_LEN && p.is_ascii() && v.is_finite() =>
@@ -123,8 +138,10 @@ impl Event {
             (Action::Kill, Target::Controller) => positive("restart_after_s", self.restart_after_s)?,
             (Action::Stop, _) => positive("duration_s", self.duration_s)?,
             (Action::Restart, Target::Controller) => {}
-            (Action::Set, Target::Controller) => self.check_set()?,
-            (_, Target::Plant) => return Err("a plant can only be stopped (`action = \"stop\"`)".into()),
+            (Action::Set, target) => self.check_set(target)?,
+            (_, Target::Plant) => {
+                return Err("a plant can only be stopped or set (`action = \"stop\"` or `\"set\"`)".into());
+            }
         }
         if self.action != Action::Set && (self.parameter.is_some() || self.value.is_some()) {
             return Err("`parameter` and `value` go with `action = \"set\"` only".into());
@@ -230,12 +247,13 @@ pub fn apply(events: &[Event], running: &mut Running<'_>, launch: &Launch) -> Re
     Ok(out)
 }
 
-/// A `set` event, through the controller's parameter service: the tick it applied at.
+/// A `set` event, through its target's parameter service: the tick it applied at.
 fn set(e: &Event, launch: &Launch) -> Result<u64> {
     let (Some(name), Some(value)) = (&e.parameter, e.value) else { bail!("`set` needs `parameter` and `value`") };
     let client = bridge::service::ParamClient::open(launch.namespace())?;
     let request = bridge::params::ParamRequest::set(name, value, None);
-    let replies = client.ask(request, Duration::from_secs(2))?;
+    let pending = client.send_to(e.target.owner(), request)?;
+    let replies = bridge::service::collect_replies(pending, Duration::from_secs(2))?;
     applied_tick(e, replies.iter().flat_map(|(_, r)| r))
 }
 
@@ -264,7 +282,8 @@ pub fn preset(events: &[Event], launch: &Launch) -> Result<Presets> {
     for e in events {
         let (Some(name), Some(value)) = (&e.parameter, e.value) else { bail!("`set` needs `parameter` and `value`") };
         let at_tick = (e.at_s * launch.plant.rate_hz).round() as u64;
-        pending.push(client.send(bridge::params::ParamRequest::set(name, value, Some(at_tick)))?);
+        let request = bridge::params::ParamRequest::set(name, value, Some(at_tick));
+        pending.push(client.send_to(e.target.owner(), request)?);
     }
     Ok(Presets { _client: client, pending })
 }

@@ -171,6 +171,12 @@ impl Scenario {
                     .into(),
             );
         }
+        let plant_set = |e: &events::Event| e.action == events::Action::Set && e.target == events::Target::Plant;
+        if !self.realtime && self.events.iter().any(plant_set) {
+            return Err("a `set` of the plant's parameters runs in real time (`realtime = true`); in lock-step, \
+                 the excitation changes with `[[change]]`"
+                .into());
+        }
         if self.events.len() > events::MAX_EVENTS {
             return Err(format!("at most {} events, got {}", events::MAX_EVENTS, self.events.len()));
         }

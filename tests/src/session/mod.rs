@@ -143,12 +143,9 @@ fn start_hooked<'a>(
     if let Some(c) = &spec.wait_choice {
         println!("wait: auto chose {}: {}", c.chosen, c.reason);
     }
-    // Our adaptive law has parameters to tune (a sweep's passive controller has none).
-    let tunable = matches!(&spec.controller, ControllerSpec::Ours { mode, .. }
-        if matches!(mode.mode, None | Some(controller::cli::ModeName::Adaptive)));
-    if tunable && !p.lockstep {
+    if !p.lockstep {
         let ns = &p.loop_args.namespace;
-        println!("namespace {ns}: its controller's parameters change live with `hil tune --namespace {ns} list`");
+        println!("namespace {ns}: its parameters change live with `hil tune --namespace {ns} list`");
     }
     let preflight = (!p.lockstep).then(|| crate::doctor::preflight(&p.loop_args.namespace, p.rate_hz, spinning));
     // viz first, so that it sees the run from its first sample; nobody waits for it after that.

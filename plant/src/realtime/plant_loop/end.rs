@@ -88,6 +88,10 @@ impl PlantLoop<'_> {
         summary.periods_recorded = self.recorder.log.len() as u64;
         summary.periods_dropped = self.recorder.dropped;
         summary.timeline = self.changes.take();
+        summary.parameter_changes = self.tuning.changes(self.knobs.specs());
+        summary.parameter_changes_not_listed = self.tuning.not_listed;
+        summary.parameter_requests_refused = self.tuning.refused;
+        summary.parameter_replies_lost = self.tuning.replies_lost;
         if let Some(f) = &self.faults {
             summary.samples_withheld = f.withheld();
             summary.samples_sent = self.k - f.withheld();

@@ -8,12 +8,14 @@ use bridge::PlantEnd;
 use bridge::clock;
 use bridge::pacing::Pacer;
 use bridge::sample::{ChannelDigest, SensorSample, sensor_flags};
+use bridge::tuning::Tuning;
 
 use super::accounts::{Accounts, RING};
 use super::changes::ChangeLog;
 use super::handshake::wait_for_controller;
 use super::hold::DriveHold;
 use super::intake::{Books, CommandIntake, Schedule};
+use super::knobs::{Knobs, PlantParams};
 use super::record::{Event, Recording};
 use super::recorder::{ForceRecorder, Tally, TickRecord};
 use super::tick_log::TickLog;
@@ -35,7 +37,6 @@ struct Applied {
 pub(super) struct PlantLoop<'a> {
     cfg: &'a RunConfig,
     params: &'a Params,
-    excitation: Excitation,
     plant: Plant,
     intake: CommandIntake<'a>,
     recorder: ForceRecorder,
@@ -68,6 +69,10 @@ pub(super) struct PlantLoop<'a> {
     was_safe: bool,
     /// The dead controllers the watchdog had found at the last tick (for the same).
     deaths_seen: u64,
+    /// Live tuning: the parameter service and the changes applied.
+    tuning: Tuning,
+    /// The parameters it changes.
+    knobs: Knobs,
 }
 
 impl<'a> PlantLoop<'a> {
@@ -76,15 +81,18 @@ impl<'a> PlantLoop<'a> {
     pub fn handshake(
         end: &'a PlantEnd,
         params: &'a Params,
-        excitation: Excitation,
+        mut excitation: Excitation,
         cfg: &'a RunConfig,
     ) -> Result<Option<Self>, RunError> {
+        // Served before the wait, so that a change asked for a tick of the run is taken at once.
+        let tuning = Tuning::new(end.serve_parameters(&cfg.namespace)?);
         if !wait_for_controller(end, cfg)? {
             return Ok(None);
         }
         let transport = bridge::service::loop_transport(&cfg.namespace);
         let period = (1e9 / cfg.rate_hz).round() as u64;
         let dt = period as f64 * 1e-9;
+        let knobs = Knobs::new(cfg.parameters.clone(), &mut excitation, dt);
         let watchdog = Watchdog::spawn(cfg.namespace.clone(), period, cfg.lockstep);
         // The measures, preallocated for the whole run.
         // Bounded: a longer run's later periods are counted (`periods_dropped`), not logged.
@@ -106,10 +114,9 @@ impl<'a> PlantLoop<'a> {
         Ok(Some(Self {
             cfg,
             params,
-            plant: Plant::new(params, excitation.clone()),
             recorder,
             changes: ChangeLog::new(&excitation),
-            excitation,
+            plant: Plant::new(params, excitation),
             intake: CommandIntake {
                 end,
                 pacer: Pacer { mode: cfg.wait, margin_ns: cfg.spin_margin_ns },
@@ -139,6 +146,8 @@ impl<'a> PlantLoop<'a> {
             recording,
             was_safe: false,
             deaths_seen: 0,
+            tuning,
+            knobs,
         }))
     }
 
@@ -153,6 +162,8 @@ impl<'a> PlantLoop<'a> {
     pub fn tick(&mut self) -> Result<(), RunError> {
         let t_k = if self.cfg.lockstep { 0 } else { self.schedule_tick() };
         let wake = self.await_answer(t_k)?;
+        let mut knobs = PlantParams { knobs: &mut self.knobs, plant: &mut self.plant, hold: &mut self.hold };
+        self.tuning.apply_due(&mut knobs, self.k);
         let applied = self.apply_answer();
         for change in self.changes.tick(self.k, self.plant.time_s()) {
             self.note(Event::TimelineChange(change));
@@ -168,6 +179,11 @@ impl<'a> PlantLoop<'a> {
         let outside = out.flags & sensor_flags::OUT_OF_ENVELOPE != 0;
         accounts.envelope_ticks += u64::from(outside);
         self.release(t_k, wake, &out, applied.flags | out.flags, applied.round_trip_ns)?;
+        // Off the answer's path: the sample is out, the next answer not due yet.
+        self.tuning.answer_applied();
+        let (next, now) = (self.k, clock::now_ns());
+        let knobs = PlantParams { knobs: &mut self.knobs, plant: &mut self.plant, hold: &mut self.hold };
+        self.tuning.look_if_due(&knobs, next, now);
         if outside && self.cfg.stop_outside_envelope {
             return Err(RunError::OutsideEnvelope { tick: self.k - 1, sim_time_s: out.sim_time_s });
         }
@@ -367,8 +383,8 @@ impl<'a> PlantLoop<'a> {
             t,
             dt: self.dt,
             x: out.channels.test_machine_position_m,
-            freq_hz: self.excitation.frequency_hz(t),
-            amplitude_m: self.excitation.amplitude_at_m(t),
+            freq_hz: self.plant.excitation().frequency_hz(t),
+            amplitude_m: self.plant.excitation().amplitude_at_m(t),
             force: out.channels.load_cell_force_n,
             torque: out.applied_torque_nm,
             tally: Tally {

@@ -1,13 +1,26 @@
-//! Live tuning in the controller's loop: the parameter requests taken between samples (a few at
-//! a time, so that a flood of them delays no answer), each change checked against its range and
-//! applied just before the sample it applies from, answered with that sample's tick and kept
-//! for the summary. Nothing here allocates once the loop runs.
+//! Live tuning in an owner's loop (the controller's, the plant's): the parameter requests taken
+//! between ticks (a few at a time, so that a flood of them delays no answer), each change
+//! checked against its range and applied just before the tick it applies from, answered with
+//! that tick and kept for the summary. Nothing here allocates once the loop runs.
 
-use bridge::params::{self, NEXT_TICK, ParamReply, ParameterChange, param_ops, param_status};
-use bridge::service::{ParamCall, ParamServer};
+use crate::params::{self, NEXT_TICK, ParamReply, ParamSpec, ParameterChange, param_ops, param_status};
+use crate::service::{ParamCall, ParamServer};
 
-use crate::ControlLaw;
+/// What an owner lets live tuning change.
+pub trait Tunable {
+    /// The parameters, each with its unit and range.
+    fn parameters(&self) -> &[ParamSpec];
 
+    /// A parameter's value now.
+    fn parameter(&self, name: &str) -> Option<f64>;
+
+    /// Sets a parameter, already checked against its range, from tick `tick` on (called
+    /// between two ticks). False: it could not be applied (nothing changed).
+    fn set_parameter(&mut self, name: &str, value: f64, tick: u64) -> bool;
+}
+
+/// How often a loop looks for parameter requests, ns (between ticks).
+pub const LOOK_EVERY_NS: u64 = 50_000;
 /// Most changes waiting for their tick.
 const MAX_WAITING: usize = 16;
 /// Most requests taken at one look.
@@ -16,7 +29,7 @@ const MAX_PER_LOOK: usize = 4;
 /// A change waiting for its tick, or applied and waiting for its answer.
 struct Waiting {
     call: ParamCall,
-    /// The parameter, as an index into the law's [`ControlLaw::parameters`].
+    /// The parameter, as an index into the owner's [`Tunable::parameters`].
     index: usize,
     value: f64,
     at_tick: Option<u64>,
@@ -24,7 +37,7 @@ struct Waiting {
     reply: Option<ParamReply>,
 }
 
-/// A change applied, as the loop keeps it (the name is the law's, by index).
+/// A change applied, as the loop keeps it (the name is the owner's, by index).
 #[derive(Debug, Clone, Copy)]
 struct Applied {
     index: usize,
@@ -34,16 +47,19 @@ struct Applied {
     at_tick: Option<u64>,
 }
 
-/// The controller's parameter service and what it did.
-pub(crate) struct Tuning {
+/// An owner's parameter service and what it did.
+pub struct Tuning {
     server: ParamServer,
     waiting: [Option<Waiting>; MAX_WAITING],
     queued: usize,
     to_answer: usize,
     applied: Vec<Applied>,
-    /// Changes applied beyond [`bridge::params::MAX_CHANGES_LISTED`].
+    /// When the loop last looked for requests, CLOCK_MONOTONIC ns.
+    looked_at: u64,
+    /// Changes applied beyond [`crate::params::MAX_CHANGES_LISTED`].
     pub not_listed: u64,
-    /// Requests refused: an unknown name, a value out of range, a tick passed, a full queue.
+    /// Requests refused: an unknown name, a value out of range, a tick passed, a full queue, a
+    /// change the owner could not apply.
     pub refused: u64,
     /// Replies (or announcements of a change) that could not be sent, the asker gone or its
     /// buffer full, and requests that could not be read.
@@ -58,16 +74,26 @@ impl Tuning {
             waiting: std::array::from_fn(|_| None),
             queued: 0,
             to_answer: 0,
-            applied: Vec::with_capacity(bridge::params::MAX_CHANGES_LISTED),
+            applied: Vec::with_capacity(crate::params::MAX_CHANGES_LISTED),
+            looked_at: 0,
             not_listed: 0,
             refused: 0,
             replies_lost: 0,
         }
     }
 
+    /// [`Tuning::look`], if [`LOOK_EVERY_NS`] passed since the last look (`now_ns`: the time).
+    #[inline]
+    pub fn look_if_due<T: Tunable + ?Sized>(&mut self, law: &T, next_tick: u64, now_ns: u64) {
+        if now_ns.saturating_sub(self.looked_at) >= LOOK_EVERY_NS {
+            self.looked_at = now_ns;
+            self.look(law, next_tick);
+        }
+    }
+
     /// Takes the requests waiting: a list or a read answered at once, a change checked and
-    /// queued for its tick (`next_tick` is the next sample's).
-    pub fn look<L: ControlLaw>(&mut self, law: &L, next_tick: u64) {
+    /// queued for its tick (`next_tick` is the next tick's).
+    pub fn look<T: Tunable + ?Sized>(&mut self, law: &T, next_tick: u64) {
         for _ in 0..MAX_PER_LOOK {
             match self.server.receive() {
                 Ok(Some(call)) => self.take(call, law, next_tick),
@@ -92,7 +118,7 @@ impl Tuning {
         self.send(call, r);
     }
 
-    fn take<L: ControlLaw>(&mut self, call: ParamCall, law: &L, next_tick: u64) {
+    fn take<T: Tunable + ?Sized>(&mut self, call: ParamCall, law: &T, next_tick: u64) {
         let r = *call.request();
         let specs = law.parameters();
         if r.op == param_ops::LIST {
@@ -131,10 +157,10 @@ impl Tuning {
         }
     }
 
-    /// Before the law steps sample `seq`: applies the changes due at it (their answers wait for
+    /// Before the owner's tick `seq`: applies the changes due at it (their answers wait for
     /// [`Tuning::answer_applied`]).
     #[inline]
-    pub fn apply_due<L: ControlLaw>(&mut self, law: &mut L, seq: u64) {
+    pub fn apply_due<T: Tunable + ?Sized>(&mut self, law: &mut T, seq: u64) {
         if self.queued == 0 {
             return;
         }
@@ -149,7 +175,12 @@ impl Tuning {
                 continue;
             };
             let previous = law.parameter(spec.name).unwrap_or(f64::NAN);
-            law.set_parameter(spec.name, w.value);
+            if !law.set_parameter(spec.name, w.value, seq) {
+                self.refused += 1;
+                w.reply =
+                    Some(ParamReply { status: param_status::REFUSED, tick: seq, ..ParamReply::about(&spec, previous) });
+                continue;
+            }
             let change = Applied { index: w.index, value: w.value, previous, tick: seq, at_tick: w.at_tick };
             if self.applied.len() < self.applied.capacity() {
                 self.applied.push(change);
@@ -165,7 +196,7 @@ impl Tuning {
         }
     }
 
-    /// After the sample's command went: answers the changes applied to it.
+    /// After the tick's output went: answers the changes applied to it.
     #[inline]
     pub fn answer_applied(&mut self) {
         if self.to_answer == 0 {
@@ -183,9 +214,8 @@ impl Tuning {
         }
     }
 
-    /// The changes applied, named (for the summary, after the loop).
-    pub fn changes<L: ControlLaw>(&self, law: &L) -> Vec<ParameterChange> {
-        let specs = law.parameters();
+    /// The changes applied, named by the owner's `specs` (for the summary, after the loop).
+    pub fn changes(&self, specs: &[ParamSpec]) -> Vec<ParameterChange> {
         self.applied
             .iter()
             .map(|a| ParameterChange {
