@@ -158,6 +158,9 @@ pub struct ParamRequest {
 }
 
 impl ParamRequest {
+    /// The iceoryx2 type name, for clients in other languages.
+    pub const TYPE_NAME: &'static str = "resonant_eha::ParamRequest::v1";
+
     /// A read of `name`.
     pub fn get(name: &str) -> Self {
         Self { op: param_ops::GET, name: field(name), ..Self::default() }
@@ -222,6 +225,9 @@ pub fn text(f: &[u8]) -> Option<&str> {
 }
 
 impl ParamReply {
+    /// The iceoryx2 type name, for clients in other languages.
+    pub const TYPE_NAME: &'static str = "resonant_eha::ParamReply::v1";
+
     /// A reply about `spec` whose value is `value`.
     pub fn about(spec: &ParamSpec, value: f64) -> Self {
         let (min, max) = spec.range.bounds();
@@ -268,9 +274,9 @@ mod tests {
         assert_eq!((offset_of!(ParamReply, range), offset_of!(ParamReply, value)), (64, 80));
         assert_eq!(offset_of!(ParamReply, tick), 112);
         // SAFETY: type_name only returns the static name given in #[type_name].
-        assert_eq!(unsafe { ParamRequest::type_name() }, "resonant_eha::ParamRequest::v1");
+        assert_eq!(unsafe { ParamRequest::type_name() }, ParamRequest::TYPE_NAME);
         // SAFETY: as above.
-        assert_eq!(unsafe { ParamReply::type_name() }, "resonant_eha::ParamReply::v1");
+        assert_eq!(unsafe { ParamReply::type_name() }, ParamReply::TYPE_NAME);
     }
 
     fn params_text(f: &[u8]) -> &str {

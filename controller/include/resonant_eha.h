@@ -1,7 +1,8 @@
 /*
  * The Resonant EHA HIL bridge's contract for C and C++ controllers: the two sample types, their
- * flag bits, their iceoryx2 type names and the service names. Layout version 1; a test compiles
- * this header and compares every size and offset with the Rust definitions (bridge/src/sample.rs).
+ * flag bits, live tuning's two payloads, their iceoryx2 type names and the service names. Layout
+ * version 1; a test compiles this header and compares every size and offset with the Rust
+ * definitions (bridge/src/sample.rs, bridge/src/params.rs).
  *
  * All numbers are little-endian, all fields naturally aligned, no hidden padding. Times are
  * CLOCK_MONOTONIC nanoseconds. Physical quantities are SI.
@@ -26,6 +27,8 @@ extern "C" {
 /* iceoryx2 type names (the Rust #[type_name]s). */
 #define RESONANT_EHA_SENSOR_SAMPLE_TYPE_NAME "resonant_eha::SensorSample::v1"
 #define RESONANT_EHA_COMMAND_TYPE_NAME "resonant_eha::Command::v1"
+#define RESONANT_EHA_PARAM_REQUEST_TYPE_NAME "resonant_eha::ParamRequest::v1"
+#define RESONANT_EHA_PARAM_REPLY_TYPE_NAME "resonant_eha::ParamReply::v1"
 
 /* Services of a namespace NS (ipc service type): "NS/sensor", "NS/command" (publish-subscribe),
  * "NS/sensor_ready", "NS/command_ready" (events). The controller's node is "NS/controller". */
@@ -91,6 +94,33 @@ typedef struct resonant_eha_command {
     uint32_t reserved;         /* 0 */
 } resonant_eha_command;
 
+/* Live tuning (request-response "NS/parameters/controller" and "NS/parameters/plant", the
+ * changes announced on publish-subscribe "NS/parameter_changes"): a request to an owner, 56 bytes,
+ * alignment 8. */
+typedef struct resonant_eha_param_request {
+    uint32_t op;       /* 0 list, 1 get, 2 set */
+    uint32_t reserved; /* 0 */
+    char name[32];     /* ASCII, NUL-padded */
+    double value;      /* set: the new value */
+    uint64_t at_tick;  /* set: the tick it applies from (UINT64_MAX: the next) */
+} resonant_eha_param_request;
+
+/* One reply (a list gets `count` of them): 120 bytes, alignment 8. */
+typedef struct resonant_eha_param_reply {
+    uint32_t status;   /* 0 ok, 1 applied, 2 unknown, 3 out of range, 4 refused */
+    uint32_t index;    /* its place among the request's replies */
+    uint32_t count;    /* how many replies the request gets */
+    uint32_t reserved; /* 0 */
+    char name[32];     /* ASCII, NUL-padded */
+    char unit[16];
+    char range[16];    /* as text: "(0, 1]" */
+    double value;      /* after a set: the new one */
+    double previous;   /* after a set: the value before */
+    double min;        /* the range's ends */
+    double max;
+    uint64_t tick;     /* after a set: the first tick the new value applies to */
+} resonant_eha_param_reply;
+
 /*
  * The runner behind a C ABI (libresonant_eha.so or libresonant_eha.a, built by
  * `cargo build --release -p controller-ffi` into target/release; link with -lresonant_eha, and
@@ -132,6 +162,26 @@ typedef struct resonant_eha_law {
  * `error` is not NULL, copied into it (at most error_len bytes with the NUL). */
 int resonant_eha_serve(const char *bin, int argc, char *const *argv, const resonant_eha_law *law,
                        char *error, size_t error_len);
+
+/* A parameter of the law that live tuning may change (hil tune --namespace NS set NAME=VALUE): the
+ * runner checks a change against [min, max] (or [min, max) when below is 1) and writes it to
+ * *value between two steps, from the thread that runs the law; the law reads *value at each
+ * step. The summary lists each change (parameter_changes). */
+typedef struct resonant_eha_param {
+    const char *name; /* 1 to 32 ASCII characters, each name once */
+    const char *unit; /* at most 16 ASCII characters; NULL: "1" */
+    double *value;    /* within the range when serve is called */
+    double min;       /* included */
+    double max;       /* included unless below */
+    uint32_t below;   /* 1: max excluded */
+    uint32_t reserved; /* 0 */
+} resonant_eha_param;
+
+/* resonant_eha_serve, with the law's n_params parameters (at most 64; NULL with 0). A bad
+ * declaration (a name or unit out of bounds or twice, a NULL value, min over max, a value out of
+ * its range) is status 2, with its message. */
+int resonant_eha_serve_tuned(const char *bin, int argc, char *const *argv, const resonant_eha_law *law,
+                             const resonant_eha_param *params, size_t n_params, char *error, size_t error_len);
 
 #ifdef __cplusplus
 }

@@ -147,3 +147,41 @@ fn a_nan_demand_is_never_sent_and_is_counted() {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("nan law: status 2:") && stderr.contains("nap"), "{stderr}");
 }
+
+#[test]
+fn the_c_examples_parameters_change_at_a_named_tick_through_hil_tune() {
+    let dir = scratch("c-abi-tune");
+    let source = repo().join("controller/examples/c/friction_compensation.c");
+    let program = c_program(&source, &dir.join("c_friction_compensation"));
+    let _turn = one_at_a_time();
+    let ns = namespace("c-tune");
+    let summary = dir.join("controller.json");
+    let args = ["--namespace", &ns, "--on-plant-end", "exit", "--summary", summary.to_str().unwrap()];
+    let mut controller = Proc::spawn("c_friction_compensation", &program, &args, &dir.join("c.log")).unwrap();
+    wait_for_text(&dir.join("c.log"), "waiting for a plant", 0, std::time::Duration::from_secs(20));
+    let (code, list) = hil(&["tune", "--namespace", &ns, "list"]);
+    assert_eq!(code, 0, "{list}");
+    let row: Vec<&str> = list.lines().find(|l| l.contains("friction")).unwrap_or_default().split_whitespace().collect();
+    assert_eq!(row, ["controller", "friction-nm-s-per-rad", "0.002", "N*m*s/rad", "[0,", "0.1]"], "{list}");
+    let (code, said) = hil(&["tune", "--namespace", &ns, "set", "friction-nm-s-per-rad=0.5"]);
+    assert_eq!((code, said.contains("must be within [0, 0.1]")), (2, true), "{said}");
+    let tune = ["tune", "--namespace", &ns, "--timeout-s", "30", "set", "friction-nm-s-per-rad=0", "--at-tick", "100"];
+    let mut tuner = spawn("hil", &tune, &dir.join("tune.log"));
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let rec = dir.join("run.mcap");
+    let plant = format!("run --namespace {ns} --lockstep --duration-s 0.2 --rate-hz 1000 --record {}", rec.display());
+    let mut plant = spawn("plant", &plant.split_whitespace().collect::<Vec<_>>(), &dir.join("p.log"));
+    assert_eq!(plant.wait().unwrap().code(), Some(0));
+    assert_eq!((controller.wait().unwrap().code(), tuner.wait().unwrap().code()), (Some(0), Some(0)));
+    let told = std::fs::read_to_string(dir.join("tune.log")).unwrap();
+    assert!(told.contains("friction-nm-s-per-rad = 0 (was 0.002) from tick 100 (controller)"), "{told}");
+    let c = json(&summary);
+    assert_eq!((&c["parameter_changes"][0]["tick"], &c["parameter_changes"][0]["at_tick"]), (&100.into(), &100.into()));
+    // From sample 100 on, the law's friction term is gone: the preload alone, exactly.
+    let r = Recording::read(&rec).unwrap();
+    let (before, after): (Vec<&bridge::Command>, Vec<_>) =
+        r.commands.iter().map(|(_, c)| c).partition(|c| c.answers_seq < 100);
+    assert!(before.iter().skip(1).any(|c| c.torque_demand_nm != 1.0), "the friction term never showed");
+    let changed: Vec<_> = after.iter().filter(|c| c.torque_demand_nm != 1.0).take(3).collect();
+    assert!(after.len() == 100 && changed.is_empty(), "{} commands after, e.g. {changed:?}", after.len());
+}

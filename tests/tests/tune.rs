@@ -333,3 +333,55 @@ fn a_lock_step_scenarios_set_is_taken_at_its_tick_and_repeats_bit_for_bit() {
     let (_, again, _) = run("b");
     assert_eq!(digest, again, "two lock-step runs of the same scenario differ");
 }
+
+/// `python sine_controller.py`'s commands: (answers_seq, demand) of its record file.
+fn python_commands(record: &Path) -> Vec<(u64, f64)> {
+    let text = std::fs::read_to_string(record).unwrap();
+    let parse = |l: &str| -> Option<(u64, f64)> {
+        let (seq, demand) = l.split_once(',')?;
+        Some((seq.parse().ok()?, demand.parse().ok()?))
+    };
+    text.lines().filter(|l| !l.starts_with("S,")).map(|l| parse(l).unwrap_or_else(|| panic!("{l}"))).collect()
+}
+
+#[test]
+fn a_python_controllers_parameters_change_through_the_same_service() {
+    let _turn = one_at_a_time();
+    let (dir, ns) = (scratch("tune-python"), namespace("tune-py"));
+    let example = repo().join("controller/python/examples/sine_controller.py");
+    let record = dir.join("record.csv");
+    let cmd = format!("{} {} --record {}", python().display(), example.display(), record.display());
+    let run = dir.join("run");
+    let args = ["run", "--rate-hz", "1000", "--duration-s", "4", "--wait", "block", "--viz", "none"];
+    let all = [&args[..], &["--controller-cmd", &cmd, "--namespace", &ns, "--out", run.to_str().unwrap()]].concat();
+    let mut hil_run = spawn("hil", &all, &dir.join("hil.log"));
+    wait_for_text(&run.join("plant.log"), ": running", 0, Duration::from_secs(30));
+    let (code, list) = tune(&ns, &["list"]);
+    assert_eq!(code, 0, "{list}");
+    let row = list.lines().find(|l| l.contains("torque-amplitude-nm")).unwrap_or_else(|| panic!("{list}"));
+    let fields: Vec<&str> = row.split_whitespace().collect();
+    assert_eq!(fields, ["controller", "torque-amplitude-nm", "0.5", "N*m", "[0,", "18]"], "{list}");
+    let (code, text) = tune(&ns, &["set", "mean-torque-nm=30"]);
+    assert_eq!(
+        (code, text.trim_end()),
+        (2, "hil: error: mean-torque-nm = 30: must be within [-18, 18]; nothing changed")
+    );
+    let (code, set) = tune(&ns, &["set", "torque-amplitude-nm=0.2"]);
+    assert_eq!(code, 0, "{set}");
+    let tick = tick_of(&set);
+    assert_eq!(hil_run.wait().unwrap().code(), Some(0));
+    let c = json(&run.join("summary.json"))["controller"].clone();
+    let change = serde_json::json!([{"name": "torque-amplitude-nm", "value": 0.2, "previous": 0.5, "tick": tick, "at_tick": null}]);
+    assert_eq!((&c["parameter_changes"], &c["parameter_requests_refused"]), (&change, &0.into()), "{c}");
+    // Each command from the change's sample on has the new amplitude around T0 = 1 N*m.
+    let commands = python_commands(&record);
+    let swing = |from: u64, to: u64| {
+        commands.iter().filter(|(s, _)| (from..to).contains(s)).map(|(_, d)| (d - 1.0).abs()).fold(0.0, f64::max)
+    };
+    assert!(
+        swing(0, tick) > 0.4 && swing(tick, u64::MAX) <= 0.2 + 1e-12,
+        "{} then {}",
+        swing(0, tick),
+        swing(tick, u64::MAX)
+    );
+}

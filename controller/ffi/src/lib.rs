@@ -4,14 +4,19 @@
 //! its own state) and calls [`resonant_eha_serve`], which runs the whole protocol as the Rust
 //! runner does ([`controller::serve`]): the runner's flags and `HIL_*` environment, handshake,
 //! numbering, stamps, input and output checks, end of run, signals, histograms and summary. It
-//! returns the exit status; no panic crosses the boundary.
+//! returns the exit status; no panic crosses the boundary. [`resonant_eha_serve_tuned`] also
+//! takes the law's parameters that live tuning may change (`hil tune`).
 
 use std::ffi::{CStr, OsString, c_char, c_int, c_void};
 use std::os::unix::ffi::OsStringExt;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use bridge::SensorSample;
+use bridge::params::ParamSpec;
 use controller::{ControlLaw, Demand, Served};
+
+mod params;
+pub use params::ResonantEhaParam;
 
 /// A step function's answer (`resonant_eha_demand`).
 #[repr(C)]
@@ -56,6 +61,9 @@ struct CLaw {
     step: StepFn,
     start: Option<RunFn>,
     end: Option<RunFn>,
+    /// Its parameters, and where each value lives (the law's own memory).
+    specs: Vec<ParamSpec>,
+    values: Vec<*mut f64>,
 }
 
 impl ControlLaw for CLaw {
@@ -83,6 +91,24 @@ impl ControlLaw for CLaw {
             unsafe { f(self.state) }
         }
     }
+
+    fn parameters(&self) -> &[ParamSpec] {
+        &self.specs
+    }
+
+    fn parameter(&self, name: &str) -> Option<f64> {
+        let i = self.specs.iter().position(|s| s.name == name)?;
+        // SAFETY: resonant_eha_serve_tuned's caller promised each value valid for reads and
+        // writes from this thread until it returns.
+        Some(unsafe { *self.values[i] })
+    }
+
+    fn set_parameter(&mut self, name: &str, value: f64) {
+        if let Some(i) = self.specs.iter().position(|s| s.name == name) {
+            // SAFETY: as for `parameter`; the runner calls this between two steps.
+            unsafe { *self.values[i] = value }
+        }
+    }
 }
 
 /// Runs the controller program `bin` around `law`: parses `argv` (the runner's flags: `--help`
@@ -105,8 +131,34 @@ pub unsafe extern "C" fn resonant_eha_serve(
     error: *mut c_char,
     error_len: usize,
 ) -> c_int {
+    // SAFETY: the caller's promises, passed on (no parameters).
+    unsafe { resonant_eha_serve_tuned(bin, argc, argv, law, std::ptr::null(), 0, error, error_len) }
+}
+
+/// [`resonant_eha_serve`], with the law's `n_params` parameters `params` that live tuning may
+/// change: each is served on `<ns>/parameters/controller` (`hil tune`), and a change, checked
+/// against its range, is written to its `value` between two steps. A bad declaration (a name
+/// that is not 1 to 32 ASCII characters or comes twice, a unit over 16, a NULL value, min over
+/// max, a value out of its range, more than 64) is status 2.
+///
+/// # Safety
+/// As [`resonant_eha_serve`]; and `params` is NULL (with `n_params` 0) or holds `n_params`
+/// parameters whose strings are NUL-terminated and whose `value`s may be read and written
+/// from the calling thread until this returns.
+#[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)] // the C signature: resonant_eha_serve's and the parameters
+pub unsafe extern "C" fn resonant_eha_serve_tuned(
+    bin: *const c_char,
+    argc: c_int,
+    argv: *const *const c_char,
+    law: *const ResonantEhaLaw,
+    params: *const ResonantEhaParam,
+    n_params: usize,
+    error: *mut c_char,
+    error_len: usize,
+) -> c_int {
     // SAFETY: the caller's promises, passed on.
-    let outcome = catch_unwind(AssertUnwindSafe(|| unsafe { serve(bin, argc, argv, law) }));
+    let outcome = catch_unwind(AssertUnwindSafe(|| unsafe { serve(bin, argc, argv, law, params, n_params) }));
     let served = outcome.unwrap_or_else(|_| {
         let message = "the runner panicked (a bug of the runner: please report it)".to_string();
         eprintln!("controller: error: {message}");
@@ -130,7 +182,14 @@ unsafe fn text(s: *const c_char) -> Option<String> {
 
 /// # Safety
 /// As [`resonant_eha_serve`].
-unsafe fn serve(bin: *const c_char, argc: c_int, argv: *const *const c_char, law: *const ResonantEhaLaw) -> Served {
+unsafe fn serve(
+    bin: *const c_char,
+    argc: c_int,
+    argv: *const *const c_char,
+    law: *const ResonantEhaLaw,
+    params: *const ResonantEhaParam,
+    n_params: usize,
+) -> Served {
     // SAFETY: the caller's promise on `bin`.
     let bin = unsafe { text(bin) }.unwrap_or_else(|| "controller".into());
     let refuse = |message: &str| {
@@ -140,6 +199,11 @@ unsafe fn serve(bin: *const c_char, argc: c_int, argv: *const *const c_char, law
     // SAFETY: the caller's promise on `law`.
     let Some(law) = (unsafe { law.as_ref() }) else { return refuse("no law given (law is NULL)") };
     let Some(step) = law.step else { return refuse("the law has no step function (step is NULL)") };
+    // SAFETY: the caller's promise on `params`.
+    let (specs, values) = match unsafe { params::declared(params, n_params) } {
+        Ok(declared) => declared,
+        Err(message) => return refuse(&message),
+    };
     let count = usize::try_from(argc).unwrap_or(0);
     let mut args: Vec<OsString> = Vec::with_capacity(count.max(1));
     for i in 0..count {
@@ -155,7 +219,7 @@ unsafe fn serve(bin: *const c_char, argc: c_int, argv: *const *const c_char, law
     }
     // SAFETY: the caller's promise on `law`'s name.
     let name = unsafe { text(law.name) }.unwrap_or_else(|| "custom".into());
-    let law = CLaw { name, state: law.state, step, start: law.on_run_start, end: law.on_run_end };
+    let law = CLaw { name, state: law.state, step, start: law.on_run_start, end: law.on_run_end, specs, values };
     controller::serve_args(&bin, args, law)
 }
 
@@ -233,6 +297,54 @@ mod tests {
         assert_eq!(call(&[], None, &mut short), 2);
         assert_eq!(message(&short), "no law ");
         assert_eq!(call(&[c"--help"], Some(&stepless), &mut buffer), 2, "a law without a step is refused first");
+    }
+
+    #[test]
+    fn a_bad_parameter_declaration_is_status_2_naming_it() {
+        let law = ResonantEhaLaw {
+            name: std::ptr::null(),
+            state: std::ptr::null_mut(),
+            step: Some(zero),
+            on_run_start: None,
+            on_run_end: None,
+        };
+        let mut value = 0.5;
+        let good = ResonantEhaParam {
+            name: c"gain".as_ptr(),
+            unit: std::ptr::null(),
+            value: &raw mut value,
+            min: 0.0,
+            max: 1.0,
+            below: 0,
+            reserved: 0,
+        };
+        let mut big = 2.0;
+        let cases = [
+            (vec![ResonantEhaParam { name: c"".as_ptr(), ..good }], "parameter 1 has no name"),
+            (vec![good, good], "parameter gain is declared twice"),
+            (vec![ResonantEhaParam { value: std::ptr::null_mut(), ..good }], "gain's value is NULL"),
+            (vec![ResonantEhaParam { min: 2.0, ..good }], "gain: min 2 must be at most max 1"),
+            (vec![ResonantEhaParam { value: &raw mut big, ..good }], "gain: its value 2 must be within [0, 1]"),
+            (vec![ResonantEhaParam { unit: c"newton-metres-per-radian".as_ptr(), ..good }], "gain's unit must be"),
+        ];
+        let argv = [c"test".as_ptr(), c"--help".as_ptr()];
+        for (params, said) in cases {
+            let mut buffer = [0 as c_char; 256];
+            // SAFETY: every pointer is valid for the call.
+            let status = unsafe {
+                resonant_eha_serve_tuned(
+                    c"test".as_ptr(),
+                    2,
+                    argv.as_ptr(),
+                    &law,
+                    params.as_ptr(),
+                    params.len(),
+                    buffer.as_mut_ptr(),
+                    buffer.len(),
+                )
+            };
+            assert_eq!((status, message(&buffer).starts_with(said)), (2, true), "{}", message(&buffer));
+        }
     }
 
     #[test]

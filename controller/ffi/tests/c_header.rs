@@ -7,7 +7,7 @@ use std::mem::{align_of, offset_of, size_of};
 use std::path::Path;
 use std::process::Command;
 
-use resonant_eha::{ResonantEhaDemand, ResonantEhaLaw};
+use resonant_eha::{ResonantEhaDemand, ResonantEhaLaw, ResonantEhaParam};
 
 const PROGRAM: &str = r#"
 #include <stdalign.h>
@@ -28,6 +28,14 @@ int main(void) {
     OFF(resonant_eha_law, step);
     OFF(resonant_eha_law, on_run_start);
     OFF(resonant_eha_law, on_run_end);
+    printf("resonant_eha_param.size %zu\nresonant_eha_param.align %zu\n", sizeof(resonant_eha_param), alignof(resonant_eha_param));
+    OFF(resonant_eha_param, name);
+    OFF(resonant_eha_param, unit);
+    OFF(resonant_eha_param, value);
+    OFF(resonant_eha_param, min);
+    OFF(resonant_eha_param, max);
+    OFF(resonant_eha_param, below);
+    OFF(resonant_eha_param, reserved);
     return 0;
 }
 "#;
@@ -35,6 +43,7 @@ int main(void) {
 fn rust_layout() -> Vec<String> {
     let d = "resonant_eha_demand";
     let l = "resonant_eha_law";
+    let p = "resonant_eha_param";
     [
         (format!("{d}.size"), size_of::<ResonantEhaDemand>()),
         (format!("{d}.align"), align_of::<ResonantEhaDemand>()),
@@ -48,6 +57,15 @@ fn rust_layout() -> Vec<String> {
         (format!("{l}.step"), offset_of!(ResonantEhaLaw, step)),
         (format!("{l}.on_run_start"), offset_of!(ResonantEhaLaw, on_run_start)),
         (format!("{l}.on_run_end"), offset_of!(ResonantEhaLaw, on_run_end)),
+        (format!("{p}.size"), size_of::<ResonantEhaParam>()),
+        (format!("{p}.align"), align_of::<ResonantEhaParam>()),
+        (format!("{p}.name"), offset_of!(ResonantEhaParam, name)),
+        (format!("{p}.unit"), offset_of!(ResonantEhaParam, unit)),
+        (format!("{p}.value"), offset_of!(ResonantEhaParam, value)),
+        (format!("{p}.min"), offset_of!(ResonantEhaParam, min)),
+        (format!("{p}.max"), offset_of!(ResonantEhaParam, max)),
+        (format!("{p}.below"), offset_of!(ResonantEhaParam, below)),
+        (format!("{p}.reserved"), offset_of!(ResonantEhaParam, reserved)),
     ]
     .into_iter()
     .map(|(k, v)| format!("{k} {v}"))

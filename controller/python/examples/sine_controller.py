@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""A fixed sine torque T0 + Ta·sin(2π·f·t + φ) on the plant's simulated time t, served with
-resonant_eha.serve.
+"""A sine torque T0 + Ta·sin(2π·f·t + φ) on the plant's simulated time t, served with
+resonant_eha.serve. T0 and Ta change live (``hil tune set mean-torque-nm=...``).
 
 --record FILE writes, at exit, one line per answered sample and its command, in order:
     S,<seq>,<applied_torque_nm>,<flags>      the sample answered (as received)
@@ -30,21 +30,23 @@ def main():
     if args.cpu is not None:
         os.sched_setaffinity(0, {args.cpu})
 
-    t0, ta = args.mean_torque_nm, args.torque_amplitude_nm
+    # The drive's limits bound what hil tune may set (the plant refuses beyond its own).
+    t0 = resonant_eha.Parameter("mean-torque-nm", args.mean_torque_nm, -18.0, 18.0, unit="N*m")
+    ta = resonant_eha.Parameter("torque-amplitude-nm", args.torque_amplitude_nm, 0.0, 18.0, unit="N*m")
     w, phi = 2 * math.pi * args.freq_hz, math.radians(args.torque_phase_deg)
     log = [None] * (2 * args.record_capacity if args.record else 0)
     n = 0
 
     def step(s):
         nonlocal n
-        torque = t0 + ta * math.sin(w * s.sim_time_s + phi)
+        torque = t0.value + ta.value * math.sin(w * s.sim_time_s + phi)
         if n < len(log):
             log[n] = (s.seq, s.applied_torque_nm, s.flags)
             log[n + 1] = (s.seq, torque)
             n += 2
         return torque
 
-    summary = resonant_eha.serve(step, mode="sine")
+    summary = resonant_eha.serve(step, mode="sine", parameters=[t0, ta])
     if args.record:
         with open(args.record, "w") as f:
             f.writelines(

@@ -6,8 +6,9 @@
 See :func:`serve` for the protocol it keeps and the summary it writes.
 """
 
+from .params import Parameter
 from .sample import Channels, Command, CommandFlags, SensorFlags, SensorSample, layout
 from .serve import serve
 
 __version__ = "0.1.0"
-__all__ = ["Channels", "Command", "CommandFlags", "SensorFlags", "SensorSample", "layout", "serve"]
+__all__ = ["Channels", "Command", "CommandFlags", "Parameter", "SensorFlags", "SensorSample", "layout", "serve"]

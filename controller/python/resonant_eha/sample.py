@@ -96,12 +96,14 @@ class Command(ctypes.Structure):
 
 
 def layout():
-    """Size, alignment, type name and field offsets of the three types, from the ctypes classes.
+    """Size, alignment, type name and field offsets of the types, from the ctypes classes.
 
     Channel offsets are relative to ``Channels``. A Rust test compares this with the Rust layout.
     """
+    from .params import ParamReply, ParamRequest
+
     out = {}
-    for cls in (SensorSample, Channels, Command):
+    for cls in (SensorSample, Channels, Command, ParamRequest, ParamReply):
         out[cls.__name__] = {
             "size": ctypes.sizeof(cls),
             "align": ctypes.alignment(cls),

@@ -15,6 +15,7 @@ import sys
 import time
 
 from .latency import Histogram
+from .params import Tuning
 from .sample import Command, CommandFlags, SensorFlags, SensorSample
 
 DEFAULT_NAMESPACE = "resonant-eha"
@@ -30,6 +31,8 @@ MAX_GAP = 360_000_000
 PLANT_TIMEOUT_NS = 1_000_000_000
 #: Re-count the command-ready listeners every this many commands (and at every handshake).
 LISTENER_REFRESH = 64
+#: How often the idle loop looks for parameter requests, ns (as the Rust runner).
+TUNING_LOOK_NS = 50_000
 
 _SAMPLE_SIZE = ctypes.sizeof(SensorSample)
 _NOW = time.clock_gettime_ns
@@ -161,7 +164,7 @@ class _Transport:
     """The controller's end: node ``<ns>/controller``, the sensor subscriber, the command
     publisher and the command-ready notifier."""
 
-    def __init__(self, ns, prefix):
+    def __init__(self, ns, prefix, parameters):
         import iceoryx2 as iox
 
         self.iox = iox
@@ -211,6 +214,7 @@ class _Transport:
         self.publisher = command.publisher_builder().create()
         self.calls = 0
         self.listeners = False
+        self.tuning = Tuning(iox, self.node, ns, parameters)
 
     def send(self, cmd, refresh=False):
         """Stamps ``send_time_ns``, publishes ``cmd`` and wakes the plant if it listens."""
@@ -253,7 +257,7 @@ def _env_choice(value, env, default, allowed):
     return value
 
 
-def serve(step, *, namespace=None, summary=None, on_plant_end=None, mode="python"):
+def serve(step, *, namespace=None, summary=None, on_plant_end=None, mode="python", parameters=()):
     """Runs the control law ``step`` against the plant until SIGINT/SIGTERM (or, with
     ``on_plant_end="exit"``, the plant's first end-of-run marker); returns the summary dict.
 
@@ -263,6 +267,11 @@ def serve(step, *, namespace=None, summary=None, on_plant_end=None, mode="python
     last sample or a sample with a non-finite channel or an unknown flag bit (the last torque is
     held then, flagged ``INPUT_REJECTED``). A non-finite
     torque is never sent: the last one is held, flagged ``OUTPUT_LIMITED``.
+
+    ``parameters`` are the law's :class:`~resonant_eha.params.Parameter` s that live tuning may
+    change (``hil tune``): each change is checked against its range and set on its ``value``
+    just before the step of the sample it applies from; the summary lists them
+    (``parameter_changes``).
 
     Defaults come from the environment the bench's launcher sets: ``namespace`` from
     ``HIL_NAMESPACE`` (else ``resonant-eha``), the domain from ``HIL_DOMAIN`` (else iceoryx2's
@@ -285,8 +294,9 @@ def serve(step, *, namespace=None, summary=None, on_plant_end=None, mode="python
         notes.append("not in the main thread: SIGINT/SIGTERM not handled")
     a = _Accounts()
     compute, sensor_leg = Histogram(), Histogram()
+    t = None
     try:
-        t = _Transport(ns, prefix)
+        t = _Transport(ns, prefix, parameters)
         # What exists now (the user's preallocated logs, say) is moved out of the collector's
         # reach: a full collection over it would stall the loop for milliseconds.
         gc.collect()
@@ -317,6 +327,8 @@ def serve(step, *, namespace=None, summary=None, on_plant_end=None, mode="python
             "latency_ns": {"compute": compute.percentiles(), "sensor_leg": sensor_leg.percentiles()},
             "notes": notes,
         }
+        if t is not None:
+            result.update(t.tuning.summary())
         if summary:
             write_json_atomic(summary, result)
     return result
@@ -329,10 +341,15 @@ def _run(step, t, a, compute, sensor_leg, stop, exit_at_end):
     send = t.send
     memmove, addressof = ctypes.memmove, ctypes.addressof
     last_torque = 0.0
-    last_arrival = _NOW(_MONOTONIC)
+    last_arrival = looked = _NOW(_MONOTONIC)
+    tuning = t.tuning
     while not stop.requested:
         raw = receive()
         if raw is None:
+            now = _NOW(_MONOTONIC)
+            if now - looked >= TUNING_LOOK_NS:
+                looked = now
+                tuning.look(0 if a.last is None else a.last + 1)
             if a.last is not None and _NOW(_MONOTONIC) - last_arrival > PLANT_TIMEOUT_NS:
                 last_arrival = _NOW(_MONOTONIC)
                 if not t.plant_alive():
@@ -376,6 +393,8 @@ def _run(step, t, a, compute, sensor_leg, stop, exit_at_end):
         s, rx = newest
         last_arrival = rx
         flags = 0
+        if tuning.waiting:
+            tuning.apply_due(s.seq)
         if _is_finite(s) and not s.flags & ~SensorFlags.KNOWN:
             torque = step(s)
             if type(torque) is tuple:
@@ -394,6 +413,8 @@ def _run(step, t, a, compute, sensor_leg, stop, exit_at_end):
         last_torque = torque
         cmd = Command(s.seq, a.run_sent, torque, rx, 0, flags, 0)
         send(cmd)
+        if tuning.waiting:
+            tuning.answer_applied()
         a.sent += 1
         a.run_sent += 1
         compute.record(cmd.send_time_ns - rx)

@@ -4,6 +4,7 @@
 use std::collections::BTreeMap;
 use std::mem::{align_of, offset_of, size_of};
 
+use bridge::params::{ParamReply, ParamRequest};
 use bridge::{Channels, Command, SensorSample, command_flags, sensor_flags};
 
 /// Every size, alignment, offset, flag bit and type name of the contract.
@@ -46,6 +47,7 @@ pub fn rust_layout() -> BTreeMap<String, String> {
     ] {
         put(&format!("Command.{field}"), offset.to_string());
     }
+    params_layout(&mut put);
     for (name, bit) in [
         ("COMMAND_MISSING", sensor_flags::COMMAND_MISSING),
         ("COMMAND_LATE", sensor_flags::COMMAND_LATE),
@@ -71,6 +73,41 @@ pub fn rust_layout() -> BTreeMap<String, String> {
         put(&format!("CommandFlags.{name}"), bit.to_string());
     }
     m
+}
+
+/// Live tuning's two payloads.
+fn params_layout(put: &mut impl FnMut(&str, String)) {
+    put("ParamRequest.size", size_of::<ParamRequest>().to_string());
+    put("ParamRequest.align", align_of::<ParamRequest>().to_string());
+    put("ParamRequest.type_name", ParamRequest::TYPE_NAME.to_string());
+    for (field, offset) in [
+        ("op", offset_of!(ParamRequest, op)),
+        ("reserved", offset_of!(ParamRequest, reserved)),
+        ("name", offset_of!(ParamRequest, name)),
+        ("value", offset_of!(ParamRequest, value)),
+        ("at_tick", offset_of!(ParamRequest, at_tick)),
+    ] {
+        put(&format!("ParamRequest.{field}"), offset.to_string());
+    }
+    put("ParamReply.size", size_of::<ParamReply>().to_string());
+    put("ParamReply.align", align_of::<ParamReply>().to_string());
+    put("ParamReply.type_name", ParamReply::TYPE_NAME.to_string());
+    for (field, offset) in [
+        ("status", offset_of!(ParamReply, status)),
+        ("index", offset_of!(ParamReply, index)),
+        ("count", offset_of!(ParamReply, count)),
+        ("reserved", offset_of!(ParamReply, reserved)),
+        ("name", offset_of!(ParamReply, name)),
+        ("unit", offset_of!(ParamReply, unit)),
+        ("range", offset_of!(ParamReply, range)),
+        ("value", offset_of!(ParamReply, value)),
+        ("previous", offset_of!(ParamReply, previous)),
+        ("min", offset_of!(ParamReply, min)),
+        ("max", offset_of!(ParamReply, max)),
+        ("tick", offset_of!(ParamReply, tick)),
+    ] {
+        put(&format!("ParamReply.{field}"), offset.to_string());
+    }
 }
 
 /// `key value` lines (the value is the rest of the line) as a map.
