@@ -164,17 +164,20 @@ impl Excitation {
         }
     }
 
-    /// The displacements at `t0`, `t0 + step`, `t0 + 2·step`, ... in turn (the points a tick's
-    /// substeps need).
+    /// The displacements at `t0`, `t0 + step`, ..., `t0 + points·step` in turn (the points a
+    /// tick's substeps need).
     #[inline]
-    pub fn samples(&self, t0: f64, step: f64) -> Samples<'_> {
+    pub fn samples(&self, t0: f64, step: f64, points: u32) -> Samples<'_> {
+        // A steady sine's phasor turns by ω·step a point: two sin_cos a tick, not one a point.
+        let turn = |amplitude_m: f64, phase: f64, w: f64| {
+            let ((s, c), (ds, dc)) = (phase.sin_cos(), (w * step).sin_cos());
+            Rotor { amplitude_m, s, c, ds, dc }
+        };
         let rotor = match self {
-            // A sine's phasor turns by ω·step a point: two sin_cos a tick instead of one a point.
-            Excitation::Sine { amplitude_m, freq_hz } => {
-                let w = TAU * freq_hz;
-                let ((s, c), (ds, dc)) = ((w * t0).sin_cos(), (w * step).sin_cos());
-                Some(Rotor { amplitude_m: *amplitude_m, s, c, ds, dc })
-            }
+            Excitation::Sine { amplitude_m, freq_hz } => Some(turn(*amplitude_m, TAU * freq_hz * t0, TAU * freq_hz)),
+            // A timeline between its changes, outside its ramps: the same.
+            Excitation::Timeline { segments, .. } => timeline::steady(segments, t0, t0 + f64::from(points) * step)
+                .map(|(phase, freq_hz, amplitude_m)| turn(amplitude_m, phase, TAU * freq_hz)),
             _ => None,
         };
         Samples { excitation: self, t0, step, i: 0, rotor }
@@ -313,6 +316,34 @@ mod tests {
             let after = e.eval(at + 1e-9).0;
             assert!((before - after).abs() < 1e-6, "{e:?}");
         }
+    }
+
+    #[test]
+    fn a_timelines_points_are_its_displacements_turned_or_evaluated() {
+        let changes = [crate::timeline::Change {
+            name: None,
+            at_s: 0.5,
+            freq_hz: Some(25.0),
+            amplitude_mm: Some(0.1),
+            ramp_s: 0.2,
+        }];
+        let segments = crate::timeline::build(20.0, 0.18e-3, &changes, 1e-4).unwrap();
+        let e = Excitation::Timeline { segments, names: Vec::new() };
+        // Steady (turned), on the change's boundary, in the ramp, steady after it (turned).
+        for t0 in [0.1234, 0.5, 0.6, 0.95] {
+            let mut xs = e.samples(t0, 5e-6, 20);
+            let mut points = vec![xs.first()];
+            points.extend((0..20).map(|_| xs.advance()));
+            for (i, x) in points.iter().enumerate() {
+                let exact = e.eval(t0 + i as f64 * 5e-6).0;
+                assert!((x - exact).abs() < 1e-15, "t0 {t0}, point {i}: {x} vs {exact}");
+            }
+        }
+        let steady = |t0: f64| match &e {
+            Excitation::Timeline { segments, .. } => crate::timeline::steady(segments, t0, t0 + 1e-4).is_some(),
+            _ => false,
+        };
+        assert_eq!([0.1234, 0.49995, 0.6, 0.95].map(steady), [true, false, false, true]);
     }
 
     #[test]

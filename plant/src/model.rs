@@ -289,7 +289,7 @@ impl Plant {
         let n = (dt / self.max_step).ceil().max(1.0);
         let h = dt / n;
         let t0 = self.t;
-        let mut xs = self.excitation.samples(t0, 0.5 * h);
+        let mut xs = self.excitation.samples(t0, 0.5 * h, 2 * n as u32);
         let mut x_start = xs.first();
         for _ in 0..n as u32 {
             let x_half = xs.advance();

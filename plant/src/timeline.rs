@@ -184,12 +184,12 @@ pub fn build(freq_hz: f64, amplitude_m: f64, changes: &[Change], period_s: f64) 
 
 /// A live change from tick `tick` (`hil tune`): the frequency and the amplitude go at once to
 /// those given (the others stay), phase-continuous. The timeline's later changes go on from it
-/// to their own targets, as built. The vector is never grown (the loop allocates nothing): when
-/// it is full, the segments wholly past are dropped; false when there is still no room.
+/// to their own targets, as built. The segments wholly past are dropped (time only moves on),
+/// and the vector is never grown (the loop allocates nothing): false when it has no room.
 pub fn cut_in(segments: &mut Vec<Segment>, tick: u64, freq_hz: Option<f64>, amplitude_m: Option<f64>) -> bool {
     let Some(first) = segments.first().copied() else { return false };
     let mut i = segments.partition_point(|s| s.start_tick <= tick);
-    if segments.len() == segments.capacity() && i > 1 {
+    if i > 1 {
         segments.drain(..i - 1);
         i = 1;
     }
@@ -223,8 +223,28 @@ pub fn cut_in(segments: &mut Vec<Segment>, tick: u64, freq_hz: Option<f64>, ampl
 /// rounding error off the boundary). So the change shows first in sample `start_tick`.
 #[inline]
 fn at(segments: &[Segment], t: f64) -> &Segment {
+    &segments[index_at(segments, t)]
+}
+
+/// The place of the segment `t` is in ([`at`]).
+#[inline]
+fn index_at(segments: &[Segment], t: f64) -> usize {
     let i = segments.partition_point(|s| s.start_s + 1e-3 * s.period_s < t);
-    &segments[i.saturating_sub(1).min(segments.len() - 1)]
+    i.saturating_sub(1).min(segments.len() - 1)
+}
+
+/// The phase (rad), frequency (Hz) and amplitude (m) at `t0`, when they hold steady until `t1`
+/// (no ramp under way, no change between): a stretch a phasor can be turned over.
+#[inline]
+pub fn steady(segments: &[Segment], t0: f64, t1: f64) -> Option<(f64, f64, f64)> {
+    let i = index_at(segments, t0);
+    let s = &segments[i];
+    let next_starts = segments.get(i + 1).is_some_and(|n| n.start_s + 1e-3 * n.period_s < t1);
+    if t0 - s.start_s < s.ramp_s || next_starts {
+        return None;
+    }
+    let (phase, freq, amplitude, _) = s.state(t0);
+    Some((phase, freq, amplitude))
 }
 
 /// Displacement x (m) and velocity ẋ (m/s) at `t`.
@@ -303,15 +323,18 @@ mod tests {
         assert_eq!((s[2].freq_hz[0], s[2].amplitude_m), (25.0, [0.18e-3, 0.1e-3]));
         let (before, after) = (eval(&s, 2.0 - 1e-6).0, eval(&s, 2.0 + 1e-6).0);
         assert!((before - after).abs() < 1e-7, "{before} vs {after}");
-        // Full: the segments wholly past go; one still in effect stays.
-        let cap = s.capacity();
-        while s.len() < cap {
-            let last = s[s.len() - 1].start_tick;
-            assert!(cut_in(&mut s, last + 1, None, Some(0.05e-3)));
+        // The segments wholly past go: a burst of changes keeps the one in effect and the new.
+        for tick in 30_000..40_000 {
+            assert!(cut_in(&mut s, tick, None, Some(0.05e-3)));
         }
-        let now = s[s.len() - 1].start_tick + 10;
-        assert!(cut_in(&mut s, now, Some(18.0), None), "room made by the past segments");
-        assert_eq!((s.len() <= cap, frequency_hz(&s, now as f64 * 1e-4 + 1e-3)), (true, 18.0));
+        assert_eq!((s.len(), frequency_hz(&s, 4.0), amplitude_m(&s, 4.0)), (2, 20.0, 0.05e-3));
+        // No room, and nothing past to drop: refused, nothing changed.
+        let built = build(20.0, 0.18e-3, &[change(2.0, None, Some(0.1), 1.0)], 1e-4).unwrap();
+        let mut full = Vec::with_capacity(built.len());
+        full.extend_from_slice(&built);
+        assert_eq!(full.capacity(), full.len());
+        assert!(!cut_in(&mut full, 10, Some(21.0), None));
+        assert_eq!(full, built);
     }
 
     #[test]

@@ -19,9 +19,9 @@ pub const AMPLITUDE_MM: &str = "amplitude-mm";
 pub const SAFE_TORQUE_NM: &str = "safe-torque-nm";
 /// Every parameter the plant may serve.
 pub const NAMES: [&str; 3] = [FREQ_HZ, AMPLITUDE_MM, SAFE_TORQUE_NM];
-/// Room for live changes of the excitation beyond the timeline's own segments (the segments
-/// wholly past are dropped to make more).
-const LIVE_SEGMENTS: usize = 1024;
+/// Room for live changes of the excitation beyond the timeline's own segments: the segments
+/// wholly past are dropped at each change, so a change in effect and one new need two.
+const LIVE_SEGMENTS: usize = 16;
 
 /// The plant's parameters in a run of `excitation` at `rate_hz`: the excitation's only when it
 /// is a sine or a timeline (a chirp, a multi-sine and a step are fixed).
