@@ -29,6 +29,8 @@ pub enum Range {
     Closed(f64, f64),
     /// [min, max): below a bound the run sets (half the tick rate).
     Below(f64, f64),
+    /// (min, max): strictly within two bounds (a preload below the drive's ratings).
+    Open(f64, f64),
 }
 
 impl Range {
@@ -41,6 +43,7 @@ impl Range {
             Self::NonNegative => v.is_finite() && v >= 0.0,
             Self::Closed(min, max) => v.is_finite() && (min..=max).contains(&v),
             Self::Below(min, max) => v.is_finite() && v >= min && v < max,
+            Self::Open(min, max) => v.is_finite() && v > min && v < max,
         };
         if ok { Ok(v) } else { Err(format!("must be {}", self.said())) }
     }
@@ -51,7 +54,7 @@ impl Range {
             Self::Fraction | Self::FractionOrZero => format!("within {self}"),
             Self::Positive => "positive and finite".into(),
             Self::NonNegative => "zero or positive, and finite".into(),
-            Self::Closed(..) | Self::Below(..) => format!("within {self}"),
+            Self::Closed(..) | Self::Below(..) | Self::Open(..) => format!("within {self}"),
         }
     }
 
@@ -65,6 +68,7 @@ impl Range {
         }
         match (text.as_bytes().first(), text.as_bytes().last()) {
             (Some(b'['), Some(b')')) => Some(Self::Below(min, max)),
+            (Some(b'('), Some(b')')) => Some(Self::Open(min, max)),
             // A text cut at its field's length has lost its closing bracket: the ends say.
             (Some(b'['), _) => Some(Self::Closed(min, max)),
             _ => None,
@@ -76,7 +80,7 @@ impl Range {
         match self {
             Self::Fraction | Self::FractionOrZero => (0.0, 1.0),
             Self::Positive | Self::NonNegative => (0.0, f64::INFINITY),
-            Self::Closed(min, max) | Self::Below(min, max) => (min, max),
+            Self::Closed(min, max) | Self::Below(min, max) | Self::Open(min, max) => (min, max),
         }
     }
 
@@ -100,6 +104,7 @@ impl std::fmt::Display for Range {
             Self::NonNegative => f.write_str("[0, inf)"),
             Self::Closed(min, max) => write!(f, "[{min}, {max}]"),
             Self::Below(min, max) => write!(f, "[{min}, {max})"),
+            Self::Open(min, max) => write!(f, "({min}, {max})"),
         }
     }
 }
@@ -291,13 +296,18 @@ mod tests {
         assert_eq!(text(&field::<8>("gain")), Some("gain"));
         assert_eq!(text(&field::<4>("identification")), Some("iden"));
         assert_eq!(text(&[0xff, 0]), None);
-        for r in Range::FIXED.into_iter().chain([Range::Closed(-18.0, 18.0), Range::Below(0.001, 5000.0)]) {
+        for r in Range::FIXED.into_iter().chain([
+            Range::Closed(-18.0, 18.0),
+            Range::Below(0.001, 5000.0),
+            Range::Open(-2.1, 2.1),
+        ]) {
             let (min, max) = r.bounds();
             assert_eq!(Range::of_reply(params_text(&r.field::<UNIT_LEN>()), min, max), Some(r));
         }
         assert_eq!(Range::Closed(-18.0, 18.0).check(18.5), Err("must be within [-18, 18]".into()));
         assert_eq!(Range::Below(0.001, 5000.0).check(5000.0), Err("must be within [0.001, 5000)".into()));
         assert_eq!(Range::Below(0.001, 5000.0).check(4999.0), Ok(4999.0));
+        assert_eq!(Range::Open(-2.1, 2.1).check(-2.1), Err("must be within (-2.1, 2.1)".into()));
         // Cut at the field's end: the ends still say.
         assert_eq!(Range::of_reply("[0.00123456, 1.2", 0.00123456, 1.23456), Some(Range::Closed(0.00123456, 1.23456)));
     }

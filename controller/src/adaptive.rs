@@ -256,6 +256,8 @@ pub struct AdaptiveState {
 #[derive(Debug, Clone)]
 pub struct Adaptive {
     cfg: AdaptiveConfig,
+    /// What live tuning may change, with the ranges of these settings.
+    specs: [ParamSpec; 3],
     phase: Phase,
     /// τ being moved to, and where it moves from.
     tau: Complex<f64>,
@@ -276,28 +278,40 @@ pub struct Adaptive {
 }
 
 /// What live tuning may change of the adaptive law: its flags' names (`--gain`,
-/// `--identification`) and the ranges they parse with.
-pub const TUNABLE: [ParamSpec; 2] = [
-    ParamSpec { name: "gain", unit: "1", range: Range::Fraction },
-    ParamSpec { name: "identification", unit: "1", range: Range::FractionOrZero },
-];
+/// `--identification`, `--mean-torque-nm`) and the ranges they are checked with (the preload's
+/// below the drive's ratings, as [`AdaptiveConfig::validate`] has it).
+pub fn tunable(cfg: &AdaptiveConfig) -> [ParamSpec; 3] {
+    let most = cfg.continuous_nm.min(cfg.peak_nm);
+    [
+        ParamSpec { name: "gain", unit: "1", range: Range::Fraction },
+        ParamSpec { name: "identification", unit: "1", range: Range::FractionOrZero },
+        ParamSpec { name: "mean-torque-nm", unit: "N*m", range: Range::Open(-most, most) },
+    ]
+}
 
 impl Adaptive {
-    /// A [`TUNABLE`] parameter's value.
+    /// The [`tunable`] parameters of its settings.
+    pub fn parameters(&self) -> &[ParamSpec] {
+        &self.specs
+    }
+
+    /// A [`tunable`] parameter's value.
     pub fn parameter(&self, name: &str) -> Option<f64> {
         match name {
             "gain" => Some(self.cfg.gain),
             "identification" => Some(self.cfg.identification),
+            "mean-torque-nm" => Some(self.cfg.mean_nm),
             _ => None,
         }
     }
 
-    /// Sets a [`TUNABLE`] parameter (checked against its range by the caller): the next update
-    /// uses it.
+    /// Sets a [`tunable`] parameter (checked against its range by the caller): the next update
+    /// uses it (the preload the next demand, through the slew limit).
     pub fn set_parameter(&mut self, name: &str, value: f64) {
         match name {
             "gain" => self.cfg.gain = value,
             "identification" => self.cfg.identification = value,
+            "mean-torque-nm" => self.cfg.mean_nm = value,
             _ => {}
         }
     }
@@ -306,6 +320,7 @@ impl Adaptive {
     pub fn new(cfg: AdaptiveConfig) -> Self {
         let path = cfg.initial_path();
         Self {
+            specs: tunable(&cfg),
             phase: Phase::new(cfg.freq_hz),
             cfg,
             tau: Complex::new(0.0, 0.0),

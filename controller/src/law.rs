@@ -80,6 +80,14 @@ impl<L: ControlLaw + ?Sized> bridge::tuning::Tunable for LawParams<'_, L> {
     }
 }
 
+/// What live tuning may change of the passive law: its constant torque, `--mean-torque-nm`
+/// (finite; the plant refuses beyond its command limit).
+const PASSIVE: [ParamSpec; 1] = [ParamSpec {
+    name: "mean-torque-nm",
+    unit: "N*m",
+    range: bridge::params::Range::Closed(f64::NEG_INFINITY, f64::INFINITY),
+}];
+
 /// The runner's guard around a law: the input and output checks every law gets.
 #[derive(Debug, Default)]
 pub(crate) struct Guard {
@@ -121,15 +129,26 @@ impl ControlLaw for crate::Controller {
     }
 
     fn parameters(&self) -> &[ParamSpec] {
-        if self.adaptive_state().is_some() { &crate::adaptive::TUNABLE } else { &[] }
+        match (self.mode(), self.adaptive()) {
+            (crate::Mode::Passive { .. }, _) => &PASSIVE,
+            (_, Some(a)) => a.parameters(),
+            _ => &[],
+        }
     }
 
     fn parameter(&self, name: &str) -> Option<f64> {
-        self.adaptive().and_then(|a| a.parameter(name))
+        match self.mode() {
+            crate::Mode::Passive { torque_nm } => (name == PASSIVE[0].name).then_some(*torque_nm),
+            _ => self.adaptive().and_then(|a| a.parameter(name)),
+        }
     }
 
     fn set_parameter(&mut self, name: &str, value: f64) {
-        if let Some(a) = self.adaptive_mut() {
+        if name == PASSIVE[0].name
+            && let Some(torque_nm) = self.passive_torque_mut()
+        {
+            *torque_nm = value;
+        } else if let Some(a) = self.adaptive_mut() {
             a.set_parameter(name, value);
         }
     }
@@ -165,5 +184,25 @@ mod tests {
         let unknown = SensorSample { flags: 1 << 20, ..good };
         assert_eq!(g.answer(&mut Wild(3.0), &unknown), Demand { torque_nm: 0.5, flags: command_flags::INPUT_REJECTED });
         assert_eq!(g.inputs_rejected, 2);
+    }
+
+    #[test]
+    fn our_laws_tune_their_preload_within_its_range() {
+        let sample = SensorSample { sim_time_s: 0.1, ..SensorSample::default() };
+        let mut passive = crate::Controller::new(crate::Mode::Passive { torque_nm: 1.0 });
+        assert_eq!(passive.parameters().iter().map(|p| p.name).collect::<Vec<_>>(), ["mean-torque-nm"]);
+        passive.set_parameter("mean-torque-nm", -0.5);
+        assert_eq!(
+            (passive.parameter("mean-torque-nm"), ControlLaw::step(&mut passive, &sample).torque_nm),
+            (Some(-0.5), -0.5)
+        );
+        let mut adaptive = crate::Controller::new(crate::Mode::Adaptive(crate::AdaptiveConfig::default()));
+        let specs = adaptive.parameters();
+        assert_eq!(specs.iter().map(|p| p.name).collect::<Vec<_>>(), ["gain", "identification", "mean-torque-nm"]);
+        assert_eq!(specs[2].range.check(2.1), Err("must be within (-2.1, 2.1)".into()));
+        adaptive.set_parameter("mean-torque-nm", 1.5);
+        assert_eq!(adaptive.parameter("mean-torque-nm"), Some(1.5));
+        let sine = crate::Mode::Sine { mean_nm: 1.0, amplitude_nm: 0.5, freq_hz: 20.0, phase_deg: 0.0 };
+        assert!(crate::Controller::new(sine).parameters().is_empty());
     }
 }

@@ -136,6 +136,14 @@ impl Controller {
         self.adaptive.as_mut()
     }
 
+    /// The passive law's torque, to tune (None in another mode).
+    pub(crate) fn passive_torque_mut(&mut self) -> Option<&mut f64> {
+        match &mut self.mode {
+            Mode::Passive { torque_nm } => Some(torque_nm),
+            _ => None,
+        }
+    }
+
     /// The mode.
     pub fn mode(&self) -> &Mode {
         &self.mode

@@ -70,7 +70,7 @@ fn a_gain_changed_during_a_run_is_answered_with_its_tick_and_listed_in_the_summa
         (&["set", "gain=1.5"][..], "gain = 1.5: must be within (0, 1]; nothing changed"),
         (
             &["set", "identification=0.2", "nope=1"][..],
-            "no parameter `nope` in this loop (it has: gain, identification, freq-hz, amplitude-mm, safe-torque-nm)",
+            "no parameter `nope` in this loop (it has: gain, identification, mean-torque-nm, freq-hz, amplitude-mm, safe-torque-nm)",
         ),
     ] {
         let (code, text) = tune(&ns, bad);
@@ -160,7 +160,9 @@ except bench.BenchError as e:
     let mut lines = said.lines();
     assert_eq!(
         lines.next(),
-        Some("[('controller', 'gain', 0.3, '(0, 1]'), ('controller', 'identification', 0.5, '[0, 1]')]"),
+        Some(
+            "[('controller', 'gain', 0.3, '(0, 1]'), ('controller', 'identification', 0.5, '[0, 1]'), ('controller', 'mean-torque-nm', 1.0, '(-2.1, 2.1)')]"
+        ),
         "{said}{}",
         String::from_utf8_lossy(&out.stderr)
     );
