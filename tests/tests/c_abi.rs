@@ -91,6 +91,15 @@ fn the_cpp_example_closes_the_loop_at_1_khz_on_the_shared_library() {
     // The class saw the run start and end (its callbacks through the ABI).
     let log = std::fs::read_to_string(dir.join("run/controller.log")).unwrap();
     assert!(log.contains("run 1 ended"), "{log}");
+    // Its members are served for live tuning, as the C example's.
+    let ns = namespace("cpp-tune");
+    let mut waiting = Proc::spawn("cpp", &program, &["--namespace", &ns], &dir.join("alone.log")).unwrap();
+    wait_for_text(&dir.join("alone.log"), "waiting for a plant", 0, std::time::Duration::from_secs(20));
+    let (code, list) = hil(&["tune", "--namespace", &ns, "list"]);
+    let _ = waiting.stop(std::time::Duration::from_secs(5));
+    assert_eq!(code, 0, "{list}");
+    let names: Vec<&str> = list.lines().filter_map(|l| l.split_whitespace().nth(1)).collect();
+    assert_eq!(names, ["mean-torque-nm", "friction-nm-s-per-rad"], "{list}");
 }
 
 /// A law that answers NaN to every sample whose number ends in 5, else 1 N·m, and counts the

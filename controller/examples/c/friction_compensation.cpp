@@ -1,6 +1,7 @@
 // A C++ controller on the bench's runner: a class with a step, wrapped for the C ABI. The law is
 // the C example's (T = T0 + b * w), with a count of the plant runs it saw.
 //   hil run --rate-hz 1000 --controller-cmd ./target/release/cpp_friction_compensation
+#include <array>
 #include <cstdio>
 #include <exception>
 #include <limits>
@@ -16,6 +17,13 @@ class FrictionCompensation {
 
     double step(const resonant_eha_sensor_sample &s) const {
         return mean_nm_ + friction_nm_s_per_rad_ * s.channels.motor_speed_rad_per_s;
+    }
+
+    // What live tuning may change: hil tune --namespace NS set friction-nm-s-per-rad=0.003 (the
+    // runner writes the members between two steps, from the thread that runs the law).
+    std::array<resonant_eha_param, 2> parameters() {
+        return {{{"mean-torque-nm", "N*m", &mean_nm_, -18.0, 18.0, 0, 0},
+                 {"friction-nm-s-per-rad", "N*m*s/rad", &friction_nm_s_per_rad_, 0.0, 0.1, 0, 0}}};
     }
 
     void run_started() { ++runs_; }
@@ -48,5 +56,7 @@ template <class Law> resonant_eha_law wrap(const char *name, Law &law) {
 int main(int argc, char **argv) {
     FrictionCompensation law(1.0, 2e-3);
     resonant_eha_law c = wrap("cpp-friction-compensation", law);
-    return resonant_eha_serve("cpp_friction_compensation", argc, argv, &c, nullptr, 0);
+    auto params = law.parameters();
+    return resonant_eha_serve_tuned("cpp_friction_compensation", argc, argv, &c, params.data(), params.size(), nullptr,
+                                    0);
 }
