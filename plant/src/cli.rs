@@ -6,9 +6,12 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use bridge::cli::{
-    LoopArgs, bad_input, duration_s, excitation_hz, finite, fraction_or_zero, non_negative, positive, run_time_s,
-    tick_rate_hz, time_s,
+    LoopArgs, bad_input, duration_s, finite, fraction_or_zero, non_negative, positive, run_time_s, tick_rate_hz, time_s,
 };
+
+mod excitation;
+
+pub use excitation::ExcitationArgs;
 
 use crate::faults::{CommandFaults, FaultError, Scenario};
 use crate::realtime::hold::DEFAULT_SAFE_AFTER_MISSES;
@@ -32,23 +35,10 @@ pub struct RunArgs {
     /// Run time, s (0: until SIGINT or SIGTERM).
     #[arg(long, default_value_t = 0.0, value_parser = run_time_s)]
     pub duration_s: f64,
-    /// Excitation frequency, Hz (x = X·sin(2πft)).
-    #[arg(long, default_value_t = 20.0, value_parser = excitation_hz)]
-    pub freq_hz: f64,
-    /// Excitation amplitude X, mm.
-    #[arg(long, default_value_t = 0.18, value_parser = non_negative)]
-    pub amplitude_mm: f64,
-    /// Step the excitation frequency to this value (phase-continuous), Hz.
-    #[arg(long, requires = "step_at_s", value_parser = excitation_hz)]
-    pub step_to_hz: Option<f64>,
-    /// When the frequency steps, s of simulated time.
-    #[arg(long, requires = "step_to_hz", value_parser = time_s)]
-    pub step_at_s: Option<f64>,
-    /// A TOML timeline of the excitation: `[[change]]` tables with `at_s` and a new `freq_hz`
-    /// and/or `amplitude_mm`, at once or over `ramp_s`; each from a tick boundary.
-    #[arg(long, conflicts_with = "step_to_hz")]
-    #[serde(default)]
-    pub timeline: Option<PathBuf>,
+    #[command(flatten)]
+    #[serde(flatten)]
+    #[allow(missing_docs)]
+    pub excitation: ExcitationArgs,
     /// Wait for every command instead of keeping time: as fast as both processes go, and
     /// bit-identical to running plant and controller in one process.
     #[arg(long)]
@@ -126,28 +116,12 @@ impl RunArgs {
         Ok(args)
     }
 
-    /// The excitation these flags ask for (a timeline file is read and checked here: bad input).
-    pub fn excitation(&self) -> Result<Excitation> {
-        let amplitude_m = self.amplitude_mm * 1e-3;
-        if let Some(path) = &self.timeline {
-            let file = crate::timeline::TimelineFile::load(path).map_err(bad_input)?;
-            let segments = crate::timeline::build(self.freq_hz, amplitude_m, &file.change, 1.0 / self.rate_hz)
-                .map_err(bad_input)?;
-            let names = file.change.into_iter().map(|c| c.name).collect();
-            return Ok(Excitation::Timeline { segments, names });
-        }
-        Ok(match (self.step_to_hz, self.step_at_s) {
-            (Some(then_hz), Some(at_s)) => Excitation::SineStep { amplitude_m, freq_hz: self.freq_hz, then_hz, at_s },
-            _ => Excitation::Sine { amplitude_m, freq_hz: self.freq_hz },
-        })
-    }
-
     /// The run these flags ask for, checked against the parameters: what no single flag can
     /// check (the stroke, the excitation below half the rate, the safe torque within the limit,
     /// the tick log's needs, the fault scenario) is bad input here, the one place it is checked.
     pub fn config(&self, params: &Params) -> Result<(RunConfig, Excitation)> {
         let bad = |m: String| bad_input(anyhow::anyhow!(m));
-        let excitation = self.excitation()?;
+        let excitation = self.excitation.excitation(self.rate_hz)?;
         within_stroke(excitation.amplitude_m() * 1e3, params)?;
         let safe_torque = match self.safe_torque_nm {
             Some(t) if t.abs() > self.command_limit_nm => {
@@ -210,7 +184,7 @@ impl RunArgs {
             ("plant-run.json".to_string(), "application/json".to_string(), json(self)?),
             ("params.json".to_string(), "application/json".to_string(), json(params)?),
         ];
-        let files = self.timeline.iter().chain(&self.faults.faults).chain(&self.record_attach);
+        let files = self.excitation.timeline.iter().chain(&self.faults.faults).chain(&self.record_attach);
         for f in files {
             let data = bridge::files::read_capped(f, MAX_ATTACHMENT_BYTES).map_err(bad_input)?;
             let name = f.file_name().map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into_owned());
@@ -227,8 +201,8 @@ impl RunArgs {
             ("duration_s", self.duration_s.to_string()),
             ("lockstep", self.lockstep.to_string()),
             ("wait", self.loop_args.wait.to_string()),
-            ("freq_hz", self.freq_hz.to_string()),
-            ("amplitude_mm", self.amplitude_mm.to_string()),
+            ("freq_hz", self.excitation.freq_hz.to_string()),
+            ("amplitude_mm", self.excitation.amplitude_mm.to_string()),
         ];
         let metadata = metadata.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
         let window_ticks = self.record_windows_s.map(|w| ((w * self.rate_hz).round() as u64).max(1));
@@ -370,11 +344,13 @@ mod tests {
             },
             rate_hz: 2000.0,
             duration_s: 0.1 + 0.2,
-            freq_hz: 17.25,
-            amplitude_mm: 0.0,
-            step_to_hz: Some(18.0),
-            step_at_s: Some(2.5),
-            timeline: None, // conflicts with the step: set in the second round below
+            excitation: ExcitationArgs {
+                freq_hz: 17.25,
+                amplitude_mm: 0.0,
+                step_to_hz: Some(18.0),
+                step_at_s: Some(2.5),
+                timeline: None, // conflicts with the step: set in the second round below
+            },
             lockstep: true,
             lockstep_timeout_s: 7.0,
             safe_torque_nm: Some(-0.5),
@@ -399,8 +375,9 @@ mod tests {
                 fault_seed: Some(u64::MAX),
             },
         };
-        let with_timeline =
-            RunArgs { step_to_hz: None, step_at_s: None, timeline: Some("t l.toml".into()), ..a.clone() };
+        let timeline =
+            ExcitationArgs { step_to_hz: None, step_at_s: None, timeline: Some("t l.toml".into()), ..a.excitation };
+        let with_timeline = RunArgs { excitation: timeline, ..a.clone() };
         for a in [a, with_timeline] {
             let args = a.to_args().unwrap();
             let back = match Plant::try_parse_from(std::iter::once("plant".to_string()).chain(args.clone())) {

@@ -61,9 +61,9 @@ fn point(
     let namespace = format!("exp-{}-{}", std::process::id(), tag.replace('.', "_"));
     let mut run = RunSpec::for_sweep(&namespace, spec.dir.join(tag), &controller)?;
     (run.rate_hz, run.duration_s, run.settle_s, run.wait) = (spec.rate_hz, duration_s, settle_s, spec.wait.into());
-    (run.freq_hz, run.amplitude_mm, run.lockstep) = (freq_hz, spec.amplitude_mm, !spec.realtime);
+    (run.excitation.freq_hz, run.excitation.amplitude_mm, run.lockstep) = (freq_hz, spec.amplitude_mm, !spec.realtime);
     (run.config, run.faults.faults) = (spec.config.clone(), spec.faults.clone());
-    (run.step_to_hz, run.step_at_s) = (step.map(|s| s.0), step.map(|s| s.1));
+    (run.excitation.step_to_hz, run.excitation.step_at_s) = (step.map(|s| s.0), step.map(|s| s.1));
     run.record = spec.record.then(|| spec.dir.join(tag).join(crate::scenario::RECORDING));
     let s = session::run(&run.prepare()?.launch)?;
     if !s.accounting.accounted {

@@ -188,7 +188,8 @@ fn run_one(spec: &MarginSpec, i: usize, value: f64) -> Result<RunSummary> {
     let settle_s = run_s - f64::from(spec.measure_periods) / spec.freq_hz;
     let mut run = RunSpec::for_sweep(&format!("margin-{}-{i}", std::process::id()), dir, &spec.controller)?;
     (run.rate_hz, run.duration_s, run.settle_s, run.wait) = (spec.rate_hz, run_s, settle_s, spec.wait.into());
-    (run.freq_hz, run.amplitude_mm, run.lockstep) = (spec.freq_hz, spec.amplitude_mm, !spec.realtime);
+    (run.excitation.freq_hz, run.excitation.amplitude_mm, run.lockstep) =
+        (spec.freq_hz, spec.amplitude_mm, !spec.realtime);
     (run.config, run.faults.faults) = (spec.config.clone(), Some(scenario));
     let s = session::run(&run.prepare()?.launch)?;
     if !s.accounting.accounted {

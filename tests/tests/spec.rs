@@ -88,6 +88,9 @@ fn an_unknown_key_or_a_value_out_of_range_in_a_spec_is_one_line_naming_it() {
         ("rate_hz = 999.0\n", "--rate-hz"),
         ("[controller]\ngain = 1.5\n", "--gain"),
         ("duration_s = \"long\"\n", "duration_s"),
+        // The excitation's keys, flattened in from `plant run`'s flags, are named as the others.
+        ("freq_hz = \"fast\"\n", "`freq_hz`"),
+        ("amplitude_mm = 0.0\n", "--amplitude-mm"),
         ("lockstep = \n", "bad.toml:1"),
     ] {
         std::fs::write(&spec, text).unwrap();

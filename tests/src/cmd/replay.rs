@@ -155,8 +155,8 @@ fn rerun(rec: &Recording, mut spec: RunSpec, out: &Path) -> Result<ResimReport> 
         bridge::files::write_atomic(&to, text.as_bytes())?;
         Ok(Some(to))
     };
-    (spec.timeline, spec.faults.faults, spec.config) =
-        (restore(&spec.timeline)?, restore(&spec.faults.faults)?, restore(&spec.config)?);
+    (spec.excitation.timeline, spec.faults.faults, spec.config) =
+        (restore(&spec.excitation.timeline)?, restore(&spec.faults.faults)?, restore(&spec.config)?);
     let again = out.join("resim.mcap");
     spec.record = Some(again.clone());
     let summary = crate::cmd::run::execute(&spec)?;

@@ -41,7 +41,7 @@ pub const SUMMARY_FILE: &str = "summary.json";
 /// summary into its folder ([`SUMMARY_FILE`]).
 pub fn execute(a: &RunSpec) -> Result<session::RunSummary> {
     let Prepared { launch, params, mode } = a.prepare()?;
-    let excitation = launch.plant.excitation()?;
+    let excitation = launch.plant.excitation.excitation(launch.plant.rate_hz)?;
     let dir = launch.dir.clone();
     let scenario = a.faults.scenario().map_err(bad_input)?;
     let mut summary = session::run(&launch)?;

@@ -120,7 +120,8 @@ impl Scenario {
             Some(p) => plant::Params::load(p).map_err(bad_input)?,
             None => plant::Params::table3(),
         };
-        let segments = plant::timeline::build(spec.freq_hz, spec.amplitude_mm * 1e-3, &file.change, 1.0 / spec.rate_hz)
+        let (freq_hz, amplitude_m) = (spec.excitation.freq_hz, spec.excitation.amplitude_mm * 1e-3);
+        let segments = plant::timeline::build(freq_hz, amplitude_m, &file.change, 1.0 / spec.rate_hz)
             .map_err(|e| refuse(e.to_string()))?;
         let faults = file.faults.map(|t| faults(t, path)).transpose().map_err(|e| refuse(format!("[faults]: {e}")))?;
         let name = match file.name {
@@ -254,7 +255,7 @@ impl Scenario {
                 &path,
                 toml::to_string(&TimelineFile { change: self.timeline.clone() })?.as_bytes(),
             )?;
-            spec.timeline = Some(path);
+            spec.excitation.timeline = Some(path);
         }
         if let Some(f) = &self.faults {
             let path = dir.join("faults.toml");

@@ -116,7 +116,7 @@ pub fn controller_env(spec: &Launch, on_plant_end: OnPlantEnd) -> Vec<(&'static 
         summary: &summary,
         out: &spec.dir,
         rate_hz: spec.plant.rate_hz,
-        excitation_hz: spec.plant.freq_hz,
+        excitation_hz: spec.plant.excitation.freq_hz,
     };
     env.vars().to_vec()
 }

@@ -32,11 +32,33 @@ pub fn over(base: &RunSpec, table: toml::Table, explicit: &[String], origin: &st
     for id in explicit {
         take_key(&mut merged, &given, id);
     }
-    let spec: RunSpec = serde_path_to_error::deserialize(merged).map_err(|e| {
-        let at = e.path().to_string();
+    unknown_key(&merged, &given, origin)?;
+    let spec: RunSpec = serde_path_to_error::deserialize(merged.clone()).map_err(|e| {
+        let at = flattened_key(&merged).unwrap_or_else(|| e.path().to_string());
         bad_input(anyhow::anyhow!("{origin}: `{at}`: {}", e.inner()))
     })?;
     spec.checked().map_err(|e| bad_input(anyhow::anyhow!("{origin}: {e:#}")))
+}
+
+/// A top-level key the spec does not have, named (serde, which has the flattened excitation's
+/// keys to collect, cannot say which).
+fn unknown_key(merged: &serde_json::Value, known: &serde_json::Value, origin: &str) -> Result<()> {
+    let (Some(merged), Some(known)) = (merged.as_object(), known.as_object()) else { return Ok(()) };
+    match merged.keys().find(|k| !known.contains_key(*k)) {
+        Some(k) => {
+            let keys: Vec<String> = known.keys().map(|k| format!("`{k}`")).collect();
+            let m = format!("{origin}: `{k}`: unknown field `{k}`, expected one of {}", keys.join(", "));
+            Err(bad_input(anyhow::anyhow!(m)))
+        }
+        None => Ok(()),
+    }
+}
+
+/// The key of a flattened part's value that does not parse (serde's path stops at the part):
+/// the part read alone names it.
+fn flattened_key(merged: &serde_json::Value) -> Option<String> {
+    let e = serde_path_to_error::deserialize::<_, plant::cli::ExcitationArgs>(merged.clone()).err()?;
+    Some(e.path().to_string()).filter(|p| p != ".")
 }
 
 /// `top`'s keys set to `over`'s, table by table.

@@ -8,11 +8,12 @@ use std::path::{Path, PathBuf};
 use anyhow::{Result, bail};
 use bridge::Namespace;
 use bridge::cli::viz::LiveArgs;
-use bridge::cli::{bad_input, duration_s, excitation_hz, namespace, positive, tick_rate_hz, time_s};
+use bridge::cli::{bad_input, duration_s, namespace, tick_rate_hz, time_s};
 use bridge::rt::ObserverPriority;
 use clap::ValueEnum;
 use controller::Mode;
 use controller::cli::{ModeArgs, ModeName};
+use plant::cli::ExcitationArgs;
 use serde::{Deserialize, Serialize};
 
 use crate::session::{ControllerSpec, Launch, RelayLink};
@@ -93,22 +94,11 @@ pub struct RunSpec {
     /// default to the paper's procedure, searched in process).
     #[command(flatten)]
     pub controller: ModeArgs,
-    /// Excitation frequency, Hz.
-    #[arg(long, default_value_t = 20.0, value_parser = excitation_hz)]
-    pub freq_hz: f64,
-    /// Excitation amplitude, mm.
-    #[arg(long, default_value_t = 0.18, value_parser = positive)]
-    pub amplitude_mm: f64,
-    /// Step the excitation frequency to this value (phase-continuous), Hz.
-    #[arg(long, requires = "step_at_s", value_parser = excitation_hz)]
-    pub step_to_hz: Option<f64>,
-    /// When the frequency steps, s of simulated time.
-    #[arg(long, requires = "step_to_hz", value_parser = time_s)]
-    pub step_at_s: Option<f64>,
-    /// A TOML timeline of the excitation (`plant run --timeline`: `[[change]]` tables).
-    #[arg(long, conflicts_with = "step_to_hz")]
-    #[serde(default)]
-    pub timeline: Option<PathBuf>,
+    /// The excitation: `plant run`'s flags (`--freq-hz`, `--amplitude-mm`, `--step-to-hz`,
+    /// `--step-at-s`, `--timeline`), its keys at the spec's top level.
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub excitation: ExcitationArgs,
     /// Lock-step: the plant waits for every command and runs as fast as both processes go; the
     /// result is checked bit for bit against the same code in one process.
     #[arg(long)]
@@ -222,6 +212,11 @@ impl RunSpec {
         let args = bridge::cli::to_args(self)?;
         let parsed = <Checked as clap::Parser>::try_parse_from(std::iter::once("hil run".to_string()).chain(args))
             .map_err(|e| bad_input(anyhow::anyhow!("{}", bridge::cli::one_line(&e.render().to_string()))))?;
+        // hil's measures are relative to the excitation (the plant alone may stand still).
+        if parsed.spec.excitation.amplitude_mm <= 0.0 {
+            let a = parsed.spec.excitation.amplitude_mm;
+            bail!(bad_input(anyhow::anyhow!("--amplitude-mm must be positive for hil's measures, got {a}")));
+        }
         Ok(parsed.spec)
     }
 
@@ -287,11 +282,8 @@ impl RunSpec {
         p.loop_args.namespace = Namespace::new(namespace)?;
         (p.rate_hz, p.duration_s, p.loop_args.wait, p.loop_args.cpu) =
             (self.rate_hz, self.duration_s, wait, self.placement.plant_cpu);
-        (p.freq_hz, p.amplitude_mm, p.settle_s, p.lockstep) =
-            (self.freq_hz, self.amplitude_mm, self.settle_s, self.lockstep);
-        (p.config, p.faults) = (self.config.clone(), self.faults.clone());
-        (p.step_to_hz, p.step_at_s, p.safe_torque_nm) = (self.step_to_hz, self.step_at_s, self.safe_torque_nm);
-        p.timeline = self.timeline.clone();
+        (p.excitation, p.settle_s, p.lockstep) = (self.excitation.clone(), self.settle_s, self.lockstep);
+        (p.config, p.faults, p.safe_torque_nm) = (self.config.clone(), self.faults.clone(), self.safe_torque_nm);
         p.tick_log = self.tick_log;
         if let Some(record) = &self.record {
             // The recording explains itself: the spec that ran rides along.
@@ -306,23 +298,23 @@ impl RunSpec {
     /// both its amplitude and phase are given.
     fn mode(&self, params: &plant::Params) -> Result<Mode> {
         let c = &self.controller;
-        let mut mode = c.mode(ModeName::Adaptive, self.freq_hz).map_err(bad_input)?;
+        let mut mode = c.mode(ModeName::Adaptive, self.excitation.freq_hz).map_err(bad_input)?;
         if let Mode::Sine { amplitude_nm, phase_deg, .. } = &mut mode {
             match (c.torque_amplitude_nm, c.torque_phase_deg) {
                 (Some(_), Some(_)) => {}
                 (None, None) => {
                     let spec = plant::sim::SimSpec {
-                        freq_hz: self.freq_hz,
-                        amplitude_m: self.amplitude_mm * 1e-3,
+                        freq_hz: self.excitation.freq_hz,
+                        amplitude_m: self.excitation.amplitude_mm * 1e-3,
                         mean_torque_nm: c.mean_torque_nm,
                         rate_hz: self.rate_hz,
-                        ..plant::sim::SimSpec::paper(self.freq_hz)
+                        ..plant::sim::SimSpec::paper(self.excitation.freq_hz)
                     };
                     spec.validate().map_err(bad_input)?;
                     let found = plant::sim::search_cancelling_torque(params, &spec, 1e-4);
                     println!(
                         "torque for minimum force at {} Hz (in-process search, the paper's procedure): {:.4} N·m at {:.2}°",
-                        self.freq_hz, found.torque_amplitude_nm, found.torque_phase_deg
+                        self.excitation.freq_hz, found.torque_amplitude_nm, found.torque_phase_deg
                     );
                     (*amplitude_nm, *phase_deg) = (found.torque_amplitude_nm, found.torque_phase_deg);
                 }
@@ -402,12 +394,20 @@ mod tests {
     fn a_spec_built_in_code_is_checked_as_the_flags_are() {
         let ours = ControllerSpec::ours(&Mode::Passive { torque_nm: 0.0 });
         let mut s = RunSpec::for_sweep("exp-1", "runs/x".into(), &ours).unwrap();
-        (s.freq_hz, s.step_to_hz, s.step_at_s, s.lockstep) = (17.5, Some(18.0), Some(2.0), true);
+        (s.excitation.freq_hz, s.excitation.step_to_hz, s.excitation.step_at_s) = (17.5, Some(18.0), Some(2.0));
+        s.lockstep = true;
         assert_eq!(s.checked().unwrap(), s);
         for (bad, flag) in [
             (RunSpec { rate_hz: 999.0, ..s.clone() }, "--rate-hz"),
             (RunSpec { duration_s: 1e20, ..s.clone() }, "--duration-s"),
-            (RunSpec { step_at_s: None, ..s.clone() }, "--step-at-s"),
+            (
+                RunSpec { excitation: ExcitationArgs { step_at_s: None, ..s.excitation.clone() }, ..s.clone() },
+                "--step-at-s",
+            ),
+            (
+                RunSpec { excitation: ExcitationArgs { amplitude_mm: 0.0, ..s.excitation.clone() }, ..s.clone() },
+                "--amplitude-mm",
+            ),
         ] {
             let e = format!("{:#}", bad.checked().unwrap_err());
             assert!(e.contains(flag), "{e}");
