@@ -14,13 +14,11 @@ use bridge::sample::{Command, SensorSample, command_flags, sensor_flags};
 use bridge::sequence::{SequenceTracker, Step};
 use bridge::service::PeerState;
 use bridge::summary::{ControllerLatency, ControllerSummary};
+use bridge::tuning::Tuning;
 use bridge::{BridgeError, ControllerEnd, Namespace};
 
-use crate::law::{ControlLaw, Guard};
-use bridge::tuning::Tuning;
+use crate::law::{ControlLaw, Guard, LawParams};
 use timing::Timing;
-
-use crate::law::LawParams;
 
 /// What to do when the plant ends its run (`--on-plant-end`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
