@@ -84,6 +84,8 @@ fn a_gain_changed_during_a_run_is_answered_with_its_tick_and_listed_in_the_summa
     assert_eq!(code, 0, "{second}");
     assert!(second.starts_with("gain = 0.7 (was 0.3) from tick "), "{second}");
     assert_eq!(hil_run.wait().unwrap().code(), Some(0));
+    let said = std::fs::read_to_string(dir.join("hil.log")).unwrap();
+    assert!(said.contains(&format!("namespace {ns}: its parameters change live with `hil tune")), "{said}");
     let summary = json(&run.join("summary.json"));
     let c = &summary["controller"];
     let changes = serde_json::json!([

@@ -159,7 +159,7 @@ fn rerun(rec: &Recording, mut spec: RunSpec, out: &Path) -> Result<ResimReport> 
         (restore(&spec.excitation.timeline)?, restore(&spec.faults.faults)?, restore(&spec.config)?);
     let again = out.join("resim.mcap");
     spec.record = Some(again.clone());
-    let summary = crate::cmd::run::execute(&spec)?;
+    let summary = crate::cmd::run::execute(&spec, false)?;
     let new = Recording::read(&again)?;
     Ok(replay::compare_streams(rec, &new, summary.dir))
 }

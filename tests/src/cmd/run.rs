@@ -18,7 +18,7 @@ pub fn main(cmd: &RunCommand, explicit: &[String]) -> Result<()> {
         return Ok(());
     }
     bridge::signal::install_termination_handler();
-    let summary = execute(&a)?;
+    let summary = execute(&a, true)?;
     session::print(&summary);
     let path = std::path::Path::new(&summary.dir).join(SUMMARY_FILE);
     if let Some(p) = &a.json {
@@ -38,9 +38,13 @@ pub fn main(cmd: &RunCommand, explicit: &[String]) -> Result<()> {
 pub const SUMMARY_FILE: &str = "summary.json";
 
 /// Runs the spec (in lock-step, checked against the same code in one process) and writes its
-/// summary into its folder ([`SUMMARY_FILE`]).
-pub fn execute(a: &RunSpec) -> Result<session::RunSummary> {
+/// summary into its folder ([`SUMMARY_FILE`]). `announce`: say, in real time, how to tune it.
+pub fn execute(a: &RunSpec, announce: bool) -> Result<session::RunSummary> {
     let Prepared { launch, params, mode } = a.prepare()?;
+    if announce && !a.lockstep {
+        let ns = &launch.plant.loop_args.namespace;
+        println!("namespace {ns}: its parameters change live with `hil tune --namespace {ns} list`");
+    }
     let excitation = launch.plant.excitation.excitation(launch.plant.rate_hz)?;
     let dir = launch.dir.clone();
     let scenario = a.faults.scenario().map_err(bad_input)?;

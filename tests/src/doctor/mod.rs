@@ -50,9 +50,16 @@ pub fn preflight(namespace: &bridge::Namespace, rate_hz: f64, spinning: usize) -
     let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
     let domains = bridge::service::domains_on_machine();
     let checks = vec![bench::other_loops(&domains, Some(namespace)), checks::cpus(cpus, rate_hz, spinning)];
+    // Said once a process: a sweep's trials would repeat the same lines (each summary keeps them).
+    static SAID: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
     for c in checks.iter().filter(|c| matches!(c.status, Status::Warn | Status::Fail)) {
         let fix = c.fix.as_deref().map(|f| format!(" (fix: {f})")).unwrap_or_default();
-        println!("preflight: {} {}: {}{fix}", status_name(c.status), c.name, c.detail);
+        let line = format!("preflight: {} {}: {}{fix}", status_name(c.status), c.name, c.detail);
+        let mut said = SAID.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if !said.contains(&line) {
+            println!("{line}");
+            said.push(line);
+        }
     }
     checks
 }

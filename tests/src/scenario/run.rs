@@ -32,8 +32,11 @@ impl Scenario {
             events: Vec::new(),
             checks: Vec::new(),
         };
-        let ran =
-            if self.events.is_empty() { crate::cmd::run::execute(&spec) } else { self.with_events(&spec, &mut result) };
+        let ran = if self.events.is_empty() {
+            crate::cmd::run::execute(&spec, false)
+        } else {
+            self.with_events(&spec, &mut result)
+        };
         match ran {
             Ok(summary) => match self.verdicts(&summary, dir, &result.events) {
                 Ok(checks) => result.checks = checks,

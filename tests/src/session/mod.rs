@@ -143,10 +143,6 @@ fn start_hooked<'a>(
     if let Some(c) = &spec.wait_choice {
         println!("wait: auto chose {}: {}", c.chosen, c.reason);
     }
-    if !p.lockstep {
-        let ns = &p.loop_args.namespace;
-        println!("namespace {ns}: its parameters change live with `hil tune --namespace {ns} list`");
-    }
     let preflight = (!p.lockstep).then(|| crate::doctor::preflight(&p.loop_args.namespace, p.rate_hz, spinning));
     // viz first, so that it sees the run from its first sample; nobody waits for it after that.
     let viz = start_viz(spec)?;
