@@ -82,11 +82,19 @@ impl<L: ControlLaw + ?Sized> bridge::tuning::Tunable for LawParams<'_, L> {
 
 /// What live tuning may change of the passive law: its constant torque, `--mean-torque-nm`
 /// (finite; the plant refuses beyond its command limit).
-const PASSIVE: [ParamSpec; 1] = [ParamSpec {
-    name: "mean-torque-nm",
-    unit: "N*m",
-    range: bridge::params::Range::Closed(f64::NEG_INFINITY, f64::INFINITY),
-}];
+const PASSIVE: [ParamSpec; 1] = [ParamSpec { name: "mean-torque-nm", unit: "N*m", range: FINITE }];
+
+/// What live tuning may change of the sine law: its flags' numbers (finite; the frequency
+/// positive), in [`crate::Controller::set_sine`]'s order.
+pub(crate) const SINE: [ParamSpec; 4] = [
+    ParamSpec { name: "mean-torque-nm", unit: "N*m", range: FINITE },
+    ParamSpec { name: "torque-amplitude-nm", unit: "N*m", range: FINITE },
+    ParamSpec { name: "torque-phase-deg", unit: "deg", range: FINITE },
+    ParamSpec { name: "torque-freq-hz", unit: "Hz", range: bridge::params::Range::Positive },
+];
+
+/// Any finite number.
+const FINITE: bridge::params::Range = bridge::params::Range::Closed(f64::NEG_INFINITY, f64::INFINITY);
 
 /// The runner's guard around a law: the input and output checks every law gets.
 #[derive(Debug, Default)]
@@ -131,6 +139,7 @@ impl ControlLaw for crate::Controller {
     fn parameters(&self) -> &[ParamSpec] {
         match (self.mode(), self.adaptive()) {
             (crate::Mode::Passive { .. }, _) => &PASSIVE,
+            (crate::Mode::Sine { .. }, _) => &SINE,
             (_, Some(a)) => a.parameters(),
             _ => &[],
         }
@@ -139,17 +148,31 @@ impl ControlLaw for crate::Controller {
     fn parameter(&self, name: &str) -> Option<f64> {
         match self.mode() {
             crate::Mode::Passive { torque_nm } => (name == PASSIVE[0].name).then_some(*torque_nm),
+            crate::Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg } => {
+                let i = SINE.iter().position(|p| p.name == name)?;
+                Some([*mean_nm, *amplitude_nm, *phase_deg, *freq_hz][i])
+            }
             _ => self.adaptive().and_then(|a| a.parameter(name)),
         }
     }
 
     fn set_parameter(&mut self, name: &str, value: f64) {
-        if name == PASSIVE[0].name
-            && let Some(torque_nm) = self.passive_torque_mut()
-        {
-            *torque_nm = value;
-        } else if let Some(a) = self.adaptive_mut() {
-            a.set_parameter(name, value);
+        match self.mode() {
+            crate::Mode::Passive { .. } if name == PASSIVE[0].name => {
+                if let Some(torque_nm) = self.passive_torque_mut() {
+                    *torque_nm = value;
+                }
+            }
+            crate::Mode::Sine { .. } => {
+                if let Some(i) = SINE.iter().position(|p| p.name == name) {
+                    self.set_sine(i, value);
+                }
+            }
+            _ => {
+                if let Some(a) = self.adaptive_mut() {
+                    a.set_parameter(name, value);
+                }
+            }
         }
     }
 }
@@ -202,7 +225,28 @@ mod tests {
         assert_eq!(specs[2].range.check(2.1), Err("must be within (-2.1, 2.1)".into()));
         adaptive.set_parameter("mean-torque-nm", 1.5);
         assert_eq!(adaptive.parameter("mean-torque-nm"), Some(1.5));
+    }
+
+    #[test]
+    fn the_sine_law_tunes_its_numbers_and_a_new_frequency_keeps_its_phase() {
+        let at = |t: f64| SensorSample { sim_time_s: t, ..SensorSample::default() };
         let sine = crate::Mode::Sine { mean_nm: 1.0, amplitude_nm: 0.5, freq_hz: 20.0, phase_deg: 0.0 };
-        assert!(crate::Controller::new(sine).parameters().is_empty());
+        let mut law = crate::Controller::new(sine);
+        let names: Vec<_> = law.parameters().iter().map(|p| p.name).collect();
+        assert_eq!(names, ["mean-torque-nm", "torque-amplitude-nm", "torque-phase-deg", "torque-freq-hz"]);
+        assert_eq!(law.parameters()[3].range.check(0.0), Err("must be positive and finite".into()));
+        law.set_parameter("torque-amplitude-nm", 2.0);
+        law.set_parameter("torque-phase-deg", 90.0);
+        law.set_parameter("mean-torque-nm", 0.5);
+        // At t = 0.1 s, 2 whole periods of 20 Hz: sin(90°) = 1.
+        assert!((ControlLaw::step(&mut law, &at(0.1)).torque_nm - 2.5).abs() < 1e-12);
+        // 25 Hz from the last sample (t = 0.1 s) on: 1 ms later the phase has grown by 25 Hz's
+        // 1 ms (9°) from 90°, not jumped to 25 Hz's phase at 0.101 s (909° + 90°).
+        law.set_parameter("torque-freq-hz", 25.0);
+        assert_eq!(law.parameter("torque-freq-hz"), Some(25.0));
+        let expected = 0.5 + 2.0 * 99f64.to_radians().sin();
+        assert!((ControlLaw::step(&mut law, &at(0.101)).torque_nm - expected).abs() < 1e-9);
+        law.set_parameter("unknown", 3.0);
+        assert_eq!((law.parameter("unknown"), law.parameter("mean-torque-nm")), (None, Some(0.5)));
     }
 }

@@ -7,7 +7,8 @@
 //! - `passive`: a constant torque (0 = motor open circuit; 1 N·m = the paper's preload).
 //! - `sine`: T0 + Ta·sin(2π·f·t + φ), t the simulated time the plant stamps on each sample, so
 //!   the phase is relative to the test machine's displacement x = X·sin(2π·f·t) (the paper's
-//!   common waveform clock).
+//!   common waveform clock). A live change of f keeps the torque's phase continuous, as the
+//!   plant's excitation keeps its own: changed at the same tick, the two stay aligned.
 //! - `adaptive`: online cancellation of the load-cell force at the excitation frequency
 //!   ([`adaptive`]: harmonic control with an identified secondary path, within the drive's
 //!   peak, continuous and slew limits).
@@ -104,6 +105,10 @@ pub struct Controller {
     adaptive: Option<Adaptive>,
     last_torque_nm: f64,
     inputs_rejected: u64,
+    /// The last finite sample's simulated time, s.
+    last_time_s: f64,
+    /// What sine's phase has gained by live changes of its frequency, rad (kept continuous).
+    sine_offset_rad: f64,
 }
 
 /// Whether every channel of a sample and its time are finite (the input check of every law).
@@ -118,7 +123,7 @@ impl Controller {
             Mode::Adaptive(cfg) => Some(Adaptive::new(cfg.clone())),
             _ => None,
         };
-        Self { mode, adaptive, last_torque_nm: 0.0, inputs_rejected: 0 }
+        Self { mode, adaptive, last_torque_nm: 0.0, inputs_rejected: 0, last_time_s: 0.0, sine_offset_rad: 0.0 }
     }
 
     /// The adaptive controller's state, in adaptive mode.
@@ -144,6 +149,24 @@ impl Controller {
         }
     }
 
+    /// Sets the sine law's `i`th number (nothing in another mode): mean, amplitude, phase or
+    /// frequency, in [`law::SINE`]'s order. A new frequency takes effect after the last sample
+    /// answered, its phase continuous there.
+    pub(crate) fn set_sine(&mut self, i: usize, value: f64) {
+        if let Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg } = &mut self.mode {
+            match i {
+                0 => *mean_nm = value,
+                1 => *amplitude_nm = value,
+                2 => *phase_deg = value,
+                _ => {
+                    let gained = TAU * (*freq_hz - value) * self.last_time_s;
+                    self.sine_offset_rad = (self.sine_offset_rad + gained).rem_euclid(TAU);
+                    *freq_hz = value;
+                }
+            }
+        }
+    }
+
     /// The mode.
     pub fn mode(&self) -> &Mode {
         &self.mode
@@ -159,10 +182,12 @@ impl Controller {
         let mut flags = 0;
         let torque = if sample_is_finite(sample) {
             let t = sample.sim_time_s;
+            self.last_time_s = t;
             let demand = match (&self.mode, &mut self.adaptive) {
                 (Mode::Passive { torque_nm }, _) => *torque_nm,
                 (Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg }, _) => {
-                    mean_nm + amplitude_nm * (TAU * freq_hz * t + phase_deg.to_radians()).sin()
+                    let phase = TAU * freq_hz * t + phase_deg.to_radians() + self.sine_offset_rad;
+                    mean_nm + amplitude_nm * phase.sin()
                 }
                 (Mode::Adaptive(_), Some(a)) => {
                     let (demand, limited) = a.step(sample);
