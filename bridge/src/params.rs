@@ -54,6 +54,8 @@ impl Range {
             Self::Fraction | Self::FractionOrZero => format!("within {self}"),
             Self::Positive => "positive and finite".into(),
             Self::NonNegative => "zero or positive, and finite".into(),
+            // Each end infinite: any finite number.
+            _ if self.bounds() == (f64::NEG_INFINITY, f64::INFINITY) => "finite".into(),
             Self::Closed(..) | Self::Below(..) | Self::Open(..) => format!("within {self}"),
         }
     }
@@ -69,6 +71,8 @@ impl Range {
         match (text.as_bytes().first(), text.as_bytes().last()) {
             (Some(b'['), Some(b')')) => Some(Self::Below(min, max)),
             (Some(b'('), Some(b')')) => Some(Self::Open(min, max)),
+            // Open at an infinite end only (no variant is open below a finite end).
+            (Some(b'('), Some(b']')) => (min == f64::NEG_INFINITY).then_some(Self::Closed(min, max)),
             // A text cut at its field's length has lost its closing bracket: the ends say.
             (Some(b'['), _) => Some(Self::Closed(min, max)),
             _ => None,
@@ -94,16 +98,19 @@ impl Range {
     }
 }
 
-/// The range as interval text: `(0, 1]`, `[-18, 18]`.
+/// The range as interval text: `(0, 1]`, `[-18, 18]`; an infinite end is open, as no value
+/// there is taken (`(-inf, inf)`: finite).
 impl std::fmt::Display for Range {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let below = |min: &f64| if min.is_infinite() { '(' } else { '[' };
+        let above = |max: &f64| if max.is_infinite() { ')' } else { ']' };
         match self {
             Self::Fraction => f.write_str("(0, 1]"),
             Self::FractionOrZero => f.write_str("[0, 1]"),
             Self::Positive => f.write_str("(0, inf)"),
             Self::NonNegative => f.write_str("[0, inf)"),
-            Self::Closed(min, max) => write!(f, "[{min}, {max}]"),
-            Self::Below(min, max) => write!(f, "[{min}, {max})"),
+            Self::Closed(min, max) => write!(f, "{}{min}, {max}{}", below(min), above(max)),
+            Self::Below(min, max) => write!(f, "{}{min}, {max})", below(min)),
             Self::Open(min, max) => write!(f, "({min}, {max})"),
         }
     }
@@ -308,6 +315,21 @@ mod tests {
         assert_eq!(Range::Below(0.001, 5000.0).check(5000.0), Err("must be within [0.001, 5000)".into()));
         assert_eq!(Range::Below(0.001, 5000.0).check(4999.0), Ok(4999.0));
         assert_eq!(Range::Open(-2.1, 2.1).check(-2.1), Err("must be within (-2.1, 2.1)".into()));
+        // An infinite end is open in the text, and the range it reads back takes the same values.
+        let finite = Range::Closed(f64::NEG_INFINITY, f64::INFINITY);
+        assert_eq!(
+            (finite.to_string(), finite.check(f64::INFINITY)),
+            ("(-inf, inf)".into(), Err("must be finite".into()))
+        );
+        for r in [finite, Range::Closed(f64::NEG_INFINITY, 18.0), Range::Closed(0.0, f64::INFINITY)] {
+            let (min, max) = r.bounds();
+            let back = Range::of_reply(&r.to_string(), min, max).unwrap();
+            for v in [f64::NEG_INFINITY, -1e300, 0.0, 18.0, 18.5, f64::INFINITY, f64::NAN] {
+                assert_eq!(back.check(v).is_ok(), r.check(v).is_ok(), "{r} read back as {back}, at {v}");
+            }
+        }
+        assert_eq!(Range::of_reply("(0, 1]", 0.0, 1.0), Some(Range::Fraction));
+        assert_eq!(Range::of_reply("(0.5, 1]", 0.5, 1.0), None);
         // Cut at the field's end: the ends still say.
         assert_eq!(Range::of_reply("[0.00123456, 1.2", 0.00123456, 1.23456), Some(Range::Closed(0.00123456, 1.23456)));
     }

@@ -105,8 +105,11 @@ class Parameter:
         return v < self.high if self.below else v <= self.high
 
     def range_text(self):
-        """The range as the replies carry it: ``[0, 1]``, ``[0.001, 500)``."""
-        return f"[{_number(self.low)}, {_number(self.high)}{')' if self.below else ']'}"
+        """The range as the replies carry it: ``[0, 1]``, ``[0.001, 500)``; an infinite end is
+        open, as the Rust ranges print it (``(-inf, inf)``: any finite number)."""
+        low = "(" if math.isinf(self.low) else "["
+        high = ")" if self.below or math.isinf(self.high) else "]"
+        return f"{low}{_number(self.low)}, {_number(self.high)}{high}"
 
     def reply(self, status=OK):
         """A reply about it, its value now."""
