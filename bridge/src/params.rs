@@ -209,9 +209,9 @@ pub struct ParamReply {
     pub unit: [u8; UNIT_LEN],
     /// Its range as text (`(0, 1]`).
     pub range: [u8; UNIT_LEN],
-    /// Its value (after a SET: the new one).
+    /// Its value (after a SET: the new one; NaN: the owner did not say).
     pub value: f64,
-    /// After a SET: the value before.
+    /// After a SET: the value before (NaN: the owner did not say).
     pub previous: f64,
     /// Its range's ends.
     pub min: f64,
@@ -254,6 +254,21 @@ impl ParamReply {
             ..Self::default()
         }
     }
+
+    /// Its value, if the owner said it (a law may leave [`ParamSpec`]s' values unsaid: NaN).
+    pub fn value_said(&self) -> Option<f64> {
+        self.value.is_finite().then_some(self.value)
+    }
+
+    /// After a SET: the value before, if the owner said it.
+    pub fn previous_said(&self) -> Option<f64> {
+        self.previous.is_finite().then_some(self.previous)
+    }
+
+    /// `(was V)` of a SET's answer, `(was not said)` where the owner did not say it.
+    pub fn was(&self) -> String {
+        self.previous_said().map_or_else(|| "(was not said)".into(), |v| format!("(was {v})"))
+    }
 }
 
 /// A change an owner applied (`parameter_changes` of its summary).
@@ -263,8 +278,8 @@ pub struct ParameterChange {
     pub name: String,
     /// Its new value.
     pub value: f64,
-    /// Its value before.
-    pub previous: f64,
+    /// Its value before (null: the owner's law did not say it).
+    pub previous: Option<f64>,
     /// The first tick (sample `seq`) the new value applied to.
     pub tick: u64,
     /// The tick the request named, if it named one.

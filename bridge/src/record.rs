@@ -202,8 +202,8 @@ pub enum EventKind {
         name: String,
         /// Its new value.
         value: f64,
-        /// Its value before.
-        previous: f64,
+        /// Its value before (null: the owner did not say it).
+        previous: Option<f64>,
     },
     /// The last tick was done.
     RunEnded,

@@ -221,7 +221,7 @@ impl Tuning {
             .map(|a| ParameterChange {
                 name: specs.get(a.index).map_or_else(String::new, |s| s.name.to_string()),
                 value: a.value,
-                previous: a.previous,
+                previous: a.previous.is_finite().then_some(a.previous),
                 tick: a.tick,
                 at_tick: a.at_tick,
             })

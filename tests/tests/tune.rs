@@ -96,7 +96,7 @@ fn a_gain_changed_during_a_run_is_answered_with_its_tick_and_listed_in_the_summa
     assert_eq!((c["parameter_requests_refused"].as_u64(), c["parameter_replies_lost"].as_u64()), (Some(0), Some(0)));
     // In order, within the run (how many ticks apart is the host's timing, not asserted).
     assert!(tick_of(&first) < tick_of(&second) && tick_of(&second) < 6000, "{first}{second}");
-    assert_eq!(recorded_changes(&rec), [(tick_of(&first), 0.3, 0.7), (tick_of(&second), 0.7, 0.3)]);
+    assert_eq!(recorded_changes(&rec), [(tick_of(&first), 0.3, Some(0.7)), (tick_of(&second), 0.7, Some(0.3))]);
     plant_followed(&run, &summary["plant"], &plant_ticks);
     assert_eq!(summary["viz"]["parameter_changes"], 4, "{}", summary["viz"]);
 }
@@ -176,7 +176,7 @@ except bench.BenchError as e:
 }
 
 /// The `parameter_changed` events of a recording: tick, value and previous value of `gain`.
-fn recorded_changes(rec: &Path) -> Vec<(u64, f64, f64)> {
+fn recorded_changes(rec: &Path) -> Vec<(u64, f64, Option<f64>)> {
     let events = hil::recording::Recording::read(rec).unwrap().events;
     events
         .into_iter()

@@ -18,8 +18,8 @@ pub struct Parameter {
     pub owner: String,
     /// Its name.
     pub name: String,
-    /// Its value.
-    pub value: f64,
+    /// Its value (null: the owner's law did not say it).
+    pub value: Option<f64>,
     /// Its unit.
     pub unit: String,
     /// Its range, as `(0, 1]`.
@@ -35,8 +35,8 @@ pub struct Change {
     pub name: String,
     /// Its new value.
     pub value: f64,
-    /// Its value before.
-    pub previous: f64,
+    /// Its value before (null: the owner did not say it).
+    pub previous: Option<f64>,
     /// The first tick it applied to.
     pub tick: u64,
 }
@@ -56,7 +56,7 @@ impl Listed {
         Parameter {
             owner: self.owner.to_string(),
             name: self.name().to_string(),
-            value: r.value,
+            value: r.value_said(),
             unit: params::text(&r.unit).unwrap_or("").to_string(),
             range: params::text(&r.range).unwrap_or("").to_string(),
         }
@@ -111,7 +111,8 @@ pub fn main(a: &TuneArgs) -> Result<()> {
                 return print_json(&got);
             }
             for p in &got {
-                println!("{} = {} {} ({})", p.name, p.value, p.unit, p.owner);
+                let value = p.value.map_or_else(|| "not said".into(), |v| v.to_string());
+                println!("{} = {value} {} ({})", p.name, p.unit, p.owner);
             }
             Ok(())
         }
@@ -123,8 +124,9 @@ pub fn main(a: &TuneArgs) -> Result<()> {
 }
 
 /// A value for the listing's column: as it is, or to 6 decimals when that is longer (`--json`
-/// has it whole).
-fn shown(v: f64) -> String {
+/// has it whole); `not said` where the owner did not say it.
+fn shown(v: Option<f64>) -> String {
+    let Some(v) = v else { return "not said".into() };
     let whole = v.to_string();
     if whole.len() <= 12 { whole } else { format!("{v:.6}") }
 }
@@ -188,10 +190,10 @@ fn set(
         match r.status {
             param_status::APPLIED => {
                 if !quiet {
-                    println!("{name} = {} (was {}) from tick {} ({})", r.value, r.previous, r.tick, p.owner);
+                    println!("{name} = {} {} from tick {} ({})", r.value, r.was(), r.tick, p.owner);
                 }
                 let (owner, name) = (p.owner.to_string(), name.to_string());
-                done.push(Change { owner, name, value: r.value, previous: r.previous, tick: r.tick });
+                done.push(Change { owner, name, value: r.value, previous: r.previous_said(), tick: r.tick });
             }
             param_status::OUT_OF_RANGE => {
                 bail!(bad_input(anyhow!("{name} = {value}: refused by the {}, out of range", p.owner)))
