@@ -284,6 +284,16 @@ fn the_plants_excitation_changed_at_a_named_tick_repeats_bit_for_bit_in_lock_ste
 }
 
 #[test]
+fn a_frequency_raised_far_during_a_run_keeps_every_period() {
+    let _turn = one_at_a_time();
+    let (dir, ns) = (scratch("tune-plant-far"), namespace("tune-pfar"));
+    // 20 Hz for 0.5 s, then 400 Hz for 1.5 s: 10 periods, then 600.
+    let p = lockstep_plant_tuned(&dir, &ns, Some("freq-hz=400"));
+    assert_eq!(p["periods_dropped"], 0, "{p}");
+    assert!(p["periods_recorded"].as_u64().unwrap() >= 600, "{p}");
+}
+
+#[test]
 fn a_scenarios_set_event_takes_the_same_service_and_says_its_tick() {
     let _turn = one_at_a_time();
     let dir = scratch("tune-scenario");

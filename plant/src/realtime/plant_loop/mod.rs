@@ -96,10 +96,11 @@ impl<'a> PlantLoop<'a> {
         let watchdog = Watchdog::spawn(cfg.namespace.clone(), period, cfg.lockstep);
         // The measures, preallocated for the whole run.
         // Bounded: a longer run's later periods are counted (`periods_dropped`), not logged.
+        // At least as many as an endless run's, so that a live rise of the frequency fits.
         let capacity = match cfg.ticks {
             Some(n) => ((n as f64 / cfg.rate_hz * excitation.max_frequency_hz() * 1.2) as usize + 16)
-                .min(super::MAX_PERIOD_LOG),
-            None => 100_000,
+                .clamp(super::ENDLESS_PERIOD_LOG, super::MAX_PERIOD_LOG),
+            None => super::ENDLESS_PERIOD_LOG,
         };
         let recorder = ForceRecorder::new(cfg.settle_s, excitation.frequency_hz(0.0), capacity);
         let tick_log = TickLog::new(cfg.ticks.filter(|_| cfg.tick_log));
