@@ -114,8 +114,8 @@ typedef struct resonant_eha_param_reply {
     char name[32];     /* ASCII, NUL-padded */
     char unit[16];
     char range[16];    /* as text: "(0, 1]" */
-    double value;      /* after a set: the new one */
-    double previous;   /* after a set: the value before */
+    double value;      /* after a set: the new one (NaN: not said) */
+    double previous;   /* after a set: the value before (NaN: not said) */
     double min;        /* the range's ends */
     double max;
     uint64_t tick;     /* after a set: the first tick the new value applies to */
