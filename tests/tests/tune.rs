@@ -246,6 +246,9 @@ fn lockstep_plant_tuned(dir: &Path, ns: &str, set: Option<&str>) -> serde_json::
         format!("run --namespace {ns} --lockstep --duration-s 2 --rate-hz 1000 --summary {}", plant_json.display());
     let mut plant = spawn("plant", &args.split_whitespace().collect::<Vec<_>>(), &dir.join("p.log"));
     wait_for_text(&dir.join("p.log"), "waiting for a controller", 0, Duration::from_secs(20));
+    // The waiting plant answers at once: its parameters are listed before its first tick.
+    let (code, list) = tune(ns, &["list"]);
+    assert!(code == 0 && list.contains("plant       freq-hz"), "{list}");
     let tuner = set.map(|s| {
         let args = ["tune", "--namespace", ns, "--timeout-s", "30", "set", s, "--at-tick", "500"];
         spawn("hil", &args, &dir.join("tune.log"))

@@ -7,8 +7,9 @@ use bridge::{BridgeError, PlantEnd};
 
 use super::{RunConfig, RunError};
 
-/// Sends handshake samples until a controller answers one: `false` if a signal came first.
-pub(super) fn wait_for_controller(end: &PlantEnd, cfg: &RunConfig) -> Result<bool, RunError> {
+/// Sends handshake samples until a controller answers one, calling `look` (the parameter
+/// service's) between them: `false` if a signal came first.
+pub(super) fn wait_for_controller(end: &PlantEnd, cfg: &RunConfig, look: &mut dyn FnMut()) -> Result<bool, RunError> {
     let waiting_since = clock::now_ns();
     let mut told = false;
     let hello = SensorSample { flags: sensor_flags::HANDSHAKE, ..SensorSample::default() };
@@ -25,6 +26,7 @@ pub(super) fn wait_for_controller(end: &PlantEnd, cfg: &RunConfig) -> Result<boo
             println!("plant: waiting for a controller in namespace {}", cfg.namespace);
             told = true;
         }
+        look();
         end.publish(&SensorSample { send_time_ns: clock::now_ns(), ..hello })?;
         if handshake_answered(end)? {
             println!("plant: a controller answered in namespace {}: running", cfg.namespace);

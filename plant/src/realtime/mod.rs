@@ -61,8 +61,8 @@ pub use tick_log::{MAX_TICK_LOG, ROUND_TRIP_HLOG, TICK_LOG, TICK_MISS, TICK_NONE
 /// rest (`periods_dropped`) instead of logging them.
 pub const MAX_PERIOD_LOG: usize = 1 << 20;
 
-/// The periods the period log holds at least: a run's whole at its starting frequencies, or
-/// this many (an endless run's, and room for a frequency raised live).
+/// The periods an endless run's period log holds, and the most a run's holds beyond its own
+/// at its starting frequencies (room for a frequency raised live).
 pub const ENDLESS_PERIOD_LOG: usize = 100_000;
 
 /// The torque the plant holds while the controller is absent or silent.

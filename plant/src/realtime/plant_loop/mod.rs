@@ -84,25 +84,24 @@ impl<'a> PlantLoop<'a> {
         mut excitation: Excitation,
         cfg: &'a RunConfig,
     ) -> Result<Option<Self>, RunError> {
-        // Served before the wait, so that a change asked for a tick of the run is taken at once.
-        let tuning = Tuning::new(end.serve_parameters(&cfg.namespace)?);
-        if !wait_for_controller(end, cfg)? {
-            return Ok(None);
-        }
         let transport = bridge::service::loop_transport(&cfg.namespace);
         let period = (1e9 / cfg.rate_hz).round() as u64;
         let dt = period as f64 * 1e-9;
-        let knobs = Knobs::new(cfg.parameters.clone(), &mut excitation, dt);
-        let watchdog = Watchdog::spawn(cfg.namespace.clone(), period, cfg.lockstep);
-        // The measures, preallocated for the whole run.
-        // Bounded: a longer run's later periods are counted (`periods_dropped`), not logged.
-        // At least as many as an endless run's, so that a live rise of the frequency fits.
-        let capacity = match cfg.ticks {
-            Some(n) => ((n as f64 / cfg.rate_hz * excitation.max_frequency_hz() * 1.2) as usize + 16)
-                .clamp(super::ENDLESS_PERIOD_LOG, super::MAX_PERIOD_LOG),
-            None => super::ENDLESS_PERIOD_LOG,
+        let (recorder, changes) = (measures(cfg, &excitation), ChangeLog::new(&excitation));
+        let mut knobs = Knobs::new(cfg.parameters.clone(), &mut excitation, dt);
+        let (mut plant, mut hold) =
+            (Plant::new(params, excitation), DriveHold::new(dt, cfg.safe_torque, cfg.safe_after_misses));
+        // Served and looked at while the plant waits, so that a change asked for a tick of the
+        // run is taken before it starts.
+        let mut tuning = Tuning::new(end.serve_parameters(&cfg.namespace)?);
+        let mut look = || {
+            let knobs = PlantParams { knobs: &mut knobs, plant: &mut plant, hold: &mut hold };
+            tuning.look(&knobs, 0);
         };
-        let recorder = ForceRecorder::new(cfg.settle_s, excitation.frequency_hz(0.0), capacity);
+        if !wait_for_controller(end, cfg, &mut look)? {
+            return Ok(None);
+        }
+        let watchdog = Watchdog::spawn(cfg.namespace.clone(), period, cfg.lockstep);
         let tick_log = TickLog::new(cfg.ticks.filter(|_| cfg.tick_log));
         let (tap, recording) = match &cfg.record {
             Some(r) => {
@@ -116,8 +115,8 @@ impl<'a> PlantLoop<'a> {
             cfg,
             params,
             recorder,
-            changes: ChangeLog::new(&excitation),
-            plant: Plant::new(params, excitation),
+            changes,
+            plant,
             intake: CommandIntake {
                 end,
                 pacer: Pacer { mode: cfg.wait, margin_ns: cfg.spin_margin_ns },
@@ -132,7 +131,7 @@ impl<'a> PlantLoop<'a> {
             },
             tick_log,
             digest: ChannelDigest::default(),
-            hold: DriveHold::new(dt, cfg.safe_torque, cfg.safe_after_misses),
+            hold,
             outage_start: None,
             watchdog,
             faults: cfg.faults.clone(),
@@ -399,4 +398,20 @@ impl<'a> PlantLoop<'a> {
         self.watchdog.flags.tick.store(self.k, Ordering::Relaxed);
         Ok(())
     }
+}
+
+/// The period log, preallocated for the whole run. Bounded: a longer run's later periods are
+/// counted (`periods_dropped`), not logged. Sized for the run at its highest frequency, and at
+/// least for an endless run's count or every period the run's ticks can hold (a period is more
+/// than two ticks), whichever is fewer: room for a frequency raised live.
+fn measures(cfg: &RunConfig, excitation: &Excitation) -> ForceRecorder {
+    let capacity = match cfg.ticks {
+        Some(n) => {
+            let at_highest = (n as f64 / cfg.rate_hz * excitation.max_frequency_hz() * 1.2) as usize + 16;
+            let room = usize::try_from(n / 2 + 16).unwrap_or(usize::MAX).min(super::ENDLESS_PERIOD_LOG);
+            at_highest.max(room).min(super::MAX_PERIOD_LOG)
+        }
+        None => super::ENDLESS_PERIOD_LOG,
+    };
+    ForceRecorder::new(cfg.settle_s, excitation.frequency_hz(0.0), capacity)
 }
