@@ -36,7 +36,13 @@ pub enum Range {
 impl Range {
     /// `v`, or what it must be.
     pub fn check(self, v: f64) -> Result<f64, String> {
-        let ok = match self {
+        if self.contains(v) { Ok(v) } else { Err(format!("must be {}", self.said())) }
+    }
+
+    /// Whether `v` is within it (no allocation: the loops ask it of a peer's request).
+    #[inline]
+    pub fn contains(self, v: f64) -> bool {
+        match self {
             Self::Fraction => v > 0.0 && v <= 1.0,
             Self::FractionOrZero => (0.0..=1.0).contains(&v),
             Self::Positive => v.is_finite() && v > 0.0,
@@ -44,8 +50,7 @@ impl Range {
             Self::Closed(min, max) => v.is_finite() && (min..=max).contains(&v),
             Self::Below(min, max) => v.is_finite() && v >= min && v < max,
             Self::Open(min, max) => v.is_finite() && v > min && v < max,
-        };
-        if ok { Ok(v) } else { Err(format!("must be {}", self.said())) }
+        }
     }
 
     /// What a value must be, in words.

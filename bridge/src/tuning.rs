@@ -143,7 +143,7 @@ impl Tuning {
         if r.op == param_ops::GET {
             return self.send(&call, now);
         }
-        if spec.range.check(r.value).is_err() {
+        if !spec.range.contains(r.value) {
             return self.refuse(&call, now, param_status::OUT_OF_RANGE);
         }
         let at_tick = (r.at_tick != NEXT_TICK).then_some(r.at_tick);

@@ -90,3 +90,47 @@ fn the_exchange_allocates_nothing_but_iceoryx2s_one_loan_per_publish() {
     assert_eq!(allocations, 2 * 10_000, "{allocations} allocations in 10 000 round trips");
     assert_eq!(histogram.count(), 10_100);
 }
+
+/// A law with one parameter, in (0, 1].
+struct OneGain(f64);
+
+const GAIN: [bridge::params::ParamSpec; 1] =
+    [bridge::params::ParamSpec { name: "gain", unit: "1", range: bridge::params::Range::Fraction }];
+
+impl bridge::tuning::Tunable for OneGain {
+    fn parameters(&self) -> &[bridge::params::ParamSpec] {
+        &GAIN
+    }
+
+    fn parameter(&self, _name: &str) -> Option<f64> {
+        Some(self.0)
+    }
+
+    fn set_parameter(&mut self, _name: &str, value: f64, _tick: u64) -> bool {
+        self.0 = value;
+        true
+    }
+}
+
+#[test]
+fn refusing_a_peers_value_out_of_range_allocates_no_more_than_a_read() {
+    use bridge::params::ParamRequest;
+    bridge::service::init_logging();
+    let ns = Namespace::new(&format!("noalloc-tune-{}", std::process::id())).unwrap();
+    let end = ControllerEnd::open(&ns, WaitMode::Spin).unwrap();
+    let mut tuning = bridge::tuning::Tuning::new(end.serve_parameters(&ns).unwrap());
+    let client = bridge::service::ParamClient::open(&ns).unwrap();
+    let law = OneGain(0.5);
+    let mut looked = |request: ParamRequest| {
+        let pending = client.send(request).unwrap();
+        let ((), n) = allocations_in(|| tuning.look(&law, 1));
+        let replies = bridge::service::collect_replies(pending, std::time::Duration::from_secs(5)).unwrap();
+        (replies[0].1[0].status, n)
+    };
+    // The first look connects to the client (iceoryx2 allocates then, once).
+    looked(ParamRequest::get("gain"));
+    let (read, read_allocations) = looked(ParamRequest::get("gain"));
+    let (refused, refused_allocations) = looked(ParamRequest::set("gain", 7.0, None));
+    assert_eq!((read, refused), (bridge::params::param_status::OK, bridge::params::param_status::OUT_OF_RANGE));
+    assert_eq!(refused_allocations, read_allocations, "the refusal allocates beyond the reply");
+}
