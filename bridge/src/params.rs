@@ -78,8 +78,10 @@ impl Range {
             (Some(b'('), Some(b')')) => Some(Self::Open(min, max)),
             // Open at an infinite end only (no variant is open below a finite end).
             (Some(b'('), Some(b']')) => (min == f64::NEG_INFINITY).then_some(Self::Closed(min, max)),
-            // A text cut at its field's length has lost its closing bracket: the ends say.
+            // A text cut at its field's length has lost its closing bracket: the ends say, and
+            // an upper end of unknown kind is taken as the text's lower one (`(`: open).
             (Some(b'['), _) => Some(Self::Closed(min, max)),
+            (Some(b'('), _) => Some(Self::Open(min, max)),
             _ => None,
         }
     }
@@ -352,5 +354,8 @@ mod tests {
         assert_eq!(Range::of_reply("(0.5, 1]", 0.5, 1.0), None);
         // Cut at the field's end: the ends still say.
         assert_eq!(Range::of_reply("[0.00123456, 1.2", 0.00123456, 1.23456), Some(Range::Closed(0.00123456, 1.23456)));
+        let preload = Range::Open(-1.0625, 1.0625);
+        let cut = params_text(&preload.field::<UNIT_LEN>()).to_string();
+        assert_eq!((cut.as_str(), Range::of_reply(&cut, -1.0625, 1.0625)), ("(-1.0625, 1.0625", Some(preload)));
     }
 }

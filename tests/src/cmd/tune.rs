@@ -58,15 +58,24 @@ impl Listed {
             name: self.name().to_string(),
             value: r.value_said(),
             unit: params::text(&r.unit).unwrap_or("").to_string(),
-            range: params::text(&r.range).unwrap_or("").to_string(),
+            range: self.range_text(),
         }
+    }
+
+    /// The listed range, read from its text and ends.
+    fn range(&self) -> Option<Range> {
+        let r = &self.reply;
+        params::text(&r.range).and_then(|t| Range::of_reply(t, r.min, r.max))
+    }
+
+    /// The listed range's text, whole where the reply's field cut it.
+    fn range_text(&self) -> String {
+        self.range().map_or_else(|| params::text(&self.reply.range).unwrap_or("?").to_string(), |r| r.to_string())
     }
 
     /// Whether `v` is within the listed range (checked as the owner will, by its [`Range`]).
     fn admits(&self, v: f64) -> bool {
-        let (text, r) = (params::text(&self.reply.range), &self.reply);
-        let range = text.and_then(|t| Range::of_reply(t, r.min, r.max));
-        range.is_some_and(|r| r.check(v).is_ok())
+        self.range().is_some_and(|r| r.contains(v))
     }
 }
 
@@ -178,7 +187,7 @@ fn set(
     for (name, value) in changes {
         let p = find(listed, name)?;
         if !p.admits(*value) {
-            let range = params::text(&p.reply.range).unwrap_or("?");
+            let range = p.range_text();
             bail!(bad_input(anyhow!("{name} = {value}: must be within {range}; nothing changed")));
         }
         checked.push((p, *value));
