@@ -148,9 +148,9 @@ impl ControlLaw for crate::Controller {
     fn parameter(&self, name: &str) -> Option<f64> {
         match self.mode() {
             crate::Mode::Passive { torque_nm } => (name == PASSIVE[0].name).then_some(*torque_nm),
-            crate::Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg } => {
+            crate::Mode::Sine { mean_nm, amplitude_nm, phase_deg, .. } => {
                 let i = SINE.iter().position(|p| p.name == name)?;
-                Some([*mean_nm, *amplitude_nm, *phase_deg, *freq_hz][i])
+                Some([*mean_nm, *amplitude_nm, *phase_deg, self.sine_freq_hz()?][i])
             }
             _ => self.adaptive().and_then(|a| a.parameter(name)),
         }
@@ -240,12 +240,14 @@ mod tests {
         law.set_parameter("mean-torque-nm", 0.5);
         // At t = 0.1 s, 2 whole periods of 20 Hz: sin(90°) = 1.
         assert!((ControlLaw::step(&mut law, &at(0.1)).torque_nm - 2.5).abs() < 1e-12);
-        // 25 Hz from the last sample (t = 0.1 s) on: 1 ms later the phase has grown by 25 Hz's
-        // 1 ms (9°) from 90°, not jumped to 25 Hz's phase at 0.101 s (909° + 90°).
+        // 25 Hz from the next sample (t = 0.101 s) on: there the phase is 20 Hz's (7.2° + 90°),
+        // not 25 Hz's (909° + 90°), and 1 ms later it has grown by 25 Hz's 1 ms (9°).
         law.set_parameter("torque-freq-hz", 25.0);
         assert_eq!(law.parameter("torque-freq-hz"), Some(25.0));
-        let expected = 0.5 + 2.0 * 99f64.to_radians().sin();
-        assert!((ControlLaw::step(&mut law, &at(0.101)).torque_nm - expected).abs() < 1e-9);
+        for (t, deg) in [(0.101, 97.2), (0.102, 106.2)] {
+            let expected = 0.5 + 2.0 * f64::to_radians(deg).sin();
+            assert!((ControlLaw::step(&mut law, &at(t)).torque_nm - expected).abs() < 1e-9, "at {t} s");
+        }
         law.set_parameter("unknown", 3.0);
         assert_eq!((law.parameter("unknown"), law.parameter("mean-torque-nm")), (None, Some(0.5)));
     }

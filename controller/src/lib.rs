@@ -105,8 +105,8 @@ pub struct Controller {
     adaptive: Option<Adaptive>,
     last_torque_nm: f64,
     inputs_rejected: u64,
-    /// The last finite sample's simulated time, s.
-    last_time_s: f64,
+    /// A live change of sine's frequency, Hz, taken at the next sample's time.
+    sine_retune_hz: Option<f64>,
     /// What sine's phase has gained by live changes of its frequency, rad (kept continuous).
     sine_offset_rad: f64,
 }
@@ -123,7 +123,7 @@ impl Controller {
             Mode::Adaptive(cfg) => Some(Adaptive::new(cfg.clone())),
             _ => None,
         };
-        Self { mode, adaptive, last_torque_nm: 0.0, inputs_rejected: 0, last_time_s: 0.0, sine_offset_rad: 0.0 }
+        Self { mode, adaptive, last_torque_nm: 0.0, inputs_rejected: 0, sine_retune_hz: None, sine_offset_rad: 0.0 }
     }
 
     /// The adaptive controller's state, in adaptive mode.
@@ -150,20 +150,33 @@ impl Controller {
     }
 
     /// Sets the sine law's `i`th number (nothing in another mode): mean, amplitude, phase or
-    /// frequency, in [`law::SINE`]'s order. A new frequency takes effect after the last sample
-    /// answered, its phase continuous there.
+    /// frequency, in [`law::SINE`]'s order. A new frequency takes effect at the next sample,
+    /// its phase continuous at that sample's time (the tick the plant's own changes take).
     pub(crate) fn set_sine(&mut self, i: usize, value: f64) {
-        if let Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg } = &mut self.mode {
+        if let Mode::Sine { mean_nm, amplitude_nm, phase_deg, .. } = &mut self.mode {
             match i {
                 0 => *mean_nm = value,
                 1 => *amplitude_nm = value,
                 2 => *phase_deg = value,
-                _ => {
-                    let gained = TAU * (*freq_hz - value) * self.last_time_s;
-                    self.sine_offset_rad = (self.sine_offset_rad + gained).rem_euclid(TAU);
-                    *freq_hz = value;
-                }
+                _ => self.sine_retune_hz = Some(value),
             }
+        }
+    }
+
+    /// The sine law's frequency, Hz, a live change included (None in another mode).
+    pub(crate) fn sine_freq_hz(&self) -> Option<f64> {
+        match self.mode {
+            Mode::Sine { freq_hz, .. } => Some(self.sine_retune_hz.unwrap_or(freq_hz)),
+            _ => None,
+        }
+    }
+
+    /// Takes a live change of sine's frequency at `t`, s: the phase there is kept.
+    fn retune_sine(&mut self, t: f64) {
+        if let (Mode::Sine { freq_hz, .. }, Some(new_hz)) = (&mut self.mode, self.sine_retune_hz.take()) {
+            let gained = TAU * (*freq_hz - new_hz) * t;
+            self.sine_offset_rad = (self.sine_offset_rad + gained).rem_euclid(TAU);
+            *freq_hz = new_hz;
         }
     }
 
@@ -182,7 +195,7 @@ impl Controller {
         let mut flags = 0;
         let torque = if sample_is_finite(sample) {
             let t = sample.sim_time_s;
-            self.last_time_s = t;
+            self.retune_sine(t);
             let demand = match (&self.mode, &mut self.adaptive) {
                 (Mode::Passive { torque_nm }, _) => *torque_nm,
                 (Mode::Sine { mean_nm, amplitude_nm, freq_hz, phase_deg }, _) => {
