@@ -208,7 +208,8 @@ pub struct ParamReply {
     pub index: u32,
     /// How many replies the request gets.
     pub count: u32,
-    /// Explicit padding, always zero.
+    /// Zero in a reply. In an announcement on `<ns>/parameter_changes`: its owner, 1 + its
+    /// place in [`crate::service::PARAM_OWNERS`] (1 the controller, 2 the plant).
     pub reserved: u32,
     /// The parameter, ASCII, NUL-padded.
     pub name: [u8; NAME_LEN],
@@ -270,6 +271,12 @@ impl ParamReply {
     /// After a SET: the value before, if the owner said it.
     pub fn previous_said(&self) -> Option<f64> {
         self.previous.is_finite().then_some(self.previous)
+    }
+
+    /// An announcement's owner (`controller`, `plant`), if it names one.
+    pub fn owner(&self) -> Option<&'static str> {
+        let place = usize::try_from(self.reserved).ok()?.checked_sub(1)?;
+        crate::service::PARAM_OWNERS.get(place).copied()
     }
 
     /// `(was V)` of a SET's answer, `(was not said)` where the owner did not say it.

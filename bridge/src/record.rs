@@ -204,6 +204,9 @@ pub enum EventKind {
         value: f64,
         /// Its value before (null: the owner did not say it).
         previous: Option<f64>,
+        /// Whose: `controller` or `plant` (absent: the announcement did not say).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        owner: Option<String>,
     },
     /// The last tick was done.
     RunEnded,

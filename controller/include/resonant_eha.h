@@ -110,7 +110,7 @@ typedef struct resonant_eha_param_reply {
     uint32_t status;   /* 0 ok, 1 applied, 2 unknown, 3 out of range, 4 refused */
     uint32_t index;    /* its place among the request's replies */
     uint32_t count;    /* how many replies the request gets */
-    uint32_t reserved; /* 0 */
+    uint32_t reserved; /* 0; announced on <ns>/parameter_changes: 1 controller, 2 plant */
     char name[32];     /* ASCII, NUL-padded */
     char unit[16];
     char range[16];    /* as text: "(0, 1]" */

@@ -96,7 +96,10 @@ fn a_gain_changed_during_a_run_is_answered_with_its_tick_and_listed_in_the_summa
     assert_eq!((c["parameter_requests_refused"].as_u64(), c["parameter_replies_lost"].as_u64()), (Some(0), Some(0)));
     // In order, within the run (how many ticks apart is the host's timing, not asserted).
     assert!(tick_of(&first) < tick_of(&second) && tick_of(&second) < 6000, "{first}{second}");
-    assert_eq!(recorded_changes(&rec), [(tick_of(&first), 0.3, Some(0.7)), (tick_of(&second), 0.7, Some(0.3))]);
+    let (gains, others) = recorded_changes(&rec);
+    assert_eq!(gains, [(tick_of(&first), 0.3, Some(0.7)), (tick_of(&second), 0.7, Some(0.3))]);
+    let plant = |name: &str| (name.to_string(), Some("plant".to_string()));
+    assert_eq!(others, [plant("freq-hz"), plant("safe-torque-nm")]);
     plant_followed(&run, &summary["plant"], &plant_ticks);
     assert_eq!(summary["viz"]["parameter_changes"], 4, "{}", summary["viz"]);
 }
@@ -175,18 +178,26 @@ except bench.BenchError as e:
     assert_eq!(lines.next(), Some("2 hil: error: gain = 2: must be within (0, 1]; nothing changed"), "{said}");
 }
 
-/// The `parameter_changed` events of a recording: tick, value and previous value of `gain`.
-fn recorded_changes(rec: &Path) -> Vec<(u64, f64, Option<f64>)> {
-    let events = hil::recording::Recording::read(rec).unwrap().events;
-    events
-        .into_iter()
-        .filter_map(|e| match e.kind {
-            bridge::record::EventKind::ParameterChanged { name, value, previous } if name == "gain" => {
-                Some((e.tick, value, previous))
+/// A change of the gain: tick, value and previous value.
+type Gain = (u64, f64, Option<f64>);
+/// A parameter's name and the owner its change was announced by.
+type Owned = (String, Option<String>);
+
+/// The `parameter_changed` events of a recording: tick, value and previous value of `gain`
+/// (each announced by the controller); and the owners of the other changes.
+fn recorded_changes(rec: &Path) -> (Vec<Gain>, Vec<Owned>) {
+    let (mut gains, mut others) = (Vec::new(), Vec::new());
+    for e in hil::recording::Recording::read(rec).unwrap().events {
+        if let bridge::record::EventKind::ParameterChanged { name, value, previous, owner } = e.kind {
+            if name == "gain" {
+                assert_eq!(owner.as_deref(), Some("controller"));
+                gains.push((e.tick, value, previous));
+            } else {
+                others.push((name, owner));
             }
-            _ => None,
-        })
-        .collect()
+        }
+    }
+    (gains, others)
 }
 
 /// A lock-step run of 4 s at 1 kHz whose controller, started first, takes `set` (if any) before
@@ -370,7 +381,9 @@ fn a_python_controllers_parameters_change_through_the_same_service() {
     let cmd = format!("{} {} --record {}", python().display(), example.display(), record.display());
     let run = dir.join("run");
     let args = ["run", "--rate-hz", "1000", "--duration-s", "4", "--wait", "block", "--viz", "none"];
-    let all = [&args[..], &["--controller-cmd", &cmd, "--namespace", &ns, "--out", run.to_str().unwrap()]].concat();
+    let mcap = dir.join("run.mcap");
+    let out = ["--namespace", &ns, "--out", run.to_str().unwrap(), "--record", mcap.to_str().unwrap()];
+    let all = [&args[..], &["--controller-cmd", &cmd], &out[..]].concat();
     let mut hil_run = spawn("hil", &all, &dir.join("hil.log"));
     wait_for_text(&run.join("plant.log"), ": running", 0, Duration::from_secs(30));
     let (code, list) = tune(&ns, &["list"]);
@@ -390,6 +403,9 @@ fn a_python_controllers_parameters_change_through_the_same_service() {
     let c = json(&run.join("summary.json"))["controller"].clone();
     let change = serde_json::json!([{"name": "torque-amplitude-nm", "value": 0.2, "previous": 0.5, "tick": tick, "at_tick": null}]);
     assert_eq!((&c["parameter_changes"], &c["parameter_requests_refused"]), (&change, &0.into()), "{c}");
+    // Recorded as the Python runner announced it: the controller's.
+    let owned = ("torque-amplitude-nm".to_string(), Some("controller".to_string()));
+    assert_eq!(recorded_changes(&mcap).1, [owned]);
     // Each command from the change's sample on has the new amplitude around T0 = 1 N*m.
     let commands = python_commands(&record);
     let swing = |from: u64, to: u64| {

@@ -88,6 +88,8 @@ pub struct ParamServer {
     server: Server<ipc::Service, ParamRequest, (), ParamReply, ()>,
     _changes_service: ChangesService,
     changes: Publisher<ipc::Service, ParamReply, ()>,
+    /// The owner, as its announcements name it ([`ParamReply::owner`]).
+    owner_code: u32,
 }
 
 impl ParamServer {
@@ -102,13 +104,16 @@ impl ParamServer {
         let changes_service = changes_service(node, ns)?;
         let changes =
             changes_service.publisher_builder().create().map_err(transport("announcing parameter changes"))?;
-        Ok(Self { _service: service, server, _changes_service: changes_service, changes })
+        let owner_code = PARAM_OWNERS.iter().position(|o| *o == owner).map_or(0, |i| i as u32 + 1);
+        Ok(Self { _service: service, server, _changes_service: changes_service, changes, owner_code })
     }
 
-    /// Announces a change applied (its APPLIED reply) to the recorders and viewers.
+    /// Announces a change applied (its APPLIED reply) to the recorders and viewers, naming its
+    /// owner.
     #[inline]
     pub fn announce(&self, r: &ParamReply) -> Result<(), BridgeError> {
-        self.changes.send_copy(*r).map(|_| ()).map_err(transport("announcing a parameter change"))
+        let announced = ParamReply { reserved: self.owner_code, ..*r };
+        self.changes.send_copy(announced).map(|_| ()).map_err(transport("announcing a parameter change"))
     }
 
     /// The next request waiting, if any (shared memory only: no system call, no allocation).

@@ -236,7 +236,10 @@ class Tuning:
         for active, _, _, _, reply in done:
             self._send(active, reply)
             try:
-                self.announcer.send_copy(reply)
+                # An announcement names its owner: 1, the controller.
+                announced = ParamReply.from_buffer_copy(reply)
+                announced.reserved = 1
+                self.announcer.send_copy(announced)
             except Exception:
                 self.replies_lost += 1
 

@@ -319,7 +319,8 @@ fn changed(
 ) -> mcap::McapResult<()> {
     s.events += 1;
     let name = bridge::params::text(&r.name).unwrap_or("?").to_string();
-    let kind = EventKind::ParameterChanged { name, value: r.value, previous: r.previous_said() };
+    let (value, previous, owner) = (r.value, r.previous_said(), r.owner().map(str::to_string));
+    let kind = EventKind::ParameterChanged { name, value, previous, owner };
     let event = LoopEvent { tick: r.tick, sim_time_s: r.tick as f64 * dt, kind };
     put(f, 2, bridge::clock::now_ns(), &serde_json::to_vec(&event).unwrap_or_default(), sequence)
 }

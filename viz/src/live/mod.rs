@@ -229,7 +229,8 @@ impl<'a> LiveView<'a> {
             let name = bridge::params::text(&r.name).unwrap_or("?");
             self.rec.set_time_sequence("tick", r.tick as i64);
             self.rec.set_duration_secs("sim_time", (r.tick + 1) as f64 * self.tick_s);
-            let text = format!("{name} = {} {} from tick {}", r.value, r.was(), r.tick);
+            let owner = r.owner().map_or_else(String::new, |o| format!(" ({o})"));
+            let text = format!("{name} = {} {} from tick {}{owner}", r.value, r.was(), r.tick);
             self.rec.log(entity::EVENTS, &rerun::TextLog::new(text).with_level("INFO"))?;
         }
         Ok(())
