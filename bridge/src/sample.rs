@@ -135,9 +135,14 @@ pub mod sensor_flags {
     /// than a few periods): the skipped ticks were not replayed; the schedule resumed at the
     /// current time and the model at the state it had (the simulated world held still with it).
     pub const STALLED: u32 = 1 << 11;
+    /// Set by a replay (`hil replay`), never by a plant: the controller met this sample behind a
+    /// newer one in the recorded run (a backlog) and skipped it; the newer one follows at once.
+    /// A runner that answers the newest sample holds this one until the next comes, and never
+    /// answers it.
+    pub const BACKLOG: u32 = 1 << 12;
     /// Every bit above; a sample with another one is from a plant this build does not know,
     /// and is refused.
-    pub const KNOWN: u32 = (1 << 12) - 1;
+    pub const KNOWN: u32 = (1 << 13) - 1;
 }
 
 /// Status flags carried by [`Command::flags`].

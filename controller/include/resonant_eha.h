@@ -52,7 +52,8 @@ extern "C" {
 #define RESONANT_EHA_SENSOR_HANDSHAKE (1u << 9)        /* answer with a HANDSHAKE command */
 #define RESONANT_EHA_SENSOR_OUT_OF_ENVELOPE (1u << 10) /* the model left its envelope (e.g. > 200 bar) */
 #define RESONANT_EHA_SENSOR_STALLED (1u << 11)         /* the plant stalled before this tick and moved on */
-#define RESONANT_EHA_SENSOR_KNOWN ((1u << 12) - 1u)    /* every bit above: refuse a sample with another */
+#define RESONANT_EHA_SENSOR_BACKLOG (1u << 12)         /* a replay's backlog: skipped in the run; the next follows */
+#define RESONANT_EHA_SENSOR_KNOWN ((1u << 13) - 1u)    /* every bit above: refuse a sample with another */
 
 /* Command.flags */
 #define RESONANT_EHA_COMMAND_INPUT_REJECTED (1u << 0) /* the controller refused the sample */

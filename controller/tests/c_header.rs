@@ -78,6 +78,7 @@ int main(void) {
     printf("SensorFlags.HANDSHAKE %u\n", RESONANT_EHA_SENSOR_HANDSHAKE);
     printf("SensorFlags.OUT_OF_ENVELOPE %u\n", RESONANT_EHA_SENSOR_OUT_OF_ENVELOPE);
     printf("SensorFlags.STALLED %u\n", RESONANT_EHA_SENSOR_STALLED);
+    printf("SensorFlags.BACKLOG %u\n", RESONANT_EHA_SENSOR_BACKLOG);
     printf("SensorFlags.KNOWN %u\n", RESONANT_EHA_SENSOR_KNOWN);
     printf("CommandFlags.INPUT_REJECTED %u\n", RESONANT_EHA_COMMAND_INPUT_REJECTED);
     printf("CommandFlags.OUTPUT_LIMITED %u\n", RESONANT_EHA_COMMAND_OUTPUT_LIMITED);

@@ -25,7 +25,8 @@ class SensorFlags:
     HANDSHAKE = 1 << 9  #: the plant waits for a controller: answer with a HANDSHAKE command
     OUT_OF_ENVELOPE = 1 << 10  #: the model left its envelope (a pressure beyond the 200 bar sensors)
     STALLED = 1 << 11  #: the plant stalled before this tick: the skipped ticks were not replayed
-    KNOWN = (1 << 12) - 1  #: every bit above: a sample with another one is refused
+    BACKLOG = 1 << 12  #: a replay's backlog: skipped in the recorded run; the next one follows at once
+    KNOWN = (1 << 13) - 1  #: every bit above: a sample with another one is refused
 
 
 class CommandFlags:

@@ -39,6 +39,7 @@ _NOW = time.clock_gettime_ns
 _MONOTONIC = time.CLOCK_MONOTONIC
 _END_OF_RUN = SensorFlags.END_OF_RUN
 _HANDSHAKE = SensorFlags.HANDSHAKE
+_BACKLOG = SensorFlags.BACKLOG
 
 
 def _check_namespace(ns):
@@ -343,6 +344,7 @@ def _run(step, t, a, compute, sensor_leg, stop, exit_at_end):
     last_torque = 0.0
     last_arrival = looked = _NOW(_MONOTONIC)
     tuning = t.tuning
+    held = None  # a replay's backlog sample that ended a drain: it waits for the next one
     while not stop.requested:
         raw = receive()
         if raw is None:
@@ -359,10 +361,11 @@ def _run(step, t, a, compute, sensor_leg, stop, exit_at_end):
                     )
                     a.plant_losses += 1
                     a.last = None
+                    held = None
                     if exit_at_end:
                         return
             continue
-        newest = None  # (sample, receive time)
+        newest, held = held, None  # (sample, receive time)
         while raw is not None:
             rx = _NOW(_MONOTONIC)
             s = SensorSample()
@@ -389,6 +392,9 @@ def _run(step, t, a, compute, sensor_leg, stop, exit_at_end):
                 newest = (s, rx)
             raw = receive()
         if newest is None:
+            continue
+        if newest[0].flags & _BACKLOG:
+            held = newest  # never answered: the newer sample follows it
             continue
         s, rx = newest
         last_arrival = rx

@@ -162,6 +162,9 @@ struct ControllerLoop<'a, L: ControlLaw> {
     in_run: bool,
     /// Live tuning: the parameter service and the changes applied.
     tuning: Tuning,
+    /// A replay's backlog sample ([`sensor_flags::BACKLOG`]) that ended a drain: never
+    /// answered, it waits for the newer one that follows it.
+    held: Option<(SensorSample, u64)>,
 }
 
 impl<L: ControlLaw> ControllerLoop<'_, L> {
@@ -188,10 +191,11 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
     }
 
     /// Takes every sample waiting: a fresh one is answered at once, else the newest is kept for
-    /// an answer after the drain (the others are skipped, counted).
+    /// an answer after the drain (the others are skipped, counted). A replay's backlog sample
+    /// is never fresh, and one that ends the drain is held for the next drain.
     #[inline]
     fn drain(&mut self) -> Result<(Flow, Option<(SensorSample, u64)>), BridgeError> {
-        let mut newest: Option<(SensorSample, u64)> = None;
+        let mut newest: Option<(SensorSample, u64)> = self.held.take();
         while let Some(s) = self.end.receive_sample()? {
             let rx = clock::now_ns();
             if s.flags & sensor_flags::END_OF_RUN != 0 {
@@ -226,13 +230,17 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             if !self.accounts.sequence(s.seq) {
                 continue;
             }
-            if newest.is_none() && self.timing.fresh(&s, rx) {
+            let backlog = s.flags & sensor_flags::BACKLOG != 0;
+            if newest.is_none() && !backlog && self.timing.fresh(&s, rx) {
                 self.answer_on_time(&s, rx)?;
                 continue;
             }
             if newest.replace((s, rx)).is_some() {
                 self.accounts.skipped += 1;
             }
+        }
+        if newest.is_some_and(|(s, _)| s.flags & sensor_flags::BACKLOG != 0) {
+            self.held = newest.take();
         }
         Ok((Flow::Continue, newest))
     }
@@ -258,6 +266,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
         println!("controller: the plant {how} after sample {seq} (no end of run)");
         self.accounts.plant_losses += 1;
         self.accounts.samples.reset();
+        self.held = None;
         self.end_law_run();
         self.timing = Timing::default();
         if self.cfg.on_plant_end == OnPlantEnd::Exit {
@@ -406,6 +415,7 @@ pub fn run<L: ControlLaw>(law: L, cfg: &RunConfig, notes: Vec<String>) -> Result
         silence_checked_at: None,
         in_run: false,
         tuning: Tuning::new(server),
+        held: None,
     };
     let failure = serve(&mut l).err().map(RunError::from);
     l.end_law_run();

@@ -61,6 +61,7 @@ pub fn rust_layout() -> BTreeMap<String, String> {
         ("HANDSHAKE", sensor_flags::HANDSHAKE),
         ("OUT_OF_ENVELOPE", sensor_flags::OUT_OF_ENVELOPE),
         ("STALLED", sensor_flags::STALLED),
+        ("BACKLOG", sensor_flags::BACKLOG),
         ("KNOWN", sensor_flags::KNOWN),
     ] {
         put(&format!("SensorFlags.{name}"), bit.to_string());
