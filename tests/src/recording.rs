@@ -102,6 +102,21 @@ impl Recording {
     pub fn attachment(&self, name: &str) -> Option<&str> {
         self.attachments.iter().find(|a| a.0 == name).and_then(|a| std::str::from_utf8(&a.2).ok())
     }
+
+    /// Whether it holds an attachment of this name.
+    pub fn holds(&self, name: &str) -> bool {
+        self.attachments.iter().any(|a| a.0 == name)
+    }
+
+    /// An attachment's text, or why not, naming it: missing, or not text.
+    pub fn attached_text(&self, name: &str) -> Result<&str> {
+        let (_, _, data) = self
+            .attachments
+            .iter()
+            .find(|a| a.0 == name)
+            .ok_or_else(|| anyhow!("the recording does not hold its attachment {name}"))?;
+        std::str::from_utf8(data).map_err(|e| anyhow!("the recording's attachment {name} is not text: {e}"))
+    }
 }
 
 /// Where a sequence of numbers skips: each gap as (the number expected, the number found).

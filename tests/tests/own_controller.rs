@@ -222,3 +222,39 @@ fn the_python_example_serves_a_relayed_run_from_its_own_domain() {
     let checked = python_run("own-python-relayed", true, &["--transport", "zenoh", "--wait", "block"]);
     assert!(checked >= 1900, "{checked} of 2000 samples checked");
 }
+
+#[test]
+fn a_real_time_python_run_that_fell_behind_replays_with_the_same_skips() {
+    let _turn = one_at_a_time();
+    let dir = scratch("own-python-replay");
+    let (rec, run, log) = (dir.join("rt.mcap"), dir.join("run"), dir.join("hil.log"));
+    let example = repo().join("controller/python/examples/sine_controller.py");
+    let cmd = format!("{} {}", python().display(), example.display());
+    let (run_dir, rec_file) = (run.to_str().unwrap(), rec.to_str().unwrap());
+    let args = ["run", "--rate-hz", "1000", "--duration-s", "3", "--viz", "none", "--out", run_dir];
+    let mut hil_run = spawn("hil", &[&args[..], &["--record", rec_file, "--controller-cmd", &cmd]].concat(), &log);
+    wait_for_text(&run.join("plant.log"), ": running", 0, std::time::Duration::from_secs(60));
+    // Stopped for 40 ms mid-run: it meets a backlog when it wakes, and skips it.
+    let python = pid_of("python", example.to_str().unwrap(), std::time::Duration::from_secs(5));
+    std::thread::sleep(std::time::Duration::from_millis(1000));
+    unsafe { libc::kill(python, libc::SIGSTOP) };
+    std::thread::sleep(std::time::Duration::from_millis(40));
+    unsafe { libc::kill(python, libc::SIGCONT) };
+    let code = wait(&mut hil_run, std::time::Duration::from_secs(60), &log);
+    assert_eq!(code, 0, "{}", std::fs::read_to_string(&log).unwrap());
+    // Replayed to the recorded command: the Python runner holds each backlog sample and answers
+    // the one behind it, as in the run.
+    let json_file = dir.join("replay.json");
+    let (out, text) = hil(&[
+        "replay",
+        rec_file,
+        "--out",
+        dir.join("replay").to_str().unwrap(),
+        "--json",
+        json_file.to_str().unwrap(),
+    ]);
+    let r: hil::cmd::replay::ReplayReport = bridge::files::read_json(&json_file).unwrap();
+    let o = r.open_loop.unwrap();
+    assert!(out.status.success() && o.outside == 0 && o.skips_differing == 0, "{text}");
+    assert!(o.skipped_as_recorded > 0 && o.replayed_samples_skipped == Some(o.skipped_as_recorded), "{text}");
+}

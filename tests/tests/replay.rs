@@ -1,15 +1,36 @@
-//! `hil replay` (issue #22) with the real processes: a lock-step recording resimulated from its
-//! spec gives the same streams (their hashes equal); played back open loop to our controller
+//! `hil replay` (issues #22, #34) with the real processes: a lock-step recording resimulated from
+//! its spec gives the same streams (their hashes equal); played back open loop to our controller
 //! with the same flags, every answer is as recorded; with another gain, the first answer that
-//! differs is the first update of the torque phasor, and the replay exits 1.
+//! differs is the first update of the torque phasor, and the replay exits 1. A real-time run in
+//! which the controller fell behind replays as recorded (its skipped samples met as a backlog
+//! again); a recording replays with nothing but itself (its files gone, from another folder);
+//! a recording of a plant and a controller started by hand replays open loop.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
 
 mod common;
 
+use std::time::Duration;
+
 use common::*;
 use hil::cmd::replay::ReplayReport;
 use hil::recording::Recording;
+
+/// `hil replay REC --out DIR/NAME --json DIR/NAME.json EXTRA`: its exit code, output and report.
+fn replay_report(
+    rec: &std::path::Path,
+    dir: &std::path::Path,
+    name: &str,
+    extra: &[&str],
+) -> (i32, String, ReplayReport) {
+    let (out, json) = (dir.join(name), dir.join(format!("{name}.json")));
+    let mut args =
+        vec!["replay", rec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--json", json.to_str().unwrap()];
+    args.extend(extra);
+    let (code, text) = hil(&args);
+    let report = bridge::files::read_json(&json).unwrap_or_else(|e| panic!("{e}: {text}"));
+    (code, text, report)
+}
 
 #[test]
 fn a_recording_replays_as_recorded_and_another_gain_diverges_at_the_first_update() {
@@ -134,4 +155,75 @@ fn a_recording_with_faults_and_a_timeline_resimulates_from_its_own_attachments()
     let (code, text) =
         hil(&["replay", rec.to_str().unwrap(), "--mode", "resim", "--out", dir.join("resim").to_str().unwrap()]);
     assert!(code == 0 && text.contains("samples identical") && text.contains("commands identical"), "{text}");
+    // Open loop, from another folder (its default runs/ there): the files are not read again.
+    let elsewhere = scratch("replay-files-elsewhere");
+    let (code, text) = hil_in(&elsewhere, &["replay", rec.to_str().unwrap()]);
+    assert!(code == 0 && text.contains(" 0 outside"), "{text}");
+    assert!(elsewhere.join("runs").is_dir(), "{text}");
+}
+
+#[test]
+fn a_real_time_run_whose_controller_fell_behind_replays_as_recorded() {
+    let _turn = one_at_a_time();
+    let dir = scratch("replay-behind");
+    let (ns, rec, run) = (namespace("replay-behind"), dir.join("rt.mcap"), dir.join("run"));
+    let args = ["run", "--rate-hz", "2000", "--duration-s", "4", "--wait", "block", "--viz", "none"];
+    let more = ["--namespace", &ns, "--out", run.to_str().unwrap(), "--record", rec.to_str().unwrap()];
+    let log = dir.join("hil.log");
+    let mut hil_run = spawn("hil", &[&args[..], &more].concat(), &log);
+    wait_for_text(&run.join("plant.log"), ": running", 0, Duration::from_secs(30));
+    // Stopped twice for 30 ms mid-run: a page fault, a GC pause, a busy host.
+    let controller = pid_of("controller", &ns, Duration::from_secs(5));
+    for _ in 0..2 {
+        std::thread::sleep(Duration::from_millis(1000));
+        unsafe { libc::kill(controller, libc::SIGSTOP) };
+        std::thread::sleep(Duration::from_millis(30));
+        unsafe { libc::kill(controller, libc::SIGCONT) };
+    }
+    let code = wait(&mut hil_run, Duration::from_secs(60), &log);
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert_eq!(code, 0, "{text}");
+    let skipped = json(&run.join("controller.json"))["samples_skipped"].as_u64().unwrap();
+    assert!(skipped > 0, "the controller skipped nothing: {text}");
+    // The same controller and flags: every answer as recorded, every skip skipped again.
+    let (code, text, r) = replay_report(&rec, &dir, "same", &[]);
+    let o = r.open_loop.unwrap();
+    assert_eq!((code, o.outside, o.skips_differing, o.first_divergent_tick), (0, 0, 0, None), "{text}");
+    assert!(o.skipped_as_recorded > 0 && o.replayed_samples_skipped == Some(o.skipped_as_recorded), "{text}");
+    // The run's skips are those the replay met as a backlog, lost (beyond the buffer), or among
+    // the last samples (after the last answer: the recording cannot tell).
+    let after = o.undetermined.after_last_answer;
+    let met = o.skipped_as_recorded + o.lost_as_recorded;
+    assert!((met..=met + after).contains(&skipped), "{skipped} skipped in the run: {text}");
+    assert_eq!(o.undetermined.total(), after, "{text}");
+    // Another gain still diverges, at a tick named.
+    let (code, text, r) = replay_report(&rec, &dir, "gain", &["--controller-flags", "--gain 0.3"]);
+    let o = r.open_loop.unwrap();
+    assert!(code == 1 && o.outside > 0 && o.first_divergent_tick.is_some(), "{text}");
+    assert!(text.contains("first divergent tick"), "{text}");
+}
+
+#[test]
+fn a_recording_made_by_hand_replays_open_loop_and_resim_says_it_needs_a_spec() {
+    let _turn = one_at_a_time();
+    let dir = scratch("replay-by-hand");
+    let (ns, rec) = (namespace("replay-by-hand"), dir.join("F.mcap"));
+    let (plog, clog) = (dir.join("plant.log"), dir.join("controller.log"));
+    // As the README starts them by hand, our adaptive controller (hil run's default law).
+    let mut controller =
+        spawn("controller", &["run", "--namespace", &ns, "--wait", "block", "--mode", "adaptive"], &clog);
+    let args = ["run", "--namespace", &ns, "--lockstep", "--duration-s", "1", "--record", rec.to_str().unwrap()];
+    let mut plant = spawn("plant", &args, &plog);
+    assert_eq!(wait(&mut plant, Duration::from_secs(60), &plog), 0, "{}", std::fs::read_to_string(&plog).unwrap());
+    controller.terminate(); // it waits for the plant's next run, as started by hand
+    wait(&mut controller, Duration::from_secs(10), &clog);
+    let (code, text, r) = replay_report(&rec, &dir, "open", &[]);
+    let o = r.open_loop.unwrap();
+    assert_eq!((code, o.compared, o.outside), (0, 10_000, 0), "{text}");
+    assert!(text.contains("plant run recording"), "{text}");
+    // Another law than the one recorded diverges from the first answer.
+    let (code, text, r) = replay_report(&rec, &dir, "passive", &["--controller-flags", "--mode passive"]);
+    assert!(code == 1 && r.open_loop.unwrap().first_divergent_tick.is_some(), "{text}");
+    let (code, text) = hil(&["replay", rec.to_str().unwrap(), "--mode", "resim"]);
+    assert!(code == 2 && text.contains("hil run spec"), "{text}");
 }

@@ -236,13 +236,14 @@ pub enum ReplayMode {
 /// `hil replay`.
 #[derive(clap::Args)]
 pub struct ReplayArgs {
-    /// The recording (`hil run --record`).
+    /// The recording (`hil run --record`, or `plant run --record`: open loop only).
     #[arg(value_name = "FILE.mcap")]
     pub recording: PathBuf,
     /// open-loop or resim.
     #[arg(long, value_enum, default_value_t = ReplayMode::OpenLoop)]
     pub mode: ReplayMode,
-    /// open-loop: our controller with the recorded spec's flags, these of its flags over them
+    /// open-loop: our controller with the recorded spec's flags (its defaults for a `plant run`
+    /// recording), these of its flags over them
     /// (`"--gain 0.5 --identification 0"`: the controller's mode flags, as `hil run` takes them).
     #[arg(long, value_name = "FLAGS", allow_hyphen_values = true)]
     pub controller_flags: Option<String>,

@@ -2,7 +2,7 @@
 //! resimulated from its spec; a report (`--json`, `--junit`) and exit 0 when the streams agree,
 //! 1 when they diverge.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, anyhow, bail};
@@ -35,13 +35,14 @@ pub struct ReplayReport {
 pub fn main(a: &ReplayArgs) -> Result<()> {
     let start = Instant::now();
     let rec = Recording::read(&a.recording).map_err(bad_input)?;
-    let spec = recorded_spec(&rec)?;
+    let spec = recorded_spec(&rec, a.mode)?;
     let out = match &a.out {
         Some(d) => d.clone(),
         None => crate::launch::fresh_run_dir(Path::new("runs"), "replay-")?,
     };
     std::fs::create_dir_all(&out).map_err(|e| anyhow!("creating {}: {e}", out.display()))?;
     let mut spec = RunSpec { out: Some(out.clone()), json: None, viz: VizSink::None, record: None, ..spec };
+    restore_files(&rec, &mut spec, &out).map_err(bad_input)?;
     spec.namespace = Some(bridge::Namespace::new(&format!("hil-replay-{}", std::process::id()))?);
     let report = match a.mode {
         ReplayMode::OpenLoop => open_loop(a, &rec, spec)?,
@@ -82,8 +83,9 @@ fn open_loop(a: &ReplayArgs, rec: &Recording, mut spec: RunSpec) -> Result<Repla
         r.max_abs_diff_nm,
         r.max_at_tick.map_or("-".into(), |t| t.to_string())
     );
+    print_skips(&r);
     let recording = a.recording.display().to_string();
-    Ok(ReplayReport { recording, mode: "open-loop".into(), passed: r.outside == 0, open_loop: Some(r), resim: None })
+    Ok(ReplayReport { recording, mode: "open-loop".into(), passed: r.passed(), open_loop: Some(r), resim: None })
 }
 
 /// The resimulation, printed.
@@ -104,13 +106,92 @@ fn resim(a: &ReplayArgs, rec: &Recording, spec: RunSpec, out: &Path) -> Result<R
     Ok(ReplayReport { recording, mode: "resim".into(), passed, open_loop: None, resim: Some(r) })
 }
 
-/// The recording's run spec (`hil run --record` attaches it).
-fn recorded_spec(rec: &Recording) -> Result<RunSpec> {
-    let text = rec
-        .attachment("spec.toml")
-        .ok_or_else(|| bad_input(anyhow!("the recording has no run spec (spec.toml): record with hil run --record")))?;
-    let table: toml::Table = toml::from_str(text).map_err(|e| bad_input(anyhow!("the recording's spec.toml: {e}")))?;
-    crate::spec::over(&RunSpec::defaults()?, table, &[], "the recording's spec.toml")
+/// How the samples the recorded controller did not answer were delivered, and what the
+/// replayed controller did with them.
+fn print_skips(r: &OpenLoopReport) {
+    if r.skipped_as_recorded + r.lost_as_recorded > 0 {
+        let counted = r.replayed_samples_skipped.map_or("wrote no summary".into(), |n| format!("skipped {n}"));
+        println!(
+            "  skipped as recorded: {} samples delivered as a backlog, {} never met (overwritten in the recorded controller's buffer); the replayed controller {counted}",
+            r.skipped_as_recorded, r.lost_as_recorded
+        );
+    }
+    if let Some(t) = r.first_skip_divergent_tick {
+        println!(
+            "  skips diverge: {} samples recorded as skipped were answered, the first at tick {t}",
+            r.skips_differing
+        );
+    }
+    let u = &r.undetermined;
+    if let Some(t) = u.first_tick {
+        println!(
+            "  not compared: {} samples the recording cannot tell were answered ({} after the last answer, {} where commands are missing, {} after a controller restart), the first at tick {t}",
+            u.total(),
+            u.after_last_answer,
+            u.commands_missing,
+            u.controller_restarted
+        );
+    }
+}
+
+/// The recording's run spec: `hil run --record`'s (`spec.toml`), or for a recording of `plant
+/// run --record` (no spec), the plant's recorded arguments on `hil run`'s defaults, enough for
+/// open loop.
+fn recorded_spec(rec: &Recording, mode: ReplayMode) -> Result<RunSpec> {
+    if rec.holds("spec.toml") {
+        let text = rec.attached_text("spec.toml").map_err(bad_input)?;
+        let table: toml::Table =
+            toml::from_str(text).map_err(|e| bad_input(anyhow!("the recording's spec.toml: {e}")))?;
+        return crate::spec::over(&RunSpec::defaults()?, table, &[], "the recording's spec.toml");
+    }
+    if !rec.holds(PLANT_RUN) {
+        return Err(bad_input(anyhow!(
+            "the recording holds neither hil run's spec (spec.toml) nor plant run's arguments ({PLANT_RUN}): record with hil run --record or plant run --record"
+        )));
+    }
+    if mode == ReplayMode::Resim {
+        return Err(bad_input(anyhow!(
+            "--mode resim re-runs a recording's hil run spec (spec.toml); this one was made by plant run --record, whose controller the recording does not name: replay it open loop (the default)"
+        )));
+    }
+    let text = rec.attached_text(PLANT_RUN).map_err(bad_input)?;
+    let p: plant::cli::RunArgs =
+        serde_json::from_str(text).map_err(|e| bad_input(anyhow!("the recording's {PLANT_RUN}: {e}")))?;
+    let mut spec = RunSpec::defaults()?;
+    (spec.rate_hz, spec.duration_s, spec.lockstep, spec.settle_s) = (p.rate_hz, p.duration_s, p.lockstep, p.settle_s);
+    (spec.excitation, spec.faults, spec.config, spec.safe_torque_nm) =
+        (p.excitation, p.faults, p.config, p.safe_torque_nm);
+    println!(
+        "replay: a plant run recording (no hil run spec, and the recording does not name the controller's law): the controller is ours as hil run starts it by default, unless --controller-flags or --controller-cmd say otherwise"
+    );
+    Ok(spec)
+}
+
+/// The attachment `plant run --record` writes its arguments to.
+const PLANT_RUN: &str = "plant-run.json";
+
+/// The spec's files restored from the recording's attachments into `out` (nothing is read from
+/// disk but the recording): the timeline and fault files by their names, the parameter file
+/// from the parameters the plant ran with (`params.json`).
+fn restore_files(rec: &Recording, spec: &mut RunSpec, out: &Path) -> Result<()> {
+    let restore = |path: &Option<PathBuf>| -> Result<Option<PathBuf>> {
+        let Some(p) = path else { return Ok(None) };
+        let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let to = out.join(format!("recorded-{name}"));
+        bridge::files::write_atomic(&to, rec.attached_text(&name)?.as_bytes())?;
+        Ok(Some(to))
+    };
+    (spec.excitation.timeline, spec.faults.faults) =
+        (restore(&spec.excitation.timeline)?, restore(&spec.faults.faults)?);
+    if spec.config.is_some() {
+        let params: plant::Params = serde_json::from_str(rec.attached_text("params.json")?)
+            .map_err(|e| anyhow!("the recording's attachment params.json: {e}"))?;
+        params.validate().map_err(|e| anyhow!("the recording's attachment params.json: {e}"))?;
+        let to = out.join("recorded-params.toml");
+        bridge::files::write_atomic(&to, params.to_toml().as_bytes())?;
+        spec.config = Some(to);
+    }
+    Ok(())
 }
 
 /// The controller's mode flags, as `--controller-flags` gives them.
@@ -141,22 +222,11 @@ fn controller_over(recorded: &controller::cli::ModeArgs, flags: &str) -> Result<
     Ok(serde_json::from_value(merged)?)
 }
 
-/// Re-runs a lock-step recording from its spec, its files restored from the attachments, and
-/// compares the streams.
+/// Re-runs a lock-step recording from its spec (its files restored) and compares the streams.
 fn rerun(rec: &Recording, mut spec: RunSpec, out: &Path) -> Result<ResimReport> {
     if !spec.lockstep {
         return Err(bad_input(anyhow!("--mode resim re-runs a lock-step recording; this one ran in real time")));
     }
-    let restore = |path: &Option<std::path::PathBuf>| -> Result<Option<std::path::PathBuf>> {
-        let Some(p) = path else { return Ok(None) };
-        let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let text = rec.attachment(&name).ok_or_else(|| bad_input(anyhow!("the recording does not hold {name}")))?;
-        let to = out.join(format!("recorded-{name}"));
-        bridge::files::write_atomic(&to, text.as_bytes())?;
-        Ok(Some(to))
-    };
-    (spec.excitation.timeline, spec.faults.faults, spec.config) =
-        (restore(&spec.excitation.timeline)?, restore(&spec.faults.faults)?, restore(&spec.config)?);
     let again = out.join("resim.mcap");
     spec.record = Some(again.clone());
     let summary = crate::cmd::run::execute(&spec, false)?;
@@ -183,6 +253,8 @@ fn as_scenario(r: &ReplayReport, out: &Path, wall_s: f64) -> ScenarioResult {
     let mut checks = Vec::new();
     if let Some(o) = &r.open_loop {
         checks.push(check("commands as recorded", "replay_open_loop", o.outside as f64, o.outside == 0));
+        let skips = o.skips_differing == 0 && o.replayed_samples_skipped.is_none_or(|n| n == o.skipped_as_recorded);
+        checks.push(check("skips as recorded", "replay_open_loop", o.skips_differing as f64, skips));
     }
     if let Some(s) = &r.resim {
         checks.push(check(
@@ -207,5 +279,36 @@ fn as_scenario(r: &ReplayReport, out: &Path, wall_s: f64) -> ScenarioResult {
         error: None,
         events: Vec::new(),
         checks,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_file_the_spec_names_comes_from_the_recording_or_the_error_names_the_attachment() {
+        let out = std::env::temp_dir().join(format!("hil-replay-restore-{}", std::process::id()));
+        std::fs::create_dir_all(&out).unwrap();
+        let mut spec = RunSpec::defaults().unwrap();
+        spec.faults.faults = Some("gone/f.toml".into());
+        let mut rec = Recording::default();
+        let e = restore_files(&rec, &mut spec.clone(), &out).unwrap_err().to_string();
+        assert_eq!(e, "the recording does not hold its attachment f.toml");
+        rec.attachments.push(("f.toml".into(), "application/toml".into(), vec![0xff, 0xfe]));
+        let e = restore_files(&rec, &mut spec.clone(), &out).unwrap_err().to_string();
+        assert!(e.starts_with("the recording's attachment f.toml is not text"), "{e}");
+        rec.attachments[0].2 = b"seed = 3\n".to_vec();
+        restore_files(&rec, &mut spec, &out).unwrap();
+        let restored = spec.faults.faults.take().unwrap();
+        assert_eq!(
+            (restored.clone(), std::fs::read_to_string(&restored).unwrap()),
+            (out.join("recorded-f.toml"), "seed = 3\n".into())
+        );
+        // The parameters come from params.json, whatever file the run read them from.
+        spec.config = Some("gone/stiff.toml".into());
+        let e = restore_files(&rec, &mut spec, &out).unwrap_err().to_string();
+        assert_eq!(e, "the recording does not hold its attachment params.json");
+        std::fs::remove_dir_all(&out).unwrap();
     }
 }

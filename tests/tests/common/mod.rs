@@ -179,3 +179,30 @@ pub fn serve_lockstep(
     }
     panic!("the plant did not end its run within {timeout:?}");
 }
+
+/// `hil ARGS` run in folder `dir`, its exit code and output (stdout, then stderr).
+pub fn hil_in(dir: &Path, args: &[&str]) -> (i32, String) {
+    let out = std::process::Command::new(bin("hil")).args(args).current_dir(dir).output().unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    (out.status.code().unwrap_or(-1), text)
+}
+
+/// The pid of a running process of the workspace's binary `name` with `arg` among its arguments
+/// (its namespace, say), found in /proc within `timeout`; fails after that.
+pub fn pid_of(name: &str, arg: &str, timeout: Duration) -> i32 {
+    let start = Instant::now();
+    while start.elapsed() < timeout {
+        for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+            let Ok(pid) = entry.file_name().to_string_lossy().parse::<i32>() else { continue };
+            let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) else { continue };
+            let words: Vec<&[u8]> = cmdline.split(|b| *b == 0).collect();
+            let program = words.first().map(|w| Path::new(std::ffi::OsStr::new(std::str::from_utf8(w).unwrap_or(""))));
+            let ours = program.is_some_and(|p| p.file_name().is_some_and(|n| n == name));
+            if ours && words.contains(&arg.as_bytes()) {
+                return pid;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    panic!("no {name} with argument {arg} within {timeout:?}");
+}

@@ -4,7 +4,8 @@
 //! lock-step recording re-run from its recorded spec, and the new streams compared with the
 //! recorded ones, hashed.
 
-use std::collections::BTreeMap;
+mod plan;
+
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, bail};
@@ -16,16 +17,40 @@ use sha2::{Digest, Sha256};
 
 use crate::recording::Recording;
 use crate::session::Launch;
+use plan::Fate;
+pub use plan::Undetermined;
 
 /// What an open-loop replay found.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct OpenLoopReport {
-    /// Samples fed to the controller.
+    /// Samples fed to the controller (each on its own, or as a backlog before a newer one).
     pub samples: u64,
     /// Samples whose recorded and replayed answers were compared.
     pub compared: u64,
-    /// Samples the recording has no answer to (a real-time run's skipped samples).
+    /// Samples the recording has no answer to (skipped, lost or undetermined below).
     pub unanswered_in_recording: u64,
+    /// Samples the recorded controller met behind a newer one and skipped: delivered as a
+    /// backlog before that one (flagged `BACKLOG`), so that the controller skips them again.
+    #[serde(default)]
+    pub skipped_as_recorded: u64,
+    /// Samples overwritten in the recorded controller's buffer before it met them (a backlog
+    /// longer than the buffer): not delivered.
+    #[serde(default)]
+    pub lost_as_recorded: u64,
+    /// Samples the recording cannot tell how the controller met: delivered on their own, their
+    /// answers not compared.
+    #[serde(default)]
+    pub undetermined: Undetermined,
+    /// The replayed controller's `samples_skipped` (its summary), when it wrote one.
+    #[serde(default)]
+    pub replayed_samples_skipped: Option<u64>,
+    /// Samples the replayed controller skipped otherwise than the recorded one: an answer to a
+    /// sample recorded as skipped (a divergence).
+    #[serde(default)]
+    pub skips_differing: u64,
+    /// The first of them.
+    #[serde(default)]
+    pub first_skip_divergent_tick: Option<u64>,
     /// The tolerance, N·m (0: the torques bit for bit).
     pub tolerance_nm: f64,
     /// Answers outside it (or with other flags).
@@ -38,6 +63,33 @@ pub struct OpenLoopReport {
     pub max_abs_diff_nm: f64,
     /// Where it was.
     pub max_at_tick: Option<u64>,
+}
+
+impl OpenLoopReport {
+    /// Whether the controller answered as recorded: every answer compared within the tolerance,
+    /// every recorded skip skipped again, and its own count of skips the recorded one.
+    pub fn passed(&self) -> bool {
+        let skips_counted = self.replayed_samples_skipped.is_none_or(|n| n == self.skipped_as_recorded);
+        self.outside == 0 && self.skips_differing == 0 && skips_counted
+    }
+
+    /// Compares a replayed answer with the recorded one.
+    fn compare(&mut self, seq: u64, answer: &Command, old: &Command) {
+        self.compared += 1;
+        let diff = (answer.torque_demand_nm - old.torque_demand_nm).abs();
+        let same = if self.tolerance_nm == 0.0 {
+            answer.torque_demand_nm.to_bits() == old.torque_demand_nm.to_bits()
+        } else {
+            diff <= self.tolerance_nm
+        };
+        if !same || answer.flags != old.flags {
+            self.outside += 1;
+            self.first_divergent_tick.get_or_insert(seq);
+        }
+        if diff > self.max_abs_diff_nm {
+            (self.max_abs_diff_nm, self.max_at_tick) = (diff, Some(seq));
+        }
+    }
 }
 
 /// What a resimulation found.
@@ -57,42 +109,62 @@ pub struct ResimReport {
 }
 
 /// Feeds the recording's samples to the controller of `launch` (started here, in `launch`'s
-/// namespace) and compares its answers with the recorded ones.
+/// namespace) as the recorded controller met them ([`plan::fates`]), and compares its answers
+/// with the recorded ones.
 pub fn open_loop(rec: &Recording, launch: &Launch, tolerance_nm: f64, timeout: Duration) -> Result<OpenLoopReport> {
     let end = PlantEnd::open(launch.namespace(), WaitMode::Spin)?;
     let mut controller = crate::session::start_controller(launch, controller::realtime::OnPlantEnd::Exit)?;
     handshake(&end, timeout.max(Duration::from_secs(30)))?;
-    let recorded: BTreeMap<u64, Command> = rec.commands.iter().rev().map(|(_, c)| (c.answers_seq, *c)).collect();
+    let commands: Vec<Command> = rec.commands.iter().map(|(_, c)| *c).collect();
+    let fates = plan::fates(&rec.samples, &commands);
     let mut r = OpenLoopReport { tolerance_nm, ..OpenLoopReport::default() };
-    for s in &rec.samples {
+    let mut backlog: Vec<u64> = Vec::with_capacity(plan::CONTROLLER_BUFFER);
+    for (s, fate) in rec.samples.iter().zip(fates) {
         let now = bridge::clock::now_ns();
         // Stamped now: the controller's legs are measured on this replay's clock.
-        end.publish(&SensorSample { tick_time_ns: now, send_time_ns: now, ..*s })?;
-        let answer = await_answer(&end, s.seq, timeout)?;
+        let sample = SensorSample { tick_time_ns: now, send_time_ns: now, ..*s };
+        let old = match fate {
+            Fate::Lost => {
+                r.lost_as_recorded += 1;
+                continue;
+            }
+            Fate::Skipped => {
+                end.publish(&SensorSample { flags: s.flags | sensor_flags::BACKLOG, ..sample })?;
+                (r.samples, r.skipped_as_recorded) = (r.samples + 1, r.skipped_as_recorded + 1);
+                backlog.push(s.seq);
+                continue;
+            }
+            Fate::Answered(old) => Some(old),
+            Fate::Undetermined(why) => {
+                r.undetermined.count(why, s.seq);
+                None
+            }
+        };
+        end.publish(&sample)?;
         r.samples += 1;
-        let Some(old) = recorded.get(&s.seq) else {
-            r.unanswered_in_recording += 1;
-            continue;
-        };
-        r.compared += 1;
-        let diff = (answer.torque_demand_nm - old.torque_demand_nm).abs();
-        let same = if tolerance_nm == 0.0 {
-            answer.torque_demand_nm.to_bits() == old.torque_demand_nm.to_bits()
-        } else {
-            diff <= tolerance_nm
-        };
-        if !same || answer.flags != old.flags {
-            r.outside += 1;
-            r.first_divergent_tick.get_or_insert(s.seq);
-        }
-        if diff > r.max_abs_diff_nm {
-            (r.max_abs_diff_nm, r.max_at_tick) = (diff, Some(s.seq));
+        let answer = await_answer(&end, s.seq, timeout, |seq| {
+            if backlog.contains(&seq) {
+                r.skips_differing += 1;
+                r.first_skip_divergent_tick.get_or_insert(seq);
+            }
+        })?;
+        backlog.clear();
+        if let Some(old) = old {
+            r.compare(s.seq, &answer, &old);
         }
     }
-    let marker = SensorSample { seq: r.samples, flags: sensor_flags::END_OF_RUN, ..SensorSample::default() };
-    end.publish(&marker)?;
+    r.unanswered_in_recording = r.skipped_as_recorded + r.lost_as_recorded + r.undetermined.total();
+    // The end marker's number is the run's count of samples: the last one's, plus one.
+    let count = rec.samples.last().map_or(0, |s| s.seq + 1);
+    end.publish(&SensorSample { seq: count, flags: sensor_flags::END_OF_RUN, ..SensorSample::default() })?;
     if controller.wait_timeout(Duration::from_secs(10))?.is_none() {
         controller.stop(Duration::from_secs(2))?;
+    }
+    // A controller of the user's may write no summary; ours always does.
+    let summary = launch.dir.join("controller.json");
+    if summary.is_file() {
+        let c: bridge::summary::ControllerSummary = bridge::files::read_json(&summary)?;
+        r.replayed_samples_skipped = Some(c.samples_skipped);
     }
     r.share_outside = r.outside as f64 / r.compared.max(1) as f64;
     Ok(r)
@@ -117,14 +189,19 @@ fn handshake(end: &PlantEnd, timeout: Duration) -> Result<()> {
     bail!("no controller answered within {timeout:?}")
 }
 
-/// The controller's answer to sample `seq` (spare handshake answers and others skipped).
-fn await_answer(end: &PlantEnd, seq: u64, timeout: Duration) -> Result<Command> {
+/// The controller's answer to sample `seq` (spare handshake answers skipped); an answer to an
+/// older sample goes to `other`.
+fn await_answer(end: &PlantEnd, seq: u64, timeout: Duration, mut other: impl FnMut(u64)) -> Result<Command> {
     let start = Instant::now();
     loop {
         while let Some(c) = end.receive_command()? {
-            if c.flags & command_flags::HANDSHAKE == 0 && c.answers_seq == seq {
+            if c.flags & command_flags::HANDSHAKE != 0 {
+                continue;
+            }
+            if c.answers_seq == seq {
                 return Ok(c);
             }
+            other(c.answers_seq);
         }
         if start.elapsed() > timeout {
             bail!("the controller did not answer sample {seq} within {timeout:?}");
