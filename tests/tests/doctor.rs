@@ -145,7 +145,12 @@ fn wait_auto_spins_only_where_each_process_has_a_cpu_and_says_which_it_chose() {
     // Two CPUs, the plant and the controller: a CPU each.
     let (s, text) = auto_run(&dir.join("two"), "0-1", &["--viz", "none", "--wait", "auto"]);
     assert_eq!((s["wait"].as_str(), s["wait_choice"]["chosen"].as_str()), (Some("spin"), Some("spin")), "{text}");
-    assert!(text.contains("wait: auto chose spin: plant and controller have a CPU each (2 of 2)"), "{text}");
+    assert!(
+        text.contains(
+            "wait: auto chose spin for the lock-step hand-offs: plant and controller have a CPU each (2 of 2)"
+        ),
+        "{text}"
+    );
     assert_eq!(s["spec"]["wait"], "auto", "{s}");
     // One CPU, or viz as a third process on two: they would take turns, so both block.
     let (s, text) = auto_run(&dir.join("one"), "0", &["--viz", "none"]);

@@ -5,6 +5,9 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The name of the check that every sample and command is accounted for (a yes or no).
+pub const ACCOUNTED: &str = "accounted";
+
 /// What a check measures, and its bound. The bound's key carries the unit; a key of another
 /// unit is an unknown key.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -118,7 +121,7 @@ impl Check {
             Check::SafeStateFraction { .. } => "safe_state_fraction",
             Check::DeadlineMissRate { .. } => "deadline_miss_rate",
             Check::RoundTripUs { .. } => "round_trip_us",
-            Check::Accounted {} => "accounted",
+            Check::Accounted {} => ACCOUNTED,
             Check::EnvelopeTicks { .. } => "envelope_ticks",
             Check::RejectedCommands { .. } => "rejected_commands",
         }

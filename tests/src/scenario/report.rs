@@ -42,6 +42,12 @@ pub struct CheckResult {
 impl CheckResult {
     /// `measured ≥ bound` (or `≤`), one line.
     pub fn describe(&self) -> String {
+        // A yes-or-no check is said in words, not as the figure 1 ≥ 1.
+        if self.check == super::expect::ACCOUNTED && self.measured.is_some() {
+            let how =
+                if self.passed { "every sample and command" } else { "NOT every sample and command (see the summary)" };
+            return format!("{}: {how} accounted for", self.check);
+        }
         let unit = if self.unit.is_empty() { String::new() } else { format!(" {}", self.unit) };
         let op = match (self.relation, self.passed) {
             (Relation::AtLeast, true) => "≥",
@@ -279,5 +285,13 @@ mod tests {
         assert!(x.contains("<failure message=\"converge_s: not converged\""), "{x}");
         assert!(x.contains("evidence: runs/x/evidence/a.svg</failure>"), "{x}");
         assert_eq!(check("a", Some(2.5), false).describe(), "converge_s 2.500 s > 2 s");
+        let accounted = CheckResult {
+            check: "accounted".into(),
+            measured: Some(1.0),
+            bound: 1.0,
+            passed: true,
+            ..check("b", None, true)
+        };
+        assert_eq!(accounted.describe(), "accounted: every sample and command accounted for");
     }
 }

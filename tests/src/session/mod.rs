@@ -141,7 +141,9 @@ fn start_hooked<'a>(
     let p = &spec.plant;
     let spinning = if p.loop_args.wait == bridge::pacing::WaitMode::Spin { 2 } else { 0 };
     if let Some(c) = &spec.wait_choice {
-        println!("wait: auto chose {}: {}", c.chosen, c.reason);
+        // Lock-step has no deadlines to wait for: the mode is how each side waits for the other.
+        let what = if p.lockstep { " for the lock-step hand-offs" } else { "" };
+        println!("wait: auto chose {}{what}: {}", c.chosen, c.reason);
     }
     let preflight = (!p.lockstep).then(|| crate::doctor::preflight(&p.loop_args.namespace, p.rate_hz, spinning));
     // viz first, so that it sees the run from its first sample; nobody waits for it after that.
