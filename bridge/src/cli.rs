@@ -210,12 +210,31 @@ pub fn parse_with_matches<T: clap::Parser>(bin: &str) -> (T, clap::ArgMatches) {
     match parsed {
         Ok(t) => t,
         Err(e) if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) => e.exit(),
-        Err(e) if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
+        Err(e) if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            eprintln!("{}", missing_subcommand::<T>(bin, std::env::args().skip(1)));
+            std::process::exit(2)
+        }
         Err(e) => {
             eprintln!("{bin}: error: {}", one_line(&e.render().to_string()));
             std::process::exit(2)
         }
     }
+}
+
+/// The one-line error for a command line that stops short of a subcommand (`hil`, `hil tune`):
+/// which subcommands there are, and where the help is.
+fn missing_subcommand<T: clap::CommandFactory>(bin: &str, args: impl Iterator<Item = String>) -> String {
+    let (mut cmd, mut path) = (T::command(), vec![bin.to_string()]);
+    for a in args {
+        let Some(sub) = cmd.find_subcommand(&a).cloned() else { continue };
+        (cmd, path) = (sub, [path, vec![a]].concat());
+    }
+    let names: Vec<&str> = cmd.get_subcommands().filter(|c| !c.is_hide_set()).map(|c| c.get_name()).collect();
+    let path = path.join(" ");
+    if names.is_empty() {
+        return format!("{path}: error: arguments are needed; `{path} --help` says which");
+    }
+    format!("{path}: error: a subcommand is needed, one of: {}; `{path} --help` says what each does", names.join(", "))
 }
 
 /// clap's error text without its usage block, tips and blank lines, on one line.
@@ -232,6 +251,39 @@ pub fn one_line(text: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_missing_subcommand_is_one_line_naming_the_choices_at_its_level() {
+        #[derive(clap::Parser)]
+        #[command(arg_required_else_help = true)]
+        struct Top {
+            #[command(subcommand)]
+            sub: Sub,
+        }
+        #[derive(clap::Subcommand)]
+        enum Sub {
+            Run,
+            #[command(arg_required_else_help = true)]
+            Tune {
+                #[command(subcommand)]
+                sub: TuneSub,
+            },
+            #[command(hide = true)]
+            Pong,
+        }
+        #[derive(clap::Subcommand)]
+        enum TuneSub {
+            Get,
+            Set,
+        }
+        let line = |args: &[&str]| missing_subcommand::<Top>("hil", args.iter().map(|a| a.to_string()));
+        assert_eq!(
+            line(&[]),
+            "hil: error: a subcommand is needed, one of: run, tune; `hil --help` says what each does"
+        );
+        let tune = "hil tune: error: a subcommand is needed, one of: get, set; `hil tune --help` says what each does";
+        assert_eq!(line(&["--domain", "d", "tune"]), tune);
+    }
 
     #[test]
     fn clap_errors_fold_into_one_line() {

@@ -30,6 +30,9 @@ pub fn binary(name: &str) -> Result<PathBuf> {
     )
 }
 
+/// How much of a log's end [`Proc::last_words`] reads, bytes.
+const LAST_WORDS_BYTES: u64 = 4096;
+
 /// A child process that is stopped when dropped (nothing is left spinning, not even by a failed
 /// test).
 pub struct Proc {
@@ -37,6 +40,8 @@ pub struct Proc {
     pub name: String,
     /// The process.
     pub child: Child,
+    /// Where its output goes, when it was started here.
+    log: Option<PathBuf>,
 }
 
 impl std::ops::Deref for Proc {
@@ -55,7 +60,7 @@ impl std::ops::DerefMut for Proc {
 impl Proc {
     /// A child started elsewhere.
     pub fn from_child(name: &str, child: Child) -> Self {
-        Self { name: name.to_string(), child }
+        Self { name: name.to_string(), child, log: None }
     }
 
     /// Starts `program args`, its output written to `log`.
@@ -106,7 +111,20 @@ impl Proc {
             });
         }
         let child = command.stdin(Stdio::null()).stdout(out).stderr(err).spawn()?;
-        Ok(Self { name: name.to_string(), child })
+        Ok(Self { name: name.to_string(), child, log: Some(log.to_path_buf()) })
+    }
+
+    /// The last line of its log (what a process that failed says last), if it wrote one.
+    pub fn last_words(&self) -> Option<String> {
+        use std::io::{Read as _, Seek as _};
+        let mut f = std::fs::File::open(self.log.as_ref()?).ok()?;
+        let len = f.metadata().ok()?.len();
+        // The tail is enough for a last line; a log may be long.
+        f.seek(std::io::SeekFrom::Start(len.saturating_sub(LAST_WORDS_BYTES))).ok()?;
+        let mut tail = Vec::new();
+        f.read_to_end(&mut tail).ok()?;
+        let text = String::from_utf8_lossy(&tail);
+        text.lines().rev().map(str::trim).find(|l| !l.is_empty()).map(str::to_string)
     }
 
     /// Process id.

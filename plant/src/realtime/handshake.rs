@@ -7,6 +7,11 @@ use bridge::{BridgeError, PlantEnd};
 
 use super::{RunConfig, RunError};
 
+/// What the plant prints (after `plant: `) once a controller answered its handshake: the run
+/// began (`hil` watches the plant's log for it, to tell a peer gone before the run from one
+/// gone in it).
+pub const RUN_BEGAN: &str = "a controller answered in namespace";
+
 /// Sends handshake samples until a controller answers one, calling `look` (the parameter
 /// service's) between them: `false` if a signal came first.
 pub(super) fn wait_for_controller(end: &PlantEnd, cfg: &RunConfig, look: &mut dyn FnMut()) -> Result<bool, RunError> {
@@ -29,7 +34,7 @@ pub(super) fn wait_for_controller(end: &PlantEnd, cfg: &RunConfig, look: &mut dy
         look();
         end.publish(&SensorSample { send_time_ns: clock::now_ns(), ..hello })?;
         if handshake_answered(end)? {
-            println!("plant: a controller answered in namespace {}: running", cfg.namespace);
+            println!("plant: {RUN_BEGAN} {}: running", cfg.namespace);
             return Ok(true);
         }
     }

@@ -55,6 +55,7 @@ use crate::{Excitation, Params};
 use accounts::Accounts;
 use plant_loop::PlantLoop;
 
+pub use handshake::RUN_BEGAN;
 pub use tick_log::{MAX_TICK_LOG, ROUND_TRIP_HLOG, TICK_LOG, TICK_MISS, TICK_NONE};
 
 /// The most periods the period log (`periods.csv`) holds, preallocated; a longer run counts the

@@ -7,6 +7,7 @@
 //! - [`summary`]: [`RunSummary`], the summaries joined (`summary.json`);
 //! - [`print`]: the table `hil run` prints.
 
+mod peers;
 mod print;
 mod start;
 mod summary;
@@ -159,13 +160,27 @@ fn start_hooked<'a>(
 }
 
 /// Waits for the plant's run, at most `budget`; on SIGINT or SIGTERM to hil it stops the plant,
-/// which ends its run cleanly (the controller and viz follow its end-of-run marker).
-fn wait_for_plant(plant: &mut Proc, budget: Duration) -> Result<std::process::ExitStatus> {
+/// which ends its run cleanly (the controller and viz follow its end-of-run marker). A peer
+/// (named) that exits before the run began stops the plant and is the error.
+fn wait_for_plant(
+    plant: &mut Proc,
+    budget: Duration,
+    peers: &mut [(String, &mut Proc)],
+    began: &mut peers::Began,
+) -> Result<std::process::ExitStatus> {
     let start = std::time::Instant::now();
     let mut told = false;
     loop {
         if let Some(status) = plant.try_wait()? {
             return Ok(status);
+        }
+        if !began.now() {
+            for (who, p) in peers.iter_mut() {
+                if let Some(status) = p.try_wait()? {
+                    plant.stop(Duration::from_secs(2))?;
+                    return Err(peers::gone_before_start(who, p, status));
+                }
+            }
         }
         if bridge::signal::termination_requested() && !told {
             plant.terminate();
@@ -221,7 +236,15 @@ impl Running<'_> {
     fn finish_as(self, replaced: bool) -> Result<RunSummary> {
         let Running { spec, preflight, mut viz, mut relays, mut controller, mut plant } = self;
         let (plant_pid, controller_pid) = (plant.pid(), controller.pid());
-        let plant_status = wait_for_plant(&mut plant, Duration::from_secs_f64(spec.plant.duration_s + 40.0))?;
+        let budget = Duration::from_secs_f64(spec.plant.duration_s + 40.0);
+        let mut began = peers::Began::new(spec.dir.join("plant.log"));
+        let who = match spec.controller {
+            ControllerSpec::Ours { .. } => "the controller",
+            ControllerSpec::Command(_) => "the controller under test",
+        };
+        let mut peers: Vec<(String, &mut Proc)> = vec![(who.to_string(), &mut controller)];
+        peers.extend(relays.iter_mut().map(|r| (format!("the {}", r.name), r)));
+        let plant_status = wait_for_plant(&mut plant, budget, &mut peers, &mut began)?;
         let controller_status = wait_or_stop(&mut controller, Duration::from_secs(5), Duration::from_secs(2))?;
         for r in &mut relays {
             let status = wait_or_stop(r, Duration::from_secs(5), Duration::from_secs(2))?;
@@ -237,10 +260,10 @@ impl Running<'_> {
         // Nobody waits for viz, so nobody fails for it: what it did goes into the summary.
         let viz_error = viz_status.filter(|s| !s.success()).map(|s| format!("viz failed ({s}); see {}", log("viz")));
         if !plant_status.success() {
-            bail!("the plant failed ({plant_status}); see {}", log("plant"));
+            bail!("the plant failed {}", peers::failed(&plant, plant_status, &log("plant")));
         }
         if !controller_status.success() {
-            bail!("the controller failed ({controller_status}); see {}", log("controller"));
+            bail!("{who} failed {}", peers::failed(&controller, controller_status, &log("controller")));
         }
         let p: PlantSummary = read_json(&spec.dir.join("plant.json"))?;
         let c: Option<ControllerSummary> = match &spec.controller {

@@ -129,11 +129,14 @@ pub(crate) fn start_viz(spec: &Launch) -> Result<Option<Proc>> {
     let mut a = viz.clone();
     (a.namespace, a.exit_on_end, a.summary) = (spec.namespace().clone(), true, Some(spec.dir.join("viz.json")));
     a.domain.domain = bridge::service::domain().clone();
-    let p = Proc::spawn("viz", &launch::binary("viz")?, &a.to_args()?, &spec.dir.join("viz.log"))?;
+    let mut p = Proc::spawn("viz", &launch::binary("viz")?, &a.to_args()?, &spec.dir.join("viz.log"))?;
     // Subscribed, not only started: a viz starved by a busy machine could otherwise subscribe
     // after the whole run.
     let since = std::time::Instant::now();
     while probe.sensor_subscribers()? <= before {
+        if let Some(status) = p.try_wait()? {
+            return Err(super::peers::gone_before_start("viz", &p, status));
+        }
         if since.elapsed() > Duration::from_secs(30) {
             bail!("viz did not subscribe within 30 s; see {}", spec.dir.join("viz.log").display());
         }
