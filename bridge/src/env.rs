@@ -31,6 +31,10 @@ pub const EXCITATION_HZ: &str = "HIL_EXCITATION_HZ";
 /// the Python bench (`resonant_eha.bench`). Not handed to controllers.
 pub const BIN_DIR: &str = "HIL_BIN_DIR";
 
+/// Keep the tests' scratch folders (`1`) instead of removing them when each test ends
+/// ([`crate::scratch`]), for a look at a failed test's files. Not handed to controllers.
+pub const KEEP_SCRATCH: &str = "HIL_KEEP_SCRATCH";
+
 /// Every variable a controller is handed, with what it holds, in the order the README lists
 /// them.
 pub const ALL: [(&str, &str); 8] = [

@@ -8,7 +8,8 @@
 //! The shared runtime: sequence tracking ([`sequence`]), real-time set-up ([`rt`]), signal
 //! handling ([`signal`]), latency histograms ([`latency`]), the typed summaries and the one
 //! accounting check ([`summary`]), live tuning's contract ([`params`]) and an owner's side of it
-//! ([`tuning`]), result files ([`files`]), a run's recording as its readers
+//! ([`tuning`]), result files ([`files`]), the tests' scratch folders ([`scratch`]), a run's
+//! recording as its readers
 //! see it ([`record`]), and, behind the `cli` feature, the
 //! command-line vocabulary and exit statuses of every binary (`cli`), and behind the `relay`
 //! feature the Zenoh relay that carries a loop between domains or hosts (`relay`).
@@ -28,6 +29,7 @@ pub mod relay;
 pub mod results;
 pub mod rt;
 pub mod sample;
+pub mod scratch;
 pub mod sequence;
 pub mod service;
 pub mod signal;

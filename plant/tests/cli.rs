@@ -14,16 +14,13 @@ fn plant(args: &[&str]) -> (i32, String, String) {
 }
 
 fn with_config(text: &str, args: &[&str]) -> (i32, String, String) {
-    let dir = std::env::temp_dir().join(format!("plant-cli-{}-{}", std::process::id(), text.len()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(format!("p{}.toml", text.as_ptr() as usize));
+    let dir = bridge::scratch::Scratch::new(&format!("plant-cli-{}", text.as_ptr() as usize)).unwrap();
+    let path = dir.join("p.toml");
     std::fs::write(&path, text).unwrap();
     let mut all: Vec<&str> = args.to_vec();
     let p = path.to_str().unwrap().to_string();
     all.extend(["--config", &p]);
-    let r = plant(&all);
-    let _ = std::fs::remove_file(&path);
-    r
+    plant(&all)
 }
 
 #[test]
@@ -84,8 +81,7 @@ fn params_print_round_trips_through_the_loader() {
 
 #[test]
 fn simulate_writes_json_and_csv() {
-    let dir = std::env::temp_dir().join(format!("plant-sim-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = bridge::scratch::Scratch::new("plant-sim").unwrap();
     let (json, csv) = (dir.join("r.json"), dir.join("r.csv"));
     let (code, stdout, stderr) = plant(&[
         "simulate",
@@ -128,7 +124,6 @@ fn simulate_writes_json_and_csv() {
     let header = lines.next().unwrap();
     assert!(header.starts_with("time_s,torque_demand_nm,applied_torque_nm,load_cell_force_n,p1_pa"));
     assert_eq!(lines.count(), 15_000, "0.5 s settle + 1 s measure at 10 kHz");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -158,7 +153,8 @@ fn unknown_flags_and_values_outside_their_set_exit_2_and_a_runtime_failure_1() {
     }
     // No controller comes: a failure at run time, not bad input.
     let ns = format!("cli-exit-{}", std::process::id());
-    let summary = std::env::temp_dir().join(format!("{ns}.json"));
+    let dir = bridge::scratch::Scratch::new("plant-exit").unwrap();
+    let summary = dir.join(format!("{ns}.json"));
     let (code, _, stderr) =
         plant(&["run", "--namespace", &ns, "--start-timeout-s", "0.3", "--summary", summary.to_str().unwrap()]);
     assert_eq!(code, 1, "{stderr}");
@@ -167,7 +163,6 @@ fn unknown_flags_and_values_outside_their_set_exit_2_and_a_runtime_failure_1() {
     // The failed run's summary is written all the same, with why it failed.
     let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
     assert!(s["error"].as_str().is_some_and(|e| e.contains("no controller connected")), "{s}");
-    let _ = std::fs::remove_file(&summary);
 }
 
 #[test]
@@ -177,8 +172,7 @@ fn the_models_envelope_is_kept_beyond_the_stroke_refused_and_left_flagged() {
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("stroke"), "{stderr}");
     // 1 mm at 20 Hz drives the line pressures far beyond the 200 bar sensors: reported.
-    let dir = std::env::temp_dir().join(format!("plant-envelope-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = bridge::scratch::Scratch::new("plant-envelope").unwrap();
     let json = dir.join("r.json");
     let args = ["simulate", "--amplitude-mm", "1", "--settle-s", "0.2", "--measure-s", "0.1", "--json"];
     let (code, stdout, stderr) = plant(&[&args[..], &[json.to_str().unwrap()]].concat());
@@ -203,13 +197,11 @@ fn the_models_envelope_is_kept_beyond_the_stroke_refused_and_left_flagged() {
     assert!(stdout.contains("OUTSIDE"), "{stdout}");
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert!(v["envelope_ticks"].as_u64().unwrap() > 0, "{v}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn bad_timelines_give_one_line_and_status_2_before_the_run() {
-    let dir = std::env::temp_dir().join(format!("plant-cli-{}-timeline", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = bridge::scratch::Scratch::new("plant-timeline").unwrap();
     let cases = [
         ("[[change]]\nat_s = 0.5\nfrequency = 18.0\n", "unknown field `frequency`"),
         ("[[change]]\nat_s = -0.5\n", "change 1: `at_s`"),

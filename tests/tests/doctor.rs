@@ -40,6 +40,7 @@ fn a_loop_left_running_is_named_and_the_verdict_is_the_exit_status() {
     let (dir, ns) = (scratch("doctor"), namespace("doctor"));
     // In a domain of its own: the doctor (in the default one) looks in every domain.
     let domain = format!("dr{}", std::process::id());
+    let _domain = TestDomain::new(&domain);
     let args = ["run", "--namespace", &ns, "--domain", &domain, "--wait", "block"];
     let mut plant = spawn("plant", &[&args[..], &["--duration-s", "60"]].concat(), &dir.join("p.log"));
     let mut controller = spawn("controller", &args, &dir.join("c.log"));
@@ -107,6 +108,7 @@ fn a_loop_left_running_is_named_and_the_verdict_is_the_exit_status() {
 fn a_killed_loops_files_are_stale_until_doctor_cleans_them() {
     let (dir, ns) = (scratch("doctor-stale"), namespace("stale"));
     let domain = format!("st{}", std::process::id());
+    let _domain = TestDomain::new(&domain);
     let log = dir.join("p.log");
     let mut plant = spawn("plant", &["run", "--namespace", &ns, "--domain", &domain, "--wait", "block"], &log);
     wait_for_text(&log, "waiting for a controller", 0, Duration::from_secs(20));

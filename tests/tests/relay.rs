@@ -61,6 +61,7 @@ fn a_relayed_run_carries_the_loop_between_two_domains_with_every_message_account
 fn domains_share_nothing() {
     let _turn = one_at_a_time();
     let dir = scratch("relay-domains");
+    let _one = TestDomain::new("one");
     let ns = format!("dom-{}", std::process::id());
     // A plant waiting for its controller in one domain...
     let mut plant = Command::new(bin("plant"))
@@ -139,6 +140,7 @@ fn a_killed_remote_controller_and_a_killed_relay_are_reported_and_replaced() {
     let _turn = one_at_a_time();
     use std::time::Duration;
     let dir = scratch("relay-kill");
+    let _domains = (TestDomain::new("kp"), TestDomain::new("kc"));
     let ns = namespace("relay-kill");
     let endpoint = bridge::relay::link::free_local_endpoint("tcp").unwrap();
     let relay = |side: &str, domain: &str, how: &str, log: &str| {
@@ -193,6 +195,7 @@ fn a_relay_refuses_a_peer_relay_of_another_layout() {
     let _turn = one_at_a_time();
     use zenoh::Wait as _;
     let dir = scratch("relay-refuse");
+    let _rf = TestDomain::new("rf");
     let ns = namespace("relay-refuse");
     let endpoint = bridge::relay::link::free_local_endpoint("tcp").unwrap();
     let log = dir.join("relay.log");

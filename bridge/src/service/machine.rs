@@ -70,6 +70,31 @@ pub fn clean_domain(domain: &Domain) -> Result<Vec<NodeInfo>, BridgeError> {
     remove_dead_in(&domain.config()?, "")
 }
 
+/// Removes a domain made for one run (a relayed run's controller domain, a test's), once no
+/// node of it is left: what its dead nodes left, then every file of it in [`SHM_DIR`], the
+/// node-id counter iceoryx2 never removes included. Returns the files removed; none while a
+/// node of it is registered (alive, or dead and not removable), and never the default domain.
+pub fn remove_domain(domain: &Domain) -> Result<usize, BridgeError> {
+    if domain.as_str().is_empty() {
+        return Ok(0);
+    }
+    let config = domain.config()?;
+    remove_dead_in(&config, "")?;
+    if !nodes_in(&config, "")?.is_empty() {
+        return Ok(0);
+    }
+    let mut removed = 0;
+    if let Ok(dir) = std::fs::read_dir(Path::new(SHM_DIR)) {
+        for entry in dir.flatten().take(MAX_ENTRIES) {
+            let ours = entry.file_name().to_str().and_then(domain_of_file).is_some_and(|d| d == *domain);
+            if ours && std::fs::remove_file(entry.path()).is_ok() {
+                removed += 1;
+            }
+        }
+    }
+    Ok(removed)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

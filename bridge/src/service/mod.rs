@@ -43,7 +43,7 @@ use crate::sample::{Command, SensorSample};
 
 pub use domain::{Domain, config, domain, select_domain};
 pub use ends::{ControllerEnd, Observer, PlantEnd, SubscriberProbe};
-pub use machine::{DomainState, clean_domain, domains_on_machine};
+pub use machine::{DomainState, clean_domain, domains_on_machine, remove_domain};
 pub use params::{
     PARAM_MAX_CLIENTS, PARAM_MAX_REPLIES, PARAM_OWNERS, ParamCall, ParamChanges, ParamClient, ParamPending,
     ParamServer, collect_replies,

@@ -168,6 +168,10 @@ pub fn chaos(spec: &ChaosSpec) -> Result<ChaosReport> {
     }
     report.rounds = report.round_reports.len();
     report.invariants_held = report.failures.is_empty();
+    // What the killed processes left in shared memory (as the namespace's next node would).
+    if let Ok(ns) = bridge::Namespace::new(&spec.namespace) {
+        crate::session::remove_what_the_dead_left(&ns, None);
+    }
     Ok(report)
 }
 

@@ -193,6 +193,17 @@ fn wait_for_plant(
     }
 }
 
+/// Removes what the run's dead nodes left in shared memory (a process killed, by a fault, a test
+/// or the kernel, leaves its node's files), as their domain's next node would: the namespace's
+/// in hil's domain, and a relayed run's controller domain (made for the run) whole. Nothing
+/// depends on it: a file it cannot remove is one `hil doctor` names.
+pub fn remove_what_the_dead_left(ns: &Namespace, run_domain: Option<&Domain>) {
+    let _ = bridge::service::remove_dead_nodes(ns);
+    if let Some(d) = run_domain {
+        let _ = bridge::service::remove_domain(d);
+    }
+}
+
 /// Waits for `p` up to `timeout`, then stops it (SIGTERM, SIGKILL after `grace`).
 fn wait_or_stop(p: &mut Proc, timeout: Duration, grace: Duration) -> Result<std::process::ExitStatus> {
     match p.wait_timeout(timeout)? {
@@ -256,6 +267,7 @@ impl Running<'_> {
             Some(v) => Some(wait_or_stop(v, Duration::from_secs(30), Duration::from_secs(10))?),
             None => None,
         };
+        remove_what_the_dead_left(spec.namespace(), spec.relay.as_ref().map(|l| &l.controller_domain));
         let log = |name: &str| spec.dir.join(format!("{name}.log")).display().to_string();
         // Nobody waits for viz, so nobody fails for it: what it did goes into the summary.
         let viz_error = viz_status.filter(|s| !s.success()).map(|s| format!("viz failed ({s}); see {}", log("viz")));

@@ -30,12 +30,10 @@ pub fn namespace(test: &str) -> String {
     format!("t-{}-{}", std::process::id(), test)
 }
 
-/// A fresh scratch folder.
-pub fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("hil-test-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh scratch folder, removed when the test ends (pass or fail; `HIL_KEEP_SCRATCH=1` keeps
+/// it).
+pub fn scratch(test: &str) -> bridge::scratch::Scratch {
+    bridge::scratch::Scratch::new(test).unwrap()
 }
 
 pub use hil::launch::Proc;
@@ -125,6 +123,8 @@ pub fn python() -> PathBuf {
             let spec = format!("{}[pytest]", copy.display());
             let out = Command::new(&python).args(["-m", "pip", "install", "--quiet"]).arg(&spec).output().unwrap();
             assert!(out.status.success(), "pip install ./controller/python: {}", String::from_utf8_lossy(&out.stderr));
+            // Installed: the copy is not needed any more (the venv is the one cache kept).
+            let _ = std::fs::remove_dir_all(&copy);
             python
         })
         .clone()
@@ -205,4 +205,23 @@ pub fn pid_of(name: &str, arg: &str, timeout: Duration) -> i32 {
         std::thread::sleep(Duration::from_millis(20));
     }
     panic!("no {name} with argument {arg} within {timeout:?}");
+}
+
+/// An iceoryx2 domain of a test's own, removed when the test ends (pass or fail), its processes
+/// gone by then ([`bridge::service::remove_domain`]).
+pub struct TestDomain(pub String);
+
+impl TestDomain {
+    /// The domain `name` (letters, digits, `-`).
+    pub fn new(name: &str) -> Self {
+        Self(name.to_string())
+    }
+}
+
+impl Drop for TestDomain {
+    fn drop(&mut self) {
+        if let Ok(domain) = bridge::service::Domain::new(&self.0) {
+            let _ = bridge::service::remove_domain(&domain);
+        }
+    }
 }
