@@ -25,11 +25,16 @@ fn a_relay_without_tls_refuses_to_listen_off_the_loopback_and_names_insecure() {
     assert_eq!(code, 2, "{text}");
     assert!(text.contains("--tls-cert") && text.lines().count() == 1, "{text}");
     // A lab's certificates, once: the folder is not written over.
+    // Made inside a git work tree, it stays out of git.
     let dir = scratch("relay-gen-certs");
     let lab = dir.join("lab");
+    let git = |args: &[&str]| std::process::Command::new("git").arg("-C").arg(&dir).args(args).output().unwrap();
+    assert!(git(&["init", "--quiet"]).status.success());
     let (code, text) = hil(&["relay", "--gen-certs", lab.to_str().unwrap()]);
     assert_eq!(code, 0, "{text}");
-    assert!(lab.join("controller.key").is_file(), "{text}");
+    assert!(lab.join("controller.key").is_file() && text.contains(".gitignore"), "{text}");
+    let status = git(&["status", "--porcelain", "--untracked-files=all"]);
+    assert_eq!(String::from_utf8_lossy(&status.stdout), "", "the lab would be committed");
     let (code, text) = hil(&["relay", "--gen-certs", lab.to_str().unwrap()]);
     assert_eq!((code, text.lines().count()), (2, 1), "{text}");
     // A key that is not PEM is refused before Zenoh sees it.

@@ -8,7 +8,9 @@
 //! | `plant.pem`, `plant.key` | the plant side's relay (`--tls-cert`, `--tls-key`), named `hil-relay-plant` |
 //! | `controller.pem`, `controller.key` | the controller side's, named `hil-relay-controller` |
 //!
-//! Keys are written readable by their owner only, and no file is overwritten.
+//! Keys are written readable by their owner only, and no file is overwritten; the folder's own
+//! `.gitignore` keeps all of it out of git (a lab made inside a checkout is not committed by a
+//! `git add .`).
 
 use std::io::Write as _;
 use std::os::unix::fs::OpenOptionsExt as _;
@@ -45,7 +47,16 @@ pub fn generate(dir: &Path) -> Result<Vec<PathBuf>, RelayError> {
     ca.key_usages = vec![KeyUsagePurpose::KeyCertSign, KeyUsagePurpose::CrlSign, KeyUsagePurpose::DigitalSignature];
     let ca_key = KeyPair::generate().map_err(cert_error)?;
     let ca_cert = ca.self_signed(&ca_key).map_err(cert_error)?;
-    let mut out = vec![(dir.join("ca.pem"), ca_cert.pem(), false), (dir.join("ca.key"), ca_key.serialize_pem(), true)];
+    let mut out = vec![
+        // The folder holds private keys: kept out of git wherever it is (a checkout included).
+        (
+            dir.join(".gitignore"),
+            "# hil relay --gen-certs: private keys, never to be committed\n*\n".to_string(),
+            false,
+        ),
+        (dir.join("ca.pem"), ca_cert.pem(), false),
+        (dir.join("ca.key"), ca_key.serialize_pem(), true),
+    ];
     let issuer = Issuer::new(ca, ca_key);
     for side in [RelaySide::Plant, RelaySide::Controller] {
         let mut p =
@@ -90,7 +101,9 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("hil-certs-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let written = generate(&dir).unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(written.len(), 6);
+        assert_eq!(written.len(), 7);
+        let ignored = std::fs::read_to_string(dir.join(".gitignore")).unwrap_or_default();
+        assert!(ignored.lines().any(|l| l == "*"), "{ignored}");
         let mode = |p: &Path| {
             std::os::unix::fs::PermissionsExt::mode(
                 &std::fs::metadata(p).map_or_else(|e| panic!("{e}"), |m| m.permissions()),

@@ -74,7 +74,7 @@ pub enum Command {
     /// summaries, the experiments' and margin's results, the run spec) into a folder.
     Schema {
         /// The folder.
-        #[arg(long, default_value = "schemas")]
+        #[arg(long, default_value = "runs/schemas")]
         out: PathBuf,
     },
     /// Is this machine fit for a loop at --rate-hz: the kernel's and system's knobs checked with

@@ -7,16 +7,26 @@ use crate::cli::{ExperimentArgs, Method, Which};
 use crate::experiment::{self, ActiveRecord, ActiveReport, ExperimentSpec, PassiveRecord, TrackReport};
 use crate::launch;
 
-/// Runs the experiment asked for.
+/// Runs the experiment asked for; one refused or failed before it wrote anything leaves no empty
+/// folder behind.
 pub fn main(a: &ExperimentArgs) -> Result<()> {
     let name = a.which.name();
+    if let Some(f) = &a.faults {
+        plant::faults::Scenario::load(f).map_err(bad_input)?;
+    }
     let dir = match &a.out {
         Some(d) => d.clone(),
         None => launch::fresh_run_dir(std::path::Path::new("runs"), &format!("{name}-"))?,
     };
-    if let Some(f) = &a.faults {
-        plant::faults::Scenario::load(f).map_err(bad_input)?;
+    let result = run(a, name, &dir);
+    if result.is_err() {
+        let _ = std::fs::remove_dir(&dir);
     }
+    result
+}
+
+/// The experiment, its results into `dir`.
+fn run(a: &ExperimentArgs, name: &str, dir: &std::path::Path) -> Result<()> {
     let spec = ExperimentSpec {
         amplitude_mm: a.amplitude_mm,
         mean_torque_nm: a.mean_torque_nm,
@@ -26,7 +36,7 @@ pub fn main(a: &ExperimentArgs) -> Result<()> {
         adaptive_settle_s: a.adaptive_settle_s,
         measure_s: a.measure_s,
         wait: a.wait,
-        dir: dir.clone(),
+        dir: dir.to_path_buf(),
         config: a.config.clone(),
         controller_cmd: a.controller_cmd.clone(),
         faults: a.faults.clone(),

@@ -16,6 +16,10 @@ pub fn main(a: &RelayArgs) -> Result<()> {
         for path in certs::generate(dir).map_err(bad_input)? {
             println!("relay: wrote {}", path.display());
         }
+        println!(
+            "relay: the private keys (*.key) in {} are readable by you only; the folder's .gitignore keeps it all out of git",
+            dir.display()
+        );
         return Ok(());
     }
     bridge::signal::install_termination_handler();

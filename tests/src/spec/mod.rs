@@ -237,15 +237,20 @@ impl RunSpec {
             Some(d) => d.clone(),
             None => crate::launch::fresh_run_dir(Path::new("runs"), "")?,
         };
+        let refused = |e: anyhow::Error| {
+            // A spec refused leaves no empty run folder behind (one with files stays).
+            let _ = std::fs::remove_dir(&dir);
+            e
+        };
         let (wait, wait_choice) = self.wait_mode();
-        let plant = self.plant_args(&namespace, &dir, wait)?;
-        plant.config(&params)?;
-        let mode = self.mode(&params)?;
+        let plant = self.plant_args(&namespace, &dir, wait).map_err(refused)?;
+        plant.config(&params).map_err(refused)?;
+        let mode = self.mode(&params).map_err(refused)?;
         let controller = match &self.controller_cmd {
             Some(cmd) => ControllerSpec::Command(cmd.clone()),
             None => ControllerSpec::Ours { mode: ModeArgs::from_mode(&mode), cpu: self.placement.controller_cpu },
         };
-        let (viz, relay) = (self.viz_args(&dir)?, self.relay_link()?);
+        let (viz, relay) = (self.viz_args(&dir).map_err(refused)?, self.relay_link().map_err(refused)?);
         let launch = Launch { viz, relay, dir, plant, controller, wait_choice };
         Ok(Prepared { launch, params, mode })
     }
