@@ -226,12 +226,12 @@ fn every_wait_mode_keeps_the_loop_running_and_accounted() {
     for wait_mode in ["block", "hybrid"] {
         let dir = scratch(&format!("wait-{wait_mode}"));
         let ns = namespace(&format!("wait-{wait_mode}"));
-        let log = dir.with_extension("log");
-        let out = dir.to_str().unwrap();
+        let (log, run) = (dir.join("hil.log"), dir.join("run"));
+        let out = run.to_str().unwrap();
         let args = ["run", "--duration-s", "1", "--settle-s", "0.5", "--viz", "none", "--wait", wait_mode];
         let mut hil = spawn("hil", &[&args[..], &["--namespace", &ns, "--out", out]].concat(), &log);
         assert_eq!(wait(&mut hil, Duration::from_secs(60), &log), 0, "hil run --wait {wait_mode}");
-        let s = json(&dir.join("summary.json"));
+        let s = json(&run.join("summary.json"));
         assert_eq!(s["cycles"], 10_000, "{s}");
         assert_eq!(s["accounting"]["accounted"], true, "{s}");
         let answered = s["cycles"].as_u64().unwrap() - s["deadline_misses"].as_u64().unwrap();
