@@ -66,7 +66,10 @@ fn hil_experiment_reports_the_reduction_of_the_users_controller_beside_the_searc
     assert!(search["controller_cmd"].is_null(), "the search is our sine: {search}");
     assert_eq!(v["agreement"][0]["method"], "controller-cmd", "{v}");
     assert!(text.contains("controller-cmd vs search") && !text.contains("adaptive vs search"), "{text}");
-    assert!(text.contains(&format!("controller under test: the controller under test `{cmd}`")), "{text}");
+    assert!(
+        text.contains(&format!("controller under test: `{cmd}` (its records: method \"controller-cmd\")")),
+        "{text}"
+    );
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! What the README says, the bench does (issue #27): the flags every binary's `--help` lists
 //! and the README's are the same set; the README's synopsis lines parse as written; a file that
 //! is not there is one line of error and exit status 2 in every binary that reads one; the
-//! `--controller-cmd` help names every variable hil hands the command.
+//! `--controller-cmd` help names every variable hil hands the command; a file it shows is whole.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
 
@@ -212,4 +212,22 @@ fn viz_without_a_viewer_to_spawn_says_so_in_one_line() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert_eq!(err.trim().lines().count(), 1, "one line, got:\n{err}");
     assert!(err.contains("cannot start a Rerun viewer") && err.contains("--save FILE.rrd"), "{err}");
+}
+
+/// The README's `This is `PATH`:` blocks are the files as they are, byte for byte (issue #39: a
+/// README that showed two of a scenario's four expectations).
+#[test]
+fn a_file_the_readme_shows_is_shown_whole() {
+    let text = readme().replace("This is\n`", "This is `");
+    let mut shown = 0;
+    for (at, _) in text.match_indices("This is `") {
+        let rest = &text[at + "This is `".len()..];
+        let Some((path, after)) = rest.split_once("`:\n\n```") else { continue };
+        let body = after.split_once('\n').expect("a fenced block").1;
+        let block = &body[..body.find("```\n").expect("a closed block")];
+        let file = std::fs::read_to_string(format!("{}/../{path}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+        assert_eq!(block, file, "the README's block of {path} is not the file");
+        shown += 1;
+    }
+    assert!(shown >= 1, "no `This is PATH:` block found in the README");
 }

@@ -130,11 +130,11 @@ fn active(
     }
     bar.finish_and_clear();
     if method != Method::Search {
-        let (name, label) = (
-            experiment::under_test_name(spec, "adaptive"),
-            experiment::under_test_label(spec, "our adaptive controller"),
-        );
-        println!("controller under test: {label} (its records: method \"{name}\")");
+        let name = experiment::under_test_name(spec, "adaptive");
+        match &spec.controller_cmd {
+            Some(cmd) => println!("controller under test: `{cmd}` (its records: method \"{name}\")"),
+            None => println!("controller under test: our adaptive controller (its records: method \"{name}\")"),
+        }
     }
     print_active(&records, a.mean_torque_nm, a.amplitude_mm, how);
     let agreement = experiment::agreement(&records);
