@@ -67,6 +67,11 @@ impl LatencyHistogram {
         self.histogram.reset();
     }
 
+    /// The value at quantile `q` (0 to 1), ns; 0 when empty.
+    pub fn value_at_quantile(&self, q: f64) -> u64 {
+        if self.histogram.is_empty() { 0 } else { self.histogram.value_at_quantile(q.clamp(0.0, 1.0)) }
+    }
+
     /// The summary percentiles.
     pub fn percentiles(&self) -> Percentiles {
         let h = &self.histogram;

@@ -25,13 +25,14 @@ pub fn main(a: &DoctorArgs) -> Result<()> {
     println!("probing the bench's pacing ({}) at {} Hz for {} s ...", a.wait, a.rate_hz, a.duration_s);
     let rt = RtOptions { cpu: a.cpu, rt_priority: a.rt_priority, lock_memory: false };
     let (probe, notes) = doctor::probe::probe(period_ns, periods, a.wait, &rt);
-    let (fit, verdict) = doctor::verdict(a.rate_hz, &checks, &probe);
+    let v = doctor::verdict(a.rate_hz, &checks, &probe);
     println!("and cyclictest beside it, where it is installed ...");
     let cyclictest = doctor::cyclictest::run(period_ns, periods, a.cpu, a.rt_priority).unwrap_or_else(|e| {
         println!("      cyclictest: {e}");
         None
     });
-    let report = DoctorReport { rate_hz: a.rate_hz, checks, probe, cyclictest, verdict, fit, notes };
+    let (verdict, fit, near_threshold) = (v.text, v.fit, v.near_threshold);
+    let report = DoctorReport { rate_hz: a.rate_hz, checks, probe, cyclictest, verdict, fit, near_threshold, notes };
     print(&report);
     a.report.write(&report, || report.junit())?;
     if !report.fit {

@@ -237,16 +237,21 @@ fn irqbalance(r: &Readings) -> Check {
     Check::new("irqbalance", Status::Warn, detail, Some(fix))
 }
 
-/// `cpus` CPUs online for `spinning` processes that spin, at `rate_hz`.
+/// `cpus` CPUs online for `spinning` processes that spin, at `rate_hz`, in words: what the run
+/// can expect and what to do.
 pub fn cpus(n: usize, rate_hz: f64, spinning: usize) -> Check {
-    let detail = format!("{n} CPUs online for {spinning} spinning processes at {rate_hz} Hz");
+    let who = if spinning == 2 { " (the plant and the controller, one CPU each)" } else { "" };
+    let detail = format!("{n} CPUs for {spinning} processes that spin at {rate_hz} Hz{who}");
     if n < spinning {
         let fix = "fewer spinning processes (--wait block) or a machine with more CPUs";
         return Check::new("cpus", Status::Fail, format!("{detail}: they take turns on a CPU, every tick"), Some(fix));
     }
     if n == spinning {
-        let fix = "a CPU more than the spinning processes, or --wait block for the observers' sake";
-        let detail = format!("{detail}: none is left for viz, a relay or the system");
+        let fix = "a CPU more than the spinning processes, or --wait block where viz or a relay runs too";
+        let detail = format!(
+            "{detail}: none is left for the system, whose stalls become missed ticks (expect about 1 % \
+             at 10 kHz on a 2-vCPU virtual machine)"
+        );
         return Check::new("cpus", Status::Warn, detail, Some(fix));
     }
     Check::new("cpus", Status::Pass, detail, None)

@@ -75,6 +75,10 @@ pub fn parse(text: &str, period_ns: u64) -> Result<Probe, String> {
         p99_us: quantile(0.99),
         p999_us: quantile(0.999),
         max_us: max_us as f64,
+        p999_band_us: {
+            let (lo, hi) = super::probe::p999_band_quantiles(total);
+            (quantile(lo), quantile(hi))
+        },
         miss_share: late as f64 / total as f64,
         periods: total,
         wait: "cyclictest (clock_nanosleep)".into(),

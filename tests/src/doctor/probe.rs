@@ -21,6 +21,11 @@ pub struct Probe {
     pub max_us: f64,
     /// Wakes later than a whole period (the tick's answer would be late) / periods.
     pub miss_share: f64,
+    /// The p99.9's band, µs: the values at the ranks two standard deviations either side of the
+    /// p99.9's among the periods probed (a binomial count of the wakes beyond it). A threshold
+    /// inside the band is one a second probe of the same length may fall either side of.
+    #[serde(default)]
+    pub p999_band_us: (f64, f64),
     /// Periods probed.
     pub periods: u64,
     /// The wait mode probed.
@@ -58,9 +63,23 @@ pub fn probe(period_ns: u64, periods: u64, wait: WaitMode, rt: &RtOptions) -> (P
         p99_us: us(p.p99),
         p999_us: us(p.p999),
         max_us: us(p.max),
+        p999_band_us: {
+            let (lo, hi) = p999_band_quantiles(periods);
+            (us(h.value_at_quantile(lo)), us(h.value_at_quantile(hi)))
+        },
         miss_share: missed as f64 / periods.max(1) as f64,
         periods,
         wait: wait.to_string(),
     };
     (probe, notes)
+}
+
+/// The quantiles of the p99.9's band among `n` samples: the count of samples beyond the p99.9
+/// is binomial, k = n/1000 with a standard deviation of about √k, so the ranks k ± 2√k from the
+/// top bound it.
+pub fn p999_band_quantiles(n: u64) -> (f64, f64) {
+    let n = n.max(1) as f64;
+    let k = n * 1e-3;
+    let spread = 2.0 * k.sqrt();
+    (1.0 - (k + spread) / n, 1.0 - (k - spread).max(0.0) / n)
 }
