@@ -197,6 +197,26 @@ pub fn fresh_run_dir(root: &Path, prefix: &str) -> Result<PathBuf> {
     bail!("no free run folder beside {}", base.display())
 }
 
+/// `body` run in `out`, or in a fresh run folder `runs/<prefix><UTC time>` where `out` is none.
+/// A fresh folder does not outlive a command that never ran: a refusal (bad input, exit 2)
+/// removes it with what it holds, a failure removes it where it is still empty.
+pub fn in_run_dir<T>(out: Option<&Path>, prefix: &str, body: impl FnOnce(PathBuf) -> Result<T>) -> Result<T> {
+    match out {
+        Some(d) => body(d.to_path_buf()),
+        None => in_fresh_dir(Path::new("runs"), prefix, body),
+    }
+}
+
+/// [`in_run_dir`] with a fresh folder under `root`.
+fn in_fresh_dir<T>(root: &Path, prefix: &str, body: impl FnOnce(PathBuf) -> Result<T>) -> Result<T> {
+    let fresh = fresh_run_dir(root, prefix)?;
+    let result = body(fresh.clone());
+    if let Err(e) = &result {
+        let _ = if bridge::cli::status(e) == 2 { std::fs::remove_dir_all(&fresh) } else { std::fs::remove_dir(&fresh) };
+    }
+    result
+}
+
 /// UTC now as `YYYYMMDDTHHMMSSZ`, for run folders.
 pub fn utc_stamp() -> String {
     let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
@@ -223,6 +243,25 @@ mod tests {
         assert_ne!(a, b);
         assert!(a.is_dir() && b.is_dir());
         let _ = std::fs::remove_dir_all(&here);
+    }
+
+    #[test]
+    fn a_fresh_folder_outlives_a_failure_only_with_something_in_it_and_never_a_refusal() {
+        let scratch = bridge::scratch::Scratch::new("in-fresh-dir").unwrap();
+        let folders = || std::fs::read_dir(&scratch).unwrap().count();
+        let refused = super::in_fresh_dir(&scratch, "r-", |d| -> anyhow::Result<()> {
+            std::fs::write(d.join("restored.toml"), "x").unwrap();
+            Err(bridge::cli::bad_input(anyhow::anyhow!("a bad flag")))
+        });
+        assert!(refused.is_err() && folders() == 0, "a refusal left its folder");
+        let failed = super::in_fresh_dir(&scratch, "f-", |_| -> anyhow::Result<()> { anyhow::bail!("the plant") });
+        assert!(failed.is_err() && folders() == 0, "an empty failed run left its folder");
+        let logged = super::in_fresh_dir(&scratch, "l-", |d| -> anyhow::Result<()> {
+            std::fs::write(d.join("plant.log"), "x").unwrap();
+            anyhow::bail!("the plant")
+        });
+        assert!(logged.is_err() && folders() == 1, "a failed run's logs are gone");
+        assert!(super::in_fresh_dir(&scratch, "ok-", |_| Ok(())).is_ok() && folders() == 2);
     }
 
     #[test]

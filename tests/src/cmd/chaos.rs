@@ -8,6 +8,10 @@ use crate::cli::ChaosArgs;
 
 /// Runs it.
 pub fn main(a: &ChaosArgs) -> Result<()> {
+    crate::launch::in_run_dir(a.out.as_deref(), "chaos-", |dir| run(a, dir))
+}
+
+fn run(a: &ChaosArgs, dir: std::path::PathBuf) -> Result<()> {
     let spec = ChaosSpec {
         rounds: a.rounds as usize,
         seed: a.seed,
@@ -18,10 +22,7 @@ pub fn main(a: &ChaosArgs) -> Result<()> {
             .namespace
             .as_ref()
             .map_or_else(|| format!("hil-chaos-{}", std::process::id()), ToString::to_string),
-        dir: match &a.out {
-            Some(d) => d.clone(),
-            None => crate::launch::fresh_run_dir(std::path::Path::new("runs"), "chaos-")?,
-        },
+        dir,
         controller_cmd: a.controller_cmd.clone(),
     };
     bridge::signal::install_termination_handler();

@@ -14,15 +14,7 @@ pub fn main(a: &ExperimentArgs) -> Result<()> {
     if let Some(f) = &a.faults {
         plant::faults::Scenario::load(f).map_err(bad_input)?;
     }
-    let dir = match &a.out {
-        Some(d) => d.clone(),
-        None => launch::fresh_run_dir(std::path::Path::new("runs"), &format!("{name}-"))?,
-    };
-    let result = run(a, name, &dir);
-    if result.is_err() {
-        let _ = std::fs::remove_dir(&dir);
-    }
-    result
+    launch::in_run_dir(a.out.as_deref(), &format!("{name}-"), |dir| run(a, name, &dir))
 }
 
 /// The experiment, its results into `dir`.

@@ -36,17 +36,18 @@ pub fn main(a: &ReplayArgs) -> Result<()> {
     let start = Instant::now();
     let rec = Recording::read(&a.recording).map_err(bad_input)?;
     let spec = recorded_spec(&rec, a.mode)?;
-    let out = match &a.out {
-        Some(d) => d.clone(),
-        None => crate::launch::fresh_run_dir(Path::new("runs"), "replay-")?,
-    };
+    crate::launch::in_run_dir(a.out.as_deref(), "replay-", |out| replay_in(a, &rec, spec, out, start))
+}
+
+/// The replay, its files in `out`.
+fn replay_in(a: &ReplayArgs, rec: &Recording, spec: RunSpec, out: PathBuf, start: Instant) -> Result<()> {
     std::fs::create_dir_all(&out).map_err(|e| anyhow!("creating {}: {e}", out.display()))?;
     let mut spec = RunSpec { out: Some(out.clone()), json: None, viz: VizSink::None, record: None, ..spec };
-    restore_files(&rec, &mut spec, &out).map_err(bad_input)?;
+    restore_files(rec, &mut spec, &out).map_err(bad_input)?;
     spec.namespace = Some(bridge::Namespace::new(&format!("hil-replay-{}", std::process::id()))?);
     let report = match a.mode {
-        ReplayMode::OpenLoop => open_loop(a, &rec, spec)?,
-        ReplayMode::Resim => resim(a, &rec, spec, &out)?,
+        ReplayMode::OpenLoop => open_loop(a, rec, spec)?,
+        ReplayMode::Resim => resim(a, rec, spec, &out)?,
     };
     bridge::files::write_json(&out.join("replay.json"), &report)?;
     a.report.write(&report, || {

@@ -12,6 +12,10 @@ pub fn main(a: &StressArgs) -> Result<()> {
         let m = format!("--window-s must be at least {} s, got {}", 2.0 * VIZ_SETTLE_S, a.viz_window_s);
         return Err(bad_input(anyhow::anyhow!(m)));
     }
+    crate::launch::in_run_dir(a.out.as_deref(), "stress-", |dir| run(a, dir))
+}
+
+fn run(a: &StressArgs, dir: std::path::PathBuf) -> Result<()> {
     let spec = StressSpec {
         rates: a.rates.clone(),
         local: a.transport.contains(&LoopTransport::Local),
@@ -29,10 +33,7 @@ pub fn main(a: &StressArgs) -> Result<()> {
         controller_cpu: a.placement.controller_cpu,
         viz_cpu: a.placement.viz_cpu,
         repeat: a.repeat as usize,
-        dir: match &a.out {
-            Some(d) => d.clone(),
-            None => crate::launch::fresh_run_dir(std::path::Path::new("runs"), "stress-")?,
-        },
+        dir,
         controller_cmd: a.controller_cmd.clone(),
     };
     let report = stress::stress(&spec)?;
