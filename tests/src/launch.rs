@@ -213,6 +213,7 @@ fn in_fresh_dir<T>(root: &Path, prefix: &str, body: impl FnOnce(PathBuf) -> Resu
     let result = body(fresh.clone());
     if let Err(e) = &result {
         let _ = if bridge::cli::status(e) == 2 { std::fs::remove_dir_all(&fresh) } else { std::fs::remove_dir(&fresh) };
+        let _ = std::fs::remove_dir(root); // only where it is empty now
     }
     result
 }
@@ -248,20 +249,22 @@ mod tests {
     #[test]
     fn a_fresh_folder_outlives_a_failure_only_with_something_in_it_and_never_a_refusal() {
         let scratch = bridge::scratch::Scratch::new("in-fresh-dir").unwrap();
-        let folders = || std::fs::read_dir(&scratch).unwrap().count();
-        let refused = super::in_fresh_dir(&scratch, "r-", |d| -> anyhow::Result<()> {
+        let runs = scratch.join("runs");
+        let folders = || std::fs::read_dir(&runs).map_or(0, Iterator::count);
+        let refused = super::in_fresh_dir(&runs, "r-", |d| -> anyhow::Result<()> {
             std::fs::write(d.join("restored.toml"), "x").unwrap();
             Err(bridge::cli::bad_input(anyhow::anyhow!("a bad flag")))
         });
         assert!(refused.is_err() && folders() == 0, "a refusal left its folder");
-        let failed = super::in_fresh_dir(&scratch, "f-", |_| -> anyhow::Result<()> { anyhow::bail!("the plant") });
+        assert!(!runs.exists(), "a refusal left the empty runs/ it made");
+        let failed = super::in_fresh_dir(&runs, "f-", |_| -> anyhow::Result<()> { anyhow::bail!("the plant") });
         assert!(failed.is_err() && folders() == 0, "an empty failed run left its folder");
-        let logged = super::in_fresh_dir(&scratch, "l-", |d| -> anyhow::Result<()> {
+        let logged = super::in_fresh_dir(&runs, "l-", |d| -> anyhow::Result<()> {
             std::fs::write(d.join("plant.log"), "x").unwrap();
             anyhow::bail!("the plant")
         });
         assert!(logged.is_err() && folders() == 1, "a failed run's logs are gone");
-        assert!(super::in_fresh_dir(&scratch, "ok-", |_| Ok(())).is_ok() && folders() == 2);
+        assert!(super::in_fresh_dir(&runs, "ok-", |_| Ok(())).is_ok() && folders() == 2);
     }
 
     #[test]

@@ -238,8 +238,12 @@ impl RunSpec {
             None => crate::launch::fresh_run_dir(Path::new("runs"), "")?,
         };
         let refused = |e: anyhow::Error| {
-            // A spec refused leaves no empty run folder behind (one with files stays).
+            // A spec refused leaves no empty run folder behind (one with files stays), nor an
+            // empty runs/ it made.
             let _ = std::fs::remove_dir(&dir);
+            if self.out.is_none() {
+                let _ = std::fs::remove_dir("runs");
+            }
             e
         };
         let (wait, wait_choice) = self.wait_mode();
