@@ -60,6 +60,18 @@ pub trait ControlLaw {
     /// Sets a parameter to `value`, which the runner has checked against its range; called
     /// between two samples, never within a step.
     fn set_parameter(&mut self, _name: &str, _value: f64) {}
+
+    /// Why the law cannot go on (a fatal status of an FMU): the runner ends the run with this
+    /// error after the answer it just sent. None by default.
+    fn failure(&self) -> Option<&str> {
+        None
+    }
+
+    /// The errors of a law that runs foreign code (an FMU's failed steps), counted, and the
+    /// last in words: the summary's `fmu_errors` and `fmu_last_error`. None by default.
+    fn errors(&self) -> (u64, Option<&str>) {
+        (0, None)
+    }
 }
 
 /// A law as live tuning sees it (its parameters; the tick is the sample's, the law's to ignore).

@@ -70,6 +70,13 @@ pub struct ControllerSummary {
     /// Parameter replies or change announcements that could not be sent (the asker gone, or its
     /// buffer full), and requests that could not be read.
     pub parameter_replies_lost: u64,
+    /// An FMU controller's failed steps (an error or discard status, a NaN output, a panic in
+    /// the import): each answered with the last demand, flagged output-limited. 0 for others.
+    #[serde(default)]
+    pub fmu_errors: u64,
+    /// The last of them in words (`doStep: fmi2Error at 1.25 s`).
+    #[serde(default)]
+    pub fmu_last_error: Option<String>,
     /// Notes on the set-up.
     pub notes: Vec<String>,
     /// Why the run failed, when it did (the counts are those until then).

@@ -66,6 +66,9 @@ pub enum RunError {
     /// A histogram file could not be written.
     #[error(transparent)]
     File(#[from] bridge::files::FileError),
+    /// The control law cannot go on ([`ControlLaw::failure`]).
+    #[error("the control law failed: {0}")]
+    Law(String),
 }
 
 /// The controller's accounts of the samples it received and the commands it sent.
@@ -362,6 +365,8 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             parameter_changes_not_listed: self.tuning.not_listed,
             parameter_requests_refused: self.tuning.refused,
             parameter_replies_lost: self.tuning.replies_lost,
+            fmu_errors: self.law.errors().0,
+            fmu_last_error: self.law.errors().1.map(str::to_string),
             // The node registry, read once at the end (the relay outlives the run's last
             // message by a few hundred ms).
             transport: bridge::service::loop_transport(&self.cfg.namespace).to_string(),
@@ -417,13 +422,13 @@ pub fn run<L: ControlLaw>(law: L, cfg: &RunConfig, notes: Vec<String>) -> Result
         tuning: Tuning::new(server),
         held: None,
     };
-    let failure = serve(&mut l).err().map(RunError::from);
+    let failure = serve(&mut l).err();
     l.end_law_run();
     l.finish(notes, failure)
 }
 
-/// The loop, until a signal or the plant's end (with [`OnPlantEnd::Exit`]).
-fn serve<L: ControlLaw>(l: &mut ControllerLoop<'_, L>) -> Result<(), BridgeError> {
+/// The loop, until a signal, the plant's end (with [`OnPlantEnd::Exit`]) or the law's failure.
+fn serve<L: ControlLaw>(l: &mut ControllerLoop<'_, L>) -> Result<(), RunError> {
     while !bridge::signal::termination_requested() {
         l.idle()?;
         let (flow, newest) = l.drain()?;
@@ -434,6 +439,9 @@ fn serve<L: ControlLaw>(l: &mut ControllerLoop<'_, L>) -> Result<(), BridgeError
             Some((s, rx)) => l.answer_on_time(&s, rx)?,
             None if l.check_silence()? == Flow::Exit => break,
             None => {}
+        }
+        if let Some(why) = l.law.failure() {
+            return Err(RunError::Law(why.to_string()));
         }
         l.look_for_tuning();
     }
