@@ -28,6 +28,14 @@ pub struct RunArgs {
     #[serde(flatten)]
     #[allow(missing_docs)]
     pub mode: ModeArgs,
+    /// Run this co-simulation FMU (FMI 2.0 or 3.0) as the control law instead of a mode of
+    /// ours: the sample's fields are its inputs, its `torque_demand_nm` output the answer.
+    #[arg(long, value_name = "F.fmu")]
+    pub fmu: Option<PathBuf>,
+    #[command(flatten)]
+    #[serde(flatten)]
+    #[allow(missing_docs)]
+    pub fmu_options: FmuOptions,
     /// The old spelling of --torque-freq-hz.
     #[arg(long, hide = true, value_parser = positive, conflicts_with = "torque_freq_hz")]
     pub freq_hz: Option<f64>,
@@ -45,6 +53,30 @@ impl RunArgs {
         let mut args = vec![RUN.to_string()];
         args.extend(bridge::cli::to_args(self)?);
         Ok(args)
+    }
+}
+
+/// How an FMU's ports and parameters are given: `controller run --fmu`'s and `hil
+/// --controller-fmu`'s, one definition.
+#[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FmuOptions {
+    /// The FMU's map file, where its ports are not named as the contract's fields: a TOML
+    /// `[map]` table of `FMU variable = "contract field"` (inputs, and the one output
+    /// `torque_demand_nm`).
+    #[arg(long, value_name = "M.toml")]
+    pub fmu_map: Option<PathBuf>,
+    /// Set an FMU parameter's start value before initialisation, within its declared min and
+    /// max (repeatable).
+    #[arg(long, value_name = "NAME=VALUE")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub fmu_param: Vec<crate::fmu::FmuParam>,
+}
+
+impl FmuOptions {
+    /// Whether any option is given (they need an FMU).
+    pub fn is_given(&self) -> bool {
+        self.fmu_map.is_some() || !self.fmu_param.is_empty()
     }
 }
 
@@ -320,6 +352,11 @@ mod tests {
                 continuous_torque_nm: 2.0,
                 slew_nm_per_s: 100.0,
                 preload_ramp_s: 0.0,
+            },
+            fmu: Some("a b/law.fmu".into()),
+            fmu_options: FmuOptions {
+                fmu_map: Some("map.toml".into()),
+                fmu_param: vec!["k=0.25".parse().unwrap(), "T0=-1e-3".parse().unwrap()],
             },
             freq_hz: Some(19.5),
         };

@@ -19,6 +19,7 @@
 
 pub mod adaptive;
 pub mod cli;
+pub mod fmu;
 pub mod law;
 pub mod program;
 pub mod realtime;

@@ -2,11 +2,12 @@
 
 use std::process::ExitCode;
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 use bridge::cli::bad_input;
 use clap::{Parser, Subcommand};
 use controller::Controller;
 use controller::cli::{ModeName, RunArgs};
+use controller::fmu::{FmuLaw, FmuSource, MapFile};
 
 #[derive(Parser)]
 #[command(name = "controller", version, about = "The controller under test, behind the HIL bridge")]
@@ -29,8 +30,27 @@ fn main() -> ExitCode {
 }
 
 fn run(a: &RunArgs) -> Result<()> {
+    if let Some(fmu) = &a.fmu {
+        return run_fmu(a, fmu);
+    }
+    if a.fmu_options.is_given() {
+        bail!(bad_input(anyhow::anyhow!("--fmu-map and --fmu-param need --fmu")));
+    }
     let mut mode_args = a.mode.clone();
     mode_args.torque_freq_hz = mode_args.torque_freq_hz.or(a.freq_hz);
     let mode = mode_args.mode(ModeName::Passive, 20.0).map_err(bad_input)?;
     a.runner.run("controller", Controller::new(mode))
+}
+
+/// The FMU as the law: unpacked into the run folder (--out, else the temporary folder), removed
+/// when the run ends.
+fn run_fmu(a: &RunArgs, fmu: &std::path::Path) -> Result<()> {
+    if a.mode.mode.is_some() {
+        bail!(bad_input(anyhow::anyhow!("--mode and --fmu: give one law")));
+    }
+    let map = a.fmu_options.fmu_map.as_deref().map(MapFile::load).transpose().map_err(bad_input)?;
+    let unpack_in = a.runner.out.clone().unwrap_or_else(std::env::temp_dir);
+    let src = FmuSource { fmu, map: map.as_ref(), params: &a.fmu_options.fmu_param, unpack_in: &unpack_in };
+    let law = FmuLaw::load(&src).map_err(bad_input)?;
+    a.runner.run("controller", law)
 }

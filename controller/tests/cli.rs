@@ -21,6 +21,11 @@ fn bad_flags_give_one_line_and_status_2() {
         &["run", "--gain", "1.5"][..],
         &["run", "--mode", "adaptive", "--mean-torque-nm", "3"][..],
         &["run", "--bogus"][..],
+        &["run", "--fmu", "/nonexistent/law.fmu"][..],
+        &["run", "--fmu", "/nonexistent/law.fmu", "--mode", "passive"][..],
+        &["run", "--fmu-map", "m.toml"][..],
+        &["run", "--fmu-param", "k"][..],
+        &["run", "--fmu", "x.fmu", "--fmu-map", "/nonexistent/m.toml"][..],
     ] {
         let (code, stderr) = controller(args);
         assert_eq!(code, 2, "{args:?}: {stderr}");
