@@ -62,14 +62,15 @@ pub trait ControlLaw {
     fn set_parameter(&mut self, _name: &str, _value: f64) {}
 
     /// Why the law cannot go on (a fatal status of an FMU): the runner ends the run with this
-    /// error after the answer it just sent. None by default.
-    fn failure(&self) -> Option<&str> {
+    /// error after the answer it just sent. Asked after each answer: it must not allocate
+    /// while the law can go on. None by default.
+    fn failure(&self) -> Option<String> {
         None
     }
 
     /// The errors of a law that runs foreign code (an FMU's failed steps), counted, and the
     /// last in words: the summary's `fmu_errors` and `fmu_last_error`. None by default.
-    fn errors(&self) -> (u64, Option<&str>) {
+    fn errors(&self) -> (u64, Option<String>) {
         (0, None)
     }
 }

@@ -107,6 +107,11 @@ fn its_tunable_parameter_is_listed_with_unit_and_range_and_changes_the_answer() 
     law.set_parameter("k", 5e-4);
     assert_eq!(law.parameter("k"), Some(5e-4));
     assert_eq!(law.step(&sample(1e-4, 100.0)).torque_nm, 1.0 - 5e-2);
+    // A new plant run resets the FMU; the live change stands, as ours do.
+    law.run_ended();
+    law.run_started();
+    assert_eq!(law.step(&sample(0.0, 100.0)).torque_nm, 1.0 - 5e-2);
+    assert_eq!(law.parameter("k"), Some(5e-4));
 }
 
 #[test]
@@ -123,14 +128,14 @@ fn a_failed_step_or_a_nan_is_counted_and_flagged_and_fatal_ends_the_law() {
         assert_eq!(held.flags, command_flags::OUTPUT_LIMITED, "{param}");
         let (count, last) = law.errors();
         assert_eq!(count, 1, "{param}");
-        assert!(last.is_some_and(|l| l.contains(text)), "{param}: {last:?}");
+        assert!(last.as_ref().is_some_and(|l| l.contains(text)), "{param}: {last:?}");
         assert_eq!(law.failure(), None, "{param}: an error is not fatal");
     }
     let mut law = load(&fmu, Some(&map()), &["fatal_at_s=1e-4"], &dir).unwrap();
     law.run_started();
     law.step(&sample(0.0, 1.0));
     law.step(&sample(1e-4, 1.0));
-    assert!(law.failure().is_some_and(|f| f.contains("fmi2Fatal")), "{:?}", law.failure());
+    assert!(law.failure().is_some_and(|f| f.contains("doStep: fmi2Fatal at 0.000100 s")), "{:?}", law.failure());
 }
 
 /// The refusal of `fmu` (loaded with the fixture's map and `params`), as text.

@@ -61,15 +61,16 @@ pub enum FmuError {
     },
 }
 
-/// What the FMU's errors came to, for the summary.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct FmuErrors {
+/// What the FMU's errors came to, kept without allocating in the loop: put in words only when
+/// the summary or the runner asks.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct FmuErrors {
     /// Steps that failed: an error or discard status, a NaN output, a panic in the import.
-    pub count: u64,
-    /// The last of them in words (`doStep: fmi2Error at 1.2345 s`).
-    pub last: Option<String>,
-    /// A fatal status: the FMU cannot go on.
-    pub fatal: Option<String>,
+    count: u64,
+    /// The last of them: its status (none: a non-finite output), the call, the sample's time.
+    last: Option<(Option<Status>, &'static str, f64)>,
+    /// Whether the last was fatal: the FMU cannot go on.
+    fatal: bool,
 }
 
 /// An FMU ready to run: unpacked, loaded, its ports and parameters resolved.
@@ -80,7 +81,9 @@ pub struct FmuLaw {
     input_vrs: Vec<u32>,
     input_values: Vec<f64>,
     output: u32,
-    start_params: Vec<(u32, f64)>,
+    /// What initialisation sets first: the parameters given (--fmu-param), then the tunables'
+    /// values now (a live change outlives a new plant run's reset).
+    init_params: Vec<(u32, f64)>,
     /// The tunable parameters: their spec, value reference and value now.
     tunables: Vec<(ParamSpec, u32, f64)>,
     specs: Vec<ParamSpec>,
@@ -119,6 +122,10 @@ impl FmuLaw {
             .map(|v| (tunable_spec(v), v.vr, value_now(v)))
             .collect();
         let specs = tunables.iter().map(|(s, _, _)| *s).collect();
+        // Room for every tunable, so that a live change never reallocates in the loop.
+        let mut init_params = Vec::with_capacity(start_params.len() + tunables.len());
+        init_params.extend_from_slice(&start_params);
+        init_params.extend(tunables.iter().filter(|(_, _, v)| v.is_finite()).map(|(_, vr, v)| (*vr, *v)));
         let (input_vrs, input_values) =
             (ports.inputs.iter().map(|(vr, _)| *vr).collect(), vec![0.0; ports.inputs.len()]);
         Ok(Self {
@@ -128,7 +135,7 @@ impl FmuLaw {
             input_vrs,
             input_values,
             output: ports.output,
-            start_params,
+            init_params,
             tunables,
             specs,
             time_s: None,
@@ -145,7 +152,7 @@ impl FmuLaw {
         let t = s.sim_time_s;
         match self.time_s {
             None => {
-                self.instance.initialise(t, &self.start_params, &self.input_vrs, &self.input_values)?;
+                self.instance.initialise(t, &self.init_params, &self.input_vrs, &self.input_values)?;
             }
             Some(t0) => {
                 self.instance.set_inputs(&self.input_vrs, &self.input_values).map_err(|st| (st, "set inputs"))?;
@@ -159,13 +166,20 @@ impl FmuLaw {
         self.instance.output(self.output).map_err(|st| (st, "get output"))
     }
 
-    fn count(&mut self, status: Status, what: &str, t: f64) {
+    /// Counts a failed call (`status` none: a non-finite output).
+    fn count(&mut self, status: Option<Status>, what: &'static str, t: f64) {
         self.errors.count += 1;
-        let text = format!("{what}: {} at {t:.6} s", status.name(self.instance.version()));
-        if status == Status::Fatal {
-            self.errors.fatal = Some(text.clone());
-        }
-        self.errors.last = Some(text);
+        self.errors.fatal |= status == Some(Status::Fatal);
+        self.errors.last = Some((status, what, t));
+    }
+
+    /// The last error in words (`doStep: fmi2Error at 1.250000 s`).
+    fn last_error(&self) -> Option<String> {
+        let (status, what, t) = self.errors.last?;
+        Some(match status {
+            Some(st) => format!("{what}: {} at {t:.6} s", st.name(self.instance.version())),
+            None => format!("{what}: not finite at {t:.6} s"),
+        })
     }
 }
 
@@ -179,7 +193,7 @@ fn tunable_spec(v: &map::Variable) -> ParamSpec {
 
 impl ControlLaw for FmuLaw {
     fn step(&mut self, s: &SensorSample) -> Demand {
-        if self.errors.fatal.is_some() {
+        if self.errors.fatal {
             return Demand { torque_nm: self.last_torque_nm, flags: command_flags::OUTPUT_LIMITED };
         }
         // A panic of the import's own code is the FMU's error, never the runner's crash (a
@@ -192,12 +206,11 @@ impl ControlLaw for FmuLaw {
                 Demand::torque(torque_nm)
             }
             Ok(_) => {
-                self.count(Status::Error, "output", s.sim_time_s);
-                self.errors.last = Some(format!("output: not finite at {:.6} s", s.sim_time_s));
+                self.count(None, "output", s.sim_time_s);
                 Demand { torque_nm: self.last_torque_nm, flags: command_flags::OUTPUT_LIMITED }
             }
             Err((status, what)) => {
-                self.count(status, what, s.sim_time_s);
+                self.count(Some(status), what, s.sim_time_s);
                 Demand { torque_nm: self.last_torque_nm, flags: command_flags::OUTPUT_LIMITED }
             }
         }
@@ -211,17 +224,17 @@ impl ControlLaw for FmuLaw {
         if self.time_s.take().is_some()
             && let Err(st) = self.instance.reset()
         {
-            self.count(st, "reset", 0.0);
+            self.count(Some(st), "reset", 0.0);
         }
         self.last_torque_nm = 0.0;
     }
 
-    fn failure(&self) -> Option<&str> {
-        self.errors.fatal.as_deref()
+    fn failure(&self) -> Option<String> {
+        if self.errors.fatal { self.last_error() } else { None }
     }
 
-    fn errors(&self) -> (u64, Option<&str>) {
-        (self.errors.count, self.errors.last.as_deref())
+    fn errors(&self) -> (u64, Option<String>) {
+        (self.errors.count, self.last_error())
     }
 
     fn parameters(&self) -> &[ParamSpec] {
@@ -236,8 +249,14 @@ impl ControlLaw for FmuLaw {
         let Some(i) = self.tunables.iter().position(|(p, _, _)| p.name == name) else { return };
         let vr = self.tunables[i].1;
         match self.instance.set_inputs(&[vr], &[value]) {
-            Ok(()) => self.tunables[i].2 = value,
-            Err(st) => self.count(st, "set parameter", self.time_s.unwrap_or(0.0)),
+            Ok(()) => {
+                self.tunables[i].2 = value;
+                match self.init_params.iter_mut().find(|(r, _)| *r == vr) {
+                    Some(p) => p.1 = value,
+                    None => self.init_params.push((vr, value)),
+                }
+            }
+            Err(st) => self.count(Some(st), "set parameter", self.time_s.unwrap_or(0.0)),
         }
     }
 }

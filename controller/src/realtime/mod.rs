@@ -366,7 +366,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             parameter_requests_refused: self.tuning.refused,
             parameter_replies_lost: self.tuning.replies_lost,
             fmu_errors: self.law.errors().0,
-            fmu_last_error: self.law.errors().1.map(str::to_string),
+            fmu_last_error: self.law.errors().1,
             // The node registry, read once at the end (the relay outlives the run's last
             // message by a few hundred ms).
             transport: bridge::service::loop_transport(&self.cfg.namespace).to_string(),
@@ -441,7 +441,7 @@ fn serve<L: ControlLaw>(l: &mut ControllerLoop<'_, L>) -> Result<(), RunError> {
             None => {}
         }
         if let Some(why) = l.law.failure() {
-            return Err(RunError::Law(why.to_string()));
+            return Err(RunError::Law(why));
         }
         l.look_for_tuning();
     }
