@@ -38,8 +38,8 @@ pub fn fmi2_variables(md: &Fmi2ModelDescription, xml: &str) -> Vec<Variable> {
         .collect()
 }
 
-/// The variables of an FMI 3.0 model (its Float64s carry their range; other types are listed
-/// as not floats, so that a map naming one is refused by name).
+/// The variables of an FMI 3.0 model (its Float64s carry their range and unit; other types are
+/// listed as not floats, so that a map naming one is refused by name).
 pub fn fmi3_variables(md: &Fmi3ModelDescription) -> Vec<Variable> {
     let causality = |c: C3| match c {
         C3::Input => Causality::Input,
@@ -59,7 +59,7 @@ pub fn fmi3_variables(md: &Fmi3ModelDescription) -> Vec<Variable> {
             is_float: true,
             min: v.min,
             max: v.max,
-            unit: None,
+            unit: v.unit.clone(),
             start: v.start.as_ref().and_then(|s| s.0.first().copied()),
         })
         .collect();
@@ -123,7 +123,31 @@ fn fmi2_real_attributes(xml: &str) -> Vec<RealAttributes> {
 
 #[cfg(test)]
 mod tests {
+    use fmi::schema::traits::FmiModelDescription as _;
+
     use super::*;
+
+    #[test]
+    fn an_fmi3_float_with_a_unit_of_its_own_is_read_with_it() {
+        let xml = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="{x}">
+  <CoSimulation modelIdentifier="m"/>
+  <ModelVariables>
+    <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
+    <Float64 name="load_cell_force_n" valueReference="1" causality="input" unit="N" quantity="Force" start="0"/>
+    <Float64 name="gain" valueReference="2" causality="parameter" variability="tunable" unit="1" min="0" max="1" start="0.5"/>
+    <Int32 name="n" valueReference="3" causality="parameter" variability="fixed" start="1"/>
+  </ModelVariables>
+  <ModelStructure/>
+</fmiModelDescription>"#;
+        let md = Fmi3ModelDescription::deserialize(xml).unwrap();
+        let vars = fmi3_variables(&md);
+        let by = |n: &str| vars.iter().find(|v| v.name == n).unwrap();
+        assert_eq!(by("load_cell_force_n").unit.as_deref(), Some("N"));
+        let gain = by("gain");
+        assert_eq!((gain.tunable, gain.min, gain.max, gain.start), (true, Some(0.0), Some(1.0), Some(0.5)));
+        assert!(!by("n").is_float);
+    }
 
     #[test]
     fn an_fmi2_reals_range_and_unit_are_read_by_name() {
