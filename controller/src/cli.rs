@@ -56,8 +56,8 @@ impl RunArgs {
     }
 }
 
-/// How an FMU's ports and parameters are given: `controller run --fmu`'s and `hil
-/// --controller-fmu`'s, one definition.
+/// How an FMU's ports and parameters are given, beside `controller run --fmu` (one definition,
+/// for every command that takes an FMU).
 #[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FmuOptions {

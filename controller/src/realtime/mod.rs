@@ -344,6 +344,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
 
     fn summary(&self, notes: Vec<String>) -> ControllerSummary {
         let a = &self.accounts;
+        let (fmu_errors, fmu_last_error) = self.law.errors();
         ControllerSummary {
             namespace: self.cfg.namespace.to_string(),
             pid: std::process::id(),
@@ -365,8 +366,8 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             parameter_changes_not_listed: self.tuning.not_listed,
             parameter_requests_refused: self.tuning.refused,
             parameter_replies_lost: self.tuning.replies_lost,
-            fmu_errors: self.law.errors().0,
-            fmu_last_error: self.law.errors().1,
+            fmu_errors,
+            fmu_last_error,
             // The node registry, read once at the end (the relay outlives the run's last
             // message by a few hundred ms).
             transport: bridge::service::loop_transport(&self.cfg.namespace).to_string(),
