@@ -15,19 +15,19 @@ pub const OUTPUT_FIELD: &str = "torque_demand_nm";
 /// The largest map file read, bytes.
 pub const MAX_MAP_BYTES: u64 = 64 << 10;
 
-/// A sample's fields an FMU input can take, by their contract names.
-pub const INPUT_FIELDS: [&str; 10] = [
-    "sim_time_s",
-    "load_cell_force_n",
-    "p1_pa",
-    "p2_pa",
-    "resolver_angle_rad",
-    "test_machine_position_m",
-    "cylinder_extension_m",
-    "motor_speed_rad_per_s",
-    "motor_current_a",
-    "applied_torque_nm",
-];
+/// A sample's fields an FMU input can take, by their contract names: the time, the channels
+/// (by [`bridge::Channels::NAMES`], in order), the applied torque.
+pub const INPUT_FIELDS: [&str; 10] = {
+    let mut fields = [""; 10];
+    fields[0] = "sim_time_s";
+    let mut i = 0;
+    while i < bridge::Channels::NAMES.len() {
+        fields[i + 1] = bridge::Channels::NAMES[i];
+        i += 1;
+    }
+    fields[9] = "applied_torque_nm";
+    fields
+};
 
 /// The value of the input field `INPUT_FIELDS[i]` in `s`.
 #[inline]
@@ -237,6 +237,6 @@ mod tests {
         s.channels = bridge::Channels::from_array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);
         let values: Vec<f64> = (0..INPUT_FIELDS.len()).map(|i| input_value(&s, i)).collect();
         assert_eq!(values, [1.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, -2.0]);
-        assert_eq!(&INPUT_FIELDS[1..9], &bridge::Channels::NAMES[..], "the channels' own names, in order");
+        assert_eq!((INPUT_FIELDS[1], INPUT_FIELDS[9]), ("load_cell_force_n", "applied_torque_nm"));
     }
 }
