@@ -12,12 +12,16 @@ pub struct PassiveRecord {
     /// Excitation frequency, Hz.
     pub freq_hz: f64,
     /// What drove the motor: `open-circuit` (ours, 0 N·m: the paper's passive isolator) or
-    /// `controller-cmd` (the user's command, in its place); empty in a file written before
-    /// records said so.
+    /// `controller-cmd` / `controller-fmu` (the user's command or FMU, in its place); empty in a
+    /// file written before records said so.
     #[serde(default)]
     pub method: String,
     /// The user's command line, when it drove the run.
     pub controller_cmd: Option<String>,
+    /// The FMU under test (`hil experiment --controller-fmu`), when it drove the run; absent in
+    /// an older file.
+    #[serde(default)]
+    pub controller_fmu: Option<std::path::PathBuf>,
     /// √2·RMS(F_Ne − mean)/X, kN/mm.
     pub apparent_stiffness_rms_kn_per_mm: f64,
     /// |F_Ne at f|/X, kN/mm.
@@ -34,10 +38,15 @@ pub struct ActiveRecord {
     /// Excitation frequency, Hz.
     pub freq_hz: f64,
     /// `search` (the paper's procedure, our sine controller), `adaptive` (our adaptive
-    /// controller's converged torque) or `controller-cmd` (the user's command's).
+    /// controller's converged torque), `controller-cmd` or `controller-fmu` (the user's
+    /// command's or FMU's).
     pub method: String,
     /// The user's command line, on its records.
     pub controller_cmd: Option<String>,
+    /// The FMU under test (`hil experiment --controller-fmu`), when it drove the run; absent in
+    /// an older file.
+    #[serde(default)]
+    pub controller_fmu: Option<std::path::PathBuf>,
     /// Dynamic torque amplitude, N·m.
     pub torque_amplitude_nm: f64,
     /// Its phase relative to x, degrees.
@@ -65,8 +74,8 @@ pub struct ActiveRecord {
 pub struct Agreement {
     /// Excitation frequency, Hz.
     pub freq_hz: f64,
-    /// The method compared with the search (`adaptive` or `controller-cmd`; empty in an older
-    /// file).
+    /// The method compared with the search (`adaptive`, `controller-cmd` or `controller-fmu`;
+    /// empty in an older file).
     #[serde(default)]
     pub method: String,
     /// (controller − search) / search amplitude, %.
@@ -78,12 +87,16 @@ pub struct Agreement {
 /// The tracking experiment's result.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TrackReport {
-    /// What tracked the step: `adaptive` (ours) or `controller-cmd` (the user's command; empty
-    /// in an older file).
+    /// What tracked the step: `adaptive` (ours), `controller-cmd` or `controller-fmu` (the
+    /// user's command or FMU; empty in an older file).
     #[serde(default)]
     pub method: String,
     /// The user's command line, when it drove the run.
     pub controller_cmd: Option<String>,
+    /// The FMU under test (`hil experiment --controller-fmu`), when it drove the run; absent in
+    /// an older file.
+    #[serde(default)]
+    pub controller_fmu: Option<std::path::PathBuf>,
     /// Frequency before the step, Hz.
     pub from_hz: f64,
     /// Frequency after the step, Hz.
@@ -145,7 +158,7 @@ pub struct MarginReport {
     pub threshold: f64,
     /// Length of each run, s.
     pub run_s: f64,
-    /// The controller under test: `adaptive` and its flags, or the user's command.
+    /// The controller under test: `adaptive` and its flags, or the user's command or FMU.
     pub controller: String,
     /// The largest swept value before the first that does not converge (none if the first
     /// does not).

@@ -69,7 +69,7 @@ pub struct FmuOptions {
     /// Set an FMU parameter's start value before initialisation, within its declared min and
     /// max (repeatable).
     #[arg(long, value_name = "NAME=VALUE")]
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[serde(default)]
     pub fmu_param: Vec<crate::fmu::FmuParam>,
 }
 

@@ -40,9 +40,9 @@ pub struct ExperimentSpec {
     pub dir: PathBuf,
     /// Plant parameter file.
     pub config: Option<PathBuf>,
-    /// The controller under test, a user's command line: it replaces the adaptive controller
-    /// (and the motor open circuit of the passive sweep); the search stays the paper's procedure.
-    pub controller_cmd: Option<String>,
+    /// The controller under test where it is not ours: it replaces the adaptive controller (and
+    /// the motor open circuit of the passive sweep); the search stays the paper's procedure.
+    pub under_test: crate::spec::UnderTest,
     /// A fault scenario the plant injects in every run (`plant run --faults`).
     pub faults: Option<PathBuf>,
     /// Record each run (`recording.mcap` in its folder).
@@ -75,26 +75,9 @@ fn point(
     Ok(s)
 }
 
-/// The controller under test: the user's command if one was given, else ours in `mode`.
-fn under_test(spec: &ExperimentSpec, mode: &Mode) -> ControllerSpec {
-    match &spec.controller_cmd {
-        Some(cmd) => ControllerSpec::Command(cmd.clone()),
-        None => ControllerSpec::ours(mode),
-    }
-}
-
-/// The method name of the controller under test's records: `ours` (our controller's), or
-/// `controller-cmd`.
-pub fn under_test_name(spec: &ExperimentSpec, ours: &'static str) -> &'static str {
-    if spec.controller_cmd.is_some() { "controller-cmd" } else { ours }
-}
-
-/// The controller under test in words, for a printout: `ours`, or the user's command.
-pub fn under_test_label(spec: &ExperimentSpec, ours: &str) -> String {
-    match &spec.controller_cmd {
-        Some(cmd) => format!("the controller under test `{cmd}`"),
-        None => ours.to_string(),
-    }
+/// The controller under test: the user's command or FMU if one was given, else ours in `mode`.
+fn under_test(spec: &ExperimentSpec, mode: &Mode) -> Result<ControllerSpec> {
+    spec.under_test.or(ControllerSpec::ours(mode))
 }
 
 fn force(s: &RunSummary) -> Result<&bridge::summary::ForceSummary> {
@@ -118,15 +101,16 @@ pub fn passive(spec: &ExperimentSpec, freqs: &[f64]) -> Result<Vec<PassiveRecord
             spec,
             &format!("passive-{f}"),
             f,
-            under_test(spec, &Mode::Passive { torque_nm: 0.0 }),
+            under_test(spec, &Mode::Passive { torque_nm: 0.0 })?,
             (spec.settle_s + spec.measure_s, spec.settle_s),
             None,
         )?;
         let fs = force(&s)?;
         out.push(PassiveRecord {
             freq_hz: f,
-            method: under_test_name(spec, "open-circuit").into(),
-            controller_cmd: spec.controller_cmd.clone(),
+            method: spec.under_test.method("open-circuit").into(),
+            controller_cmd: spec.under_test.controller_cmd.clone(),
+            controller_fmu: spec.under_test.controller_fmu.clone(),
             apparent_stiffness_rms_kn_per_mm: fs.net.apparent_stiffness_rms_kn_per_mm,
             apparent_stiffness_fundamental_kn_per_mm: fs.net.apparent_stiffness_fundamental_kn_per_mm,
             net_force_rms_n: fs.net.net_force_rms_n,
@@ -152,7 +136,8 @@ fn active_record(
     Ok(ActiveRecord {
         freq_hz: f,
         method: method.into(),
-        controller_cmd: spec.controller_cmd.clone().filter(|_| method == "controller-cmd"),
+        controller_cmd: spec.under_test.controller_cmd.clone().filter(|_| method == "controller-cmd"),
+        controller_fmu: spec.under_test.controller_fmu.clone().filter(|_| method == "controller-fmu"),
         torque_amplitude_nm: torque.norm(),
         torque_phase_deg: torque.arg().to_degrees(),
         apparent_stiffness_rms_kn_per_mm: fs.net.apparent_stiffness_rms_kn_per_mm,
@@ -211,15 +196,15 @@ pub fn active_adaptive(spec: &ExperimentSpec, f: f64, bar: &ProgressBar) -> Resu
     let mode = Mode::Adaptive(AdaptiveConfig { mean_nm: spec.mean_torque_nm, ..AdaptiveConfig::default() });
     let s = point(
         spec,
-        &format!("{}-{f}", under_test_name(spec, "adaptive")),
+        &format!("{}-{f}", spec.under_test.method("adaptive")),
         f,
-        under_test(spec, &mode),
+        under_test(spec, &mode)?,
         (spec.adaptive_settle_s + spec.measure_s, spec.adaptive_settle_s),
         None,
     )?;
     let fs = force(&s)?;
     let torque = Complex::from_polar(fs.torque_amplitude_nm, fs.torque_phase_deg.to_radians());
-    active_record(spec, f, under_test_name(spec, "adaptive"), &s, torque, 1)
+    active_record(spec, f, spec.under_test.method("adaptive"), &s, torque, 1)
 }
 
 /// Search and adaptive compared at each frequency both were run at.
@@ -258,7 +243,7 @@ pub fn track(
         spec,
         &format!("track-{from_hz}-{to_hz}"),
         from_hz,
-        under_test(spec, &mode),
+        under_test(spec, &mode)?,
         (step_at_s + after_s, step_at_s),
         Some((to_hz, step_at_s)),
     )?;
@@ -282,8 +267,9 @@ pub fn track(
     };
     let end = step_at_s + after_s;
     Ok(TrackReport {
-        method: under_test_name(spec, "adaptive").into(),
-        controller_cmd: spec.controller_cmd.clone(),
+        method: spec.under_test.method("adaptive").into(),
+        controller_cmd: spec.under_test.controller_cmd.clone(),
+        controller_fmu: spec.under_test.controller_fmu.clone(),
         from_hz,
         to_hz,
         step_at_s,

@@ -46,9 +46,7 @@ fn an_fmu_controls_a_lock_step_loop_every_sample_accounted_its_answers_as_design
     let dir = scratch("fmu-loop");
     let ns = namespace("fmu-loop");
     let fmu = fixture(&dir);
-    let map = dir.join("map.toml");
-    std::fs::write(&map, "[map]\nIn1 = \"load_cell_force_n\"\nIn2 = \"sim_time_s\"\nOut1 = \"torque_demand_nm\"\n")
-        .unwrap();
+    let map = map_file(&dir);
     let (c_json, p_json, mcap) = (dir.join("controller.json"), dir.join("plant.json"), dir.join("run.mcap"));
     let s = |p: &Path| p.to_str().unwrap().to_string();
     let (c_log, p_log) = (dir.join("controller.log"), dir.join("plant.log"));
@@ -74,9 +72,23 @@ fn an_fmu_controls_a_lock_step_loop_every_sample_accounted_its_answers_as_design
         "the FMU's folder outlived it: {unpacked:?}"
     );
 
-    // Every answer, from the recording: the FMU's design, to the sample it answered.
+    assert_eq!(answered_as_designed(&mcap, &dir), 5000, "every sample's answer is in the recording");
+}
+
+/// The map file of the fixture's ports.
+fn map_file(dir: &Path) -> PathBuf {
+    let map = dir.join("map.toml");
+    std::fs::write(&map, "[map]\nIn1 = \"load_cell_force_n\"\nIn2 = \"sim_time_s\"\nOut1 = \"torque_demand_nm\"\n")
+        .unwrap();
+    map
+}
+
+/// The answers in the recording, each checked: the FMU's design (T0 = 0.8, k = 2e-4), to the
+/// sample it answered.
+fn answered_as_designed(mcap: &Path, dir: &Path) -> usize {
     let csv = dir.join("run.csv");
-    let out = std::process::Command::new(bin("hil")).args(["inspect", &s(&mcap), "--csv", &s(&csv)]).output().unwrap();
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let out = std::process::Command::new(bin("hil")).args(["inspect", &s(mcap), "--csv", &s(&csv)]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = std::fs::read_to_string(&csv).unwrap();
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
@@ -90,5 +102,85 @@ fn an_fmu_controls_a_lock_step_loop_every_sample_accounted_its_answers_as_design
         assert_eq!(t, 0.8 - 2e-4 * f, "{line}");
         answered += 1;
     }
-    assert_eq!(answered, 5000, "every sample's answer is in the recording");
+    answered
+}
+
+/// `hil run --controller-fmu`, the FMU's map and parameters given to hil as to `controller run`:
+/// exit 0, accounted, the summary naming the FMU, its answers as designed.
+#[test]
+fn hil_run_tests_an_fmu_with_its_map_and_parameters() {
+    let _turn = one_at_a_time();
+    let dir = scratch("fmu-hil-run");
+    let fmu = fixture(&dir);
+    let (map, run, mcap) = (map_file(&dir), dir.join("run"), dir.join("run.mcap"));
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let (code, out) = hil(&[
+        "run",
+        "--lockstep",
+        "--duration-s",
+        "0.5",
+        "--viz",
+        "none",
+        "--out",
+        &s(&run),
+        "--record",
+        &s(&mcap),
+        "--controller-fmu",
+        &s(&fmu),
+        "--fmu-map",
+        &s(&map),
+        "--fmu-param",
+        "T0=0.8",
+        "--fmu-param",
+        "k=2e-4",
+    ]);
+    assert_eq!(code, 0, "{out}");
+    let summary = json(&run.join("summary.json"));
+    assert_eq!(summary["controller_fmu"].as_str(), Some(s(&fmu).as_str()), "{summary}");
+    assert_eq!(summary["accounting"]["accounted"], true, "{summary}");
+    let c = json(&run.join("controller.json"));
+    assert_eq!((c["fmu_errors"].as_u64(), c["mode"].as_str()), (Some(0), Some("fmu gain")), "{c}");
+    assert_eq!(answered_as_designed(&mcap, &dir), 5000);
+
+    // The same keys in a spec file.
+    let spec = dir.join("spec.toml");
+    let keys =
+        format!("controller_fmu = {:?}\nfmu_map = {:?}\nfmu_param = [\"T0=0.8\", \"k=2e-4\"]\n", s(&fmu), s(&map));
+    std::fs::write(&spec, keys).unwrap();
+    let (again, mcap) = (dir.join("again"), dir.join("again.mcap"));
+    let (code, out) = hil(&[
+        "run",
+        "--spec",
+        &s(&spec),
+        "--lockstep",
+        "--duration-s",
+        "0.2",
+        "--viz",
+        "none",
+        "--out",
+        &s(&again),
+        "--record",
+        &s(&mcap),
+    ]);
+    assert_eq!(code, 0, "{out}");
+    assert_eq!(json(&again.join("summary.json"))["controller_fmu"].as_str(), Some(s(&fmu).as_str()));
+    assert_eq!(answered_as_designed(&mcap, &dir), 2000);
+}
+
+/// An FMU the controller refuses (not a zip, an FMU's option without one) is hil's bad input:
+/// exit 2, the reason named.
+#[test]
+fn hil_refuses_a_broken_fmu_with_exit_2() {
+    let _turn = one_at_a_time();
+    let dir = scratch("fmu-hil-broken");
+    let bad = dir.join("bad.fmu");
+    std::fs::write(&bad, b"not a zip").unwrap();
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let run = ["run", "--lockstep", "--duration-s", "0.2", "--viz", "none", "--out", &s(&dir.join("run"))];
+    let (code, out) = hil(&[&run[..], &["--controller-fmu", &s(&bad)]].concat());
+    assert_eq!(code, 2, "{out}");
+    assert!(out.contains("zip"), "{out}");
+    let (code, out) = hil(&[&run[..], &["--fmu-param", "k=1"]].concat());
+    assert_eq!(code, 2, "{out}");
+    assert!(out.contains("need --controller-fmu"), "{out}");
 }

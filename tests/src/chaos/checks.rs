@@ -75,7 +75,7 @@ struct Summaries {
 impl Summaries {
     fn read(spec: &ChaosSpec, plan: &Plan, out: &Outcome, broken: &mut Vec<(&'static str, String)>) -> Self {
         let clean = |role: &str| out.exits.iter().any(|e| e.role == role && e.expect == Expect::Clean);
-        let ours = spec.controller_cmd.is_none();
+        let ours = spec.under_test.our_runner();
         Self {
             plant: read(plan, "plant", clean("plant"), broken),
             restart_plant: read(plan, "restart/plant", clean("restart/plant"), broken),

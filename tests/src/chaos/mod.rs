@@ -39,8 +39,8 @@ pub struct ChaosSpec {
     pub namespace: String,
     /// Folder of the rounds' folders and the report.
     pub dir: PathBuf,
-    /// The controller under test, a user's command line (default: ours, passive 1 N·m).
-    pub controller_cmd: Option<String>,
+    /// The controller under test (default: ours, passive 1 N·m).
+    pub under_test: crate::spec::UnderTest,
 }
 
 /// One invariant that did not hold.
@@ -86,8 +86,10 @@ pub struct ChaosReport {
     pub rate_hz: f64,
     /// Plant run time of a round, s.
     pub round_s: f64,
-    /// The controller under test (none: ours).
+    /// The controller under test, a user's command (none: ours, or `controller_fmu`).
     pub controller_cmd: Option<String>,
+    /// The FMU under test in our runner (none: ours, or `controller_cmd`).
+    pub controller_fmu: Option<std::path::PathBuf>,
     /// Rounds per fault kind.
     pub faults: BTreeMap<String, usize>,
     /// The invariants checked after every round.
@@ -127,7 +129,8 @@ pub fn chaos(spec: &ChaosSpec) -> Result<ChaosReport> {
         seed: spec.seed,
         rate_hz: spec.rate_hz,
         round_s: spec.round_s,
-        controller_cmd: spec.controller_cmd.clone(),
+        controller_cmd: spec.under_test.controller_cmd.clone(),
+        controller_fmu: spec.under_test.controller_fmu.clone(),
         faults: BTreeMap::new(),
         invariants: checks::INVARIANTS.to_vec(),
         invariants_held: true,

@@ -101,10 +101,7 @@ pub struct Outcome {
 
 /// The round's run, in `dir`, for `duration_s`: a [`RunSpec`] prepared as `hil run`'s are.
 pub fn run_spec(spec: &ChaosSpec, dir: &Path, duration_s: f64) -> Result<Launch> {
-    let controller = match &spec.controller_cmd {
-        Some(cmd) => ControllerSpec::Command(cmd.clone()),
-        None => ControllerSpec::ours(&controller::Mode::Passive { torque_nm: 1.0 }),
-    };
+    let controller = spec.under_test.or(ControllerSpec::ours(&controller::Mode::Passive { torque_nm: 1.0 }))?;
     let mut run = RunSpec::for_sweep(&spec.namespace, dir.to_path_buf(), &controller)?;
     (run.rate_hz, run.duration_s, run.wait) = (spec.rate_hz, duration_s, spec.wait.into());
     (run.safe_torque_nm, run.viz) = (Some(SAFE_TORQUE_NM), VizSink::Save);
@@ -141,7 +138,7 @@ fn refuse_stray(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, out: &mut Outcome
     let stray = faults::stray_service(ns)?;
     let rs = run_spec(spec, &plan.dir.join("refused"), spec.round_s)?;
     std::fs::create_dir_all(&rs.dir)?;
-    let expect = if spec.controller_cmd.is_some() { Expect::Unchecked } else { Expect::Refused("max_publishers") };
+    let expect = if spec.under_test.our_runner() { Expect::Refused("max_publishers") } else { Expect::Unchecked };
     for (role, mut p, expect) in [
         ("refused/plant", session::start_plant(&rs)?, Expect::Refused("max_publishers")),
         ("refused/controller", session::start_controller(&rs, OnPlantEnd::Wait)?, expect),
@@ -154,7 +151,7 @@ fn refuse_stray(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, out: &mut Outcome
 }
 
 fn controller_expect(spec: &ChaosSpec) -> Expect {
-    if spec.controller_cmd.is_some() { Expect::Unchecked } else { Expect::Clean }
+    if spec.under_test.our_runner() { Expect::Clean } else { Expect::Unchecked }
 }
 
 /// Applies the round's fault to the running loop.

@@ -37,7 +37,9 @@ pub enum Command {
     Run(Box<RunCommand>),
     /// The closed loop at several rates, with same-run baselines and an optional CPU load.
     Stress(Box<StressArgs>),
-    /// The paper's experiments through the bridge (lock-step unless --realtime).
+    /// The paper's experiments through the bridge (lock-step unless --realtime). A controller
+    /// under test (--controller-cmd, --controller-fmu) replaces the adaptive controller and the
+    /// passive sweep's open circuit; the search stays the paper's procedure.
     Experiment(Box<ExperimentArgs>),
     /// The loop under seeded faults (kill -9, SIGSTOP, restarts, hostile commands, a second
     /// controller, a stray service), one per round, with the invariants checked after each.
@@ -149,9 +151,10 @@ pub struct TestArgs {
     /// Run only the scenarios whose name or file holds this text (case-insensitive).
     #[arg(short = 'k', value_name = "PATTERN")]
     pub pattern: Option<String>,
-    /// Put this controller under every scenario (as `hil run --controller-cmd`).
-    #[arg(long, value_name = "CMD ARGS")]
-    pub controller_cmd: Option<String>,
+    /// Put this controller under every scenario (as `hil run --controller-cmd` or
+    /// `--controller-fmu`), in place of the one a scenario names.
+    #[command(flatten)]
+    pub under_test: crate::spec::UnderTest,
     /// Run lock-step scenarios in real time, at their tick rate.
     #[arg(long)]
     pub realtime: bool,
@@ -247,9 +250,10 @@ pub struct ReplayArgs {
     /// (`"--gain 0.5 --identification 0"`: the controller's mode flags, as `hil run` takes them).
     #[arg(long, value_name = "FLAGS", allow_hyphen_values = true)]
     pub controller_flags: Option<String>,
-    /// open-loop: this controller instead (as `hil run --controller-cmd`).
-    #[arg(long, value_name = "CMD ARGS")]
-    pub controller_cmd: Option<String>,
+    /// open-loop: this controller instead (as `hil run --controller-cmd` or
+    /// `--controller-fmu`).
+    #[command(flatten)]
+    pub under_test: crate::spec::UnderTest,
     /// open-loop: how far a torque may differ from the recorded one, N·m (0: bit for bit).
     #[arg(long, default_value_t = 0.0, value_parser = non_negative)]
     pub tolerance_nm: f64,

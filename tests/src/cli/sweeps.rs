@@ -73,12 +73,9 @@ pub struct StressArgs {
     /// Also write the report as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with what it
-    /// needs to join the run in its environment: `HIL_NAMESPACE`, `HIL_DOMAIN`, `HIL_WAIT`,
-    /// `HIL_ON_PLANT_END=exit`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, `HIL_RATE_HZ` and
-    /// `HIL_EXCITATION_HZ`.
-    #[arg(long, value_name = "CMD ARGS")]
-    pub controller_cmd: Option<String>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub under_test: crate::spec::UnderTest,
 }
 
 /// `hil experiment`.
@@ -123,13 +120,9 @@ pub struct ExperimentArgs {
     /// Also write the records as CSV here.
     #[arg(long, global = true)]
     pub csv: Option<PathBuf>,
-    /// Test this controller instead of ours (in place of the adaptive controller and of the passive
-    /// sweep's open circuit; the search stays the paper's procedure): a command line, run as `sh -c
-    /// 'exec CMD'` with what it needs to join the run in its environment: `HIL_NAMESPACE`,
-    /// `HIL_DOMAIN`, `HIL_WAIT`, `HIL_ON_PLANT_END=exit`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`,
-    /// `HIL_RATE_HZ` and `HIL_EXCITATION_HZ`.
-    #[arg(long, global = true, value_name = "CMD ARGS")]
-    pub controller_cmd: Option<String>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub under_test: crate::spec::UnderTest,
     /// Inject the faults of this scenario file into the plant in every run (TOML; README,
     /// "Injected faults"); the search's in-process model has none.
     #[arg(long, global = true)]
@@ -228,12 +221,9 @@ pub struct ChaosArgs {
     /// Namespace every round uses (default: hil-chaos-<pid>).
     #[arg(long, value_parser = namespace)]
     pub namespace: Option<Namespace>,
-    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with what it
-    /// needs to join the run in its environment: `HIL_NAMESPACE`, `HIL_DOMAIN`, `HIL_WAIT`,
-    /// `HIL_ON_PLANT_END=wait` (chaos ends it with SIGTERM), `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`,
-    /// `HIL_RATE_HZ` and `HIL_EXCITATION_HZ`.
-    #[arg(long, value_name = "CMD ARGS")]
-    pub controller_cmd: Option<String>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub under_test: crate::spec::UnderTest,
 }
 
 /// The shape of `hil margin --jitter-ms`'s jitter.
@@ -299,12 +289,9 @@ pub struct MarginArgs {
     /// its secondary-path estimate at the model's.
     #[command(flatten)]
     pub controller: ModeArgs,
-    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with what it
-    /// needs to join the run in its environment: `HIL_NAMESPACE`, `HIL_DOMAIN`, `HIL_WAIT`,
-    /// `HIL_ON_PLANT_END=exit`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, `HIL_RATE_HZ` and
-    /// `HIL_EXCITATION_HZ`.
-    #[arg(long, value_name = "CMD ARGS")]
-    pub controller_cmd: Option<String>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub under_test: crate::spec::UnderTest,
     /// A TOML parameter file for the plant.
     #[arg(long)]
     pub config: Option<PathBuf>,

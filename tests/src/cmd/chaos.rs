@@ -23,7 +23,7 @@ fn run(a: &ChaosArgs, dir: std::path::PathBuf) -> Result<()> {
             .as_ref()
             .map_or_else(|| format!("hil-chaos-{}", std::process::id()), ToString::to_string),
         dir,
-        controller_cmd: a.controller_cmd.clone(),
+        under_test: a.under_test.clone(),
     };
     bridge::signal::install_termination_handler();
     let report = chaos::chaos(&spec)?;

@@ -30,7 +30,7 @@ fn run(a: &ExperimentArgs, name: &str, dir: &std::path::Path) -> Result<()> {
         wait: a.wait,
         dir: dir.to_path_buf(),
         config: a.config.clone(),
-        controller_cmd: a.controller_cmd.clone(),
+        under_test: a.under_test.clone(),
         faults: a.faults.clone(),
         record: a.record,
     };
@@ -44,7 +44,7 @@ fn run(a: &ExperimentArgs, name: &str, dir: &std::path::Path) -> Result<()> {
                 return Err(bad_input(anyhow::anyhow!("--after-s must be above 1, got {after_s}")));
             }
             let r = experiment::track(&spec, *from_hz, *to_hz, *step_at_s, *after_s, *threshold_db)?;
-            print_track(&r, &experiment::under_test_label(&spec, "adaptive controller"), &how);
+            print_track(&r, &spec.under_test.label("adaptive controller"), &how);
             if let Some(p) = &a.csv {
                 experiment::write_csv(p, std::slice::from_ref(&r))?;
             }
@@ -70,7 +70,7 @@ fn check_freqs(freqs: &[f64], rate_hz: f64) -> Result<()> {
 fn passive(a: &ExperimentArgs, spec: &ExperimentSpec, freqs: &[f64], how: &str) -> Result<serde_json::Value> {
     check_freqs(freqs, a.rate_hz)?;
     let records = experiment::passive(spec, freqs)?;
-    let what = experiment::under_test_label(spec, "motor open circuit");
+    let what = spec.under_test.label("motor open circuit");
     print_passive(&records, &what, a.amplitude_mm, how);
     if let Some(p) = &a.csv {
         experiment::write_csv(p, &records)?;
@@ -122,11 +122,13 @@ fn active(
     }
     bar.finish_and_clear();
     if method != Method::Search {
-        let name = experiment::under_test_name(spec, "adaptive");
-        match &spec.controller_cmd {
-            Some(cmd) => println!("controller under test: `{cmd}` (its records: method \"{name}\")"),
-            None => println!("controller under test: our adaptive controller (its records: method \"{name}\")"),
-        }
+        let name = spec.under_test.method("adaptive");
+        let who = match (&spec.under_test.controller_cmd, &spec.under_test.controller_fmu) {
+            (Some(cmd), _) => format!("`{cmd}`"),
+            (None, Some(fmu)) => format!("the FMU {}", fmu.display()),
+            (None, None) => "our adaptive controller".into(),
+        };
+        println!("controller under test: {who} (its records: method \"{name}\")");
     }
     print_active(&records, a.mean_torque_nm, a.amplitude_mm, how);
     let agreement = experiment::agreement(&records);

@@ -51,8 +51,8 @@ pub fn main(a: &MarginArgs) -> Result<()> {
         config: a.config.clone(),
         dir: dir.clone(),
     };
-    let theory = match (&dimension, &mode, &a.controller_cmd) {
-        (Dimension::DelayMs, Mode::Adaptive(cfg), None) => {
+    let theory = match (&dimension, &mode, a.under_test.is_ours()) {
+        (Dimension::DelayMs, Mode::Adaptive(cfg), true) => {
             margin::delay_theory(&params, cfg, a.freq_hz, a.amplitude_mm * 1e-3, a.rate_hz)
         }
         _ => None,
@@ -87,16 +87,18 @@ pub fn main(a: &MarginArgs) -> Result<()> {
     Ok(())
 }
 
-/// The controller under test and its name in the report: the user's command, or ours in
-/// `mode` (named by its command line).
+/// The controller under test and its name in the report: the user's command or FMU (its
+/// runner's command line), or ours in `mode` (named by its command line).
 fn under_test(a: &MarginArgs, mode: &Mode) -> Result<(ControllerSpec, String)> {
-    Ok(match &a.controller_cmd {
-        Some(cmd) => (ControllerSpec::Command(cmd.clone()), cmd.clone()),
-        None => {
-            let args = ModeArgs::from_mode(mode);
-            let name = format!("controller run {}", args.to_args()?.join(" "));
-            (ControllerSpec::Ours { mode: args, cpu: None }, name)
+    let args = ModeArgs::from_mode(mode);
+    let ours = ControllerSpec::Ours { mode: args.clone(), cpu: None };
+    Ok(match a.under_test.controller(None)? {
+        Some(ControllerSpec::Command(cmd)) => (ControllerSpec::Command(cmd.clone()), cmd),
+        Some(ControllerSpec::Fmu { fmu, options, cpu }) => {
+            let name = format!("controller run --fmu {} {}", fmu.display(), bridge::cli::to_args(&options)?.join(" "));
+            (ControllerSpec::Fmu { fmu, options, cpu }, name.trim_end().to_string())
         }
+        Some(ControllerSpec::Ours { .. }) | None => (ours, format!("controller run {}", args.to_args()?.join(" "))),
     })
 }
 

@@ -68,9 +68,7 @@ fn open_loop(a: &ReplayArgs, rec: &Recording, mut spec: RunSpec) -> Result<Repla
     if let Some(flags) = &a.controller_flags {
         spec.controller = controller_over(&spec.controller, flags)?;
     }
-    if a.controller_cmd.is_some() {
-        spec.controller_cmd.clone_from(&a.controller_cmd);
-    }
+    spec.under_test = a.under_test.over(&spec.under_test);
     let launch = spec.prepare()?.launch;
     let r = replay::open_loop(rec, &launch, a.tolerance_nm, Duration::from_secs_f64(a.timeout_s))?;
     println!(

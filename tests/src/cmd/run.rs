@@ -50,7 +50,7 @@ pub fn execute(a: &RunSpec, announce: bool) -> Result<session::RunSummary> {
     let scenario = a.faults.scenario().map_err(bad_input)?;
     let mut summary = session::run(&launch)?;
     summary.spec = Some(a.clone());
-    if a.lockstep && a.controller_cmd.is_none() {
+    if a.lockstep && a.under_test.is_ours() {
         summary.lockstep_identical = same_as_in_process(a, &params, (excitation, mode), scenario.as_ref(), &summary)?;
     }
     bridge::files::write_json(&dir.join(SUMMARY_FILE), &summary.json())?;

@@ -34,7 +34,7 @@ fn run(a: &StressArgs, dir: std::path::PathBuf) -> Result<()> {
         viz_cpu: a.placement.viz_cpu,
         repeat: a.repeat as usize,
         dir,
-        controller_cmd: a.controller_cmd.clone(),
+        under_test: a.under_test.clone(),
     };
     let report = stress::stress(&spec)?;
     stress::print(&report);

@@ -16,7 +16,7 @@ pub const MAX_SCENARIOS: usize = 1000;
 /// Runs the scenarios; exit 1 when a check fails or a run gives no verdict, 2 on a bad one.
 pub fn main(a: &TestArgs) -> Result<()> {
     let start = Instant::now();
-    let o = Overrides { realtime: a.realtime, controller_cmd: a.controller_cmd.clone(), record: a.record };
+    let o = Overrides { realtime: a.realtime, under_test: a.under_test.clone(), record: a.record };
     let mut scenarios = Vec::new();
     for file in files(&a.paths)? {
         let s = Scenario::load_with(&file, &o)?;

@@ -85,7 +85,7 @@ pub struct Overrides {
     /// Run lock-step scenarios in real time too.
     pub realtime: bool,
     /// Put this controller under every scenario.
-    pub controller_cmd: Option<String>,
+    pub under_test: crate::spec::UnderTest,
     /// Record each run (`recording.mcap` in its folder).
     pub record: bool,
 }
@@ -113,9 +113,7 @@ impl Scenario {
         (base.viz, base.lockstep) = (VizSink::None, !realtime);
         let mut spec = crate::spec::over(&base, file.run, &[], &format!("{origin}: [run]"))?;
         spec.lockstep = !realtime;
-        if o.controller_cmd.is_some() {
-            spec.controller_cmd.clone_from(&o.controller_cmd);
-        }
+        spec.under_test = o.under_test.over(&spec.under_test);
         let params = match &spec.config {
             Some(p) => plant::Params::load(p).map_err(bad_input)?,
             None => plant::Params::table3(),

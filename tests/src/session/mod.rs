@@ -47,12 +47,30 @@ pub enum ControllerSpec {
     /// mode, end-of-run policy, summary path, run folder, tick rate and excitation frequency in
     /// its environment ([`controller_env`]).
     Command(String),
+    /// A co-simulation FMU as the law in our runner (`controller run --fmu`), on this CPU if
+    /// one is given.
+    Fmu {
+        /// The FMU.
+        fmu: PathBuf,
+        /// Its map file and parameters.
+        options: controller::cli::FmuOptions,
+        /// The CPU to pin its runner to.
+        cpu: Option<usize>,
+    },
 }
 
 impl ControllerSpec {
     /// Ours in `mode`, on no CPU of its own.
     pub fn ours(mode: &controller::Mode) -> Self {
         Self::Ours { mode: ModeArgs::from_mode(mode), cpu: None }
+    }
+
+    /// The CPU our runner is pinned to (a user's program pins itself).
+    pub fn cpu(&self) -> Option<usize> {
+        match self {
+            Self::Ours { cpu, .. } | Self::Fmu { cpu, .. } => *cpu,
+            Self::Command(_) => None,
+        }
     }
 }
 
@@ -251,6 +269,7 @@ impl Running<'_> {
         let mut began = peers::Began::new(spec.dir.join("plant.log"));
         let who = match spec.controller {
             ControllerSpec::Ours { .. } => "the controller",
+            ControllerSpec::Fmu { .. } => "the FMU under test",
             ControllerSpec::Command(_) => "the controller under test",
         };
         let mut peers: Vec<(String, &mut Proc)> = vec![(who.to_string(), &mut controller)];
@@ -280,7 +299,9 @@ impl Running<'_> {
         let p: PlantSummary = read_json(&spec.dir.join("plant.json"))?;
         let c: Option<ControllerSummary> = match &spec.controller {
             _ if replaced => None,
-            ControllerSpec::Ours { .. } => Some(read_json(&spec.dir.join("controller.json"))?),
+            ControllerSpec::Ours { .. } | ControllerSpec::Fmu { .. } => {
+                Some(read_json(&spec.dir.join("controller.json"))?)
+            }
             ControllerSpec::Command(_) => read_json(&spec.dir.join("controller.json")).ok(),
         };
         let viz = match (&spec.viz, &viz_error) {

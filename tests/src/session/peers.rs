@@ -44,7 +44,9 @@ pub(super) fn gone_before_start(who: &str, p: &Proc, status: ExitStatus) -> anyh
     let said = p.last_words().map_or_else(|| " (its log is empty)".to_string(), |l| format!(": {l}"));
     let how = status.code().map_or_else(|| format!("({status})"), |c| c.to_string());
     let e = anyhow!("{who} exited {how} before joining the run{said}");
-    if matches!(status.code(), Some(126 | 127)) { bad_input(e) } else { e }
+    // 2: its arguments were refused (a controller's FMU, a bad flag): the user's input, as 126
+    // and 127 (a command that cannot run) are.
+    if matches!(status.code(), Some(2 | 126 | 127)) { bad_input(e) } else { e }
 }
 
 /// How a failed process is named with what it said last: `(status): last line; see LOG`.

@@ -38,6 +38,9 @@ pub fn print(s: &RunSummary) {
     if let Some(cmd) = &s.controller_cmd {
         println!("  controller under test: `{cmd}`");
     }
+    if let Some(fmu) = &s.controller_fmu {
+        println!("  controller under test: the FMU {} in our runner", fmu.display());
+    }
     if s.controller.is_none() {
         println!(
             "  accounting: the controller wrote no summary: only the plant's counts are checked ({} ticks, {} commands received, {} lost): {}",

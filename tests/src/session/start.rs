@@ -80,27 +80,26 @@ pub(crate) fn start_plant(spec: &Launch) -> Result<Proc> {
     Proc::spawn("plant", &launch::binary("plant")?, &a.to_args()?, &spec.dir.join("plant.log"))
 }
 
-/// Ours with its flags, or the user's command with the run's environment.
+/// Ours with its flags (its law or an FMU), or the user's command with the run's environment.
 pub(crate) fn start_controller(spec: &Launch, on_plant_end: OnPlantEnd) -> Result<Proc> {
     let summary = spec.dir.join("controller.json");
     let log = spec.dir.join("controller.log");
+    let mut a = controller::cli::RunArgs::defaults()?;
     match &spec.controller {
-        ControllerSpec::Ours { mode, cpu } => {
-            let mut a = controller::cli::RunArgs::defaults()?;
-            a.mode = mode.clone();
-            let l = &mut a.runner.loop_args;
-            (l.namespace, l.wait, l.cpu) = (spec.namespace().clone(), spec.plant.loop_args.wait, *cpu);
-            l.domain.domain = controller_domain(spec);
-            a.runner.on_plant_end = on_plant_end;
-            (a.runner.summary, a.runner.out) = (Some(summary), Some(spec.dir.clone()));
-            Proc::spawn("controller", &launch::binary("controller")?, &a.to_args()?, &log)
-        }
         ControllerSpec::Command(cmd) => {
             // A summary left by an earlier run in this folder must not pass for this one's.
             let _ = std::fs::remove_file(&summary);
-            Proc::spawn_shell("controller", cmd, &controller_env(spec, on_plant_end), &log)
+            return Proc::spawn_shell("controller", cmd, &controller_env(spec, on_plant_end), &log);
         }
+        ControllerSpec::Ours { mode, .. } => a.mode = mode.clone(),
+        ControllerSpec::Fmu { fmu, options, .. } => (a.fmu, a.fmu_options) = (Some(fmu.clone()), options.clone()),
     }
+    let l = &mut a.runner.loop_args;
+    (l.namespace, l.wait, l.cpu) = (spec.namespace().clone(), spec.plant.loop_args.wait, spec.controller.cpu());
+    l.domain.domain = controller_domain(spec);
+    a.runner.on_plant_end = on_plant_end;
+    (a.runner.summary, a.runner.out) = (Some(summary), Some(spec.dir.clone()));
+    Proc::spawn("controller", &launch::binary("controller")?, &a.to_args()?, &log)
 }
 
 /// What a controller started by command finds in its environment: everything it needs to join

@@ -4,6 +4,8 @@
 //! top-level keys that repeat the plant's headline figures (`rate_hz`, `cycles`, ...) are taken
 //! from it when the file is written ([`SummaryJson`]), so no figure is copied.
 
+use std::path::{Path, PathBuf};
+
 use bridge::latency::Percentiles;
 use bridge::summary::{
     Accounting, ControllerSummary, ForceSummary, PlantLatency, PlantSummary, RelayDirection, RelaySummary, VizSummary,
@@ -27,6 +29,8 @@ pub struct RunSummary {
     pub controller_pid: u32,
     /// The user's controller command, when the run drove one (`--controller-cmd`).
     pub controller_cmd: Option<String>,
+    /// The FMU our runner ran as the law, when the run drove one (`--controller-fmu`).
+    pub controller_fmu: Option<PathBuf>,
     /// The counts of both sides.
     pub accounting: Accounting,
     /// What viz received, when it ran.
@@ -98,6 +102,8 @@ pub struct SummaryJson<'a> {
     pub controller_pid: u32,
     /// The user's controller command, when the run drove one (`--controller-cmd`).
     pub controller_cmd: Option<&'a str>,
+    /// The FMU our runner ran as the law, when the run drove one (`--controller-fmu`).
+    pub controller_fmu: Option<&'a Path>,
     /// The counts of both sides.
     pub accounting: &'a Accounting,
     /// Latency percentiles, ns.
@@ -152,8 +158,12 @@ impl RunSummary {
             plant_pid,
             controller_pid,
             controller_cmd: match &spec.controller {
-                ControllerSpec::Ours { .. } => None,
                 ControllerSpec::Command(cmd) => Some(cmd.clone()),
+                ControllerSpec::Ours { .. } | ControllerSpec::Fmu { .. } => None,
+            },
+            controller_fmu: match &spec.controller {
+                ControllerSpec::Fmu { fmu, .. } => Some(fmu.clone()),
+                ControllerSpec::Ours { .. } | ControllerSpec::Command(_) => None,
             },
             accounting,
             viz,
@@ -205,6 +215,7 @@ impl RunSummary {
             plant_pid: self.plant_pid,
             controller_pid: self.controller_pid,
             controller_cmd: self.controller_cmd.as_deref(),
+            controller_fmu: self.controller_fmu.as_deref(),
             accounting: &self.accounting,
             latency_ns: &p.latency_ns,
             controller_compute_ns: self.controller.as_ref().map(|c| c.latency_ns.compute).unwrap_or_default(),

@@ -57,8 +57,10 @@ fn unknown_key(merged: &serde_json::Value, known: &serde_json::Value, origin: &s
 /// The key of a flattened part's value that does not parse (serde's path stops at the part):
 /// the part read alone names it.
 fn flattened_key(merged: &serde_json::Value) -> Option<String> {
-    let e = serde_path_to_error::deserialize::<_, plant::cli::ExcitationArgs>(merged.clone()).err()?;
-    Some(e.path().to_string()).filter(|p| p != ".")
+    let path = |e: serde_path_to_error::Error<serde_json::Error>| Some(e.path().to_string()).filter(|p| p != ".");
+    let excitation = serde_path_to_error::deserialize::<_, plant::cli::ExcitationArgs>(merged.clone()).err();
+    let under_test = serde_path_to_error::deserialize::<_, super::UnderTest>(merged.clone()).err();
+    excitation.and_then(path).or_else(|| under_test.and_then(path))
 }
 
 /// `top`'s keys set to `over`'s, table by table.

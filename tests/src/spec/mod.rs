@@ -19,9 +19,11 @@ use serde::{Deserialize, Serialize};
 use crate::session::{ControllerSpec, Launch, RelayLink};
 
 mod file;
+mod under_test;
 pub mod wait;
 
 pub use file::{MAX_SPEC_BYTES, over, resolve};
+pub use under_test::UnderTest;
 pub use wait::{Wait, WaitChoice};
 
 /// What carries a run's loop.
@@ -67,8 +69,12 @@ pub struct RunCommand {
 
 /// One run: everything `hil run`'s flags say, as one serde value (`[controller]`,
 /// `[placement]` and `[injected_faults]` are its sections in TOML).
+///
+/// Its top-level keys are checked against the spec's own by [`over`] (which names the unknown
+/// one), not by serde: serde cannot deny unknown keys beside a flattened part that flattens
+/// another (`under_test`'s FMU options), and its own sections deny theirs.
 #[derive(Debug, Clone, PartialEq, clap::Args, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
+#[schemars(deny_unknown_fields)]
 pub struct RunSpec {
     /// Plant run time, s.
     #[arg(long, default_value_t = 3.0, value_parser = duration_s)]
@@ -143,12 +149,11 @@ pub struct RunSpec {
     /// Where the processes run.
     #[command(flatten)]
     pub placement: Placement,
-    /// Test this controller instead of ours: a command line, run as `sh -c 'exec CMD'` with what it
-    /// needs to join the run in its environment: `HIL_NAMESPACE`, `HIL_DOMAIN`, `HIL_WAIT`,
-    /// `HIL_ON_PLANT_END=exit`, `HIL_CONTROLLER_SUMMARY`, `HIL_OUT`, `HIL_RATE_HZ` and
-    /// `HIL_EXCITATION_HZ`.
-    #[arg(long, value_name = "CMD ARGS")]
-    pub controller_cmd: Option<String>,
+    /// The controller under test where it is not ours: `--controller-cmd` or `--controller-fmu`
+    /// (keys `controller_cmd`, `controller_fmu`, `fmu_map`, `fmu_param`).
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub under_test: UnderTest,
     /// Faults the plant injects: a scenario file and the common cases as flags (the section
     /// `[injected_faults]`).
     #[command(flatten)]
@@ -201,7 +206,12 @@ impl RunSpec {
         (s.namespace, s.out, s.viz) = (Some(Namespace::new(namespace)?), Some(dir), VizSink::None);
         match controller {
             ControllerSpec::Ours { mode, cpu } => (s.controller, s.placement.controller_cpu) = (mode.clone(), *cpu),
-            ControllerSpec::Command(cmd) => s.controller_cmd = Some(cmd.clone()),
+            ControllerSpec::Command(cmd) => s.under_test = UnderTest::command(cmd),
+            ControllerSpec::Fmu { fmu, options, cpu } => {
+                s.under_test =
+                    UnderTest { controller_fmu: Some(fmu.clone()), fmu: options.clone(), ..UnderTest::default() };
+                s.placement.controller_cpu = *cpu;
+            }
         }
         Ok(s)
     }
@@ -250,10 +260,8 @@ impl RunSpec {
         let plant = self.plant_args(&namespace, &dir, wait).map_err(refused)?;
         plant.config(&params).map_err(refused)?;
         let mode = self.mode(&params).map_err(refused)?;
-        let controller = match &self.controller_cmd {
-            Some(cmd) => ControllerSpec::Command(cmd.clone()),
-            None => ControllerSpec::Ours { mode: ModeArgs::from_mode(&mode), cpu: self.placement.controller_cpu },
-        };
+        let ours = ControllerSpec::Ours { mode: ModeArgs::from_mode(&mode), cpu: self.placement.controller_cpu };
+        let controller = self.under_test.or(ours).map_err(refused)?;
         let (viz, relay) = (self.viz_args(&dir).map_err(refused)?, self.relay_link().map_err(refused)?);
         let launch = Launch { viz, relay, dir, plant, controller, wait_choice };
         Ok(Prepared { launch, params, mode })

@@ -72,8 +72,8 @@ pub struct StressSpec {
     pub repeat: usize,
     /// Folder for the runs' files.
     pub dir: PathBuf,
-    /// The controller under test, a user's command line (default: ours, passive).
-    pub controller_cmd: Option<String>,
+    /// The controller under test (default: ours, passive).
+    pub under_test: crate::spec::UnderTest,
 }
 
 /// One measurement.
@@ -154,8 +154,12 @@ pub struct StressReport {
     /// `lockstep_steps_per_s / lockstep_ceiling_per_s`.
     #[serde(default)]
     pub lockstep_over_ceiling: Option<f64>,
-    /// The controller the bridge's rows drove: a user's command line, or none for ours (passive).
+    /// The controller the bridge's rows drove: a user's command line, or none for ours (passive)
+    /// or `controller_fmu`.
     pub controller_cmd: Option<String>,
+    /// The FMU the bridge's rows drove in our runner, or none.
+    #[serde(default)]
+    pub controller_fmu: Option<PathBuf>,
 }
 
 /// Lock-step's speed and, with the baselines, its ceiling: interleaved trials, their medians.
@@ -268,6 +272,7 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
         lockstep_steps_per_s: lockstep,
         lockstep_ceiling_per_s: ceiling,
         lockstep_over_ceiling: lockstep.zip(ceiling).map(|(l, c)| l / c),
-        controller_cmd: spec.controller_cmd.clone(),
+        controller_cmd: spec.under_test.controller_cmd.clone(),
+        controller_fmu: spec.under_test.controller_fmu.clone(),
     })
 }

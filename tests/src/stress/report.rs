@@ -18,6 +18,9 @@ pub fn print(r: &StressReport) {
     if let Some(cmd) = &r.controller_cmd {
         println!("controller under test: `{cmd}`");
     }
+    if let Some(fmu) = &r.controller_fmu {
+        println!("controller under test: the FMU {}", fmu.display());
+    }
     println!(
         "{:>8} {:<9} {:>9} {:>7} {:>7} {:>9} {:>8} {:>8} {:>9} {:>9} {:>9}",
         "rate_hz",

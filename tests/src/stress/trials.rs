@@ -118,13 +118,10 @@ pub(super) fn bridge_spec(
     relayed: bool,
     tag: &str,
 ) -> Result<RunSpec> {
-    let controller = match &spec.controller_cmd {
-        Some(cmd) => ControllerSpec::Command(cmd.clone()),
-        None => ControllerSpec::Ours {
-            mode: controller::cli::ModeArgs::from_mode(&controller::Mode::Passive { torque_nm: 1.0 }),
-            cpu: spec.controller_cpu,
-        },
-    };
+    let controller = spec.under_test.or(ControllerSpec::Ours {
+        mode: controller::cli::ModeArgs::from_mode(&controller::Mode::Passive { torque_nm: 1.0 }),
+        cpu: spec.controller_cpu,
+    })?;
     let namespace = format!("stress-{}-{}", std::process::id(), tag.replace('.', "_"));
     let mut run = RunSpec::for_sweep(&namespace, spec.dir.join(format!("bridge-{tag}")), &controller)?;
     (run.rate_hz, run.duration_s, run.wait, run.lockstep) = (rate_hz, spec.duration_s, spec.wait.into(), lockstep);
