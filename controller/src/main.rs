@@ -50,6 +50,8 @@ fn run_fmu(a: &RunArgs, fmu: &std::path::Path) -> Result<()> {
     }
     let map = a.fmu_options.fmu_map.as_deref().map(MapFile::load).transpose().map_err(bad_input)?;
     let unpack_in = a.runner.out.clone().unwrap_or_else(std::env::temp_dir);
+    std::fs::create_dir_all(&unpack_in)
+        .map_err(|e| bad_input(anyhow::anyhow!("--out {}: {e}", unpack_in.display())))?;
     let src = FmuSource { fmu, map: map.as_ref(), params: &a.fmu_options.fmu_param, unpack_in: &unpack_in };
     let law = FmuLaw::load(&src).map_err(bad_input)?;
     a.runner.run("controller", law)

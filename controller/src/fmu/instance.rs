@@ -74,7 +74,7 @@ impl Instance {
     pub fn load(fmu: &Path, unpack_in: &Path) -> Result<(Self, Vec<Variable>), FmuError> {
         let model = |why: String| FmuError::Model { path: fmu.to_path_buf(), why };
         let dir = tempfile::Builder::new()
-            .prefix("fmu-")
+            .prefix(unpack::FOLDER_PREFIX)
             .tempdir_in(unpack_in)
             .map_err(|e| model(format!("a folder to unpack into, in {}: {e}", unpack_in.display())))?;
         unpack::unpack(fmu, dir.path())?;

@@ -188,7 +188,9 @@ impl FmuLaw {
 fn tunable_spec(v: &map::Variable) -> ParamSpec {
     let leak = |s: &str| -> &'static str { Box::leak(s.to_string().into_boxed_str()) };
     let (lo, hi) = (v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY));
-    ParamSpec { name: leak(&v.name), unit: leak(v.unit.as_deref().unwrap_or("")), range: Range::Closed(lo, hi) }
+    // A variable without a unit is a number without one: `1`, as live tuning writes it.
+    let unit = v.unit.as_deref().filter(|u| !u.is_empty()).unwrap_or("1");
+    ParamSpec { name: leak(&v.name), unit: leak(unit), range: Range::Closed(lo, hi) }
 }
 
 impl ControlLaw for FmuLaw {

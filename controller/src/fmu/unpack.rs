@@ -15,6 +15,21 @@ pub const MAX_ENTRIES: usize = 10_000;
 /// The most bytes an FMU archive may unpack to.
 pub const MAX_UNPACKED_BYTES: u64 = 1 << 30;
 
+/// How the folder an FMU is unpacked into is named: this, then random letters.
+pub const FOLDER_PREFIX: &str = "fmu-";
+
+/// Removes the unpacked FMUs a killed controller left in `dir` (a controller that ends removes
+/// its own); one it cannot remove stays, as any file of a run folder.
+pub fn remove_left_in(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        if name.to_string_lossy().starts_with(FOLDER_PREFIX) && e.path().is_dir() {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
 /// Unpacks the FMU at `fmu` into `into` (an empty folder), within the caps.
 pub fn unpack(fmu: &Path, into: &Path) -> Result<(), FmuError> {
     unpack_within(fmu, into, MAX_UNPACKED_BYTES)

@@ -287,6 +287,9 @@ impl Running<'_> {
             None => None,
         };
         remove_what_the_dead_left(spec.namespace(), spec.relay.as_ref().map(|l| &l.controller_domain));
+        if let ControllerSpec::Fmu { .. } = spec.controller {
+            controller::fmu::unpack::remove_left_in(&spec.dir);
+        }
         let log = |name: &str| spec.dir.join(format!("{name}.log")).display().to_string();
         // Nobody waits for viz, so nobody fails for it: what it did goes into the summary.
         let viz_error = viz_status.filter(|s| !s.success()).map(|s| format!("viz failed ({s}); see {}", log("viz")));
