@@ -23,7 +23,7 @@ use bridge::pacing::WaitMode;
 use bridge::rt::ObserverPriority;
 use serde::Serialize;
 
-use trials::{Load, back_to_back, baseline, bridge_run, machine, median};
+use trials::{Load, back_to_back, baseline, bridge_run, machine, median, native_run};
 
 use crate::cli::Transport;
 
@@ -81,7 +81,8 @@ pub struct StressSpec {
 pub struct StressRow {
     /// Tick rate, Hz.
     pub rate_hz: f64,
-    /// `bridge`, `zenoh` (the bridge relayed between two domains), `iceoryx2` or `raw`.
+    /// `bridge`, `zenoh` (the bridge relayed between two domains), `iceoryx2`, `raw`, or, beside
+    /// an FMU under test (`--controller-fmu`), `native`: our adaptive law in the same runner.
     pub transport: String,
     /// Trials this row is the median of.
     pub trials: usize,
@@ -96,6 +97,9 @@ pub struct StressRow {
     pub miss_rate: f64,
     /// Answers after their deadline.
     pub late: u64,
+    /// The controller's compute time per answer, p50, ns, as it measured it (none: the
+    /// baselines, or a controller that wrote no summary).
+    pub controller_compute_p50_ns: Option<u64>,
     /// Round trip from the scheduled tick time, ns.
     pub round_trip: Percentiles,
 }
@@ -193,8 +197,50 @@ fn row(rate_hz: f64, b: &crate::session::RunSummary, transport: &str) -> StressR
         miss_rate: (b.plant.deadline_misses + b.plant.stalled_ticks) as f64
             / (b.plant.cycles + b.plant.stalled_ticks).max(1) as f64,
         late: b.plant.late_commands,
+        controller_compute_p50_ns: b.controller.as_ref().map(|c| c.latency_ns.compute.p50),
         round_trip: b.plant.latency_ns.round_trip,
     }
+}
+
+/// The trials of one rate, interleaved, each kind's rows.
+#[derive(Default)]
+struct Trials {
+    bridges: Vec<StressRow>,
+    relayed: Vec<StressRow>,
+    natives: Vec<StressRow>,
+    ioxs: Vec<StressRow>,
+    raws: Vec<StressRow>,
+}
+
+/// Runs the trials of `rate`: the bridge (local, relayed), our native law beside an FMU under
+/// test, the baselines.
+fn trials(rate: f64, spec: &StressSpec) -> Result<Trials> {
+    let tag = format!("{rate}").replace('.', "_");
+    let mut t = Trials::default();
+    for trial in 0..spec.repeat.max(1) {
+        for (relay, rows, name) in [(false, &mut t.bridges, "bridge"), (true, &mut t.relayed, "zenoh")] {
+            if (relay && !spec.zenoh) || (!relay && !spec.local) {
+                continue;
+            }
+            let b = bridge_run(rate, spec, false, relay, trial)?;
+            if !b.accounting.accounted {
+                anyhow::bail!("the {name} run at {rate} Hz does not account for every sample; see {}", b.dir);
+            }
+            rows.push(row(rate, &b, name));
+        }
+        if spec.local && spec.under_test.controller_fmu.is_some() {
+            let n = native_run(rate, spec, trial)?;
+            if !n.accounting.accounted {
+                anyhow::bail!("the native run at {rate} Hz does not account for every sample; see {}", n.dir);
+            }
+            t.natives.push(row(rate, &n, "native"));
+        }
+        if spec.baseline {
+            t.ioxs.push(baseline(Transport::Iceoryx2, rate, spec, &format!("{tag}-{trial}"))?);
+            t.raws.push(baseline(Transport::Raw, rate, spec, &format!("{tag}-{trial}"))?);
+        }
+    }
+    Ok(t)
 }
 
 /// Runs every measurement.
@@ -204,30 +250,14 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
     let mut ratios = Vec::new();
     let (mut viz_effect, mut record_effect) = (Vec::new(), Vec::new());
     for &rate in &spec.rates {
-        let tag = format!("{rate}").replace('.', "_");
         let _load = if spec.load_cpu {
             Some(Load::start((spec.duration_s * 3.0 + 10.0) * spec.repeat as f64, &spec.dir)?)
         } else {
             None
         };
-        let (mut bridges, mut relayed, mut ioxs, mut raws) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        for trial in 0..spec.repeat.max(1) {
-            for (relay, rows, name) in [(false, &mut bridges, "bridge"), (true, &mut relayed, "zenoh")] {
-                if (relay && !spec.zenoh) || (!relay && !spec.local) {
-                    continue;
-                }
-                let b = bridge_run(rate, spec, false, relay, trial)?;
-                if !b.accounting.accounted {
-                    anyhow::bail!("the {name} run at {rate} Hz does not account for every sample; see {}", b.dir);
-                }
-                rows.push(row(rate, &b, name));
-            }
-            if spec.baseline {
-                ioxs.push(baseline(Transport::Iceoryx2, rate, spec, &format!("{tag}-{trial}"))?);
-                raws.push(baseline(Transport::Raw, rate, spec, &format!("{tag}-{trial}"))?);
-            }
-        }
-        let relayed = (!relayed.is_empty()).then(|| median(&relayed));
+        let Trials { bridges, relayed, natives, ioxs, raws } = trials(rate, spec)?;
+        // The rows beside the bridge's: relayed, and our law native beside an FMU.
+        let relayed: Vec<StressRow> = [relayed, natives].iter().filter(|t| !t.is_empty()).map(|t| median(t)).collect();
         if bridges.is_empty() {
             rows.extend(relayed);
             continue;

@@ -63,6 +63,7 @@ pub fn print(r: &StressReport) {
             q.miss_rate_bridge_minus_raw
         );
     }
+    print_fmu_beside_native(r);
     for v in &r.viz_effect {
         print_viz_effect(v);
     }
@@ -130,4 +131,24 @@ fn print_windows(w: &super::WindowedEffect, tail: &str) {
         w.noise_floor_miss_rate_ratio,
         w.noise_floor_p99_ratio,
     );
+}
+
+/// Beside an FMU under test: its rows against our native law's, rate by rate.
+fn print_fmu_beside_native(r: &StressReport) {
+    let us = |ns: Option<u64>| ns.map_or_else(|| "-".to_string(), |n| format!("{:.2}", n as f64 * 1e-3));
+    for fmu in r.rows.iter().filter(|row| row.transport == "bridge" && r.controller_fmu.is_some()) {
+        let Some(native) = r.rows.iter().find(|n| n.transport == "native" && n.rate_hz == fmu.rate_hz) else {
+            continue;
+        };
+        println!(
+            "{:>8} Hz: the FMU's step {} us p50 against our native law's {} us; round trip p50 {} / {} us; misses {} / {}",
+            fmu.rate_hz,
+            us(fmu.controller_compute_p50_ns),
+            us(native.controller_compute_p50_ns),
+            us(Some(fmu.round_trip.p50)),
+            us(Some(native.round_trip.p50)),
+            fmu.misses,
+            native.misses
+        );
+    }
 }

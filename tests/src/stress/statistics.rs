@@ -166,6 +166,7 @@ fn arm_row(rate_hz: f64, what: &str, windows: &Windows) -> StressRow {
         stalled_ticks: 0, // the windows count the ticks that ran
         miss_rate: rate,
         late: 0,
+        controller_compute_p50_ns: None,
         round_trip: Percentiles { count: trips.len() as u64, ..round_trip },
     }
 }

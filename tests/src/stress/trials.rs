@@ -91,6 +91,7 @@ pub(super) fn baseline(transport: Transport, rate_hz: f64, spec: &StressSpec, ta
         stalled_ticks: 0,
         miss_rate: report.misses as f64 / report.cycles.max(1) as f64,
         late: report.late,
+        controller_compute_p50_ns: None,
         round_trip: report.round_trip,
     })
 }
@@ -145,6 +146,15 @@ pub(super) fn bridge_run(
     session::run(&bridge_spec(rate_hz, spec, lockstep, relayed, &tag)?.prepare()?.launch)
 }
 
+/// Our adaptive law, native, in the run a trial of an FMU under test has (`native` rows: what
+/// an FMU's step costs beside ours).
+pub(super) fn native_run(rate_hz: f64, spec: &StressSpec, trial: usize) -> Result<session::RunSummary> {
+    let mut run = bridge_spec(rate_hz, spec, false, false, &format!("native-{rate_hz}-{trial}"))?;
+    (run.under_test, run.controller) = (crate::spec::UnderTest::default(), RunSpec::defaults()?.controller);
+    run.placement.controller_cpu = spec.controller_cpu;
+    session::run(&run.prepare()?.launch)
+}
+
 /// The element-wise median of trials of one measurement.
 pub(super) fn median(trials: &[StressRow]) -> StressRow {
     fn mid<T: Copy + PartialOrd>(mut v: Vec<T>) -> T {
@@ -163,6 +173,10 @@ pub(super) fn median(trials: &[StressRow]) -> StressRow {
         stalled_ticks: pick(|t| t.stalled_ticks),
         miss_rate: mid(trials.iter().map(|t| t.miss_rate).collect()),
         late: pick(|t| t.late),
+        controller_compute_p50_ns: {
+            let known: Vec<u64> = trials.iter().filter_map(|t| t.controller_compute_p50_ns).collect();
+            (!known.is_empty()).then(|| mid(known))
+        },
         round_trip: Percentiles {
             count: p(|q| q.count),
             min: p(|q| q.min),
