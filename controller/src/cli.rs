@@ -56,6 +56,21 @@ impl RunArgs {
     }
 }
 
+/// The name of `controller export-fmu`'s subcommand.
+pub const EXPORT_FMU: &str = "export-fmu";
+
+/// `controller export-fmu`: our adaptive law as an FMI 3.0 co-simulation FMU.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ExportArgs {
+    /// Where the FMU goes.
+    #[arg(value_name = "OUT.fmu")]
+    pub out: PathBuf,
+    /// The adaptive law's numbers (`controller run`'s flags of adaptive mode), baked in as the
+    /// FMU's parameters' start values.
+    #[command(flatten)]
+    pub mode: ModeArgs,
+}
+
 /// How an FMU's ports and parameters are given, beside `controller run --fmu` (one definition,
 /// for every command that takes an FMU).
 #[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]

@@ -6,8 +6,8 @@ use anyhow::{Result, bail};
 use bridge::cli::bad_input;
 use clap::{Parser, Subcommand};
 use controller::Controller;
-use controller::cli::{ModeName, RunArgs};
-use controller::fmu::{FmuLaw, FmuSource, MapFile};
+use controller::cli::{ExportArgs, ModeName, RunArgs};
+use controller::fmu::{FmuLaw, FmuSource, MapFile, export};
 
 #[derive(Parser)]
 #[command(name = "controller", version, about = "The controller under test, behind the HIL bridge")]
@@ -21,12 +21,31 @@ enum Command {
     /// Answer the plant's samples in real time until SIGINT or SIGTERM.
     #[command(name = controller::cli::RUN)]
     Run(Box<RunArgs>),
+    /// Write our adaptive law as an FMI 3.0 co-simulation FMU (its library is the
+    /// `controller-fmu` crate, built beside this binary), the flags' numbers its parameters'
+    /// start values.
+    #[command(name = controller::cli::EXPORT_FMU)]
+    ExportFmu(Box<ExportArgs>),
 }
 
 fn main() -> ExitCode {
     let cli: Cli = bridge::cli::parse("controller");
-    let Command::Run(args) = cli.command;
-    bridge::cli::exit("controller", run(&args))
+    match cli.command {
+        Command::Run(args) => bridge::cli::exit("controller", run(&args)),
+        Command::ExportFmu(args) => bridge::cli::exit("controller", export_fmu(&args)),
+    }
+}
+
+/// The FMU of our adaptive law, from the library beside this binary.
+fn export_fmu(a: &ExportArgs) -> Result<()> {
+    let exe = std::env::current_exe()?;
+    let library = export::library_beside(&exe).map_err(bad_input)?;
+    export::export(&library, &a.mode, &a.out).map_err(|e| match e {
+        export::ExportError::Flags(_) | export::ExportError::NotBuilt { .. } => bad_input(e),
+        other => other.into(),
+    })?;
+    println!("wrote {} (FMI 3.0 co-simulation, model identifier {})", a.out.display(), export::MODEL_IDENTIFIER);
+    Ok(())
 }
 
 fn run(a: &RunArgs) -> Result<()> {

@@ -10,6 +10,7 @@
 //! status ends the controller.
 
 mod description;
+pub mod export;
 mod instance;
 pub mod map;
 pub mod unpack;
