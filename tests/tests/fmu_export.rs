@@ -1,6 +1,7 @@
 //! Our adaptive law as an FMU (`controller export-fmu`): FMPy, an independent FMI
 //! implementation, validates and runs it; under `hil run --lockstep --controller-fmu` it gives
-//! the native law's force figures bit for bit (the same code behind both), with the flags an
+//! the native law's force figures bit for bit (the same code behind both: its recording replays
+//! against our law with every answer the same), with the flags an
 //! export bakes in as with the same flags given to our law; it passes the shipped suite; and the
 //! export refuses what it cannot make (exit 2, naming why).
 
@@ -79,8 +80,23 @@ fn fmpy_validates_and_runs_our_fmu_and_under_hil_it_is_our_law_bit_for_bit() {
     assert!(o.status.success(), "FMPy: {said}");
 
     let native = lockstep_force(&dir.join("native"), &[]);
-    let as_fmu = lockstep_force(&dir.join("fmu"), &["--controller-fmu", fmu.to_str().unwrap()]);
+    let rec = dir.join("fmu.mcap");
+    let as_fmu = lockstep_force(
+        &dir.join("fmu"),
+        &["--controller-fmu", fmu.to_str().unwrap(), "--record", rec.to_str().unwrap()],
+    );
     assert_eq!(as_fmu, native, "the FMU's force figures are the native law's");
+    // Its recording replayed against our law (its flags named: ours answers): every answer the same.
+    let (code, text) = hil(&[
+        "replay",
+        rec.to_str().unwrap(),
+        "--controller-flags",
+        "--gain 0.7",
+        "--out",
+        dir.join("replay").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{text}");
+    assert!(text.contains("20000 answers compared, 0 outside"), "{text}");
 
     // hil stress: the FMU's rows beside our native law's, in the same run.
     let stress = dir.join("stress");

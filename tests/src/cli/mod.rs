@@ -247,8 +247,9 @@ pub struct ReplayArgs {
     pub mode: ReplayMode,
     /// open-loop: our controller with the recorded spec's flags (its defaults for a `plant run`
     /// recording), these of its flags over them
-    /// (`"--gain 0.5 --identification 0"`: the controller's mode flags, as `hil run` takes them).
-    #[arg(long, value_name = "FLAGS", allow_hyphen_values = true)]
+    /// (`"--gain 0.5 --identification 0"`: the controller's mode flags, as `hil run` takes them),
+    /// whichever controller the recording had.
+    #[arg(long, value_name = "FLAGS", allow_hyphen_values = true, conflicts_with_all = ["controller_cmd", "controller_fmu"])]
     pub controller_flags: Option<String>,
     /// open-loop: this controller instead (as `hil run --controller-cmd` or
     /// `--controller-fmu`).

@@ -60,13 +60,15 @@ fn replay_in(a: &ReplayArgs, rec: &Recording, spec: RunSpec, out: PathBuf, start
     Ok(())
 }
 
-/// The open-loop replay against our controller (the recorded flags, `--controller-flags` over
-/// them) or `--controller-cmd`.
+/// The open-loop replay against the recording's controller, ours with `--controller-flags` (the
+/// recorded flags, these over them), or `--controller-cmd` / `--controller-fmu`.
 fn open_loop(a: &ReplayArgs, rec: &Recording, mut spec: RunSpec) -> Result<ReplayReport> {
     // The replay is the plant, in this domain: the controller joins it here.
     (spec.transport, spec.relay_endpoint) = (crate::spec::LoopTransport::Local, None);
     if let Some(flags) = &a.controller_flags {
         spec.controller = controller_over(&spec.controller, flags)?;
+        // Our controller's flags: ours answers, whoever answered in the recording.
+        spec.under_test = crate::spec::UnderTest::default();
     }
     spec.under_test = a.under_test.over(&spec.under_test);
     let launch = spec.prepare()?.launch;
