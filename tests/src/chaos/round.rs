@@ -234,6 +234,10 @@ fn end(spec: &ChaosSpec, plan: &Plan, mut procs: Running<'_>, out: &mut Outcome)
     let status = wait_or_stop(&mut procs.controller, Duration::from_secs(10))?;
     let role = format!("{controller_role}controller");
     out.exits.push(Exited { log: log(&role), role, status, expect: controller_expect(spec) });
+    if spec.under_test.controller_fmu.is_some() {
+        // What a controller killed in the round left of its FMU.
+        controller::fmu::unpack::remove_left_in(&plan.dir);
+    }
     let Some(viz) = procs.viz.as_mut() else { bail!("a chaos round runs viz") };
     if plan.fault != Fault::KillViz {
         viz.terminate();
