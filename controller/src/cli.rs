@@ -72,18 +72,19 @@ pub struct ExportArgs {
 }
 
 /// How an FMU's ports and parameters are given, beside `controller run --fmu` (one definition,
-/// for every command that takes an FMU).
+/// for every command that takes an FMU). Global, as hil's `--controller-fmu` is, so that a
+/// command with subcommands (`hil experiment`) takes them after its subcommand too.
 #[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FmuOptions {
     /// The FMU's map file, where its ports are not named as the contract's fields: a TOML
     /// `[map]` table of `FMU variable = "contract field"` (inputs, and the one output
     /// `torque_demand_nm`).
-    #[arg(long, value_name = "M.toml")]
+    #[arg(long, global = true, value_name = "M.toml")]
     pub fmu_map: Option<PathBuf>,
     /// Set an FMU parameter's start value before initialisation, within its declared min and
     /// max (repeatable).
-    #[arg(long, value_name = "NAME=VALUE")]
+    #[arg(long, global = true, value_name = "NAME=VALUE")]
     #[serde(default)]
     pub fmu_param: Vec<crate::fmu::FmuParam>,
 }
