@@ -132,4 +132,17 @@ print(r.accounting.accounted, r.lockstep_identical, r.plant.cycles, r.spec.rate_
 "#;
     let out = python_script(script, &[dir.join("run").to_str().unwrap()], &dir);
     assert_eq!(out.trim(), "True True 1000 2000.0", "{out}");
+    // The same with our law as an FMU under test (`controller export-fmu`).
+    let fmu = dir.join("adaptive.fmu");
+    let o = Command::new(bin("controller")).arg("export-fmu").arg(&fmu).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let script = r#"
+import sys
+from resonant_eha import bench
+r = bench.run({"duration_s": 0.5, "rate_hz": 2000.0, "lockstep": True, "viz": "none"}, out=sys.argv[1],
+              controller_fmu=sys.argv[2])
+print(r.accounting.accounted, r.controller_fmu == sys.argv[2], r.plant.cycles)
+"#;
+    let out = python_script(script, &[dir.join("fmu-run").to_str().unwrap(), fmu.to_str().unwrap()], &dir);
+    assert_eq!(out.trim(), "True True 1000", "{out}");
 }

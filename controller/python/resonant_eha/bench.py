@@ -201,15 +201,19 @@ def _as_file(value, folder, name):
     return str(path)
 
 
-def run(spec, *, hil=None, out=None, controller_cmd=None):
+def run(spec, *, hil=None, out=None, controller_cmd=None, controller_fmu=None):
     """`hil run --spec SPEC`: the run's summary as a RunResult. A run that does not account for
-    every sample, or is not bit-identical in lock-step, raises BenchError (exit status 1)."""
+    every sample, or is not bit-identical in lock-step, raises BenchError (exit status 1).
+    `controller_cmd` or `controller_fmu` (a co-simulation FMU's path) is the controller under
+    test instead of ours."""
     with tempfile.TemporaryDirectory(prefix="hil-bench-") as tmp:
         args = ["run", "--spec", _as_file(spec, tmp, "spec"), "--json", str(pathlib.Path(tmp) / "summary.json")]
         if out is not None:
             args += ["--out", str(out)]
         if controller_cmd is not None:
             args += ["--controller-cmd", controller_cmd]
+        if controller_fmu is not None:
+            args += ["--controller-fmu", str(controller_fmu)]
         result = _call(args, hil)
         if result.returncode != 0:
             lines = [line for line in result.stderr.splitlines() if line.strip()]
@@ -217,22 +221,25 @@ def run(spec, *, hil=None, out=None, controller_cmd=None):
         return RunResult(json.loads((pathlib.Path(tmp) / "summary.json").read_text()))
 
 
-def test(scenario, *, hil=None, out=None, controller_cmd=None, realtime=False, record=False):
+def test(scenario, *, hil=None, out=None, controller_cmd=None, controller_fmu=None, realtime=False, record=False):
     """`hil test SCENARIO`: its ScenarioResult (a failed check is a result, not an exception;
     `assert_passed()` raises). A bad scenario raises BenchError with the bench's line. With
     `record`, its run is recorded (`recording.mcap` in its folder, `result.dir`)."""
-    report = test_all([scenario], hil=hil, out=out, controller_cmd=controller_cmd, realtime=realtime, record=record)
+    report = test_all([scenario], hil=hil, out=out, controller_cmd=controller_cmd, controller_fmu=controller_fmu,
+                      realtime=realtime, record=record)
     return report.scenarios[0]
 
 
-def test_all(scenarios, *, hil=None, out=None, controller_cmd=None, realtime=False, pattern=None, junit=None,
-             record=False):
+def test_all(scenarios, *, hil=None, out=None, controller_cmd=None, controller_fmu=None, realtime=False,
+             pattern=None, junit=None, record=False):
     """`hil test PATH...` (files, folders or dicts): the whole TestReport."""
     with tempfile.TemporaryDirectory(prefix="hil-bench-") as tmp:
         paths = [_as_file(s, tmp, f"scenario-{i}") for i, s in enumerate(scenarios)]
         report_path = pathlib.Path(tmp) / "report.json"
         args = ["test", *paths, "--json", str(report_path)]
-        for flag, value in [("--out", out), ("-k", pattern), ("--controller-cmd", controller_cmd), ("--junit", junit)]:
+        flags = [("--out", out), ("-k", pattern), ("--controller-cmd", controller_cmd),
+                 ("--controller-fmu", controller_fmu), ("--junit", junit)]
+        for flag, value in flags:
             if value is not None:
                 args += [flag, str(value)]
         if realtime:

@@ -29,6 +29,8 @@ def pytest_addoption(parser):
     group.addoption("--hil", default=None, metavar="PATH", help="the hil binary (default: $HIL_BIN_DIR/hil, or hil on PATH)")
     group.addoption("--hil-controller-cmd", default=None, metavar="CMD",
                     help="put this controller under every scenario (hil test --controller-cmd)")
+    group.addoption("--hil-controller-fmu", default=None, metavar="F.fmu",
+                    help="put this co-simulation FMU under every scenario (hil test --controller-fmu)")
     group.addoption("--hil-realtime", action="store_true", help="run lock-step scenarios in real time")
     group.addoption("--hil-out", default=None, metavar="DIR", help="the scenarios' run folders")
 
@@ -37,6 +39,7 @@ def _options(config):
     return {
         "hil": config.getoption("--hil"),
         "controller_cmd": config.getoption("--hil-controller-cmd"),
+        "controller_fmu": config.getoption("--hil-controller-fmu"),
         "realtime": config.getoption("--hil-realtime"),
     }
 
@@ -115,6 +118,7 @@ class _Bench:
     def run(self, spec, **kw):
         kw.setdefault("hil", self._options["hil"])
         kw.setdefault("controller_cmd", self._options["controller_cmd"])
+        kw.setdefault("controller_fmu", self._options["controller_fmu"])
         return bench.run(spec, **kw)
 
     def test(self, scenario, **kw):
@@ -126,5 +130,5 @@ class _Bench:
 @pytest.fixture
 def hil_bench(request):
     """The bench: `hil_bench.test(scenario)` and `hil_bench.run(spec)`, with --hil,
-    --hil-controller-cmd and --hil-realtime applied."""
+    --hil-controller-cmd, --hil-controller-fmu and --hil-realtime applied."""
     return _Bench(_options(request.config))
