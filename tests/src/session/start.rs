@@ -84,15 +84,16 @@ pub(crate) fn start_plant(spec: &Launch) -> Result<Proc> {
 pub(crate) fn start_controller(spec: &Launch, on_plant_end: OnPlantEnd) -> Result<Proc> {
     let summary = spec.dir.join("controller.json");
     let log = spec.dir.join("controller.log");
+    if let ControllerSpec::Command(cmd) = &spec.controller {
+        // A summary left by an earlier run in this folder must not pass for this one's.
+        let _ = std::fs::remove_file(&summary);
+        return Proc::spawn_shell("controller", cmd, &controller_env(spec, on_plant_end), &log);
+    }
     let mut a = controller::cli::RunArgs::defaults()?;
     match &spec.controller {
-        ControllerSpec::Command(cmd) => {
-            // A summary left by an earlier run in this folder must not pass for this one's.
-            let _ = std::fs::remove_file(&summary);
-            return Proc::spawn_shell("controller", cmd, &controller_env(spec, on_plant_end), &log);
-        }
         ControllerSpec::Ours { mode, .. } => a.mode = mode.clone(),
         ControllerSpec::Fmu { fmu, options, .. } => (a.fmu, a.fmu_options) = (Some(fmu.clone()), options.clone()),
+        ControllerSpec::Command(_) => {}
     }
     let l = &mut a.runner.loop_args;
     (l.namespace, l.wait, l.cpu) = (spec.namespace().clone(), spec.plant.loop_args.wait, spec.controller.cpu());
