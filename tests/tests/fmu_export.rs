@@ -12,7 +12,6 @@ mod common;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::OnceLock;
 
 use common::*;
 
@@ -23,22 +22,12 @@ fn export(out: &Path, flags: &[&str]) -> (i32, String) {
     (o.status.code().unwrap_or(-1), text)
 }
 
-/// FMPy (PyPI `fmpy`) in a venv of its own under target/tmp, made once.
+/// FMPy (PyPI `fmpy`), installed once into the test venv.
 fn fmpy() -> PathBuf {
-    static PYTHON: OnceLock<PathBuf> = OnceLock::new();
-    PYTHON
-        .get_or_init(|| {
-            let venv = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fmpy-venv");
-            let python = venv.join("bin").join("python");
-            if !python.is_file() {
-                let out = Command::new("python3").args(["-m", "venv"]).arg(&venv).output().expect("python3");
-                assert!(out.status.success(), "python3 -m venv: {}", String::from_utf8_lossy(&out.stderr));
-            }
-            let out = Command::new(&python).args(["-m", "pip", "install", "--quiet", "fmpy==0.3.32"]).output().unwrap();
-            assert!(out.status.success(), "pip install fmpy: {}", String::from_utf8_lossy(&out.stderr));
-            python
-        })
-        .clone()
+    let python = python();
+    let out = Command::new(&python).args(["-m", "pip", "install", "--quiet", "fmpy==0.3.32"]).output().unwrap();
+    assert!(out.status.success(), "pip install fmpy: {}", String::from_utf8_lossy(&out.stderr));
+    python
 }
 
 /// The summary's `force` of `hil run --lockstep` with `flags`, in `dir`.

@@ -135,16 +135,16 @@ impl Adaptive {
         let sample = SensorSample {
             seq: self.seq,
             sim_time_s: self.sim_time_s,
-            channels: Channels::from_array([
-                self.load_cell_force_n,
-                self.p1_pa,
-                self.p2_pa,
-                self.resolver_angle_rad,
-                self.test_machine_position_m,
-                self.cylinder_extension_m,
-                self.motor_speed_rad_per_s,
-                self.motor_current_a,
-            ]),
+            channels: Channels {
+                load_cell_force_n: self.load_cell_force_n,
+                p1_pa: self.p1_pa,
+                p2_pa: self.p2_pa,
+                resolver_angle_rad: self.resolver_angle_rad,
+                test_machine_position_m: self.test_machine_position_m,
+                cylinder_extension_m: self.cylinder_extension_m,
+                motor_speed_rad_per_s: self.motor_speed_rad_per_s,
+                motor_current_a: self.motor_current_a,
+            },
             applied_torque_nm: self.applied_torque_nm,
             ..SensorSample::default()
         };
