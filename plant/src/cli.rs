@@ -62,6 +62,12 @@ pub struct RunArgs {
     /// Give up if no controller connects within this time, s (0: wait forever).
     #[arg(long, default_value_t = 0.0, value_parser = time_s)]
     pub start_timeout_s: f64,
+    /// After the end-of-run marker, keep the samples' service open until every subscriber has
+    /// left, at most this long, s (0: end at once): an observer that fell behind (viz at a low
+    /// priority on a busy machine) still takes the run's last samples and its end.
+    #[arg(long, default_value_t = 0.0, value_parser = time_s)]
+    #[serde(default)]
+    pub end_linger_s: f64,
     /// A TOML parameter file.
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -164,6 +170,7 @@ impl RunArgs {
             settle_s: self.settle_s,
             start_timeout_s: (self.start_timeout_s > 0.0).then_some(self.start_timeout_s),
             drain_ns: 1_000_000_000,
+            end_linger_ns: (self.end_linger_s * 1e9) as u64,
             lockstep_timeout_ns: (self.lockstep_timeout_s * 1e9) as u64,
             out_dir: self.out.clone(),
             tick_log: self.tick_log,
@@ -358,6 +365,7 @@ mod tests {
             command_limit_nm: 9.0,
             settle_s: 0.25,
             start_timeout_s: 30.0,
+            end_linger_s: 10.0,
             config: Some("p a.toml".into()),
             summary: Some("plant.json".into()),
             tick_log: true,

@@ -66,25 +66,30 @@ fn entities(rrd: &Path) -> String {
 fn hil_run_records_every_channel_in_an_rrd_rerun_accepts() {
     let dir = scratch("viz-run");
     let ns = namespace("viz-run");
-    let out = Command::new(bin("hil"))
-        // A lowered viz (nice 19) still accounts for every sample: hil starts the plant only
-        // once viz has subscribed, however long a loaded machine takes to run it.
-        .args([
-            "run",
-            "--duration-s",
-            "1",
-            "--settle-s",
-            "0.5",
-            "--namespace",
-            &ns,
-            "--out",
-            dir.to_str().unwrap(),
-            "--viz-priority",
-            "nice",
-        ])
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    // A lowered viz (nice 19) still accounts for every sample: hil starts the plant only once
+    // viz has subscribed, and the plant's service stays open at its end until viz has taken it.
+    let args = ["run", "--duration-s", "1", "--settle-s", "0.5", "--namespace", &ns, "--viz-priority", "nice"];
+    let log = dir.join("hil.log");
+    // The probe's node before viz's: creating a node cleans up nodes it finds half made.
+    let probe = bridge::service::SubscriberProbe::new(&bridge::Namespace::new(&ns).unwrap()).unwrap();
+    let mut hil_run = spawn("hil", &[&args[..], &["--out", dir.to_str().unwrap()]].concat(), &log);
+    // Starved for the whole run, as a nice viz on a busy machine can be: frozen once it has
+    // subscribed (before the plant exists) until the plant's files are written, after its end.
+    let viz = pid_of("viz", &ns, Duration::from_secs(30));
+    let since = std::time::Instant::now();
+    while probe.sensor_subscribers().unwrap() == 0 && since.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    // Past its subscriber's creation (a process frozen inside it is another matter), and before
+    // hil has seen it and the plant has started.
+    std::thread::sleep(Duration::from_millis(5));
+    unsafe { libc::kill(viz, libc::SIGSTOP) };
+    while !dir.join(bridge::summary::PeriodRecord::FILE).is_file() && since.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    unsafe { libc::kill(viz, libc::SIGCONT) };
+    let code = wait(&mut hil_run, Duration::from_secs(60), &log);
+    assert_eq!(code, 0, "{}", std::fs::read_to_string(&log).unwrap());
     let rrd = dir.join("recording.rrd");
     verify(&rrd);
     let printed = entities(&rrd);

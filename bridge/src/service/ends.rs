@@ -18,6 +18,7 @@ use crate::sample::{Command, SensorSample, command_flags, sensor_flags};
 /// The plant's end: publishes sensor samples, receives commands.
 pub struct PlantEnd {
     _node: Node<ipc::Service>,
+    sensor_service: SensorService,
     command_service: CommandService,
     publisher: Publisher<ipc::Service, SensorSample, ()>,
     subscriber: Subscriber<ipc::Service, Command, ()>,
@@ -53,7 +54,7 @@ impl PlantEnd {
         } else {
             None
         };
-        Ok(Self { _node: node, command_service, publisher, subscriber, ready, listener })
+        Ok(Self { _node: node, sensor_service: sensor, command_service, publisher, subscriber, ready, listener })
     }
 
     /// Serves the plant's parameters on `<ns>/parameters/plant` (live tuning).
@@ -64,6 +65,13 @@ impl PlantEnd {
     /// Whether a controller is connected (it publishes commands).
     pub fn controller_present(&self) -> bool {
         self.command_service.dynamic_config().number_of_publishers() > 0
+    }
+
+    /// How many of its samples' subscribers send no commands now (viz, recorders): the
+    /// subscribers beyond the command publishers (a controller or a relay is one of each).
+    pub fn observers(&self) -> usize {
+        let subscribers = self.sensor_service.dynamic_config().number_of_subscribers();
+        subscribers.saturating_sub(self.command_service.dynamic_config().number_of_publishers())
     }
 
     /// Publishes a sample into shared memory and wakes the listeners; returns how many
@@ -174,16 +182,18 @@ impl Observer {
     /// buffer of `buffer` samples (at most [`SENSOR_MAX_BUFFER`]).
     pub fn open(ns: &Namespace, role: &str, buffer: usize) -> Result<Self, BridgeError> {
         let node = node(ns, role)?;
-        let sensors = sensor_service(&node, ns)?
-            .subscriber_builder()
-            .buffer_size(buffer.clamp(1, SENSOR_MAX_BUFFER))
-            .create()
-            .map_err(transport("subscribing to sensor samples"))?;
         let commands = command_service(&node, ns)?
             .subscriber_builder()
             .buffer_size(buffer.clamp(1, COMMAND_MAX_BUFFER))
             .create()
             .map_err(transport("subscribing to commands"))?;
+        // The samples last: a launcher that sees the subscriber ([`SubscriberProbe`]) may start
+        // the plant, which must not find a service half created.
+        let sensors = sensor_service(&node, ns)?
+            .subscriber_builder()
+            .buffer_size(buffer.clamp(1, SENSOR_MAX_BUFFER))
+            .create()
+            .map_err(transport("subscribing to sensor samples"))?;
         Ok(Self { _node: node, sensors, commands })
     }
 

@@ -102,6 +102,8 @@ pub struct RunConfig {
     pub start_timeout_s: Option<f64>,
     /// How long to wait for late answers after the last tick, ns.
     pub drain_ns: u64,
+    /// After the end-of-run marker, how long to wait for the samples' subscribers to leave, ns.
+    pub end_linger_ns: u64,
     /// Lock-step: how long to wait for one answer before giving up, ns.
     pub lockstep_timeout_ns: u64,
     /// Folder for the `.hgrm` histogram files (written after the loop).
@@ -188,10 +190,22 @@ pub fn run(
         // The controller is told the run is over (its error, if any, is the run's second).
         let _ = plant_loop.end_of_run();
     }
-    let summary = plant_loop.finish(notes)?;
+    let summary = plant_loop.finish(notes);
+    linger(&end, cfg.end_linger_ns);
+    let summary = summary?;
     match failure {
         Some(error) => Err(RunFailure::new(error, summary)),
         None => Ok(summary),
+    }
+}
+
+/// Keeps the samples' service open until its observers have left, at most `linger_ns` (or a
+/// signal): a subscriber connects to the plant's samples only while the plant is there, so an
+/// observer starved for the whole run would otherwise find neither its samples nor the end.
+fn linger(end: &PlantEnd, linger_ns: u64) {
+    let until = bridge::clock::now_ns().saturating_add(linger_ns);
+    while end.observers() > 0 && bridge::clock::now_ns() < until && !bridge::signal::termination_requested() {
+        std::thread::sleep(std::time::Duration::from_millis(5));
     }
 }
 

@@ -117,6 +117,11 @@ pub fn run(cfg: &LiveConfig, rec: &RecordingStream) -> Result<VizSummary> {
 
 impl<'a> LiveView<'a> {
     fn open(cfg: &'a LiveConfig, rec: &'a RecordingStream) -> Result<Self> {
+        // The changes first: once viz has subscribed to the samples, hil may start the plant,
+        // which must not find a service of viz's half created.
+        let changes = bridge::service::ParamChanges::open(&cfg.namespace, "viz-tuning")
+            .inspect_err(|e| println!("viz: parameter changes not marked: {e}"))
+            .ok();
         let observer = Observer::open(&cfg.namespace, "viz", bridge::service::SENSOR_MAX_BUFFER)?;
         let what = if cfg.full_rate {
             "every sample of the loop (full rate)".to_string()
@@ -132,9 +137,6 @@ impl<'a> LiveView<'a> {
                 rec.log_static(path, &rerun::SeriesLines::new().with_names(["min", "max"]))?;
             }
         }
-        let changes = bridge::service::ParamChanges::open(&cfg.namespace, "viz-tuning")
-            .inspect_err(|e| println!("viz: parameter changes not marked: {e}"))
-            .ok();
         Ok(Self {
             cfg,
             rec,
