@@ -105,7 +105,11 @@ pub fn run_spec(spec: &ChaosSpec, dir: &Path, duration_s: f64) -> Result<Launch>
     let mut run = RunSpec::for_sweep(&spec.namespace, dir.to_path_buf(), &controller)?;
     (run.rate_hz, run.duration_s, run.wait) = (spec.rate_hz, duration_s, spec.wait.into());
     (run.safe_torque_nm, run.viz) = (Some(SAFE_TORQUE_NM), VizSink::Save);
-    Ok(run.prepare()?.launch)
+    let mut launch = run.prepare()?.launch;
+    // The round's watcher is an observer that stays until the round's end: the plant must not
+    // wait for it to leave.
+    launch.plant.end_linger_s = 0.0;
+    Ok(launch)
 }
 
 /// Runs one round.

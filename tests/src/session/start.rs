@@ -77,15 +77,8 @@ pub(crate) fn start_plant(spec: &Launch) -> Result<Proc> {
     a.start_timeout_s = 30.0;
     a.summary = Some(spec.dir.join("plant.json"));
     a.out = Some(spec.dir.clone());
-    if spec.viz.is_some() {
-        // viz exits once it has taken the end-of-run marker: the plant waits for that.
-        a.end_linger_s = VIZ_LINGER_S;
-    }
     Proc::spawn("plant", &launch::binary("plant")?, &a.to_args()?, &spec.dir.join("plant.log"))
 }
-
-/// How long a plant waits at its end for the viz hil started to take the end of the run, s.
-const VIZ_LINGER_S: f64 = 10.0;
 
 /// Ours with its flags (its law or an FMU), or the user's command with the run's environment.
 pub(crate) fn start_controller(spec: &Launch, on_plant_end: OnPlantEnd) -> Result<Proc> {

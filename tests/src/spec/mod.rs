@@ -18,6 +18,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::session::{ControllerSpec, Launch, RelayLink};
 
+/// How long a plant waits at its end for the viz hil started to take the end of the run, s.
+const VIZ_LINGER_S: f64 = 10.0;
+
 mod file;
 mod under_test;
 pub mod wait;
@@ -257,12 +260,16 @@ impl RunSpec {
             e
         };
         let (wait, wait_choice) = self.wait_mode();
-        let plant = self.plant_args(&namespace, &dir, wait).map_err(refused)?;
+        let mut plant = self.plant_args(&namespace, &dir, wait).map_err(refused)?;
         plant.config(&params).map_err(refused)?;
         let mode = self.mode(&params).map_err(refused)?;
         let ours = ControllerSpec::Ours { mode: ModeArgs::from_mode(&mode), cpu: self.placement.controller_cpu };
         let controller = self.under_test.or(ours).map_err(refused)?;
         let (viz, relay) = (self.viz_args(&dir).map_err(refused)?, self.relay_link().map_err(refused)?);
+        if viz.is_some() {
+            // viz leaves once it has taken the end-of-run marker: the plant waits for that.
+            plant.end_linger_s = VIZ_LINGER_S;
+        }
         let launch = Launch { viz, relay, dir, plant, controller, wait_choice };
         Ok(Prepared { launch, params, mode })
     }
