@@ -12,7 +12,8 @@
 //! recording as its readers
 //! see it ([`record`]), and, behind the `cli` feature, the
 //! command-line vocabulary and exit statuses of every binary (`cli`), and behind the `relay`
-//! feature the Zenoh relay that carries a loop between domains or hosts (`relay`).
+//! feature the Zenoh relay that carries a loop between domains or hosts (`relay`), and behind the
+//! `fmu-pack` feature the packing of the FMUs the bench exports (`fmu_pack`).
 
 #[cfg(feature = "cli")]
 pub mod cli;
@@ -20,6 +21,8 @@ pub mod clock;
 pub mod drive;
 pub mod env;
 pub mod files;
+#[cfg(feature = "fmu-pack")]
+pub mod fmu_pack;
 pub mod latency;
 pub mod pacing;
 pub mod params;

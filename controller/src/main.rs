@@ -39,9 +39,9 @@ fn main() -> ExitCode {
 /// The FMU of our adaptive law, from the library beside this binary.
 fn export_fmu(a: &ExportArgs) -> Result<()> {
     let exe = std::env::current_exe()?;
-    let library = export::library_beside(&exe).map_err(bad_input)?;
+    let library = export::LIBRARY.beside(&exe).map_err(bad_input)?;
     export::export(&library, &a.mode, &a.out).map_err(|e| match e {
-        export::ExportError::Flags(_) | export::ExportError::NotBuilt { .. } => bad_input(e),
+        export::ExportError::Flags(_) => bad_input(e),
         other => other.into(),
     })?;
     println!("wrote {} (FMI 3.0 co-simulation, model identifier {})", a.out.display(), export::MODEL_IDENTIFIER);

@@ -67,6 +67,16 @@ pub enum Excitation {
         /// The changes' names (for the segments after the first), as the file gives them.
         names: Vec<Option<String>>,
     },
+    /// A line through `position_m` at `from_s`: the test machine driven from outside, a step
+    /// at a time (the plant FMU's position input, held to first order over each step).
+    Line {
+        /// x at `from_s`, m.
+        position_m: f64,
+        /// ẋ, m/s.
+        velocity_m_per_s: f64,
+        /// When x is `position_m`, s.
+        from_s: f64,
+    },
 }
 
 /// Why an excitation cannot be used.
@@ -121,6 +131,12 @@ impl Excitation {
                 Err(ExcitationError { field: "segments", rule: "at least one", value: 0.0 })
             }
             Excitation::Timeline { .. } => Ok(()), // checked as it was built
+            Excitation::Line { position_m, velocity_m_per_s, from_s } => {
+                [("position_m", position_m), ("velocity_m_per_s", velocity_m_per_s), ("from_s", from_s)]
+                    .into_iter()
+                    .find(|(_, v)| !v.is_finite())
+                    .map_or(Ok(()), |(field, value)| Err(ExcitationError { field, rule: "finite", value: *value }))
+            }
         }
     }
 
@@ -161,6 +177,9 @@ impl Excitation {
                 (amplitude_m * s, amplitude_m * TAU * freq * c)
             }
             Excitation::Timeline { segments, .. } => timeline::eval(segments, t),
+            Excitation::Line { position_m, velocity_m_per_s, from_s } => {
+                (position_m + velocity_m_per_s * (t - from_s), *velocity_m_per_s)
+            }
         }
     }
 
@@ -192,6 +211,7 @@ impl Excitation {
             | Excitation::SineStep { amplitude_m, .. } => *amplitude_m,
             Excitation::MultiSine { tones } => tones.iter().map(|t| t.amplitude_m).fold(0.0, f64::max),
             Excitation::Timeline { segments, .. } => segments.iter().flat_map(|s| s.amplitude_m).fold(0.0, f64::max),
+            Excitation::Line { position_m, .. } => position_m.abs(),
         }
     }
 
@@ -206,7 +226,7 @@ impl Excitation {
     /// The highest frequency it reaches, Hz.
     pub fn max_frequency_hz(&self) -> f64 {
         match self {
-            Excitation::Still => 0.0,
+            Excitation::Still | Excitation::Line { .. } => 0.0,
             Excitation::Sine { freq_hz, .. } => *freq_hz,
             Excitation::MultiSine { tones } => tones.iter().map(|t| t.freq_hz).fold(0.0, f64::max),
             Excitation::Chirp { start_hz, end_hz, .. } => start_hz.max(*end_hz),
@@ -218,7 +238,7 @@ impl Excitation {
     /// The excitation frequency at time `t`, Hz (the lowest tone of a multi-sine; 0 when still).
     pub fn frequency_hz(&self, t: f64) -> f64 {
         match self {
-            Excitation::Still => 0.0,
+            Excitation::Still | Excitation::Line { .. } => 0.0,
             Excitation::Sine { freq_hz, .. } => *freq_hz,
             Excitation::MultiSine { tones } => tones.iter().map(|t| t.freq_hz).fold(f64::INFINITY, f64::min),
             Excitation::Chirp { start_hz, end_hz, duration_s, .. } => {

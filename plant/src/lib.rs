@@ -14,6 +14,7 @@
 //!   process, and the search for the cancelling torque.
 //! - [`realtime`]: the real-time loop that ticks the model behind the bridge (`plant run`).
 //! - [`faults`]: the faults that loop injects (`plant run --faults`); [`cli`]: their flags.
+//! - [`fmu`]: the rig as an FMI 3.0 co-simulation FMU (`plant export-fmu`).
 //! - [`random`]: the seeded generator of the sensor noise and the injected faults.
 #![doc = include_str!("../MODEL.md")]
 
@@ -22,6 +23,7 @@ pub mod config_file;
 pub mod drive;
 pub mod excitation;
 pub mod faults;
+pub mod fmu;
 pub mod linear;
 pub mod measure;
 pub mod model;

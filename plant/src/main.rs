@@ -39,6 +39,16 @@ enum Command {
     Linear(LinearArgs),
     /// Simulate one operating point in process: x = X·sin(2πft), T = T0 + Ta·sin(2πft + φ).
     Simulate(Box<SimulateArgs>),
+    /// Write the rig as an FMI 3.0 co-simulation FMU, for Simulink, Modelica tools and FMPy.
+    #[command(name = "export-fmu")]
+    ExportFmu {
+        /// Where the FMU goes.
+        #[arg(value_name = "OUT.fmu")]
+        out: PathBuf,
+        /// A TOML parameter file, baked in as the FMU's parameters' start values.
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
 }
 
 #[derive(clap::Args)]
@@ -116,8 +126,25 @@ fn main() -> ExitCode {
         Command::Params { print, config } => params(print, config.as_deref()),
         Command::Linear(args) => linear(&args),
         Command::Simulate(args) => simulate(&args),
+        Command::ExportFmu { out, config } => export_fmu(&out, config.as_deref()),
     };
     bridge::cli::exit("plant", result)
+}
+
+/// The FMU of the rig, from the library beside this binary, `config` baked in.
+fn export_fmu(out: &Path, config: Option<&Path>) -> Result<()> {
+    let params = load(config)?;
+    if u32::try_from(params.sensors.seed).is_err() {
+        return Err(bad_input(anyhow::anyhow!(
+            "sensors.seed = {}: an FMU's seed is a UInt32, at most {}",
+            params.sensors.seed,
+            u32::MAX
+        )));
+    }
+    let library = plant::fmu::LIBRARY.beside(&std::env::current_exe()?).map_err(bad_input)?;
+    plant::fmu::export(&library, &params, out)?;
+    println!("wrote {} (FMI 3.0 co-simulation, model identifier {})", out.display(), plant::fmu::MODEL_IDENTIFIER);
+    Ok(())
 }
 
 /// A parameter file, or Table 3; a bad file is bad input.

@@ -348,9 +348,9 @@ impl Params {
         toml::to_string(self).unwrap_or_default()
     }
 
-    /// Checks every value against its physical range.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        let positive: [(&'static str, f64); 21] = [
+    /// The numbers that must be positive (and finite), by their dotted names in the file.
+    pub fn positive(&self) -> [(&'static str, f64); 21] {
+        [
             ("flex_plate.stiffness_n_per_m", self.flex_plate.stiffness_n_per_m),
             ("cylinder.area_m2", self.cylinder.area_m2),
             ("cylinder.chamber1_volume_m3", self.cylinder.chamber1_volume_m3),
@@ -372,14 +372,12 @@ impl Params {
             ("sensors.pressure_range_pa", self.sensors.pressure_range_pa),
             ("sensors.load_cell_range_n", self.sensors.load_cell_range_n),
             ("cylinder.stroke_m", self.cylinder.stroke_m),
-        ];
-        for (field, value) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(ParamError::Invalid { field, rule: "must be positive and finite", value });
-            }
-        }
-        self.integration.validate()?;
-        let non_negative: [(&'static str, f64); 10] = [
+        ]
+    }
+
+    /// The numbers that must be zero or positive (and finite), by their dotted names.
+    pub fn non_negative(&self) -> [(&'static str, f64); 10] {
+        [
             ("cylinder.leakage_m3_per_s_pa", self.cylinder.leakage_m3_per_s_pa),
             ("cylinder.coulomb_friction_n", self.cylinder.coulomb_friction_n),
             ("pump.internal_leakage_pos_m3_per_s_pa", self.pump.internal_leakage_pos_m3_per_s_pa),
@@ -390,8 +388,18 @@ impl Params {
             ("motor.coulomb_friction_neg_nm", self.motor.coulomb_friction_neg_nm),
             ("fluid.min_pressure_pa", self.fluid.min_pressure_pa),
             ("sensors.load_cell_noise_n", self.sensors.load_cell_noise_n),
-        ];
-        for (field, value) in non_negative {
+        ]
+    }
+
+    /// Checks every value against its physical range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for (field, value) in self.positive() {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ParamError::Invalid { field, rule: "must be positive and finite", value });
+            }
+        }
+        self.integration.validate()?;
+        for (field, value) in self.non_negative() {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(ParamError::Invalid { field, rule: "must be zero or positive and finite", value });
             }

@@ -10,7 +10,7 @@
 mod common;
 
 use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use common::*;
@@ -20,14 +20,6 @@ fn export(out: &Path, flags: &[&str]) -> (i32, String) {
     let o = Command::new(bin("controller")).arg("export-fmu").arg(out).args(flags).output().unwrap();
     let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
     (o.status.code().unwrap_or(-1), text)
-}
-
-/// FMPy (PyPI `fmpy`), installed once into the test venv.
-fn fmpy() -> PathBuf {
-    let python = python();
-    let out = Command::new(&python).args(["-m", "pip", "install", "--quiet", "fmpy==0.3.32"]).output().unwrap();
-    assert!(out.status.success(), "pip install fmpy: {}", String::from_utf8_lossy(&out.stderr));
-    python
 }
 
 /// The summary's `force` of `hil run --lockstep` with `flags`, in `dir`.

@@ -130,6 +130,18 @@ pub fn python() -> PathBuf {
         .clone()
 }
 
+/// The test venv's Python with FMPy (PyPI `fmpy`), an independent FMI importer, installed once.
+pub fn fmpy() -> PathBuf {
+    static FMPY: OnceLock<PathBuf> = OnceLock::new();
+    FMPY.get_or_init(|| {
+        let python = python();
+        let out = Command::new(&python).args(["-m", "pip", "install", "--quiet", "fmpy==0.3.32"]).output().unwrap();
+        assert!(out.status.success(), "pip install fmpy: {}", String::from_utf8_lossy(&out.stderr));
+        python
+    })
+    .clone()
+}
+
 /// Copies a source folder (without pip's and Python's own output) to `to`.
 pub fn copy_sources(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();
