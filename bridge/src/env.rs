@@ -2,7 +2,7 @@
 //! and the one function that writes them. The binaries read them through their clap flags
 //! (`env = ...`, so a flag given wins); `hil` hands them to a controller it starts by command
 //! (`--controller-cmd`, [`ForController`]); the Python package reads the same names. The
-//! README's list is [`ALL`].
+//! list in controller/README.md is [`ALL`].
 
 use std::path::Path;
 
@@ -35,8 +35,8 @@ pub const BIN_DIR: &str = "HIL_BIN_DIR";
 /// ([`crate::scratch`]), for a look at a failed test's files. Not handed to controllers.
 pub const KEEP_SCRATCH: &str = "HIL_KEEP_SCRATCH";
 
-/// Every variable a controller is handed, with what it holds, in the order the README lists
-/// them.
+/// Every variable a controller is handed, with what it holds, in the order controller/README.md
+/// lists them.
 pub const ALL: [(&str, &str); 8] = [
     (NAMESPACE, "the run's services"),
     (DOMAIN, "its domain"),

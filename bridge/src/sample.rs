@@ -4,7 +4,7 @@
 //! stamped them (only ever compared with stamps of the same machine).
 //!
 //! Each type is plain bytes without padding (`bytemuck::Pod`, checked at compile time): its
-//! bytes are the README's layout, and a relay carries them as they are ([`to_bytes`],
+//! bytes are the layout of bridge/README.md, and a relay carries them as they are ([`to_bytes`],
 //! [`from_bytes`]).
 
 use iceoryx2::prelude::*;
@@ -242,7 +242,7 @@ mod tests {
 
     use super::*;
 
-    /// The byte layout documented in the README for C, C++ and Python clients.
+    /// The byte layout documented in bridge/README.md for C, C++ and Python clients.
     #[test]
     fn layout_is_the_documented_one() {
         assert_eq!((size_of::<SensorSample>(), align_of::<SensorSample>()), (112, 8));

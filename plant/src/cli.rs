@@ -87,7 +87,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub stop_outside_envelope: bool,
     /// Record every sample sent, every command received and the loop's events, at the loop's
-    /// full rate, into this MCAP file (README, "Recordings"), with the run's arguments,
+    /// full rate, into this MCAP file (tests/README.md, "Recordings"), with the run's arguments,
     /// parameters, timeline and faults attached.
     #[arg(long, value_name = "FILE.mcap")]
     #[serde(default)]
@@ -238,7 +238,7 @@ pub fn within_stroke(amplitude_mm: f64, params: &Params) -> Result<()> {
 #[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FaultArgs {
-    /// Inject the faults of this scenario file (TOML; README, "Injected faults"): delays, jitter
+    /// Inject the faults of this scenario file (TOML; tests/README.md, "Injected faults"): delays, jitter
     /// and drops of the commands, faulty sensors, stalls of the controller's input.
     #[arg(long)]
     pub faults: Option<PathBuf>,

@@ -2,7 +2,7 @@
 //! through the bridge (lock-step by default), with the value beyond which it no longer converges;
 //! and, for an added delay, the margin the adaptive controller's update law predicts.
 //!
-//! # The theory (README, "Timing margins")
+//! # The theory (tests/README.md, "Injected faults and timing margins")
 //! Once every two periods the adaptive controller moves its torque phasor by `τ ← τ − μ·E/Ĝ`.
 //! Near its optimum the force phasor is affine in the applied torque, `E = E* + G·(τ − τ*)`, so
 //! one update maps the error to `E' = (1 − μ·G/Ĝ)·E`. With `G/Ĝ = ρ·e^{jφ}` it contracts iff

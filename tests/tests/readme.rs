@@ -18,7 +18,7 @@ const BINARIES: [&str; 4] = ["plant", "controller", "viz", "hil"];
 
 /// Flags the README names that are other tools' (cargo, cmake, pip, python, pytest and its
 /// plugin, the rerun viewer, openssl), each with the tool.
-const OTHER_TOOLS: [(&str, &str); 20] = [
+const OTHER_TOOLS: [(&str, &str); 25] = [
     ("--release", "cargo"),
     ("--test", "cargo"),
     ("--lib", "cargo"),
@@ -39,10 +39,43 @@ const OTHER_TOOLS: [(&str, &str); 20] = [
     ("--cflags", "pkg-config"),
     ("--libs", "pkg-config"),
     ("--help", "clap, in every binary and the C runner (not listed in its own help)"),
+    // The pytest plugin's options (controller/python/README.md).
+    ("--hil", "the pytest plugin: its options' prefix (`--hil-*`)"),
+    ("--hil-controller-cmd", "the pytest plugin"),
+    ("--hil-controller-fmu", "the pytest plugin"),
+    ("--hil-out", "the pytest plugin"),
+    ("--hil-realtime", "the pytest plugin"),
 ];
 
+/// The manuals: the top README and each crate folder's, as the top README's map lists them.
+const MANUALS: [&str; 7] = [
+    "README.md",
+    "bridge/README.md",
+    "plant/README.md",
+    "controller/README.md",
+    "controller/python/README.md",
+    "viz/README.md",
+    "tests/README.md",
+];
+
+/// The manuals' text, one after the other.
 fn readme() -> String {
-    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap()
+    MANUALS.iter().map(|m| std::fs::read_to_string(format!("{}/../{m}", env!("CARGO_MANIFEST_DIR"))).unwrap()).collect()
+}
+
+/// The top README is a map (at most 400 lines) that names every manual, and every crate folder
+/// has its own (issue #37).
+#[test]
+fn the_top_readme_is_a_map_of_the_manuals_and_each_crate_has_one() {
+    let top = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+    assert!(top.lines().count() <= 400, "README.md has {} lines", top.lines().count());
+    for manual in &MANUALS[1..] {
+        assert!(top.contains(&format!("`{manual}`")), "README.md does not name {manual}");
+    }
+    for folder in ["bridge", "plant", "controller", "viz", "tests"] {
+        let manual = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(folder).join("README.md");
+        assert!(manual.is_file(), "{folder}/ has no README.md");
+    }
 }
 
 /// `bin path... --help`, its text.

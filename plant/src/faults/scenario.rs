@@ -1,5 +1,5 @@
-//! A fault scenario: what the plant injects and when, read from a TOML file (README, "Injected
-//! faults"). Every section is optional; an unknown key, a value out of its range or a channel
+//! A fault scenario: what the plant injects and when, read from a TOML file (tests/README.md,
+//! "Injected faults"). Every section is optional; an unknown key, a value out of its range or a channel
 //! that does not exist is refused with one line that names it.
 
 use std::collections::BTreeMap;

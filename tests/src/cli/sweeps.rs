@@ -123,8 +123,8 @@ pub struct ExperimentArgs {
     #[command(flatten)]
     #[allow(missing_docs)]
     pub under_test: crate::spec::UnderTest,
-    /// Inject the faults of this scenario file into the plant in every run (TOML; README,
-    /// "Injected faults"); the search's in-process model has none.
+    /// Inject the faults of this scenario file into the plant in every run (TOML;
+    /// tests/README.md, "Injected faults"); the search's in-process model has none.
     #[arg(long, global = true)]
     pub faults: Option<PathBuf>,
     /// Record each run at full rate: `recording.mcap` in its folder (as `hil run --record`).
