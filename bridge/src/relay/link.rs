@@ -22,7 +22,7 @@ use super::{RelayError, zenoh_error};
 use crate::Namespace;
 use crate::sample::{Command, SensorSample};
 
-/// Where the relay meets its peer relay, in Zenoh's form (`tcp/127.0.0.1:7447`).
+/// Where the relay meets its peer relay, in Zenoh's form (`tls/lab-pc:7447`; `tcp/` plain).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Endpoint {
     /// Listen there for the other relay.
@@ -59,11 +59,11 @@ fn key(ns: &Namespace, parts: &[&str]) -> String {
     k
 }
 
-/// A Zenoh endpoint as a flag gives it: `<protocol>/<address>`, e.g. `tcp/127.0.0.1:7447`.
+/// A Zenoh endpoint as a flag gives it: `<protocol>/<address>`, e.g. `tls/lab-pc:7447`.
 pub fn endpoint(s: &str) -> Result<String, String> {
     s.parse::<zenoh::config::EndPoint>()
         .map(|_| s.to_string())
-        .map_err(|e| format!("not a Zenoh endpoint (tcp/HOST:PORT): {e}"))
+        .map_err(|e| format!("not a Zenoh endpoint (tls/HOST:PORT, or tcp/ plain): {e}"))
 }
 
 /// The key of a type's samples.
