@@ -15,9 +15,10 @@
 use bridge::{Channels, SensorSample};
 use controller::ControlLaw;
 use controller::cli::{ModeArgs, ModeName};
-use fmi::fmi3::{Fmi3Error, Fmi3Res, Fmi3Status};
+use fmi::fmi3::{Fmi3Error, Fmi3Res};
 use fmi_export::FmuModel;
 use fmi_export::fmi3::{CSDoStepResult, Context, DefaultLoggingCategory, UserModel};
+use fmu_library::refuse;
 
 pub mod baked;
 pub mod description;
@@ -169,13 +170,6 @@ fn check_fixed(m: &ModeArgs) -> Result<(), String> {
         .check(m.preload_ramp_s)
         .map(|_| ())
         .map_err(|why| format!("preload_ramp_s = {}: {why}", m.preload_ramp_s))
-}
-
-/// An error, logged through the importer's callback.
-fn refuse(context: &dyn Context<Adaptive>, what: &str, why: &str) -> Fmi3Error {
-    let status: Fmi3Status = Fmi3Error::Error.into();
-    context.log(status, DefaultLoggingCategory::default(), format_args!("{what}: {why}"));
-    Fmi3Error::Error
 }
 
 impl UserModel for Adaptive {

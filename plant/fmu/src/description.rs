@@ -4,39 +4,40 @@
 //! `plant export-fmu` asks the library for it through [`resonant_eha_plant_model_description`],
 //! so that the description is made by the code it describes.
 
-use fmi::schema::fmi3::{BaseUnit, Fmi3CoSimulation, Fmi3ModelDescription, Fmi3Unit, UnitDefinitions, Variable};
-use fmi_export::fmi3::Model;
+use fmu_library::{Frame, Unit};
 use plant::Params;
 
 use crate::{MODEL_IDENTIFIER, ResonantEha, baked};
 
-/// A unit: the name's ending that carries it, its name, its exponents of kg, m, s, A, rad, and
-/// its factor to those.
-struct Unit(&'static str, &'static str, [i32; 5], f64);
+/// A unit of SI exponents of kg, m, s, A, rad.
+const fn si(name: &'static str, exponents: [i32; 5]) -> Unit {
+    Unit { name, exponents, factor: 1.0 }
+}
 
-/// The units the names end in, the longest ending first where two share one.
-const UNITS: [Unit; 21] = [
-    Unit("_m3_per_s_pa", "m3/(s.Pa)", [-1, 4, 1, 0, 0], 1.0),
-    Unit("_m3_per_rev", "m3/rev", [0, 3, 0, 0, -1], 1.0 / std::f64::consts::TAU),
-    Unit("_nm_s_per_rad", "N.m.s/rad", [1, 2, -1, 0, -1], 1.0),
-    Unit("_nm_per_a", "N.m/A", [1, 2, -2, -1, 0], 1.0),
-    Unit("_n_s_per_m", "N.s/m", [1, 0, -1, 0, 0], 1.0),
-    Unit("_n_per_m", "N/m", [1, 0, -2, 0, 0], 1.0),
-    Unit("_rad_per_s", "rad/s", [0, 0, -1, 0, 1], 1.0),
-    Unit("_kg_m2", "kg.m2", [1, 2, 0, 0, 0], 1.0),
-    Unit("_arcmin", "arcmin", [0, 0, 0, 0, 1], std::f64::consts::PI / 10_800.0),
-    Unit("_m2", "m2", [0, 2, 0, 0, 0], 1.0),
-    Unit("_m3", "m3", [0, 3, 0, 0, 0], 1.0),
-    Unit("_nm", "N.m", [1, 2, -2, 0, 0], 1.0),
-    Unit("_pa", "Pa", [1, -1, -2, 0, 0], 1.0),
-    Unit("_rad", "rad", [0, 0, 0, 0, 1], 1.0),
-    Unit("_hz", "Hz", [0, 0, -1, 0, 0], 1.0),
-    Unit("_mm", "mm", [0, 1, 0, 0, 0], 1e-3),
-    Unit("_n", "N", [1, 1, -2, 0, 0], 1.0),
-    Unit("_m", "m", [0, 1, 0, 0, 0], 1.0),
-    Unit("_s", "s", [0, 0, 1, 0, 0], 1.0),
-    Unit("_a", "A", [0, 0, 0, 1, 0], 1.0),
-    Unit("_kg", "kg", [1, 0, 0, 0, 0], 1.0),
+/// The units the names end in (the ending, the unit), the longest ending first where two share
+/// one.
+const UNITS: [(&str, Unit); 21] = [
+    ("_m3_per_s_pa", si("m3/(s.Pa)", [-1, 4, 1, 0, 0])),
+    ("_m3_per_rev", Unit { name: "m3/rev", exponents: [0, 3, 0, 0, -1], factor: 1.0 / std::f64::consts::TAU }),
+    ("_nm_s_per_rad", si("N.m.s/rad", [1, 2, -1, 0, -1])),
+    ("_nm_per_a", si("N.m/A", [1, 2, -2, -1, 0])),
+    ("_n_s_per_m", si("N.s/m", [1, 0, -1, 0, 0])),
+    ("_n_per_m", si("N/m", [1, 0, -2, 0, 0])),
+    ("_rad_per_s", si("rad/s", [0, 0, -1, 0, 1])),
+    ("_kg_m2", si("kg.m2", [1, 2, 0, 0, 0])),
+    ("_arcmin", Unit { name: "arcmin", exponents: [0, 0, 0, 0, 1], factor: std::f64::consts::PI / 10_800.0 }),
+    ("_m2", si("m2", [0, 2, 0, 0, 0])),
+    ("_m3", si("m3", [0, 3, 0, 0, 0])),
+    ("_nm", si("N.m", [1, 2, -2, 0, 0])),
+    ("_pa", si("Pa", [1, -1, -2, 0, 0])),
+    ("_rad", si("rad", [0, 0, 0, 0, 1])),
+    ("_hz", si("Hz", [0, 0, -1, 0, 0])),
+    ("_mm", Unit { name: "mm", exponents: [0, 1, 0, 0, 0], factor: 1e-3 }),
+    ("_n", si("N", [1, 1, -2, 0, 0])),
+    ("_m", si("m", [0, 1, 0, 0, 0])),
+    ("_s", si("s", [0, 0, 1, 0, 0])),
+    ("_a", si("A", [0, 0, 0, 1, 0])),
+    ("_kg", si("kg", [1, 0, 0, 0, 0])),
 ];
 
 /// The unit a name ends in, if it ends in one (the independent variable `time`: s).
@@ -44,7 +45,7 @@ pub fn unit_of(name: &str) -> Option<&'static str> {
     if name == "time" {
         return Some("s");
     }
-    UNITS.iter().find(|Unit(ending, ..)| name.ends_with(ending)).map(|u| u.1)
+    UNITS.iter().find(|(ending, _)| name.ends_with(ending)).map(|(_, u)| u.name)
 }
 
 /// Each parameter's declared min and max: the parameter file's rules (positive ones are
@@ -62,53 +63,19 @@ fn range_of(name: &str) -> Option<(f64, Option<f64>)> {
 
 /// The model description, as XML.
 pub fn model_description() -> Result<String, String> {
-    let meta = <ResonantEha as Model>::build_toplevel_metadata();
-    let mut variables = meta.model_variables;
-    for v in &mut variables.variables {
-        if let Variable::Float64(f) = v {
-            f.unit = unit_of(&f.name).map(str::to_string);
-            if let Some((min, max)) = range_of(&f.name) {
-                (f.min, f.max) = (Some(min), max);
-            }
-        }
-    }
-    let units = UNITS.iter().map(|Unit(_, name, [kg, m, s, a, rad], factor)| {
-        let nonzero = |e: &i32| (*e != 0).then_some(*e);
-        let base = BaseUnit {
-            kg: nonzero(kg),
-            m: nonzero(m),
-            s: nonzero(s),
-            a: nonzero(a),
-            rad: nonzero(rad),
-            factor: (*factor != 1.0).then_some(*factor),
-            ..BaseUnit::default()
-        };
-        Fmi3Unit { name: (*name).to_string(), base_unit: Some(base), ..Fmi3Unit::default() }
-    });
-    let md = Fmi3ModelDescription {
-        fmi_version: "3.0".into(),
-        model_name: "ResonantEha".into(),
-        instantiation_token: <ResonantEha as Model>::INSTANTIATION_TOKEN.into(),
-        description: Some(
-            "The Resonant EHA rig (An electro-hydrostatic actuator for hybrid active-passive vibration isolation): motor, gear pump, cylinder, flex plate, test machine, load cell"
-                .into(),
-        ),
-        version: Some(env!("CARGO_PKG_VERSION").into()),
-        license: Some(env!("CARGO_PKG_LICENSE").into()),
-        generation_tool: Some("plant export-fmu (Resonant EHA HIL bench)".into()),
-        variable_naming_convention: Some("structured".into()),
-        co_simulation: Some(Fmi3CoSimulation {
-            model_identifier: MODEL_IDENTIFIER.into(),
-            can_handle_variable_communication_step_size: Some(true),
-            has_event_mode: Some(false),
-            ..Fmi3CoSimulation::default()
-        }),
-        unit_definitions: Some(UnitDefinitions { units: units.collect() }),
-        model_variables: variables,
-        model_structure: meta.model_structure,
-        ..Fmi3ModelDescription::default()
-    };
-    fmi::schema::serialize(&md, false).map_err(|e| e.to_string())
+    let units = UNITS.map(|(_, u)| u);
+    fmu_library::model_description::<ResonantEha>(&Frame {
+        model_name: "ResonantEha",
+        description: "The Resonant EHA rig (An electro-hydrostatic actuator for hybrid active-passive vibration isolation): motor, gear pump, cylinder, flex plate, test machine, load cell",
+        generation_tool: "plant export-fmu (Resonant EHA HIL bench)",
+        naming: "structured",
+        model_identifier: MODEL_IDENTIFIER,
+        version: env!("CARGO_PKG_VERSION"),
+        license: env!("CARGO_PKG_LICENSE"),
+        units: &units,
+        unit_of: &unit_of,
+        range_of: &range_of,
+    })
 }
 
 /// The model description into `buf` (`cap` bytes), for `plant export-fmu`: its length in bytes
@@ -118,18 +85,14 @@ pub fn model_description() -> Result<String, String> {
 /// `buf` is null or valid for `cap` bytes of writing.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn resonant_eha_plant_model_description(buf: *mut u8, cap: usize) -> usize {
-    let Ok(xml) = std::panic::catch_unwind(model_description) else { return 0 };
-    let Ok(xml) = xml else { return 0 };
-    if !buf.is_null() && xml.len() <= cap {
-        // SAFETY: the caller gives `cap` writable bytes at `buf`; `xml.len() <= cap`.
-        unsafe { std::ptr::copy_nonoverlapping(xml.as_ptr(), buf, xml.len()) };
-    }
-    xml.len()
+    // SAFETY: the caller's promise, passed on.
+    unsafe { fmu_library::write_description(buf, cap, model_description) }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use fmi::schema::fmi3::{Fmi3ModelDescription, Variable};
 
     /// The dotted keys of a parameter file, `section.key`.
     fn file_keys() -> Vec<String> {

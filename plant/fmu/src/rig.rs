@@ -3,8 +3,9 @@
 
 use std::f64::consts::TAU;
 
-use fmi::fmi3::{Fmi3Error, Fmi3Res, Fmi3Status};
+use fmi::fmi3::{Fmi3Error, Fmi3Res};
 use fmi_export::fmi3::{CSDoStepResult, Context, DefaultLoggingCategory, UserModel};
+use fmu_library::refuse;
 use plant::excitation::Tone;
 use plant::{Excitation, Output, Params, Plant};
 
@@ -159,13 +160,6 @@ fn retune(plant: &mut Plant, (freq_hz, amplitude_mm): (f64, f64), t: f64) {
 /// `value`, if finite.
 fn finite(name: &str, value: f64) -> Result<f64, String> {
     if value.is_finite() { Ok(value) } else { Err(format!("{name} = {value}: must be finite")) }
-}
-
-/// An error, logged through the importer's callback.
-fn refuse(context: &dyn Context<ResonantEha>, what: &str, why: &str) -> Fmi3Error {
-    let status: Fmi3Status = Fmi3Error::Error.into();
-    context.log(status, DefaultLoggingCategory::default(), format_args!("{what}: {why}"));
-    Fmi3Error::Error
 }
 
 impl UserModel for ResonantEha {
