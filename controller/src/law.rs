@@ -78,7 +78,7 @@ pub trait ControlLaw {
 /// A law as live tuning sees it (its parameters; the tick is the sample's, the law's to ignore).
 pub(crate) struct LawParams<'a, L: ?Sized>(pub &'a mut L);
 
-impl<L: ControlLaw + ?Sized> bridge::tuning::Tunable for LawParams<'_, L> {
+impl<L: ControlLaw + ?Sized> bridge_runtime::tuning::Tunable for LawParams<'_, L> {
     fn parameters(&self) -> &[ParamSpec] {
         self.0.parameters()
     }

@@ -1,11 +1,11 @@
 //! `plant export-fmu`: the rig as an FMI 3.0 co-simulation FMU. The FMU's library is the
 //! `plant-fmu` crate (`plant/fmu`), built beside this binary: the same model as `plant simulate`
-//! and `plant run`. The export packs it ([`bridge::fmu_pack`]) with the parameter set baked into
+//! and `plant run`. The export packs it ([`bridge_runtime::fmu_pack`]) with the parameter set baked into
 //! its resources as the parameters' start values.
 
 use std::path::Path;
 
-use bridge::fmu_pack::{FmuLibrary, PackError};
+use bridge_runtime::fmu_pack::{FmuLibrary, PackError};
 
 use crate::Params;
 

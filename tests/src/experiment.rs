@@ -11,7 +11,7 @@ use indicatif::ProgressBar;
 use nalgebra::Complex;
 use serde::Serialize;
 
-pub use bridge::results::{ActiveRecord, ActiveReport, Agreement, PassiveRecord, TrackReport};
+pub use bridge_runtime::results::{ActiveRecord, ActiveReport, Agreement, PassiveRecord, TrackReport};
 
 use crate::session::{self, ControllerSpec, RunSummary};
 use crate::spec::RunSpec;

@@ -21,7 +21,7 @@ use nalgebra::Complex;
 use plant::faults::{CommandFaults, Distribution, Scenario, SensorFaults};
 use plant::sim::{self, SimSpec};
 
-pub use bridge::results::{DelayTheory, MarginPoint, MarginReport};
+pub use bridge_runtime::results::{DelayTheory, MarginPoint, MarginReport};
 
 use crate::session::{self, ControllerSpec, RunSummary};
 use crate::spec::RunSpec;

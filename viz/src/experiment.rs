@@ -1,13 +1,13 @@
 //! `viz experiment`: the experiments' sweeps (`hil experiment ... --json`) and the linear
 //! analysis' Bode data (`plant linear --json`) as a recording, on a frequency timeline; and the
 //! margin curves of `hil margin --json`, on a timeline of the swept value. Each file is read as
-//! the type that wrote it (`bridge::results`, `plant::linear`): a renamed or missing field is an
+//! the type that wrote it (`bridge_runtime::results`, `plant::linear`): a renamed or missing field is an
 //! error naming it.
 
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
-use bridge::results::{ActiveRecord, ActiveReport, MarginReport, PassiveRecord};
+use bridge_runtime::results::{ActiveRecord, ActiveReport, MarginReport, PassiveRecord};
 use plant::linear::{BodePoint, LinearReport};
 use rerun::{RecordingStream, TimeColumn};
 use serde_json::Value;
@@ -83,7 +83,7 @@ fn series_on(rec: &RecordingStream, timeline: &'static str, path: &str, points: 
 /// several frequencies overlay.
 fn log_margin(rec: &RecordingStream, r: &MarginReport) -> Result<()> {
     let base = format!("margin/{}/{}Hz", r.dimension, r.freq_hz);
-    let curve = |y: &dyn Fn(&bridge::results::MarginPoint) -> Option<f64>| -> Vec<(f64, f64)> {
+    let curve = |y: &dyn Fn(&bridge_runtime::results::MarginPoint) -> Option<f64>| -> Vec<(f64, f64)> {
         r.points.iter().filter_map(|p| Some((p.value, y(p)?))).collect()
     };
     series_on(

@@ -1,7 +1,7 @@
 //! What the bench's FMU libraries share (`controller/fmu`, our adaptive law; `plant/fmu`, the
 //! rig): the frame of their model descriptions (FMI 3.0 co-simulation, units declared, the
 //! parameters' ranges), the C function through which an export asks a staged library for its
-//! description (`bridge::fmu_pack`), and an error logged through the importer's callback.
+//! description (`bridge_runtime::fmu_pack`), and an error logged through the importer's callback.
 
 use fmi::fmi3::{Fmi3Error, Fmi3Status};
 use fmi::schema::fmi3::{BaseUnit, Fmi3CoSimulation, Fmi3ModelDescription, Fmi3Unit, UnitDefinitions, Variable};

@@ -30,7 +30,7 @@ pub fn defaults() -> Result<ModeArgs, String> {
 }
 
 fn read() -> Result<ModeArgs, String> {
-    match bridge::fmu_pack::resource(controller::fmu::export::BAKED_FILE, MAX_BYTES) {
+    match bridge_runtime::fmu_pack::resource(controller::fmu::export::BAKED_FILE, MAX_BYTES) {
         None => defaults(),
         Some(text) => toml::from_str(&text?).map_err(|e| format!("{}: {e}", controller::fmu::export::BAKED_FILE)),
     }

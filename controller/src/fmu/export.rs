@@ -1,11 +1,11 @@
 //! `controller export-fmu`: our adaptive law as an FMI 3.0 co-simulation FMU. The FMU's library
 //! is the `controller-fmu` crate (`controller/fmu`), built beside this binary; the export packs
-//! it ([`bridge::fmu_pack`]) with the flags' numbers baked into its resources, so that the
+//! it ([`bridge_runtime::fmu_pack`]) with the flags' numbers baked into its resources, so that the
 //! description's start values are the library's own.
 
 use std::path::Path;
 
-use bridge::fmu_pack::{FmuLibrary, PackError};
+use bridge_runtime::fmu_pack::{FmuLibrary, PackError};
 
 use crate::cli::{ModeArgs, ModeName};
 

@@ -14,8 +14,8 @@ use bridge::sample::{Command, SensorSample, command_flags, sensor_flags};
 use bridge::sequence::{SequenceTracker, Step};
 use bridge::service::PeerState;
 use bridge::summary::{ControllerLatency, ControllerSummary};
-use bridge::tuning::Tuning;
 use bridge::{BridgeError, ControllerEnd, Namespace};
+use bridge_runtime::tuning::Tuning;
 
 use crate::law::{ControlLaw, Guard, LawParams};
 use timing::Timing;

@@ -4,7 +4,7 @@
 //! flags for this run: below half the tick rate, within the stroke, within the command limit.
 
 use bridge::params::{ParamSpec, Range};
-use bridge::tuning::Tunable;
+use bridge_runtime::tuning::Tunable;
 
 use super::SafeTorque;
 use super::hold::DriveHold;

@@ -1,5 +1,5 @@
 //! The run's recording (`plant run --record F.mcap`): every sample sent, every command received
-//! and the loop's events, at the loop's full rate, in MCAP ([`bridge::record`] names its
+//! and the loop's events, at the loop's full rate, in MCAP ([`bridge_runtime::record`] names its
 //! channels and schemas). The loop hands each entry to a preallocated bounded queue
 //! ([`Tap::push`]: a copy, no allocation, lock or I/O in real time, where a full queue counts
 //! the entry lost; in lock-step a full queue is waited for); a thread of its own writes the
@@ -13,9 +13,9 @@ use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, sync_channel};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use bridge::record::{EventKind, LoopEvent, Topic, command_cdr, sensor_cdr};
 use bridge::sample::{Command, SensorSample};
 use bridge::summary::RecordingSummary;
+use bridge_runtime::record::{EventKind, LoopEvent, Topic, command_cdr, sensor_cdr};
 
 /// Entries the queue holds: at 100 kHz, 0.2 s of samples and commands.
 pub const QUEUE: usize = 1 << 16;

@@ -5,8 +5,8 @@
 use std::path::Path;
 
 use anyhow::Result;
-use bridge::results::{ActiveReport, MarginReport, PassiveRecord, TrackReport};
 use bridge::summary::{ControllerSummary, PlantSummary, RelaySummary, VizSummary};
+use bridge_runtime::results::{ActiveReport, MarginReport, PassiveRecord, TrackReport};
 
 use crate::session::SummaryJson;
 use crate::spec::RunSpec;

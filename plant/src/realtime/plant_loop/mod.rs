@@ -8,7 +8,7 @@ use bridge::PlantEnd;
 use bridge::clock;
 use bridge::pacing::Pacer;
 use bridge::sample::{ChannelDigest, SensorSample, sensor_flags};
-use bridge::tuning::Tuning;
+use bridge_runtime::tuning::Tuning;
 
 use super::accounts::{Accounts, RING};
 use super::changes::ChangeLog;

@@ -97,7 +97,7 @@ struct OneGain(f64);
 const GAIN: [bridge::params::ParamSpec; 1] =
     [bridge::params::ParamSpec { name: "gain", unit: "1", range: bridge::params::Range::Fraction }];
 
-impl bridge::tuning::Tunable for OneGain {
+impl bridge_runtime::tuning::Tunable for OneGain {
     fn parameters(&self) -> &[bridge::params::ParamSpec] {
         &GAIN
     }
@@ -118,7 +118,7 @@ fn refusing_a_peers_value_out_of_range_allocates_no_more_than_a_read() {
     bridge::service::init_logging();
     let ns = Namespace::new(&format!("noalloc-tune-{}", std::process::id())).unwrap();
     let end = ControllerEnd::open(&ns, WaitMode::Spin).unwrap();
-    let mut tuning = bridge::tuning::Tuning::new(end.serve_parameters(&ns).unwrap());
+    let mut tuning = bridge_runtime::tuning::Tuning::new(end.serve_parameters(&ns).unwrap());
     let client = bridge::service::ParamClient::open(&ns).unwrap();
     let law = OneGain(0.5);
     let mut looked = |request: ParamRequest| {

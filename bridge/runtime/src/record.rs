@@ -9,7 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::sample::{Command, SensorSample, from_bytes, to_bytes};
+use bridge::sample::{Command, SensorSample, from_bytes, to_bytes};
 
 // The CDR bodies below are the types' in-memory bytes: little-endian machines only.
 #[cfg(not(target_endian = "little"))]

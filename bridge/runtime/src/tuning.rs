@@ -3,8 +3,8 @@
 //! checked against its range and applied just before the tick it applies from, answered with
 //! that tick and kept for the summary. Nothing here allocates once the loop runs.
 
-use crate::params::{self, NEXT_TICK, ParamReply, ParamSpec, ParameterChange, param_ops, param_status};
-use crate::service::{ParamCall, ParamServer};
+use bridge::params::{self, NEXT_TICK, ParamReply, ParamSpec, ParameterChange, param_ops, param_status};
+use bridge::service::{ParamCall, ParamServer};
 
 /// What an owner lets live tuning change.
 pub trait Tunable {
@@ -56,7 +56,7 @@ pub struct Tuning {
     applied: Vec<Applied>,
     /// When the loop last looked for requests, CLOCK_MONOTONIC ns.
     looked_at: u64,
-    /// Changes applied beyond [`crate::params::MAX_CHANGES_LISTED`].
+    /// Changes applied beyond [`bridge::params::MAX_CHANGES_LISTED`].
     pub not_listed: u64,
     /// Requests refused: an unknown name, a value out of range, a tick passed, a full queue, a
     /// change the owner could not apply.
@@ -74,7 +74,7 @@ impl Tuning {
             waiting: std::array::from_fn(|_| None),
             queued: 0,
             to_answer: 0,
-            applied: Vec::with_capacity(crate::params::MAX_CHANGES_LISTED),
+            applied: Vec::with_capacity(bridge::params::MAX_CHANGES_LISTED),
             looked_at: 0,
             not_listed: 0,
             refused: 0,
@@ -236,10 +236,10 @@ mod tests {
     use std::time::Duration;
 
     use super::{Tunable, Tuning};
-    use crate::pacing::WaitMode;
-    use crate::params::{ParamRequest, ParamSpec, Range, param_status};
-    use crate::service::{ParamClient, collect_replies};
-    use crate::{ControllerEnd, Namespace};
+    use bridge::pacing::WaitMode;
+    use bridge::params::{ParamRequest, ParamSpec, Range, param_status};
+    use bridge::service::{ParamClient, collect_replies};
+    use bridge::{ControllerEnd, Namespace};
 
     /// A law that lets `k` change but never says what it is.
     struct Unsaid(f64);
@@ -265,7 +265,7 @@ mod tests {
     // Through the service, in one process: a law that declares a parameter but does not say its
     // value is still tuned, and the value before is recorded as not said (null), never a number.
     fn a_value_the_law_does_not_say_is_recorded_as_not_said() {
-        crate::service::init_logging();
+        bridge::service::init_logging();
         let ns = Namespace::new(&format!("tuning-{}", std::process::id())).unwrap();
         let end = ControllerEnd::open(&ns, WaitMode::Spin).unwrap();
         let mut tuning = Tuning::new(end.serve_parameters(&ns).unwrap());
@@ -283,7 +283,7 @@ mod tests {
         assert_eq!(changes[0].previous, None);
         let json = serde_json::to_value(&changes).unwrap();
         assert_eq!(json[0]["previous"], serde_json::Value::Null, "{json}");
-        let back: Vec<crate::params::ParameterChange> = serde_json::from_value(json).unwrap();
+        let back: Vec<bridge::params::ParameterChange> = serde_json::from_value(json).unwrap();
         assert_eq!(back, changes);
     }
 }
