@@ -10,7 +10,7 @@ use crate::clock;
 
 /// The wait strategy of a loop (`--wait spin|block|hybrid` on every command line).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum WaitMode {
     /// Busy-poll: lowest latency, one core per process.

@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use bridge::cli::{LoopArgs, finite, fraction, fraction_or_zero, non_negative, positive};
+use bridge_runtime::cli::{LoopArgs, finite, fraction, fraction_or_zero, non_negative, positive};
 
 use crate::law::ControlLaw;
 use crate::realtime::{OnPlantEnd, RunConfig};
@@ -45,13 +45,13 @@ impl RunArgs {
     /// `controller run`'s defaults, as an empty command line gives them (the runner's flags
     /// that the environment gives, from this process's environment).
     pub fn defaults() -> Result<Self> {
-        Ok(bridge::cli::defaults()?)
+        Ok(bridge_runtime::cli::defaults()?)
     }
 
     /// The command line that gives these values to `controller`: `run` and its flags.
     pub fn to_args(&self) -> Result<Vec<String>> {
         let mut args = vec![RUN.to_string()];
-        args.extend(bridge::cli::to_args(self)?);
+        args.extend(bridge_runtime::cli::to_args(self)?);
         Ok(args)
     }
 }
@@ -123,7 +123,7 @@ impl RunnerArgs {
     pub fn run(&self, bin: &str, law: impl ControlLaw) -> Result<()> {
         // An unwritable --out or --summary is found now, not after the run.
         let files: Vec<&std::path::Path> = self.summary.iter().map(std::path::PathBuf::as_path).collect();
-        bridge::files::check_writable(self.out.as_deref(), &files).map_err(bridge::cli::bad_input)?;
+        bridge_runtime::files::check_writable(self.out.as_deref(), &files).map_err(bridge_runtime::cli::bad_input)?;
         let cfg = RunConfig {
             namespace: self.loop_args.namespace.clone(),
             wait: self.loop_args.wait,
@@ -135,7 +135,7 @@ impl RunnerArgs {
         self.loop_args.domain.select()?;
         bridge::service::init_logging();
         bridge::signal::install_termination_handler();
-        let notes = bridge::rt::apply(&self.loop_args.rt_options());
+        let notes = bridge_runtime::rt::apply(&self.loop_args.rt_options());
         for n in &notes {
             println!("{bin}: {n}");
         }
@@ -156,7 +156,7 @@ impl RunnerArgs {
         );
         // A failed run's summary is written too (with its `error`): what it counted is kept.
         if let Some(path) = &self.summary {
-            bridge::files::write_summary(path, &s)?;
+            bridge_runtime::files::write_summary(path, &s)?;
         }
         match failure {
             Some(e) => Err(e.into()),
@@ -287,7 +287,7 @@ impl ModeArgs {
     /// The flags that give these values to `controller run` (every number exactly: Rust prints
     /// an f64 so that it parses back to the same bits).
     pub fn to_args(&self) -> Result<Vec<String>> {
-        Ok(bridge::cli::to_args(self)?)
+        Ok(bridge_runtime::cli::to_args(self)?)
     }
 }
 
@@ -343,7 +343,9 @@ mod tests {
         let a = RunArgs {
             runner: RunnerArgs {
                 loop_args: LoopArgs {
-                    domain: bridge::cli::DomainArg { domain: bridge::service::Domain::new("remote-1").unwrap() },
+                    domain: bridge_runtime::cli::DomainArg {
+                        domain: bridge::service::Domain::new("remote-1").unwrap(),
+                    },
                     namespace: bridge::Namespace::new("ns_9").unwrap(),
                     wait: bridge::pacing::WaitMode::Block,
                     spin_margin_us: 7.5,

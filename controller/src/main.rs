@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use anyhow::{Result, bail};
-use bridge::cli::bad_input;
+use bridge_runtime::cli::bad_input;
 use clap::{Parser, Subcommand};
 use controller::Controller;
 use controller::cli::{ExportArgs, ModeName, RunArgs};
@@ -29,10 +29,10 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli: Cli = bridge::cli::parse("controller");
+    let cli: Cli = bridge_runtime::cli::parse("controller");
     match cli.command {
-        Command::Run(args) => bridge::cli::exit("controller", run(&args)),
-        Command::ExportFmu(args) => bridge::cli::exit("controller", export_fmu(&args)),
+        Command::Run(args) => bridge_runtime::cli::exit("controller", run(&args)),
+        Command::ExportFmu(args) => bridge_runtime::cli::exit("controller", export_fmu(&args)),
     }
 }
 

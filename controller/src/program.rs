@@ -40,13 +40,13 @@ pub fn serve_args(bin: &str, args: Vec<OsString>, law: impl ControlLaw) -> Serve
     match Cli::try_parse_from(args) {
         Ok(cli) => match cli.runner.run(bin, law) {
             Ok(()) => Served { status: 0, error: None },
-            Err(e) => failed(bridge::cli::status(&e), format!("{e:#}")),
+            Err(e) => failed(bridge_runtime::cli::status(&e), format!("{e:#}")),
         },
         Err(e) if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) => {
             let _ = e.print();
             Served { status: 0, error: None }
         }
-        Err(e) => failed(2, bridge::cli::one_line(&e.render().to_string())),
+        Err(e) => failed(2, bridge_runtime::cli::one_line(&e.render().to_string())),
     }
 }
 

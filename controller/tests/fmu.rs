@@ -8,8 +8,8 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use bridge::scratch::Scratch;
 use bridge::{SensorSample, command_flags};
+use bridge_runtime::scratch::Scratch;
 use controller::ControlLaw;
 use controller::fmu::{FmuError, FmuLaw, FmuParam, FmuSource, MapFile};
 

@@ -5,8 +5,8 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use bridge::latency::LatencyHistogram;
 use bridge::{Channels, Command};
+use bridge_runtime::latency::LatencyHistogram;
 use plant::Params;
 use plant::faults::{Faults, Scenario};
 

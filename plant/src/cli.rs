@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use bridge::cli::{
+use bridge_runtime::cli::{
     LoopArgs, bad_input, duration_s, finite, fraction_or_zero, non_negative, positive, run_time_s, tick_rate_hz, time_s,
 };
 
@@ -112,13 +112,13 @@ pub struct RunArgs {
 impl RunArgs {
     /// `plant run`'s defaults, as an empty command line gives them.
     pub fn defaults() -> Result<Self> {
-        Ok(bridge::cli::defaults()?)
+        Ok(bridge_runtime::cli::defaults()?)
     }
 
     /// The command line that gives these values to `plant`: `run` and its flags.
     pub fn to_args(&self) -> Result<Vec<String>> {
         let mut args = vec![RUN.to_string()];
-        args.extend(bridge::cli::to_args(self)?);
+        args.extend(bridge_runtime::cli::to_args(self)?);
         Ok(args)
     }
 
@@ -193,7 +193,7 @@ impl RunArgs {
         ];
         let files = self.excitation.timeline.iter().chain(&self.faults.faults).chain(&self.record_attach);
         for f in files {
-            let data = bridge::files::read_capped(f, MAX_ATTACHMENT_BYTES).map_err(bad_input)?;
+            let data = bridge_runtime::files::read_capped(f, MAX_ATTACHMENT_BYTES).map_err(bad_input)?;
             let name = f.file_name().map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into_owned());
             let media = match f.extension().and_then(|e| e.to_str()) {
                 Some("json") => "application/json",
@@ -330,7 +330,7 @@ mod tests {
         let (s, origin) = a.scenario().unwrap().unwrap();
         let c = s.command.as_ref().unwrap();
         assert_eq!((c.delay_ms, c.drop, s.seed, origin.as_str()), (4.5, 0.01, 7, "flags"));
-        assert_eq!(parse(&bridge::cli::to_args(&a).unwrap()).unwrap().faults, a);
+        assert_eq!(parse(&bridge_runtime::cli::to_args(&a).unwrap()).unwrap().faults, a);
         assert_eq!(FaultArgs::default().scenario().unwrap(), None);
         assert!(parse(&["--fault-drop".to_string(), "1.5".to_string()]).is_err());
     }
@@ -341,7 +341,7 @@ mod tests {
     fn run_args_parse_back_from_their_own_command_line_field_for_field() {
         let a = RunArgs {
             loop_args: LoopArgs {
-                domain: bridge::cli::DomainArg { domain: bridge::service::Domain::new("lab-2").unwrap() },
+                domain: bridge_runtime::cli::DomainArg { domain: bridge::service::Domain::new("lab-2").unwrap() },
                 namespace: bridge::Namespace::new("rt_1").unwrap(),
                 wait: bridge::pacing::WaitMode::Hybrid,
                 spin_margin_us: 12.5,

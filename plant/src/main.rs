@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use bridge::cli::{bad_input, duration_s, excitation_hz, finite, positive, tick_rate_hz, time_s};
+use bridge_runtime::cli::{bad_input, duration_s, excitation_hz, finite, positive, tick_rate_hz, time_s};
 use clap::{Parser, Subcommand, ValueEnum};
 
 use plant::Params;
@@ -120,7 +120,7 @@ enum Table {
 }
 
 fn main() -> ExitCode {
-    let cli: Cli = bridge::cli::parse("plant");
+    let cli: Cli = bridge_runtime::cli::parse("plant");
     let result = match cli.command {
         Command::Run(args) => run_realtime(&args),
         Command::Params { print, config } => params(print, config.as_deref()),
@@ -128,7 +128,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate(&args),
         Command::ExportFmu { out, config } => export_fmu(&out, config.as_deref()),
     };
-    bridge::cli::exit("plant", result)
+    bridge_runtime::cli::exit("plant", result)
 }
 
 /// The FMU of the rig, from the library beside this binary, `config` baked in.
@@ -192,7 +192,7 @@ fn linear(a: &LinearArgs) -> Result<()> {
         r.loss_free_torque.torque_nm, freq_hz, amplitude_mm, r.loss_free_torque.required_torque_eq6_nm
     );
     if let Some(path) = &a.json {
-        bridge::files::write_json(path, &r)?;
+        bridge_runtime::files::write_json(path, &r)?;
     }
     Ok(())
 }
@@ -233,13 +233,13 @@ fn simulate(a: &SimulateArgs) -> Result<()> {
             map.insert("torque_phase_deg".into(), spec.torque_phase_deg.into());
             map.insert("mean_torque_nm".into(), spec.mean_torque_nm.into());
         }
-        bridge::files::write_json(path, &value)?;
+        bridge_runtime::files::write_json(path, &value)?;
     }
     Ok(())
 }
 
 fn simulate_to_csv(params: &Params, spec: &SimSpec, path: &Path) -> Result<sim::SimReport> {
-    bridge::files::ensure_parent(path)?;
+    bridge_runtime::files::ensure_parent(path)?;
     let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
     let mut w = std::io::BufWriter::new(file);
     writeln!(w, "time_s,torque_demand_nm,applied_torque_nm,{},flags", bridge::Channels::NAMES.join(","))?;
@@ -311,11 +311,11 @@ fn run_realtime(a: &RunArgs) -> Result<()> {
     let (cfg, excitation) = a.config(&params)?;
     // An unwritable --out or --summary is found now, not after the run.
     let files: Vec<&std::path::Path> = a.summary.iter().chain(&a.record).map(PathBuf::as_path).collect();
-    bridge::files::check_writable(a.out.as_deref(), &files).map_err(bad_input)?;
+    bridge_runtime::files::check_writable(a.out.as_deref(), &files).map_err(bad_input)?;
     a.loop_args.domain.select()?;
     bridge::service::init_logging();
     bridge::signal::install_termination_handler();
-    let notes = bridge::rt::apply(&a.loop_args.rt_options());
+    let notes = bridge_runtime::rt::apply(&a.loop_args.rt_options());
     for n in &notes {
         println!("plant: {n}");
     }
@@ -326,7 +326,7 @@ fn run_realtime(a: &RunArgs) -> Result<()> {
     };
     print_run_summary(&summary);
     if let Some(path) = &a.summary {
-        bridge::files::write_summary(path, &summary)?;
+        bridge_runtime::files::write_summary(path, &summary)?;
     }
     match failure {
         Some(e) => Err(e.into()),

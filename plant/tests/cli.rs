@@ -14,7 +14,7 @@ fn plant(args: &[&str]) -> (i32, String, String) {
 }
 
 fn with_config(text: &str, args: &[&str]) -> (i32, String, String) {
-    let dir = bridge::scratch::Scratch::new(&format!("plant-cli-{}", text.as_ptr() as usize)).unwrap();
+    let dir = bridge_runtime::scratch::Scratch::new(&format!("plant-cli-{}", text.as_ptr() as usize)).unwrap();
     let path = dir.join("p.toml");
     std::fs::write(&path, text).unwrap();
     let mut all: Vec<&str> = args.to_vec();
@@ -81,7 +81,7 @@ fn params_print_round_trips_through_the_loader() {
 
 #[test]
 fn simulate_writes_json_and_csv() {
-    let dir = bridge::scratch::Scratch::new("plant-sim").unwrap();
+    let dir = bridge_runtime::scratch::Scratch::new("plant-sim").unwrap();
     let (json, csv) = (dir.join("r.json"), dir.join("r.csv"));
     let (code, stdout, stderr) = plant(&[
         "simulate",
@@ -153,7 +153,7 @@ fn unknown_flags_and_values_outside_their_set_exit_2_and_a_runtime_failure_1() {
     }
     // No controller comes: a failure at run time, not bad input.
     let ns = format!("cli-exit-{}", std::process::id());
-    let dir = bridge::scratch::Scratch::new("plant-exit").unwrap();
+    let dir = bridge_runtime::scratch::Scratch::new("plant-exit").unwrap();
     let summary = dir.join(format!("{ns}.json"));
     let (code, _, stderr) =
         plant(&["run", "--namespace", &ns, "--start-timeout-s", "0.3", "--summary", summary.to_str().unwrap()]);
@@ -172,7 +172,7 @@ fn the_models_envelope_is_kept_beyond_the_stroke_refused_and_left_flagged() {
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("stroke"), "{stderr}");
     // 1 mm at 20 Hz drives the line pressures far beyond the 200 bar sensors: reported.
-    let dir = bridge::scratch::Scratch::new("plant-envelope").unwrap();
+    let dir = bridge_runtime::scratch::Scratch::new("plant-envelope").unwrap();
     let json = dir.join("r.json");
     let args = ["simulate", "--amplitude-mm", "1", "--settle-s", "0.2", "--measure-s", "0.1", "--json"];
     let (code, stdout, stderr) = plant(&[&args[..], &[json.to_str().unwrap()]].concat());
@@ -201,7 +201,7 @@ fn the_models_envelope_is_kept_beyond_the_stroke_refused_and_left_flagged() {
 
 #[test]
 fn bad_timelines_give_one_line_and_status_2_before_the_run() {
-    let dir = bridge::scratch::Scratch::new("plant-timeline").unwrap();
+    let dir = bridge_runtime::scratch::Scratch::new("plant-timeline").unwrap();
     let cases = [
         ("[[change]]\nat_s = 0.5\nfrequency = 18.0\n", "unknown field `frequency`"),
         ("[[change]]\nat_s = -0.5\n", "change 1: `at_s`"),

@@ -63,7 +63,7 @@ fn a_tick_allocates_nothing() {
 
 #[test]
 fn the_fault_layer_allocates_nothing_per_tick() {
-    use bridge::latency::LatencyHistogram;
+    use bridge_runtime::latency::LatencyHistogram;
     use plant::faults::{Faults, Scenario};
     let text = "[command]\ndelay_ms = 2\njitter_ms = 0.5\ndrop = 0.01\nburst_enter = 0.01\nduplicate = 0.05\n\
                 reorder = 0.05\n[sensors.load_cell_force_n]\nnoise = 5.0\ndelay_ticks = 3\nquantisation_bits = 12\n\

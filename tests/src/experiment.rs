@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use bridge::summary::PeriodRecord;
+use bridge_runtime::periods::PeriodRecord;
 use controller::{AdaptiveConfig, Mode};
 use indicatif::ProgressBar;
 use nalgebra::Complex;

@@ -100,7 +100,7 @@ pub fn write_csv(path: &Path, r: &Recording, window: (Option<f64>, Option<f64>))
         }
         text.push('\n');
     }
-    bridge::files::write_atomic(path, text.as_bytes())?;
+    bridge_runtime::files::write_atomic(path, text.as_bytes())?;
     Ok(rows.len())
 }
 

@@ -212,7 +212,11 @@ fn in_fresh_dir<T>(root: &Path, prefix: &str, body: impl FnOnce(PathBuf) -> Resu
     let fresh = fresh_run_dir(root, prefix)?;
     let result = body(fresh.clone());
     if let Err(e) = &result {
-        let _ = if bridge::cli::status(e) == 2 { std::fs::remove_dir_all(&fresh) } else { std::fs::remove_dir(&fresh) };
+        let _ = if bridge_runtime::cli::status(e) == 2 {
+            std::fs::remove_dir_all(&fresh)
+        } else {
+            std::fs::remove_dir(&fresh)
+        };
         let _ = std::fs::remove_dir(root); // only where it is empty now
     }
     result
@@ -248,12 +252,12 @@ mod tests {
 
     #[test]
     fn a_fresh_folder_outlives_a_failure_only_with_something_in_it_and_never_a_refusal() {
-        let scratch = bridge::scratch::Scratch::new("in-fresh-dir").unwrap();
+        let scratch = bridge_runtime::scratch::Scratch::new("in-fresh-dir").unwrap();
         let runs = scratch.join("runs");
         let folders = || std::fs::read_dir(&runs).map_or(0, Iterator::count);
         let refused = super::in_fresh_dir(&runs, "r-", |d| -> anyhow::Result<()> {
             std::fs::write(d.join("restored.toml"), "x").unwrap();
-            Err(bridge::cli::bad_input(anyhow::anyhow!("a bad flag")))
+            Err(bridge_runtime::cli::bad_input(anyhow::anyhow!("a bad flag")))
         });
         assert!(refused.is_err() && folders() == 0, "a refusal left its folder");
         assert!(!runs.exists(), "a refusal left the empty runs/ it made");

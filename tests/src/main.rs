@@ -11,7 +11,7 @@ use hil::cmd;
 use hil::stress::baseline::{self, iceoryx2::Iceoryx2Side, raw::RawSide};
 
 fn main() -> ExitCode {
-    let (cli, matches): (Cli, _) = bridge::cli::parse_with_matches("hil");
+    let (cli, matches): (Cli, _) = bridge_runtime::cli::parse_with_matches("hil");
     bridge::service::init_logging();
     let result = cli.domain.select().and_then(|()| match &cli.command {
         Sub::Run(args) => cmd::run::main(args, &given_on_the_command_line(&matches, hil::cli::RUN)),
@@ -33,7 +33,7 @@ fn main() -> ExitCode {
             Ok(())
         }
     });
-    bridge::cli::exit("hil", result)
+    bridge_runtime::cli::exit("hil", result)
 }
 
 /// The clap ids of the flags of subcommand `name` given on the command line (not defaults).

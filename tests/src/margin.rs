@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use bridge::pacing::WaitMode;
-use bridge::summary::PeriodRecord;
+use bridge_runtime::periods::PeriodRecord;
 use controller::AdaptiveConfig;
 use nalgebra::Complex;
 use plant::faults::{CommandFaults, Distribution, Scenario, SensorFaults};

@@ -5,9 +5,9 @@
 //! by the controller, its tick misses its answer, and the drive holds as the plant's does (the
 //! same [`DriveHold`], safe state included).
 
-use bridge::latency::LatencyHistogram;
 use bridge::sample::sensor_flags;
 use bridge::{ChannelDigest, SensorSample};
+use bridge_runtime::latency::LatencyHistogram;
 use controller::{Controller, Mode};
 use plant::faults::{Faults, Missing};
 use plant::realtime::SafeTorque;

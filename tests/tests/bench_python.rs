@@ -51,7 +51,7 @@ fn python_gives_the_clis_verdicts_and_lock_step_values_to_the_last_digit() {
         dir.join("cli").to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{text}");
-    let cli: TestReport = bridge::files::read_json(&json).unwrap();
+    let cli: TestReport = bridge_runtime::files::read_json(&json).unwrap();
     // A JUnit reader of PyPI's reads the CLI's report: a case per expectation, named as its.
     let out = Command::new(python()).args(["-m", "pip", "install", "--quiet", "junitparser"]).output().unwrap();
     assert!(out.status.success(), "pip install junitparser: {}", String::from_utf8_lossy(&out.stderr));

@@ -27,7 +27,7 @@ fn doctor(dir: &std::path::Path, tag: &str) -> (i32, DoctorReport, String, Strin
         "--junit",
         xml.to_str().unwrap(),
     ]);
-    let report: DoctorReport = bridge::files::read_json(&json).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    let report: DoctorReport = bridge_runtime::files::read_json(&json).unwrap_or_else(|e| panic!("{e}\n{text}"));
     (code, report, std::fs::read_to_string(&xml).unwrap(), text)
 }
 

@@ -11,7 +11,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use bridge::summary::Accounting;
+use bridge_runtime::accounting::Accounting;
 use common::*;
 
 const FIXTURE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../controller/tests/fixtures/fmu2-gain");

@@ -205,7 +205,7 @@ fn jitter_drawn_from_a_recorded_hgrm_follows_its_distribution() {
     let _alone = alone();
     let dir = scratch("inject-hgrm");
     // A "network" whose latency is uniform from 1 to 2 ms, as an HdrHistogram percentile file.
-    let mut h = bridge::latency::LatencyHistogram::new();
+    let mut h = bridge_runtime::latency::LatencyHistogram::new();
     for us in 1000..=2000u64 {
         h.record(us * 1000);
     }

@@ -256,7 +256,7 @@ fn a_real_time_python_run_that_fell_behind_replays_with_the_same_skips() {
         "--json",
         json_file.to_str().unwrap(),
     ]);
-    let r: hil::cmd::replay::ReplayReport = bridge::files::read_json(&json_file).unwrap();
+    let r: hil::cmd::replay::ReplayReport = bridge_runtime::files::read_json(&json_file).unwrap();
     let o = r.open_loop.unwrap();
     assert!(out.status.success() && o.outside == 0 && o.skips_differing == 0, "{text}");
     assert!(o.skipped_as_recorded > 0 && o.replayed_samples_skipped == Some(o.skipped_as_recorded), "{text}");

@@ -116,7 +116,7 @@ fn a_lock_step_recording_holds_every_sample_and_command_bit_exact_for_pythons_re
         mcap.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{text}");
-    let p: bridge::summary::PlantSummary = bridge::files::read_json(&dir.join("plant.json")).unwrap();
+    let p: bridge::summary::PlantSummary = bridge_runtime::files::read_json(&dir.join("plant.json")).unwrap();
     let r = p.recording.clone().unwrap();
     assert_eq!((r.samples, r.commands, r.lost, r.error.as_deref()), (10_000, p.commands_received, 0, None), "{r:?}");
     let out = Command::new(python_with_mcap()).arg("-c").arg(READ).arg(&mcap).output().unwrap();
@@ -149,7 +149,7 @@ fn a_lock_step_recording_holds_every_sample_and_command_bit_exact_for_pythons_re
         "0.6",
     ]);
     assert_eq!(code, 0, "{text}");
-    let i: hil::cmd::inspect::InspectReport = bridge::files::read_json(&json).unwrap();
+    let i: hil::cmd::inspect::InspectReport = bridge_runtime::files::read_json(&json).unwrap();
     let counts: Vec<(u64, u64)> = i.channels.iter().map(|c| (c.messages, c.gap_count)).collect();
     assert_eq!(counts, [(10_000, 0), (p.commands_received, 0), (r.events, 0)], "{text}");
     assert!(i.truncated.is_none() && i.foreign == 0 && i.metadata["run"]["rate_hz"] == "10000", "{text}");
@@ -221,7 +221,7 @@ fn a_controller_killed_mid_run_is_an_event_of_the_recording_and_its_successor_ta
     let mcap = dir.join("01-controller-killed").join(hil::scenario::RECORDING);
     let (code, text) = hil(&["inspect", mcap.to_str().unwrap(), "--json", json.to_str().unwrap()]);
     assert_eq!(code, 0, "{text}");
-    let i: hil::cmd::inspect::InspectReport = bridge::files::read_json(&json).unwrap();
+    let i: hil::cmd::inspect::InspectReport = bridge_runtime::files::read_json(&json).unwrap();
     assert_eq!((i.events.get("controller_gone"), i.channels[0].gap_count), (Some(&1), 0), "{text}");
     // The death is found while the plant holds the safe torque, and the new controller's first
     // answer ends it (a burst of misses in real time may add safe states of its own).

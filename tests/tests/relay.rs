@@ -142,7 +142,7 @@ fn a_killed_remote_controller_and_a_killed_relay_are_reported_and_replaced() {
     let dir = scratch("relay-kill");
     let _domains = (TestDomain::new("kp"), TestDomain::new("kc"));
     let ns = namespace("relay-kill");
-    let endpoint = bridge::relay::link::free_local_endpoint("tcp").unwrap();
+    let endpoint = bridge_runtime::relay::link::free_local_endpoint("tcp").unwrap();
     let relay = |side: &str, domain: &str, how: &str, log: &str| {
         let args = ["relay", "--domain", domain, "--namespace", &ns, how, &endpoint, "--role", side];
         spawn("hil", &args, &dir.join(log))
@@ -197,16 +197,16 @@ fn a_relay_refuses_a_peer_relay_of_another_layout() {
     let dir = scratch("relay-refuse");
     let _rf = TestDomain::new("rf");
     let ns = namespace("relay-refuse");
-    let endpoint = bridge::relay::link::free_local_endpoint("tcp").unwrap();
+    let endpoint = bridge_runtime::relay::link::free_local_endpoint("tcp").unwrap();
     let log = dir.join("relay.log");
     let args = ["relay", "--domain", "rf", "--namespace", &ns, "--listen", &endpoint, "--role", "plant"];
     let mut relay = spawn("hil", &args, &log);
     // A peer relay whose sensor samples are of a later layout, as its token says.
     let (connect, namespace) =
-        (bridge::relay::link::Endpoint::Connect(endpoint.clone()), bridge::Namespace::new(&ns).unwrap());
-    let side = bridge::relay::local::RelaySide::Controller;
-    let plain = bridge::relay::security::Security::Plain;
-    let config = bridge::relay::link::config(&connect, &plain, &namespace, side).unwrap();
+        (bridge_runtime::relay::link::Endpoint::Connect(endpoint.clone()), bridge::Namespace::new(&ns).unwrap());
+    let side = bridge_runtime::relay::local::RelaySide::Controller;
+    let plain = bridge_runtime::relay::security::Security::Plain;
+    let config = bridge_runtime::relay::link::config(&connect, &plain, &namespace, side).unwrap();
     let session = zenoh::open(config).wait().unwrap();
     let key = format!("hil/{ns}/relay/controller/resonant_eha::SensorSample::v2/resonant_eha::Command::v1");
     let _token = session.liveliness().declare_token(key).wait().unwrap();

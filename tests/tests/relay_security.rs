@@ -8,9 +8,9 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use bridge::relay::link::{self, Endpoint};
-use bridge::relay::local::RelaySide;
-use bridge::relay::security::{Security, TlsPem};
+use bridge_runtime::relay::link::{self, Endpoint};
+use bridge_runtime::relay::local::RelaySide;
+use bridge_runtime::relay::security::{Security, TlsPem};
 use common::*;
 use zenoh::Wait as _;
 
@@ -94,7 +94,7 @@ fn a_stranger_cannot_join_read_or_command_a_tls_relayed_loop() {
     // The run's own plant certificate (not the controller's, which the plant's relay pins): a
     // session, but nothing read and nothing taken.
     let lab = out.join("certs");
-    let wrong = TlsPem::load(&bridge::relay::certs::files(&lab, RelaySide::Plant)).unwrap();
+    let wrong = TlsPem::load(&bridge_runtime::relay::certs::files(&lab, RelaySide::Plant)).unwrap();
     let session = stranger(&endpoint, &Security::Tls { pem: wrong, peer_cn: None }, &ns).unwrap();
     let heard = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
     let count = std::sync::Arc::clone(&heard);
@@ -120,8 +120,8 @@ fn a_stranger_cannot_join_read_or_command_a_tls_relayed_loop() {
     assert!(run.try_wait().unwrap().is_none(), "the run ended before the strangers were done");
     assert!(stranger(&endpoint.replace("tls/", "tcp/"), &Security::Plain, &ns).is_err());
     let other_lab = dir.join("other-lab");
-    bridge::relay::certs::generate(&other_lab).unwrap();
-    let foreign = bridge::relay::certs::files(&other_lab, RelaySide::Controller);
+    bridge_runtime::relay::certs::generate(&other_lab).unwrap();
+    let foreign = bridge_runtime::relay::certs::files(&other_lab, RelaySide::Controller);
     let foreign = Security::Tls { pem: TlsPem::load(&foreign).unwrap(), peer_cn: None };
     assert!(stranger(&endpoint, &foreign, &ns).is_err());
     assert_eq!(wait(&mut run, Duration::from_secs(120), &log), 0, "{}", std::fs::read_to_string(&log).unwrap());

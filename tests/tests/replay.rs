@@ -28,7 +28,7 @@ fn replay_report(
         vec!["replay", rec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--json", json.to_str().unwrap()];
     args.extend(extra);
     let (code, text) = hil(&args);
-    let report = bridge::files::read_json(&json).unwrap_or_else(|e| panic!("{e}: {text}"));
+    let report = bridge_runtime::files::read_json(&json).unwrap_or_else(|e| panic!("{e}: {text}"));
     (code, text, report)
 }
 
@@ -63,7 +63,7 @@ fn a_recording_replays_as_recorded_and_another_gain_diverges_at_the_first_update
         ];
         args.extend(extra);
         let (code, text) = hil(&args);
-        let report: ReplayReport = bridge::files::read_json(&json).unwrap();
+        let report: ReplayReport = bridge_runtime::files::read_json(&json).unwrap();
         (code, text, report, std::fs::read_to_string(&junit).unwrap())
     };
     // Resimulated: the same streams, bit for bit.

@@ -19,7 +19,7 @@ fn suite() -> PathBuf {
 }
 
 fn report(path: &Path) -> TestReport {
-    bridge::files::read_json(path).unwrap()
+    bridge_runtime::files::read_json(path).unwrap()
 }
 
 #[test]

@@ -11,8 +11,9 @@ use std::time::Duration;
 
 use bridge::pacing::WaitMode;
 use bridge::sample::Command;
-use bridge::summary::{PeriodRecord, PlantSummary};
+use bridge::summary::PlantSummary;
 use bridge::{ControllerEnd, Namespace};
+use bridge_runtime::periods::PeriodRecord;
 use common::*;
 
 /// The tick of the amplitude step below: 0.2503 s at 1 kHz is past tick 250's start, so the
@@ -71,7 +72,7 @@ fn an_amplitude_step_shows_first_in_the_sample_of_the_tick_the_timeline_names() 
         (STEP_TICK, STEP_TICK),
         "the samples change at tick {first_changed}"
     );
-    let p: PlantSummary = bridge::files::read_json(&pj).unwrap();
+    let p: PlantSummary = bridge_runtime::files::read_json(&pj).unwrap();
     let logged: Vec<_> = p.timeline.iter().map(|c| (c.change, c.name.as_deref(), c.tick)).collect();
     assert_eq!(logged, [(1, Some("half"), STEP_TICK)], "{:?}", p.timeline);
     assert!((p.timeline[0].at_s - STEP_TICK as f64 * 1e-3).abs() < 1e-12);

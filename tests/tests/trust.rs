@@ -123,7 +123,7 @@ fn commands_with_a_wrong_flag_or_a_repeated_number_land_in_their_own_bucket() {
         if twice { vec![c, c] } else { vec![c] }
     });
     assert_eq!(wait(&mut plant, Duration::from_secs(10), &log), 0);
-    let p: bridge::summary::PlantSummary = bridge::files::read_json(&pj).unwrap();
+    let p: bridge::summary::PlantSummary = bridge_runtime::files::read_json(&pj).unwrap();
     assert!(wrong >= 30 && repeated >= 10, "{wrong} wrong, {repeated} repeated");
     // Nothing can be lost on the way in lock-step, so every command is in exactly one bucket: the wrong
     // ones rejected (the handshake-flagged one was counted as lost before), the repeats as
@@ -132,7 +132,7 @@ fn commands_with_a_wrong_flag_or_a_repeated_number_land_in_their_own_bucket() {
     assert_eq!(p.rejected_commands, wrong, "{p:?}");
     assert_eq!(p.duplicate_commands, repeated, "{p:?}");
     assert_eq!(p.commands_received, seq + repeated, "{p:?}");
-    assert!(bridge::summary::Accounting::plant_imbalances(&p).is_empty(), "{p:?}");
+    assert!(bridge_runtime::accounting::Accounting::plant_imbalances(&p).is_empty(), "{p:?}");
 }
 
 #[test]
@@ -257,7 +257,7 @@ fn samples_that_repeat_or_carry_an_unknown_flag_land_in_their_own_bucket_at_cont
     while let Some(c) = end.receive_command().unwrap() {
         answers.push(c);
     }
-    let c: bridge::summary::ControllerSummary = bridge::files::read_json(&cj).unwrap();
+    let c: bridge::summary::ControllerSummary = bridge_runtime::files::read_json(&cj).unwrap();
     // Before: the repeat counted as a second plant run and was answered twice, and the unknown
     // flag went to the control law.
     assert_eq!((c.samples_received, c.samples_duplicate, c.plant_runs), (201, 1, 1), "{c:?}");
@@ -270,7 +270,7 @@ fn samples_that_repeat_or_carry_an_unknown_flag_land_in_their_own_bucket_at_cont
         Some(a) => assert_ne!(a.flags & command_flags::INPUT_REJECTED, 0, "{a:?}"),
         None => assert!(c.samples_skipped > 0, "sample 100 was neither answered nor skipped: {c:?}"),
     }
-    let v: bridge::summary::VizSummary = bridge::files::read_json(&vj).unwrap();
+    let v: bridge::summary::VizSummary = bridge_runtime::files::read_json(&vj).unwrap();
     assert_eq!((v.samples_duplicate, v.samples_rejected, v.plant_runs), (1, 1, 1), "{v:?}");
     assert_eq!(v.samples_received + v.samples_lost + v.samples_before_join, 201, "{v:?}");
 }
@@ -302,7 +302,7 @@ fn node_pid(ns: &str, role: &str) -> i32 {
     let checked = Namespace::new(ns).unwrap();
     let since = Instant::now();
     loop {
-        let nodes = bridge::service::list_nodes(&checked).unwrap();
+        let nodes = bridge_runtime::registry::list_nodes(&checked).unwrap();
         if let Some(n) = nodes.iter().find(|n| n.name == format!("{ns}/{role}") && n.state == "alive") {
             return n.pid;
         }

@@ -84,7 +84,8 @@ fn hil_run_records_every_channel_in_an_rrd_rerun_accepts() {
     // hil has seen it and the plant has started.
     std::thread::sleep(Duration::from_millis(5));
     unsafe { libc::kill(viz, libc::SIGSTOP) };
-    while !dir.join(bridge::summary::PeriodRecord::FILE).is_file() && since.elapsed() < Duration::from_secs(30) {
+    while !dir.join(bridge_runtime::periods::PeriodRecord::FILE).is_file() && since.elapsed() < Duration::from_secs(30)
+    {
         std::thread::sleep(Duration::from_millis(20));
     }
     unsafe { libc::kill(viz, libc::SIGCONT) };
@@ -115,7 +116,7 @@ fn hil_run_records_every_channel_in_an_rrd_rerun_accepts() {
     let n = |k: &str| v[k].as_u64().unwrap();
     let plant: bridge::summary::PlantSummary = serde_json::from_value(s["plant"].clone()).unwrap();
     let viz: bridge::summary::VizSummary = serde_json::from_value(v.clone()).unwrap();
-    assert!(bridge::summary::Accounting::viz_imbalances(&plant, &viz).is_empty(), "{v}");
+    assert!(bridge_runtime::accounting::Accounting::viz_imbalances(&plant, &viz).is_empty(), "{v}");
     assert_eq!(
         n("samples_decimated"),
         n("samples_received"),
@@ -289,12 +290,15 @@ fn viz_periods_records_a_window_of_the_period_log_in_an_rrd_rerun_accepts() {
         hil(&["run", "--lockstep", "--duration-s", "1", "--viz", "none", "--out", dir.to_str().unwrap()]);
     assert_eq!(code, 0, "{text}");
     let rrd = dir.join("window.rrd");
-    let args = bridge::cli::viz::PeriodsArgs {
-        periods: dir.join(bridge::summary::PeriodRecord::FILE),
+    let args = bridge_runtime::cli::viz::PeriodsArgs {
+        periods: dir.join(bridge_runtime::periods::PeriodRecord::FILE),
         from_s: Some(0.2),
         to_s: Some(0.8),
         spring_n_per_m: plant::Params::table3().flex_plate.stiffness_n_per_m,
-        sink: bridge::cli::viz::SinkArgs { save: Some(rrd.clone()), ..bridge::cli::viz::SinkArgs::default() },
+        sink: bridge_runtime::cli::viz::SinkArgs {
+            save: Some(rrd.clone()),
+            ..bridge_runtime::cli::viz::SinkArgs::default()
+        },
     };
     let out = Command::new(bin("viz")).args(args.to_args().unwrap()).output().unwrap();
     let said = String::from_utf8_lossy(&out.stdout);

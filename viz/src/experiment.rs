@@ -37,7 +37,7 @@ pub enum Results {
 
 /// Reads one results file (at most [`MAX_FILE_BYTES`]) as the type its shape says it is.
 pub fn read(path: &Path) -> Result<Results> {
-    let text = bridge::files::read_capped(path, MAX_FILE_BYTES)?;
+    let text = bridge_runtime::files::read_capped(path, MAX_FILE_BYTES)?;
     let v: Value = serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
     let has = |key: &str| v.get(key).is_some();
     Ok(if v.is_array() {

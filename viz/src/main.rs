@@ -4,8 +4,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use bridge::cli::bad_input;
-use bridge::cli::viz::{LiveArgs, PeriodsArgs, SinkArgs};
+use bridge_runtime::cli::bad_input;
+use bridge_runtime::cli::viz::{LiveArgs, PeriodsArgs, SinkArgs};
 use clap::{Parser, Subcommand};
 use viz::sink::{self, Sink};
 
@@ -32,29 +32,32 @@ enum Command {
     },
     /// A run's period log (periods.csv) as a recording on simulated time, all of it or a window
     /// (hil test's evidence for a failing check).
-    #[command(name = bridge::cli::viz::PERIODS)]
+    #[command(name = bridge_runtime::cli::viz::PERIODS)]
     Periods(PeriodsArgs),
 }
 
 fn main() -> ExitCode {
-    let cli: Cli = bridge::cli::parse("viz");
+    let cli: Cli = bridge_runtime::cli::parse("viz");
     bridge::service::init_logging();
     let result = match &cli.command {
         Some(Command::Experiment { files, sink }) => experiment(files, &Sink::of(sink)),
         Some(Command::Periods(a)) => periods(a),
         None => live(&cli.live),
     };
-    bridge::cli::exit("viz", result)
+    bridge_runtime::cli::exit("viz", result)
 }
 
 fn live(a: &LiveArgs) -> Result<()> {
     a.domain.select()?;
     // An unwritable --summary or --save is found now, not after the run.
     let files: Vec<&std::path::Path> = a.summary.iter().chain(a.sink.save.iter()).map(PathBuf::as_path).collect();
-    bridge::files::check_writable(None, &files).map_err(bridge::cli::bad_input)?;
+    bridge_runtime::files::check_writable(None, &files).map_err(bridge_runtime::cli::bad_input)?;
     bridge::signal::install_termination_handler();
     // A timer slack of 1 ns, so that wake-ups land in the loop's gap; a CPU of its own if given.
-    for note in bridge::rt::apply(&bridge::rt::RtOptions { cpu: a.cpu, ..bridge::rt::RtOptions::default() }) {
+    for note in bridge_runtime::rt::apply(&bridge_runtime::rt::RtOptions {
+        cpu: a.cpu,
+        ..bridge_runtime::rt::RtOptions::default()
+    }) {
         println!("viz: {note}");
     }
     if let Err(e) = a.priority.apply() {
@@ -76,7 +79,7 @@ fn live(a: &LiveArgs) -> Result<()> {
     rec.stream.flush_blocking().context("flushing the recording")?;
     println!("{}", summary.line());
     if let Some(path) = &a.summary {
-        bridge::files::write_summary(path, &summary)?;
+        bridge_runtime::files::write_summary(path, &summary)?;
     }
     Ok(())
 }

@@ -4,8 +4,8 @@
 //! and refused ticks. A window of it is a failing `hil test` check's evidence.
 
 use anyhow::Result;
-use bridge::cli::viz::PeriodsArgs;
-use bridge::summary::PeriodRecord;
+use bridge_runtime::cli::viz::PeriodsArgs;
+use bridge_runtime::periods::PeriodRecord;
 use rerun::{RecordingStream, TimeColumn};
 
 /// The periods of `a`'s window, read as the plant wrote them (a bad file: an error naming its

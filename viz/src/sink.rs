@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 
-pub use bridge::cli::viz::DEFAULT_URL;
-use bridge::cli::viz::SinkArgs;
+pub use bridge_runtime::cli::viz::DEFAULT_URL;
+use bridge_runtime::cli::viz::SinkArgs;
 
 /// A sink.
 #[derive(Debug, Clone, PartialEq)]

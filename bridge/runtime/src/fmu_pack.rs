@@ -173,5 +173,5 @@ pub fn resources_of(library: &Path) -> Option<PathBuf> {
 /// `max_bytes`), or why it could not be.
 pub fn resource(name: &str, max_bytes: u64) -> Option<Result<String, String>> {
     let file = loaded_from().and_then(|so| resources_of(&so)).map(|r| r.join(name))?;
-    file.is_file().then(|| bridge::files::read_capped(&file, max_bytes).map_err(|e| e.to_string()))
+    file.is_file().then(|| crate::files::read_capped(&file, max_bytes).map_err(|e| e.to_string()))
 }

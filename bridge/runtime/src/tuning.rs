@@ -3,8 +3,8 @@
 //! checked against its range and applied just before the tick it applies from, answered with
 //! that tick and kept for the summary. Nothing here allocates once the loop runs.
 
+use crate::parameter_services::{ParamCall, ParamServer};
 use bridge::params::{self, NEXT_TICK, ParamReply, ParamSpec, ParameterChange, param_ops, param_status};
-use bridge::service::{ParamCall, ParamServer};
 
 /// What an owner lets live tuning change.
 pub trait Tunable {
@@ -236,9 +236,9 @@ mod tests {
     use std::time::Duration;
 
     use super::{Tunable, Tuning};
+    use crate::parameter_services::{ParamClient, ParamServer, collect_replies};
     use bridge::pacing::WaitMode;
     use bridge::params::{ParamRequest, ParamSpec, Range, param_status};
-    use bridge::service::{ParamClient, collect_replies};
     use bridge::{ControllerEnd, Namespace};
 
     /// A law that lets `k` change but never says what it is.
@@ -268,7 +268,7 @@ mod tests {
         bridge::service::init_logging();
         let ns = Namespace::new(&format!("tuning-{}", std::process::id())).unwrap();
         let end = ControllerEnd::open(&ns, WaitMode::Spin).unwrap();
-        let mut tuning = Tuning::new(end.serve_parameters(&ns).unwrap());
+        let mut tuning = Tuning::new(ParamServer::controller(&end, &ns).unwrap());
         let client = ParamClient::open(&ns).unwrap();
         let mut law = Unsaid(0.1);
         let pending = client.send(ParamRequest::set("k", 0.5, None)).unwrap();

@@ -8,10 +8,10 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 
-use bridge::latency::LatencyHistogram;
 use bridge::pacing::WaitMode;
 use bridge::sample::{Command, SensorSample};
 use bridge::{ControllerEnd, Namespace, PlantEnd, clock};
+use bridge_runtime::latency::LatencyHistogram;
 
 struct Counting;
 
@@ -118,13 +118,16 @@ fn refusing_a_peers_value_out_of_range_allocates_no_more_than_a_read() {
     bridge::service::init_logging();
     let ns = Namespace::new(&format!("noalloc-tune-{}", std::process::id())).unwrap();
     let end = ControllerEnd::open(&ns, WaitMode::Spin).unwrap();
-    let mut tuning = bridge_runtime::tuning::Tuning::new(end.serve_parameters(&ns).unwrap());
-    let client = bridge::service::ParamClient::open(&ns).unwrap();
+    let mut tuning = bridge_runtime::tuning::Tuning::new(
+        bridge_runtime::parameter_services::ParamServer::controller(&end, &ns).unwrap(),
+    );
+    let client = bridge_runtime::parameter_services::ParamClient::open(&ns).unwrap();
     let law = OneGain(0.5);
     let mut looked = |request: ParamRequest| {
         let pending = client.send(request).unwrap();
         let ((), n) = allocations_in(|| tuning.look(&law, 1));
-        let replies = bridge::service::collect_replies(pending, std::time::Duration::from_secs(5)).unwrap();
+        let replies =
+            bridge_runtime::parameter_services::collect_replies(pending, std::time::Duration::from_secs(5)).unwrap();
         (replies[0].1[0].status, n)
     };
     // The first look connects to the client (iceoryx2 allocates then, once).

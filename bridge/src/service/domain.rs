@@ -66,7 +66,7 @@ impl Domain {
     }
 
     /// iceoryx2's defaults with this domain's prefix.
-    pub(super) fn config(&self) -> Result<Config, BridgeError> {
+    pub fn config(&self) -> Result<Config, BridgeError> {
         let mut config = Config::default();
         let prefix = self.prefix();
         config.global.prefix =

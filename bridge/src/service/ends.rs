@@ -17,7 +17,7 @@ use crate::sample::{Command, SensorSample, command_flags, sensor_flags};
 
 /// The plant's end: publishes sensor samples, receives commands.
 pub struct PlantEnd {
-    _node: Node<ipc::Service>,
+    node: Node<ipc::Service>,
     sensor_service: SensorService,
     command_service: CommandService,
     publisher: Publisher<ipc::Service, SensorSample, ()>,
@@ -54,12 +54,12 @@ impl PlantEnd {
         } else {
             None
         };
-        Ok(Self { _node: node, sensor_service: sensor, command_service, publisher, subscriber, ready, listener })
+        Ok(Self { node, sensor_service: sensor, command_service, publisher, subscriber, ready, listener })
     }
 
-    /// Serves the plant's parameters on `<ns>/parameters/plant` (live tuning).
-    pub fn serve_parameters(&self, ns: &Namespace) -> Result<super::ParamServer, BridgeError> {
-        super::ParamServer::open(&self._node, ns, "plant")
+    /// The end's iceoryx2 node, for the services that live beside the loop's (live tuning's).
+    pub fn node(&self) -> &Node<ipc::Service> {
+        &self.node
     }
 
     /// Whether a controller is connected (it publishes commands).
@@ -99,7 +99,7 @@ impl PlantEnd {
 
 /// The controller's end: receives sensor samples, publishes commands.
 pub struct ControllerEnd {
-    _node: Node<ipc::Service>,
+    node: Node<ipc::Service>,
     sensor_service: SensorService,
     subscriber: Subscriber<ipc::Service, SensorSample, ()>,
     publisher: Publisher<ipc::Service, Command, ()>,
@@ -135,12 +135,12 @@ impl ControllerEnd {
             "publishing on {} (is another controller running in namespace {ns}?)",
             ns.name("command")
         )))?;
-        Ok(Self { _node: node, sensor_service, subscriber, publisher, ready, listener })
+        Ok(Self { node, sensor_service, subscriber, publisher, ready, listener })
     }
 
-    /// Serves the law's parameters on `<ns>/parameters/controller` (live tuning).
-    pub fn serve_parameters(&self, ns: &Namespace) -> Result<super::ParamServer, BridgeError> {
-        super::ParamServer::open(&self._node, ns, "controller")
+    /// The end's iceoryx2 node, for the services that live beside the loop's (live tuning's).
+    pub fn node(&self) -> &Node<ipc::Service> {
+        &self.node
     }
 
     /// Whether a plant is connected (it publishes samples).

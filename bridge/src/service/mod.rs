@@ -15,20 +15,17 @@
 //! the same ones, and a foreign client that leaves them unset opens it too.
 //!
 //! Nodes are named `<ns>/plant`, `<ns>/controller`, `<ns>/viz`, `<ns>/relay` (a relay stands in
-//! for a remote peer with a node of the peer's name, [`crate::relay`]). Within the loop's
-//! processes nothing outside this module and the relay's local side touches iceoryx2, so that the transport can change (a Zenoh relay,
-//! say) without the plant or the controller noticing; the bench's bare-iceoryx2 baseline
-//! (`hil stress --baseline`) is the one other user, on purpose.
+//! for a remote peer with a node of the peer's name, `bridge_runtime::relay`). Within the loop's
+//! processes nothing outside this module, the parameter services and the relay's local side
+//! (both in `bridge-runtime`, built on the service functions here) touches iceoryx2, so that the
+//! transport can change (a Zenoh relay, say) without the plant or the controller noticing; the
+//! bench's bare-iceoryx2 baseline (`hil stress --baseline`) is the one other user, on purpose.
 //!
 //! - [`domain`]: which iceoryx2 world (file prefix) the process lives in.
 //! - [`ends`]: the plant's, the controller's and an observer's end, and a subscriber probe.
-//! - [`registry`]: the services and nodes of a namespace, and the state of a peer's node.
 
 mod domain;
 mod ends;
-mod machine;
-mod params;
-mod registry;
 
 use std::borrow::Cow;
 use std::time::Duration;
@@ -43,20 +40,23 @@ use crate::sample::{Command, SensorSample};
 
 pub use domain::{Domain, config, domain, select_domain};
 pub use ends::{ControllerEnd, Observer, PlantEnd, SubscriberProbe};
-pub use machine::{DomainState, clean_domain, domains_on_machine, remove_domain};
-pub use params::{
-    PARAM_MAX_CLIENTS, PARAM_MAX_REPLIES, PARAM_OWNERS, ParamCall, ParamChanges, ParamClient, ParamPending,
-    ParamServer, collect_replies,
-};
-pub use registry::{
-    NodeInfo, PeerState, ServiceInfo, list_domain_nodes, list_nodes, list_services, loop_transport, peer_state,
-    remove_dead_nodes,
-};
 
 /// The namespace used when none is given.
 pub const DEFAULT_NAMESPACE: &str = "resonant-eha";
-/// The node name of a relay in its domain, `<ns>/relay` (`hil relay`, [`crate::relay`]).
+/// The node name of a relay in its domain, `<ns>/relay` (`hil relay`, `bridge_runtime::relay`).
 pub const RELAY_ROLE: &str = "relay";
+/// Most clients of a parameter service at once (`hil tune`s, a scenario, Python).
+pub const PARAM_MAX_CLIENTS: usize = 8;
+/// Most requests a client has waiting for their replies.
+pub const PARAM_MAX_ACTIVE_REQUESTS: usize = 16;
+/// Most replies a request's client buffers: a LIST's, one per parameter.
+pub const PARAM_MAX_REPLIES: usize = 64;
+/// Most subscribers of `<ns>/parameter_changes` (the plant's recorder, viz, ...).
+pub const PARAM_CHANGES_MAX_SUBSCRIBERS: usize = 4;
+/// The subscriber buffer of `<ns>/parameter_changes`, changes.
+pub const PARAM_CHANGES_BUFFER: usize = 256;
+/// The owners that serve parameters (the leaf of each service's name).
+pub const PARAM_OWNERS: [&str; 2] = ["controller", "plant"];
 
 /// Most subscribers of the sensor service (controller, viz, foreign clients).
 pub const SENSOR_MAX_SUBSCRIBERS: usize = 8;
@@ -110,7 +110,7 @@ pub enum BridgeError {
 
 /// Maps an iceoryx2 error to ours. Nothing is allocated unless there is an error (the hot path
 /// passes a `&'static str`).
-pub(crate) fn transport<E: std::error::Error + Send + Sync + 'static>(
+pub fn transport<E: std::error::Error + Send + Sync + 'static>(
     what: impl Into<Cow<'static, str>>,
 ) -> impl FnOnce(E) -> BridgeError {
     move |e| BridgeError::Transport { what: what.into(), source: Box::new(e) }
@@ -179,7 +179,8 @@ pub fn init_logging() {
     set_log_level(LogLevel::Error);
 }
 
-pub(crate) fn node<S: Service>(ns: &Namespace, role: &str) -> Result<Node<S>, BridgeError> {
+/// A node named `<ns>/<role>` in this process's domain, with iceoryx2's signal handling off.
+pub fn node<S: Service>(ns: &Namespace, role: &str) -> Result<Node<S>, BridgeError> {
     let name = ns.name(role);
     let node_name = NodeName::new(&name).map_err(transport(format!("node name {name}")))?;
     // Our own SIGINT/SIGTERM handling (crate::signal) stops the loops cleanly.
@@ -191,7 +192,8 @@ pub(crate) fn node<S: Service>(ns: &Namespace, role: &str) -> Result<Node<S>, Br
         .map_err(transport(format!("creating node {name}")))
 }
 
-fn service_name(ns: &Namespace, leaf: &str) -> Result<ServiceName, BridgeError> {
+/// The iceoryx2 name of a namespace's service, `<ns>/<leaf>`.
+pub fn service_name(ns: &Namespace, leaf: &str) -> Result<ServiceName, BridgeError> {
     let name = ns.name(leaf);
     ServiceName::new(&name).map_err(transport(format!("service name {name}")))
 }
@@ -199,7 +201,8 @@ fn service_name(ns: &Namespace, leaf: &str) -> Result<ServiceName, BridgeError> 
 type SensorService = publish_subscribe::PortFactory<ipc::Service, SensorSample, ()>;
 type CommandService = publish_subscribe::PortFactory<ipc::Service, Command, ()>;
 
-pub(crate) fn sensor_service<S: Service>(
+/// Opens (or creates) `<ns>/sensor` with the contract's settings, refusing one made otherwise.
+pub fn sensor_service<S: Service>(
     node: &Node<S>,
     ns: &Namespace,
 ) -> Result<publish_subscribe::PortFactory<S, SensorSample, ()>, BridgeError> {
@@ -242,7 +245,8 @@ fn check_pub_sub(
     }
 }
 
-pub(crate) fn command_service<S: Service>(
+/// Opens (or creates) `<ns>/command` with the contract's settings, refusing one made otherwise.
+pub fn command_service<S: Service>(
     node: &Node<S>,
     ns: &Namespace,
 ) -> Result<publish_subscribe::PortFactory<S, Command, ()>, BridgeError> {
@@ -260,7 +264,8 @@ pub(crate) fn command_service<S: Service>(
     Ok(service)
 }
 
-pub(crate) fn event_service<S: Service>(
+/// Opens (or creates) the event service `<ns>/<leaf>`, refusing one made with other settings.
+pub fn event_service<S: Service>(
     node: &Node<S>,
     ns: &Namespace,
     leaf: &str,
@@ -290,7 +295,7 @@ pub(crate) fn event_service<S: Service>(
 /// the count is refreshed at every handshake message and every [`ReadyNotifier::REFRESH`]
 /// calls: a peer that starts blocking later is woken within that many messages (it waits with a
 /// timeout meanwhile).
-pub(crate) struct ReadyNotifier<S: Service = ipc::Service> {
+pub struct ReadyNotifier<S: Service = ipc::Service> {
     service: event::PortFactory<S>,
     notifier: Notifier<S>,
     calls: std::cell::Cell<u32>,
@@ -300,7 +305,8 @@ pub(crate) struct ReadyNotifier<S: Service = ipc::Service> {
 impl<S: Service> ReadyNotifier<S> {
     const REFRESH: u32 = 64;
 
-    pub(crate) fn new(service: event::PortFactory<S>, what: &'static str) -> Result<Self, BridgeError> {
+    /// A notifier on `service`; `what` names the step in an error.
+    pub fn new(service: event::PortFactory<S>, what: &'static str) -> Result<Self, BridgeError> {
         let notifier = service.notifier_builder().create().map_err(transport(what))?;
         let listeners = service.dynamic_config().number_of_listeners() > 0;
         Ok(Self { service, notifier, calls: 0.into(), listeners: listeners.into() })
@@ -325,7 +331,7 @@ impl<S: Service> ReadyNotifier<S> {
 /// count them first); returns how many subscribers it reached. The one publish of every end;
 /// `what` names the message in errors (`(loaning, sending)`).
 #[inline]
-pub(crate) fn publish<S: Service, T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
+pub fn publish<S: Service, T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
     publisher: &iceoryx2::port::publisher::Publisher<S, T, ()>,
     ready: &ReadyNotifier<S>,
     message: &T,
@@ -347,7 +353,7 @@ pub(crate) fn publish<S: Service, T: std::fmt::Debug + ZeroCopySend + Copy + 'st
 /// interrupts the wait (EINTR, which iceoryx2 reports as an error) is a wake-up: the caller looks
 /// at its stop flag.
 #[inline]
-pub(crate) fn wait_event<S: Service>(listener: &Listener<S>, timeout: Duration) -> Result<(), ListenerWaitError> {
+pub fn wait_event<S: Service>(listener: &Listener<S>, timeout: Duration) -> Result<(), ListenerWaitError> {
     // Bounded like every sleep: a signal that lands just before the wait is seen within
     // MAX_SLEEP_NS (callers wait again until their deadline).
     let timeout = timeout.min(Duration::from_nanos(crate::pacing::MAX_SLEEP_NS));

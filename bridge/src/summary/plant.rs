@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::accounting::sum;
-use crate::latency::Percentiles;
+use super::Percentiles;
+use super::sum_counts;
 
 /// The plant's latency figures, ns.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -128,7 +128,7 @@ impl CommandFaultCounts {
     /// superseded, dropped or is in flight.
     pub fn balanced(&self) -> bool {
         let left = u128::from(self.entered) + u128::from(self.duplicated);
-        left == sum(&[self.delivered, self.superseded, self.in_flight, self.dropped, self.burst_dropped])
+        left == sum_counts(&[self.delivered, self.superseded, self.in_flight, self.dropped, self.burst_dropped])
     }
 }
 

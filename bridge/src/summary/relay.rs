@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::latency::Percentiles;
+use super::Percentiles;
 
 /// What `hil relay` writes: what it carried each way, what it dropped and why, and the link.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]

@@ -26,7 +26,7 @@ pub fn error() -> Option<&'static str> {
 
 /// Our defaults: an empty command line's.
 pub fn defaults() -> Result<ModeArgs, String> {
-    bridge::cli::defaults().map_err(|e| e.to_string())
+    bridge_runtime::cli::defaults().map_err(|e| e.to_string())
 }
 
 fn read() -> Result<ModeArgs, String> {

@@ -79,7 +79,7 @@ impl Instance {
             .map_err(|e| model(format!("a folder to unpack into, in {}: {e}", unpack_in.display())))?;
         unpack::unpack(fmu, dir.path())?;
         let xml_path = dir.path().join("modelDescription.xml");
-        let xml = bridge::files::read_capped(&xml_path, MAX_DESCRIPTION_BYTES)
+        let xml = bridge_runtime::files::read_capped(&xml_path, MAX_DESCRIPTION_BYTES)
             .map_err(|e| model(format!("modelDescription.xml: {e}")))?;
         let version = fmi::schema::minimal::MinModelDescription::deserialize(&xml)
             .map_err(|e| model(format!("modelDescription.xml: {e}")))?

@@ -87,8 +87,8 @@ impl MapFile {
     /// Reads a map file.
     pub fn load(path: &Path) -> Result<Self, FmuError> {
         let bad = |why: String| FmuError::Map { path: path.to_path_buf(), why };
-        let text = bridge::files::read_capped(path, MAX_MAP_BYTES).map_err(|e| bad(e.to_string()))?;
-        toml::from_str(&text).map_err(|e| bad(bridge::cli::one_line(&e.to_string())))
+        let text = bridge_runtime::files::read_capped(path, MAX_MAP_BYTES).map_err(|e| bad(e.to_string()))?;
+        toml::from_str(&text).map_err(|e| bad(bridge_runtime::cli::one_line(&e.to_string())))
     }
 }
 

@@ -103,7 +103,7 @@ mod tests {
 
     #[test]
     fn an_archive_unpacks_within_its_caps_and_a_bomb_is_refused() {
-        let dir = bridge::scratch::Scratch::new("fmu-unpack").unwrap();
+        let dir = bridge_runtime::scratch::Scratch::new("fmu-unpack").unwrap();
         let fmu = archive(&dir, &[("binaries/linux64/m.so", &[7; 600]), ("modelDescription.xml", b"<x/>")]);
         let into = dir.join("ok");
         std::fs::create_dir(&into).unwrap();
@@ -117,7 +117,7 @@ mod tests {
 
     #[test]
     fn an_entry_outside_the_folder_is_refused_before_anything_is_written_there() {
-        let dir = bridge::scratch::Scratch::new("fmu-escape").unwrap();
+        let dir = bridge_runtime::scratch::Scratch::new("fmu-escape").unwrap();
         for name in ["../up.txt", "/abs.txt", "a/../../up2.txt"] {
             let fmu = archive(&dir, &[(name, b"x")]);
             let into = dir.join("in");

@@ -8,13 +8,14 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use bridge::clock;
-use bridge::latency::LatencyHistogram;
 use bridge::pacing::{Pacer, WaitMode};
 use bridge::sample::{Command, SensorSample, command_flags, sensor_flags};
-use bridge::sequence::{SequenceTracker, Step};
-use bridge::service::PeerState;
 use bridge::summary::{ControllerLatency, ControllerSummary};
 use bridge::{BridgeError, ControllerEnd, Namespace};
+use bridge_runtime::latency::LatencyHistogram;
+use bridge_runtime::parameter_services::ParamServer;
+use bridge_runtime::registry::PeerState;
+use bridge_runtime::sequence::{SequenceTracker, Step};
 use bridge_runtime::tuning::Tuning;
 
 use crate::law::{ControlLaw, Guard, LawParams};
@@ -65,7 +66,7 @@ pub enum RunError {
     Bridge(#[from] BridgeError),
     /// A histogram file could not be written.
     #[error(transparent)]
-    File(#[from] bridge::files::FileError),
+    File(#[from] bridge_runtime::files::FileError),
     /// The control law cannot go on ([`ControlLaw::failure`]).
     #[error("the control law failed: {0}")]
     Law(String),
@@ -258,7 +259,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             return Ok(Flow::Continue);
         }
         let first = self.silence_checked_at.replace(now).is_none();
-        let state = bridge::service::peer_state(&self.cfg.namespace, "plant")?;
+        let state = bridge_runtime::registry::peer_state(&self.cfg.namespace, "plant")?;
         if state == PeerState::Alive {
             if first {
                 println!("controller: plant silent after sample {seq}");
@@ -326,7 +327,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
     /// failed.
     fn finish(self, notes: Vec<String>, failure: Option<RunError>) -> Result<ControllerSummary, Box<RunFailure>> {
         let written = match &self.cfg.out_dir {
-            Some(dir) => bridge::latency::write_hgrm_files(
+            Some(dir) => bridge_runtime::latency::write_hgrm_files(
                 dir,
                 &[("controller_compute.hgrm", &self.compute), ("controller_sensor_leg.hgrm", &self.sensor_leg)],
             ),
@@ -370,7 +371,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             fmu_last_error,
             // The node registry, read once at the end (the relay outlives the run's last
             // message by a few hundred ms).
-            transport: bridge::service::loop_transport(&self.cfg.namespace).to_string(),
+            transport: bridge_runtime::registry::loop_transport(&self.cfg.namespace).to_string(),
             latency_ns: ControllerLatency {
                 compute: self.compute.percentiles(),
                 sensor_leg: self.sensor_leg.percentiles(),
@@ -386,8 +387,8 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
 ///
 /// A failed run still has its summary: what was counted until then, with `error` set.
 pub fn run<L: ControlLaw>(law: L, cfg: &RunConfig, notes: Vec<String>) -> Result<ControllerSummary, Box<RunFailure>> {
-    let opened =
-        ControllerEnd::open(&cfg.namespace, cfg.wait).and_then(|end| Ok((end.serve_parameters(&cfg.namespace)?, end)));
+    let opened = ControllerEnd::open(&cfg.namespace, cfg.wait)
+        .and_then(|end| Ok((ParamServer::controller(&end, &cfg.namespace)?, end)));
     let (server, end) = match opened {
         Ok(both) => both,
         Err(e) => {

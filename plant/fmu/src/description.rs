@@ -52,7 +52,7 @@ pub fn unit_of(name: &str) -> Option<&'static str> {
 /// declared from 0, the bound FMI can state), the sine's as `plant run` checks it.
 fn range_of(name: &str) -> Option<(f64, Option<f64>)> {
     let p = Params::table3();
-    let hz = bridge::cli::EXCITATION_HZ;
+    let hz = bridge_runtime::cli::EXCITATION_HZ;
     match name {
         "freq_hz" => Some((*hz.start(), Some(*hz.end()))),
         "amplitude_mm" => Some((0.0, Some(baked::start(|p| p.cylinder.stroke_m) * 0.5e3))),

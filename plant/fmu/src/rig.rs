@@ -130,7 +130,7 @@ impl ResonantEha {
 
 /// The sine's frequency (Hz) and amplitude (mm), within `plant run`'s ranges.
 fn sine((f, a): (f64, f64), half_stroke_mm: f64) -> Result<(f64, f64), String> {
-    let hz = bridge::cli::EXCITATION_HZ;
+    let hz = bridge_runtime::cli::EXCITATION_HZ;
     if !hz.contains(&f) {
         return Err(format!("freq_hz = {f}: must be within {} to {} Hz", hz.start(), hz.end()));
     }

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use bridge::cli::{bad_input, excitation_hz, non_negative, time_s};
+use bridge_runtime::cli::{bad_input, excitation_hz, non_negative, time_s};
 
 use crate::Excitation;
 

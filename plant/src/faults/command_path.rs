@@ -2,9 +2,9 @@
 //! of whole ticks (preallocated: one slot per tick of the longest delay), random and burst drops,
 //! duplicated and reordered delivery, all seeded.
 
-use bridge::latency::LatencyHistogram;
 use bridge::sample::Command;
 use bridge::summary::CommandFaultCounts;
+use bridge_runtime::latency::LatencyHistogram;
 
 use super::scenario::{CommandFaults, Distribution, Missing};
 use super::{Window, missing_name};

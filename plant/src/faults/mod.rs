@@ -20,9 +20,9 @@ pub mod sensor_path;
 use std::f64::consts::TAU;
 
 use bridge::Channels;
-use bridge::latency::LatencyHistogram;
 use bridge::sample::Command;
 use bridge::summary::FaultSummary;
+use bridge_runtime::latency::LatencyHistogram;
 
 use crate::Params;
 use command_path::CommandPath;

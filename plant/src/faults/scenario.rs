@@ -193,8 +193,8 @@ impl Scenario {
             let file = path.parent().unwrap_or(Path::new(".")).join(hgrm);
             let name = file.display().to_string();
             let text = config_file::read(&file)?;
-            let table =
-                bridge::latency::parse_hgrm(&text).map_err(|message| FaultError::Hgrm { path: name, message })?;
+            let table = bridge_runtime::latency::parse_hgrm(&text)
+                .map_err(|message| FaultError::Hgrm { path: name, message })?;
             // µs in the file, s here.
             c.jitter_table = table.into_iter().map(|(us, q)| (us * 1e-6, q)).collect();
             // Absolute, so that the scenario written elsewhere (a run folder) still finds it.

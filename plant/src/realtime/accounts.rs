@@ -2,8 +2,8 @@
 //! histograms, and the times of the samples sent (for the answers' round trips). All of it is
 //! allocated before the loop starts.
 
-use bridge::latency::LatencyHistogram;
-use bridge::sequence::SequenceTracker;
+use bridge_runtime::latency::LatencyHistogram;
+use bridge_runtime::sequence::SequenceTracker;
 
 /// Per-sample times kept for the answers, by sequence number modulo this.
 pub(super) const RING: usize = 4096;

@@ -5,8 +5,8 @@
 use bridge::clock;
 use bridge::pacing::{Pacer, WaitMode};
 use bridge::sample::{Command, command_flags, sensor_flags};
-use bridge::sequence::Step;
 use bridge::{BridgeError, PlantEnd};
+use bridge_runtime::sequence::Step;
 
 use super::accounts::{Accounts, RING};
 use super::record::{Event, Tap};

@@ -108,7 +108,7 @@ thread_local! {
 
 fn books(t0: u64, period: u64) -> Books {
     let mut accounts = ACCOUNTS.with(|a| a.borrow_mut().take()).unwrap_or_else(Accounts::new);
-    accounts.commands = bridge::sequence::SequenceTracker::default();
+    accounts.commands = bridge_runtime::sequence::SequenceTracker::default();
     (accounts.highest_answer, accounts.carry_flags) = (None, 0);
     let schedule = Schedule { t0, period };
     Books { accounts, schedule, limit_nm: LIMIT_NM, pending: None, refused: false }

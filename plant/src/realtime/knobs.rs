@@ -28,7 +28,7 @@ const LIVE_SEGMENTS: usize = 16;
 pub fn specs(excitation: &Excitation, rate_hz: f64, params: &Params, command_limit_nm: f64) -> Vec<ParamSpec> {
     let mut specs = Vec::with_capacity(NAMES.len());
     if matches!(excitation, Excitation::Sine { .. } | Excitation::Timeline { .. }) {
-        let lowest = *bridge::cli::EXCITATION_HZ.start();
+        let lowest = *bridge_runtime::cli::EXCITATION_HZ.start();
         specs.push(ParamSpec { name: FREQ_HZ, unit: "Hz", range: Range::Below(lowest, 0.5 * rate_hz) });
         let half_stroke_mm = params.cylinder.stroke_m * 0.5e3;
         specs.push(ParamSpec { name: AMPLITUDE_MM, unit: "mm", range: Range::Closed(0.0, half_stroke_mm) });

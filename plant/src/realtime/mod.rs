@@ -129,7 +129,7 @@ pub enum RunError {
     Bridge(#[from] BridgeError),
     /// A result file could not be written.
     #[error(transparent)]
-    File(#[from] bridge::files::FileError),
+    File(#[from] bridge_runtime::files::FileError),
     /// The recording could not start.
     #[error(transparent)]
     Record(#[from] record::RecordError),

@@ -37,7 +37,7 @@ pub struct RecordConfig {
     /// `--record-windows-s` in ticks: the samples and commands of every other window of this
     /// many ticks are not recorded, the first window's first.
     pub window_ticks: Option<u64>,
-    /// The CPU the loop is pinned to: the writer keeps off it ([`bridge::rt::helper_thread`]).
+    /// The CPU the loop is pinned to: the writer keeps off it ([`bridge_runtime::rt::helper_thread`]).
     pub loop_cpu: Option<usize>,
 }
 
@@ -167,11 +167,11 @@ impl Recording {
         let writer = std::thread::Builder::new()
             .name("recorder".into())
             .spawn(move || {
-                for note in bridge::rt::helper_thread(loop_cpu) {
+                for note in bridge_runtime::rt::helper_thread(loop_cpu) {
                     println!("recorder: {note}");
                 }
                 // The owners' announcements of live changes: the writer's own, off the loop.
-                let changes = bridge::service::ParamChanges::open(&namespace, "recorder")
+                let changes = bridge_runtime::parameter_services::ParamChanges::open(&namespace, "recorder")
                     .inspect_err(|e| println!("recorder: no parameter changes recorded: {e}"))
                     .ok();
                 write(&mut file, &rx, &last_rx, changes.as_ref().map(|c| (c, dt)))
@@ -253,7 +253,7 @@ fn write(
     f: &mut File,
     rx: &Receiver<Entry>,
     last: &Receiver<String>,
-    changes: Option<(&bridge::service::ParamChanges, f64)>,
+    changes: Option<(&bridge_runtime::parameter_services::ParamChanges, f64)>,
 ) -> Result<RecordingSummary, String> {
     let mut s = RecordingSummary::default();
     let mut flushed = Instant::now();

@@ -2,7 +2,8 @@
 //! whole periods after settling (the run's [`ForceSummary`]) and period by period
 //! (`periods.csv`). Preallocated: pushing a tick allocates nothing.
 
-use bridge::summary::{ForceSummary, PeriodRecord};
+use bridge::summary::ForceSummary;
+use bridge_runtime::periods::PeriodRecord;
 
 use crate::measure::{self, Harmonic};
 

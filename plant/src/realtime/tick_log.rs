@@ -4,8 +4,8 @@
 use std::path::Path;
 use std::time::Duration;
 
-use bridge::files::{self, FileError};
-use bridge::latency::LatencyHistogram;
+use bridge_runtime::files::{self, FileError};
+use bridge_runtime::latency::LatencyHistogram;
 
 /// The per-tick log in the run folder: one little-endian u32 per tick k, the round trip in ns of
 /// the answer applied at tick k (to sample k-1; [`TICK_NONE`] when none was due, [`TICK_MISS`]
@@ -66,7 +66,7 @@ fn write_round_trip_hlog(path: &Path, ticks: &[u32], period_ns: u64) -> Result<(
             (start, Duration::from_nanos(chunk.len() as u64 * period_ns), h)
         })
         .collect();
-    bridge::latency::write_hlog(
+    bridge_runtime::latency::write_hlog(
         path,
         "round trip of the commands applied on time, ns, a histogram per second (misses are in ticks.u32)",
         &intervals,

@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use bridge::Namespace;
-use bridge::service::{self, PeerState};
+use bridge_runtime::registry::{self, PeerState};
 
 /// What the loop tells the watchdog, lock-free.
 #[derive(Default)]
@@ -81,12 +81,12 @@ fn watch(ns: &Namespace, flags: &WatchdogFlags, period_ns: u64, lockstep: bool) 
 /// then removed) or already cleaned away by a node created since (iceoryx2 removes dead nodes
 /// then). Says what it found.
 fn controller_gone(ns: &Namespace) -> bool {
-    match service::peer_state(ns, "controller") {
+    match registry::peer_state(ns, "controller") {
         Ok(PeerState::Alive) => false,
         Ok(PeerState::Dead) => {
-            match service::remove_dead_nodes(ns) {
+            match registry::remove_dead_nodes(ns) {
                 Ok(removed) => {
-                    let relay = ns.name(service::RELAY_ROLE);
+                    let relay = ns.name(bridge::service::RELAY_ROLE);
                     for n in removed {
                         println!("plant: {} (pid {}) is dead; its resources: {}", n.name, n.pid, n.state);
                         if n.name == relay {
@@ -99,7 +99,7 @@ fn controller_gone(ns: &Namespace) -> bool {
             true
         }
         Ok(PeerState::Absent) => {
-            if service::peer_state(ns, service::RELAY_ROLE).is_ok_and(|s| s == PeerState::Alive) {
+            if registry::peer_state(ns, bridge::service::RELAY_ROLE).is_ok_and(|s| s == PeerState::Alive) {
                 println!("plant: the remote controller is gone (the relay withdrew its stand-in)");
             } else {
                 println!("plant: the controller is gone (no controller node registered)");

@@ -1,7 +1,8 @@
 //! The invariants a chaos round must keep, checked from its outcome: what the README promises
 //! under signals, restarts, stalls and hostile clients.
 
-use bridge::summary::{Accounting, ControllerSummary, PlantSummary, VizSummary};
+use bridge::summary::{ControllerSummary, PlantSummary, VizSummary};
+use bridge_runtime::accounting::Accounting;
 
 use super::ChaosSpec;
 use super::faults::Fault;
@@ -95,7 +96,7 @@ fn read<T: serde::de::DeserializeOwned>(
     broken: &mut Vec<(&'static str, String)>,
 ) -> Option<T> {
     let path = plan.dir.join(format!("{role}.json"));
-    bridge::files::read_json(&path)
+    bridge_runtime::files::read_json(&path)
         .map_err(|e| {
             if required || path.exists() {
                 broken.push(("summaries_parse", format!("{role}: {e}")));
@@ -106,7 +107,7 @@ fn read<T: serde::de::DeserializeOwned>(
 
 /// Every sample and command in exactly one bucket, on each side that can tell.
 fn accounted(plan: &Plan, s: &Summaries, broken: &mut Vec<(&'static str, String)>) {
-    let mut report = |who: &str, imbalances: Vec<bridge::summary::Imbalance>| {
+    let mut report = |who: &str, imbalances: Vec<bridge_runtime::accounting::Imbalance>| {
         for i in imbalances {
             broken.push(("accounted", format!("{who}: {i}")));
         }

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use bridge::Namespace;
-use bridge::cli::{namespace, non_negative};
+use bridge_runtime::cli::{namespace, non_negative};
 use clap::{Parser, Subcommand, ValueEnum};
 
 mod sweeps;
@@ -24,7 +24,7 @@ pub struct Cli {
     pub command: Command,
     #[command(flatten)]
     #[allow(missing_docs)]
-    pub domain: bridge::cli::DomainArg,
+    pub domain: bridge_runtime::cli::DomainArg,
 }
 
 /// `hil`'s subcommands.
@@ -133,10 +133,10 @@ impl ReportFiles {
     /// Writes `report` as JSON and, when asked, the JUnit XML `junit` makes.
     pub fn write(&self, report: &impl serde::Serialize, junit: impl FnOnce() -> String) -> anyhow::Result<()> {
         if let Some(p) = &self.json {
-            bridge::files::write_json(p, report)?;
+            bridge_runtime::files::write_json(p, report)?;
         }
         if let Some(p) = &self.junit {
-            bridge::files::write_atomic(p, junit().as_bytes())?;
+            bridge_runtime::files::write_atomic(p, junit().as_bytes())?;
         }
         Ok(())
     }
@@ -176,10 +176,10 @@ pub struct TestArgs {
 #[derive(Debug, Clone, clap::Args)]
 pub struct DoctorArgs {
     /// The loop's rate to judge the machine for, Hz.
-    #[arg(long, default_value_t = 10_000.0, value_parser = bridge::cli::tick_rate_hz)]
+    #[arg(long, default_value_t = 10_000.0, value_parser = bridge_runtime::cli::tick_rate_hz)]
     pub rate_hz: f64,
     /// How long the timing probe wakes at that rate, s.
-    #[arg(long, default_value_t = 10.0, value_parser = bridge::cli::duration_s)]
+    #[arg(long, default_value_t = 10.0, value_parser = bridge_runtime::cli::duration_s)]
     pub duration_s: f64,
     /// The wait mode probed, as the loop's `--wait` (spin: the plant and controller each take a
     /// CPU).
@@ -218,10 +218,10 @@ pub struct InspectArgs {
     #[serde(default)]
     pub parquet: Option<PathBuf>,
     /// With --csv or --parquet: from this simulated time, s.
-    #[arg(long, requires = "export", value_parser = bridge::cli::time_s)]
+    #[arg(long, requires = "export", value_parser = bridge_runtime::cli::time_s)]
     pub from_s: Option<f64>,
     /// With --csv or --parquet: to this simulated time, s.
-    #[arg(long, requires = "export", value_parser = bridge::cli::time_s)]
+    #[arg(long, requires = "export", value_parser = bridge_runtime::cli::time_s)]
     pub to_s: Option<f64>,
 }
 
@@ -259,7 +259,7 @@ pub struct ReplayArgs {
     #[arg(long, default_value_t = 0.0, value_parser = non_negative)]
     pub tolerance_nm: f64,
     /// open-loop: how long one answer may take, s.
-    #[arg(long, default_value_t = 2.0, value_parser = bridge::cli::duration_s)]
+    #[arg(long, default_value_t = 2.0, value_parser = bridge_runtime::cli::duration_s)]
     pub timeout_s: f64,
     /// The replay's folder (default runs/replay-<UTC time>); the report is `replay.json` in it.
     #[arg(long)]
@@ -291,7 +291,7 @@ pub struct BurnArgs {
 /// The command line that gives `args` to `hil`'s subcommand `name` (hil starting itself).
 pub fn self_args<T: serde::Serialize + clap::Args>(name: &str, args: &T) -> anyhow::Result<Vec<String>> {
     let mut v = vec![name.to_string()];
-    v.extend(bridge::cli::to_args(args)?);
+    v.extend(bridge_runtime::cli::to_args(args)?);
     Ok(v)
 }
 
@@ -303,10 +303,10 @@ pub struct RelayArgs {
     pub namespace: Namespace,
     /// Listen here for the other relay, in Zenoh's form: `tls/0.0.0.0:7447` (with the `--tls-*`
     /// files), or `tcp/127.0.0.1:7447` (plain, loopback only unless `--insecure`).
-    #[arg(long, value_parser = bridge::relay::link::endpoint, required_unless_present_any = ["connect", "gen_certs"], conflicts_with = "connect")]
+    #[arg(long, value_parser = bridge_runtime::relay::link::endpoint, required_unless_present_any = ["connect", "gen_certs"], conflicts_with = "connect")]
     pub listen: Option<String>,
     /// Connect here to the other relay (`tls/HOST:7447`); retried until it answers.
-    #[arg(long, value_parser = bridge::relay::link::endpoint)]
+    #[arg(long, value_parser = bridge_runtime::relay::link::endpoint)]
     pub connect: Option<String>,
     /// This relay's certificate (PEM), signed by the lab's CA: TLS with mutual authentication.
     #[arg(long, requires_all = ["tls_key", "tls_ca"])]

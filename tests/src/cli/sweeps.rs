@@ -3,11 +3,11 @@
 use std::path::PathBuf;
 
 use bridge::Namespace;
-use bridge::cli::{
+use bridge::pacing::WaitMode;
+use bridge_runtime::cli::{
     Values, duration_s, excitation_hz, excitation_values, finite, fraction_or_zero, fraction_or_zero_values, namespace,
     non_negative_values, positive, tick_rate_hz,
 };
-use bridge::pacing::WaitMode;
 use clap::{Subcommand, ValueEnum};
 use controller::cli::ModeArgs;
 

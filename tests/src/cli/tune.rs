@@ -1,7 +1,7 @@
 //! `hil tune`'s flags: list, read or change the parameters of a running loop.
 
 use bridge::Namespace;
-use bridge::cli::{namespace, positive};
+use bridge_runtime::cli::{namespace, positive};
 
 /// The longest `--timeout-s`, s.
 const MAX_TIMEOUT_S: f64 = 3600.0;
@@ -52,7 +52,7 @@ pub enum TuneCommand {
 /// `NAME=VALUE`.
 fn assignment(s: &str) -> Result<(String, f64), String> {
     let (name, value) = s.split_once('=').ok_or_else(|| format!("`{s}` is not NAME=VALUE"))?;
-    let v = bridge::cli::finite(value)?;
+    let v = bridge_runtime::cli::finite(value)?;
     if name.is_empty() || name.len() > bridge::params::NAME_LEN || !name.is_ascii() {
         return Err(format!("`{name}` is not a parameter name"));
     }

@@ -29,9 +29,9 @@ fn run(a: &ChaosArgs, dir: std::path::PathBuf) -> Result<()> {
     let report = chaos::chaos(&spec)?;
     chaos::print(&report);
     let path = spec.dir.join("chaos.json");
-    bridge::files::write_json(&path, &report)?;
+    bridge_runtime::files::write_json(&path, &report)?;
     if let Some(p) = &a.json {
-        bridge::files::write_json(p, &report)?;
+        bridge_runtime::files::write_json(p, &report)?;
     }
     println!("report: {}", path.display());
     if !report.invariants_held {

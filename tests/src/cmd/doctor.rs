@@ -3,7 +3,7 @@
 
 use anyhow::{Result, bail};
 use bridge::pacing::WaitMode;
-use bridge::rt::RtOptions;
+use bridge_runtime::rt::RtOptions;
 
 use crate::cli::DoctorArgs;
 use crate::doctor::{self, DoctorReport, Readings, status_name};
@@ -16,10 +16,10 @@ pub fn main(a: &DoctorArgs) -> Result<()> {
     if a.clean {
         clean();
     }
-    let domains = bridge::service::domains_on_machine();
+    let domains = bridge_runtime::machine::domains_on_machine();
     checks.extend([doctor::bench::other_loops(&domains, None), doctor::bench::stale_files(&domains)]);
     checks.push(doctor::bench::iceoryx2_config());
-    checks.push(doctor::bench::loop_cpus(&bridge::rt::allowed_cpus(), a.cpu));
+    checks.push(doctor::bench::loop_cpus(&bridge_runtime::rt::allowed_cpus(), a.cpu));
     let period_ns = (1e9 / a.rate_hz).round() as u64;
     let periods = (a.duration_s * a.rate_hz).round().max(1.0) as u64;
     println!("probing the bench's pacing ({}) at {} Hz for {} s ...", a.wait, a.rate_hz, a.duration_s);
@@ -43,8 +43,8 @@ pub fn main(a: &DoctorArgs) -> Result<()> {
 
 /// `--clean`: what dead nodes left in every domain, removed as each domain's next node would.
 fn clean() {
-    for d in bridge::service::domains_on_machine() {
-        match bridge::service::clean_domain(&d.domain) {
+    for d in bridge_runtime::machine::domains_on_machine() {
+        match bridge_runtime::machine::clean_domain(&d.domain) {
             Ok(nodes) => {
                 for n in nodes {
                     println!("clean: {} (pid {}, domain {}): {}", n.name, n.pid, d.domain, n.state);

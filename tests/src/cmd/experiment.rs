@@ -1,7 +1,7 @@
 //! `hil experiment`: the paper's experiments, their tables printed and their results written.
 
 use anyhow::{Result, bail};
-use bridge::cli::bad_input;
+use bridge_runtime::cli::bad_input;
 
 use crate::cli::{ExperimentArgs, Method, Which};
 use crate::experiment::{self, ActiveRecord, ActiveReport, ExperimentSpec, PassiveRecord, TrackReport};
@@ -52,9 +52,9 @@ fn run(a: &ExperimentArgs, name: &str, dir: &std::path::Path) -> Result<()> {
         }
     };
     let path = dir.join(format!("{name}.json"));
-    bridge::files::write_json(&path, &json)?;
+    bridge_runtime::files::write_json(&path, &json)?;
     if let Some(p) = &a.json {
-        bridge::files::write_json(p, &json)?;
+        bridge_runtime::files::write_json(p, &json)?;
     }
     println!("results: {}", path.display());
     Ok(())

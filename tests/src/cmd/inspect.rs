@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 
 use anyhow::{Result, bail};
-use bridge::cli::bad_input;
+use bridge_runtime::cli::bad_input;
 use serde::{Deserialize, Serialize};
 
 use crate::cli::InspectArgs;
@@ -55,7 +55,7 @@ pub fn main(a: &InspectArgs) -> Result<()> {
     let report = report(a, &r);
     print(&report);
     if let Some(p) = &a.json {
-        bridge::files::write_json(p, &report)?;
+        bridge_runtime::files::write_json(p, &report)?;
     }
     if let Some(p) = &a.csv {
         let rows = crate::export::write_csv(p, &r, (a.from_s, a.to_s))?;

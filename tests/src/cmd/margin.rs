@@ -1,7 +1,7 @@
 //! `hil margin`: the sweep, its table printed and its report written.
 
 use anyhow::{Result, anyhow};
-use bridge::cli::{Values, bad_input};
+use bridge_runtime::cli::{Values, bad_input};
 use controller::Mode;
 use controller::cli::{ModeArgs, ModeName};
 use plant::faults::{Distribution, Scenario};
@@ -79,9 +79,9 @@ pub fn main(a: &MarginArgs) -> Result<()> {
     };
     print(&report);
     let path = dir.join("margin.json");
-    bridge::files::write_json(&path, &report)?;
+    bridge_runtime::files::write_json(&path, &report)?;
     if let Some(p) = &a.json {
-        bridge::files::write_json(p, &report)?;
+        bridge_runtime::files::write_json(p, &report)?;
     }
     println!("results: {}", path.display());
     Ok(())
@@ -95,7 +95,8 @@ fn under_test(a: &MarginArgs, mode: &Mode) -> Result<(ControllerSpec, String)> {
     Ok(match a.under_test.controller(None)? {
         Some(ControllerSpec::Command(cmd)) => (ControllerSpec::Command(cmd.clone()), cmd),
         Some(ControllerSpec::Fmu { fmu, options, cpu }) => {
-            let name = format!("controller run --fmu {} {}", fmu.display(), bridge::cli::to_args(&options)?.join(" "));
+            let name =
+                format!("controller run --fmu {} {}", fmu.display(), bridge_runtime::cli::to_args(&options)?.join(" "));
             (ControllerSpec::Fmu { fmu, options, cpu }, name.trim_end().to_string())
         }
         Some(ControllerSpec::Ours { .. }) | None => (ours, format!("controller run {}", args.to_args()?.join(" "))),

@@ -2,11 +2,11 @@
 //! certificates made (`--gen-certs`).
 
 use anyhow::{Result, anyhow};
-use bridge::cli::bad_input;
-use bridge::relay::link::Endpoint;
-use bridge::relay::local::RelaySide;
-use bridge::relay::security::{Security, TlsFiles};
-use bridge::relay::{self, RelaySpec, certs};
+use bridge_runtime::cli::bad_input;
+use bridge_runtime::relay::link::Endpoint;
+use bridge_runtime::relay::local::RelaySide;
+use bridge_runtime::relay::security::{Security, TlsFiles};
+use bridge_runtime::relay::{self, RelaySpec, certs};
 
 use crate::cli::{RelayArgs, RelayRole};
 

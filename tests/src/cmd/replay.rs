@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, anyhow, bail};
-use bridge::cli::bad_input;
+use bridge_runtime::cli::bad_input;
 use serde::{Deserialize, Serialize};
 
 use crate::cli::{ReplayArgs, ReplayMode};
@@ -49,7 +49,7 @@ fn replay_in(a: &ReplayArgs, rec: &Recording, spec: RunSpec, out: PathBuf, start
         ReplayMode::OpenLoop => open_loop(a, rec, spec)?,
         ReplayMode::Resim => resim(a, rec, spec, &out)?,
     };
-    bridge::files::write_json(&out.join("replay.json"), &report)?;
+    bridge_runtime::files::write_json(&out.join("replay.json"), &report)?;
     a.report.write(&report, || {
         let wall_s = start.elapsed().as_secs_f64();
         TestReport::new(vec![as_scenario(&report, &out, wall_s)], wall_s).junit()
@@ -179,7 +179,7 @@ fn restore_files(rec: &Recording, spec: &mut RunSpec, out: &Path) -> Result<()> 
         let Some(p) = path else { return Ok(None) };
         let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let to = out.join(format!("recorded-{name}"));
-        bridge::files::write_atomic(&to, rec.attached_text(&name)?.as_bytes())?;
+        bridge_runtime::files::write_atomic(&to, rec.attached_text(&name)?.as_bytes())?;
         Ok(Some(to))
     };
     (spec.excitation.timeline, spec.faults.faults) =
@@ -189,7 +189,7 @@ fn restore_files(rec: &Recording, spec: &mut RunSpec, out: &Path) -> Result<()> 
             .map_err(|e| anyhow!("the recording's attachment params.json: {e}"))?;
         params.validate().map_err(|e| anyhow!("the recording's attachment params.json: {e}"))?;
         let to = out.join("recorded-params.toml");
-        bridge::files::write_atomic(&to, params.to_toml().as_bytes())?;
+        bridge_runtime::files::write_atomic(&to, params.to_toml().as_bytes())?;
         spec.config = Some(to);
     }
     Ok(())
@@ -208,9 +208,9 @@ struct ControllerFlags {
 fn controller_over(recorded: &controller::cli::ModeArgs, flags: &str) -> Result<controller::cli::ModeArgs> {
     use clap::{CommandFactory, FromArgMatches};
     let words = std::iter::once("--controller-flags").chain(flags.split_whitespace());
-    let matches = ControllerFlags::command()
-        .try_get_matches_from(words)
-        .map_err(|e| bad_input(anyhow!("--controller-flags: {}", bridge::cli::one_line(&e.render().to_string()))))?;
+    let matches = ControllerFlags::command().try_get_matches_from(words).map_err(|e| {
+        bad_input(anyhow!("--controller-flags: {}", bridge_runtime::cli::one_line(&e.render().to_string())))
+    })?;
     let given = serde_json::to_value(ControllerFlags::from_arg_matches(&matches)?.mode)?;
     let mut merged = serde_json::to_value(recorded)?;
     for id in

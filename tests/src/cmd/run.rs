@@ -1,7 +1,7 @@
 //! `hil run`: one run of the loop's processes, its summary printed and written.
 
 use anyhow::{Result, bail};
-use bridge::cli::bad_input;
+use bridge_runtime::cli::bad_input;
 use controller::Mode;
 
 use crate::reference;
@@ -22,7 +22,7 @@ pub fn main(cmd: &RunCommand, explicit: &[String]) -> Result<()> {
     session::print(&summary);
     let path = std::path::Path::new(&summary.dir).join(SUMMARY_FILE);
     if let Some(p) = &a.json {
-        bridge::files::write_json(p, &summary.json())?;
+        bridge_runtime::files::write_json(p, &summary.json())?;
     }
     println!("  summary: {}", path.display());
     if !summary.accounting.accounted {
@@ -53,7 +53,7 @@ pub fn execute(a: &RunSpec, announce: bool) -> Result<session::RunSummary> {
     if a.lockstep && a.under_test.is_ours() {
         summary.lockstep_identical = same_as_in_process(a, &params, (excitation, mode), scenario.as_ref(), &summary)?;
     }
-    bridge::files::write_json(&dir.join(SUMMARY_FILE), &summary.json())?;
+    bridge_runtime::files::write_json(&dir.join(SUMMARY_FILE), &summary.json())?;
     Ok(summary)
 }
 

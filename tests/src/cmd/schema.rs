@@ -37,7 +37,7 @@ pub fn schemas() -> Vec<(&'static str, schemars::Schema)> {
 pub fn main(out: &Path) -> Result<()> {
     for (file, schema) in schemas() {
         let path = out.join(format!("{}.schema.json", file.trim_end_matches(".json")));
-        bridge::files::write_json(&path, &schema)?;
+        bridge_runtime::files::write_json(&path, &schema)?;
         println!("{}", path.display());
     }
     Ok(())

@@ -5,8 +5,8 @@ use bridge::Namespace;
 
 /// Lists them, as a table or JSON.
 pub fn main(ns: &Namespace, json: bool) -> Result<()> {
-    let services = bridge::service::list_services(ns)?;
-    let nodes = bridge::service::list_nodes(ns)?;
+    let services = bridge_runtime::registry::list_services(ns)?;
+    let nodes = bridge_runtime::registry::list_nodes(ns)?;
     if json {
         println!(
             "{}",

@@ -1,7 +1,7 @@
 //! `hil stress`: its flags checked, the report printed and written.
 
 use anyhow::Result;
-use bridge::cli::bad_input;
+use bridge_runtime::cli::bad_input;
 
 use crate::cli::{Load, LoopTransport, StressArgs};
 use crate::stress::{self, StressSpec, VIZ_SETTLE_S};
@@ -39,9 +39,9 @@ fn run(a: &StressArgs, dir: std::path::PathBuf) -> Result<()> {
     let report = stress::stress(&spec)?;
     stress::print(&report);
     let path = spec.dir.join("stress.json");
-    bridge::files::write_json(&path, &report)?;
+    bridge_runtime::files::write_json(&path, &report)?;
     if let Some(p) = &a.json {
-        bridge::files::write_json(p, &report)?;
+        bridge_runtime::files::write_json(p, &report)?;
     }
     println!("report: {}", path.display());
     Ok(())

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Result, anyhow, bail};
-use bridge::cli::bad_input;
+use bridge_runtime::cli::bad_input;
 
 use crate::cli::TestArgs;
 use crate::scenario::{Overrides, Scenario, TestReport, report};
@@ -29,7 +29,7 @@ pub fn main(a: &TestArgs) -> Result<()> {
     if scenarios.is_empty() {
         return Err(bad_input(anyhow!("no scenario matches -k {}", a.pattern.as_deref().unwrap_or(""))));
     }
-    bridge::files::check_writable(a.out.as_deref(), &a.report.paths()).map_err(bad_input)?;
+    bridge_runtime::files::check_writable(a.out.as_deref(), &a.report.paths()).map_err(bad_input)?;
     let out = match &a.out {
         Some(d) => d.clone(),
         None => crate::launch::fresh_run_dir(Path::new("runs"), "test-")?,
@@ -47,7 +47,7 @@ pub fn main(a: &TestArgs) -> Result<()> {
     }
     let r = TestReport::new(results, start.elapsed().as_secs_f64());
     let path = out.join("report.json");
-    bridge::files::write_json(&path, &r)?;
+    bridge_runtime::files::write_json(&path, &r)?;
     a.report.write(&r, || r.junit())?;
     println!(
         "hil test: {} scenarios, {} checks: {} passed, {} failed, {} scenarios without verdict ({:.1} s); report {}",

@@ -5,9 +5,9 @@
 use std::time::Duration;
 
 use anyhow::{Result, anyhow, bail};
-use bridge::cli::bad_input;
 use bridge::params::{self, ParamReply, ParamRequest, Range, param_status};
-use bridge::service::ParamClient;
+use bridge_runtime::cli::bad_input;
+use bridge_runtime::parameter_services::ParamClient;
 
 use crate::cli::{TuneArgs, TuneCommand};
 
@@ -168,7 +168,7 @@ fn find<'a>(listed: &'a [Listed], name: &str) -> Result<&'a Listed> {
 
 /// `request`'s reply from `p`'s owner.
 fn one(client: &ParamClient, p: &Listed, request: ParamRequest, timeout: Duration) -> Result<ParamReply> {
-    let replies = bridge::service::collect_replies(client.send_to(p.owner, request)?, timeout)?;
+    let replies = bridge_runtime::parameter_services::collect_replies(client.send_to(p.owner, request)?, timeout)?;
     let mine = replies.into_iter().next().and_then(|(_, r)| r.into_iter().next());
     mine.ok_or_else(|| anyhow!("the {} did not answer within {timeout:?}", p.owner))
 }

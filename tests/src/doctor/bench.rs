@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use bridge::service::DomainState;
+use bridge_runtime::machine::DomainState;
 
 use super::checks::{Check, Status};
 
@@ -116,7 +116,7 @@ pub fn iceoryx2_config() -> Check {
 
 /// One process's CPU time and the CPU it last ran on, from `/proc/<pid>/stat`.
 fn cpu_time(pid: u32) -> Option<(String, u64, usize)> {
-    let stat = bridge::files::read_capped(&PathBuf::from(format!("/proc/{pid}/stat")), 4096).ok()?;
+    let stat = bridge_runtime::files::read_capped(&PathBuf::from(format!("/proc/{pid}/stat")), 4096).ok()?;
     let (head, rest) = stat.rsplit_once(") ")?;
     let name = head.split_once(" (")?.1.to_string();
     // After the name: state is field 3 of proc(5), so field N is at N - 3.

@@ -74,7 +74,7 @@ pub struct Readings {
 const MAX_READ_BYTES: u64 = 64 << 10;
 
 fn read(path: &str) -> Option<String> {
-    bridge::files::read_capped(Path::new(path), MAX_READ_BYTES).ok().map(|s| s.trim().to_string())
+    bridge_runtime::files::read_capped(Path::new(path), MAX_READ_BYTES).ok().map(|s| s.trim().to_string())
 }
 
 fn soft_limit(resource: libc::__rlimit_resource_t) -> u64 {

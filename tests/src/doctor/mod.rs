@@ -52,7 +52,7 @@ pub struct DoctorReport {
 /// spin. Each problem is printed on one line; all are returned for the run's summary.
 pub fn preflight(namespace: &bridge::Namespace, rate_hz: f64, spinning: usize) -> Vec<Check> {
     let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let domains = bridge::service::domains_on_machine();
+    let domains = bridge_runtime::machine::domains_on_machine();
     let checks = vec![bench::other_loops(&domains, Some(namespace)), checks::cpus(cpus, rate_hz, spinning)];
     // Said once a process: a sweep's trials would repeat the same lines (each summary keeps them).
     static SAID: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());

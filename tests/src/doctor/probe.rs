@@ -3,9 +3,9 @@
 //! for a while, each wake's lateness recorded.
 
 use bridge::clock;
-use bridge::latency::LatencyHistogram;
 use bridge::pacing::{DEFAULT_SPIN_MARGIN_NS, Pacer, WaitMode};
-use bridge::rt::RtOptions;
+use bridge_runtime::latency::LatencyHistogram;
+use bridge_runtime::rt::RtOptions;
 use serde::{Deserialize, Serialize};
 
 /// Wake-up latency over a probe, µs, and the share of periods it would have missed.
@@ -37,7 +37,7 @@ pub struct Probe {
 pub fn probe(period_ns: u64, periods: u64, wait: WaitMode, rt: &RtOptions) -> (Probe, Vec<String>) {
     let rt = rt.clone();
     let run = move || {
-        let notes = bridge::rt::apply(&rt);
+        let notes = bridge_runtime::rt::apply(&rt);
         let pacer = Pacer { mode: wait, margin_ns: DEFAULT_SPIN_MARGIN_NS };
         let mut h = LatencyHistogram::new();
         let mut missed = 0u64;

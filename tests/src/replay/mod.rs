@@ -163,7 +163,7 @@ pub fn open_loop(rec: &Recording, launch: &Launch, tolerance_nm: f64, timeout: D
     // A controller of the user's may write no summary; ours always does.
     let summary = launch.dir.join("controller.json");
     if summary.is_file() {
-        let c: bridge::summary::ControllerSummary = bridge::files::read_json(&summary)?;
+        let c: bridge::summary::ControllerSummary = bridge_runtime::files::read_json(&summary)?;
         r.replayed_samples_skipped = Some(c.samples_skipped);
     }
     r.share_outside = r.outside as f64 / r.compared.max(1) as f64;

@@ -250,17 +250,17 @@ pub fn apply(events: &[Event], running: &mut Running<'_>, launch: &Launch) -> Re
 /// A `set` event, through its target's parameter service: the tick it applied at.
 fn set(e: &Event, launch: &Launch) -> Result<u64> {
     let (Some(name), Some(value)) = (&e.parameter, e.value) else { bail!("`set` needs `parameter` and `value`") };
-    let client = bridge::service::ParamClient::open(launch.namespace())?;
+    let client = bridge_runtime::parameter_services::ParamClient::open(launch.namespace())?;
     let request = bridge::params::ParamRequest::set(name, value, None);
     let pending = client.send_to(e.target.owner(), request)?;
-    let replies = bridge::service::collect_replies(pending, Duration::from_secs(2))?;
+    let replies = bridge_runtime::parameter_services::collect_replies(pending, Duration::from_secs(2))?;
     applied_tick(e, replies.iter().flat_map(|(_, r)| r))
 }
 
 /// A lock-step run's `set` events, sent before its plant starts, and the client they wait on.
 pub struct Presets {
-    _client: bridge::service::ParamClient,
-    pending: Vec<Vec<bridge::service::ParamPending>>,
+    _client: bridge_runtime::parameter_services::ParamClient,
+    pending: Vec<Vec<bridge_runtime::parameter_services::ParamPending>>,
 }
 
 /// Lock-step: each `set` event sent, once the controller serves its parameters, for the tick of
@@ -269,7 +269,7 @@ pub struct Presets {
 pub fn preset(events: &[Event], launch: &Launch) -> Result<Presets> {
     let started = Instant::now();
     let client = loop {
-        let c = bridge::service::ParamClient::open(launch.namespace())?;
+        let c = bridge_runtime::parameter_services::ParamClient::open(launch.namespace())?;
         if c.owners().contains(&"controller") {
             break c;
         }
@@ -293,7 +293,7 @@ pub fn preset(events: &[Event], launch: &Launch) -> Result<Presets> {
 pub fn taken_presets(events: &[Event], presets: Presets, period_ns: u64) -> Result<Vec<EventTaken>> {
     let mut out = Vec::with_capacity(events.len());
     for (e, pending) in events.iter().zip(presets.pending) {
-        let replies = bridge::service::collect_replies(pending, Duration::from_secs(2))?;
+        let replies = bridge_runtime::parameter_services::collect_replies(pending, Duration::from_secs(2))?;
         let tick = applied_tick(e, replies.iter().flat_map(|(_, r)| r))?;
         let sim_time_s = (tick * period_ns) as f64 * 1e-9;
         let (name, action, target, at_s) = (e.name.clone(), e.action, e.target, e.at_s);
@@ -316,7 +316,7 @@ fn applied_tick<'a>(e: &Event, mut replies: impl Iterator<Item = &'a bridge::par
 fn wait_for_first_tick(log: &Path, timeout: Duration) -> Result<Instant> {
     let start = Instant::now();
     while start.elapsed() < timeout {
-        let text = bridge::files::read_capped(log, 1 << 20).unwrap_or_default();
+        let text = bridge_runtime::files::read_capped(log, 1 << 20).unwrap_or_default();
         if text.contains(": running") {
             return Ok(Instant::now());
         }

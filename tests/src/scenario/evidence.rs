@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Result;
-use bridge::summary::PeriodRecord;
+use bridge_runtime::periods::PeriodRecord;
 
 use super::measure::Evidence;
 use super::report::{CheckResult, esc};
@@ -77,7 +77,7 @@ pub fn write(dir: &Path, c: &CheckResult, run: &Evidence) -> Result<String> {
     }
     svg.push_str("</svg>\n");
     let path = dir.join("evidence").join(format!("{}.svg", slug(&c.name)));
-    bridge::files::write_atomic(&path, svg.as_bytes())?;
+    bridge_runtime::files::write_atomic(&path, svg.as_bytes())?;
     Ok(path.display().to_string())
 }
 
@@ -90,12 +90,15 @@ fn slug(name: &str) -> String {
 /// recording, by `viz periods`; its path, or why there is none.
 pub fn record(dir: &Path, c: &CheckResult, spring_n_per_m: f64) -> Result<String> {
     let path = dir.join("evidence").join(format!("{}.rrd", slug(&c.name)));
-    let args = bridge::cli::viz::PeriodsArgs {
+    let args = bridge_runtime::cli::viz::PeriodsArgs {
         periods: dir.join(PeriodRecord::FILE),
         from_s: Some((c.from_s - 1.0).max(0.0)),
         to_s: Some(c.to_s + 1.0),
         spring_n_per_m,
-        sink: bridge::cli::viz::SinkArgs { save: Some(path.clone()), ..bridge::cli::viz::SinkArgs::default() },
+        sink: bridge_runtime::cli::viz::SinkArgs {
+            save: Some(path.clone()),
+            ..bridge_runtime::cli::viz::SinkArgs::default()
+        },
     };
     let log = dir.join("evidence").join(format!("{}.log", slug(&c.name)));
     let mut viz = crate::launch::Proc::spawn("viz", &crate::launch::binary("viz")?, &args.to_args()?, &log)?;

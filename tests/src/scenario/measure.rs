@@ -2,7 +2,7 @@
 //! (`periods.csv`); without a window, a count or a peak is the plant's own total of the whole
 //! run (tick for tick), and a force or torque figure the periods after settling.
 
-use bridge::summary::PeriodRecord;
+use bridge_runtime::periods::PeriodRecord;
 
 use super::expect::{Check, Percentile};
 use crate::session::RunSummary;
@@ -119,7 +119,7 @@ fn ratio(n: u64, d: u64) -> f64 {
     n as f64 / d.max(1) as f64
 }
 
-fn round_trip_us(p: &bridge::latency::Percentiles, which: Percentile) -> f64 {
+fn round_trip_us(p: &bridge::summary::Percentiles, which: Percentile) -> f64 {
     let ns = match which {
         Percentile::P50 => p.p50,
         Percentile::P90 => p.p90,

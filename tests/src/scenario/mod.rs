@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Result, anyhow};
-use bridge::cli::bad_input;
+use bridge_runtime::cli::bad_input;
 use plant::timeline::{Change, TimelineFile};
 use serde::Deserialize;
 
@@ -100,7 +100,7 @@ impl Scenario {
     /// here, before anything runs (bad input, exit 2, one line naming the file and the key).
     pub fn load_with(path: &Path, o: &Overrides) -> Result<Self> {
         let origin = path.display().to_string();
-        let text = bridge::files::read_capped(path, MAX_SCENARIO_BYTES).map_err(bad_input)?;
+        let text = bridge_runtime::files::read_capped(path, MAX_SCENARIO_BYTES).map_err(bad_input)?;
         let file: ScenarioFile = plant::config_file::parse(&text, &origin).map_err(bad_input)?;
         let refuse = |what: String| bad_input(anyhow!("{origin}: {what}"));
         for key in ["lockstep", "timeline", "out", "json", "namespace", "record"] {
@@ -249,7 +249,7 @@ impl Scenario {
         spec.namespace = Some(bridge::Namespace::new(namespace)?);
         if !self.timeline.is_empty() {
             let path = dir.join("timeline.toml");
-            bridge::files::write_atomic(
+            bridge_runtime::files::write_atomic(
                 &path,
                 toml::to_string(&TimelineFile { change: self.timeline.clone() })?.as_bytes(),
             )?;
@@ -257,7 +257,7 @@ impl Scenario {
         }
         if let Some(f) = &self.faults {
             let path = dir.join("faults.toml");
-            bridge::files::write_atomic(&path, f.to_toml().as_bytes())?;
+            bridge_runtime::files::write_atomic(&path, f.to_toml().as_bytes())?;
             spec.faults.faults = Some(path);
         }
         Ok(spec)

@@ -6,8 +6,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::Result;
-use bridge::cli::BadInput;
-use bridge::summary::PeriodRecord;
+use bridge_runtime::cli::BadInput;
+use bridge_runtime::periods::PeriodRecord;
 
 use super::events::{self, EventTaken};
 use super::measure::Evidence;
@@ -166,6 +166,6 @@ impl Scenario {
 /// `summary` with the spec it ran, written as `hil run` writes it.
 fn written(mut summary: RunSummary, spec: &RunSpec, launch: &Launch) -> Result<RunSummary> {
     summary.spec = Some(spec.clone());
-    bridge::files::write_json(&launch.dir.join(crate::cmd::run::SUMMARY_FILE), &summary.json())?;
+    bridge_runtime::files::write_json(&launch.dir.join(crate::cmd::run::SUMMARY_FILE), &summary.json())?;
     Ok(summary)
 }

@@ -17,10 +17,10 @@ use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
 use bridge::Namespace;
-use bridge::cli::viz::LiveArgs;
-use bridge::files::read_json;
 use bridge::service::Domain;
 use bridge::summary::{ControllerSummary, PlantSummary};
+use bridge_runtime::cli::viz::LiveArgs;
+use bridge_runtime::files::read_json;
 use controller::cli::ModeArgs;
 use controller::realtime::OnPlantEnd;
 
@@ -216,9 +216,9 @@ fn wait_for_plant(
 /// in hil's domain, and a relayed run's controller domain (made for the run) whole. Nothing
 /// depends on it: a file it cannot remove is one `hil doctor` names.
 pub fn remove_what_the_dead_left(ns: &Namespace, run_domain: Option<&Domain>) {
-    let _ = bridge::service::remove_dead_nodes(ns);
+    let _ = bridge_runtime::registry::remove_dead_nodes(ns);
     if let Some(d) = run_domain {
-        let _ = bridge::service::remove_domain(d);
+        let _ = bridge_runtime::machine::remove_domain(d);
     }
 }
 

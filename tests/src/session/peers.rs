@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitStatus;
 
 use anyhow::anyhow;
-use bridge::cli::bad_input;
+use bridge_runtime::cli::bad_input;
 
 use crate::launch::Proc;
 
@@ -29,7 +29,7 @@ impl Began {
     /// Whether the run has begun (the log read until it has).
     pub fn now(&mut self) -> bool {
         if !self.began {
-            let text = bridge::files::read_capped(&self.log, MAX_START_LOG_BYTES);
+            let text = bridge_runtime::files::read_capped(&self.log, MAX_START_LOG_BYTES);
             self.began = text.is_ok_and(|t| t.contains(plant::realtime::RUN_BEGAN));
         }
         self.began

@@ -1,6 +1,7 @@
 //! The table `hil run` prints.
 
-use bridge::summary::{Accounting, PlantLatency};
+use bridge::summary::PlantLatency;
+use bridge_runtime::accounting::Accounting;
 
 use super::RunSummary;
 

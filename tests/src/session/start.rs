@@ -3,8 +3,8 @@
 use std::time::Duration;
 
 use anyhow::{Result, bail};
-use bridge::relay::local::RelaySide;
 use bridge::service::Domain;
+use bridge_runtime::relay::local::RelaySide;
 use clap::ValueEnum;
 use controller::realtime::OnPlantEnd;
 
@@ -19,7 +19,7 @@ pub(super) fn start_relays(spec: &Launch) -> Result<Vec<Proc>> {
     // A tls/ endpoint: the run's own throw-away lab, in its folder.
     let certs = link.endpoint.starts_with("tls/").then(|| spec.dir.join("certs"));
     if let Some(dir) = &certs {
-        bridge::relay::certs::generate(dir)?;
+        bridge_runtime::relay::certs::generate(dir)?;
     }
     let mut relays = Vec::new();
     for (role, domain) in
@@ -34,7 +34,7 @@ pub(super) fn start_relays(spec: &Launch) -> Result<Vec<Proc>> {
             RelayRole::Plant => (RelaySide::Plant, RelaySide::Controller),
             RelayRole::Controller => (RelaySide::Controller, RelaySide::Plant),
         };
-        let tls = certs.as_ref().map(|dir| bridge::relay::certs::files(dir, relay_side));
+        let tls = certs.as_ref().map(|dir| bridge_runtime::relay::certs::files(dir, relay_side));
         let args = RelayArgs {
             namespace: spec.namespace().clone(),
             listen,
@@ -42,7 +42,7 @@ pub(super) fn start_relays(spec: &Launch) -> Result<Vec<Proc>> {
             tls_cert: tls.as_ref().map(|f| f.cert.clone()),
             tls_key: tls.as_ref().map(|f| f.key.clone()),
             tls_ca: tls.as_ref().map(|f| f.ca.clone()),
-            tls_peer_cn: tls.as_ref().map(|_| bridge::relay::certs::common_name(peer)),
+            tls_peer_cn: tls.as_ref().map(|_| bridge_runtime::relay::certs::common_name(peer)),
             insecure: false,
             gen_certs: None,
             role: Some(role),

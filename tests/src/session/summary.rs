@@ -6,10 +6,10 @@
 
 use std::path::{Path, PathBuf};
 
-use bridge::latency::Percentiles;
 use bridge::summary::{
-    Accounting, ControllerSummary, ForceSummary, PlantLatency, PlantSummary, RelayDirection, RelaySummary, VizSummary,
+    ControllerSummary, ForceSummary, Percentiles, PlantLatency, PlantSummary, RelayDirection, RelaySummary, VizSummary,
 };
+use bridge_runtime::accounting::Accounting;
 use serde::Serialize;
 
 use super::{ControllerSpec, Launch};

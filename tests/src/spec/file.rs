@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use anyhow::Result;
-use bridge::cli::bad_input;
+use bridge_runtime::cli::bad_input;
 
 use super::RunSpec;
 
@@ -17,7 +17,7 @@ pub const MAX_SPEC_BYTES: u64 = 1 << 20;
 /// range is refused as a flag's would be, and a key the spec does not have is named.
 pub fn resolve(flags: &RunSpec, file: Option<&Path>, explicit: &[String]) -> Result<RunSpec> {
     let Some(path) = file else { return Ok(flags.clone()) };
-    let text = bridge::files::read_capped(path, MAX_SPEC_BYTES).map_err(bad_input)?;
+    let text = bridge_runtime::files::read_capped(path, MAX_SPEC_BYTES).map_err(bad_input)?;
     let origin = path.display().to_string();
     let table: toml::Table = plant::config_file::parse(&text, &origin).map_err(bad_input)?;
     over(flags, table, explicit, &origin)

@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 use bridge::Namespace;
-use bridge::cli::viz::LiveArgs;
-use bridge::cli::{bad_input, duration_s, namespace, tick_rate_hz, time_s};
-use bridge::rt::ObserverPriority;
+use bridge_runtime::cli::viz::LiveArgs;
+use bridge_runtime::cli::{bad_input, duration_s, namespace, tick_rate_hz, time_s};
+use bridge_runtime::rt::ObserverPriority;
 use clap::ValueEnum;
 use controller::Mode;
 use controller::cli::{ModeArgs, ModeName};
@@ -134,7 +134,7 @@ pub struct RunSpec {
     pub record: Option<PathBuf>,
     /// Torque the plant holds when the controller is absent or silent, N·m (default: the mean of
     /// the recent commands).
-    #[arg(long, allow_negative_numbers = true, value_parser = bridge::cli::finite)]
+    #[arg(long, allow_negative_numbers = true, value_parser = bridge_runtime::cli::finite)]
     pub safe_torque_nm: Option<f64>,
     /// A TOML parameter file for the plant.
     #[arg(long)]
@@ -144,7 +144,7 @@ pub struct RunSpec {
     #[arg(long, value_enum, default_value_t = VizSink::Save)]
     pub viz: VizSink,
     /// --viz connect: the viewer's gRPC URL.
-    #[arg(long, default_value = bridge::cli::viz::DEFAULT_URL)]
+    #[arg(long, default_value = bridge_runtime::cli::viz::DEFAULT_URL)]
     pub viz_url: String,
     /// Record every sample instead of the decimated view.
     #[arg(long)]
@@ -199,7 +199,7 @@ pub struct Prepared {
 impl RunSpec {
     /// `hil run`'s defaults, as an empty command line gives them.
     pub fn defaults() -> Result<Self> {
-        Ok(bridge::cli::defaults()?)
+        Ok(bridge_runtime::cli::defaults()?)
     }
 
     /// A spec of `hil run`'s defaults in `namespace` and `dir`, driving `controller`, with no viz:
@@ -222,9 +222,9 @@ impl RunSpec {
     /// The spec through the flags' own parser: every value checked against its flag's range,
     /// whichever front door built it (flags, a file, an experiment).
     pub fn checked(&self) -> Result<RunSpec> {
-        let args = bridge::cli::to_args(self)?;
+        let args = bridge_runtime::cli::to_args(self)?;
         let parsed = <Checked as clap::Parser>::try_parse_from(std::iter::once("hil run".to_string()).chain(args))
-            .map_err(|e| bad_input(anyhow::anyhow!("{}", bridge::cli::one_line(&e.render().to_string()))))?;
+            .map_err(|e| bad_input(anyhow::anyhow!("{}", bridge_runtime::cli::one_line(&e.render().to_string()))))?;
         // hil's measures are relative to the excitation (the plant alone may stand still).
         if parsed.spec.excitation.amplitude_mm <= 0.0 {
             let a = parsed.spec.excitation.amplitude_mm;
@@ -295,7 +295,7 @@ impl RunSpec {
                 cpu: None,
             }));
         }
-        let choice = wait::choose(&bridge::rt::allowed_cpus(), &needs, self.rate_hz);
+        let choice = wait::choose(&bridge_runtime::rt::allowed_cpus(), &needs, self.rate_hz);
         (choice.chosen, Some(choice))
     }
 
@@ -312,7 +312,7 @@ impl RunSpec {
         if let Some(record) = &self.record {
             // The recording explains itself: the spec that ran rides along.
             let spec = dir.join("spec.toml");
-            bridge::files::write_atomic(&spec, self.to_toml()?.as_bytes())?;
+            bridge_runtime::files::write_atomic(&spec, self.to_toml()?.as_bytes())?;
             (p.record, p.record_attach) = (Some(record.clone()), vec![spec]);
         }
         Ok(p)
@@ -377,7 +377,7 @@ impl RunSpec {
                 ))?,
                 endpoint: match &self.relay_endpoint {
                     Some(e) => e.clone(),
-                    None => bridge::relay::link::free_local_endpoint("tls")?,
+                    None => bridge_runtime::relay::link::free_local_endpoint("tls")?,
                 },
             }),
         })
@@ -391,8 +391,8 @@ impl RunSpec {
 
 /// A run's relay endpoint: `tls/` anywhere, `tcp/` (plain) on a loopback address only.
 fn relay_endpoint(s: &str) -> Result<String, String> {
-    let e = bridge::relay::link::endpoint(s)?;
-    if e.starts_with("tls/") || (e.starts_with("tcp/") && bridge::relay::security::is_loopback(&e)) {
+    let e = bridge_runtime::relay::link::endpoint(s)?;
+    if e.starts_with("tls/") || (e.starts_with("tcp/") && bridge_runtime::relay::security::is_loopback(&e)) {
         Ok(e)
     } else {
         Err("a run's relays meet at tls/HOST:PORT, or tcp/ on a loopback address (plain)".into())

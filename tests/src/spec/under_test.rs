@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use bridge::cli::bad_input;
+use bridge_runtime::cli::bad_input;
 use controller::cli::FmuOptions;
 use serde::{Deserialize, Serialize};
 

@@ -18,9 +18,9 @@ mod viz_windows;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use bridge::latency::Percentiles;
 use bridge::pacing::WaitMode;
-use bridge::rt::ObserverPriority;
+use bridge::summary::Percentiles;
+use bridge_runtime::rt::ObserverPriority;
 use serde::Serialize;
 
 use trials::{Load, back_to_back, baseline, bridge_run, machine, median, native_run};

@@ -1,7 +1,7 @@
 //! The statistics of `hil stress --viz` and `--record`: a tick log sorted into windows, pooled
 //! miss rates, quantiles, ratios of two arms and their bootstrap intervals, the noise floor.
 
-use bridge::latency::Percentiles;
+use bridge::summary::Percentiles;
 use serde::Serialize;
 
 use super::StressRow;

@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use bridge::latency::Percentiles;
+use bridge::summary::Percentiles;
 use bridge::{Command, Namespace, SensorSample};
 use clap::ValueEnum;
 

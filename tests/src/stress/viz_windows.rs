@@ -71,7 +71,7 @@ pub fn measure_viz_effect(rate_hz: f64, spec: &StressSpec) -> Result<VizEffect> 
         viz_samples_lost: 0,
     };
     for path in &viz_summaries {
-        let v: VizSummary = bridge::files::read_json(path)?;
+        let v: VizSummary = bridge_runtime::files::read_json(path)?;
         effect.viz_samples_received += v.samples_received;
         effect.viz_samples_lost = effect.viz_samples_lost.saturating_add(v.samples_lost);
     }
@@ -131,7 +131,7 @@ fn alternate(
 
 /// Starts viz for window `w`, recording to a file.
 fn attach(spec: &StressSpec, dir: &Path, namespace: &bridge::Namespace, w: usize, summary: &Path) -> Result<Proc> {
-    let mut v = bridge::cli::viz::LiveArgs::defaults()?;
+    let mut v = bridge_runtime::cli::viz::LiveArgs::defaults()?;
     (v.namespace, v.priority, v.cpu) = (namespace.clone(), spec.viz_priority, spec.viz_cpu);
     (v.sink.save, v.summary) = (Some(dir.join(format!("viz-{w}.rrd"))), Some(summary.to_path_buf()));
     v.domain.domain = bridge::service::domain().clone();

@@ -32,8 +32,8 @@ pub fn namespace(test: &str) -> String {
 
 /// A fresh scratch folder, removed when the test ends (pass or fail; `HIL_KEEP_SCRATCH=1` keeps
 /// it).
-pub fn scratch(test: &str) -> bridge::scratch::Scratch {
-    bridge::scratch::Scratch::new(test).unwrap()
+pub fn scratch(test: &str) -> bridge_runtime::scratch::Scratch {
+    bridge_runtime::scratch::Scratch::new(test).unwrap()
 }
 
 pub use hil::launch::Proc;
@@ -91,7 +91,8 @@ pub fn json(path: &Path) -> serde_json::Value {
 pub fn assert_accounted(plant: &serde_json::Value, controller: &serde_json::Value) {
     let p: bridge::summary::PlantSummary = serde_json::from_value(plant.clone()).unwrap();
     let c: bridge::summary::ControllerSummary = serde_json::from_value(controller.clone()).unwrap();
-    let broken: Vec<String> = bridge::summary::Accounting::imbalances(&p, &c).iter().map(ToString::to_string).collect();
+    let broken: Vec<String> =
+        bridge_runtime::accounting::Accounting::imbalances(&p, &c).iter().map(ToString::to_string).collect();
     assert!(broken.is_empty(), "{broken:?}\n{plant}\n{controller}");
 }
 
@@ -220,7 +221,7 @@ pub fn pid_of(name: &str, arg: &str, timeout: Duration) -> i32 {
 }
 
 /// An iceoryx2 domain of a test's own, removed when the test ends (pass or fail), its processes
-/// gone by then ([`bridge::service::remove_domain`]).
+/// gone by then ([`bridge_runtime::machine::remove_domain`]).
 pub struct TestDomain(pub String);
 
 impl TestDomain {
@@ -233,7 +234,7 @@ impl TestDomain {
 impl Drop for TestDomain {
     fn drop(&mut self) {
         if let Ok(domain) = bridge::service::Domain::new(&self.0) {
-            let _ = bridge::service::remove_domain(&domain);
+            let _ = bridge_runtime::machine::remove_domain(&domain);
         }
     }
 }

@@ -19,9 +19,9 @@ use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
-use bridge::sequence::{SequenceTracker, Step};
 use bridge::summary::VizSummary;
 use bridge::{Command, Namespace, Observer, SensorSample, clock, sensor_flags};
+use bridge_runtime::sequence::{SequenceTracker, Step};
 use rerun::RecordingStream;
 
 use crate::layout::entity;
@@ -67,7 +67,7 @@ struct LiveView<'a> {
     rec: &'a RecordingStream,
     observer: Observer,
     /// The owners' announcements of live parameter changes (none where they cannot be heard).
-    changes: Option<bridge::service::ParamChanges>,
+    changes: Option<bridge_runtime::parameter_services::ParamChanges>,
     /// The tick period, s, as the samples give it (for a change's simulated time).
     tick_s: f64,
     summary: VizSummary,
@@ -119,7 +119,7 @@ impl<'a> LiveView<'a> {
     fn open(cfg: &'a LiveConfig, rec: &'a RecordingStream) -> Result<Self> {
         // The changes first: once viz has subscribed to the samples, hil may start the plant,
         // which must not find a service of viz's half created.
-        let changes = bridge::service::ParamChanges::open(&cfg.namespace, "viz-tuning")
+        let changes = bridge_runtime::parameter_services::ParamChanges::open(&cfg.namespace, "viz-tuning")
             .inspect_err(|e| println!("viz: parameter changes not marked: {e}"))
             .ok();
         let observer = Observer::open(&cfg.namespace, "viz", bridge::service::SENSOR_MAX_BUFFER)?;

@@ -114,10 +114,13 @@ impl PlantLoop<'_> {
     }
 
     /// The histograms, the periods and the tick log, into the run folder.
-    fn write_files(&self) -> Result<(), bridge::files::FileError> {
+    fn write_files(&self) -> Result<(), bridge_runtime::files::FileError> {
         let Some(dir) = &self.cfg.out_dir else { return Ok(()) };
-        bridge::latency::write_hgrm_files(dir, &self.intake.books.accounts.histograms.files())?;
-        bridge::summary::PeriodRecord::write_csv(&dir.join(bridge::summary::PeriodRecord::FILE), &self.recorder.log)?;
+        bridge_runtime::latency::write_hgrm_files(dir, &self.intake.books.accounts.histograms.files())?;
+        bridge_runtime::periods::PeriodRecord::write_csv(
+            &dir.join(bridge_runtime::periods::PeriodRecord::FILE),
+            &self.recorder.log,
+        )?;
         if self.cfg.tick_log {
             self.tick_log.write(dir, self.k, self.intake.books.schedule.period)?;
         }

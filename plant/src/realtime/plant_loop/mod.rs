@@ -8,6 +8,7 @@ use bridge::PlantEnd;
 use bridge::clock;
 use bridge::pacing::Pacer;
 use bridge::sample::{ChannelDigest, SensorSample, sensor_flags};
+use bridge_runtime::parameter_services::ParamServer;
 use bridge_runtime::tuning::Tuning;
 
 use super::accounts::{Accounts, RING};
@@ -84,7 +85,7 @@ impl<'a> PlantLoop<'a> {
         mut excitation: Excitation,
         cfg: &'a RunConfig,
     ) -> Result<Option<Self>, RunError> {
-        let transport = bridge::service::loop_transport(&cfg.namespace);
+        let transport = bridge_runtime::registry::loop_transport(&cfg.namespace);
         let period = (1e9 / cfg.rate_hz).round() as u64;
         let dt = period as f64 * 1e-9;
         let (recorder, changes) = (measures(cfg, &excitation), ChangeLog::new(&excitation));
@@ -93,7 +94,7 @@ impl<'a> PlantLoop<'a> {
             (Plant::new(params, excitation), DriveHold::new(dt, cfg.safe_torque, cfg.safe_after_misses));
         // Served and looked at while the plant waits, so that a change asked for a tick of the
         // run is taken before it starts.
-        let mut tuning = Tuning::new(end.serve_parameters(&cfg.namespace)?);
+        let mut tuning = Tuning::new(ParamServer::plant(end, &cfg.namespace)?);
         let mut look = || {
             let knobs = PlantParams { knobs: &mut knobs, plant: &mut plant, hold: &mut hold };
             tuning.look(&knobs, 0);

@@ -14,8 +14,9 @@ pub mod raw;
 
 use anyhow::{Result, bail};
 use bridge::clock;
-use bridge::latency::{LatencyHistogram, Percentiles};
 use bridge::sample::{Command, SensorSample, command_flags, sensor_flags};
+use bridge::summary::Percentiles;
+use bridge_runtime::latency::LatencyHistogram;
 use serde::{Deserialize, Serialize};
 
 /// The pinger's side of a transport.

@@ -2,9 +2,9 @@
 //! decoders is accepted or refused with a reason, and never panics. 10^4 cases each by default;
 //! `PROPTEST_CASES=1000000` for a long run (figures in `tests/MEASUREMENTS.md`).
 
-use bridge::cli;
 use bridge::sample::{Command, SensorSample, from_bytes};
-use bridge::sequence::{SequenceTracker, Step};
+use bridge_runtime::cli;
+use bridge_runtime::sequence::{SequenceTracker, Step};
 use proptest::prelude::*;
 
 fn config() -> ProptestConfig {

@@ -1,6 +1,6 @@
 //! Scratch folders of the workspace's tests: each a fresh folder in the system's temporary
 //! folder, removed with all it holds when dropped, whether its test passed or failed (a panic
-//! unwinds through the drop). `HIL_KEEP_SCRATCH=1` ([`crate::env::KEEP_SCRATCH`]) keeps them
+//! unwinds through the drop). `HIL_KEEP_SCRATCH=1` ([`bridge::env::KEEP_SCRATCH`]) keeps them
 //! for a look; the folder's name says whose it was.
 
 use std::path::{Path, PathBuf};
@@ -48,7 +48,7 @@ impl AsRef<std::ffi::OsStr> for Scratch {
 
 impl Drop for Scratch {
     fn drop(&mut self) {
-        if std::env::var_os(crate::env::KEEP_SCRATCH).is_none_or(|v| v.is_empty() || v == "0") {
+        if std::env::var_os(bridge::env::KEEP_SCRATCH).is_none_or(|v| v.is_empty() || v == "0") {
             let _ = std::fs::remove_dir_all(&self.path);
         }
     }
@@ -60,7 +60,7 @@ mod tests {
 
     #[test]
     fn a_scratch_folder_is_gone_when_dropped_even_by_a_panic() {
-        let kept = std::env::var_os(crate::env::KEEP_SCRATCH).is_some();
+        let kept = std::env::var_os(bridge::env::KEEP_SCRATCH).is_some();
         let s = Scratch::new("scratch-drop").unwrap_or_else(|e| panic!("{e}"));
         let path = s.path().to_path_buf();
         std::fs::write(path.join("f"), "x").unwrap_or_else(|e| panic!("{e}"));

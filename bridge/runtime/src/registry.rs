@@ -4,7 +4,7 @@ use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 use serde::Serialize;
 
-use super::{BridgeError, Namespace, transport};
+use bridge::service::{BridgeError, Namespace, transport};
 
 /// One service of a namespace, as `hil services` lists it.
 #[derive(Debug, Clone, Serialize)]
@@ -36,7 +36,7 @@ pub struct NodeInfo {
 pub fn list_services(ns: &Namespace) -> Result<Vec<ServiceInfo>, BridgeError> {
     let prefix = ns.name("");
     let mut out = Vec::new();
-    ipc::Service::list(super::config(), |details| {
+    ipc::Service::list(bridge::service::config(), |details| {
         let s = &details.static_details;
         let name = s.name().as_str().to_string();
         if name.starts_with(&prefix) {
@@ -73,11 +73,11 @@ pub fn list_domain_nodes() -> Result<Vec<NodeInfo>, BridgeError> {
 
 /// The nodes of this domain whose names start with `prefix`.
 fn nodes_named(prefix: &str) -> Result<Vec<NodeInfo>, BridgeError> {
-    nodes_in(super::config(), prefix)
+    nodes_in(bridge::service::config(), prefix)
 }
 
 /// The nodes of the domain of `config` whose names start with `prefix`.
-pub(super) fn nodes_in(config: &Config, prefix: &str) -> Result<Vec<NodeInfo>, BridgeError> {
+pub(crate) fn nodes_in(config: &Config, prefix: &str) -> Result<Vec<NodeInfo>, BridgeError> {
     let mut out = Vec::new();
     Node::<ipc::Service>::list(config, |state| {
         let (details, label) = match &state {
@@ -130,11 +130,11 @@ pub fn peer_state(ns: &Namespace, role: &str) -> Result<PeerState, BridgeError> 
 /// node would at its creation. Returns the dead nodes found, each with state `removed`, or
 /// `not removed: <why>` where iceoryx2 could not clean it.
 pub fn remove_dead_nodes(ns: &Namespace) -> Result<Vec<NodeInfo>, BridgeError> {
-    remove_dead_in(super::config(), &ns.name(""))
+    remove_dead_in(bridge::service::config(), &ns.name(""))
 }
 
 /// [`remove_dead_nodes`] of the domain of `config`, whose names start with `prefix`.
-pub(super) fn remove_dead_in(config: &Config, prefix: &str) -> Result<Vec<NodeInfo>, BridgeError> {
+pub(crate) fn remove_dead_in(config: &Config, prefix: &str) -> Result<Vec<NodeInfo>, BridgeError> {
     let mut removed = Vec::new();
     Node::<ipc::Service>::list(config, |state| {
         if let NodeState::Dead(view) = state
@@ -158,7 +158,7 @@ pub(super) fn remove_dead_in(config: &Config, prefix: &str) -> Result<Vec<NodeIn
 /// What carries the namespace's loop from this domain: `iceoryx2 + zenoh relay` while a relay's
 /// node (`<ns>/relay`) is alive here, `iceoryx2` otherwise (or when the registry cannot be read).
 pub fn loop_transport(ns: &Namespace) -> &'static str {
-    match peer_state(ns, super::RELAY_ROLE) {
+    match peer_state(ns, bridge::service::RELAY_ROLE) {
         Ok(PeerState::Alive) => "iceoryx2 + zenoh relay",
         _ => "iceoryx2",
     }

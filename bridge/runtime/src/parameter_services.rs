@@ -14,21 +14,12 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::request_response::PortFactory;
 
-use super::{BridgeError, Namespace, node, service_name, transport};
-use crate::params::{ParamReply, ParamRequest};
-
-/// Most clients of a parameter service at once (`hil tune`s, a scenario, Python).
-pub const PARAM_MAX_CLIENTS: usize = 8;
-/// Most requests a client has waiting for their replies.
-pub const PARAM_MAX_ACTIVE_REQUESTS: usize = 16;
-/// Most replies a request's client buffers: a LIST's, one per parameter.
-pub const PARAM_MAX_REPLIES: usize = 64;
-/// Most subscribers of `<ns>/parameter_changes` (the plant's recorder, viz, ...).
-pub const PARAM_CHANGES_MAX_SUBSCRIBERS: usize = 4;
-/// The subscriber buffer of `<ns>/parameter_changes`, changes.
-pub const PARAM_CHANGES_BUFFER: usize = 256;
-/// The owners that serve parameters (the leaf of each service's name).
-pub const PARAM_OWNERS: [&str; 2] = ["controller", "plant"];
+use bridge::params::{ParamReply, ParamRequest};
+use bridge::service::{
+    BridgeError, ControllerEnd, Namespace, PARAM_CHANGES_BUFFER, PARAM_CHANGES_MAX_SUBSCRIBERS,
+    PARAM_MAX_ACTIVE_REQUESTS, PARAM_MAX_CLIENTS, PARAM_MAX_REPLIES, PARAM_OWNERS, PlantEnd, node, service_name,
+    transport,
+};
 
 type ParamService = PortFactory<ipc::Service, ParamRequest, (), ParamReply, ()>;
 type Asker = Client<ipc::Service, ParamRequest, (), ParamReply, ()>;
@@ -93,6 +84,16 @@ pub struct ParamServer {
 }
 
 impl ParamServer {
+    /// Serves the plant's parameters on `<ns>/parameters/plant` (live tuning).
+    pub fn plant(end: &PlantEnd, ns: &Namespace) -> Result<Self, BridgeError> {
+        Self::open(end.node(), ns, "plant")
+    }
+
+    /// Serves the law's parameters on `<ns>/parameters/controller` (live tuning).
+    pub fn controller(end: &ControllerEnd, ns: &Namespace) -> Result<Self, BridgeError> {
+        Self::open(end.node(), ns, "controller")
+    }
+
     /// Serves `<ns>/parameters/<owner>` on `node` (one server per service: a second owner of the
     /// same name is refused).
     pub fn open(node: &Node<ipc::Service>, ns: &Namespace, owner: &str) -> Result<Self, BridgeError> {

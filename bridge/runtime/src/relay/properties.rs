@@ -6,7 +6,7 @@ use proptest::prelude::*;
 
 use super::local::Carried;
 use super::{InboundState, Shared};
-use crate::sample::{Command, SensorSample};
+use bridge::sample::{Command, SensorSample};
 
 fn config() -> ProptestConfig {
     let cases = std::env::var("PROPTEST_CASES").ok().and_then(|c| c.parse().ok()).unwrap_or(10_000);

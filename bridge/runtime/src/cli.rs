@@ -16,11 +16,11 @@ pub use values::{
     MAX_VALUES, Values, excitation_values, fraction_or_zero_values, non_negative_values, positive_values,
 };
 
-use crate::env;
-use crate::pacing::{DEFAULT_SPIN_MARGIN_NS, WaitMode};
-use crate::params::Range;
 use crate::rt::RtOptions;
-use crate::service::{DEFAULT_NAMESPACE, Domain, Namespace};
+use bridge::env;
+use bridge::pacing::{DEFAULT_SPIN_MARGIN_NS, WaitMode};
+use bridge::params::Range;
+use bridge::service::{DEFAULT_NAMESPACE, Domain, Namespace};
 
 /// The `--domain` flag of every binary that opens the bridge's services, defined once.
 #[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
@@ -34,7 +34,7 @@ pub struct DomainArg {
 impl DomainArg {
     /// Makes it the process's domain (before anything is opened).
     pub fn select(&self) -> anyhow::Result<()> {
-        crate::service::select_domain(&self.domain).map_err(bad_input)
+        bridge::service::select_domain(&self.domain).map_err(bad_input)
     }
 }
 

@@ -7,7 +7,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use hdrhistogram::Histogram;
-use serde::{Deserialize, Serialize};
+
+use bridge::summary::Percentiles;
 
 use crate::files::{self, FileError};
 
@@ -18,21 +19,6 @@ const HIGHEST_NS: u64 = 60_000_000_000;
 #[derive(Debug, Clone)]
 pub struct LatencyHistogram {
     histogram: Histogram<u64>,
-}
-
-/// Percentiles of a histogram, ns.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[allow(missing_docs)] // the names are the percentiles
-pub struct Percentiles {
-    pub count: u64,
-    pub min: u64,
-    pub p50: u64,
-    pub p90: u64,
-    pub p99: u64,
-    pub p999: u64,
-    pub p9999: u64,
-    pub max: u64,
-    pub mean: f64,
 }
 
 impl Default for LatencyHistogram {

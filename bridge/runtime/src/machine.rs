@@ -4,8 +4,8 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::registry::{nodes_in, remove_dead_in};
-use super::{BridgeError, Domain, NodeInfo};
+use crate::registry::{NodeInfo, nodes_in, remove_dead_in};
+use bridge::service::{BridgeError, Domain};
 
 /// Where iceoryx2 keeps its shared memory.
 pub const SHM_DIR: &str = "/dev/shm";

@@ -4,8 +4,8 @@
 
 use std::path::PathBuf;
 
-use crate::Namespace;
 use crate::rt::ObserverPriority;
+use bridge::Namespace;
 
 use super::{DomainArg, namespace, positive, time_s};
 
@@ -41,7 +41,7 @@ pub struct SinkArgs {
 #[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
 pub struct LiveArgs {
     /// Namespace of the bridge to watch.
-    #[arg(long, env = crate::env::NAMESPACE, default_value = crate::service::DEFAULT_NAMESPACE, value_parser = namespace)]
+    #[arg(long, env = bridge::env::NAMESPACE, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = namespace)]
     pub namespace: Namespace,
     #[command(flatten)]
     #[serde(flatten)]
@@ -137,7 +137,7 @@ mod tests {
     use clap::Parser;
 
     use super::*;
-    use crate::service::Domain;
+    use bridge::service::Domain;
 
     #[derive(Parser)]
     enum Sub {

@@ -13,8 +13,8 @@ use base64::Engine as _;
 use super::RelayError;
 use super::link::Endpoint;
 use super::local::{Carried, RelaySide};
-use crate::Namespace;
-use crate::sample::{Command, SensorSample};
+use bridge::Namespace;
+use bridge::sample::{Command, SensorSample};
 
 /// The largest certificate or key file read, bytes.
 pub const MAX_PEM_BYTES: u64 = 64 * 1024;

@@ -15,8 +15,8 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::Service;
 use iceoryx2::service::port_factory::publish_subscribe;
 
-use crate::sample::{Command, SensorSample, command_flags, sensor_flags};
-use crate::service::{
+use bridge::sample::{Command, SensorSample, command_flags, sensor_flags};
+use bridge::service::{
     BridgeError, COMMAND_MAX_BUFFER, Namespace, RELAY_ROLE, ReadyNotifier, SENSOR_MAX_BUFFER, command_service,
     event_service, node, publish, sensor_service, transport, wait_event,
 };

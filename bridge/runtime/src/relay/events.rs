@@ -9,10 +9,10 @@ use std::time::{Duration, Instant};
 use super::link::{self, Event};
 use super::local::{Carried, RelaySide, StandIn};
 use super::{InboundState, LINGER, PEER_POLL, RelayError, Shared};
-use crate::Namespace;
-use crate::sample::{Command, SensorSample};
-use crate::service::{PeerState, peer_state};
-use crate::summary::{RelaySummary, error_chain};
+use crate::registry::{PeerState, peer_state};
+use bridge::Namespace;
+use bridge::sample::{Command, SensorSample};
+use bridge::summary::{RelaySummary, error_chain};
 
 /// The event thread: the link's and the remote peer's comings and goings, and the local peer's
 /// liveliness told to the other side as a token.

@@ -18,7 +18,7 @@ pub struct RtError {
 impl RtError {
     /// The error and its cause in one line, for a run's notes.
     pub fn note(&self) -> String {
-        crate::summary::error_chain(self)
+        bridge::summary::error_chain(self)
     }
 }
 

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{ControllerSummary, PlantSummary, VizSummary};
+use bridge::summary::{ControllerSummary, PlantSummary, VizSummary, sum_counts};
 
 /// How the plant's and the controller's counts add up: every sample and every command is
 /// accounted for when all four identities hold:
@@ -35,11 +35,6 @@ pub struct Accounting {
     pub commands_lost: u64,
     /// Whether every identity holds ([`Accounting::imbalances`] is empty).
     pub accounted: bool,
-}
-
-/// The sum of counts, in u128 so that no peer's numbers can overflow it.
-pub(super) fn sum(counts: &[u64]) -> u128 {
-    counts.iter().map(|&x| u128::from(x)).sum()
 }
 
 /// One accounting identity that does not hold: `left` should equal `right`.
@@ -97,11 +92,11 @@ impl Accounting {
     /// The plant's own identities that do not hold (ticks, and received commands).
     pub fn plant_imbalances(p: &PlantSummary) -> Vec<Imbalance> {
         [
-            ("cycles = on time + deadline misses", p.cycles, sum(&[p.on_time_commands, p.deadline_misses])),
+            ("cycles = on time + deadline misses", p.cycles, sum_counts(&[p.on_time_commands, p.deadline_misses])),
             (
                 "commands received = on time + late + rejected + duplicate",
                 p.commands_received,
-                sum(&[p.on_time_commands, p.late_commands, p.rejected_commands, p.duplicate_commands]),
+                sum_counts(&[p.on_time_commands, p.late_commands, p.rejected_commands, p.duplicate_commands]),
             ),
         ]
         .into_iter()
@@ -117,9 +112,13 @@ impl Accounting {
             (
                 "samples sent + withheld = controller received + lost + before join",
                 p.samples_sent.saturating_add(p.samples_withheld),
-                sum(&[c.samples_received, c.samples_lost, c.samples_before_join]),
+                sum_counts(&[c.samples_received, c.samples_lost, c.samples_before_join]),
             ),
-            ("commands sent = plant received + lost", c.commands_sent, sum(&[p.commands_received, p.lost_commands])),
+            (
+                "commands sent = plant received + lost",
+                c.commands_sent,
+                sum_counts(&[p.commands_received, p.lost_commands]),
+            ),
         ] {
             if u128::from(left) != right {
                 out.push(Imbalance { identity, left, right });
@@ -133,7 +132,7 @@ impl Accounting {
     /// every sample sent reached it, was lost on its way or came before it joined (a duplicate
     /// is counted among those received as well).
     pub fn viz_imbalances(p: &PlantSummary, v: &VizSummary) -> Vec<Imbalance> {
-        let right = sum(&[v.samples_received, v.samples_lost, v.samples_before_join]);
+        let right = sum_counts(&[v.samples_received, v.samples_lost, v.samples_before_join]);
         let left = p.samples_sent.saturating_add(p.samples_withheld).saturating_add(v.samples_duplicate);
         (u128::from(left) != right)
             .then_some(Imbalance {
@@ -148,7 +147,7 @@ impl Accounting {
     /// The controller's own identity, if it does not hold (every sample received was answered,
     /// skipped for a newer one, or a duplicate).
     pub fn controller_imbalances(c: &ControllerSummary) -> Vec<Imbalance> {
-        let right = sum(&[c.commands_sent, c.samples_skipped, c.samples_duplicate]);
+        let right = sum_counts(&[c.commands_sent, c.samples_skipped, c.samples_duplicate]);
         (u128::from(c.samples_received) != right)
             .then_some(Imbalance {
                 identity: "controller received = commands sent + skipped + duplicate",

@@ -19,8 +19,8 @@ use zenoh::sample::SampleKind;
 use super::local::RelaySide;
 use super::security::{Security, set};
 use super::{RelayError, zenoh_error};
-use crate::Namespace;
-use crate::sample::{Command, SensorSample};
+use bridge::Namespace;
+use bridge::sample::{Command, SensorSample};
 
 /// Where the relay meets its peer relay, in Zenoh's form (`tls/lab-pc:7447`; `tcp/` plain).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -135,7 +135,7 @@ pub fn open(
         .map_err(zenoh_error(format!("watching the remote {other}")))?;
     let data = session
         .declare_subscriber(inbound_key)
-        .callback(move |s| on_message(&s.payload().to_bytes(), crate::clock::now_ns()))
+        .callback(move |s| on_message(&s.payload().to_bytes(), bridge::clock::now_ns()))
         .wait()
         .map_err(zenoh_error(format!("subscribing to {inbound_key}")))?;
     Ok(Link { session, _relay_token: relay_token, _relay_watch: relay_watch, _peer_watch: peer_watch, _data: data })

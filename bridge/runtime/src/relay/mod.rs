@@ -24,12 +24,14 @@ use std::time::{Duration, Instant};
 
 use zenoh::Wait as _;
 
-use crate::Namespace;
 use crate::files::FileError;
 use crate::latency::LatencyHistogram;
-use crate::sample::{Command, SensorSample, from_bytes, to_bytes};
-use crate::service::{BridgeError, PeerState, peer_state};
-use crate::summary::{RelayDirection, RelaySummary, error_chain};
+use bridge::Namespace;
+use bridge::sample::{Command, SensorSample, from_bytes, to_bytes};
+use bridge::service::BridgeError;
+
+use crate::registry::{PeerState, peer_state};
+use bridge::summary::{RelayDirection, RelaySummary, error_chain};
 use events::EventThread;
 use link::Endpoint;
 use local::{Carried, RelaySide, StandIn, Tap};
@@ -116,7 +118,7 @@ pub fn run(spec: &RelaySpec) -> Result<RelaySummary, RelayError> {
         // Stopped (SIGINT, SIGTERM) before a peer appeared: a clean stop, with nothing carried.
         None => RelaySummary {
             namespace: spec.namespace.to_string(),
-            domain: crate::service::domain().as_str().to_string(),
+            domain: bridge::service::domain().as_str().to_string(),
             endpoint: spec.endpoint.to_string(),
             security: spec.security.name().to_string(),
             pid: std::process::id(),
@@ -132,8 +134,8 @@ pub fn run(spec: &RelaySpec) -> Result<RelaySummary, RelayError> {
 
 /// Waits for a plant or a controller in the domain: the relay serves its side.
 fn find_side(ns: &Namespace) -> Result<Option<RelaySide>, RelayError> {
-    println!("relay: waiting for a plant or a controller in namespace {ns}, domain {}", crate::service::domain());
-    while !crate::signal::termination_requested() {
+    println!("relay: waiting for a plant or a controller in namespace {ns}, domain {}", bridge::service::domain());
+    while !bridge::signal::termination_requested() {
         for side in [RelaySide::Plant, RelaySide::Controller] {
             if peer_state(ns, side.local_role())? == PeerState::Alive {
                 return Ok(Some(side));
@@ -202,7 +204,7 @@ fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result
     println!(
         "relay: {} side of namespace {ns}, domain {}, {} ({}); carrying {} out, {} in",
         side.local_role(),
-        crate::service::domain(),
+        bridge::service::domain(),
         spec.endpoint,
         spec.security.name(),
         Out::TYPE_NAME,
@@ -223,7 +225,7 @@ fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result
     let failure = shared.failure.lock().ok().and_then(|mut f| f.take());
     let state = inbound.lock().map_err(|_| RelayError::Thread("inbound state was poisoned"))?;
     s.namespace = ns.to_string();
-    s.domain = crate::service::domain().as_str().to_string();
+    s.domain = bridge::service::domain().as_str().to_string();
     s.side = side.local_role().to_string();
     s.transport = "zenoh".into();
     s.endpoint = spec.endpoint.to_string();
@@ -274,7 +276,7 @@ fn carry_out<Out: Carried>(
 ) -> Result<(), RelayError> {
     let mut gaps = Gaps::default();
     let mut ended_at: Option<Instant> = None;
-    while !shared.stop.load(Ordering::Relaxed) && !crate::signal::termination_requested() {
+    while !shared.stop.load(Ordering::Relaxed) && !bridge::signal::termination_requested() {
         tap.wait(Duration::from_millis(10))?;
         while let Some(m) = tap.receive()? {
             d.received += 1;
@@ -343,7 +345,7 @@ impl<In: Carried> InboundState<In> {
             }
             Err(_) => d.send_errors += 1,
         }
-        self.residence.record(crate::clock::now_ns().saturating_sub(at_ns));
+        self.residence.record(bridge::clock::now_ns().saturating_sub(at_ns));
         if m.ends_run() {
             shared.ended.store(true, Ordering::Relaxed);
         }
@@ -403,7 +405,7 @@ mod tests {
         let bad = Command { flags: 1 << 31, ..Command::default() };
         state.deliver(bytemuck::bytes_of(&bad), 0, &shared);
         state.deliver(&[0u8; 7], 0, &shared);
-        let sample = SensorSample { flags: crate::sensor_flags::KNOWN + 1, ..SensorSample::default() };
+        let sample = SensorSample { flags: bridge::sensor_flags::KNOWN + 1, ..SensorSample::default() };
         let mut samples = InboundState::<SensorSample>::new();
         samples.deliver(bytemuck::bytes_of(&sample), 0, &shared);
         let d = &state.direction;
