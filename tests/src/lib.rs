@@ -2,7 +2,7 @@
 //! `tests/` is the bench: this crate (`hil`) and, in `tests/tests/`, the integration tests of
 //! every crate's processes together.
 //!
-//! - [`cli`]: `hil`'s command line; [`cmd`]: one module per subcommand.
+//! - [`cmd`]: `hil`'s command line, one module per subcommand (its flags, its wiring).
 //! - [`spec`]: [`spec::RunSpec`], one run as one typed value (`hil run`'s flags, `--spec F.toml`).
 //! - [`session`]: one run of the loop's processes from a [`session::Launch`], their summaries
 //!   joined.
@@ -20,7 +20,6 @@
 //! - [`terminal`]: the sweeps' progress bars.
 
 pub mod chaos;
-pub mod cli;
 pub mod cmd;
 pub mod doctor;
 pub mod experiment;

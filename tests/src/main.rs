@@ -3,18 +3,13 @@
 
 use std::process::ExitCode;
 
-use anyhow::Result;
-use bridge::Namespace;
-use bridge::sample::{Command, SensorSample};
-use hil::cli::{Cli, Command as Sub, Transport};
-use hil::cmd;
-use hil::stress::baseline::{self, iceoryx2::Iceoryx2Side, raw::RawSide};
+use hil::cmd::{self, Cli, Command as Sub};
 
 fn main() -> ExitCode {
     let (cli, matches): (Cli, _) = bridge_runtime::cli::parse_with_matches("hil");
     bridge::service::init_logging();
     let result = cli.domain.select().and_then(|()| match &cli.command {
-        Sub::Run(args) => cmd::run::main(args, &given_on_the_command_line(&matches, hil::cli::RUN)),
+        Sub::Run(args) => cmd::run::main(args, &given_on_the_command_line(&matches, cmd::RUN)),
         Sub::Stress(args) => cmd::stress::main(args),
         Sub::Experiment(args) => cmd::experiment::main(args),
         Sub::Chaos(args) => cmd::chaos::main(args),
@@ -25,13 +20,10 @@ fn main() -> ExitCode {
         Sub::Replay(args) => cmd::replay::main(args),
         Sub::Doctor(args) => cmd::doctor::main(args),
         Sub::Tune(args) => cmd::tune::main(args),
-        Sub::Services { namespace, json } => cmd::services::main(namespace, *json),
-        Sub::Schema { out } => cmd::schema::main(out),
-        Sub::Pong(a) => pong(a.transport, &a.namespace),
-        Sub::Burn(a) => {
-            baseline::burn(a.seconds.min(3600.0));
-            Ok(())
-        }
+        Sub::Services(args) => cmd::services::main(args),
+        Sub::Schema(args) => cmd::schema::main(args),
+        Sub::Pong(args) => cmd::baseline::pong(args),
+        Sub::Burn(args) => cmd::baseline::burn(args),
     });
     bridge_runtime::cli::exit("hil", result)
 }
@@ -43,16 +35,4 @@ fn given_on_the_command_line(matches: &clap::ArgMatches, name: &str) -> Vec<Stri
         .filter(|id| m.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine))
         .map(|id| id.as_str().to_string())
         .collect()
-}
-
-/// The ponger of a stress baseline, started by `hil stress`.
-fn pong(transport: Transport, ns: &Namespace) -> Result<()> {
-    let timeout = 30_000_000_000;
-    match transport {
-        Transport::Raw => baseline::pong(&mut RawSide::open(ns, false, timeout)?, timeout)?,
-        Transport::Iceoryx2 => {
-            baseline::pong(&mut Iceoryx2Side::<Command, SensorSample>::open(ns, "pong", "pong", "ping")?, timeout)?
-        }
-    };
-    Ok(())
 }

@@ -186,7 +186,7 @@ fn the_readmes_hil_synopsis_lines_parse_as_written() {
     assert!(runnable.len() >= 4, "{runnable:?}");
     for line in &runnable {
         let words = line.split_whitespace().map(|w| w.trim_matches('"'));
-        if let Err(e) = hil::cli::Cli::try_parse_from(words) {
+        if let Err(e) = hil::cmd::Cli::try_parse_from(words) {
             panic!("`{line}` does not parse: {e}");
         }
     }

@@ -1,10 +1,46 @@
 //! `hil chaos`: its flags turned into a spec, the table printed, the report written; exit 1
 //! when an invariant did not hold.
 
+use std::path::PathBuf;
+
 use anyhow::{Result, bail};
+use bridge::Namespace;
+use bridge::pacing::WaitMode;
+use bridge_runtime::cli::{duration_s, namespace, tick_rate_hz};
 
 use crate::chaos::{self, ChaosSpec};
-use crate::cli::ChaosArgs;
+
+/// `hil chaos`.
+#[derive(clap::Args)]
+pub struct ChaosArgs {
+    /// Rounds, one fault each (every kind once in each 11 rounds, in a seeded order).
+    #[arg(long, default_value_t = 22, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    pub rounds: u64,
+    /// Seed of the faults' order, instants and lengths.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Tick rate, Hz (1000 to 100000).
+    #[arg(long, default_value_t = 2000.0, value_parser = tick_rate_hz)]
+    pub rate_hz: f64,
+    /// Plant run time of a round, s.
+    #[arg(long, default_value_t = 1.5, value_parser = duration_s)]
+    pub round_s: f64,
+    /// Wait mode of plant and controller.
+    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
+    pub wait: WaitMode,
+    /// Folder of the rounds (default runs/chaos-<UTC time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the report JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Namespace every round uses (default: hil-chaos-<pid>).
+    #[arg(long, value_parser = namespace)]
+    pub namespace: Option<Namespace>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub under_test: crate::spec::UnderTest,
+}
 
 /// Runs it.
 pub fn main(a: &ChaosArgs) -> Result<()> {

@@ -5,8 +5,36 @@ use anyhow::{Result, bail};
 use bridge::pacing::WaitMode;
 use bridge_runtime::rt::RtOptions;
 
-use crate::cli::DoctorArgs;
+use super::ReportFiles;
 use crate::doctor::{self, DoctorReport, Readings, status_name};
+
+/// `hil doctor`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct DoctorArgs {
+    /// The loop's rate to judge the machine for, Hz.
+    #[arg(long, default_value_t = 10_000.0, value_parser = bridge_runtime::cli::tick_rate_hz)]
+    pub rate_hz: f64,
+    /// How long the timing probe wakes at that rate, s.
+    #[arg(long, default_value_t = 10.0, value_parser = bridge_runtime::cli::duration_s)]
+    pub duration_s: f64,
+    /// The wait mode probed, as the loop's `--wait` (spin: the plant and controller each take a
+    /// CPU).
+    #[arg(long, value_enum, default_value_t = bridge::pacing::WaitMode::Spin)]
+    pub wait: bridge::pacing::WaitMode,
+    /// Pin the probe to this CPU, as `--plant-cpu` pins the plant.
+    #[arg(long)]
+    pub cpu: Option<usize>,
+    /// Probe under SCHED_FIFO at this priority, 1 to 99, as `--rt-priority`.
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
+    pub rt_priority: Option<i32>,
+    /// First remove what dead nodes left in shared memory, in every domain (as each domain's
+    /// next node would).
+    #[arg(long)]
+    pub clean: bool,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub report: ReportFiles,
+}
 
 /// Runs it.
 pub fn main(a: &DoctorArgs) -> Result<()> {

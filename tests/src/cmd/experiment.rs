@@ -1,11 +1,130 @@
 //! `hil experiment`: the paper's experiments, their tables printed and their results written.
 
-use anyhow::{Result, bail};
-use bridge_runtime::cli::bad_input;
+use std::path::PathBuf;
 
-use crate::cli::{ExperimentArgs, Method, Which};
+use anyhow::{Result, bail};
+use bridge::pacing::WaitMode;
+use bridge_runtime::cli::{Values, bad_input, duration_s, excitation_values, finite, positive, tick_rate_hz};
+use clap::{Subcommand, ValueEnum};
+
 use crate::experiment::{self, ActiveRecord, ActiveReport, ExperimentSpec, PassiveRecord, TrackReport};
 use crate::launch;
+
+/// `hil experiment`.
+#[derive(clap::Args)]
+pub struct ExperimentArgs {
+    /// Which experiment.
+    #[command(subcommand)]
+    pub which: Which,
+    /// Excitation amplitude X, mm.
+    #[arg(long, global = true, default_value_t = 0.18, value_parser = positive)]
+    pub amplitude_mm: f64,
+    /// Preload of the active experiments, N·m.
+    #[arg(long, global = true, default_value_t = 1.0, allow_negative_numbers = true, value_parser = finite)]
+    pub mean_torque_nm: f64,
+    /// Run at the tick rate instead of in lock-step.
+    #[arg(long, global = true)]
+    pub realtime: bool,
+    /// Tick rate (the model's step in lock-step), Hz.
+    #[arg(long, global = true, default_value_t = 10_000.0, value_parser = tick_rate_hz)]
+    pub rate_hz: f64,
+    /// Settling time of the passive and searched points, s.
+    #[arg(long, global = true, default_value_t = 1.5, value_parser = duration_s)]
+    pub settle_s: f64,
+    /// Convergence time given to the adaptive controller, s.
+    #[arg(long, global = true, default_value_t = 3.0, value_parser = duration_s)]
+    pub adaptive_settle_s: f64,
+    /// Measuring time, s.
+    #[arg(long, global = true, default_value_t = 1.0, value_parser = positive)]
+    pub measure_s: f64,
+    /// Wait mode of the processes (real time).
+    #[arg(long, global = true, value_enum, default_value_t = WaitMode::Spin)]
+    pub wait: WaitMode,
+    /// A TOML parameter file for the plant.
+    #[arg(long, global = true)]
+    pub config: Option<PathBuf>,
+    /// Run folder (default runs/<experiment>-<UTC time>).
+    #[arg(long, global = true)]
+    pub out: Option<PathBuf>,
+    /// Also write the results as JSON here.
+    #[arg(long, global = true)]
+    pub json: Option<PathBuf>,
+    /// Also write the records as CSV here.
+    #[arg(long, global = true)]
+    pub csv: Option<PathBuf>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub under_test: crate::spec::UnderTest,
+    /// Inject the faults of this scenario file into the plant in every run (TOML;
+    /// tests/README.md, "Injected faults"); the search's in-process model has none.
+    #[arg(long, global = true)]
+    pub faults: Option<PathBuf>,
+    /// Record each run at full rate: `recording.mcap` in its folder (as `hil run --record`).
+    #[arg(long, global = true)]
+    pub record: bool,
+}
+
+/// The experiments.
+#[derive(Subcommand)]
+pub enum Which {
+    /// Apparent stiffness per frequency with the motor open circuit (Figure 20), or with the
+    /// controller under test (--controller-cmd) in its place.
+    Passive {
+        /// Excitation frequencies, Hz: a list (`5,20`), a range START:STOP:STEP, or both.
+        #[arg(long, default_value = "5:30:2.5", value_parser = excitation_values)]
+        freqs: Values,
+    },
+    /// The torque that minimises the net force per frequency (Figure 21, Table 4).
+    Active {
+        /// Excitation frequencies, Hz: a list (`5,20`), a range START:STOP:STEP, or both.
+        #[arg(long, default_value = "5:30:2.5", value_parser = excitation_values)]
+        freqs: Values,
+        /// search (the paper's procedure), adaptive (the controller), or both.
+        #[arg(long, value_enum, default_value_t = Method::Both)]
+        method: Method,
+    },
+    /// A step of the excitation frequency mid-run, with the controller under test (ours: the
+    /// adaptive controller).
+    Track {
+        /// Frequency before the step, Hz.
+        #[arg(long, default_value_t = 20.0, value_parser = positive)]
+        from_hz: f64,
+        /// Frequency after the step, Hz.
+        #[arg(long, default_value_t = 18.0, value_parser = positive)]
+        to_hz: f64,
+        /// When the step comes, s (the controller starts cold at 0).
+        #[arg(long, default_value_t = 4.0, value_parser = positive)]
+        step_at_s: f64,
+        /// How long to run after the step, s (more than 1).
+        #[arg(long, default_value_t = 4.0, value_parser = positive)]
+        after_s: f64,
+        /// The fundamental's reduction that counts as converged, dB.
+        #[arg(long, default_value_t = 20.0, value_parser = finite)]
+        threshold_db: f64,
+    },
+}
+
+impl Which {
+    /// The experiment's name (its JSON file and run folder).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Which::Passive { .. } => "passive",
+            Which::Active { .. } => "active",
+            Which::Track { .. } => "track",
+        }
+    }
+}
+
+/// How the active experiment finds its torque.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Method {
+    /// The paper's procedure: a sinusoidal demand searched run by run.
+    Search,
+    /// The adaptive controller.
+    Adaptive,
+    /// Both, and how well they agree.
+    Both,
+}
 
 /// Runs the experiment asked for; one refused or failed before it wrote anything leaves no empty
 /// folder behind.

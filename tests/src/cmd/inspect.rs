@@ -3,13 +3,38 @@
 //! Parquet for pandas ([`crate::export`]).
 
 use std::collections::BTreeMap;
+use std::path::PathBuf;
 
 use anyhow::{Result, bail};
 use bridge_runtime::cli::bad_input;
 use serde::{Deserialize, Serialize};
 
-use crate::cli::InspectArgs;
 use crate::recording::{Recording, gaps};
+
+/// `hil inspect`.
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+#[command(group(clap::ArgGroup::new("export").multiple(true)))]
+pub struct InspectArgs {
+    /// The recording.
+    #[arg(value_name = "FILE.mcap")]
+    pub recording: PathBuf,
+    /// Also write the report as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write the samples (each with the command that answered it) as CSV here.
+    #[arg(long, group = "export")]
+    pub csv: Option<PathBuf>,
+    /// Write the same table as Parquet here (`pandas.read_parquet`).
+    #[arg(long, group = "export", value_name = "FILE.parquet")]
+    #[serde(default)]
+    pub parquet: Option<PathBuf>,
+    /// With --csv or --parquet: from this simulated time, s.
+    #[arg(long, requires = "export", value_parser = bridge_runtime::cli::time_s)]
+    pub from_s: Option<f64>,
+    /// With --csv or --parquet: to this simulated time, s.
+    #[arg(long, requires = "export", value_parser = bridge_runtime::cli::time_s)]
+    pub to_s: Option<f64>,
+}
 
 /// What `hil inspect` says of a recording (`--json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]

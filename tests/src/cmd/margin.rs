@@ -1,15 +1,98 @@
 //! `hil margin`: the sweep, its table printed and its report written.
 
+use std::path::PathBuf;
+
 use anyhow::{Result, anyhow};
-use bridge_runtime::cli::{Values, bad_input};
+use bridge::pacing::WaitMode;
+use bridge_runtime::cli::{
+    Values, bad_input, excitation_hz, fraction_or_zero, fraction_or_zero_values, non_negative_values, positive,
+    tick_rate_hz,
+};
+use clap::ValueEnum;
 use controller::Mode;
 use controller::cli::{ModeArgs, ModeName};
 use plant::faults::{Distribution, Scenario};
 
-use crate::cli::{JitterShape, MarginArgs};
 use crate::launch;
 use crate::margin::{self, Dimension, MarginReport, MarginSpec};
 use crate::session::ControllerSpec;
+
+/// The shape of `hil margin --jitter-ms`'s jitter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum JitterShape {
+    /// Uniform in [0, value].
+    Uniform,
+    /// Normal, the value its standard deviation.
+    Normal,
+}
+
+/// `hil margin`: give exactly one of --delay-ms, --jitter-ms, --drop, --noise.
+#[derive(clap::Args)]
+pub struct MarginArgs {
+    /// Sweep an added command delay over these values, ms (a list, a range START:STOP:STEP, or
+    /// both).
+    #[arg(long, value_parser = non_negative_values)]
+    pub delay_ms: Option<Values>,
+    /// Sweep command jitter over these values, ms (its width or standard deviation).
+    #[arg(long, value_parser = non_negative_values)]
+    pub jitter_ms: Option<Values>,
+    /// --jitter-ms: its shape.
+    #[arg(long, value_enum, default_value_t = JitterShape::Uniform)]
+    pub jitter_distribution: JitterShape,
+    /// Sweep the probability that a command is dropped over these values.
+    #[arg(long, value_parser = fraction_or_zero_values)]
+    pub drop: Option<Values>,
+    /// Sweep gaussian noise on --channel over these standard deviations (its unit: N, Pa, ...).
+    #[arg(long, value_parser = non_negative_values)]
+    pub noise: Option<Values>,
+    /// --noise: the sensor channel.
+    #[arg(long, default_value = "load_cell_force_n")]
+    pub channel: String,
+    /// Faults held fixed beside the swept one (a scenario file).
+    #[arg(long)]
+    pub faults: Option<PathBuf>,
+    /// Excitation frequency, Hz.
+    #[arg(long, default_value_t = 20.0, value_parser = excitation_hz)]
+    pub freq_hz: f64,
+    /// Excitation amplitude, mm.
+    #[arg(long, default_value_t = 0.18, value_parser = positive)]
+    pub amplitude_mm: f64,
+    /// Tick rate, Hz (1000 to 100000).
+    #[arg(long, default_value_t = 10_000.0, value_parser = tick_rate_hz)]
+    pub rate_hz: f64,
+    /// On the clock instead of in lock-step.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Wait mode of the processes (real time).
+    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
+    pub wait: WaitMode,
+    /// Length of each run, periods of the excitation (300: 15 s at 20 Hz).
+    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u32).range(10..=100_000))]
+    pub periods: u32,
+    /// The run's figures are those of its last this many periods.
+    #[arg(long, default_value_t = 40, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub measure_periods: u32,
+    /// Converged: the force's fundamental over the measured periods is below this fraction of
+    /// the spring alone's (k·X).
+    #[arg(long, default_value_t = 0.01, value_parser = fraction_or_zero)]
+    pub threshold: f64,
+    /// The controller's mode and numbers (default: adaptive), e.g. --identification 0 to hold
+    /// its secondary-path estimate at the model's.
+    #[command(flatten)]
+    pub controller: ModeArgs,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub under_test: crate::spec::UnderTest,
+    /// A TOML parameter file for the plant.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Run folder (default runs/margin-<UTC time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the report JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
 
 /// Runs the sweep; exits 2 on bad flags or a bad scenario before any run.
 pub fn main(a: &MarginArgs) -> Result<()> {

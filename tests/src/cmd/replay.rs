@@ -6,15 +6,60 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Result, anyhow, bail};
-use bridge_runtime::cli::bad_input;
+use bridge_runtime::cli::{bad_input, non_negative};
+use clap::ValueEnum;
 use serde::{Deserialize, Serialize};
 
-use crate::cli::{ReplayArgs, ReplayMode};
+use super::ReportFiles;
 use crate::recording::Recording;
 use crate::replay::{self, OpenLoopReport, ResimReport};
 use crate::scenario::expect::Relation;
 use crate::scenario::{CheckResult, ScenarioResult, TestReport};
 use crate::spec::{RunSpec, VizSink};
+
+/// How `hil replay` plays a recording back.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReplayMode {
+    /// The recorded samples fed, in lock-step, to the controller under test; its commands
+    /// compared with the recorded ones.
+    OpenLoop,
+    /// The recorded lock-step run re-run from its spec; the streams compared, hashed.
+    Resim,
+}
+
+/// `hil replay`.
+#[derive(clap::Args)]
+pub struct ReplayArgs {
+    /// The recording (`hil run --record`, or `plant run --record`: open loop only).
+    #[arg(value_name = "FILE.mcap")]
+    pub recording: PathBuf,
+    /// open-loop or resim.
+    #[arg(long, value_enum, default_value_t = ReplayMode::OpenLoop)]
+    pub mode: ReplayMode,
+    /// open-loop: our controller with the recorded spec's flags (its defaults for a `plant run`
+    /// recording), these of its flags over them
+    /// (`"--gain 0.5 --identification 0"`: the controller's mode flags, as `hil run` takes them),
+    /// whichever controller the recording had.
+    #[arg(long, value_name = "FLAGS", allow_hyphen_values = true, conflicts_with_all = ["controller_cmd", "controller_fmu"])]
+    pub controller_flags: Option<String>,
+    /// open-loop: this controller instead (as `hil run --controller-cmd` or
+    /// `--controller-fmu`).
+    #[command(flatten)]
+    pub under_test: crate::spec::UnderTest,
+    /// open-loop: how far a torque may differ from the recorded one, N·m (0: bit for bit).
+    #[arg(long, default_value_t = 0.0, value_parser = non_negative)]
+    pub tolerance_nm: f64,
+    /// open-loop: how long one answer may take, s.
+    #[arg(long, default_value_t = 2.0, value_parser = bridge_runtime::cli::duration_s)]
+    pub timeout_s: f64,
+    /// The replay's folder (default runs/replay-<UTC time>); the report is `replay.json` in it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub report: ReportFiles,
+}
 
 /// What `hil replay` found (`--json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]

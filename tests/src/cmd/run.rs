@@ -1,12 +1,29 @@
 //! `hil run`: one run of the loop's processes, its summary printed and written.
 
+use std::path::PathBuf;
+
 use anyhow::{Result, bail};
 use bridge_runtime::cli::bad_input;
 use controller::Mode;
 
 use crate::reference;
 use crate::session;
-use crate::spec::{self, Prepared, RunCommand, RunSpec};
+use crate::spec::{self, Prepared, RunSpec};
+
+/// `hil run`: a run's spec, and what to do with it.
+#[derive(clap::Args)]
+pub struct RunCommand {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub spec: RunSpec,
+    /// Run the spec in this TOML file (as `--print-spec` writes it; keys it leaves out take
+    /// their defaults); the flags given beside it override its keys.
+    #[arg(long = "spec", value_name = "FILE.toml")]
+    pub spec_file: Option<PathBuf>,
+    /// Print the run's spec as TOML and exit without running it.
+    #[arg(long)]
+    pub print_spec: bool,
+}
 
 /// Runs it (or prints its spec). `explicit`: the clap ids of the flags given on the command
 /// line, which override a spec file's keys. SIGINT or SIGTERM stops the run cleanly: its summary

@@ -2,7 +2,7 @@
 //! who script against them: generated from the serde types that write them, so that the schema
 //! and the files cannot disagree.
 
-use std::path::Path;
+use std::path::PathBuf;
 
 use anyhow::Result;
 use bridge::summary::{ControllerSummary, PlantSummary, RelaySummary, VizSummary};
@@ -10,6 +10,14 @@ use bridge_runtime::results::{ActiveReport, MarginReport, PassiveRecord, TrackRe
 
 use crate::session::SummaryJson;
 use crate::spec::RunSpec;
+
+/// `hil schema`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SchemaArgs {
+    /// The folder.
+    #[arg(long, default_value = "runs/schemas")]
+    pub out: PathBuf,
+}
 
 /// Each file's name and its schema, by the type that writes it.
 pub fn schemas() -> Vec<(&'static str, schemars::Schema)> {
@@ -34,7 +42,8 @@ pub fn schemas() -> Vec<(&'static str, schemars::Schema)> {
 }
 
 /// Writes `<file>.schema.json` for each into `out`.
-pub fn main(out: &Path) -> Result<()> {
+pub fn main(a: &SchemaArgs) -> Result<()> {
+    let out = &a.out;
     for (file, schema) in schemas() {
         let path = out.join(format!("{}.schema.json", file.trim_end_matches(".json")));
         bridge_runtime::files::write_json(&path, &schema)?;

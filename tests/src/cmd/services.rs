@@ -2,9 +2,22 @@
 
 use anyhow::Result;
 use bridge::Namespace;
+use bridge_runtime::cli::namespace;
+
+/// `hil services`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServicesArgs {
+    /// Namespace to list.
+    #[arg(long, env = bridge::env::NAMESPACE, default_value = bridge::service::DEFAULT_NAMESPACE, value_parser = namespace)]
+    pub namespace: Namespace,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
 
 /// Lists them, as a table or JSON.
-pub fn main(ns: &Namespace, json: bool) -> Result<()> {
+pub fn main(a: &ServicesArgs) -> Result<()> {
+    let (ns, json) = (&a.namespace, a.json);
     let services = bridge_runtime::registry::list_services(ns)?;
     let nodes = bridge_runtime::registry::list_nodes(ns)?;
     if json {

@@ -1,10 +1,79 @@
 //! `hil stress`: its flags checked, the report printed and written.
 
-use anyhow::Result;
-use bridge_runtime::cli::bad_input;
+use std::path::PathBuf;
 
-use crate::cli::{Load, LoopTransport, StressArgs};
+use anyhow::Result;
+use bridge::pacing::WaitMode;
+use bridge_runtime::cli::{bad_input, duration_s, positive, tick_rate_hz};
+use clap::ValueEnum;
+
+use crate::spec::{LoopTransport, Placement};
 use crate::stress::{self, StressSpec, VIZ_SETTLE_S};
+
+/// A competing load for `hil stress`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Load {
+    /// None.
+    None,
+    /// One busy process per CPU.
+    Cpu,
+}
+
+/// `hil stress`.
+#[derive(clap::Args)]
+pub struct StressArgs {
+    /// Tick rates, Hz, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "1000,10000,50000,100000", value_parser = tick_rate_hz)]
+    pub rates: Vec<f64>,
+    /// The loops measured, comma-separated: local (one domain, shared memory) and zenoh (the
+    /// controller in a domain of its own, joined by two relays over mutual TLS on 127.0.0.1), each row
+    /// beside the other in the same run.
+    #[arg(long, value_delimiter = ',', value_enum, default_value = "local")]
+    pub transport: Vec<LoopTransport>,
+    /// Time per measurement, s.
+    #[arg(long, default_value_t = 3.0, value_parser = duration_s)]
+    pub duration_s: f64,
+    /// Wait mode of the bridge's processes.
+    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
+    pub wait: WaitMode,
+    /// Also measure a bare iceoryx2 and a raw shared-memory ping-pong on the same schedule.
+    #[arg(long)]
+    pub baseline: bool,
+    /// Competing load.
+    #[arg(long, value_enum, default_value_t = Load::None)]
+    pub load: Load,
+    /// Trials per measurement, interleaved; the table shows their medians.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=100))]
+    pub repeat: u64,
+    /// Also show what watching costs: per rate, one run with viz (recording) attached and
+    /// detached in alternating windows, compared window against window.
+    #[arg(long)]
+    pub viz: bool,
+    /// Also show what recording costs: per rate, one run recorded (`--record`) in every other
+    /// window and not in the others, compared window against window.
+    #[arg(long)]
+    pub record: bool,
+    /// --viz, --record: windows of that run, 4 to 1000 (half of them with viz attached, or
+    /// recorded; the noise floor compares the others in two halves).
+    #[arg(long = "windows", visible_alias = "viz-windows", default_value_t = 12,
+          value_parser = clap::value_parser!(u64).range(4..=1000))]
+    pub viz_windows: u64,
+    /// --viz, --record: length of a window, s (at least 2 s).
+    #[arg(long = "window-s", visible_alias = "viz-window-s", default_value_t = 5.0, value_parser = positive)]
+    pub viz_window_s: f64,
+    /// Where the bridge's processes and viz run (the baselines are not pinned).
+    #[command(flatten)]
+    pub placement: Placement,
+    /// Folder for the runs (default runs/stress-<UTC time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the report as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub under_test: crate::spec::UnderTest,
+}
 
 /// Runs it.
 pub fn main(a: &StressArgs) -> Result<()> {

@@ -7,8 +7,38 @@ use std::time::Instant;
 use anyhow::{Result, anyhow, bail};
 use bridge_runtime::cli::bad_input;
 
-use crate::cli::TestArgs;
+use super::ReportFiles;
 use crate::scenario::{Overrides, Scenario, TestReport, report};
+
+/// `hil test`.
+#[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
+pub struct TestArgs {
+    /// Scenario files, or folders of them (their `*.toml`, sorted).
+    #[arg(required = true, value_name = "PATH")]
+    pub paths: Vec<PathBuf>,
+    /// Run only the scenarios whose name or file holds this text (case-insensitive).
+    #[arg(short = 'k', value_name = "PATTERN")]
+    pub pattern: Option<String>,
+    /// Put this controller under every scenario (as `hil run --controller-cmd` or
+    /// `--controller-fmu`), in place of the one a scenario names.
+    #[command(flatten)]
+    pub under_test: crate::spec::UnderTest,
+    /// Run lock-step scenarios in real time, at their tick rate.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Record each scenario's run at full rate: `recording.mcap` in its folder (as `hil run
+    /// --record`).
+    #[arg(long)]
+    pub record: bool,
+    /// Folder of the runs, one per scenario (default runs/test-<UTC time>); the report is
+    /// `report.json` in it.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    #[serde(flatten)]
+    #[allow(missing_docs)]
+    pub report: ReportFiles,
+}
 
 /// Most scenario files one `hil test` runs.
 pub const MAX_SCENARIOS: usize = 1000;

@@ -9,7 +9,8 @@ use clap::ValueEnum;
 use controller::realtime::OnPlantEnd;
 
 use super::{ControllerSpec, Launch};
-use crate::cli::{self, RelayArgs, RelayRole};
+use crate::cmd;
+use crate::cmd::relay::{RelayArgs, RelayRole};
 use crate::launch::{self, Proc};
 
 /// The two relays of a relayed run (none otherwise), each exiting after the run's end.
@@ -54,7 +55,7 @@ pub(super) fn start_relays(spec: &Launch) -> Result<Vec<Proc>> {
         relays.push(Proc::spawn_env(
             &format!("{side}'s relay"),
             &hil,
-            &cli::self_args(cli::RELAY, &args)?,
+            &cmd::self_args(cmd::RELAY, &args)?,
             &env,
             &log,
         )?);

@@ -55,21 +55,6 @@ pub enum VizSink {
     None,
 }
 
-/// `hil run`: a run's spec, and what to do with it.
-#[derive(clap::Args)]
-pub struct RunCommand {
-    #[command(flatten)]
-    #[allow(missing_docs)]
-    pub spec: RunSpec,
-    /// Run the spec in this TOML file (as `--print-spec` writes it; keys it leaves out take
-    /// their defaults); the flags given beside it override its keys.
-    #[arg(long = "spec", value_name = "FILE.toml")]
-    pub spec_file: Option<PathBuf>,
-    /// Print the run's spec as TOML and exit without running it.
-    #[arg(long)]
-    pub print_spec: bool,
-}
-
 /// One run: everything `hil run`'s flags say, as one serde value (`[controller]`,
 /// `[placement]` and `[injected_faults]` are its sections in TOML).
 ///

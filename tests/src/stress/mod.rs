@@ -25,7 +25,7 @@ use serde::Serialize;
 
 use trials::{Load, back_to_back, baseline, bridge_run, machine, median, native_run};
 
-use crate::cli::Transport;
+use baseline::Transport;
 
 pub use record_windows::{RecordEffect, measure_record_effect};
 pub use report::print;

@@ -8,11 +8,12 @@ use bridge::summary::Percentiles;
 use bridge::{Command, Namespace, SensorSample};
 use clap::ValueEnum;
 
-use super::baseline as pingpong;
 use super::baseline::iceoryx2::Iceoryx2Side;
 use super::baseline::raw::RawSide;
+use super::baseline::{self as pingpong, Transport};
 use super::{Machine, StressRow, StressSpec};
-use crate::cli::{self, Transport};
+use crate::cmd;
+use crate::cmd::baseline::{BurnArgs, PongArgs};
 use crate::launch::Proc;
 use crate::session::{self, ControllerSpec};
 use crate::spec::{LoopTransport, RunSpec};
@@ -41,7 +42,7 @@ impl Load {
         let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
         let procs = (0..cpus)
             .map(|i| {
-                let args = cli::self_args(cli::BURN, &cli::BurnArgs { seconds })?;
+                let args = cmd::self_args(cmd::BURN, &BurnArgs { seconds })?;
                 Proc::spawn("load", &hil, &args, &dir.join(format!("load{i}.log")))
             })
             .collect::<Result<Vec<_>>>()?;
@@ -60,7 +61,7 @@ impl Drop for Load {
 /// The ponger of a baseline, a process of its own.
 fn ponger(transport: Transport, ns: &Namespace, log: &std::path::Path) -> Result<Proc> {
     let hil = std::env::current_exe().context("locating hil")?;
-    let args = cli::self_args(cli::PONG, &cli::PongArgs { transport, namespace: ns.clone() })?;
+    let args = cmd::self_args(cmd::PONG, &PongArgs { transport, namespace: ns.clone() })?;
     Proc::spawn("ponger", &hil, &args, log)
 }
 

@@ -17,7 +17,18 @@ use bridge::clock;
 use bridge::sample::{Command, SensorSample, command_flags, sensor_flags};
 use bridge::summary::Percentiles;
 use bridge_runtime::latency::LatencyHistogram;
+use clap::ValueEnum;
 use serde::{Deserialize, Serialize};
+
+/// A stress baseline's transport.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Transport {
+    /// Bare iceoryx2 publish-subscribe.
+    Iceoryx2,
+    /// Raw shared memory.
+    Raw,
+}
 
 /// The pinger's side of a transport.
 pub trait PingSide {
