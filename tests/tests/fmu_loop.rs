@@ -114,26 +114,22 @@ fn hil_run_tests_an_fmu_with_its_map_and_parameters() {
     let fmu = fixture(&dir);
     let (map, run, mcap) = (map_file(&dir), dir.join("run"), dir.join("run.mcap"));
     let s = |p: &Path| p.to_str().unwrap().to_string();
-    let (code, out) = hil(&[
-        "run",
-        "--lockstep",
-        "--duration-s",
+    let (code, out) = hil_lockstep(
         "0.5",
-        "--viz",
-        "none",
-        "--out",
-        &s(&run),
-        "--record",
-        &s(&mcap),
-        "--controller-fmu",
-        &s(&fmu),
-        "--fmu-map",
-        &s(&map),
-        "--fmu-param",
-        "T0=0.8",
-        "--fmu-param",
-        "k=2e-4",
-    ]);
+        &run,
+        &[
+            "--record",
+            &s(&mcap),
+            "--controller-fmu",
+            &s(&fmu),
+            "--fmu-map",
+            &s(&map),
+            "--fmu-param",
+            "T0=0.8",
+            "--fmu-param",
+            "k=2e-4",
+        ],
+    );
     assert_eq!(code, 0, "{out}");
     let summary = json(&run.join("summary.json"));
     assert_eq!(summary["controller_fmu"].as_str(), Some(s(&fmu).as_str()), "{summary}");

@@ -103,18 +103,7 @@ fn a_lock_step_recording_holds_every_sample_and_command_bit_exact_for_pythons_re
     let _turn = one_at_a_time();
     let dir = scratch("record-lockstep");
     let mcap = dir.join("run.mcap");
-    let (code, text) = hil(&[
-        "run",
-        "--lockstep",
-        "--duration-s",
-        "1",
-        "--viz",
-        "none",
-        "--out",
-        dir.to_str().unwrap(),
-        "--record",
-        mcap.to_str().unwrap(),
-    ]);
+    let (code, text) = hil_lockstep("1", &dir, &["--record", mcap.to_str().unwrap()]);
     assert_eq!(code, 0, "{text}");
     let p: bridge::summary::PlantSummary = bridge_runtime::files::read_json(&dir.join("plant.json")).unwrap();
     let r = p.recording.clone().unwrap();

@@ -36,18 +36,7 @@ fn replay_report(
 fn a_recording_replays_as_recorded_and_another_gain_diverges_at_the_first_update() {
     let dir = scratch("replay");
     let rec = dir.join("rec.mcap");
-    let (code, text) = hil(&[
-        "run",
-        "--lockstep",
-        "--duration-s",
-        "1",
-        "--viz",
-        "none",
-        "--out",
-        dir.join("run").to_str().unwrap(),
-        "--record",
-        rec.to_str().unwrap(),
-    ]);
+    let (code, text) = hil_lockstep("1", &dir.join("run"), &["--record", rec.to_str().unwrap()]);
     assert_eq!(code, 0, "{text}");
     let replay = |name: &str, extra: &[&str]| {
         let (out, json, junit) = (dir.join(name), dir.join(format!("{name}.json")), dir.join(format!("{name}.xml")));
@@ -101,22 +90,18 @@ fn a_recording_with_faults_and_a_timeline_resimulates_from_its_own_attachments()
         [sensors.load_cell_force_n]\nnoise = 1.0\nstart_s = 0.1\n";
     std::fs::write(&faults, scenario).unwrap();
     std::fs::write(&timeline, "[[change]]\nat_s = 0.5\nfreq_hz = 18.0\n").unwrap();
-    let (code, text) = hil(&[
-        "run",
-        "--lockstep",
-        "--duration-s",
+    let (code, text) = hil_lockstep(
         "1",
-        "--viz",
-        "none",
-        "--out",
-        dir.join("run").to_str().unwrap(),
-        "--faults",
-        faults.to_str().unwrap(),
-        "--timeline",
-        timeline.to_str().unwrap(),
-        "--record",
-        rec.to_str().unwrap(),
-    ]);
+        &dir.join("run"),
+        &[
+            "--faults",
+            faults.to_str().unwrap(),
+            "--timeline",
+            timeline.to_str().unwrap(),
+            "--record",
+            rec.to_str().unwrap(),
+        ],
+    );
     assert_eq!(code, 0, "{text}");
     // The files are gone: the recording must carry what the re-run needs.
     std::fs::remove_file(&faults).unwrap();

@@ -80,6 +80,13 @@ pub fn hil(args: &[&str]) -> (i32, String) {
     (out.status.code().unwrap_or(-1), text)
 }
 
+/// `hil run --lockstep --duration-s SECONDS --viz none --out OUT` and `extra`: a short
+/// lock-step run of ours in folder `out`, its exit code and output.
+pub fn hil_lockstep(seconds: &str, out: &Path, extra: &[&str]) -> (i32, String) {
+    let out = out.to_str().unwrap();
+    hil(&[&["run", "--lockstep", "--duration-s", seconds, "--viz", "none", "--out", out][..], extra].concat())
+}
+
 /// Reads a JSON file.
 pub fn json(path: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
