@@ -17,8 +17,8 @@ use common::*;
 const BINARIES: [&str; 4] = ["plant", "controller", "viz", "hil"];
 
 /// Flags the README names that are other tools' (cargo, cmake, pip, python, pytest and its
-/// plugin, the rerun viewer, openssl), each with the tool.
-const OTHER_TOOLS: [(&str, &str); 25] = [
+/// plugin, the rerun viewer, openssl, the manuals' block runner), each with the tool.
+const OTHER_TOOLS: [(&str, &str); 26] = [
     ("--release", "cargo"),
     ("--test", "cargo"),
     ("--lib", "cargo"),
@@ -45,6 +45,7 @@ const OTHER_TOOLS: [(&str, &str); 25] = [
     ("--hil-controller-fmu", "the pytest plugin"),
     ("--hil-out", "the pytest plugin"),
     ("--hil-realtime", "the pytest plugin"),
+    ("--debug", ".ci/readme-blocks"),
 ];
 
 /// The manuals: the top README and each crate folder's, as the top README's map lists them.
@@ -174,7 +175,7 @@ fn the_readmes_hil_synopsis_lines_parse_as_written() {
     let text = readme();
     let start = text.find("## hil: run, experiments, stress, chaos, margin").unwrap();
     let block = &text[start..];
-    let block = &block[block.find("```sh").unwrap() + 5..];
+    let block = &block[block.find("```text").unwrap() + 7..];
     let block = &block[..block.find("```").unwrap()];
     // The lines that are commands as they stand (no [optional] parts, alternatives or elisions).
     let runnable: Vec<&str> = block
