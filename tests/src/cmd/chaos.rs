@@ -1,11 +1,8 @@
 //! `hil chaos`: its flags turned into a spec, the table printed, the report written; exit 1
 //! when an invariant did not hold.
 
-use std::path::PathBuf;
-
 use anyhow::{Result, bail};
 use bridge::Namespace;
-use bridge::pacing::WaitMode;
 use bridge_runtime::cli::{duration_s, namespace, tick_rate_hz};
 
 use crate::chaos::{self, ChaosSpec};
@@ -25,26 +22,17 @@ pub struct ChaosArgs {
     /// Plant run time of a round, s.
     #[arg(long, default_value_t = 1.5, value_parser = duration_s)]
     pub round_s: f64,
-    /// Wait mode of plant and controller.
-    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
-    pub wait: WaitMode,
-    /// Folder of the rounds (default runs/chaos-<UTC time>).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Also write the report JSON here.
-    #[arg(long)]
-    pub json: Option<PathBuf>,
     /// Namespace every round uses (default: hil-chaos-<pid>).
     #[arg(long, value_parser = namespace)]
     pub namespace: Option<Namespace>,
     #[command(flatten)]
     #[allow(missing_docs)]
-    pub under_test: crate::spec::UnderTest,
+    pub sweep: super::SweepFlags,
 }
 
 /// Runs it.
 pub fn main(a: &ChaosArgs) -> Result<()> {
-    crate::launch::in_run_dir(a.out.as_deref(), "chaos-", |dir| run(a, dir))
+    crate::launch::in_run_dir(a.sweep.out.as_deref(), "chaos-", |dir| run(a, dir))
 }
 
 fn run(a: &ChaosArgs, dir: std::path::PathBuf) -> Result<()> {
@@ -53,20 +41,20 @@ fn run(a: &ChaosArgs, dir: std::path::PathBuf) -> Result<()> {
         seed: a.seed,
         rate_hz: a.rate_hz,
         round_s: a.round_s,
-        wait: a.wait,
+        wait: a.sweep.wait,
         namespace: a
             .namespace
             .as_ref()
             .map_or_else(|| format!("hil-chaos-{}", std::process::id()), ToString::to_string),
         dir,
-        under_test: a.under_test.clone(),
+        under_test: a.sweep.under_test.clone(),
     };
     bridge::signal::install_termination_handler();
     let report = chaos::chaos(&spec)?;
     chaos::print(&report);
     let path = spec.dir.join("chaos.json");
     bridge_runtime::files::write_json(&path, &report)?;
-    if let Some(p) = &a.json {
+    if let Some(p) = &a.sweep.json {
         bridge_runtime::files::write_json(p, &report)?;
     }
     println!("report: {}", path.display());

@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 
 use anyhow::{Result, bail};
-use bridge::pacing::WaitMode;
 use bridge_runtime::cli::{Values, bad_input, duration_s, excitation_values, finite, positive, tick_rate_hz};
 use clap::{Subcommand, ValueEnum};
 
@@ -37,24 +36,12 @@ pub struct ExperimentArgs {
     /// Measuring time, s.
     #[arg(long, global = true, default_value_t = 1.0, value_parser = positive)]
     pub measure_s: f64,
-    /// Wait mode of the processes (real time).
-    #[arg(long, global = true, value_enum, default_value_t = WaitMode::Spin)]
-    pub wait: WaitMode,
     /// A TOML parameter file for the plant.
     #[arg(long, global = true)]
     pub config: Option<PathBuf>,
-    /// Run folder (default runs/<experiment>-<UTC time>).
-    #[arg(long, global = true)]
-    pub out: Option<PathBuf>,
-    /// Also write the results as JSON here.
-    #[arg(long, global = true)]
-    pub json: Option<PathBuf>,
     /// Also write the records as CSV here.
     #[arg(long, global = true)]
     pub csv: Option<PathBuf>,
-    #[command(flatten)]
-    #[allow(missing_docs)]
-    pub under_test: crate::spec::UnderTest,
     /// Inject the faults of this scenario file into the plant in every run (TOML;
     /// tests/README.md, "Injected faults"); the search's in-process model has none.
     #[arg(long, global = true)]
@@ -62,6 +49,9 @@ pub struct ExperimentArgs {
     /// Record each run at full rate: `recording.mcap` in its folder (as `hil run --record`).
     #[arg(long, global = true)]
     pub record: bool,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub sweep: super::SweepFlags,
 }
 
 /// The experiments.
@@ -133,7 +123,7 @@ pub fn main(a: &ExperimentArgs) -> Result<()> {
     if let Some(f) = &a.faults {
         plant::faults::Scenario::load(f).map_err(bad_input)?;
     }
-    launch::in_run_dir(a.out.as_deref(), &format!("{name}-"), |dir| run(a, name, &dir))
+    launch::in_run_dir(a.sweep.out.as_deref(), &format!("{name}-"), |dir| run(a, name, &dir))
 }
 
 /// The experiment, its results into `dir`.
@@ -146,14 +136,14 @@ fn run(a: &ExperimentArgs, name: &str, dir: &std::path::Path) -> Result<()> {
         settle_s: a.settle_s,
         adaptive_settle_s: a.adaptive_settle_s,
         measure_s: a.measure_s,
-        wait: a.wait,
+        wait: a.sweep.wait,
         dir: dir.to_path_buf(),
         config: a.config.clone(),
-        under_test: a.under_test.clone(),
+        under_test: a.sweep.under_test.clone(),
         faults: a.faults.clone(),
         record: a.record,
     };
-    let how = if a.realtime { format!("real time, {}", a.wait) } else { "lock-step".to_string() };
+    let how = if a.realtime { format!("real time, {}", a.sweep.wait) } else { "lock-step".to_string() };
     let json = match &a.which {
         Which::Passive { freqs } => passive(a, &spec, freqs, &how)?,
         Which::Active { freqs, method } => active(a, &spec, freqs, *method, &how)?,
@@ -172,7 +162,7 @@ fn run(a: &ExperimentArgs, name: &str, dir: &std::path::Path) -> Result<()> {
     };
     let path = dir.join(format!("{name}.json"));
     bridge_runtime::files::write_json(&path, &json)?;
-    if let Some(p) = &a.json {
+    if let Some(p) = &a.sweep.json {
         bridge_runtime::files::write_json(p, &json)?;
     }
     println!("results: {}", path.display());

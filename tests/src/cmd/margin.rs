@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 
 use anyhow::{Result, anyhow};
-use bridge::pacing::WaitMode;
 use bridge_runtime::cli::{
     Values, bad_input, excitation_hz, fraction_or_zero, fraction_or_zero_values, non_negative_values, positive,
     tick_rate_hz,
@@ -63,9 +62,6 @@ pub struct MarginArgs {
     /// On the clock instead of in lock-step.
     #[arg(long)]
     pub realtime: bool,
-    /// Wait mode of the processes (real time).
-    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
-    pub wait: WaitMode,
     /// Length of each run, periods of the excitation (300: 15 s at 20 Hz).
     #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u32).range(10..=100_000))]
     pub periods: u32,
@@ -80,18 +76,12 @@ pub struct MarginArgs {
     /// its secondary-path estimate at the model's.
     #[command(flatten)]
     pub controller: ModeArgs,
-    #[command(flatten)]
-    #[allow(missing_docs)]
-    pub under_test: crate::spec::UnderTest,
     /// A TOML parameter file for the plant.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Run folder (default runs/margin-<UTC time>).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Also write the report JSON here.
-    #[arg(long)]
-    pub json: Option<PathBuf>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub sweep: super::SweepFlags,
 }
 
 /// Runs the sweep; exits 2 on bad flags or a bad scenario before any run.
@@ -114,7 +104,7 @@ pub fn main(a: &MarginArgs) -> Result<()> {
     let mode = a.controller.mode(ModeName::Adaptive, a.freq_hz).map_err(bad_input)?;
     let (controller, name) = under_test(a, &mode)?;
     check_values(&dimension, &values, &base, &params, a.rate_hz)?;
-    let dir = match &a.out {
+    let dir = match &a.sweep.out {
         Some(d) => d.clone(),
         None => launch::fresh_run_dir(std::path::Path::new("runs"), "margin-")?,
     };
@@ -126,7 +116,7 @@ pub fn main(a: &MarginArgs) -> Result<()> {
         amplitude_mm: a.amplitude_mm,
         rate_hz: a.rate_hz,
         realtime: a.realtime,
-        wait: a.wait,
+        wait: a.sweep.wait,
         periods: a.periods,
         measure_periods: a.measure_periods,
         threshold: a.threshold,
@@ -134,7 +124,7 @@ pub fn main(a: &MarginArgs) -> Result<()> {
         config: a.config.clone(),
         dir: dir.clone(),
     };
-    let theory = match (&dimension, &mode, a.under_test.is_ours()) {
+    let theory = match (&dimension, &mode, a.sweep.under_test.is_ours()) {
         (Dimension::DelayMs, Mode::Adaptive(cfg), true) => {
             margin::delay_theory(&params, cfg, a.freq_hz, a.amplitude_mm * 1e-3, a.rate_hz)
         }
@@ -163,7 +153,7 @@ pub fn main(a: &MarginArgs) -> Result<()> {
     print(&report);
     let path = dir.join("margin.json");
     bridge_runtime::files::write_json(&path, &report)?;
-    if let Some(p) = &a.json {
+    if let Some(p) = &a.sweep.json {
         bridge_runtime::files::write_json(p, &report)?;
     }
     println!("results: {}", path.display());
@@ -175,7 +165,7 @@ pub fn main(a: &MarginArgs) -> Result<()> {
 fn under_test(a: &MarginArgs, mode: &Mode) -> Result<(ControllerSpec, String)> {
     let args = ModeArgs::from_mode(mode);
     let ours = ControllerSpec::Ours { mode: args.clone(), cpu: None };
-    Ok(match a.under_test.controller(None)? {
+    Ok(match a.sweep.under_test.controller(None)? {
         Some(ControllerSpec::Command(cmd)) => (ControllerSpec::Command(cmd.clone()), cmd),
         Some(ControllerSpec::Fmu { fmu, options, cpu }) => {
             let name =

@@ -154,6 +154,26 @@ impl ReportFiles {
     }
 }
 
+/// The flags hil's sweeps and trials share (`stress`, `experiment`, `chaos`, `margin`): how the
+/// loop's processes wait, where the runs and the report go, and the controller under test. Global,
+/// so that `hil experiment` takes them after its subcommand too.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SweepFlags {
+    /// Wait mode of the loop's processes (in real time).
+    #[arg(long, global = true, value_enum, default_value_t = bridge::pacing::WaitMode::Spin)]
+    pub wait: bridge::pacing::WaitMode,
+    /// Folder of the runs (default runs/<subcommand>-<UTC time>: stress-, chaos-, margin-, or
+    /// the experiment's name).
+    #[arg(long, global = true)]
+    pub out: Option<PathBuf>,
+    /// Also write the report (the experiment's results) as JSON here.
+    #[arg(long, global = true)]
+    pub json: Option<PathBuf>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub under_test: crate::spec::UnderTest,
+}
+
 /// The command line that gives `args` to `hil`'s subcommand `name` (hil starting itself).
 pub fn self_args<T: serde::Serialize + clap::Args>(name: &str, args: &T) -> anyhow::Result<Vec<String>> {
     let mut v = vec![name.to_string()];

@@ -1,9 +1,6 @@
 //! `hil stress`: its flags checked, the report printed and written.
 
-use std::path::PathBuf;
-
 use anyhow::Result;
-use bridge::pacing::WaitMode;
 use bridge_runtime::cli::{bad_input, duration_s, positive, tick_rate_hz};
 use clap::ValueEnum;
 
@@ -33,9 +30,6 @@ pub struct StressArgs {
     /// Time per measurement, s.
     #[arg(long, default_value_t = 3.0, value_parser = duration_s)]
     pub duration_s: f64,
-    /// Wait mode of the bridge's processes.
-    #[arg(long, value_enum, default_value_t = WaitMode::Spin)]
-    pub wait: WaitMode,
     /// Also measure a bare iceoryx2 and a raw shared-memory ping-pong on the same schedule.
     #[arg(long)]
     pub baseline: bool,
@@ -64,15 +58,9 @@ pub struct StressArgs {
     /// Where the bridge's processes and viz run (the baselines are not pinned).
     #[command(flatten)]
     pub placement: Placement,
-    /// Folder for the runs (default runs/stress-<UTC time>).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Also write the report as JSON here.
-    #[arg(long)]
-    pub json: Option<PathBuf>,
     #[command(flatten)]
     #[allow(missing_docs)]
-    pub under_test: crate::spec::UnderTest,
+    pub sweep: super::SweepFlags,
 }
 
 /// Runs it.
@@ -81,7 +69,7 @@ pub fn main(a: &StressArgs) -> Result<()> {
         let m = format!("--window-s must be at least {} s, got {}", 2.0 * VIZ_SETTLE_S, a.viz_window_s);
         return Err(bad_input(anyhow::anyhow!(m)));
     }
-    crate::launch::in_run_dir(a.out.as_deref(), "stress-", |dir| run(a, dir))
+    crate::launch::in_run_dir(a.sweep.out.as_deref(), "stress-", |dir| run(a, dir))
 }
 
 fn run(a: &StressArgs, dir: std::path::PathBuf) -> Result<()> {
@@ -90,7 +78,7 @@ fn run(a: &StressArgs, dir: std::path::PathBuf) -> Result<()> {
         local: a.transport.contains(&LoopTransport::Local),
         zenoh: a.transport.contains(&LoopTransport::Zenoh),
         duration_s: a.duration_s,
-        wait: a.wait,
+        wait: a.sweep.wait,
         baseline: a.baseline,
         load_cpu: a.load == Load::Cpu,
         with_viz: a.viz,
@@ -103,13 +91,13 @@ fn run(a: &StressArgs, dir: std::path::PathBuf) -> Result<()> {
         viz_cpu: a.placement.viz_cpu,
         repeat: a.repeat as usize,
         dir,
-        under_test: a.under_test.clone(),
+        under_test: a.sweep.under_test.clone(),
     };
     let report = stress::stress(&spec)?;
     stress::print(&report);
     let path = spec.dir.join("stress.json");
     bridge_runtime::files::write_json(&path, &report)?;
-    if let Some(p) = &a.json {
+    if let Some(p) = &a.sweep.json {
         bridge_runtime::files::write_json(p, &report)?;
     }
     println!("report: {}", path.display());
