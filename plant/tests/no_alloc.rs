@@ -3,42 +3,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
 
-use std::alloc::{GlobalAlloc, Layout, System};
-
+use bridge_runtime::alloc_count::{Counting, allocations_in};
 use plant::measure::Harmonic;
 use plant::{Excitation, Params, Plant};
-
-struct Counting;
-
-thread_local! {
-    /// This thread's allocations: the test harness's own threads, and other tests running at the
-    /// same time, allocate too, whenever they like.
-    static ALLOCATED: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
-}
-
-fn count_one() {
-    let _ = ALLOCATED.try_with(|n| n.set(n.get() + 1));
-}
-
-/// Allocations made by this thread while `f` runs.
-fn allocations_in<R>(f: impl FnOnce() -> R) -> (R, u64) {
-    let before = ALLOCATED.with(std::cell::Cell::get);
-    let r = f();
-    (r, ALLOCATED.with(std::cell::Cell::get) - before)
-}
-
-// SAFETY: forwards to the system allocator, counting calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count_one();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;

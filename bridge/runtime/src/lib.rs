@@ -5,13 +5,14 @@
 //! the parameter services ([`parameter_services`]) and an owner's side of live tuning
 //! ([`tuning`]), result files ([`files`]), a run's recording as its readers see it ([`record`]),
 //! the experiments' and sweeps' result files ([`results`]), the tests' scratch folders
-//! ([`scratch`]); behind the `cli` feature the command-line vocabulary and exit statuses of
-//! every binary (`cli`), behind `relay` the Zenoh relay that carries a loop between domains or
-//! hosts (`relay`), and behind `fmu-pack` the packing of the FMUs the bench exports
-//! (`fmu_pack`). It depends on `bridge`, never the reverse: a client in another language reads
-//! `bridge` only.
+//! ([`scratch`]) and allocation counter ([`alloc_count`]); behind the `cli` feature the
+//! command-line vocabulary and exit statuses of every binary (`cli`), behind `relay` the Zenoh
+//! relay that carries a loop between domains or hosts (`relay`), and behind `fmu-pack` the
+//! packing of the FMUs the bench exports (`fmu_pack`). It depends on `bridge`, never the
+//! reverse: a client in another language reads `bridge` only.
 
 pub mod accounting;
+pub mod alloc_count;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod files;

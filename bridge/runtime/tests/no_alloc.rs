@@ -6,49 +6,11 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code
 
-use std::alloc::{GlobalAlloc, Layout, System};
-
 use bridge::pacing::WaitMode;
 use bridge::sample::{Command, SensorSample};
 use bridge::{ControllerEnd, Namespace, PlantEnd, clock};
+use bridge_runtime::alloc_count::{Counting, allocations_in};
 use bridge_runtime::latency::LatencyHistogram;
-
-struct Counting;
-
-thread_local! {
-    /// This thread's allocations: the test harness's own threads, and other tests running at the
-    /// same time, allocate too, whenever they like.
-    static ALLOCATED: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
-}
-
-fn count_one() {
-    let _ = ALLOCATED.try_with(|n| n.set(n.get() + 1));
-}
-
-/// Allocations made by this thread while `f` runs.
-fn allocations_in<R>(f: impl FnOnce() -> R) -> (R, u64) {
-    let before = ALLOCATED.with(std::cell::Cell::get);
-    let r = f();
-    (r, ALLOCATED.with(std::cell::Cell::get) - before)
-}
-
-// SAFETY: forwards to the system allocator, counting calls.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count_one();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count_one();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
