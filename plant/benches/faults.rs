@@ -8,7 +8,7 @@ use std::time::Instant;
 use bridge::{Channels, Command};
 use bridge_runtime::latency::LatencyHistogram;
 use plant::Params;
-use plant::faults::{Faults, Scenario};
+use plant::faults::{FaultFile, Faults};
 
 /// One tick of the layer, as `PlantLoop` calls it.
 #[inline(never)]
@@ -44,7 +44,7 @@ fn main() {
                 saturation = [-5000.0, 5000.0]\n[sensors.p1_pa]\ndelay_ms = 1\nbias = 1e4\n\
                 [[stall]]\nat_s = 1e6\nduration_s = 1\n";
     let faults = |text: &str| {
-        let s = Scenario::from_toml(text, "bench").ok()?;
+        let s = FaultFile::from_toml(text, "bench").ok()?;
         Faults::new(&s, "bench", &params, 10_000.0).ok()
     };
     println!("fault injection layer at 10 kHz, per tick (best of 5 x 2M ticks):");

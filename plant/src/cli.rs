@@ -13,9 +13,9 @@ mod excitation;
 
 pub use excitation::ExcitationArgs;
 
-use crate::faults::{CommandFaults, FaultError, Scenario};
+use crate::faults::{CommandFaults, FaultError, FaultFile};
 use crate::realtime::hold::DEFAULT_SAFE_AFTER_MISSES;
-use crate::realtime::record::{MAX_ATTACHMENT_BYTES, RecordConfig};
+use crate::realtime::recorder::{MAX_ATTACHMENT_BYTES, RecorderConfig};
 use crate::realtime::{MAX_TICK_LOG, RunConfig, SafeTorque};
 use crate::{Excitation, Params};
 
@@ -124,7 +124,7 @@ impl RunArgs {
 
     /// The run these flags ask for, checked against the parameters: what no single flag can
     /// check (the stroke, the excitation below half the rate, the safe torque within the limit,
-    /// the tick log's needs, the fault scenario) is bad input here, the one place it is checked.
+    /// the tick log's needs, the fault file) is bad input here, the one place it is checked.
     pub fn config(&self, params: &Params) -> Result<(RunConfig, Excitation)> {
         let bad = |m: String| bad_input(anyhow::anyhow!(m));
         let excitation = self.excitation.excitation(self.rate_hz)?;
@@ -151,7 +151,7 @@ impl RunArgs {
                 self.rate_hz
             )));
         }
-        let faults = match self.faults.scenario().map_err(bad_input)? {
+        let faults = match self.faults.file().map_err(bad_input)? {
             Some((scenario, origin)) => {
                 Some(crate::faults::Faults::new(&scenario, &origin, params, self.rate_hz).map_err(bad_input)?)
             }
@@ -185,7 +185,7 @@ impl RunArgs {
     /// `--record`'s file and what it holds beside the loop's messages: the run's metadata and
     /// attachments (these arguments, the parameters, the timeline and fault files, and those of
     /// `--record-attach`), each file read here (at most 1 MiB: bad input beyond).
-    fn record_config(&self, params: &Params) -> Result<Option<RecordConfig>> {
+    fn record_config(&self, params: &Params) -> Result<Option<RecorderConfig>> {
         let Some(path) = &self.record else { return Ok(None) };
         let mut attachments = vec![
             ("plant-run.json".to_string(), "application/json".to_string(), json(self)?),
@@ -214,7 +214,7 @@ impl RunArgs {
         let metadata = metadata.into_iter().map(|(k, v)| (k.to_string(), v)).collect();
         let window_ticks = self.record_windows_s.map(|w| ((w * self.rate_hz).round() as u64).max(1));
         let loop_cpu = self.loop_args.cpu;
-        Ok(Some(RecordConfig { path: path.clone(), metadata, attachments, window_ticks, loop_cpu }))
+        Ok(Some(RecorderConfig { path: path.clone(), metadata, attachments, window_ticks, loop_cpu }))
     }
 }
 
@@ -233,12 +233,12 @@ pub fn within_stroke(amplitude_mm: f64, params: &Params) -> Result<()> {
     Ok(())
 }
 
-/// A fault scenario file, and the common cases as flags: each flag sets its key of the scenario
+/// A fault file, and the common cases as flags: each flag sets its key of the file
 /// (of an empty one without `--faults`).
 #[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FaultArgs {
-    /// Inject the faults of this scenario file (TOML; tests/README.md, "Injected faults"): delays, jitter
+    /// Inject the faults of this fault file (TOML; tests/README.md, "Injected faults"): delays, jitter
     /// and drops of the commands, faulty sensors, stalls of the controller's input.
     #[arg(long)]
     pub faults: Option<PathBuf>,
@@ -262,15 +262,15 @@ pub struct FaultArgs {
 
 impl FaultArgs {
     /// The scenario and where it came from; `None` when no fault was asked for.
-    pub fn scenario(&self) -> Result<Option<(Scenario, String)>, FaultError> {
+    pub fn file(&self) -> Result<Option<(FaultFile, String)>, FaultError> {
         let flagged = self.fault_delay_ms.is_some()
             || self.fault_jitter_ms.is_some()
             || self.fault_drop.is_some()
             || self.fault_load_cell_noise_n.is_some()
             || self.fault_seed.is_some();
         let (mut s, mut origin) = match &self.faults {
-            Some(path) => (Scenario::load(path)?, path.display().to_string()),
-            None if flagged => (Scenario::default(), String::new()),
+            Some(path) => (FaultFile::load(path)?, path.display().to_string()),
+            None if flagged => (FaultFile::default(), String::new()),
             None => return Ok(None),
         };
         if self.fault_delay_ms.is_some() || self.fault_jitter_ms.is_some() || self.fault_drop.is_some() {
@@ -327,11 +327,11 @@ mod tests {
         let a = parse(&["--fault-delay-ms", "4.5", "--fault-drop", "0.01", "--fault-seed", "7"].map(String::from))
             .unwrap()
             .faults;
-        let (s, origin) = a.scenario().unwrap().unwrap();
+        let (s, origin) = a.file().unwrap().unwrap();
         let c = s.command.as_ref().unwrap();
         assert_eq!((c.delay_ms, c.drop, s.seed, origin.as_str()), (4.5, 0.01, 7, "flags"));
         assert_eq!(parse(&bridge_runtime::cli::to_args(&a).unwrap()).unwrap().faults, a);
-        assert_eq!(FaultArgs::default().scenario().unwrap(), None);
+        assert_eq!(FaultArgs::default().file().unwrap(), None);
         assert!(parse(&["--fault-drop".to_string(), "1.5".to_string()]).is_err());
     }
 

@@ -1,4 +1,4 @@
-//! Reading the plant's TOML files (parameter sets, fault scenarios): one error for a file that
+//! Reading the plant's TOML files (parameter sets, fault files): one error for a file that
 //! cannot be read or parsed, on one line that names the file, the line and the key.
 
 use std::path::Path;

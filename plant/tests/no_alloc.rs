@@ -31,11 +31,11 @@ fn a_tick_allocates_nothing() {
 #[test]
 fn the_fault_layer_allocates_nothing_per_tick() {
     use bridge_runtime::latency::LatencyHistogram;
-    use plant::faults::{Faults, Scenario};
+    use plant::faults::{FaultFile, Faults};
     let text = "[command]\ndelay_ms = 2\njitter_ms = 0.5\ndrop = 0.01\nburst_enter = 0.01\nduplicate = 0.05\n\
                 reorder = 0.05\n[sensors.load_cell_force_n]\nnoise = 5.0\ndelay_ticks = 3\nquantisation_bits = 12\n\
                 saturation = [-5000.0, 5000.0]\ndropout = 0.01\n[[stall]]\nat_s = 0.5\nduration_s = 0.1\n";
-    let scenario = Scenario::from_toml(text, "test").unwrap();
+    let scenario = FaultFile::from_toml(text, "test").unwrap();
     let mut faults = Faults::new(&scenario, "test", &Params::table3(), 10_000.0).unwrap();
     let mut delays = LatencyHistogram::new();
     let channels = bridge::Channels { load_cell_force_n: 100.0, ..bridge::Channels::default() };

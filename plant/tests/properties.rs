@@ -2,7 +2,7 @@
 //! number and accept it or refuse it with a reason, never panicking; an accepted parameter set
 //! runs a tick. 10^4 cases each by default; `PROPTEST_CASES=1000000` for a long run.
 
-use plant::faults::Scenario;
+use plant::faults::FaultFile;
 use plant::{Excitation, Params};
 use proptest::prelude::*;
 
@@ -75,7 +75,7 @@ proptest! {
 
     #[test]
     fn a_scenario_of_any_text_is_accepted_or_refused_with_a_reason(text in "\\PC{0,200}") {
-        if let Err(e) = Scenario::from_toml(&text, "prop.toml") {
+        if let Err(e) = FaultFile::from_toml(&text, "prop.toml") {
             prop_assert!(!e.to_string().is_empty());
         }
     }
@@ -87,7 +87,7 @@ proptest! {
         let text = format!(
             "[command]\ndelay_ms = {delay}\ndrop = {drop}\n[sensors.p1_pa]\nnoise = {noise}\nquantisation_bits = 8\nquantisation_range = [{lo}, {hi}]\n[[stall]]\nat_s = {at}\nduration_s = 0.1\n"
         );
-        match Scenario::from_toml(&text, "prop.toml") {
+        match FaultFile::from_toml(&text, "prop.toml") {
             Err(e) => prop_assert!(!e.to_string().is_empty()),
             Ok(s) => {
                 let p = Params::default();

@@ -18,7 +18,7 @@ use bridge::pacing::WaitMode;
 use bridge_runtime::periods::PeriodRecord;
 use controller::AdaptiveConfig;
 use nalgebra::Complex;
-use plant::faults::{CommandFaults, Distribution, Scenario, SensorFaults};
+use plant::faults::{CommandFaults, Distribution, FaultFile, SensorFaults};
 use plant::sim::{self, SimSpec};
 
 pub use bridge_runtime::results::{DelayTheory, MarginPoint, MarginReport};
@@ -52,7 +52,7 @@ impl Dimension {
     }
 
     /// The base scenario with this dimension set to `value`.
-    pub fn apply(&self, base: &Scenario, value: f64) -> Scenario {
+    pub fn apply(&self, base: &FaultFile, value: f64) -> FaultFile {
         let mut s = base.clone();
         let command = || base.command.clone().unwrap_or_default();
         match self {
@@ -79,7 +79,7 @@ pub struct MarginSpec {
     /// The values.
     pub values: Vec<f64>,
     /// The faults held fixed beside the swept one.
-    pub base: Scenario,
+    pub base: FaultFile,
     /// Excitation frequency, Hz.
     pub freq_hz: f64,
     /// Excitation amplitude, mm.
@@ -263,7 +263,7 @@ mod tests {
 
     #[test]
     fn a_dimension_changes_only_its_own_key() {
-        let base = Scenario::from_toml("seed = 4\n[command]\ndelay_ms = 3\ndrop = 0.1\n", "base").unwrap();
+        let base = FaultFile::from_toml("seed = 4\n[command]\ndelay_ms = 3\ndrop = 0.1\n", "base").unwrap();
         let s = Dimension::Drop.apply(&base, 0.2);
         let c = s.command.as_ref().unwrap();
         assert_eq!((c.delay_ms, c.drop, s.seed), (3.0, 0.2, 4));

@@ -1,5 +1,5 @@
 //! A run's recording (`--record F.mcap`) read back: its samples, commands, events, metadata and
-//! attachments, as the plant wrote them ([`bridge_runtime::record`]). A file cut short (a `kill -9`) is
+//! attachments, as the plant wrote them ([`bridge_runtime::recording`]). A file cut short (a `kill -9`) is
 //! read up to its last whole record and said to be truncated.
 
 use std::collections::BTreeMap;
@@ -7,7 +7,7 @@ use std::path::Path;
 
 use anyhow::{Result, anyhow};
 use bridge::sample::{Command, SensorSample};
-use bridge_runtime::record::{LoopEvent, Topic, command_from_cdr, sensor_from_cdr};
+use bridge_runtime::recording::{LoopEvent, Topic, command_from_cdr, sensor_from_cdr};
 
 /// The largest recording read, bytes (a minute at 100 kHz is well under it).
 pub const MAX_RECORDING_BYTES: u64 = 8 << 30;

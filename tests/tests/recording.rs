@@ -215,10 +215,10 @@ fn a_controller_killed_mid_run_is_an_event_of_the_recording_and_its_successor_ta
     // The death is found while the plant holds the safe torque, and the new controller's first
     // answer ends it (a burst of misses in real time may add safe states of its own).
     let r = hil::recording::Recording::read(&mcap).unwrap();
-    let kinds: Vec<bridge_runtime::record::EventKind> = r.events.iter().map(|e| e.kind.clone()).collect();
-    let gone = kinds.iter().position(|k| *k == bridge_runtime::record::EventKind::ControllerGone).unwrap();
-    let entered = kinds[..gone].iter().rposition(|k| *k == bridge_runtime::record::EventKind::SafeStateEntered);
-    let left = kinds[..gone].iter().rposition(|k| *k == bridge_runtime::record::EventKind::SafeStateLeft);
+    let kinds: Vec<bridge_runtime::recording::EventKind> = r.events.iter().map(|e| e.kind.clone()).collect();
+    let gone = kinds.iter().position(|k| *k == bridge_runtime::recording::EventKind::ControllerGone).unwrap();
+    let entered = kinds[..gone].iter().rposition(|k| *k == bridge_runtime::recording::EventKind::SafeStateEntered);
+    let left = kinds[..gone].iter().rposition(|k| *k == bridge_runtime::recording::EventKind::SafeStateLeft);
     assert!(entered > left, "the death was found outside the safe state: {kinds:?}");
-    assert!(kinds[gone..].contains(&bridge_runtime::record::EventKind::SafeStateLeft), "{kinds:?}");
+    assert!(kinds[gone..].contains(&bridge_runtime::recording::EventKind::SafeStateLeft), "{kinds:?}");
 }

@@ -188,7 +188,7 @@ type Owned = (String, Option<String>);
 fn recorded_changes(rec: &Path) -> (Vec<Gain>, Vec<Owned>) {
     let (mut gains, mut others) = (Vec::new(), Vec::new());
     for e in hil::recording::Recording::read(rec).unwrap().events {
-        if let bridge_runtime::record::EventKind::ParameterChanged { name, value, previous, owner } = e.kind {
+        if let bridge_runtime::recording::EventKind::ParameterChanged { name, value, previous, owner } = e.kind {
             if name == "gain" {
                 assert_eq!(owner.as_deref(), Some("controller"));
                 gains.push((e.tick, value, previous));

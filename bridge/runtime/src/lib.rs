@@ -3,7 +3,7 @@
 //! that the two sides' counts add up ([`accounting`]), the excitation periods the plant records
 //! ([`periods`]), a namespace's and the machine's iceoryx2 registry ([`registry`], [`machine`]),
 //! the parameter services ([`parameter_services`]) and an owner's side of live tuning
-//! ([`tuning`]), result files ([`files`]), a run's recording as its readers see it ([`record`]),
+//! ([`tuning`]), result files ([`files`]), a run's recording as its readers see it ([`recording`]),
 //! the experiments' and sweeps' result files ([`results`]), the tests' scratch folders
 //! ([`scratch`]) and allocation counter ([`alloc_count`]); behind the `cli` feature the
 //! command-line vocabulary and exit statuses of every binary (`cli`), behind `relay` the Zenoh
@@ -22,7 +22,7 @@ pub mod latency;
 pub mod machine;
 pub mod parameter_services;
 pub mod periods;
-pub mod record;
+pub mod recording;
 pub mod registry;
 #[cfg(feature = "relay")]
 pub mod relay;

@@ -6,7 +6,7 @@ use bridge::sample::Command;
 use bridge::summary::CommandFaultCounts;
 use bridge_runtime::latency::LatencyHistogram;
 
-use super::scenario::{CommandFaults, Distribution, Missing};
+use super::file::{CommandFaults, Distribution, Missing};
 use super::{Window, missing_name};
 use crate::random::Random;
 

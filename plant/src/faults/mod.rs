@@ -2,7 +2,7 @@
 //! fault is exact in time, and in lock-step deterministic for a seed. The controller is not told:
 //! no sample carries a flag of it; the summary's `faults` counts what was done.
 //!
-//! - [`scenario`]: the TOML scenario, checked.
+//! - [`file`]: the fault file (TOML), checked.
 //! - [`command_path`]: between the command that came on time and the drive (delay, jitter,
 //!   drops, bursts, duplicates, reordering).
 //! - [`sensor_path`]: between the model and the sample sent, per channel (delay, bias, drift,
@@ -14,7 +14,7 @@
 //! the measurement.
 
 pub mod command_path;
-pub mod scenario;
+pub mod file;
 pub mod sensor_path;
 
 use std::f64::consts::TAU;
@@ -26,13 +26,13 @@ use bridge_runtime::latency::LatencyHistogram;
 
 use crate::Params;
 use command_path::CommandPath;
-pub use scenario::{CommandFaults, Distribution, InputStall, Missing, Scenario, SensorFaults};
+pub use file::{CommandFaults, Distribution, FaultFile, InputStall, Missing, SensorFaults};
 use sensor_path::{Quantiser, SensorPath};
 
-/// Why a scenario could not be used.
+/// Why a fault file could not be used.
 #[derive(Debug, thiserror::Error)]
 pub enum FaultError {
-    /// A file could not be read, or is not valid TOML for a scenario (unknown key, wrong type).
+    /// A file could not be read, or is not valid TOML for a fault file (unknown key, wrong type).
     #[error(transparent)]
     Config(#[from] crate::config_file::ConfigError),
     /// The jitter's `.hgrm` file is not a percentile distribution.
@@ -96,10 +96,10 @@ fn missing_name(m: Missing) -> &'static str {
     }
 }
 
-/// A scenario made ready for a run: its delay lines and generators allocated.
+/// A fault file made ready for a run: its delay lines and generators allocated.
 #[derive(Clone)]
 pub struct Faults {
-    scenario: Scenario,
+    file: FaultFile,
     origin: String,
     command: Option<CommandPath>,
     sensors: Option<SensorPath>,
@@ -109,21 +109,21 @@ pub struct Faults {
 
 impl std::fmt::Debug for Faults {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Faults").field("origin", &self.origin).field("scenario", &self.scenario).finish()
+        f.debug_struct("Faults").field("origin", &self.origin).field("file", &self.file).finish()
     }
 }
 
 impl Faults {
-    /// The scenario `origin` (its file) for a run at `rate_hz` of the rig `params`.
-    pub fn new(scenario: &Scenario, origin: &str, params: &Params, rate_hz: f64) -> Result<Self, FaultError> {
-        let seed = scenario.seed;
-        if let Some(c) = &scenario.command {
+    /// The faults of `origin` (their file) for a run at `rate_hz` of the rig `params`.
+    pub fn new(file: &FaultFile, origin: &str, params: &Params, rate_hz: f64) -> Result<Self, FaultError> {
+        let seed = file.seed;
+        if let Some(c) = &file.command {
             let longest_s = c.fixed_delay_ticks(rate_hz) as f64 / rate_hz + c.max_jitter_s();
             within_delay_line("command.delay_ms, delay_ticks or the jitter", longest_s)?;
         }
-        let command = scenario.command.as_ref().map(|c| CommandPath::new(c, rate_hz, seed));
+        let command = file.command.as_ref().map(|c| CommandPath::new(c, rate_hz, seed));
         let mut channels = Vec::new();
-        for (name, cfg) in &scenario.sensors {
+        for (name, cfg) in &file.sensors {
             let Some(index) = Channels::NAMES.iter().position(|n| n == name) else {
                 return Err(FaultError::Channel { name: name.clone() });
             };
@@ -136,8 +136,8 @@ impl Faults {
         }
         // Its own stream, so that adding a sensor fault leaves the command path's draws alone.
         let sensors = (!channels.is_empty()).then(|| SensorPath::new(channels, rate_hz, seed ^ 0x5E25_0125));
-        let stalls = scenario.stall.iter().map(|s| Window::new(s.at_s, Some(s.at_s + s.duration_s))).collect();
-        Ok(Self { scenario: scenario.clone(), origin: origin.to_string(), command, sensors, stalls, withheld: 0 })
+        let stalls = file.stall.iter().map(|s| Window::new(s.at_s, Some(s.at_s + s.duration_s))).collect();
+        Ok(Self { file: file.clone(), origin: origin.to_string(), command, sensors, stalls, withheld: 0 })
     }
 
     /// What the drive does at a tick with no new command.
@@ -204,8 +204,8 @@ impl Faults {
     pub fn summary(&self) -> FaultSummary {
         FaultSummary {
             scenario: self.origin.clone(),
-            seed: self.scenario.seed,
-            applied: serde_json::to_value(&self.scenario).unwrap_or_default(),
+            seed: self.file.seed,
+            applied: serde_json::to_value(&self.file).unwrap_or_default(),
             command: self.command.as_ref().map(CommandPath::counts),
             sensors: self.sensors.as_ref().map(SensorPath::counts).unwrap_or_default(),
             samples_withheld: self.withheld,
@@ -213,7 +213,7 @@ impl Faults {
     }
 }
 
-/// The scenario section of bit `bit` of [`Faults::windows_open`]: `command` or
+/// The fault file's section of bit `bit` of [`Faults::windows_open`]: `command` or
 /// `sensors.<channel>`.
 pub fn fault_name(bit: u32) -> String {
     match bit.checked_sub(1) {
@@ -222,9 +222,9 @@ pub fn fault_name(bit: u32) -> String {
     }
 }
 
-/// A delay the delay lines can hold ([`scenario::MAX_DELAY_S`]), or an error naming `field`.
+/// A delay the delay lines can hold ([`file::MAX_DELAY_S`]), or an error naming `field`.
 fn within_delay_line(field: &str, delay_s: f64) -> Result<(), FaultError> {
-    if delay_s <= scenario::MAX_DELAY_S {
+    if delay_s <= file::MAX_DELAY_S {
         return Ok(());
     }
     Err(FaultError::Invalid { field: field.to_string(), rule: "a delay of at most 1 s in all", value: delay_s })

@@ -6,7 +6,7 @@ use bridge::Channels;
 use bridge::summary::SensorFaultCounts;
 
 use super::Window;
-use super::scenario::SensorFaults;
+use super::file::SensorFaults;
 use crate::random::Random;
 
 /// A uniform quantiser: `levels` codes of `lsb` from `min`, rounding to the nearest.

@@ -9,7 +9,7 @@ use bridge::{BridgeError, PlantEnd};
 use bridge_runtime::sequence::Step;
 
 use super::accounts::{Accounts, RING};
-use super::record::{Event, Tap};
+use super::recorder::{Event, Tap};
 
 /// The schedule: t_k = t0 + k·period.
 #[derive(Clone, Copy)]

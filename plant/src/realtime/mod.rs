@@ -25,13 +25,15 @@
 //! - [`intake`]: the command intake (polling, stamping, on time or late, the schedule).
 //! - [`accounts`]: the run's counts, histograms and sample times.
 //! - [`hold`]: what the drive holds between commands, and when it holds its safe torque.
-//! - [`recorder`]: the force and torque measures, whole run and period by period.
+//! - [`force_meter`]: the force and torque measures, whole run and period by period.
+//! - [`recorder`]: the writer of the run's recording (`--record F.mcap`), off the loop's thread.
 //! - [`watchdog`]: the thread that reports outages and dead controllers.
 //! - [`tick_log`]: the per-tick log and its interval log.
 //! - [`knobs`]: the parameters live tuning changes (`hil tune`), applied at a tick boundary.
 
 mod accounts;
 mod changes;
+mod force_meter;
 mod handshake;
 pub mod hold;
 mod intake;
@@ -39,8 +41,7 @@ mod intake;
 mod intake_properties;
 pub mod knobs;
 mod plant_loop;
-pub mod record;
-mod recorder;
+pub mod recorder;
 mod tick_log;
 mod watchdog;
 
@@ -115,8 +116,8 @@ pub struct RunConfig {
     pub stop_outside_envelope: bool,
     /// Faults to inject ([`crate::faults`]).
     pub faults: Option<crate::faults::Faults>,
-    /// Record the run into an MCAP file ([`record`]).
-    pub record: Option<record::RecordConfig>,
+    /// Record the run into an MCAP file ([`recorder`]).
+    pub record: Option<recorder::RecorderConfig>,
     /// The parameters live tuning may change in this run ([`knobs::specs`]).
     pub parameters: Vec<bridge::params::ParamSpec>,
 }
@@ -132,7 +133,7 @@ pub enum RunError {
     File(#[from] bridge_runtime::files::FileError),
     /// The recording could not start.
     #[error(transparent)]
-    Record(#[from] record::RecordError),
+    Record(#[from] recorder::RecorderError),
     /// No controller came.
     #[error("no controller connected in namespace {namespace} within {seconds} s")]
     NoController {

@@ -42,7 +42,7 @@ pub struct ExperimentArgs {
     /// Also write the records as CSV here.
     #[arg(long, global = true)]
     pub csv: Option<PathBuf>,
-    /// Inject the faults of this scenario file into the plant in every run (TOML;
+    /// Inject the faults of this fault file into the plant in every run (TOML;
     /// tests/README.md, "Injected faults"); the search's in-process model has none.
     #[arg(long, global = true)]
     pub faults: Option<PathBuf>,
@@ -121,7 +121,7 @@ pub enum Method {
 pub fn main(a: &ExperimentArgs) -> Result<()> {
     let name = a.which.name();
     if let Some(f) = &a.faults {
-        plant::faults::Scenario::load(f).map_err(bad_input)?;
+        plant::faults::FaultFile::load(f).map_err(bad_input)?;
     }
     launch::in_run_dir(a.sweep.out.as_deref(), &format!("{name}-"), |dir| run(a, name, &dir))
 }

@@ -97,7 +97,7 @@ pub fn main(a: &InspectArgs) -> Result<()> {
 }
 
 fn report(a: &InspectArgs, r: &Recording) -> InspectReport {
-    let channel = |topic: bridge_runtime::record::Topic, seqs: Vec<u64>| {
+    let channel = |topic: bridge_runtime::recording::Topic, seqs: Vec<u64>| {
         let g = gaps(seqs.iter().copied());
         ChannelReport {
             topic: topic.name(&r.namespace),
@@ -112,7 +112,7 @@ fn report(a: &InspectArgs, r: &Recording) -> InspectReport {
         let kind = serde_json::to_value(&e.kind).ok().and_then(|v| v["event"].as_str().map(str::to_string));
         *events.entry(kind.unwrap_or_default()).or_insert(0) += 1;
     }
-    let mut event_channel = channel(bridge_runtime::record::Topic::Events, Vec::new());
+    let mut event_channel = channel(bridge_runtime::recording::Topic::Events, Vec::new());
     event_channel.messages = r.events.len() as u64;
     InspectReport {
         path: a.recording.display().to_string(),
@@ -120,8 +120,8 @@ fn report(a: &InspectArgs, r: &Recording) -> InspectReport {
         namespace: r.namespace.clone(),
         sim_time_s: r.samples.first().zip(r.samples.last()).map(|(a, b)| [a.sim_time_s, b.sim_time_s]),
         channels: vec![
-            channel(bridge_runtime::record::Topic::Sensor, r.samples.iter().map(|s| s.seq).collect()),
-            channel(bridge_runtime::record::Topic::Command, r.commands.iter().map(|c| c.1.seq).collect()),
+            channel(bridge_runtime::recording::Topic::Sensor, r.samples.iter().map(|s| s.seq).collect()),
+            channel(bridge_runtime::recording::Topic::Command, r.commands.iter().map(|c| c.1.seq).collect()),
             event_channel,
         ],
         events,

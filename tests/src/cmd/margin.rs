@@ -10,7 +10,7 @@ use bridge_runtime::cli::{
 use clap::ValueEnum;
 use controller::Mode;
 use controller::cli::{ModeArgs, ModeName};
-use plant::faults::{Distribution, Scenario};
+use plant::faults::{Distribution, FaultFile};
 
 use crate::launch;
 use crate::margin::{self, Dimension, MarginReport, MarginSpec};
@@ -47,7 +47,7 @@ pub struct MarginArgs {
     /// --noise: the sensor channel.
     #[arg(long, default_value = "load_cell_force_n")]
     pub channel: String,
-    /// Faults held fixed beside the swept one (a scenario file).
+    /// Faults held fixed beside the swept one (a fault file).
     #[arg(long)]
     pub faults: Option<PathBuf>,
     /// Excitation frequency, Hz.
@@ -84,7 +84,7 @@ pub struct MarginArgs {
     pub sweep: super::SweepFlags,
 }
 
-/// Runs the sweep; exits 2 on bad flags or a bad scenario before any run.
+/// Runs the sweep; exits 2 on bad flags or a bad fault file before any run.
 pub fn main(a: &MarginArgs) -> Result<()> {
     let (dimension, values) = dimension(a)?;
     let params = match &a.config {
@@ -92,8 +92,8 @@ pub fn main(a: &MarginArgs) -> Result<()> {
         None => plant::Params::table3(),
     };
     let base = match &a.faults {
-        Some(p) => Scenario::load(p).map_err(bad_input)?,
-        None => Scenario::default(),
+        Some(p) => FaultFile::load(p).map_err(bad_input)?,
+        None => FaultFile::default(),
     };
     if a.freq_hz * 2.0 >= a.rate_hz {
         return Err(bad_input(anyhow!("--freq-hz must be below half of --rate-hz")));
@@ -176,12 +176,12 @@ fn under_test(a: &MarginArgs, mode: &Mode) -> Result<(ControllerSpec, String)> {
     })
 }
 
-/// Each value's scenario loads as the plant will load it.
-fn check_values(d: &Dimension, values: &[f64], base: &Scenario, params: &plant::Params, rate_hz: f64) -> Result<()> {
+/// Each value's faults load as the plant will load them.
+fn check_values(d: &Dimension, values: &[f64], base: &FaultFile, params: &plant::Params, rate_hz: f64) -> Result<()> {
     for &v in values {
         let s = d.apply(base, v);
-        Scenario::from_toml(&s.to_toml(), "the swept scenario").map_err(bad_input)?;
-        plant::faults::Faults::new(&s, "the swept scenario", params, rate_hz).map_err(bad_input)?;
+        FaultFile::from_toml(&s.to_toml(), "the swept faults").map_err(bad_input)?;
+        plant::faults::Faults::new(&s, "the swept faults", params, rate_hz).map_err(bad_input)?;
     }
     Ok(())
 }

@@ -64,11 +64,11 @@ pub fn execute(a: &RunSpec, announce: bool) -> Result<session::RunSummary> {
     }
     let excitation = launch.plant.excitation.excitation(launch.plant.rate_hz)?;
     let dir = launch.dir.clone();
-    let scenario = a.faults.scenario().map_err(bad_input)?;
+    let faults = a.faults.file().map_err(bad_input)?;
     let mut summary = session::run(&launch)?;
     summary.spec = Some(a.clone());
     if a.lockstep && a.under_test.is_ours() {
-        summary.lockstep_identical = same_as_in_process(a, &params, (excitation, mode), scenario.as_ref(), &summary)?;
+        summary.lockstep_identical = same_as_in_process(a, &params, (excitation, mode), faults.as_ref(), &summary)?;
     }
     bridge_runtime::files::write_json(&dir.join(SUMMARY_FILE), &summary.json())?;
     Ok(summary)
@@ -80,10 +80,10 @@ fn same_as_in_process(
     a: &RunSpec,
     params: &plant::Params,
     (excitation, mode): (plant::Excitation, Mode),
-    scenario: Option<&(plant::faults::Scenario, String)>,
+    file: Option<&(plant::faults::FaultFile, String)>,
     summary: &session::RunSummary,
 ) -> Result<Option<bool>> {
-    let faults = match scenario {
+    let faults = match file {
         Some((s, origin)) => Some(plant::faults::Faults::new(s, origin, params, a.rate_hz)?),
         None => None,
     };

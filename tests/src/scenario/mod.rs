@@ -70,7 +70,7 @@ pub struct Scenario {
     /// The process events (`[[event]]`, real time only).
     pub events: Vec<Event>,
     /// The injected faults (`[faults]`, as `--faults F` reads them).
-    pub faults: Option<plant::faults::Scenario>,
+    pub faults: Option<plant::faults::FaultFile>,
     /// The expectations, in the file's order.
     pub expect: Vec<Expect>,
     /// The plant's parameters (the flex plate's stiffness is the reductions' reference).
@@ -279,9 +279,9 @@ fn instead(key: &str) -> &'static str {
 
 /// The `[faults]` table, checked as a fault scenario file is; a jitter histogram it names is
 /// found beside the scenario file.
-fn faults(table: toml::Table, scenario_file: &Path) -> Result<plant::faults::Scenario> {
+fn faults(table: toml::Table, scenario_file: &Path) -> Result<plant::faults::FaultFile> {
     let text = toml::to_string(&table)?;
-    let mut s = plant::faults::Scenario::from_toml(&text, "[faults]")?;
+    let mut s = plant::faults::FaultFile::from_toml(&text, "[faults]")?;
     if let Some(c) = &mut s.command
         && let Some(hgrm) = &c.jitter_hgrm
         && hgrm.is_relative()

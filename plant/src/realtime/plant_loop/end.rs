@@ -5,7 +5,7 @@ use bridge::clock;
 use bridge::sample::{SensorSample, sensor_flags};
 use bridge::summary::PlantSummary;
 
-use super::super::record::Event;
+use super::super::recorder::Event;
 use super::super::{RunError, RunFailure};
 use super::PlantLoop;
 
@@ -78,15 +78,15 @@ impl PlantLoop<'_> {
         let accounts = &self.intake.books.accounts;
         let schedule = self.intake.books.schedule;
         let duration_s = loop_end.saturating_sub(self.loop_start_ns) as f64 * 1e-9;
-        let force = self.recorder.force_summary(self.params.flex_plate.stiffness_n_per_m);
+        let force = self.meter.force_summary(self.params.flex_plate.stiffness_n_per_m);
         let mut summary = super::super::summary(cfg, self.plant.time_s(), accounts, self.k, duration_s, notes);
         summary.force = force;
         summary.channels_digest = format!("{:016x}", self.digest.0);
         summary.controller_deaths = controller_deaths;
         summary.transport = self.transport.to_string();
         summary.legs_left_out = accounts.legs_left_out;
-        summary.periods_recorded = self.recorder.log.len() as u64;
-        summary.periods_dropped = self.recorder.dropped;
+        summary.periods_recorded = self.meter.log.len() as u64;
+        summary.periods_dropped = self.meter.dropped;
         summary.timeline = self.changes.take();
         summary.parameter_changes = self.tuning.changes(self.knobs.specs());
         summary.parameter_changes_not_listed = self.tuning.not_listed;
@@ -119,7 +119,7 @@ impl PlantLoop<'_> {
         bridge_runtime::latency::write_hgrm_files(dir, &self.intake.books.accounts.histograms.files())?;
         bridge_runtime::periods::PeriodRecord::write_csv(
             &dir.join(bridge_runtime::periods::PeriodRecord::FILE),
-            &self.recorder.log,
+            &self.meter.log,
         )?;
         if self.cfg.tick_log {
             self.tick_log.write(dir, self.k, self.intake.books.schedule.period)?;

@@ -13,12 +13,12 @@ use bridge_runtime::tuning::Tuning;
 
 use super::accounts::{Accounts, RING};
 use super::changes::ChangeLog;
+use super::force_meter::{ForceMeter, Tally, TickReading};
 use super::handshake::wait_for_controller;
 use super::hold::DriveHold;
 use super::intake::{Books, CommandIntake, Schedule};
 use super::knobs::{Knobs, PlantParams};
-use super::record::{Event, Recording};
-use super::recorder::{ForceRecorder, Tally, TickRecord};
+use super::recorder::{Event, Recorder};
 use super::tick_log::TickLog;
 use super::watchdog::Watchdog;
 use super::{RunConfig, RunError};
@@ -40,7 +40,7 @@ pub(super) struct PlantLoop<'a> {
     params: &'a Params,
     plant: Plant,
     intake: CommandIntake<'a>,
-    recorder: ForceRecorder,
+    meter: ForceMeter,
     changes: ChangeLog,
     tick_log: TickLog,
     digest: ChannelDigest,
@@ -65,7 +65,7 @@ pub(super) struct PlantLoop<'a> {
     /// What carried the loop, as found at the handshake.
     transport: &'static str,
     /// The recording's writer (`--record`); the loop's tap is the intake's.
-    recording: Option<Recording>,
+    recording: Option<Recorder>,
     /// Whether the last tick held the safe torque (for the recording's events).
     was_safe: bool,
     /// The dead controllers the watchdog had found at the last tick (for the same).
@@ -88,7 +88,7 @@ impl<'a> PlantLoop<'a> {
         let transport = bridge_runtime::registry::loop_transport(&cfg.namespace);
         let period = (1e9 / cfg.rate_hz).round() as u64;
         let dt = period as f64 * 1e-9;
-        let (recorder, changes) = (measures(cfg, &excitation), ChangeLog::new(&excitation));
+        let (meter, changes) = (measures(cfg, &excitation), ChangeLog::new(&excitation));
         let mut knobs = Knobs::new(cfg.parameters.clone(), &mut excitation, dt);
         let (mut plant, mut hold) =
             (Plant::new(params, excitation), DriveHold::new(dt, cfg.safe_torque, cfg.safe_after_misses));
@@ -106,7 +106,7 @@ impl<'a> PlantLoop<'a> {
         let tick_log = TickLog::new(cfg.ticks.filter(|_| cfg.tick_log));
         let (tap, recording) = match &cfg.record {
             Some(r) => {
-                let (tap, recording) = Recording::start(r, &cfg.namespace.to_string(), dt, cfg.lockstep)?;
+                let (tap, recording) = Recorder::start(r, &cfg.namespace.to_string(), dt, cfg.lockstep)?;
                 (Some(tap), Some(recording))
             }
             None => (None, None),
@@ -115,7 +115,7 @@ impl<'a> PlantLoop<'a> {
         Ok(Some(Self {
             cfg,
             params,
-            recorder,
+            meter,
             changes,
             plant,
             intake: CommandIntake {
@@ -380,7 +380,7 @@ impl<'a> PlantLoop<'a> {
         accounts.send_times[(k as usize) % RING] = send_time;
         accounts.histograms.wake_lateness.record(wake.saturating_sub(tick_time));
         let t = out.sim_time_s;
-        self.recorder.push(&TickRecord {
+        self.meter.push(&TickReading {
             t,
             dt: self.dt,
             x: out.channels.test_machine_position_m,
@@ -405,7 +405,7 @@ impl<'a> PlantLoop<'a> {
 /// counted (`periods_dropped`), not logged. Sized for the run at its highest frequency, and at
 /// least for an endless run's count or every period the run's ticks can hold (a period is more
 /// than two ticks), whichever is fewer: room for a frequency raised live.
-fn measures(cfg: &RunConfig, excitation: &Excitation) -> ForceRecorder {
+fn measures(cfg: &RunConfig, excitation: &Excitation) -> ForceMeter {
     let capacity = match cfg.ticks {
         Some(n) => {
             let at_highest = (n as f64 / cfg.rate_hz * excitation.max_frequency_hz() * 1.2) as usize + 16;
@@ -414,5 +414,5 @@ fn measures(cfg: &RunConfig, excitation: &Excitation) -> ForceRecorder {
         }
         None => super::ENDLESS_PERIOD_LOG,
     };
-    ForceRecorder::new(cfg.settle_s, excitation.frequency_hz(0.0), capacity)
+    ForceMeter::new(cfg.settle_s, excitation.frequency_hz(0.0), capacity)
 }

@@ -1,4 +1,4 @@
-//! A fault scenario: what the plant injects and when, read from a TOML file (tests/README.md,
+//! A fault file: what the plant injects and when, read from a TOML file (tests/README.md,
 //! "Injected faults"). Every section is optional; an unknown key, a value out of its range or a channel
 //! that does not exist is refused with one line that names it.
 
@@ -18,7 +18,7 @@ pub const MAX_DELAY_S: f64 = 1.0;
 /// What the plant injects.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Scenario {
+pub struct FaultFile {
     /// Seed of every random draw (drops, jitter, noise, dropouts): the same seed gives the same
     /// faults, and in lock-step the same run, bit for bit.
     #[serde(default = "default_seed")]
@@ -38,7 +38,7 @@ fn default_seed() -> u64 {
     1
 }
 
-impl Default for Scenario {
+impl Default for FaultFile {
     /// Nothing injected, seed 1 (as a file with no keys).
     fn default() -> Self {
         Self { seed: default_seed(), command: None, sensors: BTreeMap::new(), stall: Vec::new() }
@@ -84,7 +84,7 @@ pub struct CommandFaults {
     pub jitter_distribution: Distribution,
     /// Jitter drawn from a recorded latency distribution instead: an HdrHistogram percentile
     /// file (`.hgrm`, values in µs, e.g. a round trip recorded on a real network), its path
-    /// relative to the scenario file.
+    /// relative to the fault file.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub jitter_hgrm: Option<PathBuf>,
     /// Probability that a command is dropped (in the good state of the burst model).
@@ -182,8 +182,8 @@ pub struct InputStall {
     pub duration_s: f64,
 }
 
-impl Scenario {
-    /// Reads, parses and checks a scenario file (and the `.hgrm` file it names, if any).
+impl FaultFile {
+    /// Reads, parses and checks a fault file (and the `.hgrm` file it names, if any).
     pub fn load(path: &Path) -> Result<Self, FaultError> {
         let text = config_file::read(path)?;
         let mut s = Self::from_toml(&text, &path.display().to_string())?;
@@ -197,7 +197,7 @@ impl Scenario {
                 .map_err(|message| FaultError::Hgrm { path: name, message })?;
             // µs in the file, s here.
             c.jitter_table = table.into_iter().map(|(us, q)| (us * 1e-6, q)).collect();
-            // Absolute, so that the scenario written elsewhere (a run folder) still finds it.
+            // Absolute, so that the file written elsewhere (a run folder) still finds it.
             c.jitter_hgrm = Some(std::path::absolute(&file).unwrap_or(file));
         }
         Ok(s)
@@ -210,7 +210,7 @@ impl Scenario {
         Ok(s)
     }
 
-    /// The scenario as TOML text.
+    /// The faults as TOML text.
     pub fn to_toml(&self) -> String {
         // Plain structs of numbers, strings and arrays: serialising cannot fail.
         toml::to_string(self).unwrap_or_default()
@@ -243,7 +243,7 @@ impl Scenario {
     }
 }
 
-/// The most `[[stall]]` entries a scenario holds.
+/// The most `[[stall]]` entries a fault file holds.
 pub const MAX_STALLS: usize = 64;
 
 impl CommandFaults {
@@ -357,12 +357,12 @@ mod tests {
 
     #[test]
     fn a_misspelt_key_is_refused_naming_it_and_its_line() {
-        let e = Scenario::from_toml("seed = 3\n[command]\ndelay_ms = 2\ndorp = 0.01\n", "s.toml").unwrap_err();
+        let e = FaultFile::from_toml("seed = 3\n[command]\ndelay_ms = 2\ndorp = 0.01\n", "s.toml").unwrap_err();
         let text = e.to_string();
         assert!(text.starts_with("s.toml:4:") && text.contains("dorp") && !text.contains('\n'), "{text}");
-        let e = Scenario::from_toml("[sensors.load_cell]\nnoise = 1\n", "s.toml").unwrap_err();
+        let e = FaultFile::from_toml("[sensors.load_cell]\nnoise = 1\n", "s.toml").unwrap_err();
         assert!(e.to_string().contains("load_cell"), "{e}");
-        let e = Scenario::from_toml("[command]\ndrop = 1.5\n", "s.toml").unwrap_err();
+        let e = FaultFile::from_toml("[command]\ndrop = 1.5\n", "s.toml").unwrap_err();
         assert!(e.to_string().contains("command.drop"), "{e}");
     }
 
@@ -371,8 +371,8 @@ mod tests {
         let text = "seed = 9\n[command]\ndelay_ms = 4.5\ndrop = 0.01\nmissing = \"zero\"\n\
                     [sensors.load_cell_force_n]\nquantisation_bits = 12\nsaturation = [-5000.0, 5000.0]\n\
                     [[stall]]\nat_s = 1.0\nduration_s = 0.2\n";
-        let s = Scenario::from_toml(text, "s.toml").unwrap();
+        let s = FaultFile::from_toml(text, "s.toml").unwrap();
         assert_eq!(s.command.as_ref().unwrap().fixed_delay_ticks(10_000.0), 45);
-        assert_eq!(Scenario::from_toml(&s.to_toml(), "again").unwrap(), s);
+        assert_eq!(FaultFile::from_toml(&s.to_toml(), "again").unwrap(), s);
     }
 }
