@@ -43,7 +43,7 @@ pub struct ExperimentSpec {
     /// The controller under test where it is not ours: it replaces the adaptive controller (and
     /// the motor open circuit of the passive sweep); the search stays the paper's procedure.
     pub under_test: crate::spec::UnderTest,
-    /// A fault scenario the plant injects in every run (`plant run --faults`).
+    /// A fault file the plant injects in every run (`plant run --faults`).
     pub faults: Option<PathBuf>,
     /// Record each run (`recording.mcap` in its folder).
     pub record: bool,

@@ -184,7 +184,7 @@ pub enum EventKind {
     RecordingPaused,
     /// From this tick they are recorded again.
     RecordingResumed,
-    /// A fault scenario's section came into its window (`start_s`): `command`, or
+    /// A fault file's section came into its window (`start_s`): `command`, or
     /// `sensors.<channel>`.
     FaultStarted {
         /// The section.

@@ -277,7 +277,7 @@ fn instead(key: &str) -> &'static str {
     }
 }
 
-/// The `[faults]` table, checked as a fault scenario file is; a jitter histogram it names is
+/// The `[faults]` table, checked as a fault file is; a jitter histogram it names is
 /// found beside the scenario file.
 fn faults(table: toml::Table, scenario_file: &Path) -> Result<plant::faults::FaultFile> {
     let text = toml::to_string(&table)?;
