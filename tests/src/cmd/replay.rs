@@ -15,7 +15,7 @@ use crate::recording::Recording;
 use crate::replay::{self, OpenLoopReport, ResimReport};
 use crate::scenario::expect::Relation;
 use crate::scenario::{CheckResult, ScenarioResult, TestReport};
-use crate::spec::{RunSpec, VizSink};
+use crate::spec::{CheckedSpec, RunSpec, VizSink};
 
 /// How `hil replay` plays a recording back.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
@@ -188,7 +188,8 @@ fn recorded_spec(rec: &Recording, mode: ReplayMode) -> Result<RunSpec> {
         let text = rec.attached_text("spec.toml").map_err(bad_input)?;
         let table: toml::Table =
             toml::from_str(text).map_err(|e| bad_input(anyhow!("the recording's spec.toml: {e}")))?;
-        return crate::spec::over(&RunSpec::defaults()?, table, &[], "the recording's spec.toml");
+        return crate::spec::over(&RunSpec::defaults()?, table, &[], "the recording's spec.toml")
+            .map(CheckedSpec::into_inner);
     }
     if !rec.holds(PLANT_RUN) {
         return Err(bad_input(anyhow!(
@@ -275,7 +276,7 @@ fn rerun(rec: &Recording, mut spec: RunSpec, out: &Path) -> Result<ResimReport> 
     }
     let again = out.join("resim.mcap");
     spec.record = Some(again.clone());
-    let summary = crate::cmd::run::execute(&spec, false)?;
+    let summary = crate::cmd::run::execute(&spec.checked()?, false)?;
     let new = Recording::read(&again)?;
     Ok(replay::compare_streams(rec, &new, summary.dir))
 }

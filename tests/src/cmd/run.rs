@@ -8,7 +8,7 @@ use controller::Mode;
 
 use crate::reference;
 use crate::session;
-use crate::spec::{self, Prepared, RunSpec};
+use crate::spec::{self, CheckedSpec, Prepared, RunSpec};
 
 /// `hil run`: a run's spec, and what to do with it.
 #[derive(clap::Args)]
@@ -56,7 +56,7 @@ pub const SUMMARY_FILE: &str = "summary.json";
 
 /// Runs the spec (in lock-step, checked against the same code in one process) and writes its
 /// summary into its folder ([`SUMMARY_FILE`]). `announce`: say, in real time, how to tune it.
-pub fn execute(a: &RunSpec, announce: bool) -> Result<session::RunSummary> {
+pub fn execute(a: &CheckedSpec, announce: bool) -> Result<session::RunSummary> {
     let Prepared { launch, params, mode } = a.prepare()?;
     if announce && !a.lockstep {
         let ns = &launch.plant.loop_args.namespace;
@@ -66,7 +66,7 @@ pub fn execute(a: &RunSpec, announce: bool) -> Result<session::RunSummary> {
     let dir = launch.dir.clone();
     let faults = a.faults.file().map_err(bad_input)?;
     let mut summary = session::run(&launch)?;
-    summary.spec = Some(a.clone());
+    summary.spec = Some(RunSpec::clone(a));
     if a.lockstep && a.under_test.is_ours() {
         summary.lockstep_identical = same_as_in_process(a, &params, (excitation, mode), faults.as_ref(), &summary)?;
     }

@@ -111,7 +111,7 @@ impl Scenario {
         let realtime = file.realtime || o.realtime;
         let mut base = RunSpec::defaults()?;
         (base.viz, base.lockstep) = (VizSink::None, !realtime);
-        let mut spec = crate::spec::over(&base, file.run, &[], &format!("{origin}: [run]"))?;
+        let mut spec = crate::spec::over(&base, file.run, &[], &format!("{origin}: [run]"))?.into_inner();
         spec.lockstep = !realtime;
         spec.under_test = o.under_test.over(&spec.under_test);
         let params = match &spec.config {

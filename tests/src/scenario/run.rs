@@ -33,7 +33,7 @@ impl Scenario {
             checks: Vec::new(),
         };
         let ran = if self.events.is_empty() {
-            crate::cmd::run::execute(&spec, false)
+            crate::cmd::run::execute(&spec.checked()?, false)
         } else {
             self.with_events(&spec, &mut result)
         };

@@ -6,17 +6,17 @@ use std::path::Path;
 use anyhow::Result;
 use bridge_runtime::cli::bad_input;
 
-use super::RunSpec;
+use super::{CheckedSpec, RunSpec};
 
 /// The largest spec file read, bytes.
 pub const MAX_SPEC_BYTES: u64 = 1 << 20;
 
 /// The spec `hil run` runs: the flags' spec, or with `--spec F` the file's keys over the
-/// flags' defaults and the flags given (`explicit`: their clap ids) over both. The result is
-/// checked as the flags are (it goes through the same parser), so a file's value out of its
-/// range is refused as a flag's would be, and a key the spec does not have is named.
-pub fn resolve(flags: &RunSpec, file: Option<&Path>, explicit: &[String]) -> Result<RunSpec> {
-    let Some(path) = file else { return Ok(flags.clone()) };
+/// flags' defaults and the flags given (`explicit`: their clap ids) over both. The flags' spec
+/// is checked as clap parsed it; a file's goes through the same parser once, so a file's value
+/// out of its range is refused as a flag's would be, and a key the spec does not have is named.
+pub fn resolve(flags: &RunSpec, file: Option<&Path>, explicit: &[String]) -> Result<CheckedSpec> {
+    let Some(path) = file else { return Ok(CheckedSpec::parsed(flags.clone())) };
     let text = bridge_runtime::files::read_capped(path, MAX_SPEC_BYTES).map_err(bad_input)?;
     let origin = path.display().to_string();
     let table: toml::Table = plant::config_file::parse(&text, &origin).map_err(bad_input)?;
@@ -25,7 +25,7 @@ pub fn resolve(flags: &RunSpec, file: Option<&Path>, explicit: &[String]) -> Res
 
 /// `table`'s keys over `base` (as [`resolve`] lays a file over the flags), checked as the flags
 /// are; a bad key or value is bad input naming `origin` and the key.
-pub fn over(base: &RunSpec, table: toml::Table, explicit: &[String], origin: &str) -> Result<RunSpec> {
+pub fn over(base: &RunSpec, table: toml::Table, explicit: &[String], origin: &str) -> Result<CheckedSpec> {
     let given = serde_json::to_value(base)?;
     let mut merged = given.clone();
     overlay(&mut merged, serde_json::to_value(&table)?);

@@ -21,10 +21,12 @@ use crate::session::{ControllerSpec, Launch, RelayLink};
 /// How long a plant waits at its end for the viz hil started to take the end of the run, s.
 const VIZ_LINGER_S: f64 = 10.0;
 
+mod checked;
 mod file;
 mod under_test;
 pub mod wait;
 
+pub use checked::CheckedSpec;
 pub use file::{MAX_SPEC_BYTES, over, resolve};
 pub use under_test::UnderTest;
 pub use wait::{Wait, WaitChoice};
@@ -204,24 +206,14 @@ impl RunSpec {
         Ok(s)
     }
 
-    /// The spec through the flags' own parser: every value checked against its flag's range,
-    /// whichever front door built it (flags, a file, an experiment).
-    pub fn checked(&self) -> Result<RunSpec> {
-        let args = bridge_runtime::cli::to_args(self)?;
-        let parsed = <Checked as clap::Parser>::try_parse_from(std::iter::once("hil run".to_string()).chain(args))
-            .map_err(|e| bad_input(anyhow::anyhow!("{}", bridge_runtime::cli::one_line(&e.render().to_string()))))?;
-        // hil's measures are relative to the excitation (the plant alone may stand still).
-        if parsed.spec.excitation.amplitude_mm <= 0.0 {
-            let a = parsed.spec.excitation.amplitude_mm;
-            bail!(bad_input(anyhow::anyhow!("--amplitude-mm must be positive for hil's measures, got {a}")));
-        }
-        Ok(parsed.spec)
+    /// The spec through the flags' own parser ([`CheckedSpec::check`]).
+    pub fn checked(&self) -> Result<CheckedSpec> {
+        CheckedSpec::check(self)
     }
 
-    /// Checks the spec and turns it into the processes' arguments: what the plant would refuse
-    /// is refused here, by the same check, before anything starts (bad input, exit 2).
+    /// Checks the spec and turns it into the processes' arguments ([`CheckedSpec::prepare`]).
     pub fn prepare(&self) -> Result<Prepared> {
-        self.checked()?.prepare_checked()
+        self.checked()?.prepare()
     }
 
     fn prepare_checked(&self) -> Result<Prepared> {
@@ -384,13 +376,6 @@ fn relay_endpoint(s: &str) -> Result<String, String> {
     }
 }
 
-/// A spec parsed from flags alone, for [`resolve`]'s check.
-#[derive(clap::Parser)]
-struct Checked {
-    #[command(flatten)]
-    spec: RunSpec,
-}
-
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
@@ -405,7 +390,7 @@ mod tests {
         let mut s = RunSpec::for_sweep("exp-1", "runs/x".into(), &ours).unwrap();
         (s.excitation.freq_hz, s.excitation.step_to_hz, s.excitation.step_at_s) = (17.5, Some(18.0), Some(2.0));
         s.lockstep = true;
-        assert_eq!(s.checked().unwrap(), s);
+        assert_eq!(*s.checked().unwrap(), s);
         for (bad, flag) in [
             (RunSpec { rate_hz: 999.0, ..s.clone() }, "--rate-hz"),
             (RunSpec { duration_s: 1e20, ..s.clone() }, "--duration-s"),
