@@ -152,8 +152,8 @@ impl RunArgs {
             )));
         }
         let faults = match self.faults.file().map_err(bad_input)? {
-            Some((scenario, origin)) => {
-                Some(crate::faults::Faults::new(&scenario, &origin, params, self.rate_hz).map_err(bad_input)?)
+            Some((file, origin)) => {
+                Some(crate::faults::Faults::new(&file, &origin, params, self.rate_hz).map_err(bad_input)?)
             }
             None => None,
         };
