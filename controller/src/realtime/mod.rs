@@ -2,6 +2,7 @@
 //! the newest sensor sample with one command, stamped with its receive and send times, and
 //! accounts for every sample.
 
+mod accounts;
 mod timing;
 
 use std::path::PathBuf;
@@ -15,10 +16,10 @@ use bridge::{BridgeError, ControllerEnd, Namespace};
 use bridge_runtime::latency::LatencyHistogram;
 use bridge_runtime::parameter_services::ParamServer;
 use bridge_runtime::registry::PeerState;
-use bridge_runtime::sequence::{SequenceTracker, Step};
 use bridge_runtime::tuning::Tuning;
 
 use crate::law::{ControlLaw, Guard, LawParams};
+use accounts::SampleAccounts;
 use timing::Timing;
 
 /// What to do when the plant ends its run (`--on-plant-end`).
@@ -70,73 +71,6 @@ pub enum RunError {
     /// The control law cannot go on ([`ControlLaw::failure`]).
     #[error("the control law failed: {0}")]
     Law(String),
-}
-
-/// The controller's accounts of the samples it received and the commands it sent.
-#[derive(Default)]
-struct SampleAccounts {
-    received: u64,
-    lost: u64,
-    before_join: u64,
-    skipped: u64,
-    /// Samples that repeated the last one's number (never answered twice).
-    duplicates: u64,
-    sent: u64,
-    /// Commands sent in this plant run: the next command's `seq` (each run counts from 0, so a
-    /// controller that outlives a plant gives the next one a clean account).
-    run_sent: u64,
-    limited: u64,
-    plant_runs: u64,
-    end_markers: u64,
-    plant_losses: u64,
-    samples: SequenceTracker,
-    /// This controller answered the plant's handshake, so it was there from sample 0 on.
-    handshaken: bool,
-}
-
-impl SampleAccounts {
-    /// Accounts one received sample's sequence number: `false` for a repeat of the last one,
-    /// which is not answered again.
-    fn sequence(&mut self, seq: u64) -> bool {
-        match self.samples.observe(seq) {
-            Step::First { skipped } => {
-                self.plant_runs += 1;
-                // Joined during the run, or there from the start and the first ones overflowed.
-                if std::mem::take(&mut self.handshaken) {
-                    self.lost += skipped;
-                } else {
-                    self.before_join += skipped;
-                }
-            }
-            Step::Gap { missing } => self.lost += missing,
-            // A new plant run (the plant restarted and counts from 0 again).
-            Step::Restart { skipped } => {
-                self.plant_runs += 1;
-                self.before_join += skipped;
-            }
-            // A new run starts with a handshake, which resets the tracker: the same number
-            // again is the same sample again.
-            Step::Repeat => {
-                self.duplicates += 1;
-                return false;
-            }
-            Step::Next | Step::Jump { .. } => {}
-        }
-        true
-    }
-
-    /// The plant's end-of-run marker, whose `seq` is the number of samples of its run: the tail
-    /// never received is lost (or, if nothing of the run was seen, was before this controller).
-    fn end_of_run(&mut self, count: u64) {
-        let seen = self.samples.last().is_some();
-        let missing = self.samples.end(count);
-        if seen {
-            self.lost += missing;
-        } else {
-            self.before_join += missing;
-        }
-        self.end_markers += 1;
-    }
 }
 
 /// Whether the loop goes on.
