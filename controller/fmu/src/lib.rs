@@ -15,7 +15,7 @@
 use bridge::{Channels, SensorSample};
 use controller::ControlLaw;
 use controller::cli::{ModeArgs, ModeName};
-use fmi::fmi3::{Fmi3Error, Fmi3Res};
+use fmi::fmi3::Fmi3Error;
 use fmi_export::FmuModel;
 use fmi_export::fmi3::{CSDoStepResult, Context, DefaultLoggingCategory, UserModel};
 use fmu_library::refuse;
@@ -188,11 +188,6 @@ impl UserModel for Adaptive {
         }
         (self.law, self.seq) = (Some(law), 0);
         self.answer().map_err(|why| refuse(context, "the first answer", &why))
-    }
-
-    /// Nothing to compute between steps: the output is the last step's answer.
-    fn calculate_values(&mut self, _context: &dyn Context<Self>) -> Result<Fmi3Res, Fmi3Error> {
-        Ok(Fmi3Res::OK)
     }
 
     /// One sample: the tunable parameters taken, the inputs answered.

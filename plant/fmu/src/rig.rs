@@ -3,7 +3,7 @@
 
 use std::f64::consts::TAU;
 
-use fmi::fmi3::{Fmi3Error, Fmi3Res};
+use fmi::fmi3::Fmi3Error;
 use fmi_export::fmi3::{CSDoStepResult, Context, DefaultLoggingCategory, UserModel};
 use fmu_library::refuse;
 use plant::excitation::Tone;
@@ -172,11 +172,6 @@ impl UserModel for ResonantEha {
         }
         self.rig = Some(self.make().map_err(|why| refuse(context, "the parameters", &why))?);
         self.tick(0.0).map_err(|why| refuse(context, "the inputs", &why))
-    }
-
-    /// Nothing to compute between steps: the outputs are the last step's.
-    fn calculate_values(&mut self, _context: &dyn Context<Self>) -> Result<Fmi3Res, Fmi3Error> {
-        Ok(Fmi3Res::OK)
     }
 
     /// One tick of the step's length, split into the model's substeps.
