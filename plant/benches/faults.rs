@@ -16,7 +16,10 @@ fn tick(faults: &mut Option<Faults>, k: u64, channels: &Channels, delays: &mut L
     let t = k as f64 * 1e-4;
     let arriving = Some(Command { seq: k, answers_seq: k, torque_demand_nm: 1.0, ..Command::default() });
     let (delivered, sent, withheld) = match faults {
-        Some(f) => (f.command(k, arriving, t, delays), f.sensors(channels, t), f.withhold(t)),
+        Some(f) => {
+            let delivered = f.command_path().map_or(arriving, |p| p.pass(k, arriving, t, delays));
+            (delivered, f.sensors(channels, t), f.withhold(t))
+        }
         None => (arriving, *channels, false),
     };
     delivered.map_or(0.0, |c| c.torque_demand_nm) + sent.load_cell_force_n + f64::from(u8::from(withheld))

@@ -44,7 +44,8 @@ fn the_fault_layer_allocates_nothing_per_tick() {
         for k in 1..20_000u64 {
             let t = k as f64 * 1e-4;
             let c = bridge::Command { seq: k, answers_seq: k - 1, torque_demand_nm: 1.0, ..bridge::Command::default() };
-            delivered += u64::from(faults.command(k, Some(c), t, &mut delays).is_some());
+            let path = faults.command_path();
+            delivered += u64::from(path.map_or(Some(c), |p| p.pass(k, Some(c), t, &mut delays)).is_some());
             let read = faults.sensors(&channels, t);
             assert!(read.load_cell_force_n.is_finite());
             faults.withhold(t);

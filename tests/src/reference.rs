@@ -78,7 +78,11 @@ pub fn closed_loop_through(
                 }
             }
             let (delivered, missing) = match &mut faults {
-                Some(f) => (f.command(k, answer.take(), plant.time_s(), &mut delays), f.missing()),
+                Some(f) => {
+                    let arriving = answer.take();
+                    let path = f.command_path();
+                    (path.map_or(arriving, |p| p.pass(k, arriving, plant.time_s(), &mut delays)), f.missing())
+                }
                 None => (answer.take(), Missing::Hold),
             };
             hold.deliver(delivered.map(|c| c.torque_demand_nm), missing);

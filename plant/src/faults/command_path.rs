@@ -22,7 +22,7 @@ struct Slot {
 
 /// The command path's faults and state.
 #[derive(Clone)]
-pub(super) struct CommandPath {
+pub struct CommandPath {
     cfg: CommandFaults,
     window: Window,
     rate_hz: f64,
@@ -38,6 +38,7 @@ pub(super) struct CommandPath {
 }
 
 impl CommandPath {
+    /// The path `cfg` asks for at `rate_hz`, its random draws from `seed`.
     pub fn new(cfg: &CommandFaults, rate_hz: f64, seed: u64) -> Self {
         let fixed_ticks = cfg.fixed_delay_ticks(rate_hz);
         let max_ticks = fixed_ticks + (cfg.max_jitter_s() * rate_hz).ceil() as u64;

@@ -20,9 +20,7 @@ pub mod sensor_path;
 use std::f64::consts::TAU;
 
 use bridge::Channels;
-use bridge::sample::Command;
 use bridge::summary::FaultSummary;
-use bridge_runtime::latency::LatencyHistogram;
 
 use crate::Params;
 use command_path::CommandPath;
@@ -145,20 +143,9 @@ impl Faults {
         self.command.as_ref().map_or(Missing::Hold, CommandPath::missing)
     }
 
-    /// The command path at tick k: `arriving` (the command that came on time) enters it, and
-    /// what reaches the drive now comes out. Each injected delay is recorded in `delays`.
-    #[inline]
-    pub fn command(
-        &mut self,
-        k: u64,
-        arriving: Option<Command>,
-        t: f64,
-        delays: &mut LatencyHistogram,
-    ) -> Option<Command> {
-        match &mut self.command {
-            Some(path) => path.pass(k, arriving, t, delays),
-            None => arriving,
-        }
+    /// The command path the file injects into (none: commands pass untouched).
+    pub fn command_path(&mut self) -> Option<&mut CommandPath> {
+        self.command.as_mut()
     }
 
     /// The readings sent for simulated time `t`.

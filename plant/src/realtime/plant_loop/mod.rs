@@ -266,7 +266,9 @@ impl<'a> PlantLoop<'a> {
             let (delivered, missing) = match &mut self.faults {
                 Some(f) => {
                     self.command_t = self.plant.time_s();
-                    (f.command(k, arriving, self.command_t, &mut accounts.histograms.injected_delay), f.missing())
+                    let delays = &mut accounts.histograms.injected_delay;
+                    let path = f.command_path();
+                    (path.map_or(arriving, |p| p.pass(k, arriving, self.command_t, delays)), f.missing())
                 }
                 None => (arriving, Missing::Hold),
             };
