@@ -44,7 +44,11 @@ fn export_fmu(a: &ExportArgs) -> Result<()> {
         export::ExportError::Flags(_) => bad_input(e),
         other => other.into(),
     })?;
-    println!("wrote {} (FMI 3.0 co-simulation, model identifier {})", a.out.display(), export::MODEL_IDENTIFIER);
+    println!(
+        "wrote {} (FMI 3.0 co-simulation, model identifier {})",
+        a.out.display(),
+        export::LIBRARY.model_identifier
+    );
     Ok(())
 }
 

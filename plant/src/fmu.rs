@@ -9,19 +9,16 @@ use bridge_runtime::fmu_pack::{FmuLibrary, PackError};
 
 use crate::Params;
 
-/// The FMU's `modelIdentifier`, its library's name (`plant/fmu/Cargo.toml`'s `[lib]`).
-pub const MODEL_IDENTIFIER: &str = "resonant_eha_plant";
-/// The FMU's library.
+/// The FMU's library: its `modelIdentifier` is its library's name (`plant/fmu/Cargo.toml`'s `[lib]`).
 pub const LIBRARY: FmuLibrary = FmuLibrary {
-    model_identifier: MODEL_IDENTIFIER,
+    model_identifier: "resonant_eha_plant",
     package: "plant-fmu",
     description_symbol: b"resonant_eha_plant_model_description",
+    // A parameter file, as `plant params --print` writes one.
+    baked_file: "params.toml",
 };
-/// The baked parameter set, in the FMU's `resources/` (a parameter file, as `plant params
-/// --print` writes one).
-pub const BAKED_FILE: &str = "params.toml";
 
 /// Writes the FMU of `library` to `out`, `params` baked in as the parameters' start values.
 pub fn export(library: &Path, params: &Params, out: &Path) -> Result<(), PackError> {
-    LIBRARY.pack(library, &[(BAKED_FILE, params.to_toml().into_bytes())], out)
+    LIBRARY.pack(library, &[(LIBRARY.baked_file, params.to_toml().into_bytes())], out)
 }

@@ -143,7 +143,11 @@ fn export_fmu(out: &Path, config: Option<&Path>) -> Result<()> {
     }
     let library = plant::fmu::LIBRARY.beside(&std::env::current_exe()?).map_err(bad_input)?;
     plant::fmu::export(&library, &params, out)?;
-    println!("wrote {} (FMI 3.0 co-simulation, model identifier {})", out.display(), plant::fmu::MODEL_IDENTIFIER);
+    println!(
+        "wrote {} (FMI 3.0 co-simulation, model identifier {})",
+        out.display(),
+        plant::fmu::LIBRARY.model_identifier
+    );
     Ok(())
 }
 

@@ -17,6 +17,8 @@ pub struct FmuLibrary {
     /// Its C function `fn(buf: *mut u8, cap: usize) -> usize` that writes the model description
     /// into `buf` (only where it fits) and returns its length (0: none could be made).
     pub description_symbol: &'static [u8],
+    /// The file of start values the export bakes into the FMU's `resources/`.
+    pub baked_file: &'static str,
 }
 
 /// The largest model description taken from a library, bytes.

@@ -30,8 +30,10 @@ pub fn defaults() -> Result<ModeArgs, String> {
 }
 
 fn read() -> Result<ModeArgs, String> {
-    match bridge_runtime::fmu_pack::resource(controller::fmu::export::BAKED_FILE, MAX_BYTES) {
+    match bridge_runtime::fmu_pack::resource(controller::fmu::export::LIBRARY.baked_file, MAX_BYTES) {
         None => defaults(),
-        Some(text) => toml::from_str(&text?).map_err(|e| format!("{}: {e}", controller::fmu::export::BAKED_FILE)),
+        Some(text) => {
+            toml::from_str(&text?).map_err(|e| format!("{}: {e}", controller::fmu::export::LIBRARY.baked_file))
+        }
     }
 }

@@ -23,7 +23,8 @@ use fmu_library::refuse;
 pub mod baked;
 pub mod description;
 
-pub use controller::fmu::export::MODEL_IDENTIFIER;
+/// The FMU's `modelIdentifier`: this library's name.
+pub const MODEL_IDENTIFIER: &str = controller::fmu::export::LIBRARY.model_identifier;
 
 /// Adaptive cancellation of the transmitted force at the excitation frequency (the paper's
 /// procedure made adaptive), as `controller run --mode adaptive` runs it.

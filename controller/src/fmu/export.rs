@@ -9,16 +9,14 @@ use bridge_runtime::fmu_pack::{FmuLibrary, PackError};
 
 use crate::cli::{ModeArgs, ModeName};
 
-/// The FMU's `modelIdentifier`, its library's name (`controller/fmu/Cargo.toml`'s `[lib]`).
-pub const MODEL_IDENTIFIER: &str = "resonant_eha_adaptive";
-/// The FMU's library.
+/// The FMU's library: its `modelIdentifier` is its library's name (`controller/fmu/Cargo.toml`'s `[lib]`).
 pub const LIBRARY: FmuLibrary = FmuLibrary {
-    model_identifier: MODEL_IDENTIFIER,
+    model_identifier: "resonant_eha_adaptive",
     package: "controller-fmu",
     description_symbol: b"resonant_eha_fmu_model_description",
+    // The export's `ModeArgs`, as TOML.
+    baked_file: "adaptive.toml",
 };
-/// The baked start values, in the FMU's `resources/`: the export's [`ModeArgs`] as TOML.
-pub const BAKED_FILE: &str = "adaptive.toml";
 
 /// Why the FMU could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -35,7 +33,7 @@ pub enum ExportError {
 pub fn export(library: &Path, mode: &ModeArgs, out: &Path) -> Result<(), ExportError> {
     check_flags(mode)?;
     let toml = toml::to_string(mode).map_err(|e| ExportError::Flags(e.to_string()))?;
-    Ok(LIBRARY.pack(library, &[(BAKED_FILE, toml.into_bytes())], out)?)
+    Ok(LIBRARY.pack(library, &[(LIBRARY.baked_file, toml.into_bytes())], out)?)
 }
 
 /// The adaptive law's flags only: another mode, or sine's numbers, are refused.

@@ -14,9 +14,9 @@ const MAX_BYTES: u64 = 256 * 1024;
 static BAKED: OnceLock<Result<Params, String>> = OnceLock::new();
 
 fn baked() -> &'static Result<Params, String> {
-    BAKED.get_or_init(|| match bridge_runtime::fmu_pack::resource(plant::fmu::BAKED_FILE, MAX_BYTES) {
+    BAKED.get_or_init(|| match bridge_runtime::fmu_pack::resource(plant::fmu::LIBRARY.baked_file, MAX_BYTES) {
         None => Ok(Params::table3()),
-        Some(text) => Params::from_toml(&text?, plant::fmu::BAKED_FILE).map_err(|e| e.to_string()),
+        Some(text) => Params::from_toml(&text?, plant::fmu::LIBRARY.baked_file).map_err(|e| e.to_string()),
     })
 }
 

@@ -19,7 +19,8 @@ pub mod baked;
 pub mod description;
 pub mod rig;
 
-pub use plant::fmu::MODEL_IDENTIFIER;
+/// The FMU's `modelIdentifier`: this library's name.
+pub const MODEL_IDENTIFIER: &str = plant::fmu::LIBRARY.model_identifier;
 
 /// The Resonant EHA rig: a brushless motor driving a gear pump into a double-ended cylinder in
 /// parallel with a flex plate, shaken by a test machine, a load cell measuring the transmitted
