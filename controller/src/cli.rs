@@ -14,8 +14,7 @@ use crate::law::ControlLaw;
 use crate::realtime::{OnPlantEnd, RunConfig};
 use crate::{AdaptiveConfig, Mode, ModeError, SecondaryPath};
 
-/// The name of `controller run`'s subcommand.
-pub const RUN: &str = "run";
+pub use bridge_runtime::cli::RUN;
 
 /// `controller run`: the runner's flags, our controller's mode, and an old spelling.
 #[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
@@ -50,9 +49,7 @@ impl RunArgs {
 
     /// The command line that gives these values to `controller`: `run` and its flags.
     pub fn to_args(&self) -> Result<Vec<String>> {
-        let mut args = vec![RUN.to_string()];
-        args.extend(bridge_runtime::cli::to_args(self)?);
-        Ok(args)
+        Ok(bridge_runtime::cli::subcommand_args(RUN, self)?)
     }
 }
 
@@ -324,18 +321,6 @@ mod tests {
         }
     }
 
-    #[derive(Parser)]
-    struct Controller {
-        #[command(subcommand)]
-        command: Command,
-    }
-
-    #[derive(clap::Subcommand)]
-    enum Command {
-        #[command(name = RUN)]
-        Run(Box<RunArgs>),
-    }
-
     /// Every field away from its default, written out (no `..`: a new field must be added
     /// here), so that a field `to_args` left out comes back as its default.
     #[test]
@@ -379,10 +364,8 @@ mod tests {
             freq_hz: Some(19.5),
         };
         let args = a.to_args().unwrap();
-        let back = match Controller::try_parse_from(std::iter::once("controller".to_string()).chain(args.clone())) {
-            Ok(Controller { command: Command::Run(b) }) => *b,
-            Err(e) => panic!("{args:?}: {e}"),
-        };
+        let back: RunArgs =
+            bridge_runtime::cli::parse_subcommand_args(RUN, &args).unwrap_or_else(|e| panic!("{args:?}: {e}"));
         assert_eq!(back, a, "{args:?}");
     }
 

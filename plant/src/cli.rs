@@ -19,8 +19,7 @@ use crate::realtime::recorder::{MAX_ATTACHMENT_BYTES, RecorderConfig};
 use crate::realtime::{MAX_TICK_LOG, RunConfig, SafeTorque};
 use crate::{Excitation, Params};
 
-/// The name of `plant run`'s subcommand.
-pub const RUN: &str = "run";
+pub use bridge_runtime::cli::RUN;
 
 /// `plant run`: the loop flags every loop process shares, and the plant's own.
 #[derive(Debug, Clone, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
@@ -117,9 +116,7 @@ impl RunArgs {
 
     /// The command line that gives these values to `plant`: `run` and its flags.
     pub fn to_args(&self) -> Result<Vec<String>> {
-        let mut args = vec![RUN.to_string()];
-        args.extend(bridge_runtime::cli::to_args(self)?);
-        Ok(args)
+        Ok(bridge_runtime::cli::subcommand_args(RUN, self)?)
     }
 
     /// The run these flags ask for, checked against the parameters: what no single flag can
@@ -308,18 +305,6 @@ mod tests {
         faults: FaultArgs,
     }
 
-    #[derive(Parser)]
-    struct Plant {
-        #[command(subcommand)]
-        command: Command,
-    }
-
-    #[derive(clap::Subcommand)]
-    enum Command {
-        #[command(name = RUN)]
-        Run(Box<RunArgs>),
-    }
-
     #[test]
     fn flags_set_their_keys_and_round_trip_as_arguments() {
         let parse =
@@ -388,10 +373,8 @@ mod tests {
         let with_timeline = RunArgs { excitation: timeline, ..a.clone() };
         for a in [a, with_timeline] {
             let args = a.to_args().unwrap();
-            let back = match Plant::try_parse_from(std::iter::once("plant".to_string()).chain(args.clone())) {
-                Ok(Plant { command: Command::Run(b) }) => *b,
-                Err(e) => panic!("{args:?}: {e}"),
-            };
+            let back: RunArgs =
+                bridge_runtime::cli::parse_subcommand_args(RUN, &args).unwrap_or_else(|e| panic!("{args:?}: {e}"));
             assert_eq!(back, a, "{args:?}");
         }
         // The defaults come from the same definition.

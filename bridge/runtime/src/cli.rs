@@ -11,7 +11,7 @@ mod to_args;
 mod values;
 pub mod viz;
 
-pub use to_args::{ArgsError, to_args};
+pub use to_args::{ArgsError, subcommand_args, to_args};
 pub use values::{
     MAX_VALUES, Values, excitation_values, fraction_or_zero_values, non_negative_values, positive_values,
 };
@@ -21,6 +21,9 @@ use bridge::env;
 use bridge::pacing::{DEFAULT_SPIN_MARGIN_NS, WaitMode};
 use bridge::params::Range;
 use bridge::service::{DEFAULT_NAMESPACE, Domain, Namespace};
+
+/// The subcommand of a loop process (`plant`, `controller`) that runs the loop.
+pub const RUN: &str = "run";
 
 /// The `--domain` flag of every binary that opens the bridge's services, defined once.
 #[derive(Debug, Clone, Default, PartialEq, clap::Args, serde::Serialize, serde::Deserialize)]
@@ -87,6 +90,20 @@ impl LoopArgs {
 pub fn defaults<T: clap::Args + clap::FromArgMatches>() -> Result<T, clap::Error> {
     let matches = T::augment_args(clap::Command::new("defaults")).try_get_matches_from(["defaults"])?;
     T::from_arg_matches(&matches)
+}
+
+/// The value of a clap `Args` type that the command line of its subcommand `name` gives (`name`
+/// first, no program name): the way back from [`subcommand_args`].
+pub fn parse_subcommand_args<T: clap::Args + clap::FromArgMatches>(
+    name: &'static str,
+    args: &[String],
+) -> Result<T, clap::Error> {
+    let command = clap::Command::new("args").subcommand(T::augment_args(clap::Command::new(name)));
+    let matches = command.try_get_matches_from(std::iter::once("args").chain(args.iter().map(String::as_str)))?;
+    match matches.subcommand() {
+        Some((given, m)) if given == name => T::from_arg_matches(m),
+        _ => Err(clap::Error::new(clap::error::ErrorKind::MissingSubcommand)),
+    }
 }
 
 /// Parses a namespace.

@@ -176,9 +176,7 @@ pub struct SweepFlags {
 
 /// The command line that gives `args` to `hil`'s subcommand `name` (hil starting itself).
 pub fn self_args<T: serde::Serialize + clap::Args>(name: &str, args: &T) -> anyhow::Result<Vec<String>> {
-    let mut v = vec![name.to_string()];
-    v.extend(bridge_runtime::cli::to_args(args)?);
-    Ok(v)
+    Ok(bridge_runtime::cli::subcommand_args(name, args)?)
 }
 
 #[cfg(test)]

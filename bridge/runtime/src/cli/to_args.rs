@@ -36,6 +36,14 @@ pub fn to_args<T: serde::Serialize + clap::Args>(value: &T) -> Result<Vec<String
     Ok(out)
 }
 
+/// The command line that gives `value` to a program's subcommand `name`: `name` and the flags
+/// [`to_args`] gives.
+pub fn subcommand_args<T: serde::Serialize + clap::Args>(name: &str, value: &T) -> Result<Vec<String>, ArgsError> {
+    let mut args = vec![name.to_string()];
+    args.extend(to_args(value)?);
+    Ok(args)
+}
+
 /// The flags of a table of fields; a field that holds a table is a section (serde nests what
 /// clap flattens) and gives its own fields' flags.
 fn flags(

@@ -126,9 +126,7 @@ pub struct PeriodsArgs {
 impl PeriodsArgs {
     /// The command line that gives these values to `viz`: `periods` and its flags.
     pub fn to_args(&self) -> Result<Vec<String>, super::ArgsError> {
-        let mut args = vec![PERIODS.to_string()];
-        args.extend(super::to_args(self)?);
-        Ok(args)
+        super::subcommand_args(PERIODS, self)
     }
 }
 
