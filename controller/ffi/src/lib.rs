@@ -157,8 +157,12 @@ pub unsafe extern "C" fn resonant_eha_serve_tuned(
     error: *mut c_char,
     error_len: usize,
 ) -> c_int {
-    // SAFETY: the caller's promises, passed on.
-    let outcome = catch_unwind(AssertUnwindSafe(|| unsafe { serve(bin, argc, argv, law, params, n_params) }));
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: the caller's promises on `bin` and `argv`.
+        let (bin, args) = unsafe { command_line(bin, argc, argv) };
+        // SAFETY: the caller's promises on `law` and `params`, passed on.
+        unsafe { serve(&bin, args, law, params, n_params) }
+    }));
     let served = outcome.unwrap_or_else(|_| {
         let message = "the runner panicked (a bug of the runner: please report it)".to_string();
         eprintln!("controller: error: {message}");
@@ -180,30 +184,13 @@ unsafe fn text(s: *const c_char) -> Option<String> {
     (!s.is_null()).then(|| unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned())
 }
 
+/// The program's name (NULL: `controller`) and its command line (empty: the name alone).
+///
 /// # Safety
-/// As [`resonant_eha_serve`].
-unsafe fn serve(
-    bin: *const c_char,
-    argc: c_int,
-    argv: *const *const c_char,
-    law: *const ResonantEhaLaw,
-    params: *const ResonantEhaParam,
-    n_params: usize,
-) -> Served {
+/// As [`resonant_eha_serve`] on `bin`, `argc` and `argv`.
+unsafe fn command_line(bin: *const c_char, argc: c_int, argv: *const *const c_char) -> (String, Vec<OsString>) {
     // SAFETY: the caller's promise on `bin`.
     let bin = unsafe { text(bin) }.unwrap_or_else(|| "controller".into());
-    let refuse = |message: &str| {
-        eprintln!("{bin}: error: {message}");
-        Served { status: 2, error: Some(message.to_string()) }
-    };
-    // SAFETY: the caller's promise on `law`.
-    let Some(law) = (unsafe { law.as_ref() }) else { return refuse("no law given (law is NULL)") };
-    let Some(step) = law.step else { return refuse("the law has no step function (step is NULL)") };
-    // SAFETY: the caller's promise on `params`.
-    let (specs, values) = match unsafe { params::declared(params, n_params) } {
-        Ok(declared) => declared,
-        Err(message) => return refuse(&message),
-    };
     let count = usize::try_from(argc).unwrap_or(0);
     let mut args: Vec<OsString> = Vec::with_capacity(count.max(1));
     for i in 0..count {
@@ -217,10 +204,34 @@ unsafe fn serve(
     if args.is_empty() {
         args.push(OsString::from(&bin));
     }
+    (bin, args)
+}
+
+/// # Safety
+/// As [`resonant_eha_serve_tuned`] on `law`, `params` and `n_params`.
+unsafe fn serve(
+    bin: &str,
+    args: Vec<OsString>,
+    law: *const ResonantEhaLaw,
+    params: *const ResonantEhaParam,
+    n_params: usize,
+) -> Served {
+    let refuse = |message: &str| {
+        eprintln!("{bin}: error: {message}");
+        Served { status: 2, error: Some(message.to_string()) }
+    };
+    // SAFETY: the caller's promise on `law`.
+    let Some(law) = (unsafe { law.as_ref() }) else { return refuse("no law given (law is NULL)") };
+    let Some(step) = law.step else { return refuse("the law has no step function (step is NULL)") };
+    // SAFETY: the caller's promise on `params`.
+    let (specs, values) = match unsafe { params::declared(params, n_params) } {
+        Ok(declared) => declared,
+        Err(message) => return refuse(&message),
+    };
     // SAFETY: the caller's promise on `law`'s name.
     let name = unsafe { text(law.name) }.unwrap_or_else(|| "custom".into());
     let law = CLaw { name, state: law.state, step, start: law.on_run_start, end: law.on_run_end, specs, values };
-    controller::serve_args(&bin, args, law)
+    controller::serve_args(bin, args, law)
 }
 
 /// Copies `message` into `error`, cut short to `len - 1` bytes (at a character boundary) and
@@ -251,6 +262,17 @@ mod tests {
         ResonantEhaDemand::default()
     }
 
+    /// A law that answers zero, nameless and without hooks.
+    fn zero_law() -> ResonantEhaLaw {
+        ResonantEhaLaw {
+            name: std::ptr::null(),
+            state: std::ptr::null_mut(),
+            step: Some(zero),
+            on_run_start: None,
+            on_run_end: None,
+        }
+    }
+
     /// Calls the ABI as a C program would, with `args` after the program's name.
     fn call(args: &[&CStr], law: Option<&ResonantEhaLaw>, buffer: &mut [c_char]) -> c_int {
         let mut argv: Vec<*const c_char> = vec![c"test".as_ptr()];
@@ -276,13 +298,7 @@ mod tests {
 
     #[test]
     fn bad_calls_come_back_as_status_2_with_their_message() {
-        let law = ResonantEhaLaw {
-            name: std::ptr::null(),
-            state: std::ptr::null_mut(),
-            step: Some(zero),
-            on_run_start: None,
-            on_run_end: None,
-        };
+        let law = zero_law();
         let mut buffer = [0 as c_char; 256];
         assert_eq!(call(&[c"--bogus"], Some(&law), &mut buffer), 2);
         assert!(message(&buffer).contains("--bogus"), "{}", message(&buffer));
@@ -301,13 +317,7 @@ mod tests {
 
     #[test]
     fn a_bad_parameter_declaration_is_status_2_naming_it() {
-        let law = ResonantEhaLaw {
-            name: std::ptr::null(),
-            state: std::ptr::null_mut(),
-            step: Some(zero),
-            on_run_start: None,
-            on_run_end: None,
-        };
+        let law = zero_law();
         let mut value = 0.5;
         let good = ResonantEhaParam {
             name: c"gain".as_ptr(),
