@@ -65,9 +65,9 @@ pub enum RunError {
     /// The transport failed.
     #[error(transparent)]
     Bridge(#[from] BridgeError),
-    /// A histogram file could not be written.
-    #[error(transparent)]
-    File(#[from] bridge_runtime::files::FileError),
+    /// The histograms could not be written (after the loop).
+    #[error("the controller's histograms could not be written")]
+    Histograms(#[source] bridge_runtime::files::FileError),
     /// The control law cannot go on ([`ControlLaw::failure`]).
     #[error("the control law failed: {0}")]
     Law(String),
@@ -268,7 +268,7 @@ impl<L: ControlLaw> ControllerLoop<'_, L> {
             None => Ok(()),
         };
         let summary = self.summary(notes);
-        match failure.or(written.err().map(RunError::from)) {
+        match failure.or(written.err().map(RunError::Histograms)) {
             None => Ok(summary),
             Some(error) => {
                 let summary = ControllerSummary { error: Some(bridge::summary::error_chain(&error)), ..summary };
