@@ -100,11 +100,8 @@ fn the_plant_survives_a_killed_controller_and_resumes_with_a_new_one() {
         &["run", "--namespace", &ns, "--wait", "hybrid", "--duration-s", "6", "--summary", pj.to_str().unwrap()],
         &plog,
     );
-    let mut first = spawn(
-        "controller",
-        &["run", "--namespace", &ns, "--wait", "hybrid", "--mode", "passive", "--torque-nm", "1"],
-        &c1,
-    );
+    let passive = ["run", "--namespace", &ns, "--wait", "hybrid", "--mode", "passive", "--torque-nm", "1"];
+    let mut first = spawn("controller", &passive, &c1);
     std::thread::sleep(Duration::from_millis(1500));
     first.signal(libc::SIGKILL);
     first.wait().unwrap();
@@ -112,25 +109,8 @@ fn the_plant_survives_a_killed_controller_and_resumes_with_a_new_one() {
     // Dead, or already gone when another process's new node cleaned it away first.
     wait_for_log(&plog, &["controller (pid", "the controller is gone"], Duration::from_secs(10));
     // A new controller resumes the loop without restarting the plant (and without clean-up).
-    let mut second = spawn(
-        "controller",
-        &[
-            "run",
-            "--namespace",
-            &ns,
-            "--wait",
-            "hybrid",
-            "--mode",
-            "passive",
-            "--torque-nm",
-            "1",
-            "--on-plant-end",
-            "exit",
-            "--summary",
-            c2j.to_str().unwrap(),
-        ],
-        &c2,
-    );
+    let until_the_end = ["--on-plant-end", "exit", "--summary", c2j.to_str().unwrap()];
+    let mut second = spawn("controller", &[&passive[..], &until_the_end].concat(), &c2);
     let resumed_after = std::fs::read_to_string(&plog).unwrap().matches("answering again").count();
     let start = Instant::now();
     while std::fs::read_to_string(&plog).unwrap().matches("answering again").count() <= resumed_after {
