@@ -133,10 +133,7 @@ impl RunArgs {
             Some(t) => SafeTorque::Fixed(t),
             None => SafeTorque::HoldMean,
         };
-        excitation.validate().map_err(bad_input)?;
-        if excitation.max_frequency_hz() * 2.0 >= self.rate_hz {
-            return Err(bad(format!("the excitation frequency must be below half of --rate-hz {}", self.rate_hz)));
-        }
+        below_nyquist(excitation.max_frequency_hz(), self.rate_hz)?;
         if self.tick_log && (self.out.is_none() || self.duration_s <= 0.0) {
             return Err(bad("--tick-log needs --out (its folder) and --duration-s (its length)".to_string()));
         }
@@ -225,6 +222,15 @@ pub fn within_stroke(amplitude_mm: f64, params: &Params) -> Result<()> {
     let half_stroke_mm = params.cylinder.stroke_m * 0.5e3;
     if amplitude_mm > half_stroke_mm {
         let m = format!("--amplitude-mm {amplitude_mm} is beyond the cylinder's stroke (±{half_stroke_mm} mm)");
+        return Err(bad_input(anyhow::anyhow!(m)));
+    }
+    Ok(())
+}
+
+/// The excitation's highest frequency below half the tick rate (bad input at or above it).
+pub fn below_nyquist(freq_hz: f64, rate_hz: f64) -> Result<()> {
+    if freq_hz * 2.0 >= rate_hz {
+        let m = format!("the excitation frequency must be below half of --rate-hz {rate_hz}, got {freq_hz} Hz");
         return Err(bad_input(anyhow::anyhow!(m)));
     }
     Ok(())

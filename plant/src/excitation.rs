@@ -79,67 +79,7 @@ pub enum Excitation {
     },
 }
 
-/// Why an excitation cannot be used.
-#[derive(Debug, thiserror::Error)]
-#[error("excitation: `{field}` must be {rule}, got {value}")]
-pub struct ExcitationError {
-    field: &'static str,
-    rule: &'static str,
-    value: f64,
-}
-
 impl Excitation {
-    /// Checks the amplitudes, frequencies and times.
-    pub fn validate(&self) -> Result<(), ExcitationError> {
-        let check = |field, value: f64, positive: bool| {
-            let ok = value.is_finite() && if positive { value > 0.0 } else { value >= 0.0 };
-            if ok {
-                Ok(())
-            } else {
-                let rule = if positive { "positive and finite" } else { "zero or positive and finite" };
-                Err(ExcitationError { field, rule, value })
-            }
-        };
-        match self {
-            Excitation::Still => Ok(()),
-            Excitation::Sine { amplitude_m, freq_hz } => {
-                check("amplitude_m", *amplitude_m, false)?;
-                check("freq_hz", *freq_hz, true)
-            }
-            Excitation::MultiSine { tones } => tones.iter().try_for_each(|t| {
-                check("amplitude_m", t.amplitude_m, false)?;
-                check("freq_hz", t.freq_hz, true)?;
-                if t.phase_rad.is_finite() {
-                    Ok(())
-                } else {
-                    Err(ExcitationError { field: "phase_rad", rule: "finite", value: t.phase_rad })
-                }
-            }),
-            Excitation::Chirp { amplitude_m, start_hz, end_hz, duration_s } => {
-                check("amplitude_m", *amplitude_m, false)?;
-                check("start_hz", *start_hz, true)?;
-                check("end_hz", *end_hz, true)?;
-                check("duration_s", *duration_s, true)
-            }
-            Excitation::SineStep { amplitude_m, freq_hz, then_hz, at_s } => {
-                check("amplitude_m", *amplitude_m, false)?;
-                check("freq_hz", *freq_hz, true)?;
-                check("then_hz", *then_hz, true)?;
-                check("at_s", *at_s, false)
-            }
-            Excitation::Timeline { segments, .. } if segments.is_empty() => {
-                Err(ExcitationError { field: "segments", rule: "at least one", value: 0.0 })
-            }
-            Excitation::Timeline { .. } => Ok(()), // checked as it was built
-            Excitation::Line { position_m, velocity_m_per_s, from_s } => {
-                [("position_m", position_m), ("velocity_m_per_s", velocity_m_per_s), ("from_s", from_s)]
-                    .into_iter()
-                    .find(|(_, v)| !v.is_finite())
-                    .map_or(Ok(()), |(field, value)| Err(ExcitationError { field, rule: "finite", value: *value }))
-            }
-        }
-    }
-
     /// Displacement x (m) and velocity ẋ (m/s) at time `t` (s).
     #[inline]
     pub fn eval(&self, t: f64) -> (f64, f64) {
@@ -364,12 +304,5 @@ mod tests {
             _ => false,
         };
         assert_eq!([0.1234, 0.49995, 0.6, 0.95].map(steady), [true, false, false, true]);
-    }
-
-    #[test]
-    fn bad_excitations_are_rejected() {
-        assert!(Excitation::Sine { amplitude_m: 1e-4, freq_hz: 0.0 }.validate().is_err());
-        assert!(Excitation::Sine { amplitude_m: f64::NAN, freq_hz: 20.0 }.validate().is_err());
-        assert!(Excitation::Sine { amplitude_m: 1e-4, freq_hz: 20.0 }.validate().is_ok());
     }
 }

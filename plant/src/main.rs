@@ -214,7 +214,7 @@ fn simulate(a: &SimulateArgs) -> Result<()> {
         measure_s: a.measure_s,
         rate_hz: a.rate_hz,
     };
-    spec.validate().map_err(bad_input)?;
+    plant::cli::below_nyquist(a.freq_hz, a.rate_hz)?;
     let spec = if a.search {
         let found = sim::search_cancelling_torque(&params, &spec, 1e-4);
         println!(

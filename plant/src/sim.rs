@@ -49,42 +49,11 @@ impl SimSpec {
         }
     }
 
-    /// Checks the numbers.
-    pub fn validate(&self) -> Result<(), SpecError> {
-        let check = |field, value: f64, ok: bool, rule| if ok { Ok(()) } else { Err(SpecError { field, rule, value }) };
-        let positive = |v: f64| v.is_finite() && v > 0.0;
-        check("freq_hz", self.freq_hz, positive(self.freq_hz), "positive and finite")?;
-        check("amplitude_m", self.amplitude_m, positive(self.amplitude_m), "positive and finite")?;
-        check("measure_s", self.measure_s, positive(self.measure_s), "positive and finite")?;
-        check("rate_hz", self.rate_hz, positive(self.rate_hz), "positive and finite")?;
-        for (field, v) in [
-            ("mean_torque_nm", self.mean_torque_nm),
-            ("torque_amplitude_nm", self.torque_amplitude_nm),
-            ("torque_phase_deg", self.torque_phase_deg),
-        ] {
-            check(field, v, v.is_finite(), "finite")?;
-        }
-        check("settle_s", self.settle_s, self.settle_s.is_finite() && self.settle_s >= 0.0, "zero or positive")?;
-        check("freq_hz", self.freq_hz, self.freq_hz * 2.0 < self.rate_hz, "below half of the tick rate")
-    }
-
     /// The torque demand at time `t`, N·m.
     pub fn torque_demand_nm(&self, t: f64) -> f64 {
         self.mean_torque_nm
             + self.torque_amplitude_nm * (TAU * self.freq_hz * t + self.torque_phase_deg.to_radians()).sin()
     }
-}
-
-/// A number of a [`SimSpec`] out of its range.
-#[derive(Debug, thiserror::Error)]
-#[error("`{field}` must be {rule}, got {value}")]
-pub struct SpecError {
-    /// The field of [`SimSpec`].
-    pub field: &'static str,
-    /// What it must be.
-    pub rule: &'static str,
-    /// What it was.
-    pub value: f64,
 }
 
 /// The figures of one operating point, over whole periods after settling.

@@ -311,7 +311,7 @@ impl RunSpec {
                         rate_hz: self.rate_hz,
                         ..plant::sim::SimSpec::paper(self.excitation.freq_hz)
                     };
-                    spec.validate().map_err(bad_input)?;
+                    plant::cli::below_nyquist(spec.freq_hz, spec.rate_hz)?;
                     let found = plant::sim::search_cancelling_torque(params, &spec, 1e-4);
                     println!(
                         "torque for minimum force at {} Hz (in-process search, the paper's procedure): {:.4} N·m at {:.2}°",
