@@ -282,6 +282,10 @@ pub struct PlantSummary {
     /// Commands that repeated the last command's number (never applied twice).
     #[serde(default)]
     pub duplicate_commands: u64,
+    /// Commands numbered below the command before them (a new controller counting from 0, or an
+    /// old command replayed): none while one controller serves the run.
+    #[serde(default)]
+    pub command_restarts: u64,
     /// Commands lost in transport (gaps in the command sequence).
     pub lost_commands: u64,
     /// Ticks run in safe state (controller absent or silent, and the first tick, which nothing

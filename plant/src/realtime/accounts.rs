@@ -19,6 +19,8 @@ pub(super) struct Accounts {
     pub rejected: u64,
     /// Commands whose number repeated the last one's (never applied twice).
     pub duplicates: u64,
+    /// Commands numbered below the one before (a new controller counting from 0, or a replay).
+    pub command_restarts: u64,
     pub lost: u64,
     pub undelivered: u64,
     pub safe_ticks: u64,
@@ -101,6 +103,7 @@ impl Accounts {
             late: 0,
             rejected: 0,
             duplicates: 0,
+            command_restarts: 0,
             lost: 0,
             undelivered: 0,
             safe_ticks: 0,

@@ -178,8 +178,10 @@ impl Books {
         match step {
             Step::First { skipped } => a.lost += skipped,
             Step::Gap { missing } => a.lost += missing,
-            // In order, a repeat (the caller's), or a restarted controller counting from 0 again.
-            Step::Next | Step::Repeat | Step::Restart { .. } | Step::Jump { .. } => {}
+            // A restarted controller counting from 0 again, or an old command replayed.
+            Step::Restart { .. } => a.command_restarts += 1,
+            // In order, or a repeat (the caller's).
+            Step::Next | Step::Repeat | Step::Jump { .. } => {}
         }
         if c.answers_seq < sent {
             a.highest_answer = a.highest_answer.max(Some(c.answers_seq));

@@ -267,6 +267,7 @@ fn summary(
         late_commands: a.late,
         rejected_commands: a.rejected,
         duplicate_commands: a.duplicates,
+        command_restarts: a.command_restarts,
         lost_commands: a.lost,
         safe_state_ticks: a.safe_ticks,
         outages: a.outages,
