@@ -24,6 +24,7 @@ use bridge_runtime::files::read_json;
 use controller::cli::ModeArgs;
 use controller::realtime::OnPlantEnd;
 
+use crate::cmd::relay::RelayRole;
 use crate::launch::Proc;
 
 pub use print::print;
@@ -31,7 +32,7 @@ pub use start::controller_env;
 use start::start_relays;
 pub(crate) use start::{start_controller, start_plant, start_viz};
 use summary::relay_imbalances;
-pub use summary::{RunSummary, SummaryJson};
+pub use summary::{RunSummary, SummaryJson, relay_imbalances_of};
 
 /// Which controller a run drives.
 #[derive(Debug, Clone)]
@@ -127,7 +128,7 @@ pub struct Running<'a> {
     /// viz, when the launch has it.
     pub viz: Option<Proc>,
     /// The relays of a relayed run: the plant's, then the controller's.
-    relays: Vec<Proc>,
+    pub relays: Vec<Proc>,
     /// The controller.
     pub controller: Proc,
     /// The plant.
@@ -167,7 +168,7 @@ fn start_hooked<'a>(
     let preflight = (!p.lockstep).then(|| crate::doctor::preflight(&p.loop_args.namespace, p.rate_hz, spinning));
     // viz first, so that it sees the run from its first sample; nobody waits for it after that.
     let viz = start_viz(spec)?;
-    let relays = start_relays(spec)?;
+    let relays = start_relays(spec, on_plant_end)?;
     let mut controller = start_controller(spec, on_plant_end)?;
     if let Err(e) = before_plant() {
         let _ = controller.stop(Duration::from_secs(2));
@@ -243,6 +244,27 @@ impl Running<'_> {
         std::fs::create_dir_all(&launch.dir).with_context(|| format!("creating {}", launch.dir.display()))?;
         self.controller = start_controller(launch, on_plant_end)?;
         Ok(())
+    }
+
+    /// A new relay of `role` in place of the one that ended (the run's endpoint and lab), its
+    /// summary and log in `dir`.
+    pub fn restart_relay(&mut self, role: RelayRole, on_plant_end: OnPlantEnd, dir: &std::path::Path) -> Result<()> {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let i = match role {
+            RelayRole::Plant => 0,
+            RelayRole::Controller => 1,
+        };
+        let relay = start::start_relay(self.spec, role, on_plant_end, dir)?;
+        match self.relays.get_mut(i) {
+            Some(slot) => *slot = relay,
+            None => bail!("a run without relays has no relay to restart"),
+        }
+        Ok(())
+    }
+
+    /// The launch this run was started from.
+    pub fn launch(&self) -> &Launch {
+        self.spec
     }
 
     /// Whether the plant is still running.

@@ -13,54 +13,67 @@ use crate::cmd;
 use crate::cmd::relay::{RelayArgs, RelayRole};
 use crate::launch::{self, Proc};
 
-/// The two relays of a relayed run (none otherwise), each exiting after the run's end.
-pub(super) fn start_relays(spec: &Launch) -> Result<Vec<Proc>> {
+/// The two relays of a relayed run (none otherwise), the plant's then the controller's, each
+/// doing `on_plant_end` at the run's end; the run's throw-away lab made first for a `tls/` link.
+pub(super) fn start_relays(spec: &Launch, on_plant_end: OnPlantEnd) -> Result<Vec<Proc>> {
     let Some(link) = &spec.relay else { return Ok(Vec::new()) };
+    if link.endpoint.starts_with("tls/") {
+        bridge_runtime::relay::certs::generate(&certs_dir(spec))?;
+    }
+    [RelayRole::Plant, RelayRole::Controller]
+        .into_iter()
+        .map(|role| start_relay(spec, role, on_plant_end, &spec.dir))
+        .collect()
+}
+
+/// The run's lab (its CA and both relays' certificates), in its folder.
+pub fn certs_dir(spec: &Launch) -> std::path::PathBuf {
+    spec.dir.join("certs")
+}
+
+/// The relay of `role` in a relayed run, its summary and log (`relay_<side>.json`, `.log`) in
+/// `dir`; it meets the other at the run's endpoint with the run's lab.
+pub(crate) fn start_relay(
+    spec: &Launch,
+    role: RelayRole,
+    on_plant_end: OnPlantEnd,
+    dir: &std::path::Path,
+) -> Result<Proc> {
+    let Some(link) = &spec.relay else { bail!("a run without relays has no {role:?} relay") };
+    let (side, listen, connect, relay_side, peer, domain) = match role {
+        RelayRole::Plant => (
+            "plant",
+            Some(link.endpoint.clone()),
+            None,
+            RelaySide::Plant,
+            RelaySide::Controller,
+            bridge::service::domain().clone(),
+        ),
+        RelayRole::Controller => {
+            let d = link.controller_domain.clone();
+            ("controller", None, Some(link.endpoint.clone()), RelaySide::Controller, RelaySide::Plant, d)
+        }
+    };
+    let tls =
+        link.endpoint.starts_with("tls/").then(|| bridge_runtime::relay::certs::files(&certs_dir(spec), relay_side));
+    let args = RelayArgs {
+        namespace: spec.namespace().clone(),
+        listen,
+        connect,
+        tls_cert: tls.as_ref().map(|f| f.cert.clone()),
+        tls_key: tls.as_ref().map(|f| f.key.clone()),
+        tls_ca: tls.as_ref().map(|f| f.ca.clone()),
+        tls_peer_cn: tls.as_ref().map(|_| bridge_runtime::relay::certs::common_name(peer)),
+        insecure: false,
+        gen_certs: None,
+        role: Some(role),
+        summary: Some(dir.join(format!("relay_{side}.json"))),
+        on_plant_end,
+    };
+    let env = [(bridge::env::DOMAIN, domain.as_str().to_string())];
+    let log = dir.join(format!("relay_{side}.log"));
     let hil = launch::binary("hil")?;
-    // A tls/ endpoint: the run's own throw-away lab, in its folder.
-    let certs = link.endpoint.starts_with("tls/").then(|| spec.dir.join("certs"));
-    if let Some(dir) = &certs {
-        bridge_runtime::relay::certs::generate(dir)?;
-    }
-    let mut relays = Vec::new();
-    for (role, domain) in
-        [(RelayRole::Plant, bridge::service::domain().clone()), (RelayRole::Controller, link.controller_domain.clone())]
-    {
-        let side = if role == RelayRole::Plant { "plant" } else { "controller" };
-        let (listen, connect) = match role {
-            RelayRole::Plant => (Some(link.endpoint.clone()), None),
-            RelayRole::Controller => (None, Some(link.endpoint.clone())),
-        };
-        let (relay_side, peer) = match role {
-            RelayRole::Plant => (RelaySide::Plant, RelaySide::Controller),
-            RelayRole::Controller => (RelaySide::Controller, RelaySide::Plant),
-        };
-        let tls = certs.as_ref().map(|dir| bridge_runtime::relay::certs::files(dir, relay_side));
-        let args = RelayArgs {
-            namespace: spec.namespace().clone(),
-            listen,
-            connect,
-            tls_cert: tls.as_ref().map(|f| f.cert.clone()),
-            tls_key: tls.as_ref().map(|f| f.key.clone()),
-            tls_ca: tls.as_ref().map(|f| f.ca.clone()),
-            tls_peer_cn: tls.as_ref().map(|_| bridge_runtime::relay::certs::common_name(peer)),
-            insecure: false,
-            gen_certs: None,
-            role: Some(role),
-            summary: Some(spec.dir.join(format!("relay_{side}.json"))),
-            on_plant_end: OnPlantEnd::Exit,
-        };
-        let env = [(bridge::env::DOMAIN, domain.as_str().to_string())];
-        let log = spec.dir.join(format!("relay_{side}.log"));
-        relays.push(Proc::spawn_env(
-            &format!("{side}'s relay"),
-            &hil,
-            &cmd::self_args(cmd::RELAY, &args)?,
-            &env,
-            &log,
-        )?);
-    }
-    Ok(relays)
+    Proc::spawn_env(&format!("{side}'s relay"), &hil, &cmd::self_args(cmd::RELAY, &args)?, &env, &log)
 }
 
 /// The controller's domain: its own in a relayed run, hil's otherwise.

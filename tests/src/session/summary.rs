@@ -249,7 +249,17 @@ pub(super) fn handshakes_lost_on_link(relays: &[RelaySummary]) -> u64 {
 /// [`handshakes_lost_on_link`]); the plant's relay took every sample the
 /// plant sent (and its end-of-run marker), the controller's every command the controller sent.
 pub(super) fn relay_imbalances(s: &RunSummary) -> Vec<String> {
-    let [rp, rc] = s.relays.as_slice() else { return vec!["a relayed run needs two relay summaries".into()] };
+    relay_imbalances_of(&s.plant, s.controller.as_ref(), &s.relays)
+}
+
+/// [`relay_imbalances`] of a plant's, a controller's (where it left one) and their relays'
+/// summaries.
+pub fn relay_imbalances_of(
+    plant: &PlantSummary,
+    controller: Option<&ControllerSummary>,
+    relays: &[RelaySummary],
+) -> Vec<String> {
+    let [rp, rc] = relays else { return vec!["a relayed run needs two relay summaries".into()] };
     let mut out = Vec::new();
     for (name, r) in [("plant's", rp), ("controller's", rc)] {
         for (way, d) in [("outbound", &r.outbound), ("inbound", &r.inbound)] {
@@ -277,14 +287,14 @@ pub(super) fn relay_imbalances(s: &RunSummary) -> Vec<String> {
         0,
         rp.inbound.handshakes.saturating_sub(rc.outbound.handshakes_forwarded),
     );
-    let marker = u64::from(s.plant.cycles > 0);
+    let marker = u64::from(plant.cycles > 0);
     let taken = |d: &RelayDirection| (d.received.saturating_sub(d.handshakes)).saturating_add(d.gaps);
     check(
         "samples the plant sent (and its marker) / the plant's relay took",
-        s.plant.samples_sent + marker,
+        plant.samples_sent + marker,
         taken(&rp.outbound),
     );
-    if let Some(c) = &s.controller {
+    if let Some(c) = controller {
         check("commands the controller sent / the controller's relay took", c.commands_sent, taken(&rc.outbound));
     }
     out
