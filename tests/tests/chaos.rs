@@ -44,3 +44,35 @@ fn every_fault_once_and_every_invariant_held() {
     }
     assert!(text.contains("all held"), "{text}");
 }
+
+/// Across hosts, each relay's fault once (short rounds at 1 kHz, blocking waits: five processes
+/// on a small machine), every invariant held, each kind in the report.
+#[test]
+fn the_relays_faults_across_hosts_each_once_and_every_invariant_held() {
+    let dir = scratch("chaos-zenoh");
+    let (out, json_path, log) = (dir.join("rounds"), dir.join("chaos.json"), dir.join("hil.log"));
+    let kinds = ["kill9_relay_plant_side", "kill9_relay_controller_side", "sigstop_relay", "intruder_relay"];
+    let only = kinds.join(",");
+    let ns = namespace("chaos-zenoh");
+    let args = ["chaos", "--transport", "zenoh", "--only", &only, "--rounds", "4", "--seed", "5", "--rate-hz", "1000"];
+    let files = ["--wait", "block", "--namespace", &ns, "--out", out.to_str().unwrap()];
+    let mut hil = spawn("hil", &[&args[..], &files, &["--json", json_path.to_str().unwrap()]].concat(), &log);
+    let code = wait(&mut hil, Duration::from_secs(300), &log);
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert_eq!(code, 0, "{text}");
+    let r = json(&json_path);
+    assert_eq!((r["transport"].as_str(), r["invariants_held"].as_bool()), (Some("zenoh"), Some(true)), "{r}");
+    let faults = r["faults"].as_object().unwrap();
+    let mut sorted = kinds.to_vec();
+    sorted.sort_unstable();
+    assert_eq!(faults.keys().map(String::as_str).collect::<Vec<_>>(), sorted, "{r}");
+    for round in r["round_reports"].as_array().unwrap() {
+        assert!(round["samples_watched"].as_u64().unwrap() >= 500, "{round}");
+        // Both relays' summaries (a killed one's replacement in its place), each named by side.
+        let sides: Vec<&str> = round["relays"].as_array().unwrap().iter().filter_map(|s| s["side"].as_str()).collect();
+        assert!(sides.contains(&"plant") && sides.contains(&"controller"), "{round}");
+        if round["fault"] != "intruder_relay" {
+            assert!(round["outage_s"].as_f64().unwrap() > 0.0, "the link's fault broke the loop: {round}");
+        }
+    }
+}

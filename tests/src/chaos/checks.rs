@@ -1,15 +1,18 @@
 //! The invariants a chaos round must keep, checked from its outcome: what the README promises
 //! under signals, restarts, stalls and hostile clients.
 
-use bridge::summary::{ControllerSummary, PlantSummary, VizSummary};
+use bridge::summary::{ControllerSummary, PlantSummary, RelaySummary, VizSummary};
 use bridge_runtime::accounting::Accounting;
 
 use super::ChaosSpec;
 use super::faults::Fault;
-use super::round::{Expect, Outcome, Plan};
+use super::intruders::INTRUDERS;
+use super::round::{Expect, Outcome, Plan, relay_role};
+use crate::cmd::relay::RelayRole;
+use crate::spec::LoopTransport;
 
 /// The invariants, by name.
-pub const INVARIANTS: [&str; 8] = [
+pub const INVARIANTS: [&str; 10] = [
     "no_panic",
     "exit_status",
     "summaries_parse",
@@ -18,6 +21,8 @@ pub const INVARIANTS: [&str; 8] = [
     "safe_torque_held",
     "restart_clean",
     "fault_effect",
+    "in_order",
+    "intruders_refused",
 ];
 
 /// The broken invariants of a round: (name, what was found).
@@ -33,7 +38,22 @@ pub fn check(spec: &ChaosSpec, plan: &Plan, out: &Outcome) -> Vec<(&'static str,
     safe_torque(plan, out, &s, &mut broken);
     restarts(plan, &s, &mut broken);
     effects(plan, out, &s, &mut broken);
+    across_hosts(plan, out, &s, &mut broken);
     broken
+}
+
+/// The plant's `broken_s`: how long the loop was broken in the round (the replacing plant's
+/// where the round replaced it).
+pub fn outage_s(plan: &Plan, out: &Outcome) -> Option<f64> {
+    let role = if plan.fault.replaces_plant() && out.error.is_none() { "restart/plant" } else { "plant" };
+    bridge_runtime::files::read_json::<PlantSummary>(&plan.dir.join(format!("{role}.json"))).ok().map(|p| p.broken_s)
+}
+
+/// The round's relays' summaries, as they wrote them: each side's, then a replacing relay's.
+pub fn relay_summaries(plan: &Plan) -> Vec<RelaySummary> {
+    let mut roles: Vec<String> = [RelayRole::Plant, RelayRole::Controller].map(relay_role).to_vec();
+    roles.extend(plan.fault.replaces_relay().map(|r| format!("restart/{}", relay_role(r))));
+    roles.iter().filter_map(|r| bridge_runtime::files::read_json(&plan.dir.join(format!("{r}.json"))).ok()).collect()
 }
 
 /// No panic, and every exit status as documented.
@@ -71,6 +91,13 @@ struct Summaries {
     controller: Option<ControllerSummary>,
     restart_controller: Option<ControllerSummary>,
     viz: Option<VizSummary>,
+    /// Across hosts: the relays, the plant's then the controller's (`None` for a replaced one);
+    /// empty on one host.
+    relays: Vec<Option<RelaySummary>>,
+    /// A relay that replaced a killed one.
+    restart_relay: Option<RelaySummary>,
+    /// The intruders' own summaries.
+    intruders: Vec<Option<RelaySummary>>,
 }
 
 impl Summaries {
@@ -83,6 +110,26 @@ impl Summaries {
             controller: read(plan, "controller", ours && clean("controller"), broken),
             restart_controller: read(plan, "restart/controller", ours && clean("restart/controller"), broken),
             viz: read(plan, "viz", clean("viz"), broken),
+            relays: if spec.transport == LoopTransport::Zenoh {
+                [RelayRole::Plant, RelayRole::Controller]
+                    .map(|r| {
+                        let role = relay_role(r);
+                        let whole = plan.fault.replaces_relay() != Some(r);
+                        read(plan, &role, clean(&role), broken).filter(|_| whole)
+                    })
+                    .to_vec()
+            } else {
+                Vec::new()
+            },
+            restart_relay: plan.fault.replaces_relay().and_then(|r| {
+                let role = format!("restart/{}", relay_role(r));
+                read(plan, &role, clean(&role), broken)
+            }),
+            intruders: if plan.fault == Fault::IntruderRelay {
+                INTRUDERS.map(|i| read(plan, &format!("{i}/relay"), true, broken)).to_vec()
+            } else {
+                Vec::new()
+            },
         }
     }
 }
@@ -122,13 +169,37 @@ fn accounted(plan: &Plan, s: &Summaries, broken: &mut Vec<(&'static str, String)
             report(who, Accounting::controller_imbalances(c));
         }
     }
-    // One plant and one controller for the whole run: both sides' books agree.
-    let whole = !plan.fault.replaces_plant() && !plan.fault.replaces_controller();
+    // One plant and one controller for the whole run, and one link between them (a replaced
+    // relay is a plant gone and back to the controller, whose books start again): both sides'
+    // books agree.
+    let whole =
+        !plan.fault.replaces_plant() && !plan.fault.replaces_controller() && plan.fault.replaces_relay().is_none();
     if let (true, Some(p), Some(c)) = (whole, &s.plant, &s.controller) {
         report("plant and controller", Accounting::imbalances(p, c));
     }
     if let (true, Some(p), Some(v)) = (whole, &s.plant, &s.viz) {
         report("plant and viz", Accounting::viz_imbalances(p, v));
+    }
+    relays_accounted(s, whole, broken);
+}
+
+/// Across hosts: each relay forwards or counts every message it took; where no process or relay
+/// was replaced, the identities across both relays hold too (the link delivers what was put on
+/// it, the plant's relay took every sample the plant sent, the controller's every command).
+fn relays_accounted(s: &Summaries, whole: bool, broken: &mut Vec<(&'static str, String)>) {
+    if let (true, Some(p), [Some(rp), Some(rc)]) = (whole, &s.plant, s.relays.as_slice()) {
+        let relays = [rp.clone(), rc.clone()];
+        for i in crate::session::relay_imbalances_of(p, s.controller.as_ref(), &relays) {
+            broken.push(("accounted", format!("across the relays: {i}")));
+        }
+        return;
+    }
+    for r in s.relays.iter().flatten().chain(s.restart_relay.iter()) {
+        for (way, d) in [("outbound", &r.outbound), ("inbound", &r.inbound)] {
+            if !d.balanced() {
+                broken.push(("accounted", format!("the {} relay's {way} messages do not add up: {d:?}", r.side)));
+            }
+        }
     }
 }
 
@@ -188,7 +259,9 @@ fn effects(plan: &Plan, out: &Outcome, s: &Summaries, broken: &mut Vec<(&'static
     let p = s.plant.as_ref();
     let found = match plan.fault {
         Fault::StopPlant => p.map(|p| (p.stalls >= 1, format!("{} stalls", p.stalls))),
-        Fault::KillController => {
+        // Across hosts the plant sees no process of the controller's: a killed one is an outage
+        // (safe_torque_held) and a new one serving (restart_clean).
+        Fault::KillController if s.relays.is_empty() => {
             p.map(|p| (p.controller_deaths >= 1, format!("{} controller deaths", p.controller_deaths)))
         }
         Fault::HostileCommands => p.map(|p| {
@@ -204,5 +277,45 @@ fn effects(plan: &Plan, out: &Outcome, s: &Summaries, broken: &mut Vec<(&'static
     };
     if let Some((false, what)) = found {
         broken.push(("fault_effect", what));
+    }
+}
+
+/// Across hosts: while the link was broken the plant held its safe torque and then resumed on
+/// the same controller's answers, none applied twice or out of order; an intruder got nowhere.
+fn across_hosts(plan: &Plan, out: &Outcome, s: &Summaries, broken: &mut Vec<(&'static str, String)>) {
+    if plan.fault.cuts_the_link() {
+        if let Some(p) = &s.plant
+            && (p.duplicate_commands > 0 || p.command_restarts > 0 || p.rejected_commands > 0)
+        {
+            let (d, r, j) = (p.duplicate_commands, p.command_restarts, p.rejected_commands);
+            broken.push(("in_order", format!("{d} commands repeated, {r} numbered backwards, {j} refused")));
+        }
+        if out.watch.resumed_after_fault == 0 {
+            broken.push(("safe_torque_held", "the plant never left its safe torque once the link was back".into()));
+        }
+    }
+    if plan.fault != Fault::IntruderRelay {
+        return;
+    }
+    for (name, r) in INTRUDERS.iter().zip(&s.intruders) {
+        if let Some(r) = r
+            && (r.links > 0 || r.inbound.received > 0 || r.outbound.forwarded > 0 || r.peer_identity.is_some())
+        {
+            let (l, i, o) = (r.links, r.inbound.received, r.outbound.forwarded);
+            let who = r.peer_identity.as_deref().unwrap_or("none");
+            broken.push(("intruders_refused", format!("{name}: {l} links, {i} messages in, {o} out, peer {who}")));
+        }
+    }
+    let expected = bridge_runtime::relay::certs::common_name(bridge_runtime::relay::local::RelaySide::Controller);
+    if let Some(Some(rp)) = s.relays.first()
+        && (rp.links != 1 || rp.peer_identity.as_deref() != Some(expected.as_str()))
+    {
+        let who = rp.peer_identity.as_deref().unwrap_or("none");
+        broken.push(("intruders_refused", format!("the plant's relay: {} links, peer {who}", rp.links)));
+    }
+    if let Some(p) = &s.plant
+        && p.rejected_commands > 0
+    {
+        broken.push(("intruders_refused", format!("the plant refused {} commands", p.rejected_commands)));
     }
 }

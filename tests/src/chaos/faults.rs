@@ -38,6 +38,16 @@ pub enum Fault {
     /// Before the round, a stray program makes the command service with room for two
     /// publishers; the controller must refuse it.
     StrayService,
+    /// Across hosts: `kill -9` of the plant's relay (the listening one), a new one after a while.
+    KillRelayPlantSide,
+    /// Across hosts: `kill -9` of the controller's relay (the connecting one), a new one after a
+    /// while.
+    KillRelayControllerSide,
+    /// Across hosts: SIGSTOP of one relay (either side), SIGCONT after a while.
+    StopRelay,
+    /// Across hosts: a third relay with a certificate of another lab, and one with none, try to
+    /// join the listening relay for a while.
+    IntruderRelay,
 }
 
 impl Fault {
@@ -56,6 +66,19 @@ impl Fault {
         Fault::StrayService,
     ];
 
+    /// The faults of a loop across hosts, dealt beside [`Fault::ALL`] with `--transport zenoh`.
+    pub const ACROSS_HOSTS: [Fault; 4] =
+        [Fault::KillRelayPlantSide, Fault::KillRelayControllerSide, Fault::StopRelay, Fault::IntruderRelay];
+
+    /// The faults a round may deal: every one of one host, and across hosts those of the relays.
+    pub fn deck(across_hosts: bool) -> Vec<Fault> {
+        let mut deck = Fault::ALL.to_vec();
+        if across_hosts {
+            deck.extend(Fault::ACROSS_HOSTS);
+        }
+        deck
+    }
+
     /// Its name in the report.
     pub fn name(self) -> &'static str {
         match self {
@@ -70,6 +93,10 @@ impl Fault {
             Fault::HostileCommands => "hostile_commands",
             Fault::SecondController => "second_controller",
             Fault::StrayService => "stray_service",
+            Fault::KillRelayPlantSide => "kill9_relay_plant_side",
+            Fault::KillRelayControllerSide => "kill9_relay_controller_side",
+            Fault::StopRelay => "sigstop_relay",
+            Fault::IntruderRelay => "intruder_relay",
         }
     }
 
@@ -86,7 +113,23 @@ impl Fault {
     /// Whether the controller is away from the loop for a while (the plant must hold its safe
     /// torque then).
     pub fn controller_away(self) -> bool {
-        self.replaces_controller() || self == Fault::StopController
+        self.replaces_controller() || self == Fault::StopController || self.cuts_the_link()
+    }
+
+    /// Whether the loop's link across hosts is broken for a while: the plant must hold its safe
+    /// torque, then resume on the same controller's next answer (none twice, none out of order).
+    pub fn cuts_the_link(self) -> bool {
+        matches!(self, Fault::KillRelayPlantSide | Fault::KillRelayControllerSide | Fault::StopRelay)
+    }
+
+    /// The relay a fault kills and replaces.
+    pub fn replaces_relay(self) -> Option<crate::cmd::relay::RelayRole> {
+        use crate::cmd::relay::RelayRole;
+        match self {
+            Fault::KillRelayPlantSide => Some(RelayRole::Plant),
+            Fault::KillRelayControllerSide => Some(RelayRole::Controller),
+            _ => None,
+        }
     }
 }
 
@@ -102,7 +145,16 @@ pub struct Hostile {
 /// repeated or backwards number, random flags or a non-zero `reserved`, and now and then a
 /// plausible command (the plant cannot tell that one from a controller's).
 pub fn hostile(ns: &Namespace, seconds: f64, rng: &mut Rng) -> Result<Hostile> {
-    let end = ControllerEnd::open(ns, WaitMode::Spin).context("the hostile client opening the services")?;
+    // Across hosts the plant's relay keeps its stand-in for the controller a moment after the
+    // controller left (the last answers may still come): the hostile client takes its place then.
+    let give_up = clock::now_ns() + 2_000_000_000;
+    let end = loop {
+        match ControllerEnd::open(ns, WaitMode::Spin) {
+            Ok(end) => break end,
+            Err(_) if clock::now_ns() < give_up => std::thread::sleep(Duration::from_millis(20)),
+            Err(e) => return Err(e).context("the hostile client opening the services"),
+        }
+    };
     let until = clock::now_ns() + (seconds * 1e9) as u64;
     let mut out = Hostile::default();
     let mut seq = 0u64;

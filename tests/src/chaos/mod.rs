@@ -7,20 +7,25 @@
 //! - [`round`]: one round's processes and what became of them.
 //! - [`checks`]: the invariants, from a round's outcome.
 //! - [`watch`]: a subscriber that checks every sample's applied torque.
+//! - [`intruders`]: across hosts, the relays that must not get in.
 
 mod checks;
 mod faults;
+mod intruders;
 mod round;
 mod watch;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 use bridge::pacing::WaitMode;
+use bridge::summary::RelaySummary;
 use serde::Serialize;
 
 pub use faults::Fault;
+
+use crate::spec::LoopTransport;
 
 /// What `hil chaos` runs.
 #[derive(Debug, Clone)]
@@ -41,6 +46,19 @@ pub struct ChaosSpec {
     pub dir: PathBuf,
     /// The controller under test (default: ours, passive 1 N·m).
     pub under_test: crate::spec::UnderTest,
+    /// What carries the loop: one domain, or two joined by relays over Zenoh (and then the
+    /// relays' faults are dealt too).
+    pub transport: LoopTransport,
+    /// Deal only these kinds (empty: every kind of the transport).
+    pub only: Vec<Fault>,
+}
+
+impl ChaosSpec {
+    /// The kinds a deck holds.
+    pub fn deck(&self) -> Vec<Fault> {
+        let all = Fault::deck(self.transport == LoopTransport::Zenoh);
+        if self.only.is_empty() { all } else { all.into_iter().filter(|f| self.only.contains(f)).collect() }
+    }
 }
 
 /// One invariant that did not hold.
@@ -71,6 +89,13 @@ pub struct RoundReport {
     pub held: bool,
     /// Samples the watcher checked.
     pub samples_watched: u64,
+    /// The time the loop was broken (the plant's `broken_s`: from the first missed deadline to
+    /// the first answer on time again), s; none where the round's plant left no summary.
+    pub outage_s: Option<f64>,
+    /// Across hosts: the round's relays' summaries as they wrote them (a killed relay's is
+    /// missing; its replacement's follows).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub relays: Vec<RelaySummary>,
     /// Its folder.
     pub dir: String,
 }
@@ -90,6 +115,9 @@ pub struct ChaosReport {
     pub controller_cmd: Option<String>,
     /// The FMU under test in our runner (none: ours, or `controller_cmd`).
     pub controller_fmu: Option<std::path::PathBuf>,
+    /// What carried the loop: `local` (one domain) or `zenoh` (two domains, two relays over
+    /// mutual TLS, a lab made for each round in its folder).
+    pub transport: LoopTransport,
     /// Rounds per fault kind.
     pub faults: BTreeMap<String, usize>,
     /// The invariants checked after every round.
@@ -105,11 +133,11 @@ pub struct ChaosReport {
 /// The seeded generator of the faults, instants and lengths.
 pub use plant::random::Random as Rng;
 
-/// The faults in a seeded order: each kind once in every `Fault::ALL.len()` rounds.
-pub fn schedule(rounds: usize, rng: &mut Rng) -> Vec<Fault> {
+/// The faults in a seeded order: each kind of `kinds` once in every `kinds.len()` rounds.
+pub fn schedule(rounds: usize, kinds: &[Fault], rng: &mut Rng) -> Vec<Fault> {
     let mut out = Vec::with_capacity(rounds);
-    while out.len() < rounds {
-        let mut deck = Fault::ALL.to_vec();
+    while out.len() < rounds && !kinds.is_empty() {
+        let mut deck = kinds.to_vec();
         for i in (1..deck.len()).rev() {
             deck.swap(i, rng.below(i + 1));
         }
@@ -123,7 +151,11 @@ pub fn schedule(rounds: usize, rng: &mut Rng) -> Vec<Fault> {
 pub fn chaos(spec: &ChaosSpec) -> Result<ChaosReport> {
     std::fs::create_dir_all(&spec.dir)?;
     let mut rng = Rng::new(spec.seed);
-    let faults = schedule(spec.rounds, &mut rng);
+    let kinds = spec.deck();
+    if kinds.is_empty() {
+        bail!("no fault kind to deal: --only names none of the {:?} transport's", spec.transport);
+    }
+    let faults = schedule(spec.rounds, &kinds, &mut rng);
     let mut report = ChaosReport {
         rounds: spec.rounds,
         seed: spec.seed,
@@ -131,6 +163,7 @@ pub fn chaos(spec: &ChaosSpec) -> Result<ChaosReport> {
         round_s: spec.round_s,
         controller_cmd: spec.under_test.controller_cmd.clone(),
         controller_fmu: spec.under_test.controller_fmu.clone(),
+        transport: spec.transport,
         faults: BTreeMap::new(),
         invariants: checks::INVARIANTS.to_vec(),
         invariants_held: true,
@@ -147,7 +180,7 @@ pub fn chaos(spec: &ChaosSpec) -> Result<ChaosReport> {
         *report.faults.entry(fault.name().to_string()).or_default() += 1;
         let held = broken.is_empty();
         println!(
-            "round {i:>4} {:<20} at {:.2} s{}: {}",
+            "round {i:>4} {:<27} at {:.2} s{}: {}",
             fault.name(),
             plan.at_s,
             if plan.away_s > 0.0 { format!(", {:.2} s away", plan.away_s) } else { String::new() },
@@ -160,6 +193,8 @@ pub fn chaos(spec: &ChaosSpec) -> Result<ChaosReport> {
             away_s: plan.away_s,
             held,
             samples_watched: outcome.watch.samples,
+            outage_s: checks::outage_s(&plan, &outcome),
+            relays: checks::relay_summaries(&plan),
             dir: plan.dir.display().to_string(),
         });
         report.failures.extend(broken.into_iter().map(|(invariant, detail)| Failure {
@@ -185,11 +220,11 @@ fn names(broken: &[(&'static str, String)]) -> String {
 /// The table `hil chaos` prints at the end.
 pub fn print(r: &ChaosReport) {
     println!("{} rounds at {} Hz, {} s each, seed {}", r.rounds, r.rate_hz, r.round_s, r.seed);
-    println!("{:<22} {:>6} {:>8}", "fault", "rounds", "broken");
+    println!("{:<28} {:>6} {:>8}", "fault", "rounds", "broken");
     for (fault, n) in &r.faults {
         let broken: std::collections::BTreeSet<usize> =
             r.failures.iter().filter(|f| &f.fault == fault).map(|f| f.round).collect();
-        println!("{fault:<22} {n:>6} {:>8}", broken.len());
+        println!("{fault:<28} {n:>6} {:>8}", broken.len());
     }
     for f in &r.failures {
         println!("  round {} ({}): {}: {}", f.round, f.fault, f.invariant, f.detail);
@@ -207,15 +242,22 @@ mod tests {
 
     #[test]
     fn the_schedule_deals_every_fault_once_per_deck_and_repeats_with_its_seed() {
-        let a = schedule(2 * Fault::ALL.len(), &mut Rng::new(7));
-        let b = schedule(2 * Fault::ALL.len(), &mut Rng::new(7));
+        let a = schedule(2 * Fault::ALL.len(), &Fault::ALL, &mut Rng::new(7));
+        let b = schedule(2 * Fault::ALL.len(), &Fault::ALL, &mut Rng::new(7));
         assert_eq!(a, b);
         for deck in a.chunks(Fault::ALL.len()) {
             for f in Fault::ALL {
                 assert_eq!(deck.iter().filter(|&&d| d == f).count(), 1, "{deck:?}");
             }
         }
-        assert_ne!(a, schedule(2 * Fault::ALL.len(), &mut Rng::new(8)));
+        assert_ne!(a, schedule(2 * Fault::ALL.len(), &Fault::ALL, &mut Rng::new(8)));
+        let across = Fault::deck(true);
+        let c = schedule(2 * across.len(), &across, &mut Rng::new(7));
+        for deck in c.chunks(across.len()) {
+            for f in &across {
+                assert_eq!(deck.iter().filter(|d| *d == f).count(), 1, "{deck:?}");
+            }
+        }
         let mut r = Rng::new(1);
         assert!((0..1000).map(|_| r.range(0.2, 0.8)).all(|x| (0.2..0.8).contains(&x)));
     }

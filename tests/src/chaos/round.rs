@@ -11,6 +11,7 @@ use bridge::Namespace;
 use super::faults::{self, Fault, Hostile};
 use super::watch::{WatchReport, Watcher};
 use super::{ChaosSpec, Rng};
+use crate::cmd::relay::RelayRole;
 use crate::launch::Proc;
 use crate::session::{self, ControllerSpec, Launch, Running};
 use crate::spec::{RunSpec, VizSink};
@@ -29,8 +30,11 @@ pub struct Plan {
     pub fault: Fault,
     /// When the fault comes, s after the plant's first sample.
     pub at_s: f64,
-    /// How long a stopped process stays stopped, or a controller away, s.
+    /// How long a stopped process stays stopped, a controller or relay away, or an intruder
+    /// tries, s.
     pub away_s: f64,
+    /// The relay a relay's fault strikes (across hosts).
+    pub relay: RelayRole,
     /// The round's folder.
     pub dir: PathBuf,
 }
@@ -48,10 +52,19 @@ impl Plan {
             | Fault::StopViz
             | Fault::KillController
             | Fault::RestartController
-            | Fault::HostileCommands => rng.range(0.05, 0.25) * spec.round_s,
+            | Fault::HostileCommands
+            | Fault::KillRelayPlantSide
+            | Fault::KillRelayControllerSide
+            | Fault::StopRelay => rng.range(0.05, 0.25) * spec.round_s,
+            Fault::IntruderRelay => rng.range(0.3, 0.5) * spec.round_s,
             _ => 0.0,
         };
-        Self { fault, at_s, away_s, dir: spec.dir.join(format!("round-{round:04}-{}", fault.name())) }
+        let relay = match fault {
+            Fault::KillRelayControllerSide => RelayRole::Controller,
+            Fault::StopRelay if rng.below(2) == 1 => RelayRole::Controller,
+            _ => RelayRole::Plant,
+        };
+        Self { fault, at_s, away_s, relay, dir: spec.dir.join(format!("round-{round:04}-{}", fault.name())) }
     }
 
     /// The run time of a plant that replaces the round's, s.
@@ -104,12 +117,18 @@ pub fn run_spec(spec: &ChaosSpec, dir: &Path, duration_s: f64) -> Result<Launch>
     let controller = spec.under_test.or(ControllerSpec::ours(&controller::Mode::Passive { torque_nm: 1.0 }))?;
     let mut run = RunSpec::for_sweep(&spec.namespace, dir.to_path_buf(), &controller)?;
     (run.rate_hz, run.duration_s, run.wait) = (spec.rate_hz, duration_s, spec.wait.into());
-    (run.safe_torque_nm, run.viz) = (Some(SAFE_TORQUE_NM), VizSink::Save);
+    (run.safe_torque_nm, run.viz, run.transport) = (Some(SAFE_TORQUE_NM), VizSink::Save, spec.transport);
     let mut launch = run.prepare()?.launch;
     // The round's watcher is an observer that stays until the round's end: the plant must not
     // wait for it to leave.
     launch.plant.end_linger_s = 0.0;
     Ok(launch)
+}
+
+/// A process of the round started after it began: its run in `dir`, on the round's link (the
+/// controller's domain and the relays' endpoint, across hosts).
+fn later_spec(spec: &ChaosSpec, procs: &Running<'_>, dir: &Path, duration_s: f64) -> Result<Launch> {
+    Ok(Launch { relay: procs.launch().relay.clone(), ..run_spec(spec, dir, duration_s)? })
 }
 
 /// Runs one round.
@@ -130,6 +149,7 @@ pub fn run(spec: &ChaosSpec, plan: &Plan) -> Result<Outcome> {
         out.error = Some(format!("the run never started; see {}", plan.dir.display()));
     } else {
         std::thread::sleep(Duration::from_secs_f64(plan.at_s));
+        watcher.mark_fault();
         apply(spec, plan, &ns, &mut procs, &mut out)?;
     }
     end(spec, plan, procs, &mut out)?;
@@ -140,7 +160,8 @@ pub fn run(spec: &ChaosSpec, plan: &Plan) -> Result<Outcome> {
 /// The stray service: the plant and our controller must refuse it, naming the setting.
 fn refuse_stray(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, out: &mut Outcome) -> Result<()> {
     let stray = faults::stray_service(ns)?;
-    let rs = run_spec(spec, &plan.dir.join("refused"), spec.round_s)?;
+    // In the stray service's domain, across hosts too.
+    let rs = Launch { relay: None, ..run_spec(spec, &plan.dir.join("refused"), spec.round_s)? };
     std::fs::create_dir_all(&rs.dir)?;
     let expect = if spec.under_test.our_runner() { Expect::Refused("max_publishers") } else { Expect::Unchecked };
     for (role, mut p, expect) in [
@@ -181,7 +202,7 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Running<'_>,
             procs.plant.signal(sig);
             let status = procs.plant.wait_timeout(Duration::from_secs(10))?;
             out.exits.push(Exited { role: "plant".into(), status, expect, log: plan.dir.join("plant.log") });
-            procs.restart_plant(&run_spec(spec, &restart_dir, plan.restart_s(spec))?)?;
+            procs.restart_plant(&later_spec(spec, procs, &restart_dir, plan.restart_s(spec))?)?;
         }
         Fault::KillController | Fault::RestartController | Fault::HostileCommands => {
             let (sig, expect) = if plan.fault == Fault::KillController {
@@ -198,7 +219,8 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Running<'_>,
             } else {
                 std::thread::sleep(away);
             }
-            procs.restart_controller(&run_spec(spec, &restart_dir, spec.round_s)?, OnPlantEnd::Wait)?;
+            let launch = later_spec(spec, procs, &restart_dir, spec.round_s)?;
+            procs.restart_controller(&launch, OnPlantEnd::Wait)?;
         }
         Fault::SecondController => {
             let dir = plan.dir.join("second");
@@ -206,7 +228,7 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Running<'_>,
             // Ours, whoever the controller under test is: the bench must refuse a second one.
             let rs = Launch {
                 controller: ControllerSpec::ours(&controller::Mode::Passive { torque_nm: 1.0 }),
-                ..run_spec(spec, &dir, spec.round_s)?
+                ..later_spec(spec, procs, &dir, spec.round_s)?
             };
             let mut second = session::start_controller(&rs, OnPlantEnd::Wait)?;
             let status = wait_or_stop(&mut second, Duration::from_secs(20))?;
@@ -219,8 +241,33 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Running<'_>,
             });
         }
         Fault::StrayService => {}
+        Fault::KillRelayPlantSide | Fault::KillRelayControllerSide => {
+            let relay = relay_of(procs, plan.relay)?;
+            relay.signal(libc::SIGKILL);
+            let status = relay.wait_timeout(Duration::from_secs(10))?;
+            let role = relay_role(plan.relay);
+            out.exits.push(Exited { log: plan.dir.join(format!("{role}.log")), role, status, expect: Expect::Killed });
+            std::thread::sleep(away);
+            procs.restart_relay(plan.relay, OnPlantEnd::Wait, &restart_dir)?;
+        }
+        Fault::StopRelay => pause(relay_of(procs, plan.relay)?),
+        Fault::IntruderRelay => out.exits.extend(super::intruders::intrude(plan, procs.launch(), away)?),
     }
     Ok(())
+}
+
+/// The round's relay of `role`.
+fn relay_of<'p>(procs: &'p mut Running<'_>, role: RelayRole) -> Result<&'p mut Proc> {
+    let i = usize::from(role == RelayRole::Controller);
+    procs.relays.get_mut(i).context("a fault of the relays in a round without relays")
+}
+
+/// A relay's role in the round's report and its files' stem: `relay_plant`, `relay_controller`.
+pub fn relay_role(role: RelayRole) -> String {
+    match role {
+        RelayRole::Plant => "relay_plant".into(),
+        RelayRole::Controller => "relay_controller".into(),
+    }
 }
 
 /// Waits for the plant, then stops the controller and viz; records how each ended.
@@ -238,6 +285,14 @@ fn end(spec: &ChaosSpec, plan: &Plan, mut procs: Running<'_>, out: &mut Outcome)
     let status = wait_or_stop(&mut procs.controller, Duration::from_secs(10))?;
     let role = format!("{controller_role}controller");
     out.exits.push(Exited { log: log(&role), role, status, expect: controller_expect(spec) });
+    for (i, role) in [RelayRole::Plant, RelayRole::Controller].into_iter().enumerate() {
+        let Some(relay) = procs.relays.get_mut(i) else { break };
+        relay.terminate();
+        let status = wait_or_stop(relay, Duration::from_secs(10))?;
+        let prefix = if plan.fault.replaces_relay() == Some(role) && out.error.is_none() { "restart/" } else { "" };
+        let role = format!("{prefix}{}", relay_role(role));
+        out.exits.push(Exited { log: log(&role), role, status, expect: Expect::Clean });
+    }
     if spec.under_test.controller_fmu.is_some() {
         // What a controller killed in the round left of its FMU.
         controller::fmu::unpack::remove_left_in(&plan.dir);

@@ -18,6 +18,9 @@ pub struct WatchReport {
     pub samples: u64,
     /// Those flagged `SAFE_STATE` after the first.
     pub safe_samples: u64,
+    /// Times, after [`Watcher::mark_fault`], a sample out of safe state followed one in it (the
+    /// loop resumed after the fault).
+    pub resumed_after_fault: u64,
     /// The first few samples that broke a rule, described.
     pub violations: Vec<String>,
     /// Samples that broke a rule.
@@ -29,6 +32,7 @@ pub struct WatchReport {
 /// The running watcher.
 pub struct Watcher {
     stop: Arc<AtomicBool>,
+    fault: Arc<AtomicBool>,
     seen: Arc<AtomicU64>,
     thread: JoinHandle<WatchReport>,
 }
@@ -37,7 +41,8 @@ impl Watcher {
     /// Subscribes now (before the plant starts) and watches in a thread of its own.
     pub fn start(ns: &Namespace, safe_torque_nm: f64, limit_nm: f64) -> Result<Self> {
         let (stop, seen) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicU64::new(0)));
-        let (flag, count) = (Arc::clone(&stop), Arc::clone(&seen));
+        let fault = Arc::new(AtomicBool::new(false));
+        let (flag, count, marked) = (Arc::clone(&stop), Arc::clone(&seen), Arc::clone(&fault));
         let (opened_tx, opened) = std::sync::mpsc::channel();
         let ns = ns.clone();
         // iceoryx2's ports stay in the thread that opens them.
@@ -45,7 +50,7 @@ impl Watcher {
             std::thread::spawn(move || match Observer::open(&ns, "chaos-watch", bridge::service::SENSOR_MAX_BUFFER) {
                 Ok(observer) => {
                     let _ = opened_tx.send(Ok(()));
-                    watch(&observer, &flag, &count, safe_torque_nm, limit_nm)
+                    watch(&observer, [&flag, &marked], &count, safe_torque_nm, limit_nm)
                 }
                 Err(e) => {
                     let _ = opened_tx.send(Err(e));
@@ -53,7 +58,12 @@ impl Watcher {
                 }
             });
         opened.recv().context("the watcher thread ended before subscribing")??;
-        Ok(Self { stop, seen, thread })
+        Ok(Self { stop, fault, seen, thread })
+    }
+
+    /// Marks the instant the round's fault is applied: resumptions count from here.
+    pub fn mark_fault(&self) {
+        self.fault.store(true, Ordering::Relaxed);
     }
 
     /// Waits until it has seen a measurement (the plant's run has started): `false` after
@@ -79,9 +89,16 @@ impl Watcher {
     }
 }
 
-fn watch(observer: &Observer, stop: &AtomicBool, seen: &AtomicU64, safe_torque_nm: f64, limit_nm: f64) -> WatchReport {
+fn watch(
+    observer: &Observer,
+    [stop, fault]: [&AtomicBool; 2],
+    seen: &AtomicU64,
+    safe_torque_nm: f64,
+    limit_nm: f64,
+) -> WatchReport {
     let mut r = WatchReport::default();
     let limited = sensor_flags::PEAK_LIMIT | sensor_flags::CONTINUOUS_LIMIT;
+    let mut was_safe = false;
     loop {
         // The last drain comes after the stop request, so nothing sent before it is missed.
         let stopping = stop.load(Ordering::Relaxed);
@@ -102,6 +119,8 @@ fn watch(observer: &Observer, stop: &AtomicBool, seen: &AtomicU64, safe_torque_n
             let t = s.applied_torque_nm;
             let safe = s.flags & sensor_flags::SAFE_STATE != 0 && s.seq > 0;
             r.safe_samples += u64::from(safe);
+            r.resumed_after_fault += u64::from(was_safe && !safe && fault.load(Ordering::Relaxed));
+            was_safe = safe;
             let wrong = if !t.is_finite() || t.abs() > limit_nm {
                 Some(format!("sample {}: applied torque {t} N·m", s.seq))
             } else if safe && s.flags & limited == 0 && t != safe_torque_nm {

@@ -5,7 +5,16 @@ use anyhow::{Result, bail};
 use bridge::Namespace;
 use bridge_runtime::cli::{duration_s, namespace, tick_rate_hz};
 
-use crate::chaos::{self, ChaosSpec};
+use crate::chaos::{self, ChaosSpec, Fault};
+use crate::spec::LoopTransport;
+
+/// A fault kind by its name in the report.
+fn fault_kind(s: &str) -> Result<Fault, String> {
+    Fault::deck(true).into_iter().find(|f| f.name() == s).ok_or_else(|| {
+        let names: Vec<&str> = Fault::deck(true).iter().map(|f| f.name()).collect();
+        format!("not a fault kind: {} (one of {})", s, names.join(", "))
+    })
+}
 
 /// `hil chaos`.
 #[derive(clap::Args)]
@@ -25,6 +34,16 @@ pub struct ChaosArgs {
     /// Namespace every round uses (default: hil-chaos-<pid>).
     #[arg(long, value_parser = namespace)]
     pub namespace: Option<Namespace>,
+    /// What carries each round's loop: `local` (one domain, shared memory), or `zenoh` (the
+    /// controller in a domain of its own, joined to the plant's by two relays over mutual TLS
+    /// with a lab made in the round's folder, as across hosts), which deals the relays' faults
+    /// too (kill9_relay_plant_side, kill9_relay_controller_side, sigstop_relay, intruder_relay).
+    #[arg(long, value_enum, default_value_t = LoopTransport::Local)]
+    pub transport: LoopTransport,
+    /// Deal only these kinds (comma-separated names, as the report gives them), e.g.
+    /// `--only kill9_relay_plant_side,sigstop_relay`.
+    #[arg(long, value_delimiter = ',', value_parser = fault_kind)]
+    pub only: Vec<Fault>,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub sweep: super::SweepFlags,
@@ -32,6 +51,10 @@ pub struct ChaosArgs {
 
 /// Runs it.
 pub fn main(a: &ChaosArgs) -> Result<()> {
+    if let (LoopTransport::Local, Some(f)) = (a.transport, a.only.iter().find(|f| Fault::ACROSS_HOSTS.contains(f))) {
+        let m = format!("--only {}: a relay's fault, dealt with --transport zenoh only", f.name());
+        return Err(bridge_runtime::cli::bad_input(anyhow::anyhow!(m)));
+    }
     crate::launch::in_run_dir(a.sweep.out.as_deref(), "chaos-", |dir| run(a, dir))
 }
 
@@ -48,6 +71,8 @@ fn run(a: &ChaosArgs, dir: std::path::PathBuf) -> Result<()> {
             .map_or_else(|| format!("hil-chaos-{}", std::process::id()), ToString::to_string),
         dir,
         under_test: a.sweep.under_test.clone(),
+        transport: a.transport,
+        only: a.only.clone(),
     };
     bridge::signal::install_termination_handler();
     let report = chaos::chaos(&spec)?;
