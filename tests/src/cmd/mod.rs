@@ -210,6 +210,7 @@ mod tests {
             role: Some(RelayRole::Controller),
             summary: Some("relay controller.json".into()),
             on_plant_end: controller::realtime::OnPlantEnd::Exit,
+            lease_ms: 1500,
         };
         let plain = RelayArgs {
             connect: Some("tcp/10.0.0.2:7447".into()),

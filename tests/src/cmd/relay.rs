@@ -56,6 +56,11 @@ pub struct RelayArgs {
     /// the next run.
     #[arg(long, value_enum, default_value_t = controller::realtime::OnPlantEnd::Wait)]
     pub on_plant_end: controller::realtime::OnPlantEnd,
+    /// The link's lease, ms (100 to 600000): a link silent this long is declared dead, both
+    /// relays close the session and the connecting one connects again. Both relays should have
+    /// the same.
+    #[arg(long, default_value_t = relay::DEFAULT_LEASE_MS, value_parser = clap::value_parser!(u64).range(100..=600_000))]
+    pub lease_ms: u64,
 }
 
 /// A certificate's name as a flag gives it: 1 to 64 printable ASCII characters.
@@ -120,5 +125,6 @@ fn spec(a: &RelayArgs) -> Result<RelaySpec> {
         security,
         summary: a.summary.clone(),
         exit_on_end: a.on_plant_end == controller::realtime::OnPlantEnd::Exit,
+        lease: std::time::Duration::from_millis(a.lease_ms),
     })
 }

@@ -86,14 +86,16 @@ pub struct Link {
 /// (`inbound_key`) is handed to `on_message` with the time Zenoh delivered it, on Zenoh's thread.
 pub fn open(
     (ns, side): (&Namespace, RelaySide),
-    (endpoint, security): (&Endpoint, &Security),
+    (endpoint, security, lease): (&Endpoint, &Security, std::time::Duration),
     inbound_key: &str,
     events: &Sender<Event>,
     on_message: impl Fn(&[u8], u64) + Send + Sync + 'static,
 ) -> Result<Link, RelayError> {
-    let session = zenoh::open(config(endpoint, security, ns, side)?)
-        .wait()
-        .map_err(zenoh_error(format!("opening the Zenoh session ({endpoint})")))?;
+    let mut c = config(endpoint, security, ns, side)?;
+    // The link's lease: a link silent this long is dead (its session closed, then rebuilt).
+    let lease_ms = u64::try_from(lease.as_millis()).unwrap_or(u64::MAX);
+    set(&mut c, "transport/link/tx/lease", &lease_ms.to_string())?;
+    let session = zenoh::open(c).wait().map_err(zenoh_error(format!("opening the Zenoh session ({endpoint})")))?;
     let types = [SensorSample::TYPE_NAME, Command::TYPE_NAME];
     // The token names this session: the other relay reads the identity off the link of that id.
     let zid = session.zid().to_string();

@@ -95,7 +95,13 @@ pub struct RelaySpec {
     pub summary: Option<PathBuf>,
     /// Exit once the plant's end-of-run marker has been carried (and the last answers with it).
     pub exit_on_end: bool,
+    /// The link's lease: a link silent this long is declared dead (both sides close the session;
+    /// the connecting relay then connects again).
+    pub lease: Duration,
 }
+
+/// Zenoh's default link lease, ms.
+pub const DEFAULT_LEASE_MS: u64 = 10_000;
 
 /// After the end-of-run marker, the time the relay keeps carrying late answers, and the time a
 /// stand-in outlives its remote peer's token (data and liveliness travel apart in Zenoh, so the
@@ -179,7 +185,7 @@ fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result
         }
     };
     let inbound_key = link::data_key(ns, In::LEAF, In::TYPE_NAME);
-    let link = link::open((ns, side), (&spec.endpoint, &spec.security), &inbound_key, &events, on_message)?;
+    let link = link::open((ns, side), (&spec.endpoint, &spec.security, spec.lease), &inbound_key, &events, on_message)?;
     drop(events);
     let zid = link.session.zid().to_string();
     let out_key = link::data_key(ns, Out::LEAF, Out::TYPE_NAME);
