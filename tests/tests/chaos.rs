@@ -51,10 +51,11 @@ fn every_fault_once_and_every_invariant_held() {
 fn the_relays_faults_across_hosts_each_once_and_every_invariant_held() {
     let dir = scratch("chaos-zenoh");
     let (out, json_path, log) = (dir.join("rounds"), dir.join("chaos.json"), dir.join("hil.log"));
-    let kinds = ["kill9_relay_plant_side", "kill9_relay_controller_side", "sigstop_relay", "intruder_relay"];
+    let kinds =
+        ["kill9_relay_plant_side", "kill9_relay_controller_side", "sigstop_relay", "link_cut", "intruder_relay"];
     let only = kinds.join(",");
     let ns = namespace("chaos-zenoh");
-    let args = ["chaos", "--transport", "zenoh", "--only", &only, "--rounds", "4", "--seed", "5", "--rate-hz", "1000"];
+    let args = ["chaos", "--transport", "zenoh", "--only", &only, "--rounds", "5", "--seed", "5", "--rate-hz", "1000"];
     let files = ["--wait", "block", "--namespace", &ns, "--out", out.to_str().unwrap()];
     let mut hil = spawn("hil", &[&args[..], &files, &["--json", json_path.to_str().unwrap()]].concat(), &log);
     let code = wait(&mut hil, Duration::from_secs(300), &log);
@@ -71,6 +72,10 @@ fn the_relays_faults_across_hosts_each_once_and_every_invariant_held() {
         // Both relays' summaries (a killed one's replacement in its place), each named by side.
         let sides: Vec<&str> = round["relays"].as_array().unwrap().iter().filter_map(|s| s["side"].as_str()).collect();
         assert!(sides.contains(&"plant") && sides.contains(&"controller"), "{round}");
+        if round["fault"] == "link_cut" {
+            // Root here (CI, the development machine): a veth pair cut, never a skip.
+            assert_eq!(round["cut_with"], "veth", "{round}");
+        }
         if round["fault"] != "intruder_relay" {
             assert!(round["outage_s"].as_f64().unwrap() > 0.0, "the link's fault broke the loop: {round}");
         }

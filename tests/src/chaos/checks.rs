@@ -172,8 +172,10 @@ fn accounted(plan: &Plan, s: &Summaries, broken: &mut Vec<(&'static str, String)
     // One plant and one controller for the whole run, and one link between them (a replaced
     // relay is a plant gone and back to the controller, whose books start again): both sides'
     // books agree.
-    let whole =
-        !plan.fault.replaces_plant() && !plan.fault.replaces_controller() && plan.fault.replaces_relay().is_none();
+    let whole = !plan.fault.replaces_plant()
+        && !plan.fault.replaces_controller()
+        && plan.fault.replaces_relay().is_none()
+        && plan.fault != Fault::LinkCut;
     if let (true, Some(p), Some(c)) = (whole, &s.plant, &s.controller) {
         report("plant and controller", Accounting::imbalances(p, c));
     }
@@ -205,8 +207,11 @@ fn relays_accounted(s: &Summaries, whole: bool, broken: &mut Vec<(&'static str, 
 
 /// The plant that ran to its end ran every tick, and its run did not fail.
 fn ticking(spec: &ChaosSpec, plan: &Plan, s: &Summaries, broken: &mut Vec<(&'static str, String)>) {
-    let (p, duration) =
-        if plan.fault.replaces_plant() { (&s.restart_plant, plan.restart_s(spec)) } else { (&s.plant, spec.round_s) };
+    let (p, duration) = if plan.fault.replaces_plant() {
+        (&s.restart_plant, plan.restart_s(spec))
+    } else {
+        (&s.plant, plan.run_s(spec))
+    };
     let Some(p) = p else { return };
     let planned = (duration * spec.rate_hz).round() as u64;
     if p.cycles != planned || p.error.is_some() {
@@ -294,6 +299,9 @@ fn across_hosts(plan: &Plan, out: &Outcome, s: &Summaries, broken: &mut Vec<(&'s
             broken.push(("safe_torque_held", "the plant never left its safe torque once the link was back".into()));
         }
     }
+    if plan.fault == Fault::LinkCut {
+        link_cut(plan, s, broken);
+    }
     if plan.fault != Fault::IntruderRelay {
         return;
     }
@@ -317,5 +325,28 @@ fn across_hosts(plan: &Plan, out: &Outcome, s: &Summaries, broken: &mut Vec<(&'s
         && p.rejected_commands > 0
     {
         broken.push(("intruders_refused", format!("the plant refused {} commands", p.rejected_commands)));
+    }
+}
+
+/// A cut well beyond the link's lease closes the session on both sides, and the connecting
+/// relay links again (a shorter one may close it too: the side whose carrier went down sees its
+/// sends fail). Neither side's link delivers more than the other put on it.
+fn link_cut(plan: &Plan, s: &Summaries, broken: &mut Vec<(&'static str, String)>) {
+    let lease_s = super::cut::CUT_LEASE_MS as f64 * 1e-3;
+    let [Some(rp), Some(rc)] = s.relays.as_slice() else { return };
+    let lost = rp.link_losses.min(rc.link_losses);
+    if plan.away_s > 1.5 * lease_s && (lost == 0 || rc.links < 2) {
+        let (l, n) = (lost, rc.links);
+        broken.push(("fault_effect", format!("a {:.2} s cut beyond the lease: {l} losses, {n} links", plan.away_s)));
+    }
+    let data_out = |d: &bridge::summary::RelayDirection| d.forwarded.saturating_sub(d.handshakes_forwarded);
+    let data_in = |d: &bridge::summary::RelayDirection| d.received.saturating_sub(d.handshakes);
+    for (what, put, arrived) in [
+        ("samples", data_out(&rp.outbound), data_in(&rc.inbound)),
+        ("commands", data_out(&rc.outbound), data_in(&rp.inbound)),
+    ] {
+        if arrived > put {
+            broken.push(("accounted", format!("{arrived} {what} arrived over the link, {put} put on it")));
+        }
     }
 }

@@ -48,6 +48,9 @@ pub enum Fault {
     /// Across hosts: a third relay with a certificate of another lab, and one with none, try to
     /// join the listening relay for a while.
     IntruderRelay,
+    /// Across hosts: the link between the two sides cut for a while (a veth pair taken down),
+    /// shorter or longer than the link's lease.
+    LinkCut,
 }
 
 impl Fault {
@@ -67,8 +70,13 @@ impl Fault {
     ];
 
     /// The faults of a loop across hosts, dealt beside [`Fault::ALL`] with `--transport zenoh`.
-    pub const ACROSS_HOSTS: [Fault; 4] =
-        [Fault::KillRelayPlantSide, Fault::KillRelayControllerSide, Fault::StopRelay, Fault::IntruderRelay];
+    pub const ACROSS_HOSTS: [Fault; 5] = [
+        Fault::KillRelayPlantSide,
+        Fault::KillRelayControllerSide,
+        Fault::StopRelay,
+        Fault::LinkCut,
+        Fault::IntruderRelay,
+    ];
 
     /// The faults a round may deal: every one of one host, and across hosts those of the relays.
     pub fn deck(across_hosts: bool) -> Vec<Fault> {
@@ -97,6 +105,7 @@ impl Fault {
             Fault::KillRelayControllerSide => "kill9_relay_controller_side",
             Fault::StopRelay => "sigstop_relay",
             Fault::IntruderRelay => "intruder_relay",
+            Fault::LinkCut => "link_cut",
         }
     }
 
@@ -119,7 +128,7 @@ impl Fault {
     /// Whether the loop's link across hosts is broken for a while: the plant must hold its safe
     /// torque, then resume on the same controller's next answer (none twice, none out of order).
     pub fn cuts_the_link(self) -> bool {
-        matches!(self, Fault::KillRelayPlantSide | Fault::KillRelayControllerSide | Fault::StopRelay)
+        matches!(self, Fault::KillRelayPlantSide | Fault::KillRelayControllerSide | Fault::StopRelay | Fault::LinkCut)
     }
 
     /// The relay a fault kills and replaces.

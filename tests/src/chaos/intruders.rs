@@ -51,6 +51,7 @@ pub fn intrude(plan: &Plan, launch: &Launch, away: Duration) -> Result<Vec<Exite
             role: Some(RelayRole::Controller),
             summary: Some(dir.join("relay.json")),
             on_plant_end: OnPlantEnd::Wait,
+            lease_ms: link.lease_ms,
         };
         let domain =
             Domain::new(&format!("intruder-{}-{}", std::process::id(), DOMAINS.fetch_add(1, Ordering::Relaxed)))?;

@@ -10,6 +10,7 @@
 //! - [`intruders`]: across hosts, the relays that must not get in.
 
 mod checks;
+mod cut;
 mod faults;
 mod intruders;
 mod round;
@@ -85,8 +86,15 @@ pub struct RoundReport {
     pub at_s: f64,
     /// How long a stop lasted or a peer was away, s (0 where it does not apply).
     pub away_s: f64,
-    /// Whether every invariant held.
+    /// Whether every invariant held (false for a skipped round).
     pub held: bool,
+    /// Why the round was not run: its fault cannot be made here (a link's cut needs root).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub skipped: Option<String>,
+    /// What a `link_cut` round cut: `veth` (a network namespace's pair, the host's end taken
+    /// down).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cut_with: Option<String>,
     /// Samples the watcher checked.
     pub samples_watched: u64,
     /// The time the loop was broken (the plant's `broken_s`: from the first missed deadline to
@@ -126,6 +134,8 @@ pub struct ChaosReport {
     pub invariants_held: bool,
     /// The invariants that did not.
     pub failures: Vec<Failure>,
+    /// Rounds not run, their fault impossible here (each says why in its report).
+    pub skipped_rounds: usize,
     /// Each round.
     pub round_reports: Vec<RoundReport>,
 }
@@ -168,6 +178,7 @@ pub fn chaos(spec: &ChaosSpec) -> Result<ChaosReport> {
         invariants: checks::INVARIANTS.to_vec(),
         invariants_held: true,
         failures: Vec::new(),
+        skipped_rounds: 0,
         round_reports: Vec::new(),
     };
     for (i, fault) in faults.into_iter().enumerate() {
@@ -176,15 +187,20 @@ pub fn chaos(spec: &ChaosSpec) -> Result<ChaosReport> {
         }
         let plan = round::Plan::draw(i, fault, spec, &mut rng);
         let outcome = round::run(spec, &plan)?;
-        let broken = checks::check(spec, &plan, &outcome);
+        let broken = if outcome.skipped.is_some() { Vec::new() } else { checks::check(spec, &plan, &outcome) };
         *report.faults.entry(fault.name().to_string()).or_default() += 1;
-        let held = broken.is_empty();
+        let held = broken.is_empty() && outcome.skipped.is_none();
+        report.skipped_rounds += usize::from(outcome.skipped.is_some());
+        let verdict = match &outcome.skipped {
+            Some(why) => format!("skipped: {why}"),
+            None if held => "held".to_string(),
+            None => format!("BROKEN: {}", names(&broken)),
+        };
         println!(
-            "round {i:>4} {:<27} at {:.2} s{}: {}",
+            "round {i:>4} {:<27} at {:.2} s{}: {verdict}",
             fault.name(),
             plan.at_s,
             if plan.away_s > 0.0 { format!(", {:.2} s away", plan.away_s) } else { String::new() },
-            if held { "held".to_string() } else { format!("BROKEN: {}", names(&broken)) }
         );
         report.round_reports.push(RoundReport {
             round: i,
@@ -192,6 +208,8 @@ pub fn chaos(spec: &ChaosSpec) -> Result<ChaosReport> {
             at_s: plan.at_s,
             away_s: plan.away_s,
             held,
+            skipped: outcome.skipped.clone(),
+            cut_with: (fault == Fault::LinkCut && outcome.skipped.is_none()).then(|| "veth".to_string()),
             samples_watched: outcome.watch.samples,
             outage_s: checks::outage_s(&plan, &outcome),
             relays: checks::relay_summaries(&plan),
@@ -228,6 +246,9 @@ pub fn print(r: &ChaosReport) {
     }
     for f in &r.failures {
         println!("  round {} ({}): {}: {}", f.round, f.fault, f.invariant, f.detail);
+    }
+    if r.skipped_rounds > 0 {
+        println!("{} rounds skipped: their fault cannot be made here (see each round's report)", r.skipped_rounds);
     }
     println!(
         "invariants ({}): {}",

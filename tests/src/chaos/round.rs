@@ -35,6 +35,8 @@ pub struct Plan {
     pub away_s: f64,
     /// The relay a relay's fault strikes (across hosts).
     pub relay: RelayRole,
+    /// The round, from 0.
+    pub round: usize,
     /// The round's folder.
     pub dir: PathBuf,
 }
@@ -57,6 +59,8 @@ impl Plan {
             | Fault::KillRelayControllerSide
             | Fault::StopRelay => rng.range(0.05, 0.25) * spec.round_s,
             Fault::IntruderRelay => rng.range(0.3, 0.5) * spec.round_s,
+            // On both sides of the round's lease.
+            Fault::LinkCut => rng.range(0.2, 2.5) * super::cut::CUT_LEASE_MS as f64 * 1e-3,
             _ => 0.0,
         };
         let relay = match fault {
@@ -64,7 +68,13 @@ impl Plan {
             Fault::StopRelay if rng.below(2) == 1 => RelayRole::Controller,
             _ => RelayRole::Plant,
         };
-        Self { fault, at_s, away_s, relay, dir: spec.dir.join(format!("round-{round:04}-{}", fault.name())) }
+        Self { fault, at_s, away_s, relay, round, dir: spec.dir.join(format!("round-{round:04}-{}", fault.name())) }
+    }
+
+    /// The round's plant run time, s: a link's cut also has the time to come back after it
+    /// (the session rebuilt, where the cut outlived the lease).
+    pub fn run_s(&self, spec: &ChaosSpec) -> f64 {
+        if self.fault == Fault::LinkCut { spec.round_s + self.away_s + 3.0 } else { spec.round_s }
     }
 
     /// The run time of a plant that replaces the round's, s.
@@ -110,6 +120,8 @@ pub struct Outcome {
     pub hostile: Option<Hostile>,
     /// The round could not be run as planned (a process never came up).
     pub error: Option<String>,
+    /// Why the round was not run (its fault cannot be made on this machine).
+    pub skipped: Option<String>,
 }
 
 /// The round's run, in `dir`, for `duration_s`: a [`RunSpec`] prepared as `hil run`'s are.
@@ -139,8 +151,19 @@ pub fn run(spec: &ChaosSpec, plan: &Plan) -> Result<Outcome> {
     if plan.fault == Fault::StrayService {
         refuse_stray(spec, plan, &ns, &mut out)?;
     }
+    let netns = match plan.fault {
+        Fault::LinkCut => match super::cut::Netns::make(plan.round) {
+            Ok(n) => Some(n),
+            Err(why) => return Ok(Outcome { skipped: Some(why), ..Outcome::default() }),
+        },
+        _ => None,
+    };
     let watcher = Watcher::start(&ns, SAFE_TORQUE_NM, COMMAND_LIMIT_NM)?;
-    let rs = run_spec(spec, &plan.dir, spec.round_s)?;
+    let mut rs = run_spec(spec, &plan.dir, plan.run_s(spec))?;
+    if let (Some(n), Some(link)) = (&netns, rs.relay.as_mut()) {
+        (link.endpoint, link.controller_netns) = (n.endpoint()?, Some(n.name.clone()));
+        link.lease_ms = super::cut::CUT_LEASE_MS;
+    }
     let mut procs = session::start_with(&rs, OnPlantEnd::Wait)?;
     if procs.viz.is_none() {
         bail!("a chaos round runs viz");
@@ -150,7 +173,14 @@ pub fn run(spec: &ChaosSpec, plan: &Plan) -> Result<Outcome> {
     } else {
         std::thread::sleep(Duration::from_secs_f64(plan.at_s));
         watcher.mark_fault();
-        apply(spec, plan, &ns, &mut procs, &mut out)?;
+        match &netns {
+            Some(n) => {
+                n.cut(true)?;
+                std::thread::sleep(Duration::from_secs_f64(plan.away_s));
+                n.cut(false)?;
+            }
+            None => apply(spec, plan, &ns, &mut procs, &mut out)?,
+        }
     }
     end(spec, plan, procs, &mut out)?;
     out.watch = watcher.finish();
@@ -252,6 +282,7 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Running<'_>,
         }
         Fault::StopRelay => pause(relay_of(procs, plan.relay)?),
         Fault::IntruderRelay => out.exits.extend(super::intruders::intrude(plan, procs.launch(), away)?),
+        Fault::LinkCut => bail!("a link's cut is made by the round, on its network namespace"),
     }
     Ok(())
 }
@@ -276,7 +307,7 @@ fn end(spec: &ChaosSpec, plan: &Plan, mut procs: Running<'_>, out: &mut Outcome)
     let replaced_controller = plan.fault.replaces_controller() && out.error.is_none();
     let prefix = |replaced: bool| if replaced { "restart/" } else { "" };
     let (plant_role, controller_role) = (prefix(replaced_plant), prefix(replaced_controller));
-    let budget = Duration::from_secs_f64(spec.round_s + 30.0);
+    let budget = Duration::from_secs_f64(plan.run_s(spec) + 30.0);
     let status = wait_or_stop(&mut procs.plant, budget)?;
     let log = |role: &str| plan.dir.join(format!("{role}.log"));
     let role = format!("{plant_role}plant");

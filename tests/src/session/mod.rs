@@ -28,8 +28,8 @@ use crate::cmd::relay::RelayRole;
 use crate::launch::Proc;
 
 pub use print::print;
-pub use start::controller_env;
 use start::start_relays;
+pub use start::{IP, controller_env};
 pub(crate) use start::{start_controller, start_plant, start_viz};
 use summary::relay_imbalances;
 pub use summary::{RunSummary, SummaryJson, relay_imbalances_of};
@@ -113,6 +113,11 @@ pub struct RelayLink {
     pub controller_domain: Domain,
     /// The Zenoh endpoint the plant's relay listens on and the controller's connects to.
     pub endpoint: String,
+    /// The link's lease, ms (`hil relay --lease-ms`).
+    pub lease_ms: u64,
+    /// Run the controller's relay in this network namespace (`ip netns exec`): the link then
+    /// crosses a veth pair that can be cut, as between two hosts.
+    pub controller_netns: Option<String>,
 }
 
 /// Starts both processes, waits for the run, collects and joins their summaries.

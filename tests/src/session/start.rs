@@ -26,6 +26,9 @@ pub(super) fn start_relays(spec: &Launch, on_plant_end: OnPlantEnd) -> Result<Ve
         .collect()
 }
 
+/// The `ip` program (iproute2), which runs the controller's relay in a network namespace.
+pub const IP: &str = "ip";
+
 /// The run's lab (its CA and both relays' certificates), in its folder.
 pub fn certs_dir(spec: &Launch) -> std::path::PathBuf {
     spec.dir.join("certs")
@@ -69,11 +72,21 @@ pub(crate) fn start_relay(
         role: Some(role),
         summary: Some(dir.join(format!("relay_{side}.json"))),
         on_plant_end,
+        lease_ms: link.lease_ms,
     };
     let env = [(bridge::env::DOMAIN, domain.as_str().to_string())];
     let log = dir.join(format!("relay_{side}.log"));
-    let hil = launch::binary("hil")?;
-    Proc::spawn_env(&format!("{side}'s relay"), &hil, &cmd::self_args(cmd::RELAY, &args)?, &env, &log)
+    let (hil, mut argv) = (launch::binary("hil")?, cmd::self_args(cmd::RELAY, &args)?);
+    let name = format!("{side}'s relay");
+    match (&link.controller_netns, role) {
+        // `ip netns exec` enters the namespace and execs the relay: the process is the relay.
+        (Some(netns), RelayRole::Controller) => {
+            let mut wrapped = vec!["netns".to_string(), "exec".into(), netns.clone(), hil.display().to_string()];
+            wrapped.append(&mut argv);
+            Proc::spawn_env(&name, std::path::Path::new(IP), &wrapped, &env, &log)
+        }
+        _ => Proc::spawn_env(&name, &hil, &argv, &env, &log),
+    }
 }
 
 /// The controller's domain: its own in a relayed run, hil's otherwise.

@@ -356,6 +356,8 @@ impl RunSpec {
                     Some(e) => e.clone(),
                     None => bridge_runtime::relay::link::free_local_endpoint("tls")?,
                 },
+                lease_ms: bridge_runtime::relay::DEFAULT_LEASE_MS,
+                controller_netns: None,
             }),
         })
     }
