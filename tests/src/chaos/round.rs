@@ -71,10 +71,15 @@ impl Plan {
         Self { fault, at_s, away_s, relay, round, dir: spec.dir.join(format!("round-{round:04}-{}", fault.name())) }
     }
 
-    /// The round's plant run time, s: a link's cut also has the time to come back after it
-    /// (the session rebuilt, where the cut outlived the lease).
+    /// The round's plant run time, s: a link's cut or a relay's replacement also has the time
+    /// for the relays to link again after it (the connecting one retries about once a second).
     pub fn run_s(&self, spec: &ChaosSpec) -> f64 {
-        if self.fault == Fault::LinkCut { spec.round_s + self.away_s + 3.0 } else { spec.round_s }
+        match self.fault {
+            Fault::LinkCut | Fault::KillRelayPlantSide | Fault::KillRelayControllerSide => {
+                spec.round_s + self.away_s + 3.0
+            }
+            _ => spec.round_s,
+        }
     }
 
     /// The run time of a plant that replaces the round's, s.
