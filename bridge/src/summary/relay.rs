@@ -42,6 +42,10 @@ pub struct RelaySummary {
     pub links: u64,
     /// See `links`.
     pub link_losses: u64,
+    /// TLS handshakes this relay's listener refused or saw time out (a certificate of another CA,
+    /// none, a peer that does not speak TLS): nobody who failed them was let in.
+    #[serde(default)]
+    pub refused_handshakes: u64,
     /// Times the remote peer appeared (a stand-in was made for it), and went.
     pub remote_peer_joins: u64,
     /// See `remote_peer_joins`.

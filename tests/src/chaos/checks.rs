@@ -321,6 +321,14 @@ fn across_hosts(plan: &Plan, out: &Outcome, s: &Summaries, broken: &mut Vec<(&'s
         let who = rp.peer_identity.as_deref().unwrap_or("none");
         broken.push(("intruders_refused", format!("the plant's relay: {} links, peer {who}", rp.links)));
     }
+    // Each intruder tried at least once, and its handshake was refused and counted.
+    if let Some(Some(rp)) = s.relays.first()
+        && rp.refused_handshakes < INTRUDERS.len() as u64
+    {
+        let n = rp.refused_handshakes;
+        broken
+            .push(("intruders_refused", format!("the plant's relay counted {n} refused handshakes of two intruders")));
+    }
     if let Some(p) = &s.plant
         && p.rejected_commands > 0
     {

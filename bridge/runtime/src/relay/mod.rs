@@ -242,6 +242,7 @@ fn carry<Out: Carried, In: Carried>(spec: &RelaySpec, side: RelaySide) -> Result
     s.outbound = outbound;
     s.inbound = state.direction.clone();
     s.residence_ns = state.residence.percentiles();
+    s.refused_handshakes = zenoh_link_tls::refused_handshakes();
     print_summary(&s);
     Ok(s)
 }
@@ -375,12 +376,13 @@ fn print_summary(s: &RelaySummary) {
         );
     }
     println!(
-        "relay: residence p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs; links {}, lost {}",
+        "relay: residence p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs; links {}, lost {}; TLS handshakes refused {}",
         s.residence_ns.p50 as f64 * 1e-3,
         s.residence_ns.p99 as f64 * 1e-3,
         s.residence_ns.max as f64 * 1e-3,
         s.links,
-        s.link_losses
+        s.link_losses,
+        s.refused_handshakes
     );
 }
 
