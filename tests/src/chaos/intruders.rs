@@ -57,16 +57,18 @@ pub fn intrude(plan: &Plan, launch: &Launch, away: Duration) -> Result<Vec<Exite
             Domain::new(&format!("intruder-{}-{}", std::process::id(), DOMAINS.fetch_add(1, Ordering::Relaxed)))?;
         let env = [(bridge::env::DOMAIN, domain.as_str().to_string())];
         let p = Proc::spawn_env(name, &hil, &cmd::self_args(cmd::RELAY, &args)?, &env, &dir.join("relay.log"))?;
-        running.push((name, p));
+        running.push((name, p, domain));
     }
     std::thread::sleep(away);
     let mut exits = Vec::new();
-    for (name, mut p) in running {
+    for (name, mut p, domain) in running {
         p.terminate();
         let status = p.wait_timeout(Duration::from_secs(10))?;
         if status.is_none() {
             p.stop(Duration::from_secs(2)).ok();
         }
+        // What the intruder's domain holds, once it is gone.
+        let _ = bridge_runtime::machine::remove_domain(&domain);
         let log = plan.dir.join(name).join("relay.log");
         exits.push(Exited { role: format!("{name}/relay"), status, expect: Expect::Clean, log });
     }

@@ -340,6 +340,10 @@ fn end(spec: &ChaosSpec, plan: &Plan, mut procs: Running<'_>, out: &mut Outcome)
     let status = wait_or_stop(viz, Duration::from_secs(30))?;
     let expect = if plan.fault == Fault::KillViz { Expect::Killed } else { Expect::Clean };
     out.exits.push(Exited { role: "viz".into(), status, expect, log: log("viz") });
+    if let Some(link) = &procs.launch().relay {
+        // The round's controller domain, all its processes gone (a killed one's leftovers too).
+        let _ = bridge_runtime::machine::remove_domain(&link.controller_domain);
+    }
     Ok(())
 }
 
