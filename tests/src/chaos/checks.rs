@@ -7,7 +7,7 @@ use bridge_runtime::accounting::Accounting;
 use super::ChaosSpec;
 use super::faults::Fault;
 use super::intruders::INTRUDERS;
-use super::round::{Expect, Outcome, Plan, relay_role};
+use super::round::{Expect, Outcome, Plan};
 use crate::cmd::relay::RelayRole;
 use crate::spec::LoopTransport;
 
@@ -51,8 +51,8 @@ pub fn outage_s(plan: &Plan, out: &Outcome) -> Option<f64> {
 
 /// The round's relays' summaries, as they wrote them: each side's, then a replacing relay's.
 pub fn relay_summaries(plan: &Plan) -> Vec<RelaySummary> {
-    let mut roles: Vec<String> = [RelayRole::Plant, RelayRole::Controller].map(relay_role).to_vec();
-    roles.extend(plan.fault.replaces_relay().map(|r| format!("restart/{}", relay_role(r))));
+    let mut roles: Vec<String> = [RelayRole::Plant, RelayRole::Controller].map(|r| r.file_stem().to_string()).to_vec();
+    roles.extend(plan.fault.replaces_relay().map(|r| format!("restart/{}", r.file_stem())));
     roles.iter().filter_map(|r| bridge_runtime::files::read_json(&plan.dir.join(format!("{r}.json"))).ok()).collect()
 }
 
@@ -113,7 +113,7 @@ impl Summaries {
             relays: if spec.transport == LoopTransport::Zenoh {
                 [RelayRole::Plant, RelayRole::Controller]
                     .map(|r| {
-                        let role = relay_role(r);
+                        let role = r.file_stem().to_string();
                         let whole = plan.fault.replaces_relay() != Some(r);
                         read(plan, &role, clean(&role), broken).filter(|_| whole)
                     })
@@ -122,7 +122,7 @@ impl Summaries {
                 Vec::new()
             },
             restart_relay: plan.fault.replaces_relay().and_then(|r| {
-                let role = format!("restart/{}", relay_role(r));
+                let role = format!("restart/{}", r.file_stem());
                 read(plan, &role, clean(&role), broken)
             }),
             intruders: if plan.fault == Fault::IntruderRelay {

@@ -280,7 +280,7 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Running<'_>,
             let relay = relay_of(procs, plan.relay)?;
             relay.signal(libc::SIGKILL);
             let status = relay.wait_timeout(Duration::from_secs(10))?;
-            let role = relay_role(plan.relay);
+            let role = plan.relay.file_stem().to_string();
             out.exits.push(Exited { log: plan.dir.join(format!("{role}.log")), role, status, expect: Expect::Killed });
             std::thread::sleep(away);
             procs.restart_relay(plan.relay, OnPlantEnd::Wait, &restart_dir)?;
@@ -294,16 +294,7 @@ fn apply(spec: &ChaosSpec, plan: &Plan, ns: &Namespace, procs: &mut Running<'_>,
 
 /// The round's relay of `role`.
 fn relay_of<'p>(procs: &'p mut Running<'_>, role: RelayRole) -> Result<&'p mut Proc> {
-    let i = usize::from(role == RelayRole::Controller);
-    procs.relays.get_mut(i).context("a fault of the relays in a round without relays")
-}
-
-/// A relay's role in the round's report and its files' stem: `relay_plant`, `relay_controller`.
-pub fn relay_role(role: RelayRole) -> String {
-    match role {
-        RelayRole::Plant => "relay_plant".into(),
-        RelayRole::Controller => "relay_controller".into(),
-    }
+    procs.relay_mut(role).context("a fault of the relays in a round without relays")
 }
 
 /// Waits for the plant, then stops the controller and viz; records how each ended.
@@ -321,12 +312,12 @@ fn end(spec: &ChaosSpec, plan: &Plan, mut procs: Running<'_>, out: &mut Outcome)
     let status = wait_or_stop(&mut procs.controller, Duration::from_secs(10))?;
     let role = format!("{controller_role}controller");
     out.exits.push(Exited { log: log(&role), role, status, expect: controller_expect(spec) });
-    for (i, role) in [RelayRole::Plant, RelayRole::Controller].into_iter().enumerate() {
-        let Some(relay) = procs.relays.get_mut(i) else { break };
+    for role in [RelayRole::Plant, RelayRole::Controller] {
+        let Some(relay) = procs.relay_mut(role) else { break };
         relay.terminate();
         let status = wait_or_stop(relay, Duration::from_secs(10))?;
         let prefix = if plan.fault.replaces_relay() == Some(role) && out.error.is_none() { "restart/" } else { "" };
-        let role = format!("{prefix}{}", relay_role(role));
+        let role = format!("{prefix}{}", role.file_stem());
         out.exits.push(Exited { log: log(&role), role, status, expect: Expect::Clean });
     }
     if spec.under_test.controller_fmu.is_some() {

@@ -82,6 +82,16 @@ pub enum RelayRole {
     Controller,
 }
 
+impl RelayRole {
+    /// The stem of a run's files of this side's relay (`relay_plant.json`, `.log`).
+    pub fn file_stem(self) -> &'static str {
+        match self {
+            RelayRole::Plant => "relay_plant",
+            RelayRole::Controller => "relay_controller",
+        }
+    }
+}
+
 /// Runs it; a relay that failed says why (after writing its summary).
 pub fn main(a: &RelayArgs) -> Result<()> {
     if let Some(dir) = &a.gen_certs {

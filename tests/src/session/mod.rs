@@ -255,16 +255,17 @@ impl Running<'_> {
     /// summary and log in `dir`.
     pub fn restart_relay(&mut self, role: RelayRole, on_plant_end: OnPlantEnd, dir: &std::path::Path) -> Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        let i = match role {
-            RelayRole::Plant => 0,
-            RelayRole::Controller => 1,
-        };
         let relay = start::start_relay(self.spec, role, on_plant_end, dir)?;
-        match self.relays.get_mut(i) {
+        match self.relay_mut(role) {
             Some(slot) => *slot = relay,
             None => bail!("a run without relays has no relay to restart"),
         }
         Ok(())
+    }
+
+    /// The relay of `role` (none in a run without relays).
+    pub fn relay_mut(&mut self, role: RelayRole) -> Option<&mut Proc> {
+        self.relays.get_mut(usize::from(role == RelayRole::Controller))
     }
 
     /// The launch this run was started from.
@@ -341,8 +342,8 @@ impl Running<'_> {
         let mut summary = RunSummary::of(spec, p, c, viz, plant_pid, controller_pid);
         (summary.viz_error, summary.preflight, summary.wait_choice) = (viz_error, preflight, spec.wait_choice.clone());
         if spec.relay.is_some() {
-            for side in ["plant", "controller"] {
-                summary.relays.push(read_json(&spec.dir.join(format!("relay_{side}.json")))?);
+            for role in [RelayRole::Plant, RelayRole::Controller] {
+                summary.relays.push(read_json(&spec.dir.join(format!("{}.json", role.file_stem())))?);
             }
             summary.relay_imbalances = relay_imbalances(&summary);
             summary.accounting.accounted &= summary.relay_imbalances.is_empty();

@@ -70,12 +70,12 @@ pub(crate) fn start_relay(
         insecure: false,
         gen_certs: None,
         role: Some(role),
-        summary: Some(dir.join(format!("relay_{side}.json"))),
+        summary: Some(dir.join(format!("{}.json", role.file_stem()))),
         on_plant_end,
         lease_ms: link.lease_ms,
     };
     let env = [(bridge::env::DOMAIN, domain.as_str().to_string())];
-    let log = dir.join(format!("relay_{side}.log"));
+    let log = dir.join(format!("{}.log", role.file_stem()));
     let (hil, mut argv) = (launch::binary("hil")?, cmd::self_args(cmd::RELAY, &args)?);
     let name = format!("{side}'s relay");
     match (&link.controller_netns, role) {
