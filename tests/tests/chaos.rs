@@ -10,6 +10,7 @@ use common::*;
 
 #[test]
 fn every_fault_once_and_every_invariant_held() {
+    let _turn = one_at_a_time();
     let dir = scratch("chaos");
     let (out, json_path, log) = (dir.join("rounds"), dir.join("chaos.json"), dir.join("hil.log"));
     let args = [
@@ -49,6 +50,9 @@ fn every_fault_once_and_every_invariant_held() {
 /// on a small machine), every invariant held, each kind in the report.
 #[test]
 fn the_relays_faults_across_hosts_each_once_and_every_invariant_held() {
+    // Not beside the other chaos test: its loop spins on both cores and times a controller's
+    // death, which five relayed processes beside it delayed past its watchdog.
+    let _turn = one_at_a_time();
     let dir = scratch("chaos-zenoh");
     let (out, json_path, log) = (dir.join("rounds"), dir.join("chaos.json"), dir.join("hil.log"));
     let kinds =
