@@ -14,7 +14,8 @@ pub struct PlantLatency {
     pub round_trip: Percentiles,
     /// Plant wake-up time minus scheduled tick time.
     pub wake_lateness: Percentiles,
-    /// Time to advance the model one tick.
+    /// Time to advance the model one tick (in lock-step, timed on one tick in 16: its count is
+    /// a sixteenth of the ticks).
     pub step: Percentiles,
     /// Sample send to controller receive (same-machine clocks only).
     pub sensor_leg: Percentiles,

@@ -365,21 +365,32 @@ pub fn run<L: ControlLaw>(law: L, cfg: &RunConfig, notes: Vec<String>) -> Result
 
 /// The loop, until a signal, the plant's end (with [`OnPlantEnd::Exit`]) or the law's failure.
 fn serve<L: ControlLaw>(l: &mut ControllerLoop<'_, L>) -> Result<(), RunError> {
+    // Spinning, the checks that read the clock are made every few polls only: a poll between
+    // samples is then a receive, and the next sample is seen sooner.
+    let every = if l.cfg.wait == WaitMode::Spin { LOOK_EVERY } else { 1 };
+    let mut polls = 0u32;
     while !bridge::signal::termination_requested() {
         l.idle()?;
         let (flow, newest) = l.drain()?;
         if flow == Flow::Exit {
             break;
         }
+        polls = polls.wrapping_add(1);
+        let look = polls.is_multiple_of(every);
         match newest {
             Some((s, rx)) => l.answer_on_time(&s, rx)?,
-            None if l.check_silence()? == Flow::Exit => break,
+            None if look && l.check_silence()? == Flow::Exit => break,
             None => {}
         }
         if let Some(why) = l.law.failure() {
             return Err(RunError::Law(why));
         }
-        l.look_for_tuning();
+        if look {
+            l.look_for_tuning();
+        }
     }
     Ok(())
 }
+
+/// A spinning loop's polls between its checks of silence and of tuning requests.
+const LOOK_EVERY: u32 = 64;

@@ -66,7 +66,26 @@ pub(super) struct PlantHistograms {
     pub injected_delay: LatencyHistogram,
 }
 
+/// A command's latencies, ns: its round trip and, where the controller's stamps allow, its
+/// legs (sensor leg, controller compute, command leg).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Latencies {
+    pub round_trip: u64,
+    pub legs: Option<[u64; 3]>,
+}
+
 impl PlantHistograms {
+    /// Records a command's latencies.
+    #[inline]
+    pub fn record(&mut self, l: Latencies) {
+        self.round_trip.record(l.round_trip);
+        if let Some([sensor, compute, command]) = l.legs {
+            self.sensor_leg.record(sensor);
+            self.controller_compute.record(compute);
+            self.command_leg.record(command);
+        }
+    }
+
     /// Each histogram with its file name in the run folder.
     pub fn files(&self) -> [(&'static str, &LatencyHistogram); 7] {
         [

@@ -8,7 +8,7 @@ use bridge::sample::{Command, command_flags, sensor_flags};
 use bridge::{BridgeError, PlantEnd};
 use bridge_runtime::sequence::Step;
 
-use super::accounts::{Accounts, RING};
+use super::accounts::{Accounts, Latencies, RING};
 use super::recorder::{Event, Tap};
 
 /// The schedule: t_k = t0 + k·period.
@@ -80,6 +80,9 @@ pub(super) struct Books {
     /// The awaited sample was answered with a command that was refused (lock-step goes on,
     /// holding the last command, instead of waiting for an answer that will not come).
     pub refused: bool,
+    /// The on-time answer's latencies, recorded once the sample it feeds is out
+    /// ([`Books::record_latencies`]): off the answer's path to the next sample.
+    pub unrecorded: Option<Latencies>,
 }
 
 /// The loop's transport side: the bridge end, the pacer, the books, and the recording's tap.
@@ -142,6 +145,35 @@ impl CommandIntake<'_> {
     }
 }
 
+impl CommandIntake<'_> {
+    /// Lock-step's spinning wait: polls until the answer to `awaited` is there (or refused) or
+    /// `give_up` has passed. The clock is read only every [`CLOCK_EVERY`] polls: the give-up time
+    /// is far, and nothing else here needs it. Other wait modes wait as [`Self::wait`] does.
+    /// Returns the last time read.
+    #[inline]
+    pub fn wait_lockstep(&mut self, awaited: Option<u64>, give_up: u64, sent: u64) -> Result<u64, BridgeError> {
+        if self.pacer.mode != WaitMode::Spin {
+            return self.wait(awaited, give_up, sent, true);
+        }
+        let (mut now, mut polls) = (clock::now_ns(), 0u32);
+        loop {
+            self.poll(awaited, give_up, sent)?;
+            let answered = awaited.is_none() || self.books.pending.is_some() || self.books.refused;
+            if answered || now >= give_up || bridge::signal::termination_requested() {
+                return Ok(now);
+            }
+            polls = polls.wrapping_add(1);
+            if polls.is_multiple_of(CLOCK_EVERY) {
+                now = clock::now_ns();
+            }
+            std::hint::spin_loop();
+        }
+    }
+}
+
+/// Lock-step's polls between two reads of the clock.
+const CLOCK_EVERY: u32 = 64;
+
 impl Books {
     /// Puts a command received at `now` in its bucket. `awaited` is the sample whose answer is
     /// due at its deadline; `sent` how many samples exist.
@@ -196,25 +228,35 @@ impl Books {
         let j = c.answers_seq;
         let recent = sent - j <= RING as u64;
         let tick_time = if recent { a.tick_times[(j as usize) % RING] } else { self.schedule.tick(j) };
-        a.histograms.round_trip.record(now.saturating_sub(tick_time));
         // The legs need the controller's stamps on this machine's clock: a client that does
         // not stamp (zeros), or stamps on another clock, leaves them out.
         let sent_at = a.send_times[(j as usize) % RING];
-        if recent && sent_at <= c.receive_time_ns && c.receive_time_ns <= c.send_time_ns && c.send_time_ns <= now {
-            a.histograms.sensor_leg.record(c.receive_time_ns - sent_at);
-            a.histograms.controller_compute.record(c.send_time_ns - c.receive_time_ns);
-            a.histograms.command_leg.record(now - c.send_time_ns);
-        } else if recent {
-            a.legs_left_out += 1;
-        }
+        let stamped =
+            recent && sent_at <= c.receive_time_ns && c.receive_time_ns <= c.send_time_ns && c.send_time_ns <= now;
+        a.legs_left_out += u64::from(recent && !stamped);
+        let legs =
+            stamped.then(|| [c.receive_time_ns - sent_at, c.send_time_ns - c.receive_time_ns, now - c.send_time_ns]);
+        let latencies = Latencies { round_trip: now.saturating_sub(tick_time), legs };
         if Some(j) == awaited && now <= deadline && self.pending.is_none() {
-            a.last_on_time_round_trip_ns = now.saturating_sub(tick_time);
+            a.last_on_time_round_trip_ns = latencies.round_trip;
+            if let Some(earlier) = self.unrecorded.replace(latencies) {
+                a.histograms.record(earlier);
+            }
             self.pending = Some(c);
             Bucket::OnTime
         } else {
+            a.histograms.record(latencies);
             a.late += 1;
             a.carry_flags |= sensor_flags::COMMAND_LATE;
             Bucket::Late
+        }
+    }
+
+    /// Records the on-time answer's latencies, if they wait.
+    #[inline]
+    pub fn record_latencies(&mut self) {
+        if let Some(l) = self.unrecorded.take() {
+            self.accounts.histograms.record(l);
         }
     }
 }

@@ -111,7 +111,7 @@ fn books(t0: u64, period: u64) -> Books {
     accounts.commands = bridge_runtime::sequence::SequenceTracker::default();
     (accounts.highest_answer, accounts.carry_flags) = (None, 0);
     let schedule = Schedule { t0, period };
-    Books { accounts, schedule, limit_nm: LIMIT_NM, pending: None, refused: false }
+    Books { accounts, schedule, limit_nm: LIMIT_NM, pending: None, refused: false, unrecorded: None }
 }
 
 /// The counters one bucket moves.

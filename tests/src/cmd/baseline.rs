@@ -19,6 +19,9 @@ pub struct PongArgs {
     /// Namespace of the baseline.
     #[arg(long, value_parser = namespace)]
     pub namespace: Namespace,
+    /// Pin the ponger to this CPU.
+    #[arg(long)]
+    pub cpu: Option<usize>,
 }
 
 /// `hil burn`: one CPU busy for a while.
@@ -35,6 +38,9 @@ const MAX_BURN_S: f64 = 3600.0;
 /// The ponger of a stress baseline, started by `hil stress`.
 pub fn pong(a: &PongArgs) -> Result<()> {
     let (transport, ns) = (a.transport, &a.namespace);
+    for note in bridge_runtime::rt::apply(&bridge_runtime::rt::RtOptions { cpu: a.cpu, ..Default::default() }) {
+        println!("pong: {note}");
+    }
     let timeout = 30_000_000_000;
     match transport {
         Transport::Raw => baseline::pong(&mut RawSide::open(ns, false, timeout)?, timeout)?,

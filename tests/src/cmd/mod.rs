@@ -228,7 +228,7 @@ mod tests {
                 _ => panic!("not a relay"),
             }
         }
-        let pong = PongArgs { transport: Transport::Raw, namespace: Namespace::new("p").unwrap() };
+        let pong = PongArgs { transport: Transport::Raw, namespace: Namespace::new("p").unwrap(), cpu: Some(1) };
         match parse(self_args(PONG, &pong).unwrap()) {
             Command::Pong(back) => assert_eq!(back, pong),
             _ => panic!("not a ponger"),

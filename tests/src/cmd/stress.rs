@@ -89,6 +89,7 @@ fn run(a: &StressArgs, dir: std::path::PathBuf) -> Result<()> {
         plant_cpu: a.placement.plant_cpu,
         controller_cpu: a.placement.controller_cpu,
         viz_cpu: a.placement.viz_cpu,
+        no_pin: a.placement.no_pin,
         repeat: a.repeat as usize,
         dir,
         under_test: a.sweep.under_test.clone(),

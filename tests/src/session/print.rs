@@ -80,7 +80,9 @@ fn print_outcome(s: &RunSummary) {
             Some(false) => "NOT bit-identical to the same code in one process",
             None => "not compared (the controller under test is not our code: nothing to run in one process)",
         };
-        println!("  lock-step: {r:.0} steps/s across the processes; channels {same}");
+        let cpu = |c: Option<usize>| c.map_or_else(|| "unpinned".to_string(), |c| format!("on CPU {c}"));
+        let pins = format!("plant {}, controller {}", cpu(s.plant_cpu), cpu(s.controller_cpu));
+        println!("  lock-step: {r:.0} steps/s across the processes ({pins}); channels {same}");
     }
     if s.plant.outages > 0 {
         println!("  loop broken {} times, {:.3} s in all", s.plant.outages, s.plant.broken_s);

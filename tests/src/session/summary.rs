@@ -27,6 +27,10 @@ pub struct RunSummary {
     pub plant_pid: u32,
     /// Controller process id.
     pub controller_pid: u32,
+    /// The CPU the plant was pinned to (`--plant-cpu`, or lock-step's default), if any.
+    pub plant_cpu: Option<usize>,
+    /// The CPU our controller (or FMU runner) was pinned to, if any.
+    pub controller_cpu: Option<usize>,
     /// The user's controller command, when the run drove one (`--controller-cmd`).
     pub controller_cmd: Option<String>,
     /// The FMU our runner ran as the law, when the run drove one (`--controller-fmu`).
@@ -100,6 +104,10 @@ pub struct SummaryJson<'a> {
     pub plant_pid: u32,
     /// Controller process id.
     pub controller_pid: u32,
+    /// The CPU the plant was pinned to (`--plant-cpu`, or lock-step's default), if any.
+    pub plant_cpu: Option<usize>,
+    /// The CPU our controller (or FMU runner) was pinned to, if any.
+    pub controller_cpu: Option<usize>,
     /// The user's controller command, when the run drove one (`--controller-cmd`).
     pub controller_cmd: Option<&'a str>,
     /// The FMU our runner ran as the law, when the run drove one (`--controller-fmu`).
@@ -157,6 +165,8 @@ impl RunSummary {
             lockstep_identical: None,
             plant_pid,
             controller_pid,
+            plant_cpu: spec.plant.loop_args.cpu,
+            controller_cpu: spec.controller.cpu(),
             controller_cmd: match &spec.controller {
                 ControllerSpec::Command(cmd) => Some(cmd.clone()),
                 ControllerSpec::Ours { .. } | ControllerSpec::Fmu { .. } => None,
@@ -213,6 +223,8 @@ impl RunSummary {
             lockstep_steps_per_s: p.lockstep_steps_per_s,
             lockstep_identical: self.lockstep_identical,
             plant_pid: self.plant_pid,
+            plant_cpu: self.plant_cpu,
+            controller_cpu: self.controller_cpu,
             controller_pid: self.controller_pid,
             controller_cmd: self.controller_cmd.as_deref(),
             controller_fmu: self.controller_fmu.as_deref(),

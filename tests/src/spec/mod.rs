@@ -23,6 +23,7 @@ const VIZ_LINGER_S: f64 = 10.0;
 
 mod checked;
 mod file;
+pub mod pins;
 mod under_test;
 pub mod wait;
 
@@ -168,6 +169,12 @@ pub struct Placement {
     /// Pin viz to this CPU.
     #[arg(long)]
     pub viz_cpu: Option<usize>,
+    /// Lock-step: leave the plant and the controller unpinned (by default, with neither
+    /// `--plant-cpu` nor `--controller-cpu`, they are pinned to two CPUs of distinct cores
+    /// where the machine has them; the summary's `plant_cpu` and `controller_cpu` say which).
+    #[arg(long)]
+    #[serde(default)]
+    pub no_pin: bool,
 }
 
 /// Relayed runs prepared by this process, for their controllers' domains.
@@ -240,7 +247,7 @@ impl RunSpec {
         let mut plant = self.plant_args(&namespace, &dir, wait).map_err(refused)?;
         plant.config(&params).map_err(refused)?;
         let mode = self.mode(&params).map_err(refused)?;
-        let ours = ControllerSpec::Ours { mode: ModeArgs::from_mode(&mode), cpu: self.placement.controller_cpu };
+        let ours = ControllerSpec::Ours { mode: ModeArgs::from_mode(&mode), cpu: self.loop_cpus().1 };
         let controller = self.under_test.or(ours).map_err(refused)?;
         let (viz, relay) = (self.viz_args(&dir).map_err(refused)?, self.relay_link().map_err(refused)?);
         if viz.is_some() {
@@ -251,16 +258,31 @@ impl RunSpec {
         Ok(Prepared { launch, params, mode })
     }
 
+    /// The plant's and the controller's CPUs: as placed, or in lock-step with neither placed
+    /// (and no `--no-pin`), two CPUs of distinct cores ([`pins::distinct_cores`]).
+    pub fn loop_cpus(&self) -> (Option<usize>, Option<usize>) {
+        let p = &self.placement;
+        if self.lockstep
+            && !p.no_pin
+            && p.plant_cpu.is_none()
+            && p.controller_cpu.is_none()
+            && let Some([plant, controller]) = pins::distinct_cores(&bridge_runtime::rt::allowed_cpus())
+        {
+            return (Some(plant), Some(controller));
+        }
+        (p.plant_cpu, p.controller_cpu)
+    }
+
     /// Both processes' wait mode, and `auto`'s choice where it was asked for.
     fn wait_mode(&self) -> (bridge::pacing::WaitMode, Option<WaitChoice>) {
         if let Some(m) = self.wait.mode() {
             return (m, None);
         }
-        let p = &self.placement;
+        let (p, (plant_cpu, controller_cpu)) = (&self.placement, self.loop_cpus());
         use wait::{Need, Role};
         let mut needs = vec![
-            Need { name: "plant", role: Role::Loop, cpu: p.plant_cpu },
-            Need { name: "controller", role: Role::Loop, cpu: p.controller_cpu },
+            Need { name: "plant", role: Role::Loop, cpu: plant_cpu },
+            Need { name: "controller", role: Role::Loop, cpu: controller_cpu },
         ];
         if self.viz != VizSink::None {
             needs.push(Need { name: "viz", role: Role::Viz, cpu: p.viz_cpu });
@@ -282,7 +304,7 @@ impl RunSpec {
         p.out = Some(dir.to_path_buf());
         p.loop_args.namespace = Namespace::new(namespace)?;
         (p.rate_hz, p.duration_s, p.loop_args.wait, p.loop_args.cpu) =
-            (self.rate_hz, self.duration_s, wait, self.placement.plant_cpu);
+            (self.rate_hz, self.duration_s, wait, self.loop_cpus().0);
         (p.excitation, p.settle_s, p.lockstep) = (self.excitation.clone(), self.settle_s, self.lockstep);
         (p.config, p.faults, p.safe_torque_nm) = (self.config.clone(), self.faults.clone(), self.safe_torque_nm);
         p.tick_log = self.tick_log;

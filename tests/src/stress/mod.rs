@@ -6,9 +6,11 @@
 //! - [`statistics`]: quantiles, ratios and bootstrap intervals over tick-log windows.
 //! - [`viz_windows`]: what viz costs the loop, in one run with viz attached and detached.
 //! - [`record_windows`]: what recording costs it, in one run recorded in every other window.
+//! - [`limit`]: lock-step's limit, from the plant's and the law's steps measured in process.
 //! - [`report`]: the table it prints.
 
 pub mod baseline;
+mod limit;
 mod record_windows;
 mod report;
 mod statistics;
@@ -67,6 +69,8 @@ pub struct StressSpec {
     pub controller_cpu: Option<usize>,
     /// Pin viz to this CPU.
     pub viz_cpu: Option<usize>,
+    /// Lock-step unpinned (`--no-pin`).
+    pub no_pin: bool,
     /// Trials per measurement, interleaved (bridge, iceoryx2, raw, bridge, ...); each row is
     /// the element-wise median of its trials, so one host stall does not decide a ratio.
     pub repeat: usize,
@@ -149,7 +153,8 @@ pub struct StressReport {
     pub viz_effect: Vec<VizEffect>,
     /// Recording against not, where measured.
     pub record_effect: Vec<RecordEffect>,
-    /// Lock-step across the processes (10 kHz model step), steps/s (median of the trials).
+    /// Lock-step across the processes (10 kHz model step, at least 100 s of it, or
+    /// `--duration-s`), steps/s (median of the trials).
     pub lockstep_steps_per_s: Option<f64>,
     /// With `--baseline`: the lock-step ceiling, a bare iceoryx2 back-to-back ping-pong of the
     /// same payloads and as many round trips, in the same run, round trips/s (median).
@@ -158,6 +163,28 @@ pub struct StressReport {
     /// `lockstep_steps_per_s / lockstep_ceiling_per_s`.
     #[serde(default)]
     pub lockstep_over_ceiling: Option<f64>,
+    /// With `--baseline`: the plant's step at 10 kHz, measured in this process, ns (median).
+    #[serde(default)]
+    pub lockstep_plant_step_ns: Option<f64>,
+    /// With `--baseline`: the law's step, measured in this process, ns (median).
+    #[serde(default)]
+    pub lockstep_law_step_ns: Option<f64>,
+    /// With `--baseline`: the back-to-back round trip, ns (1e9 / `lockstep_ceiling_per_s`).
+    #[serde(default)]
+    pub lockstep_round_trip_ns: Option<f64>,
+    /// With `--baseline`: lock-step's limit, 1 / (round trip + plant step + law step), steps/s.
+    #[serde(default)]
+    pub lockstep_limit_per_s: Option<f64>,
+    /// `lockstep_steps_per_s / lockstep_limit_per_s`: 1 less the share of a step that is the
+    /// loops' bookkeeping.
+    #[serde(default)]
+    pub lockstep_over_limit: Option<f64>,
+    /// The CPU lock-step's plant (and the ceiling's pinger) ran on, if pinned.
+    #[serde(default)]
+    pub lockstep_plant_cpu: Option<usize>,
+    /// The CPU lock-step's controller (and the ceiling's ponger) ran on, if pinned.
+    #[serde(default)]
+    pub lockstep_controller_cpu: Option<usize>,
     /// The controller the bridge's rows drove: a user's command line, or none for ours (passive)
     /// or `controller_fmu`.
     pub controller_cmd: Option<String>,
@@ -166,23 +193,43 @@ pub struct StressReport {
     pub controller_fmu: Option<PathBuf>,
 }
 
-/// Lock-step's speed and, with the baselines, its ceiling: interleaved trials, their medians.
-fn lockstep_and_ceiling(spec: &StressSpec) -> Result<(Option<f64>, Option<f64>)> {
-    let (mut steps, mut ceilings) = (Vec::new(), Vec::new());
+/// Lock-step's figures: its speed and, with the baselines, its ceiling and its limit (medians
+/// of interleaved trials), and where it ran.
+#[derive(Debug, Default)]
+struct Lockstep {
+    steps_per_s: Option<f64>,
+    ceiling_per_s: Option<f64>,
+    costs: Option<limit::StepCosts>,
+    cpus: (Option<usize>, Option<usize>),
+}
+
+/// Lock-step's least simulated time a trial, s: a million steps at 10 kHz, a few seconds, so
+/// that a stall of the host is not most of a trial.
+const LOCKSTEP_S: f64 = 100.0;
+
+/// Lock-step's trials: each a run, and with the baselines the back-to-back ping-pong on the same
+/// CPUs and the plant's and the law's steps in process.
+fn lockstep(spec: &StressSpec) -> Result<Lockstep> {
+    let (mut steps, mut ceilings, mut plants, mut laws) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut cpus = (None, None);
     for trial in 0..spec.repeat.max(1) {
-        let s = bridge_run(10_000.0, spec, true, false, trial)?;
-        if let Some(rate) = s.plant.lockstep_steps_per_s {
-            steps.push(rate);
-        }
+        let mut run = trials::bridge_spec(10_000.0, spec, true, false, &format!("lockstep-{trial}"))?;
+        run.duration_s = run.duration_s.max(LOCKSTEP_S);
+        let prepared = run.prepare()?;
+        let s = crate::session::run(&prepared.launch)?;
+        cpus = (s.plant_cpu, s.controller_cpu);
+        steps.extend(s.plant.lockstep_steps_per_s);
         if spec.baseline {
-            ceilings.push(back_to_back(s.plant.cycles, spec)?);
+            ceilings.push(back_to_back(s.plant.cycles, spec, cpus)?);
+            let c = limit::step_costs(&prepared)?;
+            plants.push(c.plant_step_ns);
+            laws.push(c.law_step_ns);
         }
     }
-    let mid = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v.get(v.len() / 2).copied()
-    };
-    Ok((mid(steps), mid(ceilings)))
+    let mid = |mut v: Vec<f64>| (!v.is_empty()).then(|| limit::median(&mut v));
+    let costs =
+        mid(plants).zip(mid(laws)).map(|(plant_step_ns, law_step_ns)| limit::StepCosts { plant_step_ns, law_step_ns });
+    Ok(Lockstep { steps_per_s: mid(steps), ceiling_per_s: mid(ceilings), costs, cpus })
 }
 
 /// One trial of a bridge loop as a row.
@@ -284,12 +331,14 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
             rows.extend([bridge].into_iter().chain(relayed));
         }
     }
-    let (lockstep, ceiling) = if !spec.local {
-        (None, None)
+    let ls = if !spec.local {
+        Lockstep::default()
     } else {
         let _load = if spec.load_cpu { Some(Load::start(spec.duration_s + 10.0, &spec.dir)?) } else { None };
-        lockstep_and_ceiling(spec)?
+        lockstep(spec)?
     };
+    let round_trip_ns = ls.ceiling_per_s.map(|c| 1e9 / c);
+    let limit = round_trip_ns.zip(ls.costs).map(|(r, c)| limit::limit_per_s(r, c));
     Ok(StressReport {
         machine: machine(),
         wait: spec.wait.to_string(),
@@ -299,9 +348,16 @@ pub fn stress(spec: &StressSpec) -> Result<StressReport> {
         ratios,
         viz_effect,
         record_effect,
-        lockstep_steps_per_s: lockstep,
-        lockstep_ceiling_per_s: ceiling,
-        lockstep_over_ceiling: lockstep.zip(ceiling).map(|(l, c)| l / c),
+        lockstep_steps_per_s: ls.steps_per_s,
+        lockstep_ceiling_per_s: ls.ceiling_per_s,
+        lockstep_over_ceiling: ls.steps_per_s.zip(ls.ceiling_per_s).map(|(l, c)| l / c),
+        lockstep_plant_step_ns: ls.costs.map(|c| c.plant_step_ns),
+        lockstep_law_step_ns: ls.costs.map(|c| c.law_step_ns),
+        lockstep_round_trip_ns: round_trip_ns,
+        lockstep_limit_per_s: limit,
+        lockstep_over_limit: ls.steps_per_s.zip(limit).map(|(l, m)| l / m),
+        lockstep_plant_cpu: ls.cpus.0,
+        lockstep_controller_cpu: ls.cpus.1,
         controller_cmd: spec.under_test.controller_cmd.clone(),
         controller_fmu: spec.under_test.controller_fmu.clone(),
     })

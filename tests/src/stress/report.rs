@@ -70,13 +70,29 @@ pub fn print(r: &StressReport) {
     for v in &r.record_effect {
         print_record_effect(v);
     }
-    match (r.lockstep_steps_per_s, r.lockstep_ceiling_per_s) {
-        (Some(s), Some(c)) => println!(
-            "lock-step across the processes: {s:.0} steps/s, {:.0} % of a bare iceoryx2 back-to-back ping-pong of the same payloads ({c:.0} round trips/s)",
+    print_lockstep(r);
+}
+
+/// Lock-step's speed, its ceiling and its limit, and where it ran.
+fn print_lockstep(r: &StressReport) {
+    let Some(s) = r.lockstep_steps_per_s else { return };
+    let cpu = |c: Option<usize>| c.map_or_else(|| "unpinned".to_string(), |c| format!("CPU {c}"));
+    let pins = format!("plant {}, controller {}", cpu(r.lockstep_plant_cpu), cpu(r.lockstep_controller_cpu));
+    match r.lockstep_ceiling_per_s {
+        Some(c) => println!(
+            "lock-step across the processes ({pins}): {s:.0} steps/s, {:.0} % of a bare iceoryx2 back-to-back ping-pong of the same payloads ({c:.0} round trips/s)",
             100.0 * s / c
         ),
-        (Some(s), None) => println!("lock-step across the processes: {s:.0} steps/s"),
-        _ => {}
+        None => println!("lock-step across the processes ({pins}): {s:.0} steps/s"),
+    }
+    if let (Some(limit), Some(rt), Some(p), Some(l)) =
+        (r.lockstep_limit_per_s, r.lockstep_round_trip_ns, r.lockstep_plant_step_ns, r.lockstep_law_step_ns)
+    {
+        println!(
+            "lock-step's limit: 1 / (round trip {rt:.0} ns + plant step {p:.0} ns + law step {l:.0} ns) = {limit:.0} steps/s; lock-step at {:.0} % of it (bookkeeping {:.0} ns a step)",
+            100.0 * s / limit,
+            1e9 / s - 1e9 / limit
+        );
     }
 }
 

@@ -58,17 +58,17 @@ impl Drop for Load {
     }
 }
 
-/// The ponger of a baseline, a process of its own.
-fn ponger(transport: Transport, ns: &Namespace, log: &std::path::Path) -> Result<Proc> {
+/// The ponger of a baseline, a process of its own (pinned to `cpu`, if given).
+fn ponger(transport: Transport, ns: &Namespace, log: &std::path::Path, cpu: Option<usize>) -> Result<Proc> {
     let hil = std::env::current_exe().context("locating hil")?;
-    let args = cmd::self_args(cmd::PONG, &PongArgs { transport, namespace: ns.clone() })?;
+    let args = cmd::self_args(cmd::PONG, &PongArgs { transport, namespace: ns.clone(), cpu })?;
     Proc::spawn("ponger", &hil, &args, log)
 }
 
 pub(super) fn baseline(transport: Transport, rate_hz: f64, spec: &StressSpec, tag: &str) -> Result<StressRow> {
     let name = transport.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default();
     let ns = Namespace::new(&format!("stress-{}-{tag}-{name}", std::process::id()))?;
-    let mut ponger = ponger(transport, &ns, &spec.dir.join(format!("pong-{tag}-{name}.log")))?;
+    let mut ponger = ponger(transport, &ns, &spec.dir.join(format!("pong-{tag}-{name}.log")), None)?;
     let ticks = (spec.duration_s * rate_hz).round() as u64;
     let timeout = 20_000_000_000;
     let report = match transport {
@@ -98,13 +98,26 @@ pub(super) fn baseline(transport: Transport, rate_hz: f64, spec: &StressSpec, ta
 }
 
 /// The lock-step ceiling: a bare iceoryx2 back-to-back ping-pong of `steps` round trips of the
-/// bridge's payloads, its ponger a process of its own; round trips per second.
-pub(super) fn back_to_back(steps: u64, spec: &StressSpec) -> Result<f64> {
+/// bridge's payloads, its ponger a process of its own, the two on lock-step's CPUs
+/// `(plant, controller)` where it was pinned; round trips per second.
+pub(super) fn back_to_back(
+    steps: u64,
+    spec: &StressSpec,
+    (ping_cpu, pong_cpu): (Option<usize>, Option<usize>),
+) -> Result<f64> {
     let ns = Namespace::new(&format!("stress-{}-back-to-back", std::process::id()))?;
-    let mut ponger = ponger(Transport::Iceoryx2, &ns, &spec.dir.join("pong-back-to-back.log"))?;
+    let mut ponger = ponger(Transport::Iceoryx2, &ns, &spec.dir.join("pong-back-to-back.log"), pong_cpu)?;
     let timeout = 20_000_000_000;
-    let mut side = Iceoryx2Side::<SensorSample, Command>::open(&ns, "ping", "ping", "pong")?;
-    let rate = pingpong::ping_back_to_back(&mut side, steps, timeout)?;
+    let rate = std::thread::scope(|s| {
+        s.spawn(|| {
+            // Pins this thread only: hil's own stay where they were.
+            bridge_runtime::rt::apply(&bridge_runtime::rt::RtOptions { cpu: ping_cpu, ..Default::default() });
+            let mut side = Iceoryx2Side::<SensorSample, Command>::open(&ns, "ping", "ping", "pong")?;
+            pingpong::ping_back_to_back(&mut side, steps, timeout)
+        })
+        .join()
+        .map_err(|_| anyhow::anyhow!("the back-to-back pinger panicked"))?
+    })?;
     if ponger.wait_timeout(Duration::from_secs(5))?.is_none() {
         ponger.stop(Duration::from_secs(1))?;
     }
@@ -127,7 +140,7 @@ pub(super) fn bridge_spec(
     let namespace = format!("stress-{}-{}", std::process::id(), tag.replace('.', "_"));
     let mut run = RunSpec::for_sweep(&namespace, spec.dir.join(format!("bridge-{tag}")), &controller)?;
     (run.rate_hz, run.duration_s, run.wait, run.lockstep) = (rate_hz, spec.duration_s, spec.wait.into(), lockstep);
-    run.placement.plant_cpu = spec.plant_cpu;
+    (run.placement.plant_cpu, run.placement.no_pin) = (spec.plant_cpu, spec.no_pin);
     run.transport = if relayed { LoopTransport::Zenoh } else { LoopTransport::Local };
     Ok(run)
 }

@@ -69,6 +69,7 @@ impl PlantLoop<'_> {
     /// Stops the watchdog, writes the run's files and returns its summary (with it, if a file
     /// could not be written).
     pub fn finish(mut self, mut notes: Vec<String>) -> Result<PlantSummary, Box<RunFailure>> {
+        self.intake.books.record_latencies();
         let loop_end = self.loop_end_ns.unwrap_or_else(clock::now_ns);
         let controller_deaths = self.watchdog.finish().unwrap_or_else(|note| {
             notes.push(note);

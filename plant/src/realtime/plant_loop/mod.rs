@@ -127,6 +127,7 @@ impl<'a> PlantLoop<'a> {
                     limit_nm: cfg.command_limit_nm,
                     pending: None,
                     refused: false,
+                    unrecorded: None,
                 },
                 tap,
             },
@@ -169,10 +170,15 @@ impl<'a> PlantLoop<'a> {
         for change in self.changes.tick(self.k, self.plant.time_s()) {
             self.note(Event::TimelineChange(change));
         }
-        let step_start = clock::now_ns();
+        // In lock-step the step is on the critical path of every step: it is timed on one in
+        // STEP_TIMED_EVERY (its two clock reads are most of what timing costs).
+        let timed = !self.cfg.lockstep || self.k.is_multiple_of(STEP_TIMED_EVERY);
+        let step_start = if timed { clock::now_ns() } else { 0 };
         let out = self.plant.step(applied.demand_nm, self.dt);
         let accounts = &mut self.intake.books.accounts;
-        accounts.histograms.step.record(clock::now_ns() - step_start);
+        if timed {
+            accounts.histograms.step.record(clock::now_ns() - step_start);
+        }
         if out.flags & (sensor_flags::PEAK_LIMIT | sensor_flags::CONTINUOUS_LIMIT) != 0 {
             accounts.saturated_ticks += 1;
         }
@@ -218,7 +224,7 @@ impl<'a> PlantLoop<'a> {
             return Ok(self.intake.wait(awaited, t_k, k, true)?);
         }
         let timeout = self.cfg.lockstep_timeout_ns;
-        let t = self.intake.wait(awaited, clock::now_ns() + timeout, k, true)?;
+        let t = self.intake.wait_lockstep(awaited, clock::now_ns() + timeout, k)?;
         if awaited.is_some() && self.intake.books.pending.is_none() && !self.intake.books.refused {
             if bridge::signal::termination_requested() {
                 return Err(RunError::Interrupted);
@@ -377,6 +383,9 @@ impl<'a> PlantLoop<'a> {
                 tap.sample(&sample);
             }
         }
+        // The answer's latencies, off its path: the sample it fed is out.
+        self.intake.books.record_latencies();
+        let accounts = &mut self.intake.books.accounts;
         // What the answer will need, after the publish: nothing is received before the next poll.
         accounts.tick_times[(k as usize) % RING] = tick_time;
         accounts.send_times[(k as usize) % RING] = send_time;
@@ -402,6 +411,9 @@ impl<'a> PlantLoop<'a> {
         Ok(())
     }
 }
+
+/// Lock-step times the plant's step on one tick in this many.
+pub const STEP_TIMED_EVERY: u64 = 16;
 
 /// The period log, preallocated for the whole run. Bounded: a longer run's later periods are
 /// counted (`periods_dropped`), not logged. Sized for the run at its highest frequency, and at
