@@ -2,7 +2,7 @@
 //! and without (one at 100 kHz), per substep, and the real-time factor, for the paper's
 //! operating point with preload and a dynamic torque; its excitation a sine, or a timeline
 //! (`plant run --timeline`: the same sine stepped to 18 Hz, chirped to 25 Hz and back, so that
-//! each substep looks its segment up among four).
+//! its ticks fall in the chirp, the hardest case of the phasor a tick turns).
 
 use std::hint::black_box;
 use std::time::Instant;

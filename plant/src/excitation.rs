@@ -128,15 +128,22 @@ impl Excitation {
     #[inline]
     pub fn samples(&self, t0: f64, step: f64, points: u32) -> Samples<'_> {
         // A steady sine's phasor turns by ω·step a point: two sin_cos a tick, not one a point.
-        let turn = |amplitude_m: f64, phase: f64, w: f64| {
-            let ((s, c), (ds, dc)) = (phase.sin_cos(), (w * step).sin_cos());
-            Rotor { amplitude_m, s, c, ds, dc }
-        };
         let rotor = match self {
-            Excitation::Sine { amplitude_m, freq_hz } => Some(turn(*amplitude_m, TAU * freq_hz * t0, TAU * freq_hz)),
-            // A timeline between its changes, outside its ramps: the same.
-            Excitation::Timeline { segments, .. } => timeline::steady(segments, t0, t0 + f64::from(points) * step)
-                .map(|(phase, freq_hz, amplitude_m)| turn(amplitude_m, phase, TAU * freq_hz)),
+            Excitation::Sine { amplitude_m, freq_hz } => Some(Rotor::new(
+                timeline::Span {
+                    phase_rad: TAU * freq_hz * t0,
+                    freq_hz: *freq_hz,
+                    chirp_hz_per_s: 0.0,
+                    amplitude_m: *amplitude_m,
+                    amplitude_rate_m_per_s: 0.0,
+                },
+                step,
+                None,
+            )),
+            // A timeline within a segment, steady or in its ramp: the same, the turn itself
+            // turning in a chirp (three sin_cos a tick).
+            Excitation::Timeline { segments, .. } => timeline::span(segments, t0, t0 + f64::from(points) * step)
+                .map(|span| Rotor::new(span, step, Some(points))),
             _ => None,
         };
         Samples { excitation: self, t0, step, i: 0, rotor }
@@ -196,7 +203,8 @@ impl Excitation {
     }
 }
 
-/// A sine's phasor, turned a step at a time.
+/// A sine's phasor, turned a step at a time; in a chirp the turn turns too (the phase's second
+/// difference is constant), and a ramped amplitude grows by a constant step.
 #[derive(Debug, Clone, Copy)]
 struct Rotor {
     amplitude_m: f64,
@@ -204,6 +212,41 @@ struct Rotor {
     c: f64,
     ds: f64,
     dc: f64,
+    /// The turn's own turn (0 and 1 steady), and the amplitude's step, m.
+    es: f64,
+    ec: f64,
+    amplitude_step_m: f64,
+    /// A timeline's: the frequency at the last point, Hz, and the amplitude's rate, m/s (the
+    /// velocity there, [`Samples::end`]); none for a plain sine.
+    end: Option<(f64, f64)>,
+}
+
+impl Rotor {
+    /// Over `span`, a point every `step` s: φ(τ) = φ0 + 2π(f τ + k τ²/2), so the first turn is
+    /// 2π(f h + k h²/2) and each turn is 2π k h² more than the last.
+    fn new(span: timeline::Span, step: f64, points: Option<u32>) -> Self {
+        let k = span.chirp_hz_per_s;
+        let (s, c) = span.phase_rad.sin_cos();
+        let (ds, dc) = (TAU * (span.freq_hz * step + 0.5 * k * step * step)).sin_cos();
+        let (es, ec) = turn_of_turn(TAU * k * step * step);
+        let amplitude_step_m = span.amplitude_rate_m_per_s * step;
+        let end = points.map(|n| (span.freq_hz + k * step * f64::from(n), span.amplitude_rate_m_per_s));
+        Rotor { amplitude_m: span.amplitude_m, s, c, ds, dc, es, ec, amplitude_step_m, end }
+    }
+}
+
+/// sin and cos of a chirp's turn of turn ε = 2π k h²: a tiny angle at a tick's steps, where the
+/// series is exact to double precision (no sin_cos a tick).
+#[inline]
+fn turn_of_turn(e: f64) -> (f64, f64) {
+    if e == 0.0 {
+        (0.0, 1.0)
+    } else if e.abs() < 1e-4 {
+        let e2 = e * e;
+        (e * (1.0 - e2 / 6.0), 1.0 - 0.5 * e2 * (1.0 - e2 / 12.0))
+    } else {
+        e.sin_cos()
+    }
 }
 
 /// The displacements of [`Excitation::samples`].
@@ -226,6 +269,15 @@ impl Samples<'_> {
         }
     }
 
+    /// A timeline's displacement (m) and velocity (m/s) at the last point, once every point
+    /// was taken, from the turned phasor: no lookup of its segment, no sin_cos (none: evaluate).
+    #[inline]
+    pub fn end(&self) -> Option<(f64, f64)> {
+        let r = self.rotor.as_ref()?;
+        let (freq_hz, amplitude_rate) = r.end?;
+        Some((r.amplitude_m * r.s, amplitude_rate * r.s + r.amplitude_m * TAU * freq_hz * r.c))
+    }
+
     /// The displacement one step further than the last, m.
     #[inline]
     pub fn advance(&mut self) -> f64 {
@@ -233,6 +285,10 @@ impl Samples<'_> {
         match &mut self.rotor {
             Some(r) => {
                 (r.s, r.c) = (r.s * r.dc + r.c * r.ds, r.c * r.dc - r.s * r.ds);
+                if r.es != 0.0 || r.amplitude_step_m != 0.0 {
+                    (r.ds, r.dc) = (r.ds * r.ec + r.dc * r.es, r.dc * r.ec - r.ds * r.es);
+                    r.amplitude_m += r.amplitude_step_m;
+                }
                 r.amplitude_m * r.s
             }
             None => self.excitation.eval(self.t0 + f64::from(self.i) * self.step).0,
@@ -268,6 +324,15 @@ mod tests {
     }
 
     #[test]
+    fn a_tiny_turns_series_is_its_sin_and_cos() {
+        for e in [1e-12, -3e-9, 7e-7, 9.9e-5, 2e-3] {
+            let ((s, c), (es, ec)) = (turn_of_turn(e), f64::sin_cos(e));
+            assert!((s - es).abs() <= 1e-18 + 1e-16 * es.abs() && (c - ec).abs() <= 2e-16, "{e}: {s} {c}");
+        }
+        assert_eq!(turn_of_turn(0.0), (0.0, 1.0));
+    }
+
+    #[test]
     fn chirp_and_step_are_phase_continuous() {
         let c = Excitation::Chirp { amplitude_m: 1.0, start_hz: 5.0, end_hz: 30.0, duration_s: 2.0 };
         let s = Excitation::SineStep { amplitude_m: 1.0, freq_hz: 20.0, then_hz: 18.0, at_s: 1.01 };
@@ -289,8 +354,9 @@ mod tests {
         }];
         let segments = crate::timeline::build(20.0, 0.18e-3, &changes, 1e-4).unwrap();
         let e = Excitation::Timeline { segments, names: Vec::new() };
-        // Steady (turned), on the change's boundary, in the ramp, steady after it (turned).
-        for t0 in [0.1234, 0.5, 0.6, 0.95] {
+        // Steady (turned), on the change's boundary, in the ramp (turned, chirped), across the
+        // ramp's end, steady after it (turned).
+        for t0 in [0.1234, 0.5, 0.6, 0.69995, 0.95] {
             let mut xs = e.samples(t0, 5e-6, 20);
             let mut points = vec![xs.first()];
             points.extend((0..20).map(|_| xs.advance()));
@@ -298,11 +364,19 @@ mod tests {
                 let exact = e.eval(t0 + i as f64 * 5e-6).0;
                 assert!((x - exact).abs() < 1e-15, "t0 {t0}, point {i}: {x} vs {exact}");
             }
+            if let Some((x, v)) = xs.end() {
+                let (ex, ev) = e.eval(t0 + 20.0 * 5e-6);
+                assert!((x - ex).abs() < 1e-15 && (v - ev).abs() < 1e-12, "t0 {t0}: {x} {v} vs {ex} {ev}");
+            }
         }
-        let steady = |t0: f64| match &e {
-            Excitation::Timeline { segments, .. } => crate::timeline::steady(segments, t0, t0 + 1e-4).is_some(),
-            _ => false,
+        let turned = |t0: f64| match &e {
+            Excitation::Timeline { segments, .. } => {
+                crate::timeline::span(segments, t0, t0 + 1e-4).map(|s| s.chirp_hz_per_s)
+            }
+            _ => None,
         };
-        assert_eq!([0.1234, 0.49995, 0.6, 0.95].map(steady), [true, false, false, true]);
+        // Steady, a change between, in the ramp (25 Hz reached over 0.2 s), across its end, after it.
+        let chirp = 5.0 / 0.2;
+        assert_eq!([0.1234, 0.49995, 0.6, 0.69995, 0.95].map(turned), [Some(0.0), None, Some(chirp), None, Some(0.0)]);
     }
 }

@@ -305,7 +305,7 @@ impl Plant {
             x_start = x_end;
         }
         self.t = t0 + dt;
-        let (x, xd) = self.excitation.eval(self.t);
+        let (x, xd) = xs.end().unwrap_or_else(|| self.excitation.eval(self.t));
         let a = self.c.algebraic(&self.y, x);
         if a.relief_flow != 0.0 {
             flags |= sensor_flags::RELIEF_OPEN;

@@ -233,18 +233,37 @@ fn index_at(segments: &[Segment], t: f64) -> usize {
     i.saturating_sub(1).min(segments.len() - 1)
 }
 
-/// The phase (rad), frequency (Hz) and amplitude (m) at `t0`, when they hold steady until `t1`
-/// (no ramp under way, no change between): a stretch a phasor can be turned over.
+/// A stretch of one segment a phasor can be turned over ([`span`]): the state at its start and
+/// how it changes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Span {
+    /// Phase at the start, rad.
+    pub phase_rad: f64,
+    /// Frequency at the start, Hz.
+    pub freq_hz: f64,
+    /// The frequency's rate, Hz/s (a ramp's chirp; 0 steady).
+    pub chirp_hz_per_s: f64,
+    /// Amplitude at the start, m.
+    pub amplitude_m: f64,
+    /// The amplitude's rate, m/s.
+    pub amplitude_rate_m_per_s: f64,
+}
+
+/// The state at `t0` and its rates, when `t0` to `t1` lies within one segment: before the next
+/// one's start and on one side of its ramp's end (in the ramp the phase is a quadratic, after
+/// it a line). None where a change or a ramp's end falls between.
 #[inline]
-pub fn steady(segments: &[Segment], t0: f64, t1: f64) -> Option<(f64, f64, f64)> {
+pub fn span(segments: &[Segment], t0: f64, t1: f64) -> Option<Span> {
     let i = index_at(segments, t0);
     let s = &segments[i];
     let next_starts = segments.get(i + 1).is_some_and(|n| n.start_s + 1e-3 * n.period_s < t1);
-    if t0 - s.start_s < s.ramp_s || next_starts {
+    let in_ramp = t0 - s.start_s < s.ramp_s;
+    if next_starts || (in_ramp && t1 - s.start_s > s.ramp_s) {
         return None;
     }
-    let (phase, freq, amplitude, _) = s.state(t0);
-    Some((phase, freq, amplitude))
+    let (phase_rad, freq_hz, amplitude_m, amplitude_rate_m_per_s) = s.state(t0);
+    let chirp_hz_per_s = if in_ramp { (s.freq_hz[1] - s.freq_hz[0]) / s.ramp_s } else { 0.0 };
+    Some(Span { phase_rad, freq_hz, chirp_hz_per_s, amplitude_m, amplitude_rate_m_per_s })
 }
 
 /// Displacement x (m) and velocity ẋ (m/s) at `t`.
