@@ -383,6 +383,9 @@ impl<'a> PlantLoop<'a> {
                 tap.sample(&sample);
             }
         }
+        if let Some(tap) = &mut self.intake.tap {
+            tap.tick_done(send_time);
+        }
         // The answer's latencies, off its path: the sample it fed is out.
         self.intake.books.record_latencies();
         let accounts = &mut self.intake.books.accounts;

@@ -129,7 +129,7 @@ impl Tap {
         written
     }
 
-    /// A sample sent; the events the writer encoded since the last tick are written after it.
+    /// A sample sent.
     #[inline]
     pub fn sample(&mut self, s: &SensorSample) {
         if self.paused {
@@ -137,11 +137,17 @@ impl Tap {
         } else if self.put(0, s.tick_time_ns, &sensor_cdr(s)) {
             self.counts.samples += 1;
         }
+    }
+
+    /// At the end of every tick (its sample sent or withheld), at `now_ns`: the events the
+    /// writer encoded since the last are written, and the block is shipped if it is old.
+    #[inline]
+    pub fn tick_done(&mut self, now_ns: u64) {
         while let Ok(e) = self.from_writer.try_recv() {
             self.encoded(&e);
         }
-        if s.tick_time_ns >= self.flush_due_ns {
-            self.flush_due_ns = s.tick_time_ns + FLUSH_EVERY.as_nanos() as u64;
+        if now_ns >= self.flush_due_ns {
+            self.flush_due_ns = now_ns + FLUSH_EVERY.as_nanos() as u64;
             let _ = self.spool.borrow_mut().flush();
         }
     }
