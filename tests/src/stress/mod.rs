@@ -153,8 +153,8 @@ pub struct StressReport {
     pub viz_effect: Vec<VizEffect>,
     /// Recording against not, where measured.
     pub record_effect: Vec<RecordEffect>,
-    /// Lock-step across the processes (10 kHz model step, at least 100 s of it, or
-    /// `--duration-s`), steps/s (median of the trials).
+    /// Lock-step across the processes (10 kHz model step, 35 times `--duration-s` of it),
+    /// steps/s (median of the trials).
     pub lockstep_steps_per_s: Option<f64>,
     /// With `--baseline`: the lock-step ceiling, a bare iceoryx2 back-to-back ping-pong of the
     /// same payloads and as many round trips, in the same run, round trips/s (median).
@@ -203,9 +203,10 @@ struct Lockstep {
     cpus: (Option<usize>, Option<usize>),
 }
 
-/// Lock-step's least simulated time a trial, s: a million steps at 10 kHz, a few seconds, so
-/// that a stall of the host is not most of a trial.
-const LOCKSTEP_S: f64 = 100.0;
+/// A lock-step trial's simulated time, in `--duration-s`: lock-step runs near a hundred times
+/// faster than real time, so its trial takes about as long as a real-time one (the default 3 s:
+/// 105 s, a million steps at 10 kHz), and a stall of the host is not most of it.
+const LOCKSTEP_DURATIONS: f64 = 35.0;
 
 /// Lock-step's trials: each a run, and with the baselines the back-to-back ping-pong on the same
 /// CPUs and the plant's and the law's steps in process.
@@ -214,7 +215,7 @@ fn lockstep(spec: &StressSpec) -> Result<Lockstep> {
     let mut cpus = (None, None);
     for trial in 0..spec.repeat.max(1) {
         let mut run = trials::bridge_spec(10_000.0, spec, true, false, &format!("lockstep-{trial}"))?;
-        run.duration_s = run.duration_s.max(LOCKSTEP_S);
+        run.duration_s = (run.duration_s * LOCKSTEP_DURATIONS).min(bridge_runtime::cli::MAX_RUN_S);
         let prepared = run.prepare()?;
         let s = crate::session::run(&prepared.launch)?;
         cpus = (s.plant_cpu, s.controller_cpu);
