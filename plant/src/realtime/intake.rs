@@ -143,9 +143,7 @@ impl CommandIntake<'_> {
             }
         }
     }
-}
 
-impl CommandIntake<'_> {
     /// Lock-step's spinning wait: polls until the answer to `awaited` is there (or refused) or
     /// `give_up` has passed. The clock is read only every [`CLOCK_EVERY`] polls: the give-up time
     /// is far, and nothing else here needs it. Other wait modes wait as [`Self::wait`] does.
