@@ -383,13 +383,23 @@ impl<'a> PlantLoop<'a> {
                 tap.sample(&sample);
             }
         }
+        self.after_release(out, (tick_time, send_time, wake));
+        Ok(())
+    }
+
+    /// After sample k's release (`stamps`: its tick and send times, and when the loop woke for
+    /// it): the recording's tick, the books, the force meter, and the tick counted. Off the
+    /// answer's path: nothing is received before the next poll.
+    #[inline]
+    fn after_release(&mut self, out: &Output, (tick_time, send_time, wake): (u64, u64, u64)) {
+        let k = self.k;
         if let Some(tap) = &mut self.intake.tap {
             tap.tick_done(send_time);
         }
         // The answer's latencies, off its path: the sample it fed is out.
         self.intake.books.record_latencies();
         let accounts = &mut self.intake.books.accounts;
-        // What the answer will need, after the publish: nothing is received before the next poll.
+        // What the answer will need.
         accounts.tick_times[(k as usize) % RING] = tick_time;
         accounts.send_times[(k as usize) % RING] = send_time;
         accounts.histograms.wake_lateness.record(wake.saturating_sub(tick_time));
@@ -411,7 +421,6 @@ impl<'a> PlantLoop<'a> {
         });
         self.k += 1;
         self.watchdog.flags.tick.store(self.k, Ordering::Relaxed);
-        Ok(())
     }
 }
 
