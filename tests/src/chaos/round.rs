@@ -72,12 +72,14 @@ impl Plan {
     }
 
     /// The round's plant run time, s: a link's cut or a relay's replacement also has the time
-    /// for the relays to link again after it (the connecting one retries about once a second).
+    /// for the relays to link again after it (the connecting one retries about once a second);
+    /// a controller's replacement has `START_S` more to come up in, on a busy host.
     pub fn run_s(&self, spec: &ChaosSpec) -> f64 {
         match self.fault {
             Fault::LinkCut | Fault::KillRelayPlantSide | Fault::KillRelayControllerSide => {
                 spec.round_s + self.away_s + 3.0
             }
+            f if f.replaces_controller() => spec.round_s + START_S,
             _ => spec.round_s,
         }
     }
@@ -87,6 +89,10 @@ impl Plan {
         (spec.round_s - self.at_s).max(0.5)
     }
 }
+
+/// How long a replacement controller may take, beyond the run's last third, to exit the old one
+/// and start, s: a loaded host has taken more than the third of a 1 s round.
+const START_S: f64 = 0.5;
 
 /// What a process should have done.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
