@@ -105,9 +105,10 @@ pub fn assert_accounted(plant: &serde_json::Value, controller: &serde_json::Valu
 
 /// The Python package installed the README's way (`pip install ./controller/python`, which
 /// brings the official `iceoryx2` bindings from PyPI) into a venv made once under target/tmp,
-/// and reinstalled from the current sources at every test run: from a copy under target/tmp, so
-/// that pip's `build/` and `egg-info` folders are not written into the source tree. Its `pytest`
-/// extra comes with it (the bench's plugin).
+/// and reinstalled whenever its sources differ from those last installed (a digest beside the
+/// venv; several test binaries share it): from a copy under target/tmp, so that pip's `build/`
+/// and `egg-info` folders are not written into the source tree. Its `pytest` extra comes with
+/// it (the bench's plugin).
 pub fn python() -> PathBuf {
     static PYTHON: OnceLock<PathBuf> = OnceLock::new();
     PYTHON
@@ -121,6 +122,12 @@ pub fn python() -> PathBuf {
             let copy = Path::new(env!("CARGO_TARGET_TMPDIR")).join("python-src");
             let _ = std::fs::remove_dir_all(&copy);
             copy_sources(&repo().join("controller/python"), &copy);
+            let (digest, installed) = (tree_digest(&copy), venv.join("controller-python.sha256"));
+            if std::fs::read_to_string(&installed).is_ok_and(|d| d == digest) {
+                let _ = std::fs::remove_dir_all(&copy);
+                return python;
+            }
+            let _ = std::fs::remove_file(&installed);
             // With its `pytest` extra (the bench's plugin); pytest itself is installed once.
             let out = Command::new(&python)
                 .args(["-m", "pip", "install", "--quiet", "--force-reinstall", "--no-deps"])
@@ -133,6 +140,7 @@ pub fn python() -> PathBuf {
             assert!(out.status.success(), "pip install ./controller/python: {}", String::from_utf8_lossy(&out.stderr));
             // Installed: the copy is not needed any more (the venv is the one cache kept).
             let _ = std::fs::remove_dir_all(&copy);
+            std::fs::write(&installed, digest).unwrap();
             python
         })
         .clone()
@@ -166,6 +174,30 @@ pub fn copy_sources(from: &Path, to: &Path) {
             std::fs::copy(entry.path(), to.join(&name)).unwrap();
         }
     }
+}
+
+/// The SHA-256 of a folder's files, their paths relative to it and their contents, in order.
+fn tree_digest(root: &Path) -> String {
+    use sha2::{Digest, Sha256};
+    fn walk(root: &Path, dir: &Path, hash: &mut Sha256) {
+        let mut entries: Vec<_> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+        entries.sort();
+        for path in entries {
+            if path.is_dir() {
+                walk(root, &path, hash);
+            } else {
+                let name = path.strip_prefix(root).unwrap().to_string_lossy().into_owned();
+                let contents = std::fs::read(&path).unwrap();
+                for part in [name.as_bytes(), &contents] {
+                    hash.update((part.len() as u64).to_le_bytes());
+                    hash.update(part);
+                }
+            }
+        }
+    }
+    let mut hash = Sha256::new();
+    walk(root, root, &mut hash);
+    hash.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
 pub fn repo() -> PathBuf {
