@@ -95,9 +95,17 @@ pub(super) struct CommandIntake<'a> {
 
 impl CommandIntake<'_> {
     /// Takes every waiting command. `awaited` is the sample whose answer is due at `deadline`;
-    /// `sent` how many samples exist.
+    /// `sent` how many samples exist. With `until_answered`, stops at the command that answers
+    /// `awaited` (or is refused for it): lock-step's step goes on without a receive that finds
+    /// nothing, and any command behind it is taken at the next poll.
     #[inline]
-    pub fn poll(&mut self, awaited: Option<u64>, deadline: u64, sent: u64) -> Result<(), BridgeError> {
+    pub fn poll(
+        &mut self,
+        awaited: Option<u64>,
+        deadline: u64,
+        sent: u64,
+        until_answered: bool,
+    ) -> Result<(), BridgeError> {
         while let Some(c) = self.end.receive_command()? {
             let now = clock::now_ns();
             let bucket = self.books.sort(c, now, (awaited, deadline), sent);
@@ -113,6 +121,9 @@ impl CommandIntake<'_> {
                 if let Some(e) = refused {
                     tap.event(e, sent);
                 }
+            }
+            if until_answered && (bucket == Bucket::OnTime || self.books.refused) {
+                break;
             }
         }
         Ok(())
@@ -130,8 +141,8 @@ impl CommandIntake<'_> {
     ) -> Result<u64, BridgeError> {
         loop {
             let now = clock::now_ns();
-            self.poll(awaited, deadline, sent)?;
-            let answered = awaited.is_none() || self.books.pending.is_some() || self.books.refused;
+            self.poll(awaited, deadline, sent, false)?;
+            let answered = self.books.answered(awaited);
             if now >= deadline || (until_answer && answered) || bridge::signal::termination_requested() {
                 return Ok(now);
             }
@@ -155,8 +166,8 @@ impl CommandIntake<'_> {
         }
         let (mut now, mut polls) = (clock::now_ns(), 0u32);
         loop {
-            self.poll(awaited, give_up, sent)?;
-            let answered = awaited.is_none() || self.books.pending.is_some() || self.books.refused;
+            self.poll(awaited, give_up, sent, true)?;
+            let answered = self.books.answered(awaited);
             if answered || now >= give_up || bridge::signal::termination_requested() {
                 return Ok(now);
             }
@@ -173,6 +184,12 @@ impl CommandIntake<'_> {
 const CLOCK_EVERY: u32 = 64;
 
 impl Books {
+    /// Whether the sample `awaited` (if any) has had its answer: on time, or refused.
+    #[inline]
+    pub fn answered(&self, awaited: Option<u64>) -> bool {
+        awaited.is_none() || self.pending.is_some() || self.refused
+    }
+
     /// Puts a command received at `now` in its bucket. `awaited` is the sample whose answer is
     /// due at its deadline; `sent` how many samples exist.
     #[inline]

@@ -35,7 +35,7 @@ impl PlantLoop<'_> {
                     && self.intake.books.accounts.highest_answer < Some(k - 1)
                     && self.intake.end.controller_present()
                 {
-                    self.intake.poll(None, 0, k)?;
+                    self.intake.poll(None, 0, k, false)?;
                     std::hint::spin_loop();
                 }
             }

@@ -225,7 +225,7 @@ impl<'a> PlantLoop<'a> {
         }
         let timeout = self.cfg.lockstep_timeout_ns;
         let t = self.intake.wait_lockstep(awaited, clock::now_ns() + timeout, k)?;
-        if awaited.is_some() && self.intake.books.pending.is_none() && !self.intake.books.refused {
+        if !self.intake.books.answered(awaited) {
             if bridge::signal::termination_requested() {
                 return Err(RunError::Interrupted);
             }
