@@ -33,7 +33,8 @@ use writer::{Encoded, ToWriter, Totals};
 /// The MCAP stream the loop writes.
 type Stream = mcap::Writer<NoSeek<SpoolWriter>>;
 
-/// Events the queues between the loop and the writer hold, each way.
+/// Events the queues between the loop and the writer hold, each way, beyond
+/// [`events_bound`]'s ticks.
 pub const EVENTS: usize = 256;
 /// How often the loop ships the block it fills even if it is not full (the most a `kill -9`
 /// loses, with the writer's [`writer::WAKE_EVERY`]).
@@ -219,6 +220,14 @@ impl Tap {
     }
 }
 
+/// How many events each queue holds at tick period `dt`: one a tick for two of the writer's
+/// wakes (a late command is an event, and a stalled controller's commands all come late), and
+/// [`EVENTS`] more. The queues are allocated before the loop.
+pub fn events_bound(dt: f64) -> usize {
+    let ticks = 2.0 * writer::WAKE_EVERY.as_secs_f64() / dt;
+    EVENTS + if ticks.is_finite() { ticks.ceil().clamp(0.0, 1e6) as usize } else { 0 }
+}
+
 fn writer_gone() -> String {
     "the recorder's writer thread is gone".into()
 }
@@ -245,8 +254,8 @@ impl Recorder {
         let fail = |message: String| RecorderError { path: cfg.path.display().to_string(), message };
         let file = create(&cfg.path).map_err(|e| fail(e.to_string()))?;
         let (spool, drain) = spool::pool();
-        let (to_writer, from_loop) = sync_channel(EVENTS);
-        let (to_loop, from_writer) = sync_channel(EVENTS);
+        let (to_writer, from_loop) = sync_channel(events_bound(dt));
+        let (to_loop, from_writer) = sync_channel(events_bound(dt));
         let queues = writer::Queues { drain, from_loop, to_loop };
         let loop_cpu = cfg.loop_cpu;
         let namespace = bridge::Namespace::new(ns).map_err(|e| fail(e.to_string()))?;
@@ -345,4 +354,33 @@ fn head(
         mcap.attach(&a)?;
     }
     Ok((mcap, channels))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A controller that stalled sends its commands late, together: each is an event, and a
+    /// burst of a writer's wake of them, at the fastest rate, is recorded whole.
+    #[test]
+    fn a_burst_of_late_commands_is_recorded_whole() {
+        let path = std::env::temp_dir().join(format!("plant-recorder-burst-{}.mcap", std::process::id()));
+        let cfg = RecorderConfig {
+            path: path.clone(),
+            metadata: BTreeMap::new(),
+            attachments: Vec::new(),
+            window_ticks: None,
+            loop_cpu: None,
+        };
+        let dt = 1e-5;
+        let (mut tap, recorder) =
+            Recorder::start(&cfg, "recorder-burst-test", dt, false).unwrap_or_else(|e| panic!("{e}"));
+        let burst = (writer::WAKE_EVERY.as_secs_f64() / dt).round() as u64;
+        for seq in 0..burst {
+            tap.event(Event::CommandLate(seq), seq);
+        }
+        let summary = recorder.finish(tap, "{}".into());
+        let _ = std::fs::remove_file(&path);
+        assert_eq!((summary.events, summary.lost, summary.error), (burst, 0, None));
+    }
 }
