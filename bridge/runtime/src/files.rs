@@ -1,5 +1,6 @@
 //! Result files: written whole or not at all (to a temporary name in the same folder, then
-//! renamed over the target), their folders created, and JSON read back into its typed form.
+//! renamed over the target), their folders created, and JSON read back into its typed form;
+//! and disk blocks reserved ahead of a stream's writes ([`reserve`]).
 
 use std::path::Path;
 
@@ -126,6 +127,20 @@ pub fn read_capped(path: &Path, max_bytes: u64) -> Result<String, FileError> {
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, FileError> {
     let text = read_capped(path, MAX_JSON_BYTES)?;
     serde_json::from_str(&text).map_err(|e| FileError::parse(path, e))
+}
+
+/// Reserves the disk blocks of `len` bytes of `file` from `offset` without changing its size
+/// (`fallocate` with `FALLOC_FL_KEEP_SIZE`): a write there later finds its blocks allocated, and
+/// a reader sees only what was written. Blocks reserved past the end stay the file's until it is
+/// truncated (`File::set_len` to its length releases them). A file system or a file that
+/// cannot reserve (a pipe, tmpfs of old kernels) answers an error, and nothing changes.
+pub fn reserve(file: &std::fs::File, offset: u64, len: u64) -> std::io::Result<()> {
+    use std::os::fd::AsRawFd;
+    let too_far = |_| std::io::Error::from(std::io::ErrorKind::InvalidInput);
+    let (offset, len) = (i64::try_from(offset).map_err(too_far)?, i64::try_from(len).map_err(too_far)?);
+    // SAFETY: fallocate takes a file descriptor the caller's `File` owns, and two integers.
+    let rc = unsafe { libc::fallocate(file.as_raw_fd(), libc::FALLOC_FL_KEEP_SIZE, offset, len) };
+    if rc == 0 { Ok(()) } else { Err(std::io::Error::last_os_error()) }
 }
 
 #[cfg(test)]

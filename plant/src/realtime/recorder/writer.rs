@@ -14,6 +14,10 @@ use super::spool::Drain;
 
 /// How often the thread wakes.
 pub const WAKE_EVERY: Duration = Duration::from_millis(20);
+/// Disk blocks reserved ahead of the thread's writes, bytes: a write into reserved blocks costs
+/// the thread (and so, on a machine whose cores the loop keeps busy, the loop) less CPU than
+/// one the file system allocates for, page by page (MEASUREMENTS, #40).
+pub const RESERVE_AHEAD: u64 = 32 << 20;
 /// The longest event message, bytes.
 pub const EVENT_BYTES: usize = 1024;
 
@@ -67,11 +71,49 @@ pub(super) struct Totals {
     pub error: Option<String>,
 }
 
+/// The recording's file, its blocks reserved [`RESERVE_AHEAD`] of its writes.
+struct Reserving {
+    file: std::fs::File,
+    written: u64,
+    /// Up to where blocks are reserved; `None` once the file refused a reservation.
+    reserved: Option<u64>,
+}
+
+impl std::io::Write for Reserving {
+    fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+        let end = self.written + bytes.len() as u64;
+        if self.reserved.is_some_and(|r| end > r) {
+            let ahead = RESERVE_AHEAD.max(bytes.len() as u64);
+            let reserved = bridge_runtime::files::reserve(&self.file, self.written, ahead);
+            self.reserved = reserved.ok().map(|()| self.written + ahead);
+        }
+        let n = self.file.write(bytes)?;
+        self.written += n as u64;
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.flush()
+    }
+}
+
+impl Reserving {
+    /// Releases the blocks reserved past the file's end.
+    fn release(&self) {
+        if self.reserved.is_some_and(|r| r > 0)
+            && let Err(e) = self.file.set_len(self.written)
+        {
+            println!("recorder: the disk blocks reserved past the recording's end are kept: {e}");
+        }
+    }
+}
+
 /// The thread: until the loop's side closes the block queue and every block is written.
-pub(super) fn run(mut file: std::fs::File, q: &Queues, changes: Option<(&ParamChanges, f64)>) -> Totals {
+pub(super) fn run(file: std::fs::File, q: &Queues, changes: Option<(&ParamChanges, f64)>) -> Totals {
     let mut t = Totals::default();
+    let mut out = Reserving { file, written: 0, reserved: Some(0) };
     loop {
-        let more = q.drain.write_shipped(&mut file, &mut t.error);
+        let more = q.drain.write_shipped(&mut out, &mut t.error);
         loop {
             match q.from_loop.try_recv() {
                 Ok(ToWriter::Event(e, tick, sim_time_s, at)) => {
@@ -89,6 +131,7 @@ pub(super) fn run(mut file: std::fs::File, q: &Queues, changes: Option<(&ParamCh
             }
         }
         if !more {
+            out.release();
             return t;
         }
         std::thread::sleep(WAKE_EVERY);
@@ -127,5 +170,34 @@ fn kind(e: Event) -> EventKind {
         Event::FaultStarted(bit) => EventKind::FaultStarted { fault: crate::faults::fault_name(bit) },
         Event::FaultEnded(bit) => EventKind::FaultEnded { fault: crate::faults::fault_name(bit) },
         Event::RunEnded => EventKind::RunEnded,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+    use std::os::unix::fs::MetadataExt;
+
+    /// Blocks are reserved ahead of the writes, the file's length is what was written, and the
+    /// blocks past it are released at the end.
+    #[test]
+    fn blocks_are_reserved_ahead_and_released_at_the_end() {
+        let path = std::env::temp_dir().join(format!("plant-recorder-reserve-{}.bin", std::process::id()));
+        let file = std::fs::File::create(&path).unwrap_or_else(|e| panic!("{e}"));
+        let mut out = Reserving { file, written: 0, reserved: Some(0) };
+        let block = vec![7u8; 100 << 10];
+        out.write_all(&block).unwrap_or_else(|e| panic!("{e}"));
+        let disk = |out: &Reserving| out.file.metadata().map(|m| (m.len(), m.blocks() * 512)).unwrap_or_default();
+        let (len, held) = disk(&out);
+        // A file system that cannot reserve is written all the same.
+        let reserved = out.reserved.is_some();
+        assert_eq!(len, block.len() as u64);
+        assert!(!reserved || held >= RESERVE_AHEAD, "{held} bytes of blocks held");
+        out.release();
+        let (len, held) = disk(&out);
+        let _ = std::fs::remove_file(&path);
+        assert_eq!(len, block.len() as u64);
+        assert!(held < RESERVE_AHEAD / 2, "{held} bytes of blocks still held");
     }
 }
