@@ -108,6 +108,8 @@ fn a_lock_step_recording_holds_every_sample_and_command_bit_exact_for_pythons_re
     let p: bridge::summary::PlantSummary = bridge_runtime::files::read_json(&dir.join("plant.json")).unwrap();
     let r = p.recording.clone().unwrap();
     assert_eq!((r.samples, r.commands, r.lost, r.error.as_deref()), (10_000, p.commands_received, 0, None), "{r:?}");
+    // The writer's thread wrote the file: its CPU time is some, and less than the run's.
+    assert!(r.writer_cpu_s.is_some_and(|s| s > 0.0 && s < p.duration_s.max(1.0) * 2.0), "{r:?}");
     let out = Command::new(python_with_mcap()).arg("-c").arg(READ).arg(&mcap).output().unwrap();
     let said = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{said}{}", String::from_utf8_lossy(&out.stderr));

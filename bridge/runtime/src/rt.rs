@@ -103,6 +103,15 @@ pub fn helper_thread(loop_cpu: Option<usize>) -> Vec<String> {
     notes
 }
 
+/// The CPU time the calling thread has used, s (`CLOCK_THREAD_CPUTIME_ID`); `None` where the
+/// system does not say.
+pub fn thread_cpu_s() -> Option<f64> {
+    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime fills the timespec it is given.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    (rc == 0).then_some(t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9)
+}
+
 /// The CPUs the calling thread may run on (its affinity mask; children inherit it), in order.
 pub fn allowed_cpus() -> Vec<usize> {
     let width = 8 * std::mem::size_of::<libc::cpu_set_t>();

@@ -229,6 +229,10 @@ pub struct RecordingSummary {
     pub paused: u64,
     /// Why the file is not complete, if it is not.
     pub error: Option<String>,
+    /// The CPU time of the recorder's thread (the file's writes), s: what the recording took
+    /// from the machine's cores beside the loop's own copies. `None` where not measured.
+    #[serde(default)]
+    pub writer_cpu_s: Option<f64>,
 }
 
 /// A change of the excitation timeline, as the plant applied it.

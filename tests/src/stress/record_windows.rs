@@ -27,6 +27,8 @@ pub struct RecordEffect {
     pub recording_lost: u64,
     /// Samples and commands of the paused windows (not recorded on purpose).
     pub recording_paused: u64,
+    /// The recorder thread's CPU time over the run, s (the plant's `recording.writer_cpu_s`).
+    pub recorder_cpu_s: Option<f64>,
 }
 
 /// Runs the loop once, recorded in every other window, and compares the windows.
@@ -66,5 +68,6 @@ pub fn measure_record_effect(rate_hz: f64, spec: &StressSpec) -> Result<RecordEf
         recorded_commands: rec.commands,
         recording_lost: rec.lost,
         recording_paused: rec.paused,
+        recorder_cpu_s: rec.writer_cpu_s,
     })
 }

@@ -114,10 +114,14 @@ fn print_record_effect(v: &super::RecordEffect) {
         "{:>8} Hz, one run, recorded in {} windows of {} s and not in {} (first {VIZ_SETTLE_S} s after each switch not counted):",
         v.rate_hz, w.windows_on, w.window_s, w.windows_off
     );
-    let tail = format!(
+    let mut tail = format!(
         "recorded {} samples and {} commands, lost {}",
         v.recorded_samples, v.recorded_commands, v.recording_lost
     );
+    if let Some(cpu_s) = v.recorder_cpu_s {
+        let recorded_s = w.windows_on as f64 * w.window_s;
+        tail += &format!("; the recorder's thread {:.1} ms of CPU a recorded second", cpu_s / recorded_s * 1e3);
+    }
     print_windows(w, &tail);
 }
 

@@ -299,12 +299,12 @@ impl Recorder {
     pub fn finish(self, tap: Tap, summary_json: String) -> RecordingSummary {
         let (lost, paused) = (tap.lost, tap.paused_entries);
         let closed = tap.close(summary_json);
-        let totals = self
-            .writer
-            .join()
-            .unwrap_or_else(|_| writer::Totals { lost: 0, error: Some("the writer thread panicked".into()) });
+        let totals = self.writer.join().unwrap_or_else(|_| writer::Totals {
+            error: Some("the writer thread panicked".into()),
+            ..Default::default()
+        });
         let mut summary = match closed {
-            Ok(counts) => RecordingSummary { error: totals.error, ..counts },
+            Ok(counts) => RecordingSummary { error: totals.error, writer_cpu_s: totals.cpu_s, ..counts },
             Err(e) => RecordingSummary { error: Some(e), ..RecordingSummary::default() },
         };
         (summary.path, summary.lost, summary.paused) = (self.path.display().to_string(), lost + totals.lost, paused);

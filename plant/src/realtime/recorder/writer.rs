@@ -69,6 +69,8 @@ pub(super) struct Totals {
     pub lost: u64,
     /// Why the file is not complete.
     pub error: Option<String>,
+    /// The thread's CPU time, s.
+    pub cpu_s: Option<f64>,
 }
 
 /// The recording's file, its blocks reserved [`RESERVE_AHEAD`] of its writes.
@@ -132,6 +134,7 @@ pub(super) fn run(file: std::fs::File, q: &Queues, changes: Option<(&ParamChange
         }
         if !more {
             out.release();
+            t.cpu_s = bridge_runtime::rt::thread_cpu_s();
             return t;
         }
         std::thread::sleep(WAKE_EVERY);
